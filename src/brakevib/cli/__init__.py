@@ -1,0 +1,1 @@
+"""The ``brakevib`` command line: thin commands over the library."""

@@ -1,0 +1,28 @@
+"""``brakevib paper``: the paper's study, regenerated."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from .main import app
+from .progress import progress_bar
+
+
+@app.command()
+@click.option("--out", type=click.Path(path_type=Path), default=Path("study"), show_default=True,
+              help="folder for the figures, their data and the report")  # fmt: skip
+@click.option("--quick", is_flag=True, help="shorter runs, coarser sweeps (a smoke test of the study)")
+def paper(out: Path, quick: bool) -> None:
+    """Regenerate the paper's figures (now: the single-run Figures 6-11 and 15-20)."""
+    from rich.console import Console
+
+    from ..study.paper import run_study
+
+    with progress_bar("paper study") as progress:
+        written = run_study(out, quick=quick, progress=progress)
+    console = Console()
+    for path in written:
+        console.print(str(path))
+    console.print(f"{len(written)} files written to {out}")

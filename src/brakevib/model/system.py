@@ -1,0 +1,84 @@
+"""The one interface every dynamical system of the package offers to the algorithms.
+
+A :class:`System` is data: names and units of its states, the names of the entries of
+its packed parameter vector, and two compiled kernels on plain arrays:
+
+1. ``rhs(t, z, p, dz)`` writes dz/dt for state ``z`` at time ``t`` with parameter
+   vector ``p`` into ``dz``;
+2. ``jacobian(t, z, p, J)`` writes the analytic Jacobian d(dz/dt)/dz into ``J``.
+
+Both are compiled with :data:`RHS_SIGNATURE` / :data:`JACOBIAN_SIGNATURE` (use
+:func:`rhs_kernel` and :func:`jacobian_kernel` as decorators), so integrators compiled
+once, and cached on disk, take any system as a first-class function argument.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Mapping
+
+import numba as nb
+import numpy as np
+from numba import types
+
+from ..errors import ParameterError
+
+RHS_SIGNATURE = types.void(types.float64, types.float64[::1], types.float64[::1], types.float64[::1])
+JACOBIAN_SIGNATURE = types.void(types.float64, types.float64[::1], types.float64[::1], types.float64[:, ::1])
+RhsType = types.FunctionType(RHS_SIGNATURE)
+JacobianType = types.FunctionType(JACOBIAN_SIGNATURE)
+
+
+def rhs_kernel(func: Callable) -> Callable:
+    """Compile ``func(t, z, p, dz)`` as a right-hand side that every integrator accepts."""
+    return nb.njit(RHS_SIGNATURE, cache=True)(func)
+
+
+def jacobian_kernel(func: Callable) -> Callable:
+    """Compile ``func(t, z, p, J)`` as an analytic Jacobian that every integrator accepts."""
+    return nb.njit(JACOBIAN_SIGNATURE, cache=True)(func)
+
+
+@dataclass(frozen=True)
+class System:
+    """A first-order system dz/dt = f(t, z; p) with its analytic Jacobian.
+
+    ``parameter_names`` lists the entries of the packed parameter vector in order and
+    ``defaults`` their default values; :meth:`pack` builds a vector from names.
+    """
+
+    name: str
+    state_names: tuple[str, ...]
+    state_units: tuple[str, ...]
+    state_long_names: tuple[str, ...]
+    parameter_names: tuple[str, ...]
+    defaults: tuple[float, ...]
+    rhs: Callable = field(repr=False)
+    jacobian: Callable = field(repr=False)
+    description: str = ""
+
+    @property
+    def dimension(self) -> int:
+        return len(self.state_names)
+
+    def pack(self, values: Mapping[str, float] | None = None) -> np.ndarray:
+        """Parameter vector with ``values`` (by name) over the defaults."""
+        values = dict(values or {})
+        unknown = sorted(set(values) - set(self.parameter_names))
+        if unknown:
+            raise ParameterError(
+                f"unknown parameter {unknown[0]!r} for system {self.name!r}; known: {', '.join(self.parameter_names)}"
+            )
+        return np.array([float(values.get(n, d)) for n, d in zip(self.parameter_names, self.defaults)])
+
+    def f(self, t: float, z: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """dz/dt as a new array (for Python callers: scipy, tests)."""
+        dz = np.empty(self.dimension)
+        self.rhs(float(t), np.ascontiguousarray(z, dtype=float), p, dz)
+        return dz
+
+    def jac(self, t: float, z: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """The Jacobian as a new array."""
+        J = np.zeros((self.dimension, self.dimension))
+        self.jacobian(float(t), np.ascontiguousarray(z, dtype=float), p, J)
+        return J
