@@ -41,6 +41,7 @@ def draw_phase(axes, ds: xr.Dataset, start: float | None = None) -> None:
         q, dq = phase_plane(ds, name, start)
         ax.plot(q, dq, lw=0.5)
         ax.set(xlabel=f"{name} [m]", ylabel=f"d{name}/dt [m/s]", title=label)
+        ax.ticklabel_format(axis="x", style="sci", scilimits=(-2, 3))
 
 
 def save_figure(fig, path: str | Path) -> Path:

@@ -52,7 +52,7 @@ def simulate(
     *,
     duration: float = 0.5,
     dt: float = 1e-5,
-    sample_rate: float | None = 10_000.0,
+    sample_rate: float | None = 20_000.0,
     friction: FrictionLaw | str = "sgn",
     formulation: str = "consistent",
     initial: str = "rest",

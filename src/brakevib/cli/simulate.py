@@ -27,7 +27,7 @@ def _pick(cli_value, config: dict, key: str, default):
 @brake_options
 @click.option("--duration", "-t", default=None, help="simulated time; s unless a unit is given [default: 0.5]")
 @click.option("--dt", default=None, help="RK4 step; s unless a unit is given [default: 1e-5]")
-@click.option("--sample-rate", default=None, help="output sample rate; Hz [default: 10000]")
+@click.option("--sample-rate", default=None, help="output sample rate; Hz [default: 20000]")
 @click.option("--friction", default=None, help="friction law: sgn (paper), tanh, coulomb [default: sgn]")
 @click.option("--eps", default=None, help="tanh regularisation velocity; m/s [default: 1e-3]")
 @click.option("--formulation", default=None, help="consistent (default) or printed (Eq. 2 as printed)")
@@ -59,7 +59,7 @@ def simulate(pressure, speed, preset, sets, config, duration, dt, sample_rate, f
             params,
             duration=duration_s,
             dt=to_si(_pick(dt, cfg, "dt", 1e-5), name="dt", si_unit="s"),
-            sample_rate=to_si(_pick(sample_rate, cfg, "sample_rate", 10_000.0), name="sample_rate", si_unit="Hz"),
+            sample_rate=to_si(_pick(sample_rate, cfg, "sample_rate", 20_000.0), name="sample_rate", si_unit="Hz"),
             friction=law,
             formulation=_pick(formulation, cfg, "formulation", "consistent"),
             initial=_pick(initial, cfg, "initial", "rest"),

@@ -103,8 +103,8 @@ class BrakeParameters(BaseModel):
         """A copy with ``{"k2x": "1e7", "v_m": "90 km/h"}`` applied; units optional, SI default."""
         changes = {}
         for name, text in assignments.items():
-            if name not in self.model_fields:
-                raise ParameterError(f"unknown parameter {name!r}; known: {', '.join(self.model_fields)}")
+            if name not in type(self).model_fields:
+                raise ParameterError(f"unknown parameter {name!r}; known: {', '.join(type(self).model_fields)}")
             changes[name] = to_si(text, name=name, si_unit=unit_of(name))
         return self.with_(**changes)
 
