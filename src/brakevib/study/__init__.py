@@ -1,0 +1,1 @@
+"""The paper's study, reproduced from the model."""
