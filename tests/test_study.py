@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 import xarray as xr
 
 from brakevib.analysis import dominant_frequency, spectrum
@@ -28,7 +29,7 @@ def test_quick_study_writes_every_single_run_figure(tmp_path):
             assert {"x1", "x2"} <= set(data.data_vars)
             if kind != "spectrum":
                 assert float(data.attrs["pressure"]) == case.pressure
-                assert float(data.attrs["speed_kmh"]) == case.speed_kmh
+                assert float(data.attrs["speed_kmh"]) == pytest.approx(case.speed_kmh, rel=1e-12)
     summaries = json.loads((tmp_path / "single_runs.json").read_text())
     assert set(summaries) == {c.case for c in SINGLE_RUNS}
     # the summary's numbers are those of the data files beside the figures
