@@ -83,3 +83,14 @@ def test_disc_tangential_frequency_is_its_support_frequency(table1, k2x):
     spec = spectrum(run, ["x2"], band=(0, 1000))
     expected = math.sqrt(k2x / table1.m2) / (2 * math.pi)
     assert abs(dominant_frequency(spec)["x2"] - expected) <= spec.attrs["resolution_hz"]
+
+
+def test_main_frequency_is_a_peak_not_the_floor_of_a_load_step():
+    # a unit step at 2 ms puts a broadband floor, largest at the lowest bins, under a
+    # small 210 Hz vibration: the main frequency is the vibration's
+    ds = _run({"x": lambda t: np.where(t < 0.002, 0.0, 1.0) + 1e-3 * np.sin(2 * np.pi * 210 * t)}, fs=4000)
+    spec = spectrum(ds, band=(0, 500))
+    assert np.argmax(spec.x.values) <= 2  # the floor is higher than the peak ...
+    assert dominant_frequency(spec)["x"] == pytest.approx(210, abs=0.5)  # ... the peak is the vibration
+    flat = _run({"x": lambda t: np.ones_like(t)})
+    assert math.isnan(dominant_frequency(spectrum(flat))["x"])

@@ -11,6 +11,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
 from .analysis.signal import phase_plane, spectrum  # noqa: E402
@@ -73,4 +74,35 @@ def run_figure(ds: xr.Dataset, path: str | Path, band=(0.0, 500.0)) -> Path:
     draw_spectrum(axes[1], spectrum(ds, [n for n, _ in PANELS], band=band))
     draw_phase(axes[2], ds)
     fig.suptitle(_title(ds))
+    return save_figure(fig, path)
+
+
+def family_figure(kind: str, data: xr.Dataset, variable: str, path: str | Path, title: str | None = None) -> Path:
+    """One variable of a family of runs along dimension ``case`` (e.g. several support
+    stiffnesses): ``time`` (a panel per case), ``spectrum`` or ``phase`` (overlaid)."""
+    cases = data["case"].values
+    label = data["case"].attrs.get("long_name", "case")
+    unit = data["case"].attrs.get("units", "")
+    names = [f"{label} = {c:.3g} {unit}".strip() for c in cases]
+    if kind == "time":
+        fig, axes = plt.subplots(len(cases), 1, figsize=(8, 1.4 * len(cases) + 1), sharex=True, layout="constrained")
+        for ax, c, name in zip(np.atleast_1d(axes), cases, names):
+            ax.plot(data["time"], data[variable].sel(case=c), lw=0.6)
+            ax.set_ylabel(f"{variable} [m]")
+            ax.set_title(name, fontsize=8)
+        np.atleast_1d(axes)[-1].set_xlabel("time [s]")
+    else:
+        fig, ax = plt.subplots(figsize=(8, 4.5), layout="constrained")
+        for c, name in zip(cases, names):
+            sel = data.sel(case=c)
+            if kind == "spectrum":
+                ax.plot(sel["frequency"], sel[variable], lw=0.8, label=name)
+                ax.set(xlabel="frequency [Hz]", ylabel=f"amplitude of {variable} [m]")
+            else:
+                ax.plot(sel[variable], sel["d" + variable], lw=0.5, label=name)
+                ax.set(xlabel=f"{variable} [m]", ylabel=f"d{variable}/dt [m/s]")
+                ax.ticklabel_format(axis="x", style="sci", scilimits=(-2, 3))
+        ax.legend(fontsize=7)
+    if title:
+        fig.suptitle(title)
     return save_figure(fig, path)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import xarray as xr
-from scipy.signal import get_window
+from scipy.signal import find_peaks, get_window
 
 from ..errors import ParameterError
 from ..model.brake import COORDINATES, steady_sliding
@@ -72,13 +72,19 @@ def spectrum(
 
 
 def dominant_frequency(spec: xr.Dataset) -> dict[str, float]:
-    """Frequency [Hz] of the largest peak of each variable of a :func:`spectrum`, DC
-    excluded; NaN where a signal has no content (a constant)."""
+    """Main frequency [Hz] of each variable of a :func:`spectrum`: the spectral peak of
+    largest prominence (scipy.signal.peak_prominences), so that the broadband floor of a
+    dying transient or a load step, which is largest at the lowest bins, is not taken for
+    a vibration. NaN where the spectrum has no interior peak (e.g. a constant signal)."""
     f = spec["frequency"].values
     out = {}
     for name in spec.data_vars:
-        a = np.where(f > 0, spec[name].values, 0.0)
-        out[str(name)] = float(f[np.argmax(a)]) if a.max() > 0 else float("nan")
+        a = spec[name].values
+        peaks, props = find_peaks(a, prominence=0)
+        if peaks.size == 0 or a.max() == 0:
+            out[str(name)] = float("nan")
+            continue
+        out[str(name)] = float(f[peaks[np.argmax(props["prominences"])]])
     return out
 
 
@@ -95,6 +101,17 @@ def steady_amplitude(ds: xr.Dataset, variables: list[str] | None = None, tail: f
     n = ds.sizes["time"]
     part = ds.isel(time=slice(n - max(2, int(round(tail * n))), None))
     return {v: float((part[v].max() - part[v].min()) / 2) for v in _variables(part, variables)}
+
+
+def peak_excursion(ds: xr.Dataset, variables: list[str] | None = None, tail: float = 0.05) -> dict[str, float]:
+    """Largest deviation of each variable from its final value (the mean over the last
+    ``tail`` of the run): the size of a transient that dies out, or of a steady motion."""
+    n_tail = max(2, int(round(tail * ds.sizes["time"])))
+    out = {}
+    for name in _variables(ds, variables):
+        x = ds[name].values
+        out[name] = float(np.max(np.abs(x - x[-n_tail:].mean())))
+    return out
 
 
 def settling_time(

@@ -1,0 +1,118 @@
+"""The study's report, as Markdown and as a self-contained HTML page."""
+
+from __future__ import annotations
+
+import html
+import math
+from pathlib import Path
+
+from .claims import NOT_REPRODUCED, PARTLY, REPRODUCED, Claim
+
+ERRATA = (
+    "Eq. (1), line 2: `+ c12 (dy1 - dy2)`; a damper opposes relative motion: `- c12 (...)`.",
+    "Eq. (1), line 6: `+ k23 (y3 - y2)` makes the stiffness negative and y3 grow without bound; Eq. (2) has the "
+    "consistent sign.",
+    "Eq. (1), lines 3 and 4 use c12 where c23 belongs (equal values in Table 1).",
+    "Eq. (2), line 1: `- mu1 c12 dy2`; the consistent term is `+ mu1 c12 dy2`.",
+    "Eq. (2), line 5: `- mu2 k23 y3 + mu2 k23 y2` has the opposite sign of the damping beside it; consistent: "
+    "`+ mu2 k23 y3 - mu2 k23 y2`.",
+    "Eqs. (3)-(7): the matrix form (3x3 mass beside 6x6 damping and stiffness, no friction coupling) is not the "
+    "system; read as notation.",
+    "Table 1: labels `m1, m2 = 0.135, m3 = 8.33` (read: pads 0.135 kg, disc 8.33 kg), `k1, k2, k2x, k2y`, and the "
+    "unit N/m of c12, c23 (N s/m); the text's `v_m = 0.35` is mu_m, and v_m = 90 km/h.",
+    "Section 3.4 says 'brake pad support stiffness' where the study varies the disc's.",
+)
+
+
+def _fmt(x, unit: str = "") -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "n/a"
+    return f"{x:.4g}{(' ' + unit) if unit else ''}"
+
+
+def _figure_files(study, claim: Claim) -> list[Path]:
+    numbers = [int(t) for t in claim.figures.replace("Figs.", "").replace("Fig.", "").replace(",", " ").split()
+               if t.isdigit()]  # fmt: skip
+    return sorted(p for p in study.files if p.suffix == ".png" and int(p.name[3:5]) in numbers)
+
+
+def _markdown(study) -> str:
+    counts = {v: sum(c.verdict == v for c in study.claims) for v in (REPRODUCED, PARTLY, NOT_REPRODUCED)}
+    lines = [
+        "# The paper, reproduced: what the model really does",
+        "",
+        "Model: the consistent 6-DOF equations of docs/model.md, Table 1 as read there, `sgn` friction law, "
+        f"RK4 with dt = 1e-5 s, runs of {study.duration:g} s from rest{' (quick mode)' if study.quick else ''}.",
+        "Each verdict follows from the checks beside it: `reproduced` when all pass, `partly` when some do, "
+        "`not reproduced` when none does. Every number is read from the data file the row names.",
+        "",
+        f"**{counts[REPRODUCED]} reproduced, {counts[PARTLY]} partly, {counts[NOT_REPRODUCED]} not reproduced** "
+        f"of {len(study.claims)} claims.",
+        "",
+        "| claim | figure | the paper says | measured | criterion | verdict |",
+        "|---|---|---|---|---|---|",
+    ]
+    for c in study.claims:
+        measured = "<br>".join(f"{k.quantity}: {_fmt(k.measured, k.unit)} ({'pass' if k.passed else 'fail'}; "
+                               f"`{k.source}`)" for k in c.checks)  # fmt: skip
+        criteria = "<br>".join(k.criterion for k in c.checks)
+        lines.append(f"| {c.key} | {c.figures} | {c.paper} | {measured} | {criteria} | **{c.verdict}** |")
+    lines += ["", "## Claim by claim", ""]
+    for c in study.claims:
+        lines += [f"### {c.key} ({c.figures}): {c.verdict}", "", f"*The paper:* {c.paper}", ""]
+        for k in c.checks:
+            lines.append(f"- {k.quantity} = {_fmt(k.measured, k.unit)}, required {k.criterion}: "
+                         f"{'pass' if k.passed else 'fail'} (from `{k.source}`)")  # fmt: skip
+        lines += ["", f"*Reading:* {c.reading}."]
+        if c.alternative:
+            lines.append(f"*Another reading:* {c.alternative}")
+        for fig in _figure_files(study, c):
+            lines.append(f"\n![{fig.stem}]({fig.name})")
+        lines.append("")
+    lines += ["## Errata of the printed equations and tables", ""] + [f"{i}. {e}" for i, e in enumerate(ERRATA, 1)]
+    lines += ["", "## Files", ""] + [f"- `{p.name}`" for p in study.files]
+    return "\n".join(lines) + "\n"
+
+
+_STYLE = """body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
+table{border-collapse:collapse;font-size:.9em}td,th{border:1px solid #ccc;padding:.3em .5em;vertical-align:top}
+.reproduced{background:#d9f2d9}.partly{background:#fff2cc}.not-reproduced{background:#f8d7da}
+img{max-width:100%;border:1px solid #eee}code{font-size:.9em}"""
+
+
+def _html(study) -> str:
+    e = html.escape
+    rows = []
+    for c in study.claims:
+        measured = "<br>".join(f"{e(k.quantity)}: {e(_fmt(k.measured, k.unit))} ({'pass' if k.passed else 'fail'}; "
+                               f"<code>{e(k.source)}</code>)" for k in c.checks)  # fmt: skip
+        criteria = "<br>".join(e(k.criterion) for k in c.checks)
+        cls = c.verdict.replace(" ", "-")
+        rows.append(f"<tr class='{cls}' id='{c.key}'><td>{e(c.key)}</td><td>{e(c.figures)}</td><td>{e(c.paper)}</td>"
+                    f"<td>{measured}</td><td>{criteria}</td><td><b>{e(c.verdict)}</b></td></tr>")  # fmt: skip
+    sections = []
+    for c in study.claims:
+        figs = "".join(f"<figure><img src='{e(p.name)}' alt='{e(p.stem)}'><figcaption>{e(p.name)}</figcaption>"
+                       "</figure>" for p in _figure_files(study, c))  # fmt: skip
+        alt = f"<p><i>Another reading:</i> {e(c.alternative)}</p>" if c.alternative else ""
+        sections.append(f"<h3>{e(c.key)} ({e(c.figures)}): {e(c.verdict)}</h3><p><i>The paper:</i> {e(c.paper)}</p>"
+                        f"<p><i>Reading:</i> {e(c.reading)}.</p>{alt}{figs}")  # fmt: skip
+    errata = "".join(f"<li>{e(x)}</li>" for x in ERRATA)
+    return (
+        "<!doctype html><html><head><meta charset='utf-8'><title>brakevib: the paper reproduced</title>"
+        f"<style>{_STYLE}</style></head><body><h1>The paper, reproduced: what the model really does</h1>"
+        f"<p>Runs of {study.duration:g} s from rest, RK4 dt = 1e-5 s, consistent equations, Table 1 as read in "
+        "docs/model.md. Verdicts follow from the checks: all pass = reproduced, some = partly, none = not "
+        "reproduced.</p><table><tr><th>claim</th><th>figure</th><th>the paper says</th><th>measured</th>"
+        f"<th>criterion</th><th>verdict</th></tr>{''.join(rows)}</table><h2>Claim by claim</h2>{''.join(sections)}"
+        f"<h2>Errata of the printed equations and tables</h2><ol>{errata}</ol></body></html>\n"
+    )
+
+
+def write_report(study) -> list[Path]:
+    """Write ``report.md`` and ``report.html`` into the study folder."""
+    md = study.out / "report.md"
+    md.write_text(_markdown(study))
+    page = study.out / "report.html"
+    page.write_text(_html(study))
+    return [md, page]
