@@ -66,14 +66,14 @@ def params():
 
 
 def test_consistent_rhs_is_model_md(params):
-    p = pack(params, FrictionLaw.named("sgn"), "consistent")
+    p = pack(params, FrictionLaw.of("cubic", "sgn"), "consistent")
     for _ in range(5):
         z = _state()
         assert np.allclose(BRAKE.f(0, z, p), _model_md(params, z), rtol=1e-12, atol=1e-9)
 
 
 def test_printed_rhs_is_eq2_as_printed(params):
-    p = pack(params, FrictionLaw.named("sgn"), "printed")
+    p = pack(params, FrictionLaw.of("cubic", "sgn"), "printed")
     for _ in range(5):
         z = _state()
         assert np.allclose(BRAKE.f(0, z, p), _eq2_as_printed(params, z), rtol=1e-12, atol=1e-9)
@@ -88,9 +88,10 @@ def test_printed_and_consistent_differ_only_where_the_errata_say(params):
     assert list(np.nonzero(differs)[0]) == [6, 8, 9, 10]
 
 
-@pytest.mark.parametrize("law", ["sgn", "tanh", "coulomb"])
-def test_steady_sliding_is_an_equilibrium(params, law):
-    friction = FrictionLaw.named(law, 1e-3)
+@pytest.mark.parametrize("law, treatment", [("cubic", "sgn"), ("cubic", "tanh"), ("coulomb", "sgn"),
+                                             ("decaying", "sgn"), ("decaying", "tanh"), ("cubic", "event")])
+def test_steady_sliding_is_an_equilibrium(params, law, treatment):
+    friction = FrictionLaw.of(law, treatment, 1e-3, delta=0.05)
     z = steady_sliding(params, friction)
     f = BRAKE.f(0, z, pack(params, friction))
     accel_scale = params.pressure / params.m1
@@ -133,8 +134,8 @@ def test_symmetric_pads_move_alike(table1):
 
 
 def test_jacobian_matches_finite_differences(params):
-    for formulation in ("consistent", "printed"):
-        p = pack(params, FrictionLaw.named("tanh", 0.5), formulation)
+    for formulation, law in (("consistent", "cubic"), ("printed", "cubic"), ("consistent", "decaying")):
+        p = pack(params, FrictionLaw.of(law, "tanh", 0.5, delta=0.05), formulation)
         z = _state()
         J = BRAKE.jac(0, z, p)
         fd = np.empty_like(J)

@@ -61,7 +61,7 @@ def test_constant_friction_run_is_the_matrix_exponential_solution(table1):
     aug = np.zeros((13, 13))
     aug[:12, :12], aug[:12, 12] = A, b
     for method, dt in (("rk4", 5e-7), ("dop853", 1e-4)):
-        run = simulate(P, duration=0.05, dt=dt, sample_rate=2000, friction="coulomb", method=method)
+        run = simulate(P, duration=0.05, dt=dt, sample_rate=2000, friction=FrictionLaw.of("coulomb"), method=method)
         assert np.all(run.vr1 < 0) and np.all(run.vr3 < 0)  # sliding throughout: linear
         z0 = np.append(np.zeros(12), 1.0)
         exact = np.array([(expm(aug * t) @ z0)[:12] for t in run.time.values])
@@ -72,7 +72,7 @@ def test_constant_friction_run_is_the_matrix_exponential_solution(table1):
 def test_energy_balance(table1):
     """E(t) - E(0) = work of p + work of friction - damper dissipation (consistent form)."""
     P = table1.with_(pressure=5000, speed=30 / 3.6)
-    law = FrictionLaw.named("sgn")
+    law = FrictionLaw.of("cubic", "sgn")
     run = simulate(P, duration=0.04, dt=1e-6, sample_rate=None, friction=law)
     budget = energy_budget(_states(run), P, law)
     t = run.time.values
@@ -114,7 +114,7 @@ def test_too_large_a_step_is_refused_before_running(table1):
 
 def test_regularised_law_needs_a_finer_step_where_pads_stick(table1):
     with pytest.raises(StepSizeError):
-        simulate(table1, dt=1e-5, duration=0.01, friction=FrictionLaw.named("tanh", 1e-5))
+        simulate(table1, dt=1e-5, duration=0.01, friction=FrictionLaw.of("cubic", "tanh", 1e-5))
 
 
 @rhs_kernel

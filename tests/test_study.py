@@ -50,8 +50,39 @@ CLAIMS = [
     "pad_frequency_p1000", "disc_frequency_p1000", "amplitude_grows_with_pressure", "settling_faster_with_pressure",
     "stick_slip_at_6000", "amplitude_grows_with_speed", "settling_faster_with_speed", "stick_slip_at_10kmh",
     "pad_amplitude_vs_pad_stiffness", "pad_spectrum_vs_pad_stiffness", "disc_amplitude_vs_disc_stiffness",
-    "disc_frequency_vs_disc_stiffness",
+    "disc_frequency_vs_disc_stiffness", "self_excited_in_paper_range", "pressure_drives_instability",
+    "chaos_p1000", "chaos_p6000", "amplitude_grows_with_pressure_bifurcation", "chaos_v10",
+    "chaotic_region_grows_with_speed", "pad_stiffness_suppresses_chaos", "disc_stiffness_suppresses_chaos",
+    "lyapunov_positive_fig05", "lyapunov_positive_fig14",
 ]  # fmt: skip
+
+PAPER_FIGURES = [
+    "fig03_bifurcation_p1000", "fig04_bifurcation_p6000", "fig05_lyapunov_vs_speed", "fig06_time_p1000",
+    "fig07_time_p6000", "fig08_spectrum_p1000", "fig09_spectrum_p6000", "fig10_phase_p1000", "fig11_phase_p6000",
+    "fig12_bifurcation_v10", "fig13_bifurcation_v60", "fig14_lyapunov_vs_pressure", "fig15_time_v10",
+    "fig16_time_v60", "fig17_spectrum_v10", "fig18_spectrum_v60", "fig19_phase_v10", "fig20_phase_v60",
+    "fig21_bifurcation_vs_pad_stiffness", "fig22_pad_time_vs_pad_stiffness", "fig23_pad_spectrum_vs_pad_stiffness",
+    "fig24_pad_phase_vs_pad_stiffness", "fig25_bifurcation_vs_disc_stiffness", "fig26_disc_time_vs_disc_stiffness",
+    "fig27_disc_spectrum_vs_disc_stiffness", "fig28_disc_phase_vs_disc_stiffness",
+]  # fmt: skip
+
+
+def test_figures_3_to_28_each_with_its_data(study):
+    assert [int(n[3:5]) for n in PAPER_FIGURES] == list(range(3, 29))
+    for stem in PAPER_FIGURES:
+        assert (study / f"{stem}.png").stat().st_size > 10_000, stem
+        xr.open_dataset(study / f"{stem}.nc", engine="h5netcdf").close()
+
+
+def test_sweep_rows_read_their_files(study):
+    claims = {c["key"]: c for c in json.loads((study / "claims.json").read_text())}
+    bif = xr.open_dataset(study / "fig04_bifurcation_p6000.nc", engine="h5netcdf")
+    (chaos,) = claims["chaos_p6000"]["checks"]
+    assert chaos["measured"] == float(np.mean(bif.regime.values == "chaotic"))
+    assert {"samples", "pad_samples", "regime", "largest_lyapunov"} <= set(bif.data_vars)
+    lyap = xr.open_dataset(study / "fig05_lyapunov_vs_speed.nc", engine="h5netcdf")
+    smallest, _ = claims["lyapunov_positive_fig05"]["checks"]
+    assert smallest["measured"] == float(np.nanmin(lyap.largest_lyapunov.values))
 
 
 def test_report_has_a_row_and_a_verdict_for_every_claim(study):
@@ -97,3 +128,14 @@ def test_model_disc_frequency_is_its_support_frequency(study):
     resolution = 1 / 0.2  # the quick runs last 0.2 s
     assert abs(low["measured"] - np.sqrt(1e7 / 8.33) / (2 * np.pi)) <= resolution
     assert abs(high["measured"] - np.sqrt(6e7 / 8.33) / (2 * np.pi)) <= resolution
+
+
+def test_stability_rows_read_the_map_and_onset_files(study):
+    claims = {c["key"]: c for c in json.loads((study / "claims.json").read_text())}
+    smap = xr.open_dataset(study / "stability_map_pressure_speed.nc", engine="h5netcdf")
+    (worst,) = claims["self_excited_in_paper_range"]["checks"]
+    assert worst["measured"] == float(smap.max_real.sel(pressure=slice(None, 6000.0)).max())
+    onset = xr.open_dataset(study / "stability_onset_pressure.nc", engine="h5netcdf")
+    measured = [c["measured"] for c in claims["pressure_drives_instability"]["checks"][:3]]
+    assert measured == [float(x) for x in onset.critical_pressure.values]
+    assert (study / "stability_map_pressure_speed.png").stat().st_size > 10_000

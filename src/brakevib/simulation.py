@@ -1,20 +1,33 @@
-"""One run of the disc brake: parameters in, a labelled ``xarray.Dataset`` out."""
+"""One run of the disc brake (or the belt oscillator): parameters in, a labelled
+``xarray.Dataset`` out.
+
+The friction treatment picks the integrator: ``sgn`` and ``tanh`` run fixed-step RK4 (or
+the DOP853 reference), ``event`` the event-driven stick-slip integrator of
+:mod:`brakevib.stickslip`, whose Dataset also holds the transitions (dimension
+``transition``), the located extrema of the observed coordinate (``extremum``) and the
+energy books (``attrs["energy_books"]``, J).
+"""
 
 from __future__ import annotations
 
+import math
 from typing import Callable, Mapping
 
 import numpy as np
 import xarray as xr
 
 from .errors import ParameterError
-from .integrate import DEFAULT_BOUND, check_step, integrate
-from .model.brake import BRAKE, STATE_NAMES, pack, relative_velocities, steady_sliding
+from .integrate import DEFAULT_BOUND, Trajectory, check_step, integrate
+from .model.belt import BELT, BELT_CONTACTS, belt_equilibrium
+from .model.belt import UNITS as BELT_UNITS
+from .model.brake import BRAKE, BRAKE_CONTACTS, STATE_NAMES, pack, steady_sliding, stop_time
+from .model.contacts import STICK, ContactSystem
 from .model.friction import FrictionLaw
 from .model.parameters import BrakeParameters
 from .results import trajectory_dataset
 
 INITIAL_STATES = ("rest", "steady")
+SYSTEM_NAMES = ("brake", "belt")
 
 
 def initial_state(
@@ -31,10 +44,14 @@ def initial_state(
         z0 = steady_sliding(params, friction)
     else:
         raise ParameterError(f"unknown initial state {initial!r}; known: {', '.join(INITIAL_STATES)}")
+    return _perturbed(z0, STATE_NAMES, perturbation)
+
+
+def _perturbed(z0: np.ndarray, names, perturbation) -> np.ndarray:
     for name, value in (perturbation or {}).items():
-        if name not in STATE_NAMES:
-            raise ParameterError(f"cannot perturb {name!r}: states are {', '.join(STATE_NAMES)}")
-        z0[STATE_NAMES.index(name)] += float(value)
+        if name not in names:
+            raise ParameterError(f"cannot perturb {name!r}: states are {', '.join(names)}")
+        z0[list(names).index(name)] += float(value)
     return z0
 
 
@@ -45,6 +62,47 @@ def representative_states(params: BrakeParameters, friction: FrictionLaw) -> lis
     sticking = sliding.copy()
     sticking[6] = sticking[10] = params.speed
     return [sliding, sticking]
+
+
+def _law(friction: FrictionLaw | str) -> FrictionLaw:
+    return FrictionLaw.named(friction) if isinstance(friction, str) else friction
+
+
+def disc_speed_profile(times: np.ndarray, speed: float, deceleration: float) -> np.ndarray:
+    """v(t) = max(speed - deceleration t, 0) [m/s] (constant where deceleration is 0)."""
+    return np.maximum(speed - deceleration * np.asarray(times), 0.0) if deceleration > 0 else np.full_like(times, speed)
+
+
+def event_dataset(cs: ContactSystem, run, attrs: dict) -> xr.Dataset:
+    """The Dataset of an event-driven run (:class:`~brakevib.stickslip.StickSlipRun`)."""
+    system = cs.system
+    traj = Trajectory(times=run.times, states=run.states, method="event", dt=None,
+                      sample_interval=float(run.times[1] - run.times[0]) if run.times.size > 1 else math.nan)  # fmt: skip
+    ds = trajectory_dataset(system, traj, attrs)
+    for j, name in enumerate(cs.contact_names):
+        ds[f"stick_{name}"] = ("time", (run.modes[:, j] == STICK).astype(np.int8),
+                               {"units": "", "long_name": f"1 while the {name} contact sticks"})  # fmt: skip
+    tr = run.transitions
+    nc, dim = cs.contacts, cs.dimension
+    ds = ds.assign_coords(state=("state", list(system.state_names)), contact=("contact", list(cs.contact_names)))
+    ds["transition_time"] = ("transition", np.array([t.time for t in tr]), {"units": "s", "long_name": "transition time"})
+    ds["transition_contact"] = ("transition", np.array([t.contact for t in tr], dtype=np.int64),
+                                {"long_name": "index of the contact that switched"})  # fmt: skip
+    ds["transition_mode_before"] = (("transition", "contact"), np.array([t.before for t in tr], dtype=np.int64).reshape(-1, nc),
+                                    {"long_name": "contact modes before (-1/+1 slip, 0 stick)"})  # fmt: skip
+    ds["transition_mode_after"] = (("transition", "contact"), np.array([t.after for t in tr], dtype=np.int64).reshape(-1, nc),
+                                   {"long_name": "contact modes after (-1/+1 slip, 0 stick)"})  # fmt: skip
+    ds["transition_state"] = (("transition", "state"), np.array([t.state for t in tr]).reshape(-1, dim),
+                              {"long_name": "state at the transition"})  # fmt: skip
+    observed = system.state_names[cs.observed]
+    ds["extremum_time"] = ("extremum", run.extrema_times, {"units": "s", "long_name": f"time of an extremum of {observed}"})
+    ds["extremum_value"] = ("extremum", run.extrema_values, {"units": system.state_units[cs.observed],
+                                                             "long_name": f"extremum of {observed}"})  # fmt: skip
+    ds.attrs["energy_books"] = dict(run.books)
+    ds.attrs["transitions"] = len(tr)
+    ds.attrs["steps"] = run.stats["steps"]
+    ds.attrs["observed"] = observed
+    return ds
 
 
 def simulate(
@@ -58,40 +116,116 @@ def simulate(
     initial: str = "rest",
     perturbation: Mapping[str, float] | None = None,
     method: str = "rk4",
+    deceleration: float = 0.0,
     rtol: float = 1e-10,
     atol: float = 1e-13,
     bound: float = DEFAULT_BOUND,
     progress: Callable[[float], None] | None = None,
 ) -> xr.Dataset:
-    """Simulate the brake for ``duration`` s (fixed-step RK4 of ``dt`` s by default).
+    """Simulate the brake for ``duration`` s.
 
-    Output is sampled at ``sample_rate`` Hz (rounded to a whole number of steps). Returns
-    a Dataset with the 12 states, the sliding velocities ``vr1``/``vr3`` and every
-    parameter, the friction law, formulation, method and step in ``attrs``.
+    ``sgn``/``tanh`` treatments: fixed-step RK4 of ``dt`` s (or ``method="dop853"``);
+    ``event``: event-driven stick-slip (adaptive DOP853 at ``rtol``/``atol``, ``dt`` is
+    not used). Output is sampled at ``sample_rate`` Hz (RK4: rounded to a whole number of
+    steps). ``deceleration`` [m/s^2] > 0 makes it a braking stop: the disc speed falls
+    from ``params.speed`` to rest at ``attrs["stop_time_s"]``. Returns a Dataset with the
+    12 states, the sliding velocities ``vr1``/``vr3``, the disc speed and every parameter,
+    the friction law, treatment, formulation, method and step in ``attrs``.
     """
     params = params or BrakeParameters()
-    law = FrictionLaw.named(friction) if isinstance(friction, str) else friction
-    p = pack(params, law, formulation)
+    law = _law(friction)
+    p = pack(params, law, formulation, deceleration)
     z0 = initial_state(params, initial, perturbation, law)
-    if method == "rk4":
-        check_step(BRAKE, p, representative_states(params, law), dt)
-    traj = integrate(BRAKE, p, z0, duration, dt=dt, sample_rate=sample_rate, method=method, rtol=rtol, atol=atol,
-                     bound=bound, progress=progress)  # fmt: skip
     attrs = dict(params.model_dump())
-    attrs.update(
-        speed_kmh=params.speed * 3.6,
-        friction_law=law.kind,
-        eps=law.eps,
-        formulation=formulation,
-        initial_state=initial,
-        perturbation=dict(perturbation or {}),
-    )
-    if method == "dop853":
+    attrs.update(speed_kmh=params.speed * 3.6, **law.describe(), formulation=formulation, initial_state=initial,
+                 perturbation=dict(perturbation or {}), deceleration=deceleration)  # fmt: skip
+    t_stop = stop_time(p)
+    if math.isfinite(t_stop):
+        attrs["stop_time_s"] = t_stop
+    if law.event_driven:
+        from .stickslip import integrate_events
+
+        interval = 1.0 / sample_rate if sample_rate is not None else dt
+        run = integrate_events(BRAKE_CONTACTS, p, z0, duration, sample_interval=interval, rtol=rtol, atol=atol,
+                               books=True, breakpoints=[t_stop], bound=bound, progress=progress)  # fmt: skip
         attrs.update(rtol=rtol, atol=atol)
-    ds = trajectory_dataset(BRAKE, traj, attrs)
-    vr1, vr3 = relative_velocities(traj.states, params.speed)
-    for name, vr, pad in (("vr1", vr1, "fixed pad"), ("vr3", vr3, "movable pad")):
-        ds[name] = ("time", vr, {"units": "m/s", "long_name": f"sliding velocity of the {pad} on the disc"})
+        ds = event_dataset(BRAKE_CONTACTS, run, attrs)
+    else:
+        if method == "rk4":
+            check_step(BRAKE, p, representative_states(params, law), dt)
+        traj = integrate(BRAKE, p, z0, duration, dt=dt, sample_rate=sample_rate, method=method, rtol=rtol, atol=atol,
+                         bound=bound, progress=progress)  # fmt: skip
+        if method == "dop853":
+            attrs.update(rtol=rtol, atol=atol)
+        ds = trajectory_dataset(BRAKE, traj, attrs)
+    t = ds["time"].values
+    v = disc_speed_profile(t, params.speed, deceleration)
+    states = np.stack([ds[n].values for n in STATE_NAMES], axis=-1)
+    ds["disc_speed"] = ("time", v, {"units": "m/s", "long_name": "speed of the disc surface"})
+    for name, i, pad in (("vr1", 6, "fixed pad"), ("vr3", 10, "movable pad")):
+        ds[name] = ("time", states[:, i] - v - states[:, 8],
+                    {"units": "m/s", "long_name": f"sliding velocity of the {pad} on the disc"})  # fmt: skip
+    return ds
+
+
+def belt_vector(values: Mapping[str, float] | None, friction: FrictionLaw) -> np.ndarray:
+    """The belt's parameter vector: ``values`` by name over the defaults, the law's code,
+    eps and delta (``delta`` in ``values`` wins over the law's)."""
+    values = dict(values or {})
+    values.setdefault("delta", friction.delta)
+    values.update(friction_law=friction.code, eps=friction.eps)
+    p = BELT.pack(values)
+    for name in ("m", "k"):
+        if not p[BELT.parameter_names.index(name)] > 0:
+            raise ParameterError(f"{name} = {p[BELT.parameter_names.index(name)]!r}: must be positive")
+    for name in ("c", "N", "mu_s", "mu_m", "delta"):
+        if not p[BELT.parameter_names.index(name)] >= 0:
+            raise ParameterError(f"{name} = {p[BELT.parameter_names.index(name)]!r}: must not be negative")
+    return p
+
+
+def simulate_belt(
+    values: Mapping[str, float] | None = None,
+    *,
+    duration: float = 300.0,
+    dt: float = 1e-3,
+    sample_rate: float | None = 100.0,
+    friction: FrictionLaw | str = "sgn",
+    initial: Mapping[str, float] | None = None,
+    method: str = "rk4",
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    bound: float = DEFAULT_BOUND,
+    progress: Callable[[float], None] | None = None,
+) -> xr.Dataset:
+    """Simulate the belt oscillator (:mod:`brakevib.model.belt`) from rest (plus
+    ``initial`` by state name, q and dq). Treatments as in :func:`simulate`."""
+    law = _law(friction)
+    p = belt_vector(values, law)
+    z0 = _perturbed(np.zeros(2), BELT.state_names, initial)
+    attrs = {name: float(p[i]) for i, name in enumerate(BELT.parameter_names) if name not in ("friction_law", "eps", "delta")}
+    attrs.update(**law.describe(), initial_state=dict(initial or {}))
+    if law.event_driven:
+        from .stickslip import integrate_events
+
+        interval = 1.0 / sample_rate if sample_rate is not None else dt
+        run = integrate_events(BELT_CONTACTS, p, z0, duration, sample_interval=interval, rtol=rtol, atol=atol,
+                               books=True, bound=bound, progress=progress)  # fmt: skip
+        attrs.update(rtol=rtol, atol=atol)
+        ds = event_dataset(BELT_CONTACTS, run, attrs)
+    else:
+        if method == "rk4":
+            # sliding at steady state, and sticking (vr = 0), where tanh is stiffest
+            sticking = np.array([0.0, p[BELT.parameter_names.index("belt_speed")]])
+            check_step(BELT, p, [belt_equilibrium(p), sticking], dt)
+        traj = integrate(BELT, p, z0, duration, dt=dt, sample_rate=sample_rate, method=method, rtol=rtol, atol=atol,
+                         bound=bound, progress=progress)  # fmt: skip
+        ds = trajectory_dataset(BELT, traj, attrs)
+    ds["vr"] = ("time", ds["dq"].values - p[BELT.parameter_names.index("belt_speed")],
+                {"units": "m/s", "long_name": "sliding velocity of the mass on the belt"})  # fmt: skip
+    for name, unit in BELT_UNITS.items():
+        if name in ds.attrs:
+            ds.attrs[f"{name}_unit"] = unit
     return ds
 
 

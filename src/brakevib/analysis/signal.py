@@ -151,7 +151,7 @@ def stick_fraction(ds: xr.Dataset, threshold: float = 1e-3) -> dict[str, float]:
 def summary(ds: xr.Dataset, band: tuple[float, float] = DEFAULT_BAND, stick_threshold: float = 1e-3) -> dict:
     """Everything ``brakevib simulate --json`` reports about one brake run."""
     params = parameters_of(ds)
-    law = FrictionLaw.named(str(ds.attrs["friction_law"]), float(ds.attrs["eps"]))
+    law = FrictionLaw.from_attrs(ds.attrs)
     equilibrium = steady_sliding(params, law)
     coords = list(COORDINATES)
     settle = settling_time(ds, coords)

@@ -20,7 +20,8 @@ def app() -> None:
 
 def _register() -> None:
     # each command lives in its own module; importing it adds it to ``app``
-    from . import paper, simulate  # noqa: F401
+    from . import bifurcation, lyapunov, paper, simulate  # noqa: F401
+    from . import stability  # noqa: F401
 
 
 def main(argv: list[str] | None = None) -> int:

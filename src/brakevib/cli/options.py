@@ -17,6 +17,8 @@ CONFIG_KEYS = {
     "preset": str, "pressure": (int, float, str), "speed": (int, float, str), "duration": (int, float, str),
     "dt": (int, float, str), "sample_rate": (int, float, str), "friction": str, "eps": (int, float, str),
     "formulation": str, "initial": str, "method": str, "parameters": dict, "perturb": dict,
+    "friction_law": str, "friction_model": str, "delta": (int, float, str), "deceleration": (int, float, str),
+    "rtol": (int, float, str), "system": str,
 }  # fmt: skip
 """Keys a config file may hold, and their TOML types."""
 

@@ -1,4 +1,4 @@
-"""``brakevib simulate``: one run, its summary, NetCDF and a figure."""
+"""``brakevib simulate``: one run, its summary, NetCDF and figures."""
 
 from __future__ import annotations
 
@@ -10,98 +10,221 @@ from typing import Any
 
 import click
 
-from ..analysis.signal import summary
+from ..errors import ParameterError
+from ..model.friction import LAWS, TREATMENTS, FrictionLaw
 from ..results import jsonable
-from ..model.friction import FrictionLaw
 from ..units import to_si
 from .main import app
 from .options import brake_options, brake_parameters, load_config, parse_assignments
 from .progress import progress_bar
+
+DEFAULTS = {
+    "brake": {"duration": 0.5, "dt": 1e-5, "sample_rate": 20_000.0},
+    "belt": {"duration": 300.0, "dt": 1e-3, "sample_rate": 100.0},
+}
+"""Run settings by system: the brake's 1e-5 s step resolves its 2.7 kHz pad modes; the
+belt (m = k = 1 by default) has periods of about 2 pi."""
 
 
 def _pick(cli_value, config: dict, key: str, default):
     return cli_value if cli_value is not None else config.get(key, default)
 
 
+def friction_choice(friction, friction_law, friction_model, eps, delta, cfg: dict) -> FrictionLaw:
+    """The law from ``--friction-law``/``--friction-model``/``--eps``/``--delta`` (or the
+    deprecated ``--friction`` with a legacy name such as ``sgn``, ``tanh``, ``coulomb``)."""
+    eps_value = _pick(eps, cfg, "eps", None)
+    eps_si = None if eps_value is None else to_si(eps_value, name="eps", si_unit="m/s")
+    delta_value = _pick(delta, cfg, "delta", None)
+    delta_si = None if delta_value is None else to_si(delta_value, name="delta", si_unit="s/m")
+    legacy = _pick(friction, cfg, "friction", None)
+    law_name = _pick(friction_law, cfg, "friction_law", None)
+    model_name = _pick(friction_model, cfg, "friction_model", None)
+    if legacy is not None:
+        base = FrictionLaw.named(legacy)
+        law_name = law_name or base.law
+        model_name = model_name or base.treatment
+    return FrictionLaw.of(law_name or "cubic", model_name or "sgn", eps_si, delta_si)
+
+
 @app.command()
 @brake_options
-@click.option("--duration", "-t", default=None, help="simulated time; s unless a unit is given [default: 0.5]")
-@click.option("--dt", default=None, help="RK4 step; s unless a unit is given [default: 1e-5]")
-@click.option("--sample-rate", default=None, help="output sample rate; Hz [default: 20000]")
-@click.option("--friction", default=None, help="friction law: sgn (paper), tanh, coulomb [default: sgn]")
+@click.option("--system", default=None, help="brake (default, the 6-DOF disc brake) or belt (1-DOF mass on a belt)")
+@click.option("--duration", "-t", default=None, help="simulated time; s unless a unit is given [default: 0.5, belt 300]")
+@click.option("--dt", default=None, help="RK4 step; s unless a unit is given [default: 1e-5, belt 1e-3]")
+@click.option("--sample-rate", default=None, help="output sample rate; Hz [default: 20000, belt 100]")
+@click.option("--friction-law", default=None, help=f"friction law: {', '.join(LAWS)} [default: cubic, the paper's Eq. 8]")
+@click.option("--friction-model", default=None,
+              help=f"treatment of the jump at vr = 0: {', '.join(TREATMENTS)} (event-driven stick-slip) [default: sgn]")
+@click.option("--friction", default=None, hidden=True, help="deprecated: legacy law name sgn, tanh, coulomb")
 @click.option("--eps", default=None, help="tanh regularisation velocity; m/s [default: 1e-3]")
+@click.option("--delta", default=None, help="decay rate of the decaying law; s/m [default: 0] (also --set delta=...)")
+@click.option("--deceleration", default=None,
+              help="braking stop: the disc speed falls from --speed to rest at this rate; m/s^2 unless a unit is given")
+@click.option("--rtol", default=None, help="relative tolerance of the adaptive integrators (event, dop853) [default: 1e-10]")
 @click.option("--formulation", default=None, help="consistent (default) or printed (Eq. 2 as printed)")
 @click.option("--initial", default=None, help="initial state: rest (default) or steady (steady sliding)")
 @click.option("--perturb", multiple=True, metavar="STATE=VALUE", help="add to the initial state, SI: dx1=0.01")
-@click.option("--method", default=None, help="rk4 (default, fixed step) or dop853 (adaptive reference)")
+@click.option("--method", default=None, help="rk4 (default, fixed step) or dop853 (adaptive reference); sgn/tanh only")
 @click.option("--output", "-o", type=click.Path(path_type=Path), default=None, help="write the run as NetCDF (.nc)")
 @click.option("--plot", type=click.Path(path_type=Path), default=None,
               help="write a figure: time response, spectrum, phase plane (.png)")
+@click.option("--spectrogram", type=click.Path(path_type=Path), default=None,
+              help="write a time-frequency figure of the run (.png), e.g. of a braking stop")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object with the run's summary on stdout")
-def simulate(pressure, speed, preset, sets, config, duration, dt, sample_rate, friction, eps, formulation,
-             initial, perturb, method, output, plot, as_json) -> None:  # fmt: skip
-    """Simulate the disc brake once and summarise the response."""
+def simulate(pressure, speed, preset, sets, config, system, duration, dt, sample_rate, friction_law, friction_model,
+             friction, eps, delta, deceleration, rtol, formulation, initial, perturb, method, output, plot,
+             spectrogram, as_json) -> None:  # fmt: skip
+    """Simulate the disc brake (or the belt oscillator) once and summarise the response."""
     from ..results import save
-    from ..simulation import simulate as run_simulation
 
     cfg = load_config(config)
-    params = brake_parameters(preset, pressure, speed, sets, cfg)
-    eps_value = _pick(eps, cfg, "eps", None)
-    law = FrictionLaw.named(
-        _pick(friction, cfg, "friction", "sgn"),
-        None if eps_value is None else to_si(eps_value, name="eps", si_unit="m/s"),
-    )
+    system = _pick(system, cfg, "system", "brake")
+    if system not in DEFAULTS:
+        raise ParameterError(f"unknown system {system!r}; known: {', '.join(DEFAULTS)}")
+    assignments = parse_assignments(sets)
+    if "delta" in assignments:
+        delta = delta if delta is not None else assignments.pop("delta")
+        assignments.pop("delta", None)
+    law = friction_choice(friction, friction_law, friction_model, eps, delta, cfg)
+    defaults = DEFAULTS[system]
+    common = dict(
+        duration=to_si(_pick(duration, cfg, "duration", defaults["duration"]), name="duration", si_unit="s"),
+        dt=to_si(_pick(dt, cfg, "dt", defaults["dt"]), name="dt", si_unit="s"),
+        sample_rate=to_si(_pick(sample_rate, cfg, "sample_rate", defaults["sample_rate"]), name="sample_rate",
+                          si_unit="Hz"),
+        friction=law,
+        method=_pick(method, cfg, "method", "rk4"),
+        rtol=to_si(_pick(rtol, cfg, "rtol", 1e-10), name="rtol", si_unit=""),
+    )  # fmt: skip
+    if not 0 < common["rtol"] < 1:
+        raise ParameterError(f"rtol = {common['rtol']!r}: must lie between 0 and 1")
     perturbation = {k: to_si(v, name=k, si_unit="") for k, v in parse_assignments(perturb, "--perturb").items()}
     perturbation = {**{k: float(v) for k, v in cfg.get("perturb", {}).items()}, **perturbation}
-    duration_s = to_si(_pick(duration, cfg, "duration", 0.5), name="duration", si_unit="s")
+    decel_value = _pick(deceleration, cfg, "deceleration", None)
+    decel = 0.0 if decel_value is None else to_si(decel_value, name="deceleration", si_unit="m/s^2")
+    if not (math.isfinite(decel) and decel >= 0):
+        raise ParameterError(f"deceleration = {decel!r}: must be a non-negative rate in m/s^2")
     with progress_bar("simulating", enabled=not as_json) as progress:
-        ds = run_simulation(
-            params,
-            duration=duration_s,
-            dt=to_si(_pick(dt, cfg, "dt", 1e-5), name="dt", si_unit="s"),
-            sample_rate=to_si(_pick(sample_rate, cfg, "sample_rate", 20_000.0), name="sample_rate", si_unit="Hz"),
-            friction=law,
-            formulation=_pick(formulation, cfg, "formulation", "consistent"),
-            initial=_pick(initial, cfg, "initial", "rest"),
-            perturbation=perturbation,
-            method=_pick(method, cfg, "method", "rk4"),
-            progress=progress,
-        )
-    result = summary(ds)
+        if system == "brake":
+            ds, result = _run_brake(pressure, speed, preset, assignments, cfg, common, decel, formulation, initial,
+                                    perturbation, progress)  # fmt: skip
+        else:
+            ds, result = _run_belt(pressure, speed, preset, assignments, cfg, common, decel, formulation, initial,
+                                   perturbation, progress)  # fmt: skip
     if output is not None:
         save(ds, output)
     if plot is not None:
+        if system != "brake":
+            raise ParameterError("--plot draws the brake's pad and disc; for the belt use --spectrogram or --output")
         from ..plots import run_figure
 
         run_figure(ds, plot)
+    if spectrogram is not None:
+        from ..stickslip.braking import spectrogram_figure
+
+        spectrogram_figure(ds, spectrogram, "x2" if system == "brake" else "q")
     if as_json:
         sys.stdout.write(json.dumps(jsonable(result)) + "\n")
     else:
-        _print_summary(result, output, plot)
+        _print_summary(system, result, output, plot, spectrogram)
 
 
-def _print_summary(result: dict, output: Path | None, plot: Path | None) -> None:
+def _run_brake(pressure, speed, preset, assignments, cfg, common, decel, formulation, initial, perturbation, progress):
+    from ..analysis.signal import summary
+    from ..simulation import simulate as run_simulation
+    from ..stickslip.cycle import cycle_of
+
+    params = brake_parameters(preset, pressure, speed, [f"{k}={v}" for k, v in assignments.items()], cfg)
+    ds = run_simulation(
+        params, **common, deceleration=decel, formulation=_pick(formulation, cfg, "formulation", "consistent"),
+        initial=_pick(initial, cfg, "initial", "rest"), perturbation=perturbation, progress=progress,
+    )  # fmt: skip
+    result = summary(ds)
+    cycle = cycle_of(ds, "x2")
+    result.update(period_s=cycle["period_s"], cycle_amplitude=cycle["amplitude"], cycle_coordinate="x2",
+                  friction_law=ds.attrs["friction_law"], friction_model=ds.attrs["friction_model"])  # fmt: skip
+    if "stop_time_s" in ds.attrs:
+        result["stop_time_s"] = float(ds.attrs["stop_time_s"])
+    _add_event_results(ds, result)
+    return ds, result
+
+
+def _run_belt(pressure, speed, preset, assignments, cfg, common, decel, formulation, initial, perturbation, progress):
+    from ..model.belt import BELT, UNITS
+    from ..simulation import simulate_belt
+    from ..stickslip.cycle import cycle_of
+
+    for flag, value in (("--pressure", pressure), ("--preset", preset), ("--formulation", formulation),
+                        ("--initial", initial)):  # fmt: skip
+        if value is not None:
+            raise ParameterError(f"{flag} applies to the brake, not the belt (set N, and --perturb q=... / dq=...)")
+    if decel:
+        raise ParameterError("--deceleration: the braking stop is a brake run; the belt runs at constant speed")
+    values: dict[str, float] = {}
+    allowed = [n for n in BELT.parameter_names if n not in ("friction_law", "eps", "delta", "belt_speed")]
+    for name, text in {**{k: str(v) for k, v in cfg.get("parameters", {}).items()}, **assignments}.items():
+        if name not in allowed:
+            hint = " (use --speed)" if name == "belt_speed" else ""
+            raise ParameterError(f"unknown belt parameter {name!r}{hint}; known: {', '.join(allowed)}")
+        values[name] = to_si(text, name=name, si_unit=UNITS[name])
+    speed = _pick(speed, cfg, "speed", None)
+    if speed is not None:
+        values["belt_speed"] = to_si(speed, name="speed", si_unit="m/s")
+    ds = simulate_belt(values, **common, initial=perturbation, progress=progress)
+    cycle = cycle_of(ds, "q")
+    result: dict[str, Any] = {
+        "system": "belt",
+        "friction_law": ds.attrs["friction_law"],
+        "friction_model": ds.attrs["friction_model"],
+        "period_s": cycle["period_s"],
+        "amplitude": cycle["amplitude"],
+        "cycle_multiplicity": cycle["multiplicity"],
+        "final_state": {n: float(ds[n].values[-1]) for n in BELT.state_names},
+        "stick_fraction": float(((ds["stick_belt"] == 1) if "stick_belt" in ds else (abs(ds["vr"]) < 1e-3)).mean()),
+    }
+    _add_event_results(ds, result)
+    return ds, result
+
+
+def _add_event_results(ds, result: dict) -> None:
+    if "transition_time" in ds:
+        result["transitions"] = int(ds.sizes["transition"])
+        result["energy_books_j"] = dict(ds.attrs["energy_books"])
+
+
+def _print_summary(system: str, result: dict, output: Path | None, plot: Path | None, spectrogram: Path | None) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    table = Table(title="brake run", show_lines=False)
-    for col in ("coordinate", "final [m]", "equilibrium [m]", "amplitude [m]", "dominant [Hz]"):
-        table.add_column(col, justify="right")
-    for c in result["final_state"]:
-        f = result["dominant_frequency_hz"][c]
-        table.add_row(
-            c,
-            f"{result['final_state'][c]:.4e}",
-            f"{result['equilibrium'][c]:.4e}",
-            f"{result['amplitude'][c]:.3e}",
-            "-" if not math.isfinite(f) else f"{f:.1f}",
-        )
     console = Console()
-    console.print(table)
-    settle = result["settling_time_s"]
-    console.print(f"settling time: {'not settled' if settle is None else f'{settle:.4f} s'}")
-    sf = result["stick_fraction"]
-    console.print(f"stick fraction: pad 1 {sf['pad1']:.3f}, pad 3 {sf['pad3']:.3f}")
-    for label, path in (("run", output), ("figure", plot)):
+    if system == "brake":
+        table = Table(title="brake run", show_lines=False)
+        for col in ("coordinate", "final [m]", "equilibrium [m]", "amplitude [m]", "dominant [Hz]"):
+            table.add_column(col, justify="right")
+        for c in result["final_state"]:
+            f = result["dominant_frequency_hz"][c]
+            table.add_row(
+                c,
+                f"{result['final_state'][c]:.4e}",
+                f"{result['equilibrium'][c]:.4e}",
+                f"{result['amplitude'][c]:.3e}",
+                "-" if not math.isfinite(f) else f"{f:.1f}",
+            )
+        console.print(table)
+        settle = result["settling_time_s"]
+        console.print(f"settling time: {'not settled' if settle is None else f'{settle:.4f} s'}")
+        sf = result["stick_fraction"]
+        console.print(f"stick fraction: pad 1 {sf['pad1']:.3f}, pad 3 {sf['pad3']:.3f}")
+        if "stop_time_s" in result:
+            console.print(f"stop time: {result['stop_time_s']:.4f} s")
+        amplitude = result["cycle_amplitude"]
+    else:
+        console.print(f"belt run: final q = {result['final_state']['q']:.6g} m, dq = {result['final_state']['dq']:.6g} m/s")
+        console.print(f"stick fraction: {result['stick_fraction']:.3f}")
+        amplitude = result["amplitude"]
+    period = result["period_s"]
+    console.print("final cycle: " + ("none found" if period is None else f"period {period:.9g} s, amplitude {amplitude:.9g} m"))
+    for label, path in (("run", output), ("figure", plot), ("spectrogram", spectrogram)):
         if path is not None:
             console.print(f"{label} written to {path}")

@@ -18,6 +18,27 @@ _SIGNATURE = types.int64(
 )  # fmt: skip
 
 
+@nb.njit(cache=True)
+def rk4_step(rhs, z, p, t, dt, k1, k2, k3, k4, tmp):
+    """One classic RK4 step of ``z`` in place from time ``t``; ``k1 .. k4`` and ``tmp``
+    are work arrays of z's size (``k1`` keeps dz/dt at the start of the step)."""
+    n = z.size
+    half = 0.5 * dt
+    rhs(t, z, p, k1)
+    for i in range(n):
+        tmp[i] = z[i] + half * k1[i]
+    rhs(t + half, tmp, p, k2)
+    for i in range(n):
+        tmp[i] = z[i] + half * k2[i]
+    rhs(t + half, tmp, p, k3)
+    for i in range(n):
+        tmp[i] = z[i] + dt * k3[i]
+    rhs(t + dt, tmp, p, k4)
+    sixth = dt / 6.0
+    for i in range(n):
+        z[i] += sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+
+
 @nb.njit(_SIGNATURE, cache=True)
 def rk4_segment(rhs, z, p, t0, dt, n_out, every, out, bound):
     """Advance ``z`` in place by ``n_out * every`` RK4 steps of ``dt`` from time ``t0``.
@@ -32,30 +53,14 @@ def rk4_segment(rhs, z, p, t0, dt, n_out, every, out, bound):
     k3 = np.empty(n)
     k4 = np.empty(n)
     tmp = np.empty(n)
-    half = 0.5 * dt
-    sixth = dt / 6.0
     step = 0
     for row in range(n_out):
         for _ in range(every):
-            t = t0 + step * dt
-            rhs(t, z, p, k1)
-            for i in range(n):
-                tmp[i] = z[i] + half * k1[i]
-            rhs(t + half, tmp, p, k2)
-            for i in range(n):
-                tmp[i] = z[i] + half * k2[i]
-            rhs(t + half, tmp, p, k3)
-            for i in range(n):
-                tmp[i] = z[i] + dt * k3[i]
-            rhs(t + dt, tmp, p, k4)
+            rk4_step(rhs, z, p, t0 + step * dt, dt, k1, k2, k3, k4, tmp)
             step += 1
-            ok = True
             for i in range(n):
-                z[i] += sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
                 if not (abs(z[i]) <= bound):
-                    ok = False
-            if not ok:
-                return step
+                    return step
         for i in range(n):
             out[row, i] = z[i]
     return -1

@@ -27,9 +27,17 @@ import numba as nb
 import numpy as np
 
 from ..errors import ParameterError
-from .friction import FrictionLaw, friction_mu, friction_slope
+from .contacts import SMOOTH, STICK, ContactSystem, contact_kernel, mode_jacobian_kernel, mode_rhs_kernel
+from .friction import (
+    FrictionLaw,
+    friction_coefficient,
+    friction_coefficient_slope,
+    sliding_friction,
+    sliding_friction_slope,
+)
 from .parameters import BrakeParameters
 from .system import System, jacobian_kernel, rhs_kernel
+from .system import lane_value, parameter as _parameter
 
 CONSISTENT, PRINTED = 0, 1
 FORMULATIONS = {"consistent": CONSISTENT, "printed": PRINTED}
@@ -44,9 +52,31 @@ STATE_LONG_NAMES = tuple(f"{_BODY[c[1]]} {_DIRECTION[c[0]]} displacement" for c 
 STATE_UNITS = ("m",) * 6 + ("m/s",) * 6
 
 PHYSICAL_NAMES = tuple(BrakeParameters.model_fields)
-PARAMETER_NAMES = PHYSICAL_NAMES + ("friction_law", "eps", "formulation")
+PARAMETER_NAMES = PHYSICAL_NAMES + ("friction_law", "eps", "formulation", "deceleration", "delta")
 (M1, M2, M3, K1, K3, K2X, K2Y, K12, K23, C1, C3, C2X, C2Y, C12, C23, MU_S, MU_M, V_M, PRESSURE, SPEED,
- LAW, EPS, FORM) = range(len(PARAMETER_NAMES))  # fmt: skip
+ LAW, EPS, FORM, DECELERATION, DELTA) = range(len(PARAMETER_NAMES))  # fmt: skip
+"""``deceleration`` [m/s^2]: the disc speed falls as v(t) = max(speed - deceleration t, 0)
+(a braking stop; 0 keeps it constant). ``delta`` [s/m]: rate of the decaying law."""
+
+_PAD_X, _PAD_DX = (0, 4), (6, 10)
+"""State indices of the pads' tangential displacement and velocity, by contact (pad 1, pad 3)."""
+
+
+@nb.njit(cache=True, inline="always")
+def disc_speed(t, p):
+    """(v, dv/dt) of the disc surface at time ``t`` [m/s, m/s^2]."""
+    v0, a = p[SPEED], p[DECELERATION]
+    if a > 0.0:
+        v = v0 - a * t
+        if v > 0.0:
+            return v, -a
+        return 0.0, 0.0
+    return v0, 0.0
+
+
+def stop_time(p: np.ndarray) -> float:
+    """When the disc comes to rest [s] (inf at constant speed)."""
+    return p[SPEED] / p[DECELERATION] if p[DECELERATION] > 0 else math.inf
 
 
 @nb.njit(cache=True, inline="always")
@@ -63,34 +93,96 @@ def _printed_signs(p):
     return -1.0, 1.0, p[C23]
 
 
-@rhs_kernel
-def brake_rhs(t, z, p, dz):
+@nb.njit(cache=True, inline="always")
+def _friction_coefficients(p):
+    mu_s, mu_m, v_m = p[MU_S], p[MU_M], p[V_M]
+    return mu_s, mu_m, 1.5 * (mu_s - mu_m) / v_m, 0.5 * (mu_s - mu_m) / (v_m * v_m * v_m)
+
+
+@nb.njit(cache=True, inline="always")
+def _equations(z, p, f1, f1_disc, f3, f3_disc, n1, n3, n3_disc, dz):
+    """The equations of motion (module doc) with the friction forces given: f on the pads,
+    f_disc as the disc feels them (they differ only in the printed formulation)."""
+    for i in range(6):
+        dz[i] = z[6 + i]
+    dz[6] = (f1 - p[C1] * z[6] - p[K1] * z[0]) / p[M1]
+    dz[7] = (p[PRESSURE] - n1) / p[M1]
+    dz[8] = (-f1_disc - f3_disc - p[C2X] * z[8] - p[K2X] * z[2]) / p[M2]
+    dz[9] = (n1 - n3_disc - p[C2Y] * z[9] - p[K2Y] * z[3]) / p[M2]
+    dz[10] = (f3 - p[C3] * z[10] - p[K3] * z[4]) / p[M3]
+    dz[11] = (-p[PRESSURE] + n3) / p[M3]
+
+
+@nb.njit(cache=True, inline="always")
+def _smooth_rhs(t, z, p, dz):
     y1, y2, y3 = z[1], z[3], z[5]
     dx1, dy1, dx2, dy2, dx3, dy3 = z[6], z[7], z[8], z[9], z[10], z[11]
-    mu_s, mu_m, v_m, v = p[MU_S], p[MU_M], p[V_M], p[SPEED]
-    alpha = 1.5 * (mu_s - mu_m) / v_m
-    beta = 0.5 * (mu_s - mu_m) / (v_m * v_m * v_m)
-    law, eps = int(p[LAW]), p[EPS]
+    mu_s, mu_m, alpha, beta = _friction_coefficients(p)
+    v, _ = disc_speed(t, p)
+    law, eps, delta = int(p[LAW]), p[EPS], p[DELTA]
     sd1, sk3, c23_disc = _printed_signs(p)
 
     n1 = _contact(p[K12], p[C12], 1.0, -1.0, y1, y2, dy1, dy2)
     n3 = _contact(p[K23], p[C23], 1.0, -1.0, y2, y3, dy2, dy3)
     n3_disc = _contact(p[K23], c23_disc, 1.0, -1.0, y2, y3, dy2, dy3)
-    mu1 = friction_mu(law, dx1 - v - dx2, mu_s, mu_m, alpha, beta, eps)
-    mu3 = friction_mu(law, dx3 - v - dx2, mu_s, mu_m, alpha, beta, eps)
+    mu1 = friction_coefficient(law, dx1 - v - dx2, mu_s, mu_m, alpha, beta, eps, delta)
+    mu3 = friction_coefficient(law, dx3 - v - dx2, mu_s, mu_m, alpha, beta, eps, delta)
     f1 = mu1 * _contact(p[K12], p[C12], 1.0, sd1, y1, y2, dy1, dy2)
     f3 = mu3 * _contact(p[K23], p[C23], sk3, -1.0, y2, y3, dy2, dy3)
-    f1_disc = mu1 * n1
-    f3_disc = mu3 * n3_disc
+    _equations(z, p, f1, mu1 * n1, f3, mu3 * n3_disc, n1, n3, n3_disc, dz)
 
-    for i in range(6):
-        dz[i] = z[6 + i]
-    dz[6] = (f1 - p[C1] * dx1 - p[K1] * z[0]) / p[M1]
-    dz[7] = (p[PRESSURE] - n1) / p[M1]
-    dz[8] = (-f1_disc - f3_disc - p[C2X] * dx2 - p[K2X] * z[2]) / p[M2]
-    dz[9] = (n1 - n3_disc - p[C2Y] * dy2 - p[K2Y] * y2) / p[M2]
-    dz[10] = (f3 - p[C3] * dx3 - p[K3] * z[4]) / p[M3]
-    dz[11] = (-p[PRESSURE] + n3) / p[M3]
+
+@rhs_kernel
+def brake_rhs(t, z, p, dz):
+    _smooth_rhs(t, z, p, dz)
+
+
+@nb.njit(cache=True, inline="always")
+def brake_lane_accelerations(w, j, t, x1, y1, x2, y2, x3, y3, dx1, dy1, dx2, dy2, dx3, dy3, law):
+    """The six accelerations (ddx1, ddy1, ddx2, ddy2, ddx3, ddy3) [m/s^2] of trajectory
+    ``j`` of an ensemble block: :func:`_smooth_rhs` in scalar form, the parameters read
+    from the rows of the block workspace ``w`` (:func:`~.system.lane_value`), the law code
+    ``law`` a compile-time constant of the caller so that no branch on it is left (-1:
+    each trajectory's own code from the workspace).
+
+    The arithmetic is :func:`_smooth_rhs`'s, operation for operation (tests check the
+    results bit for bit against :func:`brake_rhs` for every law and formulation); the
+    ensemble kernel (:mod:`brakevib.ensemble.kernel`) vectorises it across trajectories.
+    """
+    mu_s, mu_m, v_m = lane_value(w, MU_S, j), lane_value(w, MU_M, j), lane_value(w, V_M, j)
+    alpha = 1.5 * (mu_s - mu_m) / v_m
+    beta = 0.5 * (mu_s - mu_m) / (v_m * v_m * v_m)
+    v, a = lane_value(w, SPEED, j), lane_value(w, DECELERATION, j)
+    if a > 0.0:  # disc_speed
+        v = v - a * t
+        if not v > 0.0:
+            v = 0.0
+    eps, delta = lane_value(w, EPS, j), lane_value(w, DELTA, j)
+    if law < 0:  # not known to the caller: each trajectory's own
+        law = int(lane_value(w, LAW, j))
+    k12, c12, k23, c23 = lane_value(w, K12, j), lane_value(w, C12, j), lane_value(w, K23, j), lane_value(w, C23, j)
+    printed = lane_value(w, FORM, j) == PRINTED  # _printed_signs
+    sd1 = 1.0 if printed else -1.0
+    sk3 = -1.0 if printed else 1.0
+    c23_disc = c12 if printed else c23
+
+    n1 = _contact(k12, c12, 1.0, -1.0, y1, y2, dy1, dy2)
+    n3 = _contact(k23, c23, 1.0, -1.0, y2, y3, dy2, dy3)
+    n3_disc = _contact(k23, c23_disc, 1.0, -1.0, y2, y3, dy2, dy3)
+    mu1 = friction_coefficient(law, dx1 - v - dx2, mu_s, mu_m, alpha, beta, eps, delta)
+    mu3 = friction_coefficient(law, dx3 - v - dx2, mu_s, mu_m, alpha, beta, eps, delta)
+    f1 = mu1 * _contact(k12, c12, 1.0, sd1, y1, y2, dy1, dy2)
+    f3 = mu3 * _contact(k23, c23, sk3, -1.0, y2, y3, dy2, dy3)
+    m1, m2, m3 = lane_value(w, M1, j), lane_value(w, M2, j), lane_value(w, M3, j)
+    pressure = lane_value(w, PRESSURE, j)
+    return (
+        (f1 - lane_value(w, C1, j) * dx1 - lane_value(w, K1, j) * x1) / m1,
+        (pressure - n1) / m1,
+        (-(mu1 * n1) - mu3 * n3_disc - lane_value(w, C2X, j) * dx2 - lane_value(w, K2X, j) * x2) / m2,
+        (n1 - n3_disc - lane_value(w, C2Y, j) * dy2 - lane_value(w, K2Y, j) * y2) / m2,
+        (f3 - lane_value(w, C3, j) * dx3 - lane_value(w, K3, j) * x3) / m3,
+        (-pressure + n3) / m3,
+    )
 
 
 @nb.njit(cache=True, inline="always")
@@ -107,42 +199,20 @@ def _add_friction_row(J, row, scale, mu, slope, normal, k, c, sk, sd, ia, ib, pa
     J[row, 8] -= scale * normal * slope
 
 
-@jacobian_kernel
-def brake_jacobian(t, z, p, J):
-    y1, y2, y3 = z[1], z[3], z[5]
-    dx1, dy1, dx2, dy2, dx3, dy3 = z[6], z[7], z[8], z[9], z[10], z[11]
-    mu_s, mu_m, v_m, v = p[MU_S], p[MU_M], p[V_M], p[SPEED]
-    alpha = 1.5 * (mu_s - mu_m) / v_m
-    beta = 0.5 * (mu_s - mu_m) / (v_m * v_m * v_m)
-    law, eps = int(p[LAW]), p[EPS]
-    sd1, sk3, c23_disc = _printed_signs(p)
+@nb.njit(cache=True, inline="always")
+def _frictionless_jacobian(p, c23_disc, J):
+    """The Jacobian of the equations of motion without friction (they are linear)."""
     k12, c12, k23, c23 = p[K12], p[C12], p[K23], p[C23]
     m1, m2, m3 = p[M1], p[M2], p[M3]
-
-    vr1, vr3 = dx1 - v - dx2, dx3 - v - dx2
-    mu1 = friction_mu(law, vr1, mu_s, mu_m, alpha, beta, eps)
-    mu3 = friction_mu(law, vr3, mu_s, mu_m, alpha, beta, eps)
-    s1 = friction_slope(law, vr1, mu_s, mu_m, alpha, beta, eps)
-    s3 = friction_slope(law, vr3, mu_s, mu_m, alpha, beta, eps)
-    a1 = _contact(k12, c12, 1.0, sd1, y1, y2, dy1, dy2)
-    a3 = _contact(k23, c23, sk3, -1.0, y2, y3, dy2, dy3)
-    n1 = _contact(k12, c12, 1.0, -1.0, y1, y2, dy1, dy2)
-    n3_disc = _contact(k23, c23_disc, 1.0, -1.0, y2, y3, dy2, dy3)
-
     J[:, :] = 0.0
     for i in range(6):
         J[i, 6 + i] = 1.0
-    # pad 1 tangential
     J[6, 0] = -p[K1] / m1
     J[6, 6] = -p[C1] / m1
-    _add_friction_row(J, 6, 1.0 / m1, mu1, s1, a1, k12, c12, 1.0, sd1, 1, 3, 6)
     # pad 1 normal: (p - N1) / m1
     J[7, 1], J[7, 3], J[7, 7], J[7, 9] = -k12 / m1, k12 / m1, -c12 / m1, c12 / m1
-    # disc tangential
     J[8, 2] = -p[K2X] / m2
     J[8, 8] = -p[C2X] / m2
-    _add_friction_row(J, 8, -1.0 / m2, mu1, s1, n1, k12, c12, 1.0, -1.0, 1, 3, 6)
-    _add_friction_row(J, 8, -1.0 / m2, mu3, s3, n3_disc, k23, c23_disc, 1.0, -1.0, 3, 5, 10)
     # disc normal: (N1 - N3 - c2y dy2 - k2y y2) / m2
     J[9, 1] = k12 / m2
     J[9, 3] = (-k12 - k23 - p[K2Y]) / m2
@@ -150,12 +220,191 @@ def brake_jacobian(t, z, p, J):
     J[9, 7] = c12 / m2
     J[9, 9] = (-c12 - c23_disc - p[C2Y]) / m2
     J[9, 11] = c23_disc / m2
-    # pad 3 tangential
     J[10, 4] = -p[K3] / m3
     J[10, 10] = -p[C3] / m3
-    _add_friction_row(J, 10, 1.0 / m3, mu3, s3, a3, k23, c23, sk3, -1.0, 3, 5, 10)
     # pad 3 normal: (-p + N3) / m3
     J[11, 3], J[11, 5], J[11, 9], J[11, 11] = k23 / m3, -k23 / m3, c23 / m3, -c23 / m3
+
+
+@nb.njit(cache=True, inline="always")
+def _smooth_jacobian(t, z, p, J):
+    y1, y2, y3 = z[1], z[3], z[5]
+    dx1, dy1, dx2, dy2, dx3, dy3 = z[6], z[7], z[8], z[9], z[10], z[11]
+    mu_s, mu_m, alpha, beta = _friction_coefficients(p)
+    v, _ = disc_speed(t, p)
+    law, eps, delta = int(p[LAW]), p[EPS], p[DELTA]
+    sd1, sk3, c23_disc = _printed_signs(p)
+    k12, c12, k23, c23 = p[K12], p[C12], p[K23], p[C23]
+    m1, m2, m3 = p[M1], p[M2], p[M3]
+
+    vr1, vr3 = dx1 - v - dx2, dx3 - v - dx2
+    mu1 = friction_coefficient(law, vr1, mu_s, mu_m, alpha, beta, eps, delta)
+    mu3 = friction_coefficient(law, vr3, mu_s, mu_m, alpha, beta, eps, delta)
+    s1 = friction_coefficient_slope(law, vr1, mu_s, mu_m, alpha, beta, eps, delta)
+    s3 = friction_coefficient_slope(law, vr3, mu_s, mu_m, alpha, beta, eps, delta)
+    a1 = _contact(k12, c12, 1.0, sd1, y1, y2, dy1, dy2)
+    a3 = _contact(k23, c23, sk3, -1.0, y2, y3, dy2, dy3)
+    n1 = _contact(k12, c12, 1.0, -1.0, y1, y2, dy1, dy2)
+    n3_disc = _contact(k23, c23_disc, 1.0, -1.0, y2, y3, dy2, dy3)
+
+    _frictionless_jacobian(p, c23_disc, J)
+    _add_friction_row(J, 6, 1.0 / m1, mu1, s1, a1, k12, c12, 1.0, sd1, 1, 3, 6)
+    _add_friction_row(J, 8, -1.0 / m2, mu1, s1, n1, k12, c12, 1.0, -1.0, 1, 3, 6)
+    _add_friction_row(J, 8, -1.0 / m2, mu3, s3, n3_disc, k23, c23_disc, 1.0, -1.0, 3, 5, 10)
+    _add_friction_row(J, 10, 1.0 / m3, mu3, s3, a3, k23, c23, sk3, -1.0, 3, 5, 10)
+
+
+@jacobian_kernel
+def brake_jacobian(t, z, p, J):
+    _smooth_jacobian(t, z, p, J)
+
+
+# -- stick-slip modes (consistent formulation) ------------------------------------------
+
+
+@nb.njit(cache=True)
+def _mode_forces(t, z, p, modes, F, G, out):
+    """Friction forces on the pads F = (F1, F3) [N] in ``modes`` and their gradients G
+    (2, 12); ``out`` (2, 3) gets (vr, F, mu_s N) per contact. Sticking contacts get the
+    force that keeps vr = 0 (d vr/dt = 0 solved for F); sliding ones mu(vr) N with the
+    law's sgn replaced by the mode's direction; SMOOTH ones the run's sgn/tanh treatment.
+    Consistent formulation (the pad and the disc feel the same force)."""
+    mu_s, mu_m, alpha, beta = _friction_coefficients(p)
+    v, dv = disc_speed(t, p)
+    law, eps, delta = int(p[LAW]), p[EPS], p[DELTA]
+    G[:, :] = 0.0
+    normal = np.empty(2)
+    for j in range(2):
+        ia = 1 if j == 0 else 3
+        k = p[K12] if j == 0 else p[K23]
+        c = p[C12] if j == 0 else p[C23]
+        normal[j] = k * (z[ia] - z[ia + 2]) + c * (z[ia + 6] - z[ia + 8])
+        vr = z[_PAD_DX[j]] - v - z[8]
+        out[j, 0] = vr
+        out[j, 2] = mu_s * normal[j]
+        mode = modes[j]
+        if mode == STICK:
+            continue
+        if mode == SMOOTH:
+            mu = friction_coefficient(law, vr, mu_s, mu_m, alpha, beta, eps, delta)
+            slope = friction_coefficient_slope(law, vr, mu_s, mu_m, alpha, beta, eps, delta)
+        else:
+            mu = sliding_friction(law, vr, float(mode), mu_s, mu_m, alpha, beta, delta)
+            slope = sliding_friction_slope(law, vr, float(mode), mu_s, mu_m, alpha, beta, delta)
+        F[j] = mu * normal[j]
+        G[j, ia] += mu * k
+        G[j, ia + 2] -= mu * k
+        G[j, ia + 6] += mu * c
+        G[j, ia + 8] -= mu * c
+        G[j, _PAD_DX[j]] += normal[j] * slope
+        G[j, 8] -= normal[j] * slope
+    stick0, stick1 = modes[0] == STICK, modes[1] == STICK
+    if stick0 or stick1:
+        m = (p[M1], p[M3])
+        kx = (p[K1], p[K3])
+        cx = (p[C1], p[C3])
+        inv2 = 1.0 / p[M2]
+        b2 = p[C2X] * z[8] + p[K2X] * z[2]
+        # d vr_j/dt = (F_j - B_j)/m_j + (F1 + F3 + B2)/m2 - dv/dt = 0, B = c dx + k x
+        r = np.empty(2)
+        dr = np.zeros((2, 12))
+        for j in range(2):
+            r[j] = dv + (cx[j] * z[_PAD_DX[j]] + kx[j] * z[_PAD_X[j]]) / m[j] - b2 * inv2
+            dr[j, _PAD_X[j]] += kx[j] / m[j]
+            dr[j, _PAD_DX[j]] += cx[j] / m[j]
+            dr[j, 2] -= p[K2X] * inv2
+            dr[j, 8] -= p[C2X] * inv2
+        if stick0 and stick1:
+            a, b, d = 1.0 / m[0] + inv2, inv2, 1.0 / m[1] + inv2
+            det = a * d - b * b
+            F[0] = (d * r[0] - b * r[1]) / det
+            F[1] = (a * r[1] - b * r[0]) / det
+            for i in range(12):
+                G[0, i] = (d * dr[0, i] - b * dr[1, i]) / det
+                G[1, i] = (a * dr[1, i] - b * dr[0, i]) / det
+        else:
+            j = 0 if stick0 else 1
+            o = 1 - j
+            a = 1.0 / m[j] + inv2
+            F[j] = (r[j] - F[o] * inv2) / a
+            for i in range(12):
+                G[j, i] = (dr[j, i] - G[o, i] * inv2) / a
+    out[0, 1], out[1, 1] = F[0], F[1]
+    return normal[0], normal[1]
+
+
+@mode_rhs_kernel
+def brake_mode_rhs(t, z, p, modes, dz):
+    if modes[0] == SMOOTH and modes[1] == SMOOTH:
+        _smooth_rhs(t, z, p, dz)
+        return
+    F = np.zeros(2)
+    G = np.empty((2, 12))
+    out = np.empty((2, 3))
+    n1, n3 = _mode_forces(t, z, p, modes, F, G, out)
+    _equations(z, p, F[0], F[0], F[1], F[1], n1, n3, n3, dz)
+
+
+@mode_jacobian_kernel
+def brake_mode_jacobian(t, z, p, modes, J):
+    if modes[0] == SMOOTH and modes[1] == SMOOTH:
+        _smooth_jacobian(t, z, p, J)
+        return
+    F = np.zeros(2)
+    G = np.empty((2, 12))
+    out = np.empty((2, 3))
+    _mode_forces(t, z, p, modes, F, G, out)
+    _frictionless_jacobian(p, p[C23], J)
+    for i in range(12):
+        J[6, i] += G[0, i] / p[M1]
+        J[8, i] -= (G[0, i] + G[1, i]) / p[M2]
+        J[10, i] += G[1, i] / p[M3]
+
+
+@contact_kernel
+def brake_contact(t, z, p, modes, out, grad):
+    F = np.zeros(2)
+    G = np.empty((2, 12))
+    _mode_forces(t, z, p, modes, F, G, out)
+    grad[:, :, :] = 0.0
+    for j in range(2):
+        ia = 1 if j == 0 else 3
+        k = p[K12] if j == 0 else p[K23]
+        c = p[C12] if j == 0 else p[C23]
+        grad[j, 0, _PAD_DX[j]] = 1.0
+        grad[j, 0, 8] = -1.0
+        for i in range(12):
+            grad[j, 1, i] = G[j, i]
+        grad[j, 2, ia] = p[MU_S] * k
+        grad[j, 2, ia + 2] = -p[MU_S] * k
+        grad[j, 2, ia + 6] = p[MU_S] * c
+        grad[j, 2, ia + 8] = -p[MU_S] * c
+
+
+@mode_rhs_kernel
+def brake_power(t, z, p, modes, out):
+    """Integrands of the energy books [W] (consistent formulation): friction power on the
+    bodies F1 (dx1 - dx2) + F3 (dx3 - dx2), damper power, pressure power p (dy1 - dy3),
+    friction heat -(F1 vr1 + F3 vr3) and the drive power (F1 + F3) v the disc's rotation
+    delivers; drive + pressure = heat + damping + dE/dt."""
+    F = np.zeros(2)
+    G = np.empty((2, 12))
+    c = np.empty((2, 3))
+    _mode_forces(t, z, p, modes, F, G, c)
+    v, _ = disc_speed(t, p)
+    dx1, dy1, dx2, dy2, dx3, dy3 = z[6], z[7], z[8], z[9], z[10], z[11]
+    out[0] = F[0] * (dx1 - dx2) + F[1] * (dx3 - dx2)
+    out[1] = (p[C1] * dx1 * dx1 + p[C3] * dx3 * dx3 + p[C2X] * dx2 * dx2 + p[C2Y] * dy2 * dy2
+              + p[C12] * (dy1 - dy2) ** 2 + p[C23] * (dy2 - dy3) ** 2)  # fmt: skip
+    out[2] = p[PRESSURE] * (dy1 - dy3)
+    out[3] = -(F[0] * c[0, 0] + F[1] * c[1, 0])
+    out[4] = (F[0] + F[1]) * v
+
+
+def _check_event_formulation(p: np.ndarray) -> None:
+    if int(p[FORM]) != CONSISTENT:
+        raise ParameterError("the event-driven friction treatment needs the consistent formulation, "
+                             "not the printed one (its pad and disc feel different friction forces)")  # fmt: skip
 
 
 BRAKE = System(
@@ -164,20 +413,29 @@ BRAKE = System(
     state_units=STATE_UNITS,
     state_long_names=STATE_LONG_NAMES,
     parameter_names=PARAMETER_NAMES,
-    defaults=tuple(BrakeParameters().model_dump().values()) + (0.0, 1e-3, 0.0),
+    defaults=tuple(BrakeParameters().model_dump().values()) + (0.0, 1e-3, 0.0, 0.0, 0.0),
     rhs=brake_rhs,
     jacobian=brake_jacobian,
     description="6-DOF disc brake (two pads and the disc, tangential and normal) with Stribeck friction",
 )
 
 
-def pack(params: BrakeParameters, friction: FrictionLaw | None = None, formulation: str = "consistent") -> np.ndarray:
-    """The parameter vector of :data:`BRAKE` for these parameters, law and formulation."""
+def pack(
+    params: BrakeParameters,
+    friction: FrictionLaw | None = None,
+    formulation: str = "consistent",
+    deceleration: float = 0.0,
+) -> np.ndarray:
+    """The parameter vector of :data:`BRAKE` for these parameters, law and formulation;
+    ``deceleration`` [m/s^2] > 0 makes the run a braking stop from ``params.speed``."""
     friction = friction or FrictionLaw()
     if formulation not in FORMULATIONS:
         raise ParameterError(f"unknown formulation {formulation!r}; known: {', '.join(FORMULATIONS)}")
+    if not (math.isfinite(deceleration) and deceleration >= 0):
+        raise ParameterError(f"deceleration = {deceleration!r}: must be a non-negative rate in m/s^2")
     values = params.model_dump()
-    values.update(friction_law=friction.code, eps=friction.eps, formulation=FORMULATIONS[formulation])
+    values.update(friction_law=friction.code, eps=friction.eps, formulation=FORMULATIONS[formulation],
+                  deceleration=deceleration, delta=friction.delta)  # fmt: skip
     return BRAKE.pack(values)
 
 
@@ -255,3 +513,32 @@ def natural_frequencies_hz(params: BrakeParameters) -> dict[str, float]:
         "pad1_tangential": math.sqrt(params.k1 / params.m1) / two_pi,
         "pad3_tangential": math.sqrt(params.k3 / params.m3) / two_pi,
     }
+
+
+BRAKE_CONTACTS = ContactSystem(
+    system=BRAKE,
+    contact_names=("pad1", "pad3"),
+    rhs=brake_mode_rhs,
+    jacobian=brake_mode_jacobian,
+    contact=brake_contact,
+    power=brake_power,
+    power_names=("friction_power", "damping_power", "pressure_power", "friction_heat", "drive_power"),
+    observed=2,
+    velocity_index=8,
+    check=_check_event_formulation,
+)
+"""The brake as a contact system (pad 1 and pad 3 on the disc) for :mod:`brakevib.stickslip`;
+extrema are recorded for the disc's tangential displacement x2."""
+
+
+def mechanical_energy(states: np.ndarray, params: BrakeParameters) -> np.ndarray:
+    """Kinetic plus potential energy [J] along states (..., 12)."""
+    q, dq = states[..., :6], states[..., 6:]
+    x1, y1, x2, y2, x3, y3 = (q[..., i] for i in range(6))
+    P = params
+    masses = np.array([P.m1, P.m1, P.m2, P.m2, P.m3, P.m3])
+    kinetic = 0.5 * np.sum(masses * dq**2, axis=-1)
+    potential = 0.5 * (
+        P.k1 * x1**2 + P.k3 * x3**2 + P.k2x * x2**2 + P.k2y * y2**2 + P.k12 * (y1 - y2) ** 2 + P.k23 * (y2 - y3) ** 2
+    )
+    return kinetic + potential

@@ -1,84 +1,249 @@
-"""Friction laws mu(vr): the paper's Stribeck-type cubic law and its variants.
+"""Friction laws mu(vr) and how a run treats their jump at vr = 0.
 
-Eq. (8) of the paper, with the sign convention of MODEL.md (vr < 0 while the disc drags
-the pad, so mu > 0 then)::
+Two separate choices (MODEL.md; issue 7):
 
-    mu(vr) = -mu_s s(vr) + alpha vr - beta vr^3
+The **law** (sign convention of MODEL.md: vr < 0 while the disc drags the pad, mu > 0 then):
 
-where ``s`` is the switching function of the law:
+* ``cubic``     mu = -mu_s s(vr) + alpha vr - beta vr^3, Eq. (8) of the paper, a Stribeck-type
+  law with mu(0-) = mu_s and its minimum mu_m at |vr| = v_m;
+* ``decaying``  mu = -mu_s s(vr) / (1 + delta |vr|), the classic falling law of the
+  stick-slip literature (delta [s/m] sets how fast friction falls with sliding speed);
+* ``coulomb``   mu = -mu_m s(vr): constant kinetic friction, no slope (the model is then
+  linear while the pads slide; used to check the integrators).
 
-* ``sgn``      s = sgn(vr), the paper's form (sgn(0) = 0);
-* ``tanh``     s = tanh(vr / eps), a regularised form, smooth, stiff as eps -> 0;
-* ``coulomb``  mu = -mu_m sgn(vr): constant kinetic friction, no Stribeck slope (the
-  model is then linear while the pads slide; used to check the integrators).
+The **treatment** of the switching function s(vr):
 
-Each law is a compiled kernel identified by an integer code so that one compiled
-right-hand side serves every law; :class:`FrictionLaw` is the user-facing description.
+* ``sgn``    s = sgn(vr), the paper's form (sgn(0) = 0), discontinuous;
+* ``tanh``   s = tanh(vr / eps), regularised, smooth, stiff as eps -> 0;
+* ``event``  event-driven stick-slip (:mod:`brakevib.stickslip`): while sliding s is the
+  known sliding direction, at vr = 0 the contact sticks while the force that holds it
+  stays within mu_s N. The right-hand side kernels see the ``sgn`` code.
+
+Compiled kernels take an integer code (law and smooth treatment together) so that one
+compiled right-hand side serves every law; :class:`FrictionLaw` is the user-facing
+description. Codes 0, 1, 2 are the original ``sgn``, ``tanh``, ``coulomb`` (:data:`SGN`,
+:data:`TANH`, :data:`COULOMB`); :func:`friction_mu` / :func:`friction_slope` keep their
+signature (no ``delta``: the decaying codes then act with delta = 0); the full kernels are
+:func:`friction_coefficient`, :func:`friction_coefficient_slope` and, for a sliding phase
+of the event treatment, :func:`sliding_friction` / :func:`sliding_friction_slope`.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Any, Literal
 
 import numba as nb
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from ..errors import ParameterError
 
 SGN, TANH, COULOMB = 0, 1, 2
-LAW_CODES = {"sgn": SGN, "tanh": TANH, "coulomb": COULOMB}
+COULOMB_TANH, DECAYING_SGN, DECAYING_TANH = 3, 4, 5
+LAW_CODES = {"sgn": SGN, "tanh": TANH, "coulomb": COULOMB, "coulomb-tanh": COULOMB_TANH,
+             "decaying-sgn": DECAYING_SGN, "decaying-tanh": DECAYING_TANH}  # fmt: skip
+"""Kernel codes by legacy kind name (one name per code)."""
+
+LAWS = ("cubic", "decaying", "coulomb")
+TREATMENTS = ("sgn", "tanh", "event")
+_BASE = {"cubic": SGN, "coulomb": COULOMB, "decaying": DECAYING_SGN}
+_TANH_OF = {SGN: TANH, COULOMB: COULOMB_TANH, DECAYING_SGN: DECAYING_TANH}
+_KIND = {v: k for k, v in LAW_CODES.items()}
+_LAW_OF_CODE = {SGN: "cubic", TANH: "cubic", COULOMB: "coulomb", COULOMB_TANH: "coulomb",
+                DECAYING_SGN: "decaying", DECAYING_TANH: "decaying"}  # fmt: skip
 
 
 @nb.njit(cache=True, inline="always")
-def friction_mu(law: int, vr: float, mu_s: float, mu_m: float, alpha: float, beta: float, eps: float) -> float:
-    """Friction coefficient at relative sliding velocity ``vr`` [m/s] for law code ``law``."""
-    if law == COULOMB:
-        return -mu_m * np.sign(vr)
-    if law == TANH:
-        switch = math.tanh(vr / eps)
-    else:
-        switch = np.sign(vr)
-    return -mu_s * switch + alpha * vr - beta * vr * vr * vr
+def _family(code):
+    """0 cubic, 1 coulomb, 2 decaying."""
+    if code == COULOMB or code == COULOMB_TANH:
+        return 1
+    if code == DECAYING_SGN or code == DECAYING_TANH:
+        return 2
+    return 0
 
 
 @nb.njit(cache=True, inline="always")
-def friction_slope(law: int, vr: float, mu_s: float, mu_m: float, alpha: float, beta: float, eps: float) -> float:
-    """d mu / d vr [s/m]; for ``sgn`` and ``coulomb`` the jump at vr = 0 is left out."""
-    if law == COULOMB:
-        return 0.0
-    slope = alpha - 3.0 * beta * vr * vr
-    if law == TANH:
+def _is_tanh(code):
+    return code == TANH or code == COULOMB_TANH or code == DECAYING_TANH
+
+
+@nb.njit(cache=True, inline="always")
+def friction_coefficient(code, vr, mu_s, mu_m, alpha, beta, eps, delta):
+    """mu at sliding velocity ``vr`` [m/s] for kernel ``code`` (law and sgn/tanh treatment)."""
+    s = math.tanh(vr / eps) if _is_tanh(code) else np.sign(vr)
+    fam = _family(code)
+    if fam == 1:
+        return -mu_m * s
+    if fam == 2:
+        return -mu_s * s / (1.0 + delta * abs(vr))
+    return -mu_s * s + alpha * vr - beta * vr * vr * vr
+
+
+@nb.njit(cache=True, inline="always")
+def friction_coefficient_slope(code, vr, mu_s, mu_m, alpha, beta, eps, delta):
+    """d mu / d vr [s/m]; for the sgn treatment the jump at vr = 0 is left out."""
+    fam = _family(code)
+    tanh = _is_tanh(code)
+    if tanh:
         c = math.cosh(vr / eps)
-        slope -= mu_s / (eps * c * c)
-    return slope
+        ds = 1.0 / (eps * c * c)
+        s = math.tanh(vr / eps)
+    else:
+        ds = 0.0
+        s = np.sign(vr)
+    if fam == 1:
+        return -mu_m * ds
+    if fam == 2:
+        d = 1.0 + delta * abs(vr)
+        return -mu_s * ds / d + mu_s * s * delta * np.sign(vr) / (d * d)
+    return -mu_s * ds + alpha - 3.0 * beta * vr * vr
+
+
+@nb.njit(cache=True, inline="always")
+def friction_mu(law, vr, mu_s, mu_m, alpha, beta, eps):
+    """Friction coefficient at ``vr`` [m/s] for code ``law`` (kept signature; delta = 0)."""
+    return friction_coefficient(law, vr, mu_s, mu_m, alpha, beta, eps, 0.0)
+
+
+@nb.njit(cache=True, inline="always")
+def friction_slope(law, vr, mu_s, mu_m, alpha, beta, eps):
+    """d mu / d vr [s/m] for code ``law`` (kept signature; delta = 0)."""
+    return friction_coefficient_slope(law, vr, mu_s, mu_m, alpha, beta, eps, 0.0)
+
+
+@nb.njit(cache=True, inline="always")
+def sliding_friction(code, vr, direction, mu_s, mu_m, alpha, beta, delta):
+    """mu while sliding in ``direction`` (+1 or -1, the sign of vr) for the law of ``code``:
+    the sgn of the law replaced by the known direction, so that the phase starts at vr = 0
+    with mu = -mu_s direction (-mu_m direction for coulomb), whatever the treatment."""
+    fam = _family(code)
+    if fam == 1:
+        return -mu_m * direction
+    if fam == 2:
+        return -mu_s * direction / (1.0 + delta * direction * vr)
+    return -mu_s * direction + alpha * vr - beta * vr * vr * vr
+
+
+@nb.njit(cache=True, inline="always")
+def sliding_friction_slope(code, vr, direction, mu_s, mu_m, alpha, beta, delta):
+    """d mu / d vr of :func:`sliding_friction` [s/m]."""
+    fam = _family(code)
+    if fam == 1:
+        return 0.0
+    if fam == 2:
+        d = 1.0 + delta * direction * vr
+        return mu_s * delta / (d * d)
+    return alpha - 3.0 * beta * vr * vr
+
+
+def _parse_kind(kind: str) -> tuple[str, str]:
+    """(law, treatment) of a kind name: legacy ``sgn``/``tanh``/``coulomb``, a law name
+    (``cubic``, treatment sgn), or ``LAW-TREATMENT`` such as ``decaying-event``."""
+    legacy = {"sgn": ("cubic", "sgn"), "tanh": ("cubic", "tanh"), "coulomb": ("coulomb", "sgn"), "event": ("cubic", "event")}
+    if kind in legacy:
+        return legacy[kind]
+    if kind in LAWS:
+        return kind, "sgn"
+    law, _, treatment = kind.partition("-")
+    if law in LAWS and treatment in TREATMENTS:
+        return law, treatment
+    raise ParameterError(
+        f"unknown friction law {kind!r}; laws: {', '.join(LAWS)}; treatments: {', '.join(TREATMENTS)} "
+        "(or the legacy names sgn, tanh, coulomb)"
+    )
 
 
 class FrictionLaw(BaseModel):
-    """Which friction law a run uses: ``sgn`` (the paper's), ``tanh`` (regularised) or ``coulomb``."""
+    """A friction law and its treatment of the jump at vr = 0.
+
+    ``law``: cubic (the paper's Eq. 8), decaying, coulomb; ``treatment``: sgn, tanh (with
+    ``eps``), event (event-driven stick-slip); ``delta`` [s/m] is the decaying law's rate.
+    The legacy ``kind`` (``sgn``, ``tanh``, ``coulomb``, ...) is accepted on construction
+    and read back by :attr:`kind`.
+    """
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
-    kind: Literal["sgn", "tanh", "coulomb"] = "sgn"
-    eps: float = Field(1e-3, gt=0, description="regularisation velocity of the tanh law [m/s]")
+    law: Literal["cubic", "decaying", "coulomb"] = "cubic"
+    treatment: Literal["sgn", "tanh", "event"] = "sgn"
+    eps: float = Field(1e-3, gt=0, description="regularisation velocity of the tanh treatment [m/s]")
+    delta: float = Field(0.0, ge=0, description="decay rate of the decaying law [s/m]")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _legacy_kind(cls, data: Any) -> Any:
+        if isinstance(data, dict) and "kind" in data:
+            data = dict(data)
+            law, treatment = _parse_kind(str(data.pop("kind")))
+            data.setdefault("law", law)
+            data.setdefault("treatment", treatment)
+        return data
 
     @classmethod
-    def named(cls, kind: str, eps: float | None = None) -> "FrictionLaw":
-        """The law ``kind`` (with ``eps`` for tanh); an unknown name raises :class:`ParameterError`."""
-        if kind not in LAW_CODES:
-            raise ParameterError(f"unknown friction law {kind!r}; known: {', '.join(LAW_CODES)}")
+    def named(cls, kind: str, eps: float | None = None, delta: float | None = None) -> "FrictionLaw":
+        """The law ``kind`` (legacy name, law name or ``LAW-TREATMENT``); an unknown name
+        or a bad ``eps``/``delta`` raises :class:`ParameterError`."""
+        law, treatment = _parse_kind(kind)
+        return cls.of(law, treatment, eps, delta)
+
+    @classmethod
+    def of(cls, law: str = "cubic", treatment: str = "sgn", eps: float | None = None,
+           delta: float | None = None) -> "FrictionLaw":  # fmt: skip
+        """Validated law and treatment; a bad one raises :class:`ParameterError`."""
+        if law not in LAWS:
+            raise ParameterError(f"unknown friction law {law!r}; known: {', '.join(LAWS)}")
+        if treatment not in TREATMENTS:
+            raise ParameterError(f"unknown friction model {treatment!r}; known: {', '.join(TREATMENTS)}")
         if eps is not None and not (math.isfinite(eps) and eps > 0):
             raise ParameterError(f"eps = {eps!r}: must be a positive regularisation velocity in m/s")
-        return cls(kind=kind) if eps is None else cls(kind=kind, eps=eps)
+        if delta is not None and not (math.isfinite(delta) and delta >= 0):
+            raise ParameterError(f"delta = {delta!r}: must be a non-negative decay rate in s/m")
+        values: dict[str, Any] = {"law": law, "treatment": treatment}
+        if eps is not None:
+            values["eps"] = float(eps)
+        if delta is not None:
+            values["delta"] = float(delta)
+        return cls(**values)
 
     @property
     def code(self) -> int:
-        return LAW_CODES[self.kind]
+        """Kernel code: the law with the smooth treatment the right-hand side uses (``event``
+        runs the sgn code; its integrator handles stick itself)."""
+        base = _BASE[self.law]
+        return _TANH_OF[base] if self.treatment == "tanh" else base
+
+    @property
+    def kind(self) -> str:
+        """Legacy name of :attr:`code` (``sgn``, ``tanh``, ``coulomb``, ``decaying-sgn``, ...)."""
+        return _KIND[self.code]
+
+    @property
+    def event_driven(self) -> bool:
+        return self.treatment == "event"
 
     def __call__(self, vr, mu_s: float, mu_m: float, v_m: float):
         """mu at ``vr`` (array or float, m/s) for the given friction parameters."""
         alpha, beta = 3 * (mu_s - mu_m) / (2 * v_m), (mu_s - mu_m) / (2 * v_m**3)
         vr = np.asarray(vr, dtype=float)
-        out = np.vectorize(friction_mu.py_func)(self.code, vr, mu_s, mu_m, alpha, beta, self.eps)
+        out = np.vectorize(friction_coefficient.py_func)(self.code, vr, mu_s, mu_m, alpha, beta, self.eps, self.delta)
         return float(out) if out.ndim == 0 else out
+
+    def describe(self) -> dict:
+        """Attributes a run records: law, treatment, eps, delta (and the legacy kind)."""
+        return {"friction_law": self.law, "friction_model": self.treatment, "eps": self.eps, "delta": self.delta}
+
+    @classmethod
+    def from_attrs(cls, attrs: dict) -> "FrictionLaw":
+        """The law a run's attributes describe (:meth:`describe`, or the legacy kind)."""
+        eps = float(attrs.get("eps", 1e-3))
+        delta = float(attrs.get("delta", 0.0))
+        if "friction_model" in attrs:
+            return cls.of(str(attrs["friction_law"]), str(attrs["friction_model"]), eps, delta)
+        return cls.named(str(attrs.get("friction_law", "sgn")), eps, delta)
+
+
+def law_name_of_code(code: int) -> str:
+    """The law family (cubic, decaying, coulomb) of a kernel code."""
+    return _LAW_OF_CODE[int(code)]

@@ -152,6 +152,13 @@ PRESETS: dict[str, dict[str, float]] = {
 """Named parameter sets. Tables 2 and 3 share Table 1's values at their operating point;
 what they sweep is in :data:`STIFFNESS_STUDIES`."""
 
+PARAMETER_GROUPS: dict[str, tuple[tuple[str, ...], str]] = {
+    "pad_stiffness": (("k1", "k3"), "pad support stiffness k1 = k3"),
+    "disc_stiffness": (("k2x", "k2y"), "disc support stiffness k2x = k2y"),
+}
+"""Names that set several symbols together (the paper varies both pads, or the disc in
+both directions, at once): name -> (symbols, long name)."""
+
 STIFFNESS_STUDIES: dict[str, dict[str, Any]] = {
     "table2": {"fields": ("k1", "k3"), "range": (1e7, 6e7), "unit": "N/m"},
     "table3": {"fields": ("k2x", "k2y"), "range": (1e7, 6e7), "unit": "N/m"},

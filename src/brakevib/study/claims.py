@@ -76,7 +76,7 @@ class Claim:
     model: str = ""
     reading: str = "Table 1 as read in docs/model.md (m2 = 8.33 kg disc, mu_m = 0.35, v_m = 25 m/s)"
     alternative: str = ""
-    extra: dict = field(default_factory=dict)
+    images: list[str] = field(default_factory=list)
 
     @property
     def verdict(self) -> str:

@@ -5,9 +5,10 @@ Every figure is written as ``figNN_<name>.png`` with the data it shows beside it
 numbers are measured from those data files (the check names its file); ``report.md``,
 ``report.html`` and ``claims.json`` say what holds.
 
-Sections so far: the single runs (Figures 6-11 at v = 60 km/h, p = 1000 and 6000 N;
-Figures 15-20 at p = 4000 N, v = 10 and 60 km/h) and the support stiffness studies
-(Figures 22-24, pad, Table 2; Figures 26-28, disc, Table 3).
+Sections: the single runs (Figures 6-11 at v = 60 km/h, p = 1000 and 6000 N; Figures
+15-20 at p = 4000 N, v = 10 and 60 km/h), the support stiffness studies (Figures 22-24,
+pad, Table 2; Figures 26-28, disc, Table 3), the stability map of steady sliding (what
+the paper lacks), and the sweeps of :mod:`.sweeps` (Figures 3-5, 12-14, 21, 25).
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ class Study:
     quick: bool
     files: list[Path] = field(default_factory=list)
     claims: list[Claim] = field(default_factory=list)
+    readings: dict | None = None
 
     @property
     def duration(self) -> float:
@@ -262,16 +264,68 @@ def stiffness_claims(pad: dict, disc: dict) -> list[Claim]:
     ]  # fmt: skip
 
 
+# -- linear stability of steady sliding (what the paper lacks) ----------------------------
+
+ONSET_SPEEDS_KMH = (10.0, 40.0, 60.0)
+
+
+def stability_section(study: Study) -> list[Claim]:
+    """The pressure-speed stability map of steady sliding with the onset traced, and the
+    claims it decides: is the paper's vibration at 1000-6000 N self-excited?"""
+    from ..stability import BrakeProblem, critical_value, stability_map
+    from ..stability.plots import stability_map_figure
+
+    problem = BrakeProblem(BrakeParameters.preset("table1"))
+    n_p, n_v = (25, 11) if study.quick else (60, 51)
+    pressures = np.linspace(1000.0, 60000.0, n_p)
+    speeds = np.linspace(0.0, 100.0, n_v)
+    ds = stability_map(problem, ("pressure", pressures), ("speed", speeds))
+    name = study.write(ds, "stability_map_pressure_speed")
+    figure = stability_map_figure(ds, study.out / "stability_map_pressure_speed.png",
+                                  "steady sliding, Table 1: where self-excited vibration sets in")  # fmt: skip
+    study.figure(figure)
+    onsets = {v: critical_value(problem, "pressure", 1000.0, 100000.0, fixed={"speed": v}) for v in ONSET_SPEEDS_KMH}
+    onset_ds = xr.Dataset(
+        {"critical_pressure": ("speed", [np.nan if o.critical_value is None else o.critical_value
+                                         for o in onsets.values()], {"units": "N"}),
+         "frequency": ("speed", [np.nan if o.frequency_hz is None else o.frequency_hz for o in onsets.values()],
+                       {"units": "Hz"})},
+        coords={"speed": ("speed", list(onsets), {"units": "km/h"})},
+    )  # fmt: skip
+    onset_name = study.write(onset_ds, "stability_onset_pressure")
+    paper_range = ds["max_real"].sel(pressure=slice(None, 6000.0))
+    worst = float(paper_range.max())
+    crit = onset_ds["critical_pressure"].values
+    return [
+        Claim("self_excited_in_paper_range", "Figs. 3-11",
+              "Over 1000-6000 N and 0-100 km/h the system vibrates in a sustained (chaotic) way.",
+              [Check("largest growth rate of steady sliding over 1000-6000 N, 0-100 km/h", worst, "above", 0.0,
+                     unit="1/s", source=name)],
+              reading="consistent equations, sgn law, linearised at steady sliding (v = 0 as the limit v -> 0+)",
+              images=[figure.name]),
+        Claim("pressure_drives_instability", "Sec. 3.1",
+              "Excessive brake pressure is one of the important factors that induce nonlinear vibration.",
+              [Check(f"critical pressure at {v:g} km/h", float(c), "below", 100000.0, unit="N", source=onset_name)
+               for v, c in zip(onsets, crit)]
+              + [Check(f"critical pressure at {ONSET_SPEEDS_KMH[0]:g} km/h, inside the paper's range", float(crit[0]),
+                       "below", 6000.0, unit="N", source=onset_name)],
+              reading="Hopf onset of steady sliding found by root finding on the largest real part",
+              images=[figure.name]),
+    ]  # fmt: skip
+
+
 # -- the whole study ----------------------------------------------------------------------
 
 
 def run_study(out: str | Path, *, quick: bool = False, progress: Callable[[float], None] | None = None) -> list[Path]:
     """Write every figure, its data, ``claims.json``, ``report.md`` and ``report.html``."""
     from .report import write_report
+    from .readings import alternative_readings
+    from .sweeps import STEPS, run_sweeps
 
     study = Study(Path(out), quick)
     study.out.mkdir(parents=True, exist_ok=True)
-    steps = len(SINGLE_RUNS) + len(STIFFNESS_RUNS)
+    steps = len(SINGLE_RUNS) + len(STIFFNESS_RUNS) + 2 + STEPS
     done = 0
 
     def tick():
@@ -290,6 +344,11 @@ def run_study(out: str | Path, *, quick: bool = False, progress: Callable[[float
         families[s.body] = stiffness_study(study, s)
         tick()
     study.claims += stiffness_claims(families["pad"], families["disc"])
+    study.claims += stability_section(study)
+    tick()
+    study.claims += run_sweeps(study, tick)
+    study.readings = alternative_readings(study)
+    tick()
 
     claims_path = study.out / "claims.json"
     claims_path.write_text(json.dumps(jsonable([c.as_dict() for c in study.claims]), indent=2))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import html
 import math
+import re
 from pathlib import Path
 
 from .claims import NOT_REPRODUCED, PARTLY, REPRODUCED, Claim
@@ -31,9 +32,41 @@ def _fmt(x, unit: str = "") -> str:
 
 
 def _figure_files(study, claim: Claim) -> list[Path]:
-    numbers = [int(t) for t in claim.figures.replace("Figs.", "").replace("Fig.", "").replace(",", " ").split()
-               if t.isdigit()]  # fmt: skip
-    return sorted(p for p in study.files if p.suffix == ".png" and int(p.name[3:5]) in numbers)
+    """The figures a claim is about: those it names in ``images``, else the paper's
+    figures whose numbers ``claim.figures`` lists ("Figs. 6, 7")."""
+    pngs = [p for p in study.files if p.suffix == ".png"]
+    if claim.images:
+        return [p for p in pngs if p.name in claim.images]
+    numbers = {int(n) for n in re.findall(r"\d+", claim.figures)}
+    return sorted(p for p in pngs if (m := re.match(r"fig(\d\d)_", p.name)) and int(m.group(1)) in numbers)
+
+
+def _reading_rows(study):
+    """(claim, [(reading, check)], changes) for the table of other readings."""
+    if not study.readings:
+        return []
+    rows = []
+    for claim, by_reading in study.readings["table"].items():
+        default = by_reading["model_md"].passed
+        rows.append((claim, list(by_reading.items()), any(c.passed != default for c in by_reading.values())))
+    return rows
+
+
+def _readings_markdown(study) -> list[str]:
+    rows = _reading_rows(study)
+    if not rows:
+        return []
+    readings = study.readings["readings"]
+    lines = ["## Where another reading would change the verdict", "",
+             "The same checks as above, measured under each reading of the paper's ambiguities "
+             f"(numbers from `{study.readings['file']}`):", ""]  # fmt: skip
+    lines += [f"- `{r.key}`: {r.description}" for r in readings]
+    lines += ["", "| claim | " + " | ".join(r.key for r in readings) + " | verdict changes? |",
+              "|---|" + "---|" * (len(readings) + 1)]  # fmt: skip
+    for claim, checks, changes in rows:
+        cells = [f"{_fmt(c.measured, c.unit)} ({'pass' if c.passed else 'fail'})" for _, c in checks]
+        lines.append(f"| {claim} | " + " | ".join(cells) + f" | {'**yes**' if changes else 'no'} |")
+    return lines + [""]
 
 
 def _markdown(study) -> str:
@@ -69,6 +102,7 @@ def _markdown(study) -> str:
         for fig in _figure_files(study, c):
             lines.append(f"\n![{fig.stem}]({fig.name})")
         lines.append("")
+    lines += _readings_markdown(study)
     lines += ["## Errata of the printed equations and tables", ""] + [f"{i}. {e}" for i, e in enumerate(ERRATA, 1)]
     lines += ["", "## Files", ""] + [f"- `{p.name}`" for p in study.files]
     return "\n".join(lines) + "\n"
@@ -98,6 +132,18 @@ def _html(study) -> str:
         sections.append(f"<h3>{e(c.key)} ({e(c.figures)}): {e(c.verdict)}</h3><p><i>The paper:</i> {e(c.paper)}</p>"
                         f"<p><i>Reading:</i> {e(c.reading)}.</p>{alt}{figs}")  # fmt: skip
     errata = "".join(f"<li>{e(x)}</li>" for x in ERRATA)
+    readings = ""
+    if study.readings:
+        heads = "".join(f"<th>{e(r.key)}</th>" for r in study.readings["readings"])
+        body = "".join(
+            f"<tr><td>{e(claim)}</td>"
+            + "".join(f"<td>{e(_fmt(c.measured, c.unit))} ({'pass' if c.passed else 'fail'})</td>" for _, c in checks)
+            + f"<td>{'<b>yes</b>' if changes else 'no'}</td></tr>"
+            for claim, checks, changes in _reading_rows(study)
+        )
+        notes = "".join(f"<li><code>{e(r.key)}</code>: {e(r.description)}</li>" for r in study.readings["readings"])
+        readings = (f"<h2>Where another reading would change the verdict</h2><ul>{notes}</ul><table><tr><th>claim</th>"
+                    f"{heads}<th>verdict changes?</th></tr>{body}</table>")  # fmt: skip
     return (
         "<!doctype html><html><head><meta charset='utf-8'><title>brakevib: the paper reproduced</title>"
         f"<style>{_STYLE}</style></head><body><h1>The paper, reproduced: what the model really does</h1>"
@@ -105,7 +151,7 @@ def _html(study) -> str:
         "docs/model.md. Verdicts follow from the checks: all pass = reproduced, some = partly, none = not "
         "reproduced.</p><table><tr><th>claim</th><th>figure</th><th>the paper says</th><th>measured</th>"
         f"<th>criterion</th><th>verdict</th></tr>{''.join(rows)}</table><h2>Claim by claim</h2>{''.join(sections)}"
-        f"<h2>Errata of the printed equations and tables</h2><ol>{errata}</ol></body></html>\n"
+        f"{readings}<h2>Errata of the printed equations and tables</h2><ol>{errata}</ol></body></html>\n"
     )
 
 

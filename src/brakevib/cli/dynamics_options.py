@@ -1,0 +1,130 @@
+"""What ``brakevib lyapunov`` and ``brakevib bifurcation`` parse alike: the system, its
+parameters and initial state, the run's times, the friction options of the brake."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import click
+import numpy as np
+
+from ..errors import ParameterError
+from ..model import RUN_SETTINGS, get_system
+from ..model.friction import FrictionLaw
+from ..model.parameters import BrakeParameters
+from ..model.system import System
+from ..units import to_si
+from .options import brake_parameters, load_config, parse_assignments
+
+
+def dynamics_options(command):
+    """Options shared by the nonlinear-dynamics commands (after ``brake_options``)."""
+    options = [
+        click.option("--system", "system_name", default="brake", show_default=True,
+                     help="brake, belt, lorenz or rossler; --set NAME=VALUE sets their parameters"),
+        click.option("--duration", "-t", default=None,
+                     help="recorded time after the transient; s for the brake [default: per system, brake 1]"),
+        click.option("--transient", default=None, help="time discarded first [default: per system, brake 0.5]"),
+        click.option("--dt", default=None, help="RK4 step [default: per system, brake 1e-5 s]"),
+        click.option("--friction", default=None, help="brake friction law: sgn (paper), tanh, coulomb [default: sgn]"),
+        click.option("--eps", default=None, help="tanh regularisation velocity; m/s [default: 1e-3]"),
+        click.option("--formulation", default=None, help="brake equations: consistent (default) or printed"),
+        click.option("--initial", default=None,
+                     help="brake: rest (default) or steady (steady sliding); other systems: comma list of states"),
+        click.option("--perturb", multiple=True, metavar="STATE=VALUE", help="add to the initial state: dx2=1e-3"),
+        click.option("--seed", default=0, show_default=True, type=int, help="seed of the initial tangent vectors"),
+        click.option("--d0", default=1e-9, show_default=True, type=float,
+                     help="two-trajectory distance (scaled norm: m for the brake)"),
+        click.option("--workers", default=None, type=int, help="processes for sweeps [default: all CPUs]"),
+    ]  # fmt: skip
+    for option in reversed(options):
+        command = option(command)
+    return command
+
+
+@dataclass
+class Run:
+    """A parsed run: the system, its packed parameters, the start and the times."""
+
+    system: System
+    p: np.ndarray
+    z0: np.ndarray
+    dt: float
+    duration: float
+    transient: float
+    params: BrakeParameters | None = None  # the brake's
+    law: FrictionLaw | None = None
+    formulation: str = "consistent"
+    initial: str = "rest"
+    perturbation: dict | None = None
+
+    @property
+    def is_brake(self) -> bool:
+        return self.system.name == "brake"
+
+    def parameters(self) -> dict[str, Any]:
+        if self.is_brake:
+            return {**self.params.model_dump(), "speed_kmh": self.params.speed * 3.6, "friction_law": self.law.kind,
+                    "eps": self.law.eps, "formulation": self.formulation}  # fmt: skip
+        return dict(zip(self.system.parameter_names, map(float, self.p)))
+
+
+def _time(value, name: str, default: float, brake: bool) -> float:
+    if value is None:
+        return default
+    return to_si(value, name=name, si_unit="s") if brake else to_si(value, name=name, si_unit="")
+
+
+def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, transient, dt, friction, eps,
+              formulation, initial, perturb) -> Run:  # fmt: skip
+    """The :class:`Run` the options describe; every bad value raises :class:`ParameterError`."""
+    from ..integrate import check_step
+    from ..model.brake import pack
+    from ..simulation import initial_state, representative_states
+
+    system = get_system(system_name)
+    defaults = RUN_SETTINGS[system.name]
+    brake = system.name == "brake"
+    times = dict(
+        dt=_time(dt, "dt", defaults.dt, brake),
+        duration=_time(duration, "duration", defaults.duration, brake),
+        transient=_time(transient, "transient", defaults.transient, brake),
+    )
+    for name, value in times.items():
+        if not (np.isfinite(value) and (value > 0 or (name == "transient" and value == 0))):
+            raise ParameterError(f"--{name} = {value!r}: must be a {'non-negative' if name == 'transient' else 'positive'} time")
+    perturbation = {k: to_si(v, name=k, si_unit="") for k, v in parse_assignments(perturb, "--perturb").items()}
+    if brake:
+        cfg = load_config(config)
+        params = brake_parameters(preset, pressure, speed, sets, cfg)
+        law = FrictionLaw.named(friction or cfg.get("friction", "sgn"),
+                                None if eps is None else to_si(eps, name="eps", si_unit="m/s"))  # fmt: skip
+        form = formulation or cfg.get("formulation", "consistent")
+        init = initial or cfg.get("initial", "rest")
+        p = pack(params, law, form)
+        z0 = initial_state(params, init, perturbation, law)
+        check_step(system, p, representative_states(params, law), times["dt"])
+        return Run(system, p, z0, params=params, law=law, formulation=form, initial=init, perturbation=perturbation,
+                   **times)  # fmt: skip
+    for flag, value in (("--pressure", pressure), ("--speed", speed), ("--preset", preset), ("--config", config),
+                        ("--friction", friction), ("--eps", eps), ("--formulation", formulation)):  # fmt: skip
+        if value is not None:
+            raise ParameterError(f"{flag} applies to the brake only; set {system.name} parameters with --set NAME=VALUE")
+    values = {k: to_si(v, name=k, si_unit="") for k, v in parse_assignments(sets).items()}
+    p = system.pack(values)
+    if initial is None:
+        z0 = np.array(defaults.initial, dtype=float)
+    else:
+        try:
+            z0 = np.array([float(v) for v in initial.split(",")])
+        except ValueError:
+            raise ParameterError(f"--initial {initial!r}: expected {system.dimension} comma-separated numbers") from None
+        if z0.size != system.dimension:
+            raise ParameterError(f"--initial {initial!r}: {system.name} has {system.dimension} states "
+                                 f"({', '.join(system.state_names)})")  # fmt: skip
+    for name, value in perturbation.items():
+        if name not in system.state_names:
+            raise ParameterError(f"cannot perturb {name!r}: states are {', '.join(system.state_names)}")
+        z0[system.state_names.index(name)] += value
+    return Run(system, p, z0, initial="given" if initial else "default", perturbation=perturbation, **times)

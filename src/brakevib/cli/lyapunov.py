@@ -1,0 +1,249 @@
+"""``brakevib lyapunov``: Lyapunov exponents of one operating point, or the largest
+exponent over a sweep (the paper's Figures 5 and 14)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import click
+import numpy as np
+
+from ..errors import ParameterError
+from ..results import jsonable
+from .dynamics_options import Run, dynamics_options, parse_run
+from .main import app
+from .options import brake_options
+from .progress import progress_bar
+
+METHOD_CHOICES = ("both", "tangent", "two-trajectory")
+
+
+@app.command()
+@brake_options
+@dynamics_options
+@click.option("--spectrum", "-k", "k", default=1, show_default=True, type=int,
+              help="number of exponents (tangent method), largest first")
+@click.option("--method", default="both", show_default=True,
+              help="tangent, two-trajectory, or both (the two-trajectory largest exponent beside the tangent one)")
+@click.option("--align", default=None, help="time the directions evolve uncounted after the transient [brake: 0.5 s]")
+@click.option("--interval", default=None, help="re-orthonormalisation / renormalisation interval [default: 10 steps]")
+@click.option("--blocks", default=10, show_default=True, type=int, help="blocks of the uncertainty estimate")
+@click.option("--vary", default=None, metavar="NAME=START:STOP:COUNT",
+              help="sweep: largest exponent against a parameter, e.g. speed=0:100:51 (km/h)")
+@click.option("--pressures", default=None, help="with --vary: one curve per brake force, N: 1000,6000 or 1000:6000:6")
+@click.option("--speeds", default=None, help="with --vary: one curve per braking speed, km/h: 10,40,60")
+@click.option("--output", "-o", type=click.Path(path_type=Path), default=None, help="write the result as NetCDF (.nc)")
+@click.option("--plot", type=click.Path(path_type=Path), default=None,
+              help="write a figure: convergence history, or the exponent against the swept parameter (.png)")
+@click.option("--json", "as_json", is_flag=True, help="print one JSON object on stdout")
+def lyapunov(pressure, speed, preset, sets, config, system_name, duration, transient, dt, friction, eps, formulation,
+             initial, perturb, seed, d0, workers, k, method, align, interval, blocks, vary, pressures, speeds, output,
+             plot, as_json) -> None:  # fmt: skip
+    """Lyapunov exponents: the spectrum by tangent dynamics and the largest by two trajectories."""
+    run = parse_run(system_name=system_name, pressure=pressure, speed=speed, preset=preset, sets=sets, config=config,
+                    duration=duration, transient=transient, dt=dt, friction=friction, eps=eps,
+                    formulation=formulation, initial=initial, perturb=perturb)  # fmt: skip
+    if method not in METHOD_CHOICES:
+        raise ParameterError(f"unknown method {method!r}; known: {', '.join(METHOD_CHOICES)}")
+    align_t = _time(align, "align", 0.5 if run.is_brake else 0.0, run)
+    interval_t = None if interval is None else _time(interval, "interval", 0.0, run)
+    if vary is None:
+        if pressures or speeds:
+            raise ParameterError("--pressures/--speeds need --vary (the parameter along each curve)")
+        _single(run, k, method, align_t, interval_t, blocks, seed, d0, output, plot, as_json)
+    else:
+        if k != 1:
+            raise ParameterError("--spectrum applies to one operating point; a sweep computes the largest exponent")
+        _sweep(run, vary, pressures, speeds, method, align_t, seed, d0, workers, output, plot, as_json)
+
+
+def _time(value, name: str, default: float, run: Run) -> float:
+    from ..units import to_si
+
+    if value is None:
+        return default
+    t = to_si(value, name=name, si_unit="s" if run.is_brake else "")
+    if not (np.isfinite(t) and t >= 0):
+        raise ParameterError(f"--{name} = {value!r}: must be a non-negative time")
+    return t
+
+
+def _single(run: Run, k, method, align, interval, blocks, seed, d0, output, plot, as_json) -> None:
+    from ..dynamics.lyapunov import lyapunov_spectrum, two_trajectory
+
+    scale = _scale(run)
+    common = dict(dt=run.dt, duration=run.duration, transient=run.transient, align=align, seed=seed, blocks=blocks,
+                  scale=scale)  # fmt: skip
+    results = {}
+    with progress_bar("Lyapunov exponents", enabled=not as_json) as progress:
+        if method in ("both", "tangent"):
+            results["tangent"] = lyapunov_spectrum(run.system, run.p, run.z0, k=k, reorthonormalize=interval,
+                                                   progress=progress, **common)  # fmt: skip
+        if method in ("both", "two-trajectory"):
+            if method == "two-trajectory" and k != 1:
+                raise ParameterError("the two-trajectory method gives the largest exponent only; use --spectrum 1")
+            results["two-trajectory"] = two_trajectory(run.system, run.p, run.z0, renormalize=interval, d0=d0,
+                                                       progress=progress, **common)  # fmt: skip
+    main = results.get("tangent") or results["two-trajectory"]
+    out = {
+        "system": run.system.name,
+        "method": main.method,
+        "exponents": main.exponents.tolist(),
+        "uncertainty": main.uncertainty.tolist(),
+        "units": "1/s" if run.is_brake else "1/time",
+    }
+    if "tangent" in results:
+        out["sum"] = float(main.exponents.sum())
+        out["mean_divergence"] = main.divergence
+    if method == "both":
+        other = results["two-trajectory"]
+        out["two_trajectory"] = {"largest": other.largest, "uncertainty": float(other.uncertainty[0])}
+    if run.is_brake:
+        from ..sweep import stable_sliding_rate
+
+        out["steady_sliding_max_real_eigenvalue"] = stable_sliding_rate(run.params, run.law, run.formulation)
+    out["settings"] = {k_: v for k_, v in main.settings.items()}
+    out["parameters"] = run.parameters()
+    if output is not None:
+        import xarray as xr
+
+        from ..results import save
+
+        parts = [r.to_dataset(run.system).rename({n: f"{n}_{name.replace('-', '_')}" for n in
+                                                  ("exponents", "uncertainty", "history", "block_exponents")})
+                 .rename({"exponent": f"exponent_{name.replace('-', '_')}"})
+                 for name, r in results.items()]  # fmt: skip
+        ds = xr.merge(parts, combine_attrs="drop_conflicts", compat="override", join="outer")
+        ds.attrs.update({k_: v for k_, v in out.items() if not isinstance(v, (list, dict))})
+        ds.attrs["parameters"] = run.parameters()
+        save(ds, output)
+    if plot is not None:
+        from ..dynamics_plots import convergence_figure
+
+        convergence_figure({name: r.to_dataset(run.system) for name, r in results.items()}, plot,
+                           title=_title(run))  # fmt: skip
+    if as_json:
+        sys.stdout.write(json.dumps(jsonable(out)) + "\n")
+    else:
+        _print(out, output, plot)
+
+
+def _scale(run: Run):
+    if run.is_brake:
+        from ..sweep import brake_scale
+
+        return brake_scale(run.params)
+    return None
+
+
+def _title(run: Run) -> str:
+    if run.is_brake:
+        return f"brake, p = {run.params.pressure:g} N, v = {run.params.speed * 3.6:g} km/h, {run.law.kind} friction"
+    return f"{run.system.name}: " + ", ".join(f"{k} = {v:g}" for k, v in run.parameters().items())
+
+
+def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, output, plot, as_json) -> None:
+    from ..dynamics.orbit import OrbitSettings, Section, orbit_diagram
+    from ..model import RUN_SETTINGS
+    from ..sweep import brake_bifurcation, brake_lyapunov_diagram, parse_values, parse_vary
+
+    lmethod = "tangent" if method == "both" else method
+    if pressures and speeds:
+        raise ParameterError("give --pressures or --speeds, not both")
+    if run.is_brake:
+        var, values = parse_vary(vary)
+        common = dict(friction=run.law, formulation=run.formulation, initial=run.initial,
+                      perturbation=run.perturbation, dt=run.dt, duration=run.duration, transient=run.transient,
+                      d0=d0, seed=seed, workers=workers)  # fmt: skip
+        with progress_bar("Lyapunov sweep", enabled=not as_json) as progress:
+            if pressures or speeds:
+                second = ("pressure", parse_values(pressures, "--pressures")) if pressures else \
+                    ("speed", parse_values(speeds, "--speeds"))  # fmt: skip
+                ds = brake_lyapunov_diagram(run.params, (var.name, values), second, method=lmethod, progress=progress,
+                                            align=align, **common)  # fmt: skip
+            else:
+                ds = brake_bifurcation(run.params, var, values, lyapunov=lmethod, progress=progress, align=align,
+                                       **common)  # fmt: skip
+    else:
+        if pressures or speeds:
+            raise ParameterError("--pressures/--speeds apply to the brake only")
+        name, sep, text = vary.partition("=")
+        if not sep:
+            raise ParameterError(f"--vary {vary!r}: expected NAME=START:STOP:COUNT")
+        values = parse_values(text, f"--vary {name}")
+        settings = OrbitSettings(dt=run.dt, duration=run.duration, transient=run.transient,
+                                 section=Section(RUN_SETTINGS[run.system.name].coordinate), lyapunov=lmethod,
+                                 d0=d0, align=align, seed=seed)  # fmt: skip
+        with progress_bar("Lyapunov sweep", enabled=not as_json) as progress:
+            ds = orbit_diagram(run.system, run.p, name.strip(), values, settings, z0=run.z0, workers=workers,
+                               progress=progress)  # fmt: skip
+    if output is not None:
+        from ..results import save
+
+        save(ds, output)
+    if plot is not None:
+        from ..dynamics_plots import lyapunov_figure
+
+        lyapunov_figure(ds, plot)
+    out = sweep_json(ds)
+    if as_json:
+        sys.stdout.write(json.dumps(jsonable(out)) + "\n")
+    else:
+        _print_sweep(out, output, plot)
+
+
+def sweep_json(ds) -> dict:
+    """The JSON summary of a sweep Dataset (1-D or 2-D)."""
+    name = ds.attrs["parameter"]
+    out = {"system": ds.attrs["system"], "parameter": name, "units": ds[name].attrs.get("units", ""),
+           "values": ds[name].values.tolist()}  # fmt: skip
+    if "second_parameter" in ds.attrs:
+        second = ds.attrs["second_parameter"]
+        out.update(second_parameter=second, second_units=ds[second].attrs.get("units", ""),
+                   second_values=ds[second].values.tolist())  # fmt: skip
+    for var in ("regime", "motion", "largest_lyapunov", "lyapunov_uncertainty", "period"):
+        if var in ds:
+            out["uncertainty" if var == "lyapunov_uncertainty" else var] = ds[var].values.tolist()
+    if "direction" in ds.dims:
+        out["direction"] = ds["direction"].values.tolist()
+    out["lyapunov_method"] = ds.attrs.get("lyapunov_method")
+    return out
+
+
+def _print(out: dict, output, plot) -> None:
+    from rich.console import Console
+
+    console = Console(markup=False, highlight=False)
+    console.print(f"system {out['system']}, method {out['method']} [{out['units']}]")
+    for i, (lam, err) in enumerate(zip(out["exponents"], out["uncertainty"]), start=1):
+        console.print(f"  lambda_{i} = {lam: .6g} +- {err:.2g}")
+    if "two_trajectory" in out:
+        tt = out["two_trajectory"]
+        console.print(f"  two-trajectory largest = {tt['largest']: .6g} +- {tt['uncertainty']:.2g}")
+    if "steady_sliding_max_real_eigenvalue" in out:
+        console.print(f"  max Re(eigenvalue) at steady sliding = {out['steady_sliding_max_real_eigenvalue']:.6g}")
+    for label, path in (("result", output), ("figure", plot)):
+        if path is not None:
+            console.print(f"{label} written to {path}")
+
+
+def _print_sweep(out: dict, output, plot) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console(markup=False, highlight=False)
+    lam = np.atleast_2d(np.asarray(out.get("largest_lyapunov"), dtype=float))
+    reg = np.atleast_2d(np.asarray(out.get("regime"), dtype=object))
+    seconds = out.get("second_values", [None])
+    table = Table(title=f"largest Lyapunov exponent against {out['parameter']} [{out['units']}]")
+    table.add_column(out["parameter"], justify="right")
+    for s in seconds:
+        table.add_column("lambda_1" if s is None else f"{out['second_parameter']} = {s:g}", justify="right")
+    for j, v in enumerate(out["values"]):
+        table.add_row(f"{v:g}", *[f"{lam[i, j]:.4g} ({reg[i, j]})" for i in range(len(seconds))])
+    console.print(table)
+    for label, path in (("result", output), ("figure", plot)):
+        if path is not None:
+            console.print(f"{label} written to {path}")

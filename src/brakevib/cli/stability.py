@@ -1,0 +1,238 @@
+"""``brakevib stability``: complex eigenvalue analysis of steady sliding, the critical
+value of a parameter (and the nature of the onset), stability maps over two parameters."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import click
+import numpy as np
+
+from ..errors import ParameterError
+from ..model.friction import FrictionLaw
+from ..results import jsonable
+from ..units import to_si
+from .main import app
+from .options import brake_options, brake_parameters, load_config
+
+DEFAULT_RANGES = {"pressure": "1000:100000", "speed": "0:100"}
+"""--range when none is given (user units: N, km/h); other parameters: base / 10 ... base * 10."""
+
+
+def _parse_bounds(problem, name: str, text: str, what: str) -> tuple[float, float]:
+    parts = text.split(":")
+    if len(parts) != 2 or not all(p.strip() for p in parts):
+        raise ParameterError(f"{what} {text!r}: expected LOW:HIGH, e.g. 1000:100000")
+    low, high = (problem.parse(name, p.strip()) for p in parts)
+    if not low < high:
+        raise ParameterError(f"{what} {text!r}: LOW must be below HIGH")
+    return low, high
+
+
+def _parse_vary(problem, text: str) -> tuple[str, np.ndarray]:
+    name, sep, spec = text.partition("=")
+    name = name.strip()
+    parts = spec.split(":")
+    if not sep or not name or len(parts) != 3:
+        raise ParameterError(f"--vary {text!r}: expected NAME=LOW:HIGH:N, e.g. pressure=1000:30000:60")
+    problem.check_name(name)
+    low, high = _parse_bounds(problem, name, ":".join(parts[:2]), f"--vary {name}")
+    try:
+        count = int(parts[2])
+    except ValueError:
+        raise ParameterError(f"--vary {text!r}: N = {parts[2]!r} must be a whole number of points") from None
+    if count < 2:
+        raise ParameterError(f"--vary {text!r}: N = {count} must be at least 2")
+    return name, np.linspace(low, high, count)
+
+
+@app.command()
+@brake_options
+@click.option("--friction", default=None, help="friction law: sgn (paper), tanh, coulomb [default: sgn]")
+@click.option("--eps", default=None, help="tanh regularisation velocity; m/s [default: 1e-3]")
+@click.option("--formulation", default=None, help="consistent (default) or printed (Eq. 2 as printed)")
+@click.option("--critical", "critical", default=None, metavar="NAME",
+              help="find the critical value of this parameter (pressure, speed, any symbol, pad_stiffness, "
+                   "disc_stiffness) where steady sliding loses stability")  # fmt: skip
+@click.option("--range", "range_", default=None, metavar="LOW:HIGH",
+              help="search range for --critical, in its unit (N, km/h, SI) [default pressure 1000:100000, "
+                   "speed 0:100, else base/10:base*10]")  # fmt: skip
+@click.option("--nature", is_flag=True, help="with --critical: decide by simulations whether the onset is "
+              "supercritical or subcritical")  # fmt: skip
+@click.option("--offset", default=0.05, show_default=True, type=float,
+              help="with --nature: simulate at critical * (1 -+ offset)")
+@click.option("--max-duration", default=30.0, show_default=True, type=float,
+              help="with --nature: longest simulated time of one run; s")
+@click.option("--vary", multiple=True, metavar="NAME=LOW:HIGH:N",
+              help="a map axis (give two): e.g. --vary pressure=1000:30000:60 --vary speed=0:100:51; "
+                   "the boundary is traced along the first")  # fmt: skip
+@click.option("--output", "-o", type=click.Path(path_type=Path), default=None,
+              help="write the map (or the modes) as NetCDF (.nc)")
+@click.option("--plot", type=click.Path(path_type=Path), default=None, help="with --vary: contour figure (.png)")
+@click.option("--json", "as_json", is_flag=True, help="print one JSON object on stdout")
+def stability(pressure, speed, preset, sets, config, friction, eps, formulation, critical, range_, nature, offset,
+              max_duration, vary, output, plot, as_json) -> None:  # fmt: skip
+    """Linear stability of steady sliding (complex eigenvalue analysis).
+
+    By default: the modes at the operating point. With --critical: where a parameter
+    makes steady sliding unstable. With two --vary: a stability map.
+    """
+    from ..stability import BrakeProblem
+
+    cfg = load_config(config)
+    params = brake_parameters(preset, pressure, speed, sets, cfg)
+    eps_value = eps if eps is not None else cfg.get("eps")
+    law = FrictionLaw.named(
+        friction if friction is not None else cfg.get("friction", "sgn"),
+        None if eps_value is None else to_si(eps_value, name="eps", si_unit="m/s"),
+    )
+    problem = BrakeProblem(params, law, formulation or cfg.get("formulation", "consistent"))
+    if critical is not None and vary:
+        raise ParameterError("--critical and --vary: choose one (a critical value or a map)")
+    if range_ is not None and critical is None:
+        raise ParameterError("--range needs --critical NAME")
+    if nature and critical is None:
+        raise ParameterError("--nature needs --critical NAME")
+    if plot is not None and not vary:
+        raise ParameterError("--plot needs a map: give two --vary NAME=LOW:HIGH:N")
+    if vary:
+        _map(problem, vary, output, plot, as_json)
+    elif critical is not None:
+        _critical(problem, critical, range_, nature, offset, max_duration, as_json)
+    else:
+        _modes(problem, output, as_json)
+
+
+def _operating_point(problem) -> dict:
+    return {"pressure": problem.params.pressure, "speed_kmh": problem.params.speed * 3.6,
+            "friction_law": problem.friction.kind, "formulation": problem.formulation}  # fmt: skip
+
+
+def _modes(problem, output, as_json) -> None:
+    from ..results import save
+
+    analysis = problem.modes()
+    result = {**analysis.to_dict(), "operating_point": _operating_point(problem),
+              "steady_state": dict(zip(problem.system.state_names, map(float, analysis.state)))}  # fmt: skip
+    if output is not None:
+        save(analysis.to_dataset({**problem.describe(), "system": problem.system.name}), output)
+    if as_json:
+        sys.stdout.write(json.dumps(jsonable(result)) + "\n")
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    op = result["operating_point"]
+    table = Table(title=f"modes of steady sliding, p = {op['pressure']:g} N, v = {op['speed_kmh']:g} km/h")
+    for col in ("frequency [Hz]", "growth rate [1/s]", "damping ratio", "state", "main participation"):
+        table.add_column(col, justify="left" if col in ("state", "main participation") else "right")
+    for mode in analysis.modes:
+        shares = ", ".join(f"{c} {s:.2f}" for c, s in mode.dominant(3) if s >= 0.01)
+        table.add_row(f"{mode.frequency_hz:.2f}", f"{mode.growth_rate:.4g}", f"{mode.damping_ratio:.4g}",
+                      "[red]unstable[/red]" if mode.unstable else "stable", shares)  # fmt: skip
+    console = Console()
+    console.print(table)
+    verdict = "stable" if analysis.stable else f"[red]unstable[/red] ({len(analysis.unstable_modes)} mode(s))"
+    console.print("coordinates: x tangential, y normal; 1 fixed pad, 2 disc, 3 movable pad")
+    console.print(f"steady sliding is {verdict}; largest real part {analysis.max_real:.4g} 1/s at "
+                  f"{analysis.least_stable.frequency_hz:.2f} Hz")  # fmt: skip
+    if output is not None:
+        console.print(f"modes written to {output}")
+
+
+def _critical(problem, name, range_, nature, offset, max_duration, as_json) -> None:
+    from ..stability import critical_value, onset_nature
+
+    problem.check_name(name)
+    if range_ is None:
+        base = problem.value(name)
+        range_ = DEFAULT_RANGES.get(name, f"{base / 10!r}:{base * 10!r}")
+    low, high = _parse_bounds(problem, name, range_, "--range")
+    onset = critical_value(problem, name, low, high)
+    result = {**onset.to_dict(), "operating_point": _operating_point(problem)}
+    if nature and onset.critical_value is not None:
+        if not (math.isfinite(max_duration) and max_duration > 0):
+            raise ParameterError(f"--max-duration {max_duration!r}: must be a positive time in s")
+        result["nature"] = onset_nature(problem, onset, offset=offset, max_duration=max_duration).to_dict()
+    if as_json:
+        sys.stdout.write(json.dumps(jsonable(result)) + "\n")
+        return
+    from rich.console import Console
+
+    console = Console()
+    unit = f" {onset.unit}" if onset.unit else ""
+    if onset.critical_value is None:
+        state = "stable" if onset.stable_throughout else "unstable"
+        console.print(f"no loss of stability for {name} in {low:g}:{high:g}{unit}: "
+                      f"steady sliding is {state} throughout")
+        return
+    console.print(f"critical {name} = {onset.critical_value:.6g}{unit} ({onset.kind}, unstable {onset.unstable_side}), "
+                  f"mode at {onset.frequency_hz:.2f} Hz")  # fmt: skip
+    for extra in onset.crossings[1:]:
+        console.print(f"  further crossing at {name} = {extra.value:.6g}{unit} ({extra.frequency_hz:.2f} Hz)")
+    if "nature" in result:
+        verdict = result["nature"]
+        console.print(f"nature: {verdict['nature']} ({verdict['reason']})")
+        sticks = {True: ", with stick phases", False: ", sliding throughout", None: ""}[verdict["cycle_sticks"]]
+        console.print(f"self-excited cycle at {name} = {verdict['cycle_value']:.6g}{unit}: {verdict['response']} "
+                      f"amplitude {verdict['cycle_amplitude']:.3g}{sticks}")  # fmt: skip
+        for run in verdict["runs"]:
+            console.print(f"  {run['side']:>8} side, {run['start']:>4} start, {name} = {run['value']:.6g}: "
+                          f"{verdict['response']} amplitude {run['initial_amplitude']:.3g} -> "
+                          f"{run['final_amplitude']:.3g} "
+                          f"in {run['duration']:.3g} s")  # fmt: skip
+
+
+def _map(problem, vary, output, plot, as_json) -> None:
+    from ..results import save
+    from ..stability import stability_map
+
+    if len(vary) != 2:
+        raise ParameterError(f"a map needs exactly two --vary NAME=LOW:HIGH:N, got {len(vary)}")
+    first, second = (_parse_vary(problem, v) for v in vary)
+    ds = stability_map(problem, first, second)
+    if output is not None:
+        save(ds, output)
+    if plot is not None:
+        from ..stability.plots import stability_map_figure
+
+        stability_map_figure(ds, plot, title=f"steady sliding, {problem.friction.kind} friction, {problem.formulation}")
+    name1, name2 = first[0], second[0]
+    boundary = {f"{b:g}": [float(x) for x in row if np.isfinite(x)]
+                for b, row in zip(ds[name2].values, ds["boundary"].values)}  # fmt: skip
+    result = {
+        "parameters": [name1, name2],
+        "units": [problem.unit(name1), problem.unit(name2)],
+        "shape": [int(ds.sizes[name2]), int(ds.sizes[name1])],
+        "unstable_fraction": float(ds["unstable"].mean()),
+        "max_real": float(ds["max_real"].max()),
+        "boundary": boundary,
+        "output": None if output is None else str(output),
+        "plot": None if plot is None else str(plot),
+    }
+    if as_json:
+        sys.stdout.write(json.dumps(jsonable(result)) + "\n")
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    unit1 = f" [{problem.unit(name1)}]" if problem.unit(name1) else ""
+    unit2 = f" [{problem.unit(name2)}]" if problem.unit(name2) else ""
+    table = Table(title=f"stability boundary: critical {name1} for each {name2}")
+    table.add_column(f"{name2}{unit2}", justify="right")
+    table.add_column(f"critical {name1}{unit1}", justify="right")
+    table.add_column("frequency [Hz]", justify="right")
+    for b, row, freq in zip(ds[name2].values, ds["boundary"].values, ds["boundary_frequency"].values):
+        keep = np.isfinite(row)
+        table.add_row(f"{b:g}", ", ".join(f"{x:.6g}" for x in row[keep]) or "none in range",
+                      ", ".join(f"{f:.2f}" for f in freq[keep]) or "-")  # fmt: skip
+    console = Console()
+    console.print(table)
+    console.print(f"unstable on {100 * result['unstable_fraction']:.1f} % of the grid; largest real part "
+                  f"{result['max_real']:.4g} 1/s")  # fmt: skip
+    for label, path in (("map", output), ("figure", plot)):
+        if path is not None:
+            console.print(f"{label} written to {path}")

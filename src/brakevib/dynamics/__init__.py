@@ -1,0 +1,12 @@
+"""Nonlinear dynamics of any :class:`~brakevib.model.system.System`: Lyapunov exponents
+(:mod:`.lyapunov`), orbit diagrams and Poincare sections (:mod:`.orbit`), regimes of
+motion (:mod:`.regimes`). Nothing here knows the brake's equations."""
+
+from .lyapunov import LyapunovResult, largest_lyapunov, lyapunov_spectrum, two_trajectory
+from .orbit import OrbitSettings, Section, lyapunov_diagram, orbit_diagram, record_orbit
+from .regimes import REGIMES, Regime, RegimeRule, classify
+
+__all__ = [
+    "LyapunovResult", "OrbitSettings", "REGIMES", "Regime", "RegimeRule", "Section", "classify", "largest_lyapunov",
+    "lyapunov_diagram", "lyapunov_spectrum", "orbit_diagram", "record_orbit", "two_trajectory",
+]  # fmt: skip

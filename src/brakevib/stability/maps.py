@@ -1,0 +1,97 @@
+"""Stability maps over two parameters, with the boundary traced by root finding.
+
+On a grid of two parameters the largest real part of the eigenvalues of steady sliding
+(and the frequency and damping ratio of that least stable mode) form a Dataset with
+the parameters as coordinates in user units. The stability boundary is not read off the
+grid: along the first parameter, for every value of the second, each sign change of the
+largest real part is refined by Brent's method (:func:`~brakevib.stability.onset.refine_crossings`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+import xarray as xr
+
+from .._version import __version__
+from ..errors import ParameterError
+from .onset import refine_crossings
+from .problem import StabilityProblem
+
+
+def stability_map(
+    problem: StabilityProblem,
+    first: tuple[str, Sequence[float]],
+    second: tuple[str, Sequence[float]],
+    *,
+    trace: bool = True,
+    rtol: float = 1e-10,
+) -> xr.Dataset:
+    """Largest real part over the grid ``first`` x ``second`` (each ``(name, values)``,
+    user units), and the boundary traced along ``first`` for each value of ``second``.
+
+    Variables: ``max_real`` [1/s], ``frequency`` [Hz] and ``damping_ratio`` of the least
+    stable mode, ``unstable`` (1/0), on dimensions (second, first); with ``trace``,
+    ``boundary`` (second, crossing): the values of ``first`` where ``max_real`` = 0 (NaN
+    where fewer crossings), and ``boundary_frequency`` [Hz] there.
+    """
+    (name1, values1), (name2, values2) = first, second
+    for name in (name1, name2):
+        problem.check_name(name)
+    if name1 == name2:
+        raise ParameterError(f"both map axes vary {name1!r}; vary two different parameters")
+    values1, values2 = np.asarray(values1, dtype=float), np.asarray(values2, dtype=float)
+    for name, values in ((name1, values1), (name2, values2)):
+        if values.ndim != 1 or values.size < 2 or not np.all(np.isfinite(values)):
+            raise ParameterError(f"{name}: a map axis needs at least two finite values")
+        # validate the extremes once, so that a bad range names its parameter up front
+        problem.vector({name: float(values.min())})
+        problem.vector({name: float(values.max())})
+
+    shape = (values2.size, values1.size)
+    max_real, frequency, damping = np.empty(shape), np.empty(shape), np.empty(shape)
+    for j, b in enumerate(values2):
+        for i, a in enumerate(values1):
+            J, _, _ = problem.linearise({name1: a, name2: b})
+            lam = np.linalg.eigvals(J)
+            k = int(np.argmax(lam.real))
+            max_real[j, i] = lam[k].real
+            frequency[j, i] = abs(lam[k].imag) / (2 * math.pi)
+            damping[j, i] = -lam[k].real / abs(lam[k]) if abs(lam[k]) > 0 else 0.0
+
+    def coord(name, values):
+        return xr.Variable(name, values, {"units": problem.unit(name), "long_name": problem.long_name(name)})
+
+    coords = {name1: coord(name1, values1), name2: coord(name2, values2)}
+    dims = (name2, name1)
+    data = {
+        "max_real": (dims, max_real, {"units": "1/s", "long_name": "largest real part of the eigenvalues"}),
+        "frequency": (dims, frequency, {"units": "Hz", "long_name": "frequency of the least stable mode"}),
+        "damping_ratio": (dims, damping, {"units": "", "long_name": "damping ratio of the least stable mode"}),
+        "unstable": (dims, (max_real > 0).astype(np.int8), {"units": "", "long_name": "steady sliding unstable (1)"}),
+    }
+    attrs = {
+        "system": problem.system.name,
+        "traced_along": name1,
+        "parameters": problem.describe(),
+        "brakevib_version": __version__,
+    }
+    ds = xr.Dataset(data, coords=coords, attrs=attrs)
+    if trace:
+        rows = [refine_crossings(problem, name1, values1, max_real[j], {name2: b}, rtol=rtol)
+                for j, b in enumerate(values2)]  # fmt: skip
+        count = max([len(r) for r in rows] + [1])
+        boundary = np.full((values2.size, count), np.nan)
+        boundary_frequency = np.full((values2.size, count), np.nan)
+        for j, row in enumerate(rows):
+            for n, crossing in enumerate(row):
+                boundary[j, n] = crossing.value
+                boundary_frequency[j, n] = crossing.frequency_hz
+        ds["boundary"] = ((name2, "crossing"), boundary,
+                          {"units": problem.unit(name1), "long_name": f"critical {name1} (max_real = 0)"})
+        ds["boundary_frequency"] = ((name2, "crossing"), boundary_frequency,
+                                    {"units": "Hz", "long_name": "frequency of the mode crossing the boundary"})
+        ds = ds.assign_coords(crossing=np.arange(count))
+    return ds

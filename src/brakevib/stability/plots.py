@@ -1,0 +1,59 @@
+"""Figures of stability results. They take Datasets made by :mod:`brakevib.stability`
+and never recompute an eigenvalue."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+
+def _label(ds: xr.Dataset, name: str) -> str:
+    var = ds[name]
+    unit = var.attrs.get("units", "")
+    return f"{var.attrs.get('long_name', name)} [{unit}]" if unit else var.attrs.get("long_name", name)
+
+
+def stability_map_figure(ds: xr.Dataset, path: str | Path, title: str | None = None) -> Path:
+    """Contours of the largest real part (left) and of the least stable mode's frequency
+    (right) over a :func:`~brakevib.stability.stability_map`, with the traced boundary."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import TwoSlopeNorm
+
+    from ..plots import save_figure
+
+    name2, name1 = ds["max_real"].dims
+    x, y = ds[name1].values, ds[name2].values
+    growth = ds["max_real"].values
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
+    low, high = float(np.nanmin(growth)), float(np.nanmax(growth))
+    if low < 0 < high:
+        # as many levels on each side of zero: growth and decay rates differ by orders of magnitude
+        levels = np.concatenate([np.linspace(low, 0.0, 16)[:-1], np.linspace(0.0, high, 16)])
+        filled = axes[0].contourf(x, y, growth, levels=levels, cmap="RdBu_r", norm=TwoSlopeNorm(0.0, low, high))
+    else:
+        pad = max(abs(high - low), 1e-9 * max(abs(low), abs(high), 1.0))
+        levels = np.linspace(low - 0.01 * pad, high + 0.01 * pad, 31)
+        filled = axes[0].contourf(x, y, growth, levels=levels, cmap="Reds" if low > 0 else "Blues_r")
+    fig.colorbar(filled, ax=axes[0], label=_label(ds, "max_real"))
+    freq = axes[1].contourf(x, y, ds["frequency"].values, levels=31, cmap="viridis")
+    fig.colorbar(freq, ax=axes[1], label=_label(ds, "frequency"))
+    for ax in axes:
+        if np.nanmin(growth) < 0 < np.nanmax(growth):
+            ax.contour(x, y, growth, levels=[0.0], colors="k", linestyles="dotted", linewidths=0.8)
+        if "boundary" in ds:
+            for n in range(ds.sizes["crossing"]):
+                ax.plot(ds["boundary"].values[:, n], y, "k-", lw=1.6,
+                        label="traced boundary (max Re = 0)" if n == 0 else None)  # fmt: skip
+        ax.set(xlabel=_label(ds, name1), ylabel=_label(ds, name2), xlim=(x.min(), x.max()), ylim=(y.min(), y.max()))
+    axes[0].set_title("growth rate of the least stable mode (red: unstable)")
+    axes[1].set_title("its frequency")
+    if "boundary" in ds and np.isfinite(ds["boundary"].values).any():
+        axes[0].legend(loc="best", fontsize=8)
+    if title:
+        fig.suptitle(title)
+    return save_figure(fig, path)

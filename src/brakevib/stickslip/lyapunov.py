@@ -1,0 +1,193 @@
+"""Lyapunov exponents of the non-smooth stick-slip system.
+
+* :func:`saltation_lyapunov` -- tangent vectors integrated with the variational equations
+  of each phase's smooth dynamics (dW/dt = J_mode(z) W, in the event integrator's stages)
+  and carried across every transition by its saltation matrix
+  (:func:`~brakevib.stickslip.saltation.saltation_matrix`), QR re-orthonormalised every
+  ``interval`` (Benettin et al., Meccanica 15, 1980; Müller, Chaos Solitons Fractals 5,
+  1995, for the non-smooth extension). A stick collapses the perturbation of the sticking
+  contact's sliding velocity, so exponents beyond the ones the sticks leave can be -inf.
+* :func:`two_trajectory_lyapunov` -- the largest exponent from a reference trajectory and
+  a neighbour at distance d0, both integrated event-driven (each finds its own
+  transitions), renormalised every ``interval`` (Benettin, Galgani & Strelcyn, Phys. Rev.
+  A 14, 1976); it needs no Jacobian and no saltation matrix: the cross-check.
+
+Distances use the norm |dz / scale| (``scale``: typical sizes of the states, by default
+the displacement and velocity amplitudes of the transient). The uncertainty is the
+standard error of the mean over ``blocks`` equal blocks of the run.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..dynamics.lyapunov import LyapunovResult
+from ..errors import ParameterError
+from ..model.contacts import STICK, ContactSystem
+from .integrator import integrate_events
+
+HISTORY_POINTS = 200
+
+
+def _blocks(logs: np.ndarray, interval: float, blocks: int) -> tuple[np.ndarray, np.ndarray]:
+    n = logs.shape[0]
+    blocks = max(1, min(blocks, n))
+    edges = np.linspace(0, n, blocks + 1).astype(int)
+    est = np.array([logs[a:b].sum(axis=0) / ((b - a) * interval) for a, b in zip(edges[:-1], edges[1:])])
+    if blocks < 2:
+        return est, np.full(logs.shape[1], math.nan)
+    with np.errstate(invalid="ignore"):
+        return est, est.std(axis=0, ddof=1) / math.sqrt(blocks)
+
+
+def _history(logs: np.ndarray, interval: float) -> tuple[np.ndarray, np.ndarray]:
+    cum = np.cumsum(logs, axis=0)
+    times = interval * np.arange(1, logs.shape[0] + 1)
+    pick = np.unique(np.linspace(0, logs.shape[0] - 1, min(HISTORY_POINTS, logs.shape[0])).astype(int))
+    return times[pick], cum[pick] / times[pick, None]
+
+
+def _transient(cs, p, z0, transient, rtol, atol):
+    """(state, modes, time, scale) after the transient; scale from its second half."""
+    run = integrate_events(cs, p, z0, transient, sample_interval=transient / 2000, rtol=rtol, atol=atol)
+    tail = run.states[run.states.shape[0] // 2:]
+    half = cs.dimension // 2
+    scale = np.empty(cs.dimension)
+    for block in (slice(0, half), slice(half, None)):
+        size = np.max(np.abs(tail[:, block] - tail[:, block].mean(axis=0)))
+        scale[block] = size if size > 0 else 1.0
+    return run.final_state, run.final_modes, run.final_time, scale
+
+
+def _check(transient: float, duration: float, interval: float) -> int:
+    for name, value in (("duration", duration), ("interval", interval)):
+        if not (math.isfinite(value) and value > 0):
+            raise ParameterError(f"{name} = {value!r}: must be a positive time")
+    if not (math.isfinite(transient) and transient > 0):
+        raise ParameterError(f"transient = {transient!r}: must be a positive time")
+    count = int(round(duration / interval))
+    if count < 2:
+        raise ParameterError(f"duration = {duration:g} holds fewer than 2 intervals of {interval:g}")
+    return count
+
+
+def saltation_lyapunov(
+    cs: ContactSystem,
+    p: np.ndarray,
+    z0: np.ndarray,
+    *,
+    transient: float,
+    duration: float,
+    interval: float,
+    k: int = 1,
+    scale: np.ndarray | None = None,
+    rtol: float = 1e-11,
+    atol: float = 1e-14,
+    blocks: int = 10,
+    seed: int = 0,
+    align: float | None = None,
+) -> LyapunovResult:
+    """The first ``k`` exponents [1/time] of the stick-slip system by tangent vectors with
+    saltation matrices (module doc), after ``transient``, over ``duration``; the tangent
+    vectors first align for ``align`` (default two intervals), not counted."""
+    count = _check(transient, duration, interval)
+    n = cs.dimension
+    if not 1 <= k <= n:
+        raise ParameterError(f"k = {k}: must lie between 1 and the dimension {n}")
+    z, modes, t, auto_scale = _transient(cs, p, z0, transient, rtol, atol)
+    scale = auto_scale if scale is None else np.asarray(scale, dtype=float)
+    rng = np.random.default_rng(seed)
+    Q, _ = np.linalg.qr(rng.standard_normal((n, k)))
+    W = Q * scale[:, None]  # orthonormal in the scaled norm
+    n_align = int(round((2 * interval if align is None else align) / interval))
+    logs = np.empty((count + n_align, k))
+    for i in range(count + n_align):
+        run = integrate_events(cs, p, z, interval, t0=t, tangent=W, modes=modes, rtol=rtol, atol=atol)
+        z, modes, t = run.final_state, run.final_modes, run.final_time
+        Q, R = np.linalg.qr(run.tangent / scale[:, None])
+        d = np.abs(np.diag(R))
+        with np.errstate(divide="ignore"):
+            logs[i] = np.log(d)
+        signs = np.where(np.diag(R) < 0, -1.0, 1.0)
+        W = (Q * signs) * scale[:, None]
+    logs = logs[n_align:]
+    return _result(logs, interval, blocks, "saltation",
+                   dict(transient=transient, duration=count * interval, interval=interval, rtol=rtol, k=k, seed=seed))
+
+
+def _project(cs, t, z, p, modes):
+    """The state moved onto vr = 0 for each sticking contact (removes rounding drift)."""
+    out = np.zeros((cs.contacts, 3))
+    grad = np.zeros((cs.contacts, 3, cs.dimension))
+    cs.contact(float(t), np.ascontiguousarray(z), p, np.ascontiguousarray(modes, dtype=np.int64), out, grad)
+    for j in range(cs.contacts):
+        if modes[j] == STICK:
+            g = grad[j, 0]
+            z = z - out[j, 0] * g / np.dot(g, g)
+    return z
+
+
+def two_trajectory_lyapunov(
+    cs: ContactSystem,
+    p: np.ndarray,
+    z0: np.ndarray,
+    *,
+    transient: float,
+    duration: float,
+    interval: float,
+    d0: float = 1e-7,
+    scale: np.ndarray | None = None,
+    rtol: float = 1e-11,
+    atol: float = 1e-14,
+    blocks: int = 10,
+    seed: int = 0,
+    align: float | None = None,
+) -> LyapunovResult:
+    """The largest exponent [1/time] from two event-driven trajectories at scaled distance
+    ``d0``, renormalised every ``interval`` (or a little later, once both are in the same
+    stick/slip modes, so that the rescaled neighbour starts in consistent modes); the
+    separation first aligns for ``align`` (default two intervals), not counted."""
+    count = _check(transient, duration, interval)
+    n = cs.dimension
+    z, modes, t, auto_scale = _transient(cs, p, z0, transient, rtol, atol)
+    scale = auto_scale if scale is None else np.asarray(scale, dtype=float)
+    rng = np.random.default_rng(seed)
+    u = rng.standard_normal(n)
+    zp = z + d0 * scale * u / np.linalg.norm(u)
+    modes_p = modes.copy()
+    zp = _project(cs, t, zp, p, modes_p)
+    n_align = int(round((2 * interval if align is None else align) / interval))
+    logs = np.empty((count + n_align, 1))
+    elapsed = 0.0
+    for i in range(count + n_align):
+        step = interval
+        total = 0.0
+        for _ in range(1000):
+            a = integrate_events(cs, p, z, step, t0=t, modes=modes, rtol=rtol, atol=atol)
+            b = integrate_events(cs, p, zp, step, t0=t, modes=modes_p, rtol=rtol, atol=atol)
+            z, modes, zp, modes_p, t = a.final_state, a.final_modes, b.final_state, b.final_modes, a.final_time
+            total += step
+            if np.array_equal(modes, modes_p):
+                break
+            step = interval / 50
+        d = np.linalg.norm((zp - z) / scale)
+        logs[i] = math.log(d / d0)
+        zp = _project(cs, t, z + (zp - z) * (d0 / d), p, modes)
+        modes_p = modes.copy()
+        if i >= n_align:
+            elapsed += total
+    logs = logs[n_align:]
+    # intervals may have been stretched: weight by the time they took
+    result = _result(logs, elapsed / count, blocks, "two-trajectory",
+                     dict(transient=transient, duration=elapsed, interval=interval, d0=d0, rtol=rtol, seed=seed))
+    return result
+
+
+def _result(logs, interval, blocks, method, settings) -> LyapunovResult:
+    block_est, err = _blocks(logs, interval, blocks)
+    hist_t, hist = _history(logs, interval)
+    total = logs.shape[0] * interval
+    return LyapunovResult(exponents=logs.sum(axis=0) / total, uncertainty=err, history_time=hist_t, history=hist,
+                          block_exponents=block_est, method=method, settings=settings)  # fmt: skip

@@ -1,0 +1,310 @@
+"""Parameter sweeps of the disc brake: the brake's names and units on top of the general
+orbit and Lyapunov diagrams of :mod:`brakevib.dynamics`.
+
+A sweep varies one *sweep variable* (:data:`SWEEP_VARIABLES`): ``pressure`` [N],
+``speed`` [km/h, as users speak], ``pad_stiffness`` (k1 = k3) and ``disc_stiffness``
+(k2x = k2y) [N/m], or any symbol of the model (SI). Coordinates of the results are in
+these user units, with a ``units`` attribute; inside, everything is SI.
+
+Besides the regime, brake sweeps report how the pads slide: ``min_sliding_speed_pad1``/
+``_pad3`` is the smallest |vr| over the record (0 when the pad reaches the disc's
+speed), and ``motion`` is ``stick-slip`` when a pad comes within ``stick_threshold`` of
+sticking, else ``slip``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Mapping
+
+import numpy as np
+import xarray as xr
+
+from .dynamics.orbit import OrbitSettings, Section, lyapunov_diagram, orbit_diagram
+from .dynamics.regimes import RegimeRule
+from .errors import ParameterError
+from .integrate import check_step
+from .model.brake import BRAKE, PHYSICAL_NAMES, STATE_NAMES, pack, steady_sliding
+from .model.friction import FrictionLaw
+from .model.parameters import PARAMETER_GROUPS, BrakeParameters, unit_of
+from .simulation import initial_state, representative_states
+from .units import KMH
+
+
+@dataclass(frozen=True)
+class SweepVariable:
+    """A quantity a sweep varies: the model ``fields`` it sets together, its user
+    ``unit`` and the factor ``to_si`` from that unit to SI."""
+
+    name: str
+    fields: tuple[str, ...]
+    unit: str
+    to_si: float
+    long_name: str
+
+
+SWEEP_VARIABLES: dict[str, SweepVariable] = {
+    "pressure": SweepVariable("pressure", ("pressure",), "N", 1.0, "brake force p"),
+    "speed": SweepVariable("speed", ("speed",), "km/h", KMH, "braking speed v"),
+    **{name: SweepVariable(name, symbols, unit_of(symbols[0]), 1.0, long_name)
+       for name, (symbols, long_name) in PARAMETER_GROUPS.items()},
+}
+STICK_THRESHOLD = 1e-3
+"""A pad within this sliding speed [m/s] of the disc counts as sticking."""
+
+
+def sweep_variable(name: str) -> SweepVariable:
+    """The sweep variable ``name``: one of :data:`SWEEP_VARIABLES` or a model symbol (SI)."""
+    if name in SWEEP_VARIABLES:
+        return SWEEP_VARIABLES[name]
+    if name in PHYSICAL_NAMES:
+        return SweepVariable(name, (name,), unit_of(name).replace("*", " "), 1.0, name)
+    known = ", ".join(list(SWEEP_VARIABLES) + [n for n in PHYSICAL_NAMES if n not in ("pressure", "speed")])
+    raise ParameterError(f"cannot vary {name!r}; known: {known}")
+
+
+def parse_values(text: str, what: str = "values") -> np.ndarray:
+    """``"0:100:51"`` (start:stop:count, both ends included) or ``"1000,2000,6000"``."""
+    text = text.strip()
+    try:
+        if ":" in text:
+            parts = text.split(":")
+            if len(parts) != 3:
+                raise ValueError
+            start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
+            if count < 1:
+                raise ValueError
+            values = np.linspace(start, stop, count)
+        else:
+            values = np.array([float(v) for v in text.split(",") if v.strip()])
+    except ValueError:
+        raise ParameterError(f"{what} {text!r}: expected START:STOP:COUNT (e.g. 0:100:51) or a list 1000,2000") from None
+    if values.size < 1 or not np.all(np.isfinite(values)):
+        raise ParameterError(f"{what} {text!r}: expected finite numbers")
+    return values
+
+
+def parse_vary(text: str) -> tuple[SweepVariable, np.ndarray]:
+    """``"speed=0:100:51"`` -> (the variable, its values in user units)."""
+    name, sep, values = text.partition("=")
+    if not sep or not name.strip():
+        raise ParameterError(f"--vary {text!r}: expected NAME=START:STOP:COUNT, e.g. speed=0:100:51")
+    return sweep_variable(name.strip()), parse_values(values, f"--vary {name.strip()}")
+
+
+@dataclass(frozen=True)
+class BrakeStart:
+    """The initial state of a brake sweep as a function of the packed parameters (a
+    picklable callable for the worker processes): ``rest`` or ``steady`` sliding under
+    ``friction``, plus a perturbation by state index."""
+
+    initial: str = "rest"
+    perturbation: tuple[tuple[int, float], ...] = ()
+    friction: FrictionLaw | None = None
+
+    def __call__(self, p: np.ndarray) -> np.ndarray:
+        if self.initial == "rest":
+            z = np.zeros(12)
+        else:
+            index = BRAKE.parameter_names.index
+            params = BrakeParameters.model_construct(**{n: float(p[index(n)]) for n in PHYSICAL_NAMES})
+            z = steady_sliding(params, self.friction)
+        for i, dv in self.perturbation:
+            z[i] += dv
+        return z
+
+
+def _start(initial: str, perturbation: Mapping[str, float] | None, params: BrakeParameters,
+           law: FrictionLaw) -> BrakeStart:  # fmt: skip
+    initial_state(params, initial, perturbation, law)  # validates names and the initial kind
+    return BrakeStart(initial, tuple((STATE_NAMES.index(k), float(v)) for k, v in (perturbation or {}).items()), law)
+
+
+def _checked(params: BrakeParameters, var: SweepVariable, values: np.ndarray, law: FrictionLaw, dt: float) -> None:
+    """Every value must give valid parameters and a stable RK4 step."""
+    for v in values:
+        q = params.with_(**{f: float(v) * var.to_si for f in var.fields})
+        check_step(BRAKE, pack(q, law), representative_states(q, law), dt)
+
+
+def _observables() -> dict[str, tuple[float, ...]]:
+    # dx_pad - dx2: the pad's velocity relative to the disc body; sliding vr = that - v
+    rows = {}
+    for pad, i in (("pad1", 6), ("pad3", 10)):
+        w = np.zeros(12)
+        w[i], w[8] = 1.0, -1.0
+        rows[f"relative_velocity_{pad}"] = tuple(w)
+    return rows
+
+
+def _add_sliding(ds: xr.Dataset, speed_name: str | None, speed: float, threshold: float) -> xr.Dataset:
+    """Add the sliding information; the braking speed [m/s] is the swept coordinate
+    ``speed_name`` (km/h) when there is one, else ``speed``."""
+    speeds = xr.DataArray(ds[speed_name].values * KMH, dims=(speed_name,)) if speed_name else speed
+    stick = None
+    for pad in ("pad1", "pad3"):
+        lo, hi = ds[f"relative_velocity_{pad}_min"], ds[f"relative_velocity_{pad}_max"]
+        gap = np.maximum(0.0, np.maximum(speeds - hi, lo - speeds)).transpose(*ds["regime"].dims)
+        ds[f"min_sliding_speed_{pad}"] = (gap.dims, gap.values,
+                                          {"units": "m/s", "long_name": f"smallest |vr| of the {pad} over the record"})
+        stick = gap.values < threshold if stick is None else stick | (gap.values < threshold)
+        ds[f"relative_velocity_{pad}_min"].attrs["units"] = "m/s"
+        ds[f"relative_velocity_{pad}_max"].attrs["units"] = "m/s"
+    regime = ds["regime"].values
+    motion = np.where(stick, "stick-slip", "slip").astype(object)
+    motion[stick & (regime == "steady")] = "stick"
+    motion[regime == "diverged"] = "diverged"
+    ds["motion"] = (ds["regime"].dims, motion.astype(str),
+                    {"long_name": f"slip, stick (steady, a pad within {threshold:g} m/s of sticking), "
+                                  "stick-slip (moving, a pad sticks at times) or diverged"})  # fmt: skip
+    return ds
+
+
+def _add_steady_rates(ds: xr.Dataset, params: BrakeParameters, law: FrictionLaw, formulation: str,
+                      sets: dict[str, SweepVariable]) -> xr.Dataset:  # fmt: skip
+    """The largest real part of the Jacobian's eigenvalues at steady sliding at every point:
+    the largest exponent there whenever steady sliding is the attractor."""
+    dims = [d for d in ds["regime"].dims if d != "direction"]
+    grids = np.meshgrid(*[ds[d].values for d in dims], indexing="ij")
+    rate = np.empty(grids[0].shape)
+    for index in np.ndindex(rate.shape):
+        changes = {f: float(g[index]) * sets[d].to_si for d, g in zip(dims, grids) for f in sets[d].fields}
+        rate[index] = stable_sliding_rate(params.with_(**changes), law, formulation)
+    ds["steady_sliding_rate"] = (tuple(dims), rate, {"units": "1/s", "long_name":
+                                 "largest real part of the Jacobian's eigenvalues at steady sliding"})  # fmt: skip
+    return ds
+
+
+def brake_scale(params: BrakeParameters) -> tuple[float, ...]:
+    """Per-state scales of the tangent norm for Lyapunov exponents of the brake:
+    displacements 1 m, velocities omega = sqrt(k2x / m2) m/s (the disc's tangential mode,
+    the slowest), so that an oscillating tangent vector keeps its length over a period
+    (see :mod:`brakevib.dynamics.lyapunov`)."""
+    omega = float(np.sqrt(params.k2x / params.m2))
+    return (1.0,) * 6 + (omega,) * 6
+
+
+def _settings(params, dt, duration, transient, section, lyapunov, lyapunov_duration, d0, align, seed, max_samples,
+              rule):  # fmt: skip
+    return OrbitSettings(dt=dt, duration=duration, transient=transient, section=section, lyapunov=lyapunov,
+                         lyapunov_duration=lyapunov_duration, d0=d0, align=align, seed=seed, max_samples=max_samples,
+                         scale=brake_scale(params), observables=_observables(), rule=rule)  # fmt: skip
+
+
+def _attrs(params: BrakeParameters, law: FrictionLaw, formulation: str, initial: str, perturbation) -> dict:
+    return {**{f"param_{k}": v for k, v in params.model_dump().items()}, "friction_law": law.kind, "eps": law.eps,
+            "formulation": formulation, "initial_state": initial, "perturbation": dict(perturbation or {}),
+            "stick_threshold": STICK_THRESHOLD}  # fmt: skip
+
+
+def brake_bifurcation(
+    params: BrakeParameters,
+    vary: str | SweepVariable,
+    values: np.ndarray,
+    *,
+    friction: FrictionLaw | None = None,
+    formulation: str = "consistent",
+    initial: str = "rest",
+    perturbation: Mapping[str, float] | None = None,
+    dt: float = 1e-5,
+    duration: float = 1.0,
+    transient: float = 0.5,
+    coordinate: str = "x2",
+    section: Section | None = None,
+    sweep: str = "fresh",
+    lyapunov: str | None = None,
+    lyapunov_duration: float | None = None,
+    d0: float = 1e-9,
+    align: float = 0.5,
+    seed: int = 0,
+    max_samples: int = 1000,
+    rule: RegimeRule = RegimeRule(),
+    workers: int | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> xr.Dataset:
+    """Orbit diagram of the brake over ``values`` (user units) of ``vary``.
+
+    ``section`` defaults to the maxima of ``coordinate``. Times in s; ``lyapunov``
+    (``tangent`` or ``two-trajectory``) adds the largest exponent over
+    ``lyapunov_duration`` (default ``duration``) after ``align`` s, in the norm of
+    :func:`brake_scale`. Returns the Dataset
+    of :func:`brakevib.dynamics.orbit_diagram` with the coordinate named after the
+    variable in user units, the sliding information (module docstring) and the
+    parameters in attrs.
+    """
+    var = vary if isinstance(vary, SweepVariable) else sweep_variable(vary)
+    law = friction or FrictionLaw()
+    values = np.asarray(values, dtype=float)
+    _checked(params, var, values, law, dt)
+    section = section or Section(coordinate)
+    settings = _settings(params, dt, duration, transient, section, lyapunov, lyapunov_duration, d0, align, seed,
+                         max_samples, rule)  # fmt: skip
+    ds = orbit_diagram(BRAKE, pack(params, law, formulation), var.fields, values * var.to_si, settings,
+                       z0=_start(initial, perturbation, params, law), sweep=sweep, label=var.name,
+                       coordinate_values=values, units=var.unit, long_name=var.long_name, workers=workers,
+                       progress=progress)  # fmt: skip
+    ds = _add_sliding(ds, "speed" if var.name == "speed" else None, params.speed, STICK_THRESHOLD)
+    ds = _add_steady_rates(ds, params, law, formulation, {var.name: var})
+    ds.attrs.update(_attrs(params, law, formulation, initial, perturbation))
+    return ds
+
+
+def brake_lyapunov_diagram(
+    params: BrakeParameters,
+    first: tuple[str, np.ndarray],
+    second: tuple[str, np.ndarray],
+    *,
+    friction: FrictionLaw | None = None,
+    formulation: str = "consistent",
+    initial: str = "rest",
+    perturbation: Mapping[str, float] | None = None,
+    dt: float = 1e-5,
+    duration: float = 1.0,
+    transient: float = 0.5,
+    coordinate: str = "x2",
+    method: str = "tangent",
+    d0: float = 1e-9,
+    align: float = 0.5,
+    seed: int = 0,
+    max_samples: int = 1000,
+    rule: RegimeRule = RegimeRule(),
+    workers: int | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> xr.Dataset:
+    """Largest exponent of the brake over ``first`` = (variable, values) for each of
+    ``second`` (user units), e.g. against speed for several pressures (Figure 5)."""
+    v1, v2 = sweep_variable(first[0]), sweep_variable(second[0])
+    if set(v1.fields) & set(v2.fields):
+        raise ParameterError(f"cannot sweep {v1.name!r} against {v2.name!r}: they set the same parameter")
+    law = friction or FrictionLaw()
+    a, b = np.asarray(first[1], dtype=float), np.asarray(second[1], dtype=float)
+    for value in b:
+        q = params.with_(**{f: float(value) * v2.to_si for f in v2.fields})
+        _checked(q, v1, a, law, dt)
+    settings = _settings(params, dt, duration, transient, Section(coordinate), method, duration, d0, align, seed,
+                         max_samples, rule)  # fmt: skip
+    ds = lyapunov_diagram(BRAKE, pack(params, law, formulation), (v1.fields, a * v1.to_si), (v2.fields, b * v2.to_si),
+                          settings, z0=_start(initial, perturbation, params, law), labels=(v1.name, v2.name),
+                          coordinate_values=(a, b), units=(v1.unit, v2.unit), workers=workers,
+                          progress=progress)  # fmt: skip
+    ds[v1.name].attrs["long_name"] = v1.long_name
+    ds[v2.name].attrs["long_name"] = v2.long_name
+    ds = _add_sliding(ds, "speed" if "speed" in (v1.name, v2.name) else None, params.speed, STICK_THRESHOLD)
+    ds = _add_steady_rates(ds, params, law, formulation, {v1.name: v1, v2.name: v2})
+    ds.attrs.update(_attrs(params, law, formulation, initial, perturbation))
+    return ds
+
+
+def stable_sliding_rate(params: BrakeParameters, friction: FrictionLaw | None = None,
+                        formulation: str = "consistent") -> float:  # fmt: skip
+    """Largest real part of the Jacobian's eigenvalues at steady sliding [1/s]: the
+    largest Lyapunov exponent there when steady sliding is stable."""
+    law = friction or FrictionLaw()
+    p = pack(params, law, formulation)
+    return float(np.max(np.linalg.eigvals(BRAKE.jac(0.0, steady_sliding(params, law), p)).real))
+
+
+__all__ = [
+    "BrakeStart", "STICK_THRESHOLD", "brake_scale", "SWEEP_VARIABLES", "SweepVariable", "brake_bifurcation", "brake_lyapunov_diagram",
+    "parse_values", "parse_vary", "stable_sliding_rate", "sweep_variable",
+]  # fmt: skip
