@@ -10,6 +10,7 @@ energy books (``attrs["energy_books"]``, J).
 
 from __future__ import annotations
 
+import json
 import math
 from typing import Callable, Mapping
 
@@ -138,7 +139,7 @@ def simulate(
     z0 = initial_state(params, initial, perturbation, law)
     attrs = dict(params.model_dump())
     attrs.update(speed_kmh=params.speed * 3.6, **law.describe(), formulation=formulation, initial_state=initial,
-                 perturbation=dict(perturbation or {}), deceleration=deceleration)  # fmt: skip
+                 perturbation=json.dumps(dict(perturbation or {})), deceleration=deceleration)  # fmt: skip
     t_stop = stop_time(p)
     if math.isfinite(t_stop):
         attrs["stop_time_s"] = t_stop

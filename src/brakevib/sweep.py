@@ -14,6 +14,7 @@ sticking, else ``slip``.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from typing import Callable, Mapping
 
@@ -193,7 +194,7 @@ def _settings(params, dt, duration, transient, section, lyapunov, lyapunov_durat
 
 def _attrs(params: BrakeParameters, law: FrictionLaw, formulation: str, initial: str, perturbation) -> dict:
     return {**{f"param_{k}": v for k, v in params.model_dump().items()}, "friction_law": law.kind, "eps": law.eps,
-            "formulation": formulation, "initial_state": initial, "perturbation": dict(perturbation or {}),
+            "formulation": formulation, "initial_state": initial, "perturbation": json.dumps(dict(perturbation or {})),
             "stick_threshold": STICK_THRESHOLD}  # fmt: skip
 
 
