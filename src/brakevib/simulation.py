@@ -21,10 +21,12 @@ from .errors import ParameterError
 from .integrate import DEFAULT_BOUND, Trajectory, check_step, integrate
 from .model.belt import BELT, BELT_CONTACTS, belt_equilibrium
 from .model.belt import UNITS as BELT_UNITS
-from .model.brake import BRAKE, BRAKE_CONTACTS, STATE_NAMES, pack, steady_sliding, stop_time
+from .model.brake import BRAKE, BRAKE_CONTACTS, STATE_NAMES, disc_speeds, pack, speed_breakpoints, steady_sliding
+from .model.brake import stop_time
 from .model.contacts import STICK, ContactSystem
 from .model.friction import FrictionLaw
 from .model.parameters import BrakeParameters
+from .model.speed_profile import SpeedProfile
 from .results import trajectory_dataset
 
 INITIAL_STATES = ("rest", "steady")
@@ -67,11 +69,6 @@ def representative_states(params: BrakeParameters, friction: FrictionLaw) -> lis
 
 def _law(friction: FrictionLaw | str) -> FrictionLaw:
     return FrictionLaw.named(friction) if isinstance(friction, str) else friction
-
-
-def disc_speed_profile(times: np.ndarray, speed: float, deceleration: float) -> np.ndarray:
-    """v(t) = max(speed - deceleration t, 0) [m/s] (constant where deceleration is 0)."""
-    return np.maximum(speed - deceleration * np.asarray(times), 0.0) if deceleration > 0 else np.full_like(times, speed)
 
 
 def event_dataset(cs: ContactSystem, run, attrs: dict) -> xr.Dataset:
@@ -118,6 +115,7 @@ def simulate(
     perturbation: Mapping[str, float] | None = None,
     method: str = "rk4",
     deceleration: float = 0.0,
+    speed_profile: SpeedProfile | None = None,
     rtol: float = 1e-10,
     atol: float = 1e-13,
     bound: float = DEFAULT_BOUND,
@@ -129,17 +127,23 @@ def simulate(
     ``event``: event-driven stick-slip (adaptive DOP853 at ``rtol``/``atol``, ``dt`` is
     not used). Output is sampled at ``sample_rate`` Hz (RK4: rounded to a whole number of
     steps). ``deceleration`` [m/s^2] > 0 makes it a braking stop: the disc speed falls
-    from ``params.speed`` to rest at ``attrs["stop_time_s"]``. Returns a Dataset with the
+    from ``params.speed`` to rest at ``attrs["stop_time_s"]``; a ``speed_profile``
+    (:class:`~brakevib.model.speed_profile.SpeedProfile`) makes it follow that profile
+    instead (``params.speed`` is then its speed at t = 0). Returns a Dataset with the
     12 states, the sliding velocities ``vr1``/``vr3``, the disc speed and every parameter,
     the friction law, treatment, formulation, method and step in ``attrs``.
     """
     params = params or BrakeParameters()
+    if speed_profile is not None:
+        params = params.with_(speed=speed_profile.initial_speed)
     law = _law(friction)
-    p = pack(params, law, formulation, deceleration)
+    p = pack(params, law, formulation, deceleration, speed_profile)
     z0 = initial_state(params, initial, perturbation, law)
     attrs = dict(params.model_dump())
     attrs.update(speed_kmh=params.speed * 3.6, **law.describe(), formulation=formulation, initial_state=initial,
                  perturbation=json.dumps(dict(perturbation or {})), deceleration=deceleration)  # fmt: skip
+    if speed_profile is not None:
+        attrs.update(speed_profile_time_s=speed_profile.times, speed_profile_speed_m_s=speed_profile.speeds)
     t_stop = stop_time(p)
     if math.isfinite(t_stop):
         attrs["stop_time_s"] = t_stop
@@ -148,7 +152,8 @@ def simulate(
 
         interval = 1.0 / sample_rate if sample_rate is not None else dt
         run = integrate_events(BRAKE_CONTACTS, p, z0, duration, sample_interval=interval, rtol=rtol, atol=atol,
-                               books=True, breakpoints=[t_stop], bound=bound, progress=progress)  # fmt: skip
+                               books=True, breakpoints=speed_breakpoints(p), bound=bound,
+                               progress=progress)  # fmt: skip
         attrs.update(rtol=rtol, atol=atol)
         ds = event_dataset(BRAKE_CONTACTS, run, attrs)
     else:
@@ -160,7 +165,7 @@ def simulate(
             attrs.update(rtol=rtol, atol=atol)
         ds = trajectory_dataset(BRAKE, traj, attrs)
     t = ds["time"].values
-    v = disc_speed_profile(t, params.speed, deceleration)
+    v = disc_speeds(np.ascontiguousarray(t, dtype=float), p)
     states = np.stack([ds[n].values for n in STATE_NAMES], axis=-1)
     ds["disc_speed"] = ("time", v, {"units": "m/s", "long_name": "speed of the disc surface"})
     for name, i, pad in (("vr1", 6, "fixed pad"), ("vr3", 10, "movable pad")):

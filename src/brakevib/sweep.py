@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from functools import partial
 from typing import Callable, Mapping
 
 import numpy as np
@@ -25,7 +26,7 @@ from .dynamics.orbit import OrbitSettings, Section, lyapunov_diagram, orbit_diag
 from .dynamics.regimes import RegimeRule
 from .errors import ParameterError
 from .integrate import check_step
-from .model.brake import BRAKE, PHYSICAL_NAMES, STATE_NAMES, pack, steady_sliding
+from .model.brake import BRAKE, BRAKE_CONTACTS, PHYSICAL_NAMES, STATE_NAMES, pack, steady_sliding
 from .model.friction import FrictionLaw
 from .model.parameters import PARAMETER_GROUPS, BrakeParameters, unit_of
 from .simulation import initial_state, representative_states
@@ -122,10 +123,12 @@ def _start(initial: str, perturbation: Mapping[str, float] | None, params: Brake
 
 
 def _checked(params: BrakeParameters, var: SweepVariable, values: np.ndarray, law: FrictionLaw, dt: float) -> None:
-    """Every value must give valid parameters and a stable RK4 step."""
+    """Every value must give valid parameters and a stable RK4 step (event-driven runs
+    choose their own steps)."""
     for v in values:
         q = params.with_(**{f: float(v) * var.to_si for f in var.fields})
-        check_step(BRAKE, pack(q, law), representative_states(q, law), dt)
+        if not law.event_driven:
+            check_step(BRAKE, pack(q, law), representative_states(q, law), dt)
 
 
 def _observables() -> dict[str, tuple[float, ...]]:
@@ -192,6 +195,16 @@ def _settings(params, dt, duration, transient, section, lyapunov, lyapunov_durat
                          scale=brake_scale(params), observables=_observables(), rule=rule)  # fmt: skip
 
 
+def _diagrams(law: FrictionLaw):
+    """(orbit diagram, Lyapunov diagram) of the brake for the law's treatment: fixed-step
+    RK4 for sgn/tanh, event-driven stick-slip (:mod:`brakevib.stickslip.sweeps`) for event."""
+    if law.event_driven:
+        from .stickslip.sweeps import event_lyapunov_diagram, event_orbit_diagram
+
+        return partial(event_orbit_diagram, BRAKE_CONTACTS), partial(event_lyapunov_diagram, BRAKE_CONTACTS)
+    return partial(orbit_diagram, BRAKE), partial(lyapunov_diagram, BRAKE)
+
+
 def _attrs(params: BrakeParameters, law: FrictionLaw, formulation: str, initial: str, perturbation) -> dict:
     return {**{f"param_{k}": v for k, v in params.model_dump().items()}, "friction_law": law.kind, "eps": law.eps,
             "formulation": formulation, "initial_state": initial, "perturbation": json.dumps(dict(perturbation or {})),
@@ -240,7 +253,7 @@ def brake_bifurcation(
     section = section or Section(coordinate)
     settings = _settings(params, dt, duration, transient, section, lyapunov, lyapunov_duration, d0, align, seed,
                          max_samples, rule)  # fmt: skip
-    ds = orbit_diagram(BRAKE, pack(params, law, formulation), var.fields, values * var.to_si, settings,
+    ds = _diagrams(law)[0](pack(params, law, formulation), var.fields, values * var.to_si, settings,
                        z0=_start(initial, perturbation, params, law), sweep=sweep, label=var.name,
                        coordinate_values=values, units=var.unit, long_name=var.long_name, workers=workers,
                        progress=progress)  # fmt: skip
@@ -284,7 +297,7 @@ def brake_lyapunov_diagram(
         _checked(q, v1, a, law, dt)
     settings = _settings(params, dt, duration, transient, Section(coordinate), method, duration, d0, align, seed,
                          max_samples, rule)  # fmt: skip
-    ds = lyapunov_diagram(BRAKE, pack(params, law, formulation), (v1.fields, a * v1.to_si), (v2.fields, b * v2.to_si),
+    ds = _diagrams(law)[1](pack(params, law, formulation), (v1.fields, a * v1.to_si), (v2.fields, b * v2.to_si),
                           settings, z0=_start(initial, perturbation, params, law), labels=(v1.name, v2.name),
                           coordinate_values=(a, b), units=(v1.unit, v2.unit), workers=workers,
                           progress=progress)  # fmt: skip

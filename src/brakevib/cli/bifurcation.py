@@ -40,12 +40,12 @@ DIRECTIONS = {"up": 1, "down": -1, "both": 0}
 @click.option("--output", "-o", type=click.Path(path_type=Path), default=None, help="write the diagram as NetCDF")
 @click.option("--plot", type=click.Path(path_type=Path), default=None, help="write the diagram as a figure (.png)")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object on stdout")
-def bifurcation(pressure, speed, preset, sets, config, system_name, duration, transient, dt, friction, eps,
-                formulation, initial, perturb, seed, d0, workers, vary, coordinate, section, plane, direction,
-                strobe_period, sweep, with_lyapunov, lyapunov_method, align, max_samples, output, plot,
-                as_json) -> None:  # fmt: skip
+def bifurcation(pressure, speed, preset, sets, config, system_name, duration, transient, dt, friction, friction_law,
+                friction_model, eps, delta, formulation, initial, perturb, seed, d0, workers, vary, coordinate,
+                section, plane, direction, strobe_period, sweep, with_lyapunov, lyapunov_method, align, max_samples,
+                output, plot, as_json) -> None:  # fmt: skip
     """Bifurcation (orbit) diagram: sampled coordinate and regime against one parameter."""
-    from ..dynamics.orbit import SWEEPS, OrbitSettings, Section, orbit_diagram
+    from ..dynamics.orbit import SWEEPS, OrbitSettings, Section
     from ..model import RUN_SETTINGS
     from ..sweep import brake_bifurcation, parse_values, parse_vary
     from ..units import to_si
@@ -53,7 +53,8 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
 
     run = parse_run(system_name=system_name, pressure=pressure, speed=speed, preset=preset, sets=sets, config=config,
                     duration=duration, transient=transient, dt=dt, friction=friction, eps=eps,
-                    formulation=formulation, initial=initial, perturb=perturb)  # fmt: skip
+                    formulation=formulation, initial=initial, perturb=perturb, friction_law=friction_law,
+                    friction_model=friction_model, delta=delta)  # fmt: skip
     system = run.system
     unit = "s" if run.is_brake else ""
     coordinate = coordinate or RUN_SETTINGS[system.name].coordinate
@@ -98,8 +99,8 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
             settings = OrbitSettings(dt=run.dt, duration=run.duration, transient=run.transient, section=sec,
                                      lyapunov=lmethod, d0=d0, align=align_t, seed=seed,
                                      max_samples=max_samples)  # fmt: skip
-            ds = orbit_diagram(system, run.p, name.strip(), values, settings, z0=run.z0, sweep=sweep,
-                               workers=workers, progress=progress)  # fmt: skip
+            ds = _orbit_diagram(run)(run.p, name.strip(), values, settings, z0=run.z0, sweep=sweep,
+                                     workers=workers, progress=progress)  # fmt: skip
     if output is not None:
         from ..results import save
 
@@ -116,6 +117,20 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
         sys.stdout.write(json.dumps(jsonable(out)) + "\n")
         return
     _print(out, output, plot)
+
+
+def _orbit_diagram(run):
+    """The orbit diagram of a non-brake run's system: fixed-step RK4, or event-driven
+    stick-slip for ``--friction-model event`` (the brake's choice is :mod:`brakevib.sweep`'s)."""
+    from functools import partial
+
+    if run.event_driven:
+        from ..stickslip.sweeps import contact_system, event_orbit_diagram
+
+        return partial(event_orbit_diagram, contact_system(run.system))
+    from ..dynamics.orbit import orbit_diagram
+
+    return partial(orbit_diagram, run.system)
 
 
 def _print(out: dict, output, plot) -> None:

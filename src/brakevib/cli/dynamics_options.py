@@ -11,11 +11,11 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..model import RUN_SETTINGS, get_system
-from ..model.friction import FrictionLaw
+from ..model.friction import LAWS, TREATMENTS, FrictionLaw
 from ..model.parameters import BrakeParameters
 from ..model.system import System
 from ..units import to_si
-from .options import brake_parameters, load_config, parse_assignments
+from .options import brake_parameters, friction_choice, load_config, parse_assignments
 
 
 def dynamics_options(command):
@@ -28,7 +28,13 @@ def dynamics_options(command):
         click.option("--transient", default=None, help="time discarded first [default: per system, brake 0.5]"),
         click.option("--dt", default=None, help="RK4 step [default: per system, brake 1e-5 s]"),
         click.option("--friction", default=None, help="brake friction law: sgn (paper), tanh, coulomb [default: sgn]"),
+        click.option("--friction-law", default=None,
+                     help=f"friction law: {', '.join(LAWS)} [default: cubic; brake, belt]"),
+        click.option("--friction-model", default=None,
+                     help=f"treatment of the jump at vr = 0: {', '.join(TREATMENTS)} (event-driven stick-slip, "
+                          "adaptive: --dt is then the sampling interval) [default: sgn; brake, belt]"),
         click.option("--eps", default=None, help="tanh regularisation velocity; m/s [default: 1e-3]"),
+        click.option("--delta", default=None, help="decay rate of the decaying law; s/m [default: 0]"),
         click.option("--formulation", default=None, help="brake equations: consistent (default) or printed"),
         click.option("--initial", default=None,
                      help="brake: rest (default) or steady (steady sliding); other systems: comma list of states"),
@@ -63,10 +69,16 @@ class Run:
     def is_brake(self) -> bool:
         return self.system.name == "brake"
 
+    @property
+    def event_driven(self) -> bool:
+        """Whether the friction treatment is event-driven stick-slip (:mod:`brakevib.stickslip`)."""
+        return self.law is not None and self.law.event_driven
+
     def parameters(self) -> dict[str, Any]:
         if self.is_brake:
             return {**self.params.model_dump(), "speed_kmh": self.params.speed * 3.6, "friction_law": self.law.kind,
-                    "eps": self.law.eps, "formulation": self.formulation}  # fmt: skip
+                    "friction_model": self.law.treatment, "eps": self.law.eps,
+                    "formulation": self.formulation}  # fmt: skip
         return dict(zip(self.system.parameter_names, map(float, self.p)))
 
 
@@ -77,7 +89,7 @@ def _time(value, name: str, default: float, brake: bool) -> float:
 
 
 def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, transient, dt, friction, eps,
-              formulation, initial, perturb) -> Run:  # fmt: skip
+              formulation, initial, perturb, friction_law=None, friction_model=None, delta=None) -> Run:  # fmt: skip
     """The :class:`Run` the options describe; every bad value raises :class:`ParameterError`."""
     from ..integrate import check_step
     from ..model.brake import pack
@@ -98,20 +110,30 @@ def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, t
     if brake:
         cfg = load_config(config)
         params = brake_parameters(preset, pressure, speed, sets, cfg)
-        law = FrictionLaw.named(friction or cfg.get("friction", "sgn"),
-                                None if eps is None else to_si(eps, name="eps", si_unit="m/s"))  # fmt: skip
+        law = friction_choice(friction, friction_law, friction_model, eps, delta, cfg)
         form = formulation or cfg.get("formulation", "consistent")
         init = initial or cfg.get("initial", "rest")
         p = pack(params, law, form)
         z0 = initial_state(params, init, perturbation, law)
-        check_step(system, p, representative_states(params, law), times["dt"])
+        if not law.event_driven:  # the event-driven integrator chooses its own steps
+            check_step(system, p, representative_states(params, law), times["dt"])
         return Run(system, p, z0, params=params, law=law, formulation=form, initial=init, perturbation=perturbation,
                    **times)  # fmt: skip
-    for flag, value in (("--pressure", pressure), ("--speed", speed), ("--preset", preset), ("--config", config),
-                        ("--friction", friction), ("--eps", eps), ("--formulation", formulation)):  # fmt: skip
+    friction_flags = (("--friction", friction), ("--friction-law", friction_law), ("--friction-model", friction_model),
+                      ("--eps", eps), ("--delta", delta))  # fmt: skip
+    brake_only = (("--pressure", pressure), ("--speed", speed), ("--preset", preset), ("--config", config),
+                  ("--formulation", formulation)) + (friction_flags if system.name != "belt" else ())  # fmt: skip
+    for flag, value in brake_only:
         if value is not None:
-            raise ParameterError(f"{flag} applies to the brake only; set {system.name} parameters with --set NAME=VALUE")
+            where = "the brake and the belt" if flag in dict(friction_flags) else "the brake only"
+            raise ParameterError(f"{flag} applies to {where}; set {system.name} parameters with --set NAME=VALUE")
     values = {k: to_si(v, name=k, si_unit="") for k, v in parse_assignments(sets).items()}
+    law = None
+    if system.name == "belt" and any(value is not None for _, value in friction_flags):
+        # the belt's law, treatment, eps and delta as simulate sets them (a --set delta wins)
+        law = friction_choice(friction, friction_law, friction_model, eps, delta, {})
+        values.setdefault("delta", law.delta)
+        values.update(friction_law=law.code, eps=law.eps)
     p = system.pack(values)
     if initial is None:
         z0 = np.array(defaults.initial, dtype=float)
@@ -127,4 +149,4 @@ def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, t
         if name not in system.state_names:
             raise ParameterError(f"cannot perturb {name!r}: states are {', '.join(system.state_names)}")
         z0[system.state_names.index(name)] += value
-    return Run(system, p, z0, initial="given" if initial else "default", perturbation=perturbation, **times)
+    return Run(system, p, z0, law=law, initial="given" if initial else "default", perturbation=perturbation, **times)

@@ -38,13 +38,14 @@ METHOD_CHOICES = ("both", "tangent", "two-trajectory")
 @click.option("--plot", type=click.Path(path_type=Path), default=None,
               help="write a figure: convergence history, or the exponent against the swept parameter (.png)")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object on stdout")
-def lyapunov(pressure, speed, preset, sets, config, system_name, duration, transient, dt, friction, eps, formulation,
-             initial, perturb, seed, d0, workers, k, method, align, interval, blocks, vary, pressures, speeds, output,
-             plot, as_json) -> None:  # fmt: skip
+def lyapunov(pressure, speed, preset, sets, config, system_name, duration, transient, dt, friction, friction_law,
+             friction_model, eps, delta, formulation, initial, perturb, seed, d0, workers, k, method, align, interval,
+             blocks, vary, pressures, speeds, output, plot, as_json) -> None:  # fmt: skip
     """Lyapunov exponents: the spectrum by tangent dynamics and the largest by two trajectories."""
     run = parse_run(system_name=system_name, pressure=pressure, speed=speed, preset=preset, sets=sets, config=config,
                     duration=duration, transient=transient, dt=dt, friction=friction, eps=eps,
-                    formulation=formulation, initial=initial, perturb=perturb)  # fmt: skip
+                    formulation=formulation, initial=initial, perturb=perturb, friction_law=friction_law,
+                    friction_model=friction_model, delta=delta)  # fmt: skip
     if method not in METHOD_CHOICES:
         raise ParameterError(f"unknown method {method!r}; known: {', '.join(METHOD_CHOICES)}")
     align_t = _time(align, "align", 0.5 if run.is_brake else 0.0, run)
@@ -70,6 +71,28 @@ def _time(value, name: str, default: float, run: Run) -> float:
     return t
 
 
+def _event_exponents(run: Run, k, method, align, interval, blocks, seed, d0) -> dict:
+    """The exponents of an event-driven run: tangent vectors with saltation matrices and two
+    event-driven trajectories (:mod:`brakevib.stickslip.lyapunov`); the interval defaults to
+    1/100 of the duration."""
+    from ..stickslip.lyapunov import saltation_lyapunov, two_trajectory_lyapunov
+    from ..stickslip.sweeps import LYAPUNOV_INTERVALS, contact_system
+
+    cs = contact_system(run.system)
+    scale = _scale(run)
+    common = dict(transient=run.transient, duration=run.duration,
+                  interval=interval or run.duration / LYAPUNOV_INTERVALS, align=align or None, seed=seed,
+                  blocks=blocks, scale=None if scale is None else np.asarray(scale))  # fmt: skip
+    results = {}
+    if method in ("both", "tangent"):
+        results["tangent"] = saltation_lyapunov(cs, run.p, run.z0, k=k, **common)
+    if method in ("both", "two-trajectory"):
+        if method == "two-trajectory" and k != 1:
+            raise ParameterError("the two-trajectory method gives the largest exponent only; use --spectrum 1")
+        results["two-trajectory"] = two_trajectory_lyapunov(cs, run.p, run.z0, d0=d0, **common)
+    return results
+
+
 def _single(run: Run, k, method, align, interval, blocks, seed, d0, output, plot, as_json) -> None:
     from ..dynamics.lyapunov import lyapunov_spectrum, two_trajectory
 
@@ -78,10 +101,12 @@ def _single(run: Run, k, method, align, interval, blocks, seed, d0, output, plot
                   scale=scale)  # fmt: skip
     results = {}
     with progress_bar("Lyapunov exponents", enabled=not as_json) as progress:
-        if method in ("both", "tangent"):
+        if run.event_driven:
+            results = _event_exponents(run, k, method, align, interval, blocks, seed, d0)
+        if method in ("both", "tangent") and not run.event_driven:
             results["tangent"] = lyapunov_spectrum(run.system, run.p, run.z0, k=k, reorthonormalize=interval,
                                                    progress=progress, **common)  # fmt: skip
-        if method in ("both", "two-trajectory"):
+        if method in ("both", "two-trajectory") and not run.event_driven:
             if method == "two-trajectory" and k != 1:
                 raise ParameterError("the two-trajectory method gives the largest exponent only; use --spectrum 1")
             results["two-trajectory"] = two_trajectory(run.system, run.p, run.z0, renormalize=interval, d0=d0,
@@ -145,9 +170,10 @@ def _title(run: Run) -> str:
 
 
 def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, output, plot, as_json) -> None:
-    from ..dynamics.orbit import OrbitSettings, Section, orbit_diagram
+    from ..dynamics.orbit import OrbitSettings, Section
     from ..model import RUN_SETTINGS
     from ..sweep import brake_bifurcation, brake_lyapunov_diagram, parse_values, parse_vary
+    from .bifurcation import _orbit_diagram
 
     lmethod = "tangent" if method == "both" else method
     if pressures and speeds:
@@ -177,8 +203,8 @@ def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, 
                                  section=Section(RUN_SETTINGS[run.system.name].coordinate), lyapunov=lmethod,
                                  d0=d0, align=align, seed=seed)  # fmt: skip
         with progress_bar("Lyapunov sweep", enabled=not as_json) as progress:
-            ds = orbit_diagram(run.system, run.p, name.strip(), values, settings, z0=run.z0, workers=workers,
-                               progress=progress)  # fmt: skip
+            ds = _orbit_diagram(run)(run.p, name.strip(), values, settings, z0=run.z0, workers=workers,
+                                     progress=progress)  # fmt: skip
     if output is not None:
         from ..results import save
 

@@ -10,6 +10,7 @@ from typing import Any
 import click
 
 from ..errors import ConfigError, ParameterError
+from ..model.friction import FrictionLaw
 from ..model.parameters import BrakeParameters
 from ..units import to_si
 
@@ -18,7 +19,7 @@ CONFIG_KEYS = {
     "dt": (int, float, str), "sample_rate": (int, float, str), "friction": str, "eps": (int, float, str),
     "formulation": str, "initial": str, "method": str, "parameters": dict, "perturb": dict,
     "friction_law": str, "friction_model": str, "delta": (int, float, str), "deceleration": (int, float, str),
-    "rtol": (int, float, str), "system": str,
+    "rtol": (int, float, str), "system": str, "speed_profile": str,
 }  # fmt: skip
 """Keys a config file may hold, and their TOML types."""
 
@@ -101,3 +102,24 @@ def brake_parameters(
     if speed is not None:
         changes["speed"] = to_si(speed, name="speed", si_unit="m/s", default_unit="km/h")
     return params.with_(**changes)
+
+
+def _config_pick(cli_value, config: dict, key: str, default):
+    return cli_value if cli_value is not None else config.get(key, default)
+
+
+def friction_choice(friction, friction_law, friction_model, eps, delta, cfg: dict) -> FrictionLaw:
+    """The law from ``--friction-law``/``--friction-model``/``--eps``/``--delta`` (or the
+    deprecated ``--friction`` with a legacy name such as ``sgn``, ``tanh``, ``coulomb``)."""
+    eps_value = _config_pick(eps, cfg, "eps", None)
+    eps_si = None if eps_value is None else to_si(eps_value, name="eps", si_unit="m/s")
+    delta_value = _config_pick(delta, cfg, "delta", None)
+    delta_si = None if delta_value is None else to_si(delta_value, name="delta", si_unit="s/m")
+    legacy = _config_pick(friction, cfg, "friction", None)
+    law_name = _config_pick(friction_law, cfg, "friction_law", None)
+    model_name = _config_pick(friction_model, cfg, "friction_model", None)
+    if legacy is not None:
+        base = FrictionLaw.named(legacy)
+        law_name = law_name or base.law
+        model_name = model_name or base.treatment
+    return FrictionLaw.of(law_name or "cubic", model_name or "sgn", eps_si, delta_si)

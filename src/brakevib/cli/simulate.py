@@ -11,11 +11,11 @@ from typing import Any
 import click
 
 from ..errors import ParameterError
-from ..model.friction import LAWS, TREATMENTS, FrictionLaw
+from ..model.friction import LAWS, TREATMENTS
 from ..results import jsonable
 from ..units import to_si
 from .main import app
-from .options import brake_options, brake_parameters, load_config, parse_assignments
+from .options import brake_options, brake_parameters, friction_choice, load_config, parse_assignments
 from .progress import progress_bar
 
 DEFAULTS = {
@@ -28,23 +28,6 @@ belt (m = k = 1 by default) has periods of about 2 pi."""
 
 def _pick(cli_value, config: dict, key: str, default):
     return cli_value if cli_value is not None else config.get(key, default)
-
-
-def friction_choice(friction, friction_law, friction_model, eps, delta, cfg: dict) -> FrictionLaw:
-    """The law from ``--friction-law``/``--friction-model``/``--eps``/``--delta`` (or the
-    deprecated ``--friction`` with a legacy name such as ``sgn``, ``tanh``, ``coulomb``)."""
-    eps_value = _pick(eps, cfg, "eps", None)
-    eps_si = None if eps_value is None else to_si(eps_value, name="eps", si_unit="m/s")
-    delta_value = _pick(delta, cfg, "delta", None)
-    delta_si = None if delta_value is None else to_si(delta_value, name="delta", si_unit="s/m")
-    legacy = _pick(friction, cfg, "friction", None)
-    law_name = _pick(friction_law, cfg, "friction_law", None)
-    model_name = _pick(friction_model, cfg, "friction_model", None)
-    if legacy is not None:
-        base = FrictionLaw.named(legacy)
-        law_name = law_name or base.law
-        model_name = model_name or base.treatment
-    return FrictionLaw.of(law_name or "cubic", model_name or "sgn", eps_si, delta_si)
 
 
 @app.command()
@@ -61,6 +44,10 @@ def friction_choice(friction, friction_law, friction_model, eps, delta, cfg: dic
 @click.option("--delta", default=None, help="decay rate of the decaying law; s/m [default: 0] (also --set delta=...)")
 @click.option("--deceleration", default=None,
               help="braking stop: the disc speed falls from --speed to rest at this rate; m/s^2 unless a unit is given")
+@click.option("--speed-profile", type=click.Path(path_type=Path), default=None,
+              help="braking stop along a given disc speed: CSV with a header 't [s], v [km/h]' (or v [m/s]) and "
+                   "one knot per row, piecewise linear between them; its speed at t = 0 is the run's (not with "
+                   "--speed or --deceleration)")
 @click.option("--rtol", default=None, help="relative tolerance of the adaptive integrators (event, dop853) [default: 1e-10]")
 @click.option("--formulation", default=None, help="consistent (default) or printed (Eq. 2 as printed)")
 @click.option("--initial", default=None, help="initial state: rest (default) or steady (steady sliding)")
@@ -73,8 +60,8 @@ def friction_choice(friction, friction_law, friction_model, eps, delta, cfg: dic
               help="write a time-frequency figure of the run (.png), e.g. of a braking stop")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object with the run's summary on stdout")
 def simulate(pressure, speed, preset, sets, config, system, duration, dt, sample_rate, friction_law, friction_model,
-             friction, eps, delta, deceleration, rtol, formulation, initial, perturb, method, output, plot,
-             spectrogram, as_json) -> None:  # fmt: skip
+             friction, eps, delta, deceleration, speed_profile, rtol, formulation, initial, perturb, method, output,
+             plot, spectrogram, as_json) -> None:  # fmt: skip
     """Simulate the disc brake (or the belt oscillator) once and summarise the response."""
     from ..results import save
 
@@ -105,6 +92,17 @@ def simulate(pressure, speed, preset, sets, config, system, duration, dt, sample
     decel = 0.0 if decel_value is None else to_si(decel_value, name="deceleration", si_unit="m/s^2")
     if not (math.isfinite(decel) and decel >= 0):
         raise ParameterError(f"deceleration = {decel!r}: must be a non-negative rate in m/s^2")
+    profile_path = _pick(speed_profile, cfg, "speed_profile", None)
+    if profile_path is not None:
+        from ..model.speed_profile import SpeedProfile
+
+        if system != "brake":
+            raise ParameterError("--speed-profile: the braking stop is a brake run; the belt runs at constant speed")
+        if decel:
+            raise ParameterError("--speed-profile and --deceleration: give one of them")
+        if _pick(speed, cfg, "speed", None) is not None:
+            raise ParameterError("--speed-profile and --speed: the profile gives the speed (its value at t = 0)")
+        common["speed_profile"] = SpeedProfile.from_csv(profile_path)
     with progress_bar("simulating", enabled=not as_json) as progress:
         if system == "brake":
             ds, result = _run_brake(pressure, speed, preset, assignments, cfg, common, decel, formulation, initial,

@@ -187,6 +187,7 @@ class _Task:
     z0: np.ndarray | Callable[[np.ndarray], np.ndarray]
     settings: OrbitSettings
     chain: bool  # carry the final state from one value to the next
+    record: Callable | None = None  # record(system, p, z0, settings) -> OrbitRecord; None: record_orbit
 
 
 def _with(system: System, p: np.ndarray, names: Sequence[str], value: float) -> np.ndarray:
@@ -206,7 +207,7 @@ def _run(task: _Task) -> list[OrbitRecord]:
     for value in task.values:
         p = _with(task.system, task.p, task.names, value)
         start = _start(task.z0, p) if (z is None or not task.chain) else z
-        rec = record_orbit(task.system, p, start, task.settings)
+        rec = (task.record or record_orbit)(task.system, p, start, task.settings)
         out.append(rec)
         # after a divergence the chain starts afresh
         z = None if not np.all(np.isfinite(rec.final_state)) else rec.final_state.copy()
@@ -319,6 +320,7 @@ def orbit_diagram(
     long_name: str | None = None,
     workers: int | None = None,
     progress: Callable[[float], None] | None = None,
+    record: Callable | None = None,
 ) -> xr.Dataset:
     """The orbit diagram of ``system`` over ``values`` of ``parameter``.
 
@@ -333,6 +335,8 @@ def orbit_diagram(
     Dataset: dims (``direction``,) ``label`` and ``sample``; variables ``samples``,
     ``sample_time``, ``regime`` (strings), ``period``, ``largest_lyapunov`` (if
     ``settings.lyapunov``), the observables' ranges; the rule and settings in attrs.
+    ``record`` replaces :func:`record_orbit` (same signature; e.g. the event-driven
+    stick-slip recorder of :mod:`brakevib.stickslip.sweeps`).
     """
     names = (parameter,) if isinstance(parameter, str) else tuple(parameter)
     for name in names:
@@ -354,7 +358,7 @@ def orbit_diagram(
     coord_values = values if coordinate_values is None else np.asarray(coordinate_values, dtype=float)
     coord = xr.Variable(label, coord_values, {"units": units, "long_name": long_name or label})
     if sweep == "fresh":
-        tasks = [_Task(system, p, names, (float(v),), z0, settings, False) for v in values]
+        tasks = [_Task(system, p, names, (float(v),), z0, settings, False, record) for v in values]
         records = [r[0] for r in run_tasks(tasks, workers, progress)]
         arrays = _records_dataset(records, settings, system)
         data = {k: ((label, "sample") if v[0].ndim == 2 else (label,), v[0], v[1]) for k, v in arrays.items()}
@@ -362,7 +366,7 @@ def orbit_diagram(
     else:
         order = np.argsort(values, kind="stable")
         up = tuple(float(v) for v in values[order])
-        task = _Task(system, p, names, up + up[::-1], z0, settings, True)
+        task = _Task(system, p, names, up + up[::-1], z0, settings, True, record)
         records = run_tasks([task], workers, progress)[0]
         n = len(up)
         parts = [_records_dataset(records[:n], settings, system), _records_dataset(records[n:][::-1], settings, system)]
@@ -409,13 +413,14 @@ def lyapunov_diagram(
     units: tuple[str, str] = ("", ""),
     workers: int | None = None,
     progress: Callable[[float], None] | None = None,
+    record: Callable | None = None,
 ) -> xr.Dataset:
     """The largest Lyapunov exponent over ``first`` = (parameter, values) for each of
     ``second`` = (parameter, values) (the paper's Figures 5 and 14), from a fresh state at
     every point, with the orbit samples and regime of each point.
 
     Dataset dims (second label, first label, sample); ``largest_lyapunov`` is there with
-    ``settings.lyapunov`` (default ``tangent`` if None).
+    ``settings.lyapunov`` (default ``tangent`` if None); ``record`` as in :func:`orbit_diagram`.
     """
     settings = settings if settings.lyapunov is not None else replace(settings, lyapunov="tangent")
     (n1, v1), (n2, v2) = first, second
@@ -430,7 +435,7 @@ def lyapunov_diagram(
     settings.validate(system)
     z0 = np.zeros(system.dimension) if z0 is None else z0
     p = np.ascontiguousarray(p, dtype=float)
-    tasks = [_Task(system, _with(system, p, names2, b), names1, (float(a),), z0, settings, False)
+    tasks = [_Task(system, _with(system, p, names2, b), names1, (float(a),), z0, settings, False, record)
              for b in v2 for a in v1]  # fmt: skip
     records = [r[0] for r in run_tasks(tasks, workers, progress)]
     l1, l2 = labels or (names1[0], names2[0])

@@ -36,8 +36,9 @@ from .friction import (
     sliding_friction_slope,
 )
 from .parameters import BrakeParameters
+from .speed_profile import SpeedProfile
 from .system import System, jacobian_kernel, rhs_kernel
-from .system import lane_value, parameter as _parameter
+from .system import lane_value
 
 CONSISTENT, PRINTED = 0, 1
 FORMULATIONS = {"consistent": CONSISTENT, "printed": PRINTED}
@@ -57,14 +58,43 @@ PARAMETER_NAMES = PHYSICAL_NAMES + ("friction_law", "eps", "formulation", "decel
  LAW, EPS, FORM, DECELERATION, DELTA) = range(len(PARAMETER_NAMES))  # fmt: skip
 """``deceleration`` [m/s^2]: the disc speed falls as v(t) = max(speed - deceleration t, 0)
 (a braking stop; 0 keeps it constant). ``delta`` [s/m]: rate of the decaying law."""
+PROFILE = len(PARAMETER_NAMES)
+"""Index where a given speed profile starts in a parameter vector longer than the named
+parameters: ``[n, t_1 .. t_n, v_1 .. v_n]`` (:mod:`.speed_profile`)."""
 
 _PAD_X, _PAD_DX = (0, 4), (6, 10)
 """State indices of the pads' tangential displacement and velocity, by contact (pad 1, pad 3)."""
 
 
 @nb.njit(cache=True, inline="always")
+def _profile_speed(t, p):
+    """(v, dv/dt) of the piecewise-linear profile packed from ``p[PROFILE]`` on: held before
+    the first knot and after the last; at a knot the slope of the segment that starts there."""
+    n = int(p[PROFILE])
+    times = PROFILE + 1
+    speeds = times + n
+    if t < p[times]:
+        return p[speeds], 0.0
+    if t >= p[times + n - 1]:
+        return p[speeds + n - 1], 0.0
+    lo, hi = 0, n - 1
+    while hi - lo > 1:  # t_lo <= t < t_hi
+        mid = (lo + hi) // 2
+        if p[times + mid] <= t:
+            lo = mid
+        else:
+            hi = mid
+    t0, v0 = p[times + lo], p[speeds + lo]
+    slope = (p[speeds + lo + 1] - v0) / (p[times + lo + 1] - t0)
+    return v0 + slope * (t - t0), slope
+
+
+@nb.njit(cache=True, inline="always")
 def disc_speed(t, p):
-    """(v, dv/dt) of the disc surface at time ``t`` [m/s, m/s^2]."""
+    """(v, dv/dt) of the disc surface at time ``t`` [m/s, m/s^2]: constant, a constant
+    deceleration to rest, or the speed profile packed after the named parameters."""
+    if p.size > PROFILE:
+        return _profile_speed(t, p)
     v0, a = p[SPEED], p[DECELERATION]
     if a > 0.0:
         v = v0 - a * t
@@ -74,9 +104,27 @@ def disc_speed(t, p):
     return v0, 0.0
 
 
+@nb.njit(cache=True)
+def disc_speeds(times, p):
+    """v [m/s] of the disc surface at each of ``times`` (:func:`disc_speed`)."""
+    out = np.empty(times.size)
+    for i in range(times.size):
+        out[i], _ = disc_speed(times[i], p)
+    return out
+
+
 def stop_time(p: np.ndarray) -> float:
     """When the disc comes to rest [s] (inf at constant speed)."""
+    if p.size > PROFILE:
+        return SpeedProfile.from_packed(p[PROFILE:]).stop_time
     return p[SPEED] / p[DECELERATION] if p[DECELERATION] > 0 else math.inf
+
+
+def speed_breakpoints(p: np.ndarray) -> list[float]:
+    """Times where the disc speed has a kink (the knots of a profile, the end of a stop)."""
+    if p.size > PROFILE:
+        return [float(t) for t in SpeedProfile.from_packed(p[PROFILE:]).times]
+    return [stop_time(p)] if math.isfinite(stop_time(p)) else []
 
 
 @nb.njit(cache=True, inline="always")
@@ -425,9 +473,12 @@ def pack(
     friction: FrictionLaw | None = None,
     formulation: str = "consistent",
     deceleration: float = 0.0,
+    speed_profile: SpeedProfile | None = None,
 ) -> np.ndarray:
     """The parameter vector of :data:`BRAKE` for these parameters, law and formulation;
-    ``deceleration`` [m/s^2] > 0 makes the run a braking stop from ``params.speed``."""
+    ``deceleration`` [m/s^2] > 0 makes the run a braking stop from ``params.speed``, a
+    ``speed_profile`` (:class:`~.speed_profile.SpeedProfile`, starting at ``params.speed``)
+    one along that profile: its knots follow the named parameters (:data:`PROFILE`)."""
     friction = friction or FrictionLaw()
     if formulation not in FORMULATIONS:
         raise ParameterError(f"unknown formulation {formulation!r}; known: {', '.join(FORMULATIONS)}")
@@ -436,7 +487,16 @@ def pack(
     values = params.model_dump()
     values.update(friction_law=friction.code, eps=friction.eps, formulation=FORMULATIONS[formulation],
                   deceleration=deceleration, delta=friction.delta)  # fmt: skip
-    return BRAKE.pack(values)
+    p = BRAKE.pack(values)
+    if speed_profile is None:
+        return p
+    if deceleration:
+        raise ParameterError("give a deceleration or a speed profile, not both")
+    start = speed_profile.initial_speed
+    if abs(params.speed - start) > 1e-12 * max(1.0, start):
+        raise ParameterError(f"speed = {params.speed!r} m/s differs from {start!r} m/s, where "
+                             f"{speed_profile.source} starts")  # fmt: skip
+    return np.concatenate([p, speed_profile.packed()])
 
 
 def steady_sliding(params: BrakeParameters, friction: FrictionLaw | None = None) -> np.ndarray:

@@ -20,7 +20,6 @@ from typing import Callable, Mapping
 import numba as nb
 import numpy as np
 from numba import types
-from numba.extending import overload
 
 from ..errors import ParameterError
 
@@ -38,21 +37,6 @@ def rhs_kernel(func: Callable) -> Callable:
 def jacobian_kernel(func: Callable) -> Callable:
     """Compile ``func(t, z, p, J)`` as an analytic Jacobian that every integrator accepts."""
     return nb.njit(JACOBIAN_SIGNATURE, cache=True)(func)
-
-
-def parameter(p, i, j):
-    """Parameter ``i`` of trajectory ``j``: ``p[i]`` of one packed vector, ``p[i, j]`` of a
-    table with parameters along the first axis and trajectories along the second (the
-    ensemble kernels' layout). Compiled code inlines it, so equations written once with it
-    serve a single right-hand side and a kernel vectorised across trajectories."""
-    return p[i] if p.ndim == 1 else p[i, j]
-
-
-@overload(parameter, inline="always")
-def _parameter_overload(p, i, j):
-    if p.ndim == 1:
-        return lambda p, i, j: p[i]
-    return lambda p, i, j: p[i, j]
 
 
 LANES = 8

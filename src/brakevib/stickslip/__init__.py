@@ -10,7 +10,8 @@ switches, braking stops (issue 7).
 * :mod:`.reference` -- the belt's stick-slip cycle by a piecewise solution;
 * :mod:`.cycle` -- period and amplitude of the final cycle of a run;
 * :mod:`.braking` -- a braking stop, its energy books and spectrogram;
-* :mod:`.convergence` -- event vs sgn (dt -> 0) vs tanh (eps -> 0) on the same cycle.
+* :mod:`.convergence` -- event vs sgn (dt -> 0) vs tanh (eps -> 0) on the same cycle;
+* :mod:`.sweeps` -- orbit and Lyapunov diagrams (every sweep) with the event treatment.
 """
 
 from .integrator import StickSlipRun, Transition, initial_modes, integrate_events, settle_modes, switch_modes

@@ -39,8 +39,8 @@ _SIGNATURE = types.int64(
     types.float64[::1], types.int64, types.int64, types.float64[::1], types.int64[::1],
     types.float64[::1], types.float64, types.float64[::1], types.float64, types.float64, types.float64,
     types.float64[::1], types.float64[:, ::1], types.int64[:, ::1], types.int64[::1],
-    types.float64[::1], types.int64, types.int64, types.float64[::1], types.float64[::1], types.int64[::1],
-    types.float64, types.int64, types.int64[::1],
+    types.float64[::1], types.int64, types.int64, types.float64, types.int64, types.float64[::1], types.float64[::1],
+    types.int64[::1], types.float64, types.int64, types.int64[::1],
 )  # fmt: skip
 
 
@@ -93,13 +93,16 @@ def _event_values(contact, t, z, p, modes, cout, cgrad, g):
 
 @nb.njit(_SIGNATURE, cache=True)
 def event_segment(rhs, jac, contact, power, y, n, k, p, modes, tcur, t_end, hcur, rtol, atol, hmax,
-                  out_times, out_states, out_modes, out_pos, quad, vel_index, obs_index,
+                  out_times, out_states, out_modes, out_pos, quad, vel_index, obs_index, level, direction,
                   ext_t, ext_v, ext_count, bound, max_steps, stats):  # fmt: skip
     """Advance ``y`` (state, then k tangent vectors row-major) from ``tcur[0]`` with
     ``modes`` fixed; return REACHED_END at ``t_end``, the index of the contact whose event
     function crossed zero first (``tcur``/``y`` then hold the crossing), or a failure code.
     ``hcur[0]`` is the step to try (<= 0: choose one); ``quad`` accumulates the integrals
     of ``power`` (its length says how many); ``stats`` counts steps, rejections, rhs calls.
+    Where state ``vel_index`` crosses ``level`` (``direction`` +1 upwards, -1 downwards, 0
+    both) the time and the value of state ``obs_index`` go to the ring ``ext_t``/``ext_v``
+    (with level 0 and the observed coordinate's velocity: its extrema).
     """
     N = y.size
     nc = modes.size
@@ -272,8 +275,8 @@ def event_segment(rhs, jac, contact, power, y, n, k, p, modes, tcur, t_end, hcur
         # -- what happened inside [t, t_stop] ------------------------------------------------
         if vel_index >= 0:
             _interpolate(t, h, y, Fd, t_stop, n, zi)
-            va, vb = y[vel_index], zi[vel_index]
-            if (va < 0.0 <= vb) or (va > 0.0 >= vb):
+            va, vb = y[vel_index] - level, zi[vel_index] - level
+            if ((va < 0.0 <= vb) and direction >= 0) or ((va > 0.0 >= vb) and direction <= 0):
                 a, b = t, t_stop
                 side = 0
                 for _ in range(200):
@@ -283,7 +286,7 @@ def event_segment(rhs, jac, contact, power, y, n, k, p, modes, tcur, t_end, hcur
                     if not (a < m < b):
                         m = 0.5 * (a + b)
                     _interpolate(t, h, y, Fd, m, n, zi)
-                    vm = zi[vel_index]
+                    vm = zi[vel_index] - level
                     if (vm < 0.0) == (va < 0.0) and vm != 0.0:
                         a, va = m, vm
                         if side == -1:

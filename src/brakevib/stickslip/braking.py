@@ -1,4 +1,5 @@
-"""A braking stop: the disc speed falls from v0 at a constant deceleration to rest, with
+"""A braking stop: the disc speed falls from v0 at a constant deceleration (or along a
+given speed profile, :class:`~brakevib.model.speed_profile.SpeedProfile`) to rest, with
 the creep and stick-slip at its end; its energy books and its spectrogram.
 
 The energy books of a run (``attrs["energy_books"]`` of an event-driven Dataset, the
@@ -17,6 +18,7 @@ and the stored energy.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -27,13 +29,15 @@ from ..errors import ParameterError
 from ..model.brake import STATE_NAMES, mechanical_energy
 from ..model.friction import FrictionLaw
 from ..model.parameters import BrakeParameters
+from ..model.speed_profile import SpeedProfile
 from ..simulation import parameters_of, simulate
 
 
 def braking_stop(
     params: BrakeParameters,
-    deceleration: float,
+    deceleration: float | None = None,
     *,
+    speed_profile: SpeedProfile | None = None,
     after_stop: float = 0.05,
     friction: FrictionLaw | None = None,
     sample_rate: float = 20_000.0,
@@ -42,12 +46,21 @@ def braking_stop(
     rtol: float = 1e-10,
     atol: float = 1e-13,
 ) -> xr.Dataset:
-    """Brake from ``params.speed`` to rest at ``deceleration`` [m/s^2] and go on for
-    ``after_stop`` s at rest; event-driven stick-slip unless ``friction`` says otherwise.
-    ``initial``/``perturbation`` as in :func:`~brakevib.simulation.simulate`."""
-    if not deceleration > 0:
-        raise ParameterError(f"deceleration = {deceleration!r}: a stop needs a positive rate in m/s^2")
+    """Brake from ``params.speed`` to rest at ``deceleration`` [m/s^2] (or along
+    ``speed_profile``, from its speed at t = 0) and go on for ``after_stop`` s at rest;
+    event-driven stick-slip unless ``friction`` says otherwise. ``initial``/``perturbation``
+    as in :func:`~brakevib.simulation.simulate`."""
     friction = friction or FrictionLaw.of("cubic", "event")
+    if speed_profile is not None:
+        if deceleration is not None:
+            raise ParameterError("give a deceleration or a speed profile, not both")
+        if not math.isfinite(speed_profile.stop_time):
+            raise ParameterError(f"{speed_profile.source} does not come to rest (its last speed is above 0)")
+        return simulate(params, duration=speed_profile.stop_time + after_stop, sample_rate=sample_rate,
+                        friction=friction, initial=initial, perturbation=perturbation, speed_profile=speed_profile,
+                        rtol=rtol, atol=atol)  # fmt: skip
+    if deceleration is None or not deceleration > 0:
+        raise ParameterError(f"deceleration = {deceleration!r}: a stop needs a positive rate in m/s^2")
     duration = params.speed / deceleration + after_stop
     return simulate(params, duration=duration, sample_rate=sample_rate, friction=friction, initial=initial,
                     perturbation=perturbation, deceleration=deceleration, rtol=rtol, atol=atol)  # fmt: skip

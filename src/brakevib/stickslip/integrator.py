@@ -61,7 +61,8 @@ class StickSlipRun:
     ``modes`` (n, contacts) at each sample, the ``transitions``, the extrema of the
     observed coordinate (``extrema_times``, ``extrema_values``), the ``books`` (integrals
     of the model's power integrands over the run, J), the final state and modes, the final
-    tangent vectors (``tangent``, or None) and step counts in ``stats``."""
+    tangent vectors (``tangent``, or None) and step counts in ``stats``; ``extrema_found``
+    counts the crossings located (the arrays keep the last ``extrema_capacity``)."""
 
     times: np.ndarray
     states: np.ndarray
@@ -75,6 +76,7 @@ class StickSlipRun:
     final_modes: np.ndarray
     tangent: np.ndarray | None
     stats: dict[str, int]
+    extrema_found: int = 0
 
 
 def _contact_values(cs: ContactSystem, t: float, z: np.ndarray, p: np.ndarray, modes: np.ndarray):
@@ -195,6 +197,8 @@ def integrate_events(
     max_transitions: int = 10_000_000,
     extrema_capacity: int = 4096,
     max_steps: int = 100_000_000,
+    crossing: tuple[int, float, int] | None = None,
+    observed: int | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> StickSlipRun:
     """Integrate ``cs`` from ``z0`` at ``t0`` for ``duration`` with event-driven stick-slip.
@@ -204,6 +208,9 @@ def integrate_events(
     model's power integrands; ``smooth`` runs the plain sgn/tanh law (no events) with the
     same adaptive integrator; ``modes`` overrides the initial modes; ``breakpoints`` are
     times where the vector field has a kink in time (the end of a braking stop).
+    ``crossing`` = (state index, level, direction +1/-1/0) records state ``observed``
+    (default the model's) where that state crosses the level (a Poincare section) instead
+    of the extrema of the observed coordinate (its velocity crossing 0 both ways).
     """
     n = cs.dimension
     p = np.ascontiguousarray(p, dtype=float)
@@ -249,14 +256,15 @@ def integrate_events(
     stops = sorted(b for b in breakpoints if t0 < b < t_end) + [t_end]
     transitions: list[Transition] = []
     chatter = 0
-    obs = cs.observed
+    obs = cs.observed if observed is None else int(observed)
+    vel, level, direction = (cs.velocity_index, 0.0, 0) if crossing is None else crossing
     last_report = t0
     while tcur[0] < t_end:
         seg_end = next(b for b in stops if b > tcur[0])
         code = _kernel.event_segment(
             cs.rhs, cs.jacobian, cs.contact, cs.power, y, n, k, p, current, tcur, seg_end, hcur, rtol, atol,
-            max_step, out_times, out_states, out_modes, out_pos, quad, cs.velocity_index, obs, ext_t, ext_v,
-            ext_count, bound, max_steps, stats,
+            max_step, out_times, out_states, out_modes, out_pos, quad, int(vel), obs, float(level), int(direction),
+            ext_t, ext_v, ext_count, bound, max_steps, stats,
         )  # fmt: skip
         t = float(tcur[0])
         if code == _kernel.REACHED_END:
@@ -327,4 +335,5 @@ def integrate_events(
         tangent=y[n:].reshape(n, k).copy() if k else None,
         stats={"steps": int(stats[0]), "rejected": int(stats[1]), "rhs_calls": int(stats[2]),
                "transitions": len(transitions)},
+        extrema_found=count,
     )  # fmt: skip

@@ -26,7 +26,7 @@ import numpy as np
 from ..dynamics.lyapunov import LyapunovResult
 from ..errors import ParameterError
 from ..model.contacts import STICK, ContactSystem
-from .integrator import integrate_events
+from .integrator import initial_modes, integrate_events
 
 HISTORY_POINTS = 200
 
@@ -49,9 +49,14 @@ def _history(logs: np.ndarray, interval: float) -> tuple[np.ndarray, np.ndarray]
     return times[pick], cum[pick] / times[pick, None]
 
 
-def _transient(cs, p, z0, transient, rtol, atol):
-    """(state, modes, time, scale) after the transient; scale from its second half."""
-    run = integrate_events(cs, p, z0, transient, sample_interval=transient / 2000, rtol=rtol, atol=atol)
+def _transient(cs, p, z0, transient, rtol, atol, t0=0.0, modes=None):
+    """(state, modes, time, scale) after the transient; scale from its second half (ones
+    without a transient: the start is already on the attractor, e.g. in a sweep)."""
+    if transient == 0:
+        start = initial_modes(cs, t0, z0, p) if modes is None else np.array(modes, dtype=np.int64)
+        return np.array(z0, dtype=float), start, t0, np.ones(cs.dimension)
+    run = integrate_events(cs, p, z0, transient, sample_interval=transient / 2000, rtol=rtol, atol=atol, t0=t0,
+                           modes=modes)  # fmt: skip
     tail = run.states[run.states.shape[0] // 2:]
     half = cs.dimension // 2
     scale = np.empty(cs.dimension)
@@ -65,8 +70,8 @@ def _check(transient: float, duration: float, interval: float) -> int:
     for name, value in (("duration", duration), ("interval", interval)):
         if not (math.isfinite(value) and value > 0):
             raise ParameterError(f"{name} = {value!r}: must be a positive time")
-    if not (math.isfinite(transient) and transient > 0):
-        raise ParameterError(f"transient = {transient!r}: must be a positive time")
+    if not (math.isfinite(transient) and transient >= 0):
+        raise ParameterError(f"transient = {transient!r}: must be a non-negative time")
     count = int(round(duration / interval))
     if count < 2:
         raise ParameterError(f"duration = {duration:g} holds fewer than 2 intervals of {interval:g}")
@@ -88,15 +93,18 @@ def saltation_lyapunov(
     blocks: int = 10,
     seed: int = 0,
     align: float | None = None,
+    t0: float = 0.0,
+    modes: np.ndarray | None = None,
 ) -> LyapunovResult:
     """The first ``k`` exponents [1/time] of the stick-slip system by tangent vectors with
     saltation matrices (module doc), after ``transient``, over ``duration``; the tangent
-    vectors first align for ``align`` (default two intervals), not counted."""
+    vectors first align for ``align`` (default two intervals), not counted. The run starts
+    at time ``t0`` in contact ``modes`` (default: as ``z0`` suggests)."""
     count = _check(transient, duration, interval)
     n = cs.dimension
     if not 1 <= k <= n:
         raise ParameterError(f"k = {k}: must lie between 1 and the dimension {n}")
-    z, modes, t, auto_scale = _transient(cs, p, z0, transient, rtol, atol)
+    z, modes, t, auto_scale = _transient(cs, p, z0, transient, rtol, atol, t0, modes)
     scale = auto_scale if scale is None else np.asarray(scale, dtype=float)
     rng = np.random.default_rng(seed)
     Q, _ = np.linalg.qr(rng.standard_normal((n, k)))
@@ -144,6 +152,8 @@ def two_trajectory_lyapunov(
     blocks: int = 10,
     seed: int = 0,
     align: float | None = None,
+    t0: float = 0.0,
+    modes: np.ndarray | None = None,
 ) -> LyapunovResult:
     """The largest exponent [1/time] from two event-driven trajectories at scaled distance
     ``d0``, renormalised every ``interval`` (or a little later, once both are in the same
@@ -151,7 +161,7 @@ def two_trajectory_lyapunov(
     separation first aligns for ``align`` (default two intervals), not counted."""
     count = _check(transient, duration, interval)
     n = cs.dimension
-    z, modes, t, auto_scale = _transient(cs, p, z0, transient, rtol, atol)
+    z, modes, t, auto_scale = _transient(cs, p, z0, transient, rtol, atol, t0, modes)
     scale = auto_scale if scale is None else np.asarray(scale, dtype=float)
     rng = np.random.default_rng(seed)
     u = rng.standard_normal(n)
