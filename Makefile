@@ -1,10 +1,11 @@
-# The two commands of the README: `make study` and `make test`.
+# The two commands of the README: `make study` and `make test`; `make docs` builds the site.
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+DOCS_STAMP := $(VENV)/.docs-installed
 
-.PHONY: study test install clean
+.PHONY: study test docs bench install clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,5 +21,17 @@ study: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
+# performance figures (table + JSON in benchmarks/results/); never pass/fail
+bench: $(STAMP)
+	$(BIN)/python benchmarks/run.py --out benchmarks/results
+
+$(DOCS_STAMP): $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[docs]"
+	touch $(DOCS_STAMP)
+
+# fails on any warning (mkdocs --strict); the pages' examples run while it builds
+docs: $(DOCS_STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir site
+
 clean:
-	rm -rf $(VENV) study .pytest_cache
+	rm -rf $(VENV) study site .pytest_cache

@@ -1,0 +1,490 @@
+"""Performance figures of the ensemble engine (``make bench``): a table on stdout and
+``bench.json`` (plus ``work_precision.png``) in ``--out``. Nothing here passes or fails.
+
+Measured, on the machine at hand:
+
+1. single-trajectory RK4 (``integrate.rk4.rk4_segment``, the straightforward scalar numba
+   loop, one thread) in RK4 steps per second;
+2. the ensemble kernel's steps per second against the number of trajectories and threads;
+3. a 201-value orbit (bifurcation) diagram, 1 s per value at dt = 1e-6 (2.01e8 steps);
+4. floating-point operations per step counted from the kernel's compiled IR, and the
+   achieved fraction of the machine's peak;
+5. scipy ``solve_ivp`` (RK45, DOP853, LSODA) on the same stick-slip work at the accuracy
+   of the ensemble's RK4, as time ratios; diffrax under ``jax.vmap`` where it installs;
+6. peak memory of a sweep against its size and its duration;
+7. a work-precision diagram (error against time per trajectory) for the brake sliding
+   and in stick-slip.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from brakevib import BrakeParameters, FrictionLaw
+from brakevib.ensemble import Reducer, run_ensemble
+from brakevib.ensemble.run import available_threads
+from brakevib.integrate.rk4 import rk4_segment
+from brakevib.model.brake import BRAKE, STATE_NAMES, pack, steady_sliding
+
+SGN = FrictionLaw.named("sgn")
+SLIDING = BrakeParameters().with_(pressure=4000.0, speed=40 / 3.6)
+STICK_SLIP = BrakeParameters().with_(pressure=15000.0, speed=5 / 3.6)
+"""Steady sliding is unstable at 15 kN and 5 km/h: after ~2 s pad 1 sticks once a cycle."""
+
+
+def best_of(fn, repeat=3):
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def sliding_state(params=SLIDING):
+    z = steady_sliding(params, SGN)
+    z[6] += 0.01
+    z[8] += 0.005
+    return z
+
+
+def stick_slip_state():
+    """A state on the stick-slip cycle: 2 s after a kick of the disc from steady sliding."""
+    p = pack(STICK_SLIP, SGN)
+    z0 = steady_sliding(STICK_SLIP, SGN)
+    z0[8] += 0.1
+    res = run_ensemble(BRAKE, p[None], z0[None], 1e-6, 2_000_000)
+    return p, res.final_state[0]
+
+
+# -- 1, 2, 3: throughput -------------------------------------------------------------------
+
+
+def bench_single(n_steps=2_000_000):
+    p = pack(SLIDING, SGN)
+    out = np.empty((1, 12))
+
+    def run():
+        z = sliding_state()
+        rk4_segment(BRAKE.rhs, z, p, 0.0, 1e-6, 1, n_steps, out, 1e3)
+
+    run()
+    seconds = best_of(run)
+    return {"steps": n_steps, "seconds": seconds, "steps_per_second": n_steps / seconds}
+
+
+def _ensemble_inputs(n):
+    pressures = np.linspace(1000.0, 6000.0, n)
+    P = np.array([pack(SLIDING.with_(pressure=float(x)), SGN) for x in pressures])
+    Z0 = np.zeros((n, 12))
+    return P, Z0
+
+
+def bench_ensemble(sizes=(8, 32, 128, 512), threads=(1, 2)):
+    rows = []
+    reducer = Reducer(samples="maxima", coordinate=STATE_NAMES.index("x2"), capacity=64, transient=1000)
+    for n in sizes:
+        P, Z0 = _ensemble_inputs(n)
+        n_steps = int(max(20_000, 2e7 / n))
+        for th in threads:
+            if th > available_threads():
+                continue
+            run_ensemble(BRAKE, P[:8], Z0[:8], 1e-6, 2000, reducer, threads=th)
+            seconds = best_of(lambda: run_ensemble(BRAKE, P, Z0, 1e-6, n_steps, reducer, threads=th), repeat=2)
+            rows.append({"trajectories": n, "threads": th, "steps": n * n_steps, "seconds": seconds,
+                         "steps_per_second": n * n_steps / seconds})  # fmt: skip
+    return rows
+
+
+def bench_bifurcation():
+    """201 pressures, 1 s each at dt = 1e-6, local maxima of x2 after 0.5 s."""
+    from brakevib.ensemble.brake_sweep import brake_sweep, parse_vary
+    from brakevib.ensemble.executor import ProcessExecutor, ThreadExecutor, run_sweep
+
+    spec, _ = brake_sweep(BrakeParameters().with_(speed=40 / 3.6), [parse_vary("pressure=1000:6000:201")],
+                          duration=1.0, dt=1e-6, transient=0.5, capacity=256)  # fmt: skip
+    out = {}
+    t = time.perf_counter()
+    _, report = run_sweep(spec, ThreadExecutor())
+    out["threads_seconds"] = time.perf_counter() - t
+    out["threads_steps_per_second"] = report.steps_per_second
+    t = time.perf_counter()
+    with ProcessExecutor() as pool:  # what `brakevib ensemble` does by default
+        _, report = run_sweep(spec, pool)
+    out["process_pool_seconds"] = time.perf_counter() - t
+    out["chunks"] = report.chunks
+    out["steps"] = spec.size * spec.n_steps
+    return out
+
+
+# -- 4: flops ------------------------------------------------------------------------------
+
+
+def count_flops():
+    """Floating-point operations of one RK4 step of one trajectory, counted in the
+    optimised LLVM IR of the kernel's scalar code: the accelerations (sgn law, compiled
+    once for one lane, straight-line code) times four, plus the stage updates."""
+    import numba as nb
+
+    from brakevib.ensemble import kernel as K
+    from brakevib.model.brake import brake_lane_accelerations
+
+    @nb.njit(error_model="numpy")
+    def one_lane(W, t):
+        return brake_lane_accelerations(W, 0, t, W[0], W[1], W[2], W[3], W[4], W[5], W[6], W[7], W[8], W[9], W[10],
+                                        W[11], K.SGN)  # fmt: skip
+
+    W = np.ones(K.R_ROWS * K.L)
+    one_lane(W, 0.0)
+    ir = next(iter(one_lane.inspect_llvm().values()))
+    body = ir[ir.index("define"):]
+    counts = {op: len(re.findall(rf"= {op} (?:fast |contract )?double", body)) for op in ("fadd", "fsub", "fmul", "fdiv")}
+    counts["fneg"] = len(re.findall(r"= fneg double", body))
+    rhs = sum(counts.values())
+    n = 12
+    # stages T = Z + h K (2 flops per state, 3 stages), Z += dt/6 (K1 + 2 (K2 + K3) + K4) (6 per state), h's
+    combine = 3 * 2 * n + 6 * n + 3
+    return {"per_rhs": counts, "rhs_flops": rhs, "rk4_combination_flops": combine, "per_step": 4 * rhs + combine,
+            "divisions_per_step": 4 * counts["fdiv"]}  # fmt: skip
+
+
+def peak_flops():
+    """Theoretical double-precision peak: cores x clock x 32 flops/cycle (two AVX-512 FMA
+    units: 2 x 8 lanes x 2); the kernel uses no FMA (no contraction, for bitwise
+    reproducibility) and LLVM's 256-bit vectors on this CPU, so 8 flops/cycle/core (two
+    4-wide add/mul ports) is the attainable ceiling for its instruction mix."""
+    mhz = None
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("cpu MHz"):
+                mhz = float(line.split(":")[1])
+                break
+    except OSError:
+        pass
+    ghz = (mhz or 2600.0) / 1000.0
+    cores = available_threads()
+    flags = Path("/proc/cpuinfo").read_text() if Path("/proc/cpuinfo").exists() else ""
+    per_cycle = 32 if "avx512f" in flags else (16 if "fma" in flags else 8)
+    return {"cores": cores, "ghz": ghz, "flops_per_cycle_theoretical": per_cycle,
+            "peak_gflops": cores * ghz * per_cycle, "no_fma_256bit_gflops": cores * ghz * 8}  # fmt: skip
+
+
+# -- 5, 7: accuracy and peers --------------------------------------------------------------
+
+
+def rk4_final(p, z0, dt, duration):
+    z = z0.copy()
+    out = np.empty((1, 12))
+    rk4_segment(BRAKE.rhs, z, p, 0.0, dt, 1, int(round(duration / dt)), out, 1e3)
+    return z
+
+
+def error_of(z, ref):
+    """Max abs error of the velocities at the end [m/s] (displacements are ~1e-4 m and
+    follow the velocities)."""
+    return float(np.max(np.abs(z[6:] - ref[6:])))
+
+
+def ensemble_time_per_trajectory(p, z0, dt, duration, n=256):
+    P = np.repeat(p[None], n, 0)
+    P[:, BRAKE.parameter_names.index("pressure")] *= 1 + 1e-9 * np.arange(n)  # same work, distinct runs
+    Z0 = np.repeat(z0[None], n, 0)
+    steps = int(round(duration / dt))
+    run_ensemble(BRAKE, P[:8], Z0[:8], dt, 10)
+    return best_of(lambda: run_ensemble(BRAKE, P, Z0, dt, steps), repeat=2) / n
+
+
+def scipy_run(method, p, z0, duration, rtol, atol, budget=20.0):
+    from scipy.integrate import solve_ivp
+
+    dz = np.empty(12)
+    calls = [0]
+    start = time.perf_counter()
+
+    def fun(t, z):
+        calls[0] += 1
+        if calls[0] % 2000 == 0 and time.perf_counter() - start > budget:
+            raise TimeoutError
+        BRAKE.rhs(t, np.ascontiguousarray(z), p, dz)
+        return dz.copy()
+
+    try:
+        sol = solve_ivp(fun, (0.0, duration), z0, method=method, rtol=rtol, atol=atol)
+    except TimeoutError:
+        return None, time.perf_counter() - start, calls[0]
+    seconds = time.perf_counter() - start
+    if sol.status != 0:
+        return None, seconds, calls[0]
+    return sol.y[:, -1], seconds, calls[0]
+
+
+def work_precision(regime, p, z0, duration, rk4_dts, rtols, methods=("RK45", "DOP853", "LSODA")):
+    ref_dt = min(rk4_dts) / 16
+    ref = rk4_final(p, z0, ref_dt, duration)
+    check = rk4_final(p, z0, ref_dt * 2, duration)
+    points = []
+    for dt in rk4_dts:
+        z = rk4_final(p, z0, dt, duration)
+        t_single = best_of(lambda: rk4_final(p, z0, dt, duration), repeat=2)
+        t_ens = ensemble_time_per_trajectory(p, z0, dt, duration)
+        points.append({"method": "RK4 single", "setting": dt, "error": error_of(z, ref), "seconds": t_single})
+        points.append({"method": "RK4 ensemble", "setting": dt, "error": error_of(z, ref), "seconds": t_ens})
+    for method in methods:
+        for rtol in rtols:  # loose to tight: after a run out of budget, tighter ones would be too
+            z, seconds, calls = scipy_run(method, p, z0, duration, rtol, rtol * 1e-4)
+            points.append({"method": f"solve_ivp {method}", "setting": rtol,
+                           "error": None if z is None else error_of(z, ref), "seconds": seconds, "rhs_calls": calls})  # fmt: skip
+            if z is None:
+                break
+    return {"regime": regime, "duration": duration, "reference": f"RK4 at dt = {ref_dt:.3g} s",
+            "reference_self_error": error_of(check, ref), "points": points}  # fmt: skip
+
+
+def matched_ratios(wp):
+    """Time ratio solve_ivp / ensemble RK4 at the same accuracy: for each solve_ivp run,
+    the cheapest ensemble RK4 run at least as accurate; per method the smallest ratio
+    (the one most favourable to solve_ivp). A run that did not finish within its budget
+    gives a lower bound (budget over the cheapest RK4 run)."""
+    rk4 = sorted((pt for pt in wp["points"] if pt["method"] == "RK4 ensemble"), key=lambda pt: pt["seconds"])
+    out = {}
+    for method in ("RK45", "DOP853", "LSODA"):
+        best = None
+        for pt in (q for q in wp["points"] if q["method"] == f"solve_ivp {method}"):
+            if pt["error"] is None:
+                cand = {"rtol": pt["setting"], "error": None, "seconds": pt["seconds"], "bound": True,
+                        "rk4_dt": rk4[0]["setting"], "ratio": pt["seconds"] / rk4[0]["seconds"]}  # fmt: skip
+            else:
+                match = next((q for q in rk4 if q["error"] <= pt["error"]), None)
+                if match is None:
+                    continue
+                cand = {"rtol": pt["setting"], "error": pt["error"], "seconds": pt["seconds"], "bound": False,
+                        "rk4_dt": match["setting"], "rk4_error": match["error"], "rk4_seconds": match["seconds"],
+                        "ratio": pt["seconds"] / match["seconds"]}  # fmt: skip
+            if best is None or (best["bound"] and not cand["bound"]) or (
+                    best["bound"] == cand["bound"] and cand["ratio"] < best["ratio"]):  # fmt: skip
+                best = cand
+        out[method] = best
+    return out
+
+
+def plot_work_precision(results, path):
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return None
+    fig, axes = plt.subplots(1, len(results), figsize=(6 * len(results), 4.5))
+    for ax, wp in zip(np.atleast_1d(axes), results):
+        for method in dict.fromkeys(pt["method"] for pt in wp["points"]):
+            pts = [pt for pt in wp["points"] if pt["method"] == method and pt["error"]]
+            if pts:
+                ax.loglog([pt["seconds"] for pt in pts], [pt["error"] for pt in pts], "o-", label=method)
+        ax.set_xlabel("time per trajectory [s]")
+        ax.set_ylabel("max velocity error at the end [m/s]")
+        ax.set_title(f"brake, {wp['regime']}, {wp['duration'] * 1e3:g} ms")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return str(path)
+
+
+def bench_diffrax(n=64, n_steps=20_000, dt=1e-6):
+    """The brake (sgn law, constant speed) in jax, fixed-step Tsit5 under ``jax.vmap``."""
+    try:
+        import jax
+
+        jax.config.update("jax_enable_x64", True)
+        import diffrax
+        import jax.numpy as jnp
+    except Exception as exc:  # not installed: skip
+        return {"skipped": f"{type(exc).__name__}: {exc}"}
+    P = BrakeParameters()
+    alpha, beta = P.alpha, P.beta
+
+    def mu(vr):
+        return -P.mu_s * jnp.sign(vr) + alpha * vr - beta * vr**3
+
+    def f(t, z, args):
+        pressure, v = args
+        x1, y1, x2, y2, x3, y3, dx1, dy1, dx2, dy2, dx3, dy3 = z
+        n1 = P.k12 * (y1 - y2) + P.c12 * (dy1 - dy2)
+        n3 = P.k23 * (y2 - y3) + P.c23 * (dy2 - dy3)
+        f1 = mu(dx1 - v - dx2) * n1
+        f3 = mu(dx3 - v - dx2) * n3
+        acc = jnp.stack([(f1 - P.c1 * dx1 - P.k1 * x1) / P.m1, (pressure - n1) / P.m1,
+                         (-f1 - f3 - P.c2x * dx2 - P.k2x * x2) / P.m2, (n1 - n3 - P.c2y * dy2 - P.k2y * y2) / P.m2,
+                         (f3 - P.c3 * dx3 - P.k3 * x3) / P.m3, (-pressure + n3) / P.m3])  # fmt: skip
+        return jnp.concatenate([z[6:], acc])
+
+    term = diffrax.ODETerm(f)
+    solver = diffrax.Tsit5()
+
+    def one(pressure):
+        sol = diffrax.diffeqsolve(term, solver, 0.0, n_steps * dt, dt, jnp.zeros(12), args=(pressure, 40 / 3.6),
+                                  stepsize_controller=diffrax.ConstantStepSize(), max_steps=n_steps + 10,
+                                  saveat=diffrax.SaveAt(t1=True))  # fmt: skip
+        return sol.ys[-1]
+
+    batched = jax.jit(jax.vmap(one))
+    pressures = jnp.linspace(1000.0, 6000.0, n)
+    t = time.perf_counter()
+    batched(pressures).block_until_ready()
+    compile_s = time.perf_counter() - t
+    seconds = best_of(lambda: batched(pressures).block_until_ready(), repeat=2)
+    # the same work in the ensemble kernel (RK4, 4 stages per step against Tsit5's 6)
+    Pm, Z0 = _ensemble_inputs(n)
+    ens = best_of(lambda: run_ensemble(BRAKE, Pm, Z0, dt, n_steps), repeat=2)
+    return {"trajectories": n, "steps": n_steps, "solver": "diffrax Tsit5, ConstantStepSize, jax.vmap, x64",
+            "compile_seconds": compile_s, "seconds": seconds, "steps_per_second": n * n_steps / seconds,
+            "ensemble_seconds": ens, "ensemble_steps_per_second": n * n_steps / ens,
+            "ratio_time_diffrax_over_ensemble": seconds / ens, "jax": jax.__version__}  # fmt: skip
+
+
+# -- 6: memory -----------------------------------------------------------------------------
+
+_MEMORY_CHILD = """
+import resource, sys, numpy as np
+from brakevib import BrakeParameters, FrictionLaw
+from brakevib.ensemble import Reducer, run_ensemble
+from brakevib.model.brake import BRAKE, pack
+n, steps = int(sys.argv[1]), int(sys.argv[2])
+P = np.repeat(pack(BrakeParameters(), FrictionLaw())[None], n, 0)
+base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+run_ensemble(BRAKE, P, np.zeros((n, 12)), 1e-6, steps, Reducer("maxima", 2, 64, steps // 2))
+print(base, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+"""
+
+
+def bench_memory(sizes=(256, 4096, 32768), durations=(2_000, 8_000)):
+    rows = []
+    for n in sizes:
+        for steps in durations:
+            out = subprocess.run([sys.executable, "-c", _MEMORY_CHILD, str(n), str(steps)], capture_output=True,
+                                 text=True, check=True).stdout.split()  # fmt: skip
+            base, peak = (int(v) for v in out[-2:])
+            rows.append({"trajectories": n, "steps": steps, "rss_before_mib": base / 1024, "peak_rss_mib": peak / 1024,
+                         "growth_mib": (peak - base) / 1024})  # fmt: skip
+    return rows
+
+
+# -- report --------------------------------------------------------------------------------
+
+
+def table(rows, columns):
+    widths = [max(len(c), *(len(f"{r.get(c, '')}") for r in rows)) for c in columns]
+    lines = ["  ".join(c.rjust(w) for c, w in zip(columns, widths))]
+    for r in rows:
+        lines.append("  ".join(f"{r.get(c, '')}".rjust(w) for c, w in zip(columns, widths)))
+    return "\n".join(lines)
+
+
+def fmt(x, digits=3):
+    return "-" if x is None else (f"{x:.{digits}g}" if isinstance(x, float) else str(x))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("benchmarks/results"))
+    parser.add_argument("--quick", action="store_true", help="fewer sizes, no 201-value diagram, no peers")
+    args = parser.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    load = os.getloadavg()
+    results = {"machine": {"python": platform.python_version(), "cpu": platform.processor() or platform.machine(),
+                           "cpus": available_threads(), "load_average_at_start": load,
+                           "note": "other processes may share the CPUs: see load_average_at_start"}}  # fmt: skip
+    print(f"brakevib benchmarks on {available_threads()} CPUs, load average {load[0]:.2f} at start")
+
+    results["single_rk4"] = single = bench_single()
+    print(f"\n1. single-trajectory RK4 (rk4_segment, 1 thread): {single['steps_per_second']:.3g} steps/s")
+
+    results["ensemble"] = ens = bench_ensemble(sizes=(8, 128) if args.quick else (8, 32, 128, 512))
+    for r in ens:
+        r["vs_single"] = r["steps_per_second"] / single["steps_per_second"]
+    print("\n2. ensemble kernel")
+    print(table([{k: fmt(v) for k, v in r.items()} for r in ens],
+                ["trajectories", "threads", "steps", "seconds", "steps_per_second", "vs_single"]))  # fmt: skip
+
+    flops = count_flops()
+    peak = peak_flops()
+    best = max(ens, key=lambda r: r["steps_per_second"])
+    one = max((r for r in ens if r["threads"] == 1), key=lambda r: r["steps_per_second"])
+    achieved = best["steps_per_second"] * flops["per_step"] / 1e9
+    results["flops"] = {**flops, **peak, "achieved_gflops": achieved, "fraction_of_peak": achieved / peak["peak_gflops"],
+                        "fraction_of_no_fma_256bit": achieved / peak["no_fma_256bit_gflops"],
+                        "achieved_gflops_one_thread": one["steps_per_second"] * flops["per_step"] / 1e9}  # fmt: skip
+    print(f"\n4. flops per RK4 step (counted in the kernel's IR): {flops['per_step']} "
+          f"({flops['rhs_flops']} per rhs x 4 + {flops['rk4_combination_flops']}), {flops['divisions_per_step']} divisions")
+    print(f"   achieved {achieved:.3g} GFLOP/s = {achieved / peak['peak_gflops']:.1%} of the theoretical peak "
+          f"{peak['peak_gflops']:.3g} GFLOP/s ({peak['cores']} cores x {peak['ghz']:.2f} GHz x "
+          f"{peak['flops_per_cycle_theoretical']}), {achieved / peak['no_fma_256bit_gflops']:.1%} of the no-FMA 256-bit "
+          f"ceiling {peak['no_fma_256bit_gflops']:.3g}")  # fmt: skip
+
+    if not args.quick:
+        results["bifurcation_201"] = bif = bench_bifurcation()
+        print(f"\n3. 201-value orbit diagram, 1 s each at dt = 1e-6 ({bif['steps']:.3g} steps): "
+              f"{bif['threads_seconds']:.2f} s in-process threads, {bif['process_pool_seconds']:.2f} s on the process "
+              f"pool ({bif['chunks']} chunks)")  # fmt: skip
+
+    results["memory"] = mem = bench_memory(sizes=(256, 4096) if args.quick else (256, 4096, 32768))
+    print("\n6. peak memory (RSS) of a sweep against its size and duration")
+    print(table([{k: fmt(v, 5) for k, v in r.items()} for r in mem],
+                ["trajectories", "steps", "rss_before_mib", "peak_rss_mib", "growth_mib"]))  # fmt: skip
+
+    if not args.quick:
+        p_ss, z_ss = stick_slip_state()
+        p_sl = pack(SLIDING, SGN)
+        wps = [
+            work_precision("sliding (4 kN, 40 km/h)", p_sl, sliding_state(), 0.02, [1e-5, 4e-6, 2e-6, 1e-6],
+                           [1e-4, 1e-6, 1e-8, 1e-10]),
+            work_precision("stick-slip (15 kN, 5 km/h, sgn)", p_ss, z_ss, 0.02, [4e-6, 2e-6, 1e-6, 5e-7],
+                           [1e-3, 1e-5, 1e-7, 1e-9]),
+        ]  # fmt: skip
+        results["work_precision"] = wps
+        results["work_precision_plot"] = plot_work_precision(wps, args.out / "work_precision.png")
+        results["scipy_matched"] = {wp["regime"]: matched_ratios(wp) for wp in wps}
+        print("\n5, 7. work-precision: error of the final velocities against time per trajectory")
+        for wp in wps:
+            print(f"  {wp['regime']} (reference {wp['reference']}, its own error {wp['reference_self_error']:.2g})")
+            print(table([{k: fmt(v) for k, v in pt.items()} for pt in wp["points"]],
+                        ["method", "setting", "error", "seconds", "rhs_calls"]))  # fmt: skip
+        print("\n  time ratio solve_ivp / ensemble RK4 at the same accuracy (smallest over each method's runs)")
+        for regime, m in results["scipy_matched"].items():
+            parts = []
+            for method, r in m.items():
+                if r is None:
+                    parts.append(f"{method} -")
+                elif r["bound"]:
+                    parts.append(f"{method} >= {r['ratio']:.3g}x (rtol {r['rtol']:g} ran out of its {r['seconds']:.0f} s)")
+                else:
+                    parts.append(f"{method} {r['ratio']:.3g}x (rtol {r['rtol']:g}: error {r['error']:.2g} vs RK4 "
+                                 f"dt {r['rk4_dt']:g}: {r['rk4_error']:.2g})")  # fmt: skip
+            print(f"  {regime}: " + "; ".join(parts))
+        results["diffrax"] = dfx = bench_diffrax()
+        if "skipped" in dfx:
+            print(f"\n  diffrax: skipped ({dfx['skipped']})")
+        else:
+            print(f"\n  diffrax (Tsit5 fixed step under jax.vmap, {dfx['trajectories']} runs): "
+                  f"{dfx['steps_per_second']:.3g} steps/s, ensemble {dfx['ensemble_steps_per_second']:.3g} steps/s, "
+                  f"time ratio {dfx['ratio_time_diffrax_over_ensemble']:.3g}x (compile {dfx['compile_seconds']:.1f} s)")  # fmt: skip
+    results["load_average_at_end"] = os.getloadavg()
+    path = args.out / "bench.json"
+    path.write_text(json.dumps(results, indent=2, default=float))
+    print(f"\nwritten: {path}")
+
+
+if __name__ == "__main__":
+    main()

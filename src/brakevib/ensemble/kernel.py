@@ -1,0 +1,464 @@
+"""Compiled ensemble kernels: many trajectories of one system in one call.
+
+Layout (structure of arrays, trajectories innermost). Trajectories are grouped in blocks
+of :data:`~brakevib.model.system.LANES`; the inputs are ``Z[block, state, lane]`` and
+``P[block, parameter, lane]``. Each block is integrated in a flat workspace of rows of
+``LANES`` values (parameters, state, RK4 stages, the Lyapunov neighbour), so every row
+offset is a compile-time constant: the compiler proves that the rows do not overlap and
+turns each stage, a loop over the lanes, into SIMD instructions. Blocks are independent;
+:func:`brakevib.ensemble.run.run_ensemble` spreads them over threads (the kernels release
+the GIL). Nothing is stored per step; what a run keeps is reduced on the fly:
+
+* samples of one state: local maxima (vertex of the parabola through three steps),
+  crossings of a hyperplane (Poincare section, linear interpolation) or stroboscopic
+  samples, after a transient, at most ``capacity`` per trajectory (more are counted);
+  the rules are those of :func:`brakevib.dynamics._kernels.orbit_segment`;
+* the running min/max of linear observables over the first and the second half of the
+  record;
+* the largest Lyapunov exponent by Benettin's two-trajectory method (a neighbour at
+  distance d0 advanced beside each trajectory, renormalised every ``lyapunov_every``
+  steps, log(d/d0) summed per block of the record), the rule of
+  :func:`brakevib.dynamics._kernels.two_trajectory_segment`;
+* the final state, and the step at which a trajectory left the box |z_i| <= bound.
+
+Every trajectory's arithmetic is the one of :func:`brakevib.integrate.rk4.rk4_segment`
+(same stage formulas in the same order, no ``fastmath``, so no reassociation and no
+contraction to FMA; vector and scalar IEEE operations round alike) and no lane reads
+another's data, so results are bit for bit those of one-at-a-time runs whatever the split
+into blocks, threads, chunks or machines. ``error_model="numpy"`` lets divisions
+vectorise (no Python ZeroDivisionError branch); it changes no finite result.
+
+The brake has a vectorised path (:func:`brakevib.model.brake.brake_lane_accelerations`,
+its law code compiled in for ``sgn`` and ``tanh``). Any other :class:`System` runs on the
+generic path, which calls its compiled right-hand side per trajectory (no SIMD across
+trajectories, still every core).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from pathlib import Path
+
+import numba as nb
+import numpy as np
+from numba import types
+
+from ..model import brake, friction, system
+from ..model.friction import SGN
+from ..model.system import LANES, RhsType
+
+
+def _drop_stale_cache() -> None:
+    """Numba's disk cache of a kernel knows only the kernel's own source file, but these
+    kernels inline the equations of other modules: drop the cache when any of them changed."""
+    here = Path(__file__)
+    sources = [here, Path(brake.__file__), Path(friction.__file__), Path(system.__file__)]
+    stamp = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
+    cache = here.parent / "__pycache__"
+    record = cache / f"{here.stem}.sources"
+    try:
+        if record.exists() and record.read_text() == stamp:
+            return
+        cache.mkdir(exist_ok=True)
+        for old in cache.glob(f"{here.stem}.*.nb[ic]"):
+            old.unlink()
+        record.write_text(stamp)
+    except OSError:  # a read-only installation: numba then does not cache here either
+        pass
+
+
+_drop_stale_cache()
+
+L = LANES
+NO_SAMPLES, MAXIMA, POINCARE, STROBE = -1, 0, 1, 2
+"""Sample modes (the codes of :mod:`brakevib.dynamics._kernels` for the three kinds)."""
+
+# integer settings, in this order, in the ``config`` argument of the kernels
+(C_STEPS, C_TRANSIENT, C_MODE, C_COORDINATE, C_DIRECTION, C_STROBE_EVERY, C_LYAPUNOV_EVERY,
+ C_LYAPUNOV_BLOCKS, C_LAW) = range(9)  # fmt: skip
+CONFIG_SIZE = 9
+# float settings in ``fconfig``
+F_DT, F_BOUND, F_OFFSET, F_D0, F_T0 = range(5)
+FCONFIG_SIZE = 5
+
+# the brake's block workspace: one flat array of rows of LANES values (parameters, the
+# stage state, the four stages, the state), so that every offset is a constant and the
+# compiler needs no run-time overlap checks to vectorise
+_BP = len(brake.PARAMETER_NAMES)
+_BN = 12
+R_T = _BP
+R_K1, R_K2, R_K3, R_K4 = (_BP + _BN * i for i in range(1, 5))
+R_Z = _BP + 5 * _BN
+R_ROWS = _BP + 6 * _BN
+
+
+@nb.njit(inline="always")
+def _stage(W, h, kr, n):
+    """The next stage's state T = Z + h K (rows of W)."""
+    for q in range(n * L):
+        W[R_T * L + q] = W[R_Z * L + q] + h * W[kr * L + q]
+
+
+@nb.njit(inline="always")
+def _combine(W, sixth, n):
+    for q in range(n * L):
+        W[R_Z * L + q] += sixth * (W[R_K1 * L + q] + 2.0 * (W[R_K2 * L + q] + W[R_K3 * L + q]) + W[R_K4 * L + q])
+
+
+@nb.njit(inline="always")
+def _brake_lanes(W, t, kr, law):
+    for j in range(L):
+        b = R_T * L + j
+        a = brake.brake_lane_accelerations(
+            W, j, t, W[b], W[b + L], W[b + 2 * L], W[b + 3 * L], W[b + 4 * L], W[b + 5 * L], W[b + 6 * L],
+            W[b + 7 * L], W[b + 8 * L], W[b + 9 * L], W[b + 10 * L], W[b + 11 * L], law,
+        )  # fmt: skip
+        k = kr * L + j
+        for i in range(6):
+            W[k + i * L] = W[b + (6 + i) * L]
+        W[k + 6 * L] = a[0]
+        W[k + 7 * L] = a[1]
+        W[k + 8 * L] = a[2]
+        W[k + 9 * L] = a[3]
+        W[k + 10 * L] = a[4]
+        W[k + 11 * L] = a[5]
+
+
+@nb.njit(error_model="numpy", cache=True)
+def _brake_lanes_any(W, t, kr):
+    # any law, each lane's code read from its parameters (tanh's call does not vectorise)
+    _brake_lanes(W, t, kr, -1)
+
+
+@nb.njit(inline="always")
+def _brake_lanes_law(W, t, kr, law):
+    # the paper's sgn law compiled in (no branch left, SIMD); other laws per lane
+    if law == SGN:
+        _brake_lanes(W, t, kr, SGN)
+    else:
+        _brake_lanes_any(W, t, kr)
+
+
+@nb.njit(error_model="numpy", cache=True)
+def _brake_step(W, t, dt, law):
+    """One RK4 step of the block state (rows R_Z of W), the stages of ``integrate.rk4``."""
+    half = 0.5 * dt
+    for q in range(_BN * L):
+        W[R_T * L + q] = W[R_Z * L + q]
+    _brake_lanes_law(W, t, R_K1, law)
+    _stage(W, half, R_K1, _BN)
+    _brake_lanes_law(W, t + half, R_K2, law)
+    _stage(W, half, R_K2, _BN)
+    _brake_lanes_law(W, t + half, R_K3, law)
+    _stage(W, dt, R_K3, _BN)
+    _brake_lanes_law(W, t + dt, R_K4, law)
+    _combine(W, dt / 6.0, _BN)
+
+
+@nb.njit(inline="always")
+def _swap(W, row, Zn, n):
+    for q in range(n * L):
+        v = W[row * L + q]
+        W[row * L + q] = Zn[q]
+        Zn[q] = v
+
+
+# -- reductions, per lane ------------------------------------------------------------------
+
+
+@nb.njit(inline="always")
+def _in_box(W, zr, n, j, bound):
+    for i in range(n):
+        if not (abs(W[(zr + i) * L + j]) <= bound):
+            return False
+    return True
+
+
+@nb.njit(inline="always")
+def _record(samples, times, counts, g, value, when):
+    c = counts[g]
+    if c < samples.shape[1]:
+        samples[g, c] = value
+        times[g, c] = when
+    counts[g] = c + 1
+
+
+@nb.njit(inline="always")
+def _start_record(W, zr, n, mem, normal, offset, coordinate):
+    """Reducer memory at the first recorded step: (prev2, prev1, g_prev, c_prev) per lane."""
+    for j in range(L):
+        c = W[(zr + coordinate) * L + j]
+        g = 0.0
+        for i in range(n):
+            g += normal[i] * W[(zr + i) * L + j]
+        g -= offset
+        mem[0, j] = c
+        mem[1, j] = c
+        mem[2, j] = g
+        mem[3, j] = c
+
+
+@nb.njit(inline="always")
+def _sample(W, zr, n, j, g, s, t, dt, mode, coordinate, normal, offset, direction, strobe_every, mem,
+            samples, times, counts):  # fmt: skip
+    """The sample rules of ``dynamics._kernels.orbit_segment`` after local step ``s``."""
+    c = W[(zr + coordinate) * L + j]
+    if mode == MAXIMA:
+        prev2, prev1 = mem[0, j], mem[1, j]
+        if s >= 1 and prev1 > prev2 and prev1 >= c:
+            curv = prev2 - 2.0 * prev1 + c
+            shift = 0.0 if curv == 0.0 else 0.5 * (prev2 - c) / curv
+            _record(samples, times, counts, g, prev1 - 0.25 * (prev2 - c) * shift, t - dt + shift * dt)
+        mem[0, j] = prev1
+        mem[1, j] = c
+    elif mode == POINCARE:
+        gv = -offset
+        for i in range(n):
+            gv += normal[i] * W[(zr + i) * L + j]
+        g_prev, c_prev = mem[2, j], mem[3, j]
+        up = g_prev < 0.0 and gv >= 0.0
+        down = g_prev > 0.0 and gv <= 0.0
+        if (up and direction >= 0) or (down and direction <= 0):
+            frac = g_prev / (g_prev - gv)
+            _record(samples, times, counts, g, c_prev + frac * (c - c_prev), t - dt + frac * dt)
+        mem[2, j] = gv
+        mem[3, j] = c
+    elif mode == STROBE:
+        if (s + 1) % strobe_every == 0:
+            _record(samples, times, counts, g, c, t)
+
+
+@nb.njit(inline="always")
+def _renormalise(Z, zr, Zn, n, j, d0):
+    """log(d/d0) of the neighbour's distance d, the neighbour pulled back to d0
+    (``two_trajectory_segment``'s rule); NaN when d is 0 or not finite."""
+    d = 0.0
+    for i in range(n):
+        diff = Zn[i * L + j] - Z[(zr + i) * L + j]
+        d += diff * diff
+    d = math.sqrt(d)
+    if not (d > 0.0 and d < math.inf):
+        return math.nan
+    scale = d0 / d
+    for i in range(n):
+        Zn[i * L + j] = Z[(zr + i) * L + j] + (Zn[i * L + j] - Z[(zr + i) * L + j]) * scale
+    return math.log(d / d0)
+
+
+@nb.njit(inline="always")
+def _outside(Z, zr, n, bound):
+    """How many entries of the block's state are outside the box (a vectorised count)."""
+    count = 0
+    for q in range(n * L):
+        count += 0 if abs(Z[zr * L + q]) <= bound else 1
+    return count
+
+
+@nb.njit(inline="always")
+def _unit_rows(obs):
+    """For each observable, the state it picks when it is a unit vector, else -1."""
+    out = np.full(obs.shape[0], -1, dtype=np.int64)
+    for r in range(obs.shape[0]):
+        pick, ones, others = -1, 0, 0
+        for i in range(obs.shape[1]):
+            if obs[r, i] == 1.0:
+                pick, ones = i, ones + 1
+            elif obs[r, i] != 0.0:
+                others += 1
+        if ones == 1 and others == 0:
+            out[r] = pick
+    return out
+
+
+@nb.njit(inline="always")
+def _after_step(Z, zr, Zn, n, b, step, config, fconfig, normal, obs, obs_unit, mem, samples, times, counts, R,
+                lyap, status):  # fmt: skip
+    """Bookkeeping of block ``b`` after RK4 step ``step`` (0-based): box check, samples,
+    ranges, Lyapunov renormalisation. Returns the number of lanes still running."""
+    n_steps, transient = config[C_STEPS], config[C_TRANSIENT]
+    mode, coordinate = config[C_MODE], config[C_COORDINATE]
+    lyap_every, lyap_blocks = config[C_LYAPUNOV_EVERY], config[C_LYAPUNOV_BLOCKS]
+    dt, bound, offset, d0 = fconfig[F_DT], fconfig[F_BOUND], fconfig[F_OFFSET], fconfig[F_D0]
+    done = step + 1
+    s = step - transient  # local step of the record
+    t0 = fconfig[F_T0] + transient * dt
+    check_lanes = _outside(Z, zr, n, bound) > 0 or (lyap_every > 0 and _outside(Zn, 0, n, bound) > 0)
+    renormalise = lyap_every > 0 and done % lyap_every == 0
+    running = 0
+    if check_lanes or (s >= 0 and mode != NO_SAMPLES) or renormalise:
+        for j in range(L):
+            g = b * L + j
+            if status[g] >= 0:
+                continue
+            if check_lanes and (not _in_box(Z, zr, n, j, bound) or (lyap_every > 0 and not _in_box(Zn, 0, n, j, bound))):
+                status[g] = done
+                continue
+            if s >= 0 and mode != NO_SAMPLES:
+                _sample(Z, zr, n, j, g, s, t0 + (s + 1) * dt, dt, mode, coordinate, normal, offset,
+                        config[C_DIRECTION], config[C_STROBE_EVERY], mem, samples, times, counts)  # fmt: skip
+            if renormalise:
+                growth = _renormalise(Z, zr, Zn, n, j, d0)
+                if growth != growth:
+                    status[g] = done
+                    continue
+                if done > transient:
+                    k = (done - transient) // lyap_every - 1
+                    n_intervals = (n_steps - transient) // lyap_every
+                    lyap[g, k * lyap_blocks // n_intervals] += growth
+            running += 1
+    else:
+        for j in range(L):
+            if status[b * L + j] < 0:
+                running += 1
+    if s >= 0 and obs.shape[0] > 0:
+        window = 0 if s < (n_steps - transient) // 2 else 1
+        for r in range(obs.shape[0]):
+            lo = 4 * r + 2 * window
+            unit = obs_unit[r]
+            if unit >= 0:  # a state itself: no dot product
+                for j in range(L):
+                    v = Z[(zr + unit) * L + j]
+                    if v < R[b, lo, j]:
+                        R[b, lo, j] = v
+                    if v > R[b, lo + 1, j]:
+                        R[b, lo + 1, j] = v
+            else:
+                for j in range(L):
+                    v = 0.0
+                    for i in range(n):
+                        v += obs[r, i] * Z[(zr + i) * L + j]
+                    if v < R[b, lo, j]:
+                        R[b, lo, j] = v
+                    if v > R[b, lo + 1, j]:
+                        R[b, lo + 1, j] = v
+    return running
+
+
+@nb.njit(inline="always")
+def _load(W, row, A, b):
+    """Rows ``row ...`` of the workspace <- ``A[b]`` (rows x LANES)."""
+    for i in range(A.shape[1]):
+        for j in range(L):
+            W[(row + i) * L + j] = A[b, i, j]
+
+
+@nb.njit(inline="always")
+def _store(W, row, A, b):
+    for i in range(A.shape[1]):
+        for j in range(L):
+            A[b, i, j] = W[(row + i) * L + j]
+
+
+# -- the kernels ---------------------------------------------------------------------------
+
+f8, i8 = types.float64, types.int64
+_blocks = types.float64[:, :, ::1]
+_ENSEMBLE_SIGNATURE = types.void(_blocks, _blocks, _blocks, i8[::1], f8[::1], f8[::1], f8[:, ::1], f8[:, ::1],
+                                 f8[:, ::1], i8[::1], _blocks, f8[:, ::1], i8[::1])  # fmt: skip
+
+
+@nb.njit(inline="always")
+def _brake_block(b, W, Zn, Z, Zp, P, config, fconfig, normal, obs, samples, times, counts, R, lyap, status):
+    """Integrate block ``b`` of the brake for all steps."""
+    _load(W, 0, P, b)
+    _load(W, R_Z, Z, b)
+    with_neighbour = config[C_LYAPUNOV_EVERY] > 0
+    if with_neighbour:
+        _load(Zn, 0, Zp, b)
+    mem = np.zeros((4, L))
+    obs_unit = _unit_rows(obs)
+    dt, t_start = fconfig[F_DT], fconfig[F_T0]
+    transient, mode, law = config[C_TRANSIENT], config[C_MODE], config[C_LAW]
+    for step in range(config[C_STEPS]):
+        if step == transient and mode != NO_SAMPLES:
+            _start_record(W, R_Z, _BN, mem, normal, fconfig[F_OFFSET], config[C_COORDINATE])
+        t = t_start + step * dt
+        _brake_step(W, t, dt, law)
+        if with_neighbour:  # the neighbour takes the state's rows for its step
+            _swap(W, R_Z, Zn, _BN)
+            _brake_step(W, t, dt, law)
+            _swap(W, R_Z, Zn, _BN)
+        if _after_step(W, R_Z, Zn, _BN, b, step, config, fconfig, normal, obs, obs_unit, mem, samples, times, counts,
+                       R, lyap, status) == 0:  # fmt: skip
+            break
+    _store(W, R_Z, Z, b)
+    if with_neighbour:
+        _store(Zn, 0, Zp, b)
+
+
+@nb.njit(_ENSEMBLE_SIGNATURE, cache=True, nogil=True, error_model="numpy")
+def brake_ensemble(Z, Zp, P, config, fconfig, normal, obs, samples, times, counts, R, lyap, status):
+    """The brake ensemble on the calling thread, block after block (release the GIL and
+    call it from several threads on disjoint slices of blocks to use every core)."""
+    W = np.empty(R_ROWS * L)
+    Zn = np.empty(_BN * L)
+    for b in range(Z.shape[0]):
+        _brake_block(b, W, Zn, Z, Zp, P, config, fconfig, normal, obs, samples, times, counts, R, lyap, status)
+
+
+@nb.njit(inline="always")
+def _rk4_lane(rhs, y, p, t, dt, k1, k2, k3, k4, tmp):
+    """One RK4 step of a 1-D state with a first-class rhs (``integrate.rk4``'s stages)."""
+    n = y.size
+    half = 0.5 * dt
+    rhs(t, y, p, k1)
+    for i in range(n):
+        tmp[i] = y[i] + half * k1[i]
+    rhs(t + half, tmp, p, k2)
+    for i in range(n):
+        tmp[i] = y[i] + half * k2[i]
+    rhs(t + half, tmp, p, k3)
+    for i in range(n):
+        tmp[i] = y[i] + dt * k3[i]
+    rhs(t + dt, tmp, p, k4)
+    sixth = dt / 6.0
+    for i in range(n):
+        y[i] += sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+
+
+_GENERIC_SIGNATURE = types.void(RhsType, *_ENSEMBLE_SIGNATURE.args)
+
+
+@nb.njit(_GENERIC_SIGNATURE, cache=True, nogil=True)
+def generic_ensemble(rhs, Z, Zp, P, config, fconfig, normal, obs, samples, times, counts, R, lyap, status):
+    """An ensemble of any system (its rhs a first-class function), block after block;
+    within a block each trajectory is stepped by the system's own compiled rhs."""
+    n, n_par = Z.shape[1], P.shape[1]
+    Zs = np.empty(n * L)
+    Zn = np.empty(n * L)
+    lane = np.empty((2, n))
+    par = np.empty(n_par)
+    k1, k2, k3, k4, tmp = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    dt, t_start = fconfig[F_DT], fconfig[F_T0]
+    transient, mode = config[C_TRANSIENT], config[C_MODE]
+    with_neighbour = config[C_LYAPUNOV_EVERY] > 0
+    obs_unit = _unit_rows(obs)
+    for b in range(Z.shape[0]):
+        _load(Zs, 0, Z, b)
+        if with_neighbour:
+            _load(Zn, 0, Zp, b)
+        mem = np.zeros((4, L))
+        for step in range(config[C_STEPS]):
+            if step == transient and mode != NO_SAMPLES:
+                _start_record(Zs, 0, n, mem, normal, fconfig[F_OFFSET], config[C_COORDINATE])
+            t = t_start + step * dt
+            for j in range(L):
+                if status[b * L + j] >= 0:
+                    continue
+                for i in range(n_par):
+                    par[i] = P[b, i, j]
+                for which in range(2 if with_neighbour else 1):
+                    S = Zs if which == 0 else Zn
+                    y = lane[which]
+                    for i in range(n):
+                        y[i] = S[i * L + j]
+                    _rk4_lane(rhs, y, par, t, dt, k1, k2, k3, k4, tmp)
+                    for i in range(n):
+                        S[i * L + j] = y[i]
+            if _after_step(Zs, 0, Zn, n, b, step, config, fconfig, normal, obs, obs_unit, mem, samples, times,
+                           counts, R, lyap, status) == 0:  # fmt: skip
+                break
+        _store(Zs, 0, Z, b)
+        if with_neighbour:
+            _store(Zn, 0, Zp, b)

@@ -1,0 +1,309 @@
+"""Integrate an ensemble: many parameter vectors and initial states of one system in one
+compiled call, keeping only what a :class:`Reducer` asks for.
+
+:func:`run_ensemble` is the function every sweep builds on: a :class:`System`, a
+parameter matrix ``P`` (trajectories x parameters), initial states ``Z0`` (trajectories x
+states), a step and a number of steps, and a :class:`Reducer`; it returns an
+:class:`EnsembleResult` of plain arrays, trajectory first. Memory grows with the number
+of trajectories and the sample capacity, never with the number of steps.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..integrate import DEFAULT_BOUND
+from ..model.brake import BRAKE
+from ..model.system import System
+from . import kernel as K
+
+SAMPLE_KINDS = {"none": K.NO_SAMPLES, "maxima": K.MAXIMA, "poincare": K.POINCARE, "strobe": K.STROBE}
+FAST_PATHS = {"brake": K.brake_ensemble}
+"""Systems whose equations are inlined and vectorised across trajectories."""
+
+
+@dataclass(frozen=True)
+class Reducer:
+    """What an ensemble run keeps of each trajectory (all counts in RK4 steps).
+
+    * ``samples``: ``none``, ``maxima`` (local maxima of ``coordinate``), ``poincare``
+      (values of ``coordinate`` where ``plane . z = offset`` is crossed in ``direction``:
+      +1 increasing, -1 decreasing, 0 both; ``plane`` a weight per state, default the
+      unit vector of ``coordinate``) or ``strobe`` (every ``strobe_every`` steps); at
+      most ``capacity`` per trajectory are stored, all are counted; recorded after
+      ``transient`` steps;
+    * ``observables``: rows of weights per state; each row's min and max over the first
+      and the second half of the record are kept (``ranges``);
+    * ``lyapunov_every`` > 0: the largest Lyapunov exponent by the two-trajectory method
+      (neighbour at ``d0`` along ``lyapunov_direction``, default all states equally,
+      renormalised every ``lyapunov_every`` steps), summed in ``lyapunov_blocks`` blocks
+      of the record for an error estimate; the transient is rounded up to a multiple of
+      ``lyapunov_every``.
+    """
+
+    samples: str = "none"
+    coordinate: int = 0
+    capacity: int = 0
+    transient: int = 0
+    plane: tuple[float, ...] | None = None
+    offset: float = 0.0
+    direction: int = 1
+    strobe_every: int = 1
+    observables: tuple[tuple[float, ...], ...] = ()
+    lyapunov_every: int = 0
+    lyapunov_blocks: int = 1
+    d0: float = 1e-9
+    lyapunov_direction: tuple[float, ...] | None = None
+
+    def validate(self, system: System, n_steps: int) -> None:
+        n = system.dimension
+        if self.samples not in SAMPLE_KINDS:
+            raise ParameterError(f"unknown sample kind {self.samples!r}; known: {', '.join(SAMPLE_KINDS)}")
+        if not 0 <= self.coordinate < n:
+            raise ParameterError(f"coordinate index {self.coordinate} outside the {n} states of {system.name!r}")
+        if self.capacity < 0 or self.transient < 0 or self.strobe_every < 1:
+            raise ParameterError("capacity and transient must be >= 0, strobe_every >= 1")
+        if self.transient >= n_steps:
+            raise ParameterError(f"transient of {self.transient} steps leaves nothing of {n_steps} steps")
+        if self.direction not in (-1, 0, 1):
+            raise ParameterError(f"direction {self.direction!r}: must be +1, -1 or 0")
+        for row in self.observables:
+            if len(row) != n:
+                raise ParameterError(f"an observable needs {n} weights, got {len(row)}")
+        if self.plane is not None and len(self.plane) != n:
+            raise ParameterError(f"the Poincare plane needs {n} weights, got {len(self.plane)}")
+        if self.lyapunov_every < 0 or self.lyapunov_blocks < 1 or not (self.d0 > 0):
+            raise ParameterError("lyapunov_every >= 0, lyapunov_blocks >= 1 and d0 > 0 are needed")
+        if self.lyapunov_every > 0:
+            n_intervals = (n_steps - self.lyapunov_transient) // self.lyapunov_every
+            if n_intervals < self.lyapunov_blocks:
+                raise ParameterError(f"{n_intervals} Lyapunov intervals cannot fill {self.lyapunov_blocks} blocks")
+
+    @property
+    def lyapunov_transient(self) -> int:
+        if self.lyapunov_every <= 0:
+            return self.transient
+        return -(-self.transient // self.lyapunov_every) * self.lyapunov_every
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass
+class EnsembleResult:
+    """Arrays of an ensemble run, trajectory first (n = number of trajectories).
+
+    ``final_state`` (n, dim); ``status`` (n,) -1 for a trajectory that stayed in the box,
+    else the step (1-based) at which it left; ``sample_count`` (n,) samples found,
+    ``samples``/``sample_times`` (n, capacity), NaN beyond what was stored; ``ranges``
+    (n, observables, 4): min, max over the first half, min, max over the second half;
+    ``lyapunov_sums`` (n, blocks) sums of log(d/d0); ``largest_lyapunov`` (n,) in 1/time
+    and its standard error over blocks ``lyapunov_error``.
+    """
+
+    final_state: np.ndarray
+    status: np.ndarray
+    sample_count: np.ndarray
+    samples: np.ndarray
+    sample_times: np.ndarray
+    ranges: np.ndarray
+    lyapunov_sums: np.ndarray
+    largest_lyapunov: np.ndarray
+    lyapunov_error: np.ndarray
+    steps: int = 0
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {k: v for k, v in self.__dict__.items() if isinstance(v, np.ndarray)}
+
+    @classmethod
+    def concatenate(cls, parts: list["EnsembleResult"]) -> "EnsembleResult":
+        first = parts[0]
+        arrays = {k: np.concatenate([p.arrays()[k] for p in parts]) for k in first.arrays()}
+        return cls(**arrays, steps=first.steps)
+
+
+def to_blocks(a: np.ndarray, lanes: int = K.LANES) -> np.ndarray:
+    """(n, m) trajectory-first array -> (blocks, m, lanes), the last block padded with
+    copies of the last trajectory (their results are dropped)."""
+    n, m = a.shape
+    n_blocks = -(-n // lanes)
+    padded = np.empty((n_blocks * lanes, m))
+    padded[:n] = a
+    padded[n:] = a[-1]
+    return np.ascontiguousarray(padded.reshape(n_blocks, lanes, m).transpose(0, 2, 1))
+
+
+def from_blocks(b: np.ndarray, n: int) -> np.ndarray:
+    """Inverse of :func:`to_blocks`: (blocks, m, lanes) -> (n, m)."""
+    n_blocks, m, lanes = b.shape
+    return b.transpose(0, 2, 1).reshape(n_blocks * lanes, m)[:n].copy()
+
+
+def available_threads() -> int:
+    """The CPUs this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _run_blocks(kernel, args, n_blocks: int, threads: int) -> None:
+    """Call ``kernel`` on slices of blocks from ``threads`` threads (it releases the GIL).
+
+    A slice of every per-block or per-trajectory array is a view, so each call writes its
+    own part of the outputs. Blocks go out one at a time, so threads stay busy to the end.
+    """
+    Z, Zp, P, config, fconfig, normal, obs, samples, times, counts, R, lyap, status = args
+
+    def piece(lo: int, hi: int) -> None:
+        a, c = lo * K.L, hi * K.L
+        kernel(Z[lo:hi], Zp[lo:hi], P[lo:hi], config, fconfig, normal, obs, samples[a:c], times[a:c], counts[a:c],
+               R[lo:hi], lyap[a:c], status[a:c])  # fmt: skip
+
+    threads = max(1, min(threads, n_blocks))
+    if threads == 1:
+        piece(0, n_blocks)
+        return
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        for future in [pool.submit(piece, b, b + 1) for b in range(n_blocks)]:
+            future.result()
+
+
+def _has_fast_path(system: System) -> bool:
+    builtin = {"brake": BRAKE}.get(system.name)
+    return builtin is not None and builtin.parameter_names == system.parameter_names
+
+
+def default_direction(dimension: int) -> np.ndarray:
+    return np.full(dimension, 1.0 / math.sqrt(dimension))
+
+
+def run_ensemble(
+    system: System,
+    P: np.ndarray,
+    Z0: np.ndarray,
+    dt: float,
+    n_steps: int,
+    reducer: Reducer | None = None,
+    *,
+    t0: float = 0.0,
+    bound: float = DEFAULT_BOUND,
+    threads: int | None = None,
+    path: str = "auto",
+) -> EnsembleResult:
+    """Integrate trajectory i from ``Z0[i]`` with parameters ``P[i]`` for ``n_steps`` RK4
+    steps of ``dt`` from ``t0``, in one compiled call, and reduce as ``reducer`` says.
+
+    ``threads``: None uses every CPU (blocks of trajectories on threads), 1 runs on the
+    calling thread (inside a worker that is itself one of many). ``path``: ``auto`` (the
+    vectorised kernel for the brake, the generic one otherwise), ``fast`` or ``generic``.
+    The result does not depend on ``threads`` or ``path``.
+    """
+    reducer = reducer or Reducer()
+    P = np.atleast_2d(np.asarray(P, dtype=float))
+    Z0 = np.atleast_2d(np.asarray(Z0, dtype=float))
+    n, dim = Z0.shape
+    if P.shape != (n, len(system.parameter_names)):
+        raise ParameterError(f"parameter matrix has shape {P.shape}, expected ({n}, {len(system.parameter_names)})")
+    if dim != system.dimension:
+        raise ParameterError(f"initial states have {dim} columns, {system.name!r} has {system.dimension} states")
+    if not (math.isfinite(dt) and dt > 0):
+        raise ParameterError(f"dt = {dt!r}: must be a positive step")
+    n_steps = int(n_steps)
+    if n_steps < 1:
+        raise ParameterError(f"n_steps = {n_steps}: must be at least 1")
+    reducer.validate(system, n_steps)
+    if n == 0:
+        raise ParameterError("an ensemble needs at least one trajectory")
+
+    r = reducer
+    transient = r.lyapunov_transient
+    Z = to_blocks(Z0)
+    Pb = to_blocks(P)
+    n_blocks = Z.shape[0]
+    n_pad = n_blocks * K.LANES
+    if r.lyapunov_every > 0:
+        direction = np.asarray(r.lyapunov_direction or default_direction(dim), dtype=float)
+        direction = direction / np.linalg.norm(direction)
+        Zp = to_blocks(Z0 + r.d0 * direction)
+    else:
+        Zp = np.empty((n_blocks, 0, K.LANES))
+    config = np.zeros(K.CONFIG_SIZE, dtype=np.int64)
+    config[K.C_STEPS] = n_steps
+    config[K.C_TRANSIENT] = transient
+    config[K.C_MODE] = SAMPLE_KINDS[r.samples]
+    config[K.C_COORDINATE] = r.coordinate
+    config[K.C_DIRECTION] = r.direction
+    config[K.C_STROBE_EVERY] = r.strobe_every
+    config[K.C_LYAPUNOV_EVERY] = r.lyapunov_every
+    config[K.C_LYAPUNOV_BLOCKS] = r.lyapunov_blocks
+    fconfig = np.zeros(K.FCONFIG_SIZE)
+    fconfig[K.F_DT], fconfig[K.F_BOUND], fconfig[K.F_OFFSET], fconfig[K.F_D0], fconfig[K.F_T0] = (
+        dt, bound, r.offset, r.d0, t0)  # fmt: skip
+    normal = np.zeros(dim)
+    if r.plane is None:
+        normal[r.coordinate] = 1.0
+    else:
+        normal[:] = r.plane
+    obs = np.ascontiguousarray(np.array(r.observables, dtype=float).reshape(len(r.observables), dim))
+    samples = np.full((n_pad, r.capacity), np.nan)
+    times = np.full((n_pad, r.capacity), np.nan)
+    counts = np.zeros(n_pad, dtype=np.int64)
+    R = np.empty((n_blocks, 4 * obs.shape[0], K.LANES))
+    R[:, 0::2] = np.inf
+    R[:, 1::2] = -np.inf
+    lyap = np.zeros((n_pad, r.lyapunov_blocks if r.lyapunov_every > 0 else 0))
+    status = np.full(n_pad, -1, dtype=np.int64)
+    args = (Z, Zp, Pb, config, fconfig, normal, obs, samples, times, counts, R, lyap, status)
+
+    fast = path != "generic" and _has_fast_path(system)
+    if path == "fast" and not fast:
+        raise ParameterError(f"no vectorised kernel for system {system.name!r}")
+    if fast:
+        laws = np.unique(P[:, system.parameter_names.index("friction_law")])
+        config[K.C_LAW] = int(laws[0]) if laws.size == 1 else -1
+        kernel = FAST_PATHS[system.name]
+    else:
+        generic = K.generic_ensemble
+
+        def kernel(*a):
+            generic(system.rhs, *a)
+
+    _run_blocks(kernel, args, n_blocks, available_threads() if threads is None else int(threads))
+
+    status = status[:n].copy()
+    ranges = from_blocks(R, n).reshape(n, obs.shape[0], 4)
+    lyap = lyap[:n].copy()
+    lam = np.full(n, np.nan)
+    err = np.full(n, np.nan)
+    if r.lyapunov_every > 0:
+        n_intervals = (n_steps - transient) // r.lyapunov_every
+        # intervals per block: block b holds intervals k with k * blocks // n_intervals == b
+        k = np.arange(n_intervals)
+        per_block = np.bincount(k * r.lyapunov_blocks // n_intervals, minlength=r.lyapunov_blocks)
+        block_time = per_block * r.lyapunov_every * dt
+        lam = lyap.sum(axis=1) / (n_intervals * r.lyapunov_every * dt)
+        if r.lyapunov_blocks > 1:
+            rates = lyap / block_time
+            err = rates.std(axis=1, ddof=1) / math.sqrt(r.lyapunov_blocks)
+        ok = status < 0
+        lam[~ok] = np.nan
+        err[~ok] = np.nan
+    return EnsembleResult(
+        final_state=from_blocks(Z, n),
+        status=status,
+        sample_count=counts[:n].copy(),
+        samples=samples[:n].copy(),
+        sample_times=times[:n].copy(),
+        ranges=ranges,
+        lyapunov_sums=lyap,
+        largest_lyapunov=lam,
+        lyapunov_error=err,
+        steps=n_steps,
+    )

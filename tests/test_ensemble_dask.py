@@ -1,0 +1,100 @@
+"""A sweep through a real Dask scheduler and two workers started on 127.0.0.1 equals the
+local run; with one worker killed (SIGKILL) midway it still loses nothing."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("distributed")
+pytest.importorskip("zarr")
+
+from brakevib import BrakeParameters  # noqa: E402
+from brakevib.ensemble.brake_sweep import brake_sweep, parse_vary  # noqa: E402
+from brakevib.ensemble.executor import DaskExecutor, ThreadExecutor, plan_chunks, run_sweep  # noqa: E402
+from brakevib.ensemble.store import SweepStore  # noqa: E402
+
+BIN = Path(sys.executable).parent
+
+
+def _dask_command(name: str) -> list[str]:
+    exe = BIN / "dask"
+    return [str(exe), name] if exe.exists() else [sys.executable, "-m", f"distributed.cli.dask_{name}"]
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    """A scheduler and two single-threaded workers without nannies (so a kill is a loss)."""
+    tmp = tmp_path_factory.mktemp("dask")
+    scheduler_file = tmp / "scheduler.json"
+    env = dict(os.environ, DASK_DISTRIBUTED__WORKER__DAEMON="False")
+    procs = [subprocess.Popen(_dask_command("scheduler") + ["--host", "127.0.0.1", "--port", "0",
+                                                             "--dashboard-address", ":0",
+                                                             "--scheduler-file", str(scheduler_file)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)]  # fmt: skip
+    deadline = time.time() + 60
+    while not scheduler_file.exists() and time.time() < deadline:
+        time.sleep(0.1)
+    address = json.loads(scheduler_file.read_text())["address"]
+    workers = []
+    for _ in range(2):
+        workers.append(subprocess.Popen(_dask_command("worker") + [address, "--nthreads", "1", "--no-nanny",
+                                                                    "--host", "127.0.0.1", "--no-dashboard"],
+                                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env))  # fmt: skip
+    from distributed import Client
+
+    with Client(address, timeout=60) as client:
+        client.wait_for_workers(2, timeout=60)
+    yield address, workers
+    for p in workers + procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGKILL)
+        p.wait()
+
+
+def _spec(duration):
+    varies = [parse_vary("pressure=1000:6000:6"), parse_vary("speed=20,90")]
+    return brake_sweep(BrakeParameters(), varies, duration=duration, dt=1e-6, transient=duration / 2, capacity=16)
+
+
+def _same(a, b):
+    for name, x in a.arrays().items():
+        assert np.array_equal(x, b.arrays()[name], equal_nan=True), name
+
+
+def test_dask_sweep_equals_the_local_run(cluster, tmp_path):
+    address, _ = cluster
+    spec, grid = _spec(0.02)
+    local, _ = run_sweep(spec, ThreadExecutor(), chunk_size=4)
+    with DaskExecutor(address) as executor:
+        assert executor.workers == 2
+        store = SweepStore.create(tmp_path / "d.zarr", spec, chunk_size=4, grid=grid)
+        remote, report = run_sweep(spec, executor, store=store)
+    assert report.computed == 3 and store.complete
+    _same(local, remote)
+
+
+def test_a_worker_killed_midway_loses_nothing(cluster):
+    address, workers = cluster
+    spec, _ = _spec(0.5)  # 12 runs of 5e5 steps in 6 chunks: each chunk takes a while
+    chunks = plan_chunks(spec.size, spec.n_steps, chunk_size=2)
+    local, _ = run_sweep(spec, ThreadExecutor(), chunk_size=2)
+    got = {}
+    with DaskExecutor(address) as executor:
+        for chunk, arrays in executor.run(spec, chunks):
+            got[chunk.index] = arrays
+            if len(got) == 1:  # the other worker is busy with a chunk now
+                workers[1].send_signal(signal.SIGKILL)
+                workers[1].wait()
+        alive = len(executor.client.scheduler_info()["workers"])
+    assert alive == 1
+    assert sorted(got) == [c.index for c in chunks]
+    for chunk in chunks:
+        for name, a in got[chunk.index].items():
+            assert np.array_equal(a, local.arrays()[name][chunk.lo : chunk.hi], equal_nan=True), name

@@ -1,0 +1,157 @@
+"""Sweeps in chunks into Zarr stores: any chunking gives the same store, a sweep killed
+midway (SIGKILL) and resumed equals an uninterrupted one without recomputing what had
+finished, a resumed store must be the same sweep, and the CLI drives it all."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("zarr")
+
+from brakevib import BrakeParameters  # noqa: E402
+from brakevib.ensemble.brake_sweep import brake_sweep, parse_vary, sweep_dataset  # noqa: E402
+from brakevib.ensemble.executor import ProcessExecutor, ThreadExecutor, run_sweep  # noqa: E402
+from brakevib.ensemble.store import SweepStore  # noqa: E402
+from brakevib.errors import BrakevibError, ParameterError  # noqa: E402
+
+BREVIB = [str(Path(sys.executable).parent / "brakevib")]
+RESULTS = ("final_state", "status", "sample_count", "samples", "sample_times", "ranges", "lyapunov_sums",
+           "largest_lyapunov", "lyapunov_error")  # fmt: skip
+
+
+def _spec(n=21, duration=0.02):
+    varies = [parse_vary(f"pressure=1000:6000:{n}"), parse_vary("speed=10,80")]
+    return brake_sweep(BrakeParameters(), varies, duration=duration, dt=1e-6, transient=duration / 2, capacity=16)
+
+
+def _same(a: dict, b: dict, names=RESULTS):
+    for name in names:
+        assert np.array_equal(a[name], b[name], equal_nan=True), name
+
+
+def test_any_chunk_split_gives_the_same_store(tmp_path):
+    spec, grid = _spec()
+    stores = []
+    for size in (8, 16, 40, 42):
+        store = SweepStore.create(tmp_path / f"s{size}.zarr", spec, chunk_size=size, grid=grid)
+        run_sweep(spec, ThreadExecutor(), store=store)
+        assert store.complete
+        stores.append(SweepStore.open(tmp_path / f"s{size}.zarr", spec).arrays())
+    direct, _ = run_sweep(spec, ThreadExecutor(threads=1), chunk_size=5)
+    for arrays in stores[1:]:
+        _same(stores[0], arrays, RESULTS + ("parameters", "initial_state", "grid_pressure", "grid_speed"))
+    _same(stores[0], direct.arrays())
+
+
+def test_a_process_pool_gives_the_same_result(tmp_path):
+    spec, _ = _spec(n=9)
+    local, _ = run_sweep(spec, ThreadExecutor(), chunk_size=8)
+    with ProcessExecutor(2) as pool:
+        pooled, report = run_sweep(spec, pool, chunk_size=8)
+    assert report.computed == 3
+    _same(local.arrays(), pooled.arrays())
+
+
+def test_resume_refuses_another_sweep_and_create_an_existing_store(tmp_path):
+    spec, grid = _spec(n=3)
+    SweepStore.create(tmp_path / "s.zarr", spec, grid=grid)
+    other, _ = _spec(n=4)
+    with pytest.raises(BrakevibError, match="different sweep"):
+        SweepStore.open(tmp_path / "s.zarr", other)
+    with pytest.raises(BrakevibError, match="exists"):
+        SweepStore.create(tmp_path / "s.zarr", spec)
+    with pytest.raises(BrakevibError, match="does not exist"):
+        SweepStore.open(tmp_path / "missing.zarr")
+
+
+def test_store_records_parameters_version_and_chunks(tmp_path):
+    spec, grid = _spec(n=3)
+    store = SweepStore.create(tmp_path / "s.zarr", spec, chunk_size=2, grid=grid)
+    run_sweep(spec, store=store)
+    attrs = SweepStore.open(tmp_path / "s.zarr").attrs
+    assert attrs["brakevib_version"] and attrs["system"] == "brake" and attrs["n_chunks"] == 3
+    assert attrs["reducer"]["samples"] == "maxima" and attrs["dt"] == 1e-6
+    arrays = store.arrays()
+    assert np.array_equal(arrays["parameters"], spec.P) and np.all(arrays["chunk_done"] == 1)
+    assert np.all(np.isfinite(arrays["chunk_finished_at"]))
+    ds = sweep_dataset(store.result(), grid)
+    assert ds["amplitude"].dims == ("pressure", "speed", "state") and ds.pressure.attrs["units"] == "N"
+
+
+def _cli(args, **kw):
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    return subprocess.Popen(BREVIB + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, **kw)
+
+
+SWEEP = ["ensemble", "--vary", "pressure=2000:6000:8", "--vary", "speed=20,60,100", "-t", "0.4", "--transient",
+         "0.2", "--dt", "1e-6", "--chunk-size", "4", "--workers", "0", "--json"]  # fmt: skip
+
+
+def test_a_sweep_killed_midway_and_resumed_equals_an_uninterrupted_one(tmp_path):
+    """SIGKILL after the first chunks are stored; --resume recomputes only the rest."""
+    import zarr
+
+    path = tmp_path / "killed.zarr"
+    proc = _cli(SWEEP + ["-o", str(path)])
+    deadline = time.time() + 120
+    done = 0
+    while time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+        if (path / "chunk_done").exists():
+            try:
+                done = int(np.sum(zarr.open_group(str(path), mode="r")["chunk_done"][...]))
+            except Exception:  # the store is being created
+                continue
+            if done >= 2:
+                break
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert 2 <= done < 6, "the sweep should have been killed midway"
+    before = SweepStore.open(path)
+    done_before = before.done_chunks()
+    stamps_before = before.finished_at()
+
+    resumed = _cli(SWEEP + ["-o", str(path), "--resume"])
+    out, err = resumed.communicate(timeout=300)
+    assert resumed.returncode == 0, err
+    info = json.loads(out)
+    assert info["skipped"] == len(done_before) and info["computed"] == info["chunks"] - len(done_before)
+    after = SweepStore.open(path)
+    assert after.complete
+    for i in done_before:  # finished chunks were not written again
+        assert after.finished_at()[i] == stamps_before[i]
+
+    clean = _cli(SWEEP + ["-o", str(tmp_path / "clean.zarr")])
+    out, err = clean.communicate(timeout=300)
+    assert clean.returncode == 0, err
+    _same(after.arrays(), SweepStore.open(tmp_path / "clean.zarr").arrays(),
+          RESULTS + ("parameters", "initial_state", "chunk_done"))  # fmt: skip
+
+
+def test_cli_errors_are_one_line(tmp_path):
+    from brakevib.cli.main import main
+
+    assert main(["ensemble", "--vary", "nonsense=1:2:3", "--workers", "0"]) == 2
+    assert main(["ensemble", "--vary", "pressure=1000:2000:2", "--resume", "--workers", "0"]) == 2
+    with pytest.raises(ParameterError):
+        parse_vary("pressure=1:2")
+    var, values = parse_vary("speed=36 km/h:72 km/h:3")
+    assert var.unit == "km/h" and np.allclose(values, [36, 54, 72])
+
+
+def test_open_sweep_gives_the_grid_dataset(tmp_path):
+    from brakevib.ensemble.brake_sweep import open_sweep
+
+    spec, grid = _spec(n=3)
+    store = SweepStore.create(tmp_path / "s.zarr", spec, chunk_size=2, grid=grid)
+    result, _ = run_sweep(spec, store=store)
+    ds = open_sweep(tmp_path / "s.zarr")
+    assert dict(ds.sizes)["pressure"] == 3 and dict(ds.sizes)["speed"] == 2 and ds.attrs["complete"] == 1
+    assert np.array_equal(ds["final_state"].values.reshape(6, 12), result.final_state)
