@@ -22,6 +22,7 @@ def _register() -> None:
     # each command lives in its own module; importing it adds it to ``app``
     from . import bifurcation, lyapunov, paper, simulate  # noqa: F401
     from . import stability  # noqa: F401
+    from . import explore  # noqa: F401
     from . import ensemble  # noqa: F401
 
 
