@@ -16,15 +16,20 @@ nav:
       - Stability of steady sliding: tutorials/stability.md
       - Bifurcation diagrams: tutorials/bifurcation.md
       - Lyapunov exponents: tutorials/lyapunov.md
+      - Stick-slip and braking stops: tutorials/stickslip.md
+      - Sweeps on a cluster: tutorials/cluster.md
       - The interactive explorer: tutorials/explorer.md
   - In depth:
       - Systems, the one interface: systems.md
       - Stability analysis: stability.md
       - Nonlinear dynamics: dynamics.md
+      - "Nonlinear dynamics: what the brake does": dynamics_findings.md
+      - Stick-slip done right: stickslip.md
   - Reference:
       - Command line: reference/cli.md
       - Python API: reference/api.md
   - Validation: validation.md
+  - Performance: performance.md
 
 theme:
   name: material

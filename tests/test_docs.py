@@ -31,7 +31,9 @@ def site(tmp_path_factory):
 def test_docs_build_strict(site):
     for page in ("index.html", "getting-started/index.html", "model/index.html", "validation/index.html",
                  "tutorials/simulate/index.html", "tutorials/spectrum-phase-plane/index.html",
-                 "tutorials/stability/index.html", "tutorials/explorer/index.html",
+                 "tutorials/stability/index.html", "tutorials/bifurcation/index.html", "tutorials/lyapunov/index.html",
+                 "tutorials/stickslip/index.html", "tutorials/cluster/index.html", "tutorials/explorer/index.html",
+                 "stickslip/index.html", "dynamics_findings/index.html", "performance/index.html",
                  "reference/cli/index.html", "reference/api/index.html"):  # fmt: skip
         assert (site / page).stat().st_size > 1000, page
 
@@ -52,3 +54,9 @@ def test_examples_ran(site):
     validation = (site / "validation/index.html").read_text()
     assert "test_rk4_converges_at_fourth_order" in validation and "Traceback" not in validation
     assert "data:image/png;base64," in (site / "tutorials/simulate/index.html").read_text()
+    stickslip = (site / "tutorials/stickslip/index.html").read_text()
+    assert "piecewise solution : period 12.00103" in stickslip and "From this run: stop at 0.200 s" in stickslip
+    assert "\"computed\": 2, \"skipped\": 2" in (site / "tutorials/cluster/index.html").read_text()
+    assert '"system": "duffing"' in (site / "systems/index.html").read_text()  # a system of one's own, via the CLI
+    for test in ("test_energy_books_close", "test_belt_stick_slip_cycle_has_largest_exponent_zero"):
+        assert test in validation, test

@@ -7,13 +7,15 @@ import io
 import shlex
 
 
-def cli(command: str, fails: bool = False) -> str:
-    """Run ``brakevib <command>`` in this process; its output as a console transcript.
-    A command that fails (or, with ``fails``, one that succeeds) fails the docs build."""
+def cli(command: str, fails: bool = False, cwd=None) -> str:
+    """Run ``brakevib <command>`` in this process (in the folder ``cwd``, if given); its
+    output as a console transcript. A command that fails (or, with ``fails``, one that
+    succeeds) fails the docs build."""
     from brakevib.cli.main import main
 
     out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+    folder = contextlib.chdir(cwd) if cwd is not None else contextlib.nullcontext()
+    with folder, contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         status = main(shlex.split(command))
     if (status != 0) != fails:
         raise RuntimeError(f"brakevib {command} exited with {status}: {err.getvalue()}")

@@ -15,7 +15,8 @@ from .main import app
 def explore(host: str, port: int, no_browser: bool) -> None:
     """Interactive explorer of the brake in the browser (a local Bokeh server).
 
-    Sliders and fields for the brake's parameters; the time response, spectrum and phase
+    Sliders and fields for the brake's parameters, selectors for the friction law and its
+    treatment (with eps and delta); the time response, spectrum and phase
     plane of a short run, the modes of steady sliding with their stability verdict, and
     the operating point on the pressure-speed stability map. Runs until interrupted
     (Ctrl+C).

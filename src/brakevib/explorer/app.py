@@ -7,8 +7,14 @@ update (:func:`evaluate`) is a simulation of ``duration`` s from rest (fixed-ste
 the amplitude spectrum of the fixed pad and the disc, the phase plane of one
 coordinate, the complex eigenvalue analysis of steady sliding at the same parameters
 (:mod:`brakevib.stability`) and the critical pressure at the current speed. The
-pressure-speed stability map is computed once when the server starts (and again on
-request) and the current operating point is marked on it.
+pressure-speed stability map is recomputed whenever a parameter other than pressure,
+speed and duration changes (a few tenths of a second; the last few maps are cached), and
+the current operating point is marked on it.
+
+The friction law (:class:`~brakevib.model.friction.FrictionLaw`: ``cubic``, ``decaying``,
+``coulomb``) and its treatment of the jump at vr = 0 (``sgn``, ``tanh`` with ``eps``,
+``event``-driven stick-slip) are two selectors (:data:`CHOICES`); the run, the modes, the
+critical pressure and the map all use the chosen law.
 
 Bad input never stops the server: it shows as a message in the page and the plots keep
 the last valid state.
@@ -26,9 +32,10 @@ import xarray as xr
 
 from ..analysis import spectrum
 from ..errors import BrakevibError, ParameterError
-from ..model.brake import STATE_NAMES
-from ..model.parameters import BrakeParameters
-from ..simulation import simulate
+from ..model.brake import BRAKE, STATE_NAMES, pack
+from ..model.friction import LAWS, TREATMENTS, FrictionLaw
+from ..model.parameters import PARAMETER_GROUPS, BrakeParameters
+from ..simulation import representative_states, simulate
 from ..stability import BrakeProblem, ModalAnalysis, Onset, critical_value, stability_map
 from ..units import to_si
 
@@ -46,10 +53,20 @@ CRITICAL_RANGE = (100.0, 100_000.0)
 """Search range of the critical pressure at the current speed [N]."""
 
 MAX_STEP = 1e-5
-"""Largest RK4 step [s]; smaller when a stiff setting needs it (|lambda| dt <= 0.2)."""
+"""Largest RK4 step [s]; smaller when a stiff setting needs it: |lambda| dt <= 0.2 for the
+modes of steady sliding, and |lambda| dt <= :data:`STIFF_STEP` at sticking (vr = 0), where
+the tanh treatment is stiffest."""
+
+STIFF_STEP = 2.0
+"""|lambda| dt at sticking: inside RK4's stability region (2.78 on the real axis), not
+resolving the overdamped relaxation of a regularised law."""
 
 SAMPLE_RATE = 20_000.0
 """Output sampling of the explorer's runs [Hz]."""
+
+MAX_STEPS = 4_000_000
+"""Most RK4 steps one update may take (about a second): a stiffer setting or a longer run
+is refused with a message rather than leaving the page unanswered."""
 
 
 @dataclass(frozen=True)
@@ -58,7 +75,8 @@ class Control:
 
     ``symbols`` are the :class:`BrakeParameters` fields it sets (all to the same value),
     ``scale`` converts the user unit to SI (km/h -> m/s: 1 / 3.6). A control without
-    symbols is a run setting (the duration).
+    symbols is a parameter of the friction law (``eps``, ``delta``: :func:`friction_from`)
+    or a run setting (the duration).
     """
 
     name: str
@@ -87,14 +105,44 @@ class Control:
         return f"{value:.6g}"
 
 
+@dataclass(frozen=True)
+class Choice:
+    """One selector of the page: ``options`` as (value, label) pairs."""
+
+    name: str
+    label: str
+    options: tuple[tuple[str, str], ...]
+    default: str
+
+
 _T1 = BrakeParameters()
+_LAW = FrictionLaw()
+_LAW_LABELS = {"cubic": "cubic (the paper's Stribeck law, Eq. 8)", "decaying": "decaying (mu_s / (1 + delta |vr|))",
+               "coulomb": "coulomb (constant mu_m)"}  # fmt: skip
+_TREATMENT_LABELS = {"sgn": "sgn (the paper's)", "tanh": "tanh (regularised by eps)",
+                     "event": "event-driven stick-slip"}  # fmt: skip
+
+CHOICES: tuple[Choice, ...] = (
+    Choice("friction_law", "friction law", tuple((n, _LAW_LABELS[n]) for n in LAWS), _LAW.law),
+    Choice("friction_model", "treatment of the jump at vr = 0", tuple((n, _TREATMENT_LABELS[n]) for n in TREATMENTS),
+           _LAW.treatment),
+)  # fmt: skip
+"""The page's selectors: the friction law and its treatment (the CLI's ``--friction-law``
+and ``--friction-model``)."""
+
+
+def _group(name: str, default: float, start: float, end: float, step: float) -> Control:
+    """A stiffness control that sets a group of symbols (:data:`PARAMETER_GROUPS`)."""
+    symbols, label = PARAMETER_GROUPS[name]
+    return Control(name, label, "N/m", default, start, end, step, symbols)
+
 
 CONTROLS: tuple[Control, ...] = (
     Control("pressure", "brake force p", "N", _T1.pressure, 0.0, 40000.0, 100.0, ("pressure",)),
     Control("speed", "braking speed v", "km/h", round(_T1.speed * 3.6, 6), 0.0, 100.0, 1.0, ("speed",),
             si_unit="m/s", scale=1 / 3.6),
-    Control("pad_stiffness", "pad support stiffness k1 = k3", "N/m", _T1.k1, 5e6, 1e8, 1e6, ("k1", "k3")),
-    Control("disc_stiffness", "disc support stiffness k2x = k2y", "N/m", _T1.k2x, 5e6, 1e8, 1e6, ("k2x", "k2y")),
+    _group("pad_stiffness", _T1.k1, 5e6, 1e8, 1e6),
+    _group("disc_stiffness", _T1.k2x, 5e6, 1e8, 1e6),
     Control("support_damping", "support damping c1 = c3 = c2x = c2y", "N s/m", _T1.c1, 0.0, 2000.0, 5.0,
             ("c1", "c3", "c2x", "c2y"), si_unit="N*s/m"),
     Control("contact_damping", "contact damping c12 = c23", "N s/m", _T1.c12, 0.0, 2000.0, 5.0, ("c12", "c23"),
@@ -103,6 +151,8 @@ CONTROLS: tuple[Control, ...] = (
     Control("mu_m", "minimum friction mu_m", "", _T1.mu_m, 0.0, 1.0, 0.01, ("mu_m",)),
     Control("v_m", "speed of the friction minimum v_m", "km/h", round(_T1.v_m * 3.6, 6), 5.0, 200.0, 1.0, ("v_m",),
             si_unit="m/s", scale=1 / 3.6),
+    Control("eps", "tanh regularisation velocity eps", "m/s", _LAW.eps, 1e-4, 0.1, 1e-4),
+    Control("delta", "decay rate delta of the decaying law", "s/m", _LAW.delta, 0.0, 5.0, 0.05),
     Control("duration", "simulated time", "s", 0.2, 0.05, 1.0, 0.01, si_unit="s"),
 )  # fmt: skip
 """The page's inputs, in order; defaults are Table 1 at p = 4000 N, v = 40 km/h."""
@@ -112,8 +162,13 @@ MAP_FIXED = tuple(c.name for c in CONTROLS if c.name not in ("pressure", "speed"
 """Controls the stability map depends on (it varies pressure and speed itself)."""
 
 
-def parse_inputs(texts: dict[str, str]) -> tuple[dict[str, float], list[str]]:
-    """Read every field: (values in user units, one message per bad field)."""
+def default_values() -> dict[str, float | str]:
+    """Every input at its default: the controls (user units) and the selectors."""
+    return {c.name: c.default for c in CONTROLS} | {c.name: c.default for c in CHOICES}
+
+
+def parse_inputs(texts: dict[str, str]) -> tuple[dict[str, float | str], list[str]]:
+    """Read every field and selector: (values in user units, one message per bad input)."""
     values, errors = {}, []
     for control in CONTROLS:
         text = texts.get(control.name, control.format(control.default))
@@ -121,9 +176,30 @@ def parse_inputs(texts: dict[str, str]) -> tuple[dict[str, float], list[str]]:
             values[control.name] = control.parse(text)
         except BrakevibError as exc:
             errors.append(str(exc))
+    for choice in CHOICES:
+        values[choice.name] = texts.get(choice.name, choice.default)
     if not errors and not 0 < values["duration"] <= 2.0:
         errors.append(f"simulated time = {values['duration']:g} s: must be above 0 and at most 2 s")
+    if not errors:
+        try:
+            friction_from(values)
+        except BrakevibError as exc:
+            errors.append(str(exc))
     return values, errors
+
+
+def friction_from(values: dict[str, float | str]) -> FrictionLaw:
+    """The validated friction law of ``values`` (law, treatment, eps, delta); a bad one
+    (eps <= 0, delta < 0, an unknown name) raises :class:`ParameterError`."""
+    value = default_values() | values
+    eps, delta = (float(value[name]) * CONTROL[name].scale for name in ("eps", "delta"))
+    return FrictionLaw.of(str(value["friction_law"]), str(value["friction_model"]), eps, delta)
+
+
+def friction_label(law: FrictionLaw) -> str:
+    """The law in a few words: ``decaying law (delta = 0.5 s/m), tanh (eps = 0.001 m/s)``."""
+    text = f"{law.law} law" + (f" (delta = {law.delta:g} s/m)" if law.law == "decaying" else "")
+    return text + ", " + (f"tanh (eps = {law.eps:g} m/s)" if law.treatment == "tanh" else law.treatment)
 
 
 def parameters_from(values: dict[str, float]) -> BrakeParameters:
@@ -139,14 +215,23 @@ def parameters_from(values: dict[str, float]) -> BrakeParameters:
 class Evaluation:
     """Everything one update shows, and how long each part took [s]."""
 
-    values: dict[str, float]
+    values: dict[str, float | str]
     params: BrakeParameters
+    friction: FrictionLaw
     run: xr.Dataset
     spectrum: xr.Dataset
     modes: ModalAnalysis
     onset: Onset
-    dt: float
+    dt: float | None
+    """The RK4 step [s]; None for the event-driven treatment (adaptive steps)."""
     timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def integration(self) -> str:
+        """How the run was integrated, for the status line."""
+        if self.dt is None:
+            return f"event-driven, {self.run.attrs['transitions']} stick-slip transitions"
+        return f"dt = {self.dt:.3g} s"
 
     @property
     def verdict(self) -> str:
@@ -169,42 +254,72 @@ class Evaluation:
                 f"(mode at {self.onset.frequency_hz:.1f} Hz)")  # fmt: skip
 
 
-def evaluate(values: dict[str, float]) -> Evaluation:
-    """One update of the page at ``values`` (user units, as :func:`parse_inputs` returns).
+def rk4_step(params: BrakeParameters, friction: FrictionLaw, modes: ModalAnalysis, duration: float) -> float:
+    """The explorer's RK4 step [s] (:data:`MAX_STEP`, :data:`STIFF_STEP`), a whole number
+    of steps per output sample; :class:`ParameterError` if ``duration`` would take more
+    than :data:`MAX_STEPS` of them."""
+    fastest = float(np.max(np.abs(modes.eigenvalues)))
+    p = pack(params, friction)
+    stiffest = max(float(np.max(np.abs(np.linalg.eigvals(BRAKE.jac(0.0, z, p)))))
+                   for z in representative_states(params, friction))  # fmt: skip
+    dt = min([MAX_STEP] + [factor / rate for factor, rate in ((0.2, fastest), (STIFF_STEP, stiffest)) if rate > 0])
+    dt = 1.0 / (SAMPLE_RATE * math.ceil(1.0 / (SAMPLE_RATE * dt)))
+    steps = duration / dt
+    if steps > MAX_STEPS:
+        stiff = STIFF_STEP * fastest < 0.2 * stiffest  # the step at sticking is the smaller
+        remedy = "raise eps" if stiff and friction.treatment == "tanh" else "soften the stiffness"
+        what = f"{'sticking' if stiff else 'steady sliding'}: |lambda| up to {max(fastest, stiffest):.3g} 1/s"
+        raise ParameterError(
+            f"these parameters need RK4 steps of {dt:.2g} s ({what}): {steps:.2g} steps for {duration:g} s, "
+            f"more than the explorer's {MAX_STEPS:.0e} per update; shorten the simulated time or {remedy}"
+        )
+    return dt
+
+
+def evaluate(values: dict[str, float | str]) -> Evaluation:
+    """One update of the page at ``values`` (user units and selector names, as
+    :func:`parse_inputs` returns; missing ones at their defaults).
 
     Raises :class:`BrakevibError` for parameters the model rejects or a run that diverges.
     """
     clock = time.perf_counter()
     timings = {}
+    values = default_values() | values
     params = parameters_from(values)
-    problem = BrakeProblem(params)
+    friction = friction_from(values)
+    problem = BrakeProblem(params, friction)
     modes = problem.modes()
     onset = critical_value(problem, "pressure", *CRITICAL_RANGE, fixed={"speed": values["speed"]}, samples=24)
     timings["stability"] = time.perf_counter() - clock
 
     start = time.perf_counter()
-    fastest = float(np.max(np.abs(modes.eigenvalues)))
-    dt = min(MAX_STEP, 0.2 / fastest) if fastest > 0 else MAX_STEP
-    # a whole number of steps per output sample
-    dt = 1.0 / (SAMPLE_RATE * math.ceil(1.0 / (SAMPLE_RATE * dt)))
-    run = simulate(params, duration=values["duration"], dt=dt, sample_rate=SAMPLE_RATE, friction="sgn")
+    dt = rk4_step(params, friction, modes, values["duration"])
+    if friction.event_driven:  # adaptive steps; the RK4 step above only bounds the work
+        dt = None
+    run = simulate(params, duration=values["duration"], dt=dt or MAX_STEP, sample_rate=SAMPLE_RATE, friction=friction)
     spec = spectrum(run, ["x1", "x2"], band=SPECTRUM_BAND)
     timings["simulation"] = time.perf_counter() - start
     timings["total"] = time.perf_counter() - clock
-    return Evaluation(values, params, run, spec, modes, onset, dt, timings)
+    return Evaluation(values, params, friction, run, spec, modes, onset, dt, timings)
 
 
 @functools.lru_cache(maxsize=4)
-def pressure_speed_map(fixed: tuple[tuple[str, float], ...]) -> xr.Dataset:
+def pressure_speed_map(fixed: tuple[tuple[str, float | str], ...]) -> xr.Dataset:
     """The stability map over :data:`MAP_PRESSURES` x :data:`MAP_SPEEDS` with the other
-    controls at ``fixed`` (user units), its boundary traced along pressure."""
-    values = {c.name: c.default for c in CONTROLS} | dict(fixed)
-    problem = BrakeProblem(parameters_from(values))
+    inputs at ``fixed`` (user units, as :func:`map_key` gives), its boundary traced along
+    pressure."""
+    values = default_values() | dict(fixed)
+    problem = BrakeProblem(parameters_from(values), friction_from(values))
     return stability_map(problem, ("pressure", MAP_PRESSURES), ("speed", MAP_SPEEDS), rtol=1e-6)
 
 
-def map_key(values: dict[str, float]) -> tuple[tuple[str, float], ...]:
-    return tuple((name, float(values[name])) for name in MAP_FIXED)
+def map_key(values: dict[str, float | str]) -> tuple[tuple[str, float | str], ...]:
+    """The inputs the map depends on: steady sliding does not see eps unless the treatment
+    is tanh, nor delta unless the law decays, and the event treatment's is that of sgn."""
+    friction = friction_from(values)
+    unused = {"eps": friction.treatment != "tanh", "delta": friction.law != "decaying"}
+    key = tuple((name, float(values[name])) for name in MAP_FIXED if not unused.get(name, False))
+    return key + (("friction_law", friction.law), ("friction_model", "tanh" if friction.treatment == "tanh" else "sgn"))
 
 
 # -- the Bokeh document ----------------------------------------------------------------
@@ -252,12 +367,15 @@ def _boundary(ds: xr.Dataset) -> dict[str, list]:
 def make_document(doc, initial_map: xr.Dataset | None = None) -> None:
     """Build the explorer page into the Bokeh document ``doc``."""
     from bokeh.layouts import column, row
-    from bokeh.models import Button, ColorBar, ColumnDataSource, Div, LinearColorMapper, Select, Slider, TextInput
+    from bokeh.models import ColorBar, ColumnDataSource, Div, LinearColorMapper, Select, Slider, TextInput
     from bokeh.palettes import RdBu10
     from bokeh.plotting import figure
 
-    defaults = {c.name: c.default for c in CONTROLS}
+    defaults = default_values()
     fields = {c.name: TextInput(title=c.title, value=c.format(c.default), name=c.name, width=300) for c in CONTROLS}
+    selects = {c.name: Select(title=c.label, value=c.default, options=list(c.options), name=c.name, width=300,
+                              css_classes=[f"explorer-{c.name.replace('_', '-')}"])
+               for c in CHOICES}  # fmt: skip
     sliders = {c.name: Slider(start=c.start, end=c.end, step=c.step, value=min(max(c.default, c.start), c.end),
                               show_value=False, title=None, name=f"{c.name}_slider", width=300)
                for c in CONTROLS}  # fmt: skip
@@ -315,7 +433,8 @@ def make_document(doc, initial_map: xr.Dataset | None = None) -> None:
                      line_color="white", line_width=1.5)  # fmt: skip
     map_plot.add_layout(ColorBar(color_mapper=mapper, title="max Re λ [1/s], saturated", width=10), "right")
     map_note = div("map_note", 520, color="#555")
-    recompute = Button(label="recompute the map for the current parameters", name="recompute", width=320)
+    map_note.text = ("star: the current point; black line: the critical pressure, traced by root finding; "
+                     "the map is for the current parameters and friction law")  # fmt: skip
 
     # an HTML table: Bokeh 3.9's DataTable does not redraw when its source changes
     table = div("modes", 900)
@@ -331,6 +450,8 @@ def make_document(doc, initial_map: xr.Dataset | None = None) -> None:
         map_source.data = _map_image(ds)
         boundary_source.data = _boundary(ds)
         state["map_key"] = key
+        law = dict(key)
+        map_plot.title.text = f"pressure-speed stability map, {law['friction_law']} law (red: unstable)"
 
     def show_phase() -> None:
         evaluation = state["evaluation"]
@@ -343,12 +464,17 @@ def make_document(doc, initial_map: xr.Dataset | None = None) -> None:
 
     def update() -> None:
         clock = time.perf_counter()
-        values, errors = parse_inputs({name: f.value for name, f in fields.items()})
+        values, errors = parse_inputs({name: f.value for name, f in (fields | selects).items()})
         if errors:
             message.text = "; ".join(errors) + " (the plots show the last valid input)"
             return
+        key = map_key(values)
         try:
             evaluation = evaluate(values)
+            if key != state["map_key"]:
+                start = time.perf_counter()
+                show_map(pressure_speed_map(key), key)
+                evaluation.timings["map"] = time.perf_counter() - start
         except BrakevibError as exc:
             message.text = f"{exc} (the plots show the last valid input)"
             return
@@ -373,16 +499,13 @@ def make_document(doc, initial_map: xr.Dataset | None = None) -> None:
         onset.text = evaluation.onset_text
         point_source.data = {"pressure": [values["pressure"]], "speed": [values["speed"]],
                              "color": ["#b00020" if unstable else "#1b7837"]}  # fmt: skip
-        stale = map_key(values) != state["map_key"]
-        legend = "star: the current point; black line: the critical pressure, traced by root finding"
-        map_note.text = (f"{legend}. The map is for other parameters than these (only pressure and speed move "
-                         "the point on it): press the button to recompute it" if stale else
-                         f"{legend}. The map is for the current parameters.")
         state["updates"] += 1
         took = time.perf_counter() - clock
         timings = {k: f"{v * 1e3:.0f} ms" for k, v in evaluation.timings.items()}
+        map_time = f", map {timings['map']}" if "map" in timings else ""
         status.text = (f"update {state['updates']}: {took * 1e3:.0f} ms (simulation {timings['simulation']}, "
-                       f"stability {timings['stability']}, dt = {evaluation.dt:.3g} s)")  # fmt: skip
+                       f"stability {timings['stability']}{map_time}; {friction_label(evaluation.friction)}, "
+                       f"{evaluation.integration})")  # fmt: skip
 
     def on_field(name):
         def callback(attr, old, new):
@@ -404,24 +527,12 @@ def make_document(doc, initial_map: xr.Dataset | None = None) -> None:
 
         return callback
 
-    def on_recompute() -> None:
-        values, errors = parse_inputs({name: f.value for name, f in fields.items()})
-        if errors:
-            message.text = "; ".join(errors)
-            return
-        try:
-            key = map_key(values)
-            show_map(pressure_speed_map(key), key)
-        except BrakevibError as exc:
-            message.text = f"map: {exc}"
-            return
-        update()
-
     for name in fields:
         fields[name].on_change("value", on_field(name))
         sliders[name].on_change("value_throttled", on_slider(name))
+    for select in selects.values():
+        select.on_change("value", lambda attr, old, new: update())
     coordinate.on_change("value", lambda attr, old, new: show_phase())
-    recompute.on_click(on_recompute)
 
     key = map_key(defaults)
     show_map(initial_map if initial_map is not None else pressure_speed_map(key), key)
@@ -429,12 +540,14 @@ def make_document(doc, initial_map: xr.Dataset | None = None) -> None:
 
     inputs = [header, message]
     for c in CONTROLS:
+        if c.name == "eps":  # the law's selectors, then its parameters
+            inputs += list(selects.values())
         inputs += [fields[c.name], sliders[c.name]]
     inputs.append(status)
     page = row(
         column(*inputs, width=330),
         column(verdict, onset, table, row(time_plot, spec_plot), row(column(coordinate, phase_plot),
-               column(map_plot, map_note, recompute))),  # fmt: skip
+               column(map_plot, map_note))),  # fmt: skip
     )
     doc.add_root(page)
     doc.title = "brakevib explorer"
@@ -449,8 +562,9 @@ def serve(host: str = "127.0.0.1", port: int = 5006, open_browser: bool = True) 
     from bokeh.server.server import Server
 
     clock = time.perf_counter()
-    defaults = {c.name: c.default for c in CONTROLS}
+    defaults = default_values()
     evaluate(defaults)  # compile / load the compiled kernels
+    evaluate(defaults | {"friction_model": "event", "duration": 0.01})  # and the event-driven integrator
     initial_map = pressure_speed_map(map_key(defaults))
     if host in ("127.0.0.1", "localhost", "::1"):
         origins = {f"127.0.0.1:{port}", f"localhost:{port}", f"{host}:{port}"}
