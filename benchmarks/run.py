@@ -6,7 +6,8 @@ Measured, on the machine at hand:
 1. single-trajectory RK4 (``integrate.rk4.rk4_segment``, the straightforward scalar numba
    loop, one thread) in RK4 steps per second;
 2. the ensemble kernel's steps per second against the number of trajectories and threads;
-3. a 201-value orbit (bifurcation) diagram, 1 s per value at dt = 1e-6 (2.01e8 steps);
+3. a 201-value orbit (bifurcation) diagram, 1 s per value at dt = 1e-6 (2.01e8 steps),
+   through the ``brakevib bifurcation`` command and through ``brake_bifurcation``;
 4. floating-point operations per step counted from the kernel's compiled IR, and the
    achieved fraction of the machine's peak;
 5. scipy ``solve_ivp`` (RK45, DOP853, LSODA) on the same stick-slip work at the accuracy
@@ -106,24 +107,33 @@ def bench_ensemble(sizes=(8, 32, 128, 512), threads=(1, 2)):
     return rows
 
 
-def bench_bifurcation():
-    """201 pressures, 1 s each at dt = 1e-6, local maxima of x2 after 0.5 s."""
-    from brakevib.ensemble.brake_sweep import brake_sweep, parse_vary
-    from brakevib.ensemble.executor import ProcessExecutor, ThreadExecutor, run_sweep
+def bifurcation_command(count: int = 201) -> list[str]:
+    """``count`` pressures, 1 s each at dt = 1e-6 (0.5 s transient, then local maxima of x2)."""
+    return ["bifurcation", "--vary", f"pressure=1000:6000:{count}", "--speed", "40", "--transient", "0.5",
+            "--duration", "0.5", "--dt", "1e-6", "--json"]  # fmt: skip
 
-    spec, _ = brake_sweep(BrakeParameters().with_(speed=40 / 3.6), [parse_vary("pressure=1000:6000:201")],
-                          duration=1.0, dt=1e-6, transient=0.5, capacity=256)  # fmt: skip
-    out = {}
+
+def bench_bifurcation(count: int = 201):
+    """The 201-value orbit diagram: the real ``brakevib bifurcation`` command (a fresh
+    process, its default local process pool, regimes and the Dataset included), and the
+    same diagram from Python in this process's threads (``brake_bifurcation``)."""
+    from brakevib.sweep import brake_bifurcation
+
+    brakevib = Path(sys.executable).parent / "brakevib"
     t = time.perf_counter()
-    _, report = run_sweep(spec, ThreadExecutor())
+    command = bifurcation_command(count)
+    done = subprocess.run([str(brakevib), *command], capture_output=True, text=True, check=True)
+    out = {"values": count, "command": "brakevib " + " ".join(command), "command_seconds": time.perf_counter() - t}
+    info = json.loads(done.stdout)
+    out["command_sweep_seconds"] = info["ensemble"]["seconds"]
+    out["command_steps_per_second"] = info["ensemble"]["steps_per_second"]
+    out["chunks"] = info["ensemble"]["chunks"]
+    out["regimes"] = {r: info["regime"].count(r) for r in sorted(set(info["regime"]))}
+    t = time.perf_counter()
+    brake_bifurcation(BrakeParameters().with_(speed=40 / 3.6), "pressure", np.linspace(1000.0, 6000.0, count),
+                      dt=1e-6, duration=0.5, transient=0.5, engine="ensemble")  # fmt: skip
     out["threads_seconds"] = time.perf_counter() - t
-    out["threads_steps_per_second"] = report.steps_per_second
-    t = time.perf_counter()
-    with ProcessExecutor() as pool:  # what `brakevib ensemble` does by default
-        _, report = run_sweep(spec, pool)
-    out["process_pool_seconds"] = time.perf_counter() - t
-    out["chunks"] = report.chunks
-    out["steps"] = spec.size * spec.n_steps
+    out["steps"] = count * 1_000_000
     return out
 
 
@@ -228,7 +238,7 @@ def scipy_run(method, p, z0, duration, rtol, atol, budget=20.0):
     return sol.y[:, -1], seconds, calls[0]
 
 
-def work_precision(regime, p, z0, duration, rk4_dts, rtols, methods=("RK45", "DOP853", "LSODA")):
+def work_precision(regime, p, z0, duration, rk4_dts, rtols, methods=("RK45", "DOP853", "LSODA"), budget=20.0):
     ref_dt = min(rk4_dts) / 16
     ref = rk4_final(p, z0, ref_dt, duration)
     check = rk4_final(p, z0, ref_dt * 2, duration)
@@ -241,7 +251,7 @@ def work_precision(regime, p, z0, duration, rk4_dts, rtols, methods=("RK45", "DO
         points.append({"method": "RK4 ensemble", "setting": dt, "error": error_of(z, ref), "seconds": t_ens})
     for method in methods:
         for rtol in rtols:  # loose to tight: after a run out of budget, tighter ones would be too
-            z, seconds, calls = scipy_run(method, p, z0, duration, rtol, rtol * 1e-4)
+            z, seconds, calls = scipy_run(method, p, z0, duration, rtol, rtol * 1e-4, budget)
             points.append({"method": f"solve_ivp {method}", "setting": rtol,
                            "error": None if z is None else error_of(z, ref), "seconds": seconds, "rhs_calls": calls})  # fmt: skip
             if z is None:
@@ -399,7 +409,8 @@ def fmt(x, digits=3):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results"))
-    parser.add_argument("--quick", action="store_true", help="fewer sizes, no 201-value diagram, no peers")
+    parser.add_argument("--quick", action="store_true",
+                        help="every item, smaller: fewer sizes, a 21-value diagram, fewer work-precision points")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     load = os.getloadavg()
@@ -433,53 +444,54 @@ def main() -> None:
           f"{peak['flops_per_cycle_theoretical']}), {achieved / peak['no_fma_256bit_gflops']:.1%} of the no-FMA 256-bit "
           f"ceiling {peak['no_fma_256bit_gflops']:.3g}")  # fmt: skip
 
-    if not args.quick:
-        results["bifurcation_201"] = bif = bench_bifurcation()
-        print(f"\n3. 201-value orbit diagram, 1 s each at dt = 1e-6 ({bif['steps']:.3g} steps): "
-              f"{bif['threads_seconds']:.2f} s in-process threads, {bif['process_pool_seconds']:.2f} s on the process "
-              f"pool ({bif['chunks']} chunks)")  # fmt: skip
+    results["bifurcation"] = bif = bench_bifurcation(21 if args.quick else 201)
+    print(f"\n3. {bif['values']}-value orbit diagram, 1 s each at dt = 1e-6 ({bif['steps']:.3g} steps): "
+          f"`{bif['command']}` {bif['command_seconds']:.2f} s from start to exit (the sweep "
+          f"{bif['command_sweep_seconds']:.2f} s on the process pool, {bif['chunks']} chunks); brake_bifurcation in "
+          f"this process's threads {bif['threads_seconds']:.2f} s; regimes {bif['regimes']}")  # fmt: skip
 
     results["memory"] = mem = bench_memory(sizes=(256, 4096) if args.quick else (256, 4096, 32768))
     print("\n6. peak memory (RSS) of a sweep against its size and duration")
     print(table([{k: fmt(v, 5) for k, v in r.items()} for r in mem],
                 ["trajectories", "steps", "rss_before_mib", "peak_rss_mib", "growth_mib"]))  # fmt: skip
 
-    if not args.quick:
-        p_ss, z_ss = stick_slip_state()
-        p_sl = pack(SLIDING, SGN)
-        wps = [
-            work_precision("sliding (4 kN, 40 km/h)", p_sl, sliding_state(), 0.02, [1e-5, 4e-6, 2e-6, 1e-6],
-                           [1e-4, 1e-6, 1e-8, 1e-10]),
-            work_precision("stick-slip (15 kN, 5 km/h, sgn)", p_ss, z_ss, 0.02, [4e-6, 2e-6, 1e-6, 5e-7],
-                           [1e-3, 1e-5, 1e-7, 1e-9]),
-        ]  # fmt: skip
-        results["work_precision"] = wps
-        results["work_precision_plot"] = plot_work_precision(wps, args.out / "work_precision.png")
-        results["scipy_matched"] = {wp["regime"]: matched_ratios(wp) for wp in wps}
-        print("\n5, 7. work-precision: error of the final velocities against time per trajectory")
-        for wp in wps:
-            print(f"  {wp['regime']} (reference {wp['reference']}, its own error {wp['reference_self_error']:.2g})")
-            print(table([{k: fmt(v) for k, v in pt.items()} for pt in wp["points"]],
-                        ["method", "setting", "error", "seconds", "rhs_calls"]))  # fmt: skip
-        print("\n  time ratio solve_ivp / ensemble RK4 at the same accuracy (smallest over each method's runs)")
-        for regime, m in results["scipy_matched"].items():
-            parts = []
-            for method, r in m.items():
-                if r is None:
-                    parts.append(f"{method} -")
-                elif r["bound"]:
-                    parts.append(f"{method} >= {r['ratio']:.3g}x (rtol {r['rtol']:g} ran out of its {r['seconds']:.0f} s)")
-                else:
-                    parts.append(f"{method} {r['ratio']:.3g}x (rtol {r['rtol']:g}: error {r['error']:.2g} vs RK4 "
-                                 f"dt {r['rk4_dt']:g}: {r['rk4_error']:.2g})")  # fmt: skip
-            print(f"  {regime}: " + "; ".join(parts))
-        results["diffrax"] = dfx = bench_diffrax()
-        if "skipped" in dfx:
-            print(f"\n  diffrax: skipped ({dfx['skipped']})")
-        else:
-            print(f"\n  diffrax (Tsit5 fixed step under jax.vmap, {dfx['trajectories']} runs): "
-                  f"{dfx['steps_per_second']:.3g} steps/s, ensemble {dfx['ensemble_steps_per_second']:.3g} steps/s, "
-                  f"time ratio {dfx['ratio_time_diffrax_over_ensemble']:.3g}x (compile {dfx['compile_seconds']:.1f} s)")  # fmt: skip
+    p_ss, z_ss = stick_slip_state()
+    p_sl = pack(SLIDING, SGN)
+    pick = (lambda xs: xs[::3]) if args.quick else (lambda xs: xs)  # --quick: the loosest and tightest settings
+    budget = 5.0 if args.quick else 20.0
+    wps = [
+        work_precision("sliding (4 kN, 40 km/h)", p_sl, sliding_state(), 0.02, pick([1e-5, 4e-6, 2e-6, 1e-6]),
+                       pick([1e-4, 1e-6, 1e-8, 1e-10]), budget=budget),
+        work_precision("stick-slip (15 kN, 5 km/h, sgn)", p_ss, z_ss, 0.02, pick([4e-6, 2e-6, 1e-6, 5e-7]),
+                       pick([1e-3, 1e-5, 1e-7, 1e-9]), budget=budget),
+    ]  # fmt: skip
+    results["work_precision"] = wps
+    results["work_precision_plot"] = plot_work_precision(wps, args.out / "work_precision.png")
+    results["scipy_matched"] = {wp["regime"]: matched_ratios(wp) for wp in wps}
+    print("\n5, 7. work-precision: error of the final velocities against time per trajectory")
+    for wp in wps:
+        print(f"  {wp['regime']} (reference {wp['reference']}, its own error {wp['reference_self_error']:.2g})")
+        print(table([{k: fmt(v) for k, v in pt.items()} for pt in wp["points"]],
+                    ["method", "setting", "error", "seconds", "rhs_calls"]))  # fmt: skip
+    print("\n  time ratio solve_ivp / ensemble RK4 at the same accuracy (smallest over each method's runs)")
+    for regime, m in results["scipy_matched"].items():
+        parts = []
+        for method, r in m.items():
+            if r is None:
+                parts.append(f"{method} -")
+            elif r["bound"]:
+                parts.append(f"{method} >= {r['ratio']:.3g}x (rtol {r['rtol']:g} ran out of its {r['seconds']:.0f} s)")
+            else:
+                parts.append(f"{method} {r['ratio']:.3g}x (rtol {r['rtol']:g}: error {r['error']:.2g} vs RK4 "
+                             f"dt {r['rk4_dt']:g}: {r['rk4_error']:.2g})")  # fmt: skip
+        print(f"  {regime}: " + "; ".join(parts))
+    results["diffrax"] = dfx = bench_diffrax()
+    if "skipped" in dfx:
+        print(f"\n  diffrax: skipped ({dfx['skipped']})")
+    else:
+        print(f"\n  diffrax (Tsit5 fixed step under jax.vmap, {dfx['trajectories']} runs): "
+              f"{dfx['steps_per_second']:.3g} steps/s, ensemble {dfx['ensemble_steps_per_second']:.3g} steps/s, "
+              f"time ratio {dfx['ratio_time_diffrax_over_ensemble']:.3g}x (compile {dfx['compile_seconds']:.1f} s)")  # fmt: skip
     results["load_average_at_end"] = os.getloadavg()
     path = args.out / "bench.json"
     path.write_text(json.dumps(results, indent=2, default=float))

@@ -80,6 +80,32 @@ def test_dask_sweep_equals_the_local_run(cluster, tmp_path):
     _same(local, remote)
 
 
+def test_bifurcation_through_dask_equals_the_local_run(cluster, tmp_path, capsys):
+    """``brakevib bifurcation --dask tcp://...`` into a store equals the run in this process."""
+    import xarray as xr
+
+    from brakevib.cli.main import main
+
+    address, _ = cluster
+    argv = ["bifurcation", "--vary", "speed=20:80:6", "--pressure", "6000", "--duration", "0.02", "--transient",
+            "0.02", "--lyapunov", "--lyapunov-method", "two-trajectory", "--align", "0.005", "--json"]  # fmt: skip
+    store = tmp_path / "b.zarr"
+    outs = []
+    for extra in (["--workers", "1", "-o", str(tmp_path / "b.nc")], ["--dask", address, "-o", str(store),
+                                                                      "--chunk-size", "2"]):  # fmt: skip
+        assert main(argv + extra) == 0
+        outs.append(json.loads(capsys.readouterr().out))
+    local, remote = outs
+    assert remote["ensemble"]["computed"] == remote["ensemble"]["chunks"] == 3 + 3  # record, then Lyapunov
+    for key in ("values", "regime", "motion", "largest_lyapunov", "uncertainty", "period"):
+        assert remote[key] == local[key], key
+    from brakevib.results import load
+
+    a, b = load(tmp_path / "b.nc"), xr.open_zarr(store, group="diagram", consolidated=False).load()
+    for name in a.data_vars:
+        assert np.array_equal(a[name].values, b[name].values, equal_nan=a[name].dtype.kind == "f"), name
+
+
 def test_a_worker_killed_midway_loses_nothing(cluster):
     address, workers = cluster
     spec, _ = _spec(0.5)  # 12 runs of 5e5 steps in 6 chunks: each chunk takes a while

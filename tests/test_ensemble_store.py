@@ -4,10 +4,8 @@ finished, a resumed store must be the same sweep, and the CLI drives it all."""
 
 import json
 import os
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +18,7 @@ from brakevib.ensemble.brake_sweep import brake_sweep, parse_vary, sweep_dataset
 from brakevib.ensemble.executor import ProcessExecutor, ThreadExecutor, run_sweep  # noqa: E402
 from brakevib.ensemble.store import SweepStore  # noqa: E402
 from brakevib.errors import BrakevibError, ParameterError  # noqa: E402
+from ensemble_helpers import kill_after_chunks  # noqa: E402
 
 BREVIB = [str(Path(sys.executable).parent / "brakevib")]
 RESULTS = ("final_state", "status", "sample_count", "samples", "sample_times", "ranges", "lyapunov_sums",
@@ -96,23 +95,8 @@ SWEEP = ["ensemble", "--vary", "pressure=2000:6000:8", "--vary", "speed=20,60,10
 
 def test_a_sweep_killed_midway_and_resumed_equals_an_uninterrupted_one(tmp_path):
     """SIGKILL after the first chunks are stored; --resume recomputes only the rest."""
-    import zarr
-
     path = tmp_path / "killed.zarr"
-    proc = _cli(SWEEP + ["-o", str(path)])
-    deadline = time.time() + 120
-    done = 0
-    while time.time() < deadline and proc.poll() is None:
-        time.sleep(0.05)
-        if (path / "chunk_done").exists():
-            try:
-                done = int(np.sum(zarr.open_group(str(path), mode="r")["chunk_done"][...]))
-            except Exception:  # the store is being created
-                continue
-            if done >= 2:
-                break
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
+    done = kill_after_chunks(_cli(SWEEP + ["-o", str(path)]), path, 2)
     assert 2 <= done < 6, "the sweep should have been killed midway"
     before = SweepStore.open(path)
     done_before = before.done_chunks()

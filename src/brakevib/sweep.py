@@ -205,6 +205,28 @@ def _diagrams(law: FrictionLaw):
     return partial(orbit_diagram, BRAKE), partial(lyapunov_diagram, BRAKE)
 
 
+ENGINES = ("auto", "ensemble", "values")
+
+
+def _runner(engine: str, ensemble, law: FrictionLaw, sweep: str, section: Section, lyapunov: str | None,
+            workers: int | None):  # fmt: skip
+    """The ensemble runner of a sweep (``ensemble``, default an
+    :class:`brakevib.ensemble.orbits.OrbitEnsemble` on ``workers`` threads), or None for
+    one value per task in worker processes. ``engine``: ``ensemble`` (required: a sweep it
+    cannot run is an error), ``values`` (one value per task) or ``auto`` (the ensemble
+    wherever its kernel can run the sweep)."""
+    from .ensemble.orbits import OrbitEnsemble, unsupported
+
+    if engine not in ENGINES:
+        raise ParameterError(f"unknown engine {engine!r}; known: {', '.join(ENGINES)}")
+    reason = unsupported(event_driven=law.event_driven, sweep=sweep, section=section.kind, lyapunov=lyapunov)
+    if engine == "ensemble" and reason:
+        raise ParameterError(reason)
+    if engine == "values" or reason or (engine == "auto" and law.event_driven):
+        return None  # event-driven values run in worker processes unless a store or Dask asks for chunks
+    return ensemble or OrbitEnsemble(threads=workers)
+
+
 def _attrs(params: BrakeParameters, law: FrictionLaw, formulation: str, initial: str, perturbation) -> dict:
     return {**{f"param_{k}": v for k, v in params.model_dump().items()}, "friction_law": law.kind, "eps": law.eps,
             "formulation": formulation, "initial_state": initial, "perturbation": json.dumps(dict(perturbation or {})),
@@ -235,6 +257,8 @@ def brake_bifurcation(
     rule: RegimeRule = RegimeRule(),
     workers: int | None = None,
     progress: Callable[[float], None] | None = None,
+    engine: str = "auto",
+    ensemble=None,
 ) -> xr.Dataset:
     """Orbit diagram of the brake over ``values`` (user units) of ``vary``.
 
@@ -244,7 +268,11 @@ def brake_bifurcation(
     :func:`brake_scale`. Returns the Dataset
     of :func:`brakevib.dynamics.orbit_diagram` with the coordinate named after the
     variable in user units, the sliding information (module docstring) and the
-    parameters in attrs.
+    parameters in attrs. ``engine`` (:func:`_runner`): a fresh sweep of the smooth
+    treatments with maxima or strobe samples and no or the two-trajectory exponent runs
+    on the ensemble engine (``workers`` threads) with the same samples; event-driven
+    values run there one at a time with ``engine="ensemble"``; ``ensemble``, an
+    :class:`~brakevib.ensemble.orbits.OrbitEnsemble`, gives its executor and Zarr store.
     """
     var = vary if isinstance(vary, SweepVariable) else sweep_variable(vary)
     law = friction or FrictionLaw()
@@ -253,10 +281,11 @@ def brake_bifurcation(
     section = section or Section(coordinate)
     settings = _settings(params, dt, duration, transient, section, lyapunov, lyapunov_duration, d0, align, seed,
                          max_samples, rule)  # fmt: skip
+    runner = _runner(engine, ensemble, law, sweep, section, lyapunov, workers)
     ds = _diagrams(law)[0](pack(params, law, formulation), var.fields, values * var.to_si, settings,
                        z0=_start(initial, perturbation, params, law), sweep=sweep, label=var.name,
                        coordinate_values=values, units=var.unit, long_name=var.long_name, workers=workers,
-                       progress=progress)  # fmt: skip
+                       progress=progress, **({"runner": runner} if runner else {}))  # fmt: skip
     ds = _add_sliding(ds, "speed" if var.name == "speed" else None, params.speed, STICK_THRESHOLD)
     ds = _add_steady_rates(ds, params, law, formulation, {var.name: var})
     ds.attrs.update(_attrs(params, law, formulation, initial, perturbation))
@@ -284,9 +313,12 @@ def brake_lyapunov_diagram(
     rule: RegimeRule = RegimeRule(),
     workers: int | None = None,
     progress: Callable[[float], None] | None = None,
+    engine: str = "auto",
+    ensemble=None,
 ) -> xr.Dataset:
     """Largest exponent of the brake over ``first`` = (variable, values) for each of
-    ``second`` (user units), e.g. against speed for several pressures (Figure 5)."""
+    ``second`` (user units), e.g. against speed for several pressures (Figure 5);
+    ``engine`` and ``ensemble`` as in :func:`brake_bifurcation`."""
     v1, v2 = sweep_variable(first[0]), sweep_variable(second[0])
     if set(v1.fields) & set(v2.fields):
         raise ParameterError(f"cannot sweep {v1.name!r} against {v2.name!r}: they set the same parameter")
@@ -297,10 +329,11 @@ def brake_lyapunov_diagram(
         _checked(q, v1, a, law, dt)
     settings = _settings(params, dt, duration, transient, Section(coordinate), method, duration, d0, align, seed,
                          max_samples, rule)  # fmt: skip
+    runner = _runner(engine, ensemble, law, "fresh", settings.section, method, workers)
     ds = _diagrams(law)[1](pack(params, law, formulation), (v1.fields, a * v1.to_si), (v2.fields, b * v2.to_si),
                           settings, z0=_start(initial, perturbation, params, law), labels=(v1.name, v2.name),
                           coordinate_values=(a, b), units=(v1.unit, v2.unit), workers=workers,
-                          progress=progress)  # fmt: skip
+                          progress=progress, **({"runner": runner} if runner else {}))  # fmt: skip
     ds[v1.name].attrs["long_name"] = v1.long_name
     ds[v2.name].attrs["long_name"] = v2.long_name
     ds = _add_sliding(ds, "speed" if "speed" in (v1.name, v2.name) else None, params.speed, STICK_THRESHOLD)
@@ -319,6 +352,6 @@ def stable_sliding_rate(params: BrakeParameters, friction: FrictionLaw | None = 
 
 
 __all__ = [
-    "BrakeStart", "STICK_THRESHOLD", "brake_scale", "SWEEP_VARIABLES", "SweepVariable", "brake_bifurcation", "brake_lyapunov_diagram",
+    "BrakeStart", "ENGINES", "STICK_THRESHOLD", "brake_scale", "SWEEP_VARIABLES", "SweepVariable", "brake_bifurcation", "brake_lyapunov_diagram",
     "parse_values", "parse_vary", "stable_sliding_rate", "sweep_variable",
 ]  # fmt: skip

@@ -11,7 +11,7 @@ import click
 
 from ..errors import ParameterError
 from ..results import jsonable
-from .dynamics_options import dynamics_options, parse_run
+from .dynamics_options import dynamics_options, ensemble_options, parse_run, sweep_engine
 from .main import app
 from .options import brake_options
 from .progress import progress_bar
@@ -37,13 +37,15 @@ DIRECTIONS = {"up": 1, "down": -1, "both": 0}
 @click.option("--lyapunov-method", default="tangent", show_default=True, help="tangent or two-trajectory")
 @click.option("--align", default=None, help="Lyapunov: time the direction evolves uncounted [brake: 0.5 s]")
 @click.option("--max-samples", default=1000, show_default=True, type=int, help="samples kept per value")
-@click.option("--output", "-o", type=click.Path(path_type=Path), default=None, help="write the diagram as NetCDF")
+@click.option("--output", "-o", type=click.Path(path_type=Path), default=None,
+              help="write the diagram: NetCDF (.nc), or a resumable Zarr sweep store (.zarr) written chunk by chunk")
 @click.option("--plot", type=click.Path(path_type=Path), default=None, help="write the diagram as a figure (.png)")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object on stdout")
+@ensemble_options
 def bifurcation(pressure, speed, preset, sets, config, system_name, duration, transient, dt, friction, friction_law,
                 friction_model, eps, delta, formulation, initial, perturb, seed, d0, workers, vary, coordinate,
                 section, plane, direction, strobe_period, sweep, with_lyapunov, lyapunov_method, align, max_samples,
-                output, plot, as_json) -> None:  # fmt: skip
+                output, plot, as_json, dask, resume, overwrite, chunk_size) -> None:  # fmt: skip
     """Bifurcation (orbit) diagram: sampled coordinate and regime against one parameter."""
     from ..dynamics.orbit import SWEEPS, OrbitSettings, Section
     from ..model import RUN_SETTINGS
@@ -83,14 +85,17 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
     lmethod = lyapunov_method if with_lyapunov else None
     align_t = 0.5 if (align is None and run.is_brake) else (0.0 if align is None else to_si(align, name="--align",
                                                                                              si_unit=unit))  # fmt: skip
-    with progress_bar("bifurcation sweep", enabled=not as_json) as progress:
+    metadata = jsonable({"command": "bifurcation", "vary": vary, "section": section, "parameters": run.parameters()})
+    engine = sweep_engine(run, output, dask, resume, overwrite, chunk_size, workers, metadata)
+    with engine, progress_bar("bifurcation sweep", enabled=not as_json) as progress:
         if run.is_brake:
             var, values = parse_vary(vary)
             ds = brake_bifurcation(run.params, var, values, friction=run.law, formulation=run.formulation,
                                    initial=run.initial, perturbation=run.perturbation, dt=run.dt,
                                    duration=run.duration, transient=run.transient, section=sec, sweep=sweep,
                                    lyapunov=lmethod, d0=d0, align=align_t, seed=seed, max_samples=max_samples,
-                                   workers=workers, progress=progress)  # fmt: skip
+                                   workers=workers, progress=progress, engine=engine.engine,
+                                   ensemble=engine.ensemble)  # fmt: skip
         else:
             name, sep, text = vary.partition("=")
             if not sep:
@@ -101,18 +106,15 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
                                      max_samples=max_samples)  # fmt: skip
             ds = _orbit_diagram(run)(run.p, name.strip(), values, settings, z0=run.z0, sweep=sweep,
                                      workers=workers, progress=progress)  # fmt: skip
-    if output is not None:
-        from ..results import save
-
-        save(ds, output)
-    if plot is not None:
-        from ..dynamics_plots import bifurcation_figure
-
-        bifurcation_figure(ds, plot)
     out = sweep_json(ds)
     out["coordinate"] = coordinate
     out["section"] = section
     out["sweep"] = sweep
+    engine.finish(ds, out)
+    if plot is not None:
+        from ..dynamics_plots import bifurcation_figure
+
+        bifurcation_figure(ds, plot)
     if as_json:
         sys.stdout.write(json.dumps(jsonable(out)) + "\n")
         return

@@ -42,8 +42,14 @@ def dynamics_options(command):
         click.option("--seed", default=0, show_default=True, type=int, help="seed of the initial tangent vectors"),
         click.option("--d0", default=1e-9, show_default=True, type=float,
                      help="two-trajectory distance (scaled norm: m for the brake)"),
-        click.option("--workers", default=None, type=int, help="processes for sweeps [default: all CPUs]"),
+        click.option("--workers", default=None, type=int,
+                     help="processes for sweeps [default: all CPUs]; 1 runs in this process"),
     ]  # fmt: skip
+    return _with_options(command, options)
+
+
+def _with_options(command, options):
+    """``command`` with the click ``options``, listed in the order of its ``--help``."""
     for option in reversed(options):
         command = option(command)
     return command
@@ -150,3 +156,82 @@ def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, t
             raise ParameterError(f"cannot perturb {name!r}: states are {', '.join(system.state_names)}")
         z0[system.state_names.index(name)] += value
     return Run(system, p, z0, law=law, initial="given" if initial else "default", perturbation=perturbation, **times)
+
+
+def ensemble_options(command):
+    """Options of the sweeps that run on the ensemble engine (after ``dynamics_options``)."""
+    options = [
+        click.option("--dask", default=None, metavar="tcp://HOST:PORT|local:N",
+                     help="run the sweep's chunks on a Dask cluster (a running scheduler, or N local workers)"),
+        click.option("--resume", is_flag=True,
+                     help="continue the interrupted sweep in -o STORE.zarr, computing only what is missing"),
+        click.option("--overwrite", is_flag=True, help="replace an existing -o STORE.zarr"),
+        click.option("--chunk-size", type=int, default=None, help="values per chunk [default: a few seconds of work]"),
+    ]  # fmt: skip
+    return _with_options(command, options)
+
+
+@dataclass
+class SweepEngine:
+    """How a sweep command runs: ``engine`` for :mod:`brakevib.sweep`, the ensemble runner
+    (None: one value per task), the Zarr ``store`` (None: ``netcdf`` or nothing written)."""
+
+    engine: str
+    ensemble: Any
+    store: Any = None
+    netcdf: Any = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if self.ensemble is not None and self.ensemble.executor is not None:
+            self.ensemble.executor.close()
+
+    def finish(self, ds, out: dict) -> None:
+        """Write the diagram (into the store's ``diagram`` group, or as NetCDF) and add
+        what the ensemble did to the JSON summary ``out``."""
+        if self.store is not None:
+            from ..ensemble.orbits import write_diagram
+
+            write_diagram(ds, self.store)
+            out["store"] = str(self.store)
+        elif self.netcdf is not None:
+            from ..results import save
+
+            save(ds, self.netcdf)
+        if self.ensemble is not None and self.ensemble.reports:
+            reports = self.ensemble.reports
+            out["ensemble"] = {"chunks": sum(r.chunks for r in reports), "computed": sum(r.computed for r in reports),
+                               "skipped": sum(r.skipped for r in reports), "seconds": sum(r.seconds for r in reports),
+                               "steps_per_second": sum(r.steps for r in reports) / max(1e-12, sum(r.seconds for r in
+                                                                                                  reports))}  # fmt: skip
+
+
+def sweep_engine(run: Run, output, dask, resume, overwrite, chunk_size, workers, metadata: dict) -> SweepEngine:
+    """The :class:`SweepEngine` of a brake sweep: with ``--dask`` or ``-o STORE.zarr`` the
+    ensemble engine is required (a sweep it cannot run is a one-line error); otherwise it
+    runs where it can, on a local process pool (``--workers``)."""
+    from ..ensemble.executor import make_executor
+    from ..ensemble.orbits import OrbitEnsemble
+
+    zarr = output is not None and output.suffix == ".zarr"
+    if resume and not zarr:
+        raise ParameterError("--resume needs the store to continue: -o STORE.zarr")
+    if overwrite and not zarr:
+        raise ParameterError("--overwrite applies to a Zarr store: -o STORE.zarr")
+    if chunk_size is not None and chunk_size < 1:
+        raise ParameterError(f"--chunk-size {chunk_size}: must be at least 1")
+    required = bool(dask) or zarr
+    if not run.is_brake:
+        if required:
+            raise ParameterError("--dask and Zarr stores apply to sweeps of the brake")
+        return SweepEngine("values", None, netcdf=output)
+    if run.event_driven and not required:
+        return SweepEngine("values", None, netcdf=output)
+    if dask is None and workers is not None and workers < 1:
+        raise ParameterError(f"--workers {workers}: must be at least 1")
+    ensemble = OrbitEnsemble(executor=make_executor(dask, workers), store=output if zarr else None, resume=resume,
+                             overwrite=overwrite, chunk_size=chunk_size, metadata=metadata)  # fmt: skip
+    return SweepEngine("ensemble" if required else "auto", ensemble, store=output if zarr else None,
+                       netcdf=None if zarr else output)

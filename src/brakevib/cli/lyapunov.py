@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..results import jsonable
-from .dynamics_options import Run, dynamics_options, parse_run
+from .dynamics_options import Run, dynamics_options, ensemble_options, parse_run, sweep_engine
 from .main import app
 from .options import brake_options
 from .progress import progress_bar
@@ -34,13 +34,16 @@ METHOD_CHOICES = ("both", "tangent", "two-trajectory")
               help="sweep: largest exponent against a parameter, e.g. speed=0:100:51 (km/h)")
 @click.option("--pressures", default=None, help="with --vary: one curve per brake force, N: 1000,6000 or 1000:6000:6")
 @click.option("--speeds", default=None, help="with --vary: one curve per braking speed, km/h: 10,40,60")
-@click.option("--output", "-o", type=click.Path(path_type=Path), default=None, help="write the result as NetCDF (.nc)")
+@click.option("--output", "-o", type=click.Path(path_type=Path), default=None,
+              help="write the result as NetCDF (.nc); a sweep also as a resumable Zarr sweep store (.zarr)")
 @click.option("--plot", type=click.Path(path_type=Path), default=None,
               help="write a figure: convergence history, or the exponent against the swept parameter (.png)")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object on stdout")
+@ensemble_options
 def lyapunov(pressure, speed, preset, sets, config, system_name, duration, transient, dt, friction, friction_law,
              friction_model, eps, delta, formulation, initial, perturb, seed, d0, workers, k, method, align, interval,
-             blocks, vary, pressures, speeds, output, plot, as_json) -> None:  # fmt: skip
+             blocks, vary, pressures, speeds, output, plot, as_json, dask, resume, overwrite,
+             chunk_size) -> None:  # fmt: skip
     """Lyapunov exponents: the spectrum by tangent dynamics and the largest by two trajectories."""
     run = parse_run(system_name=system_name, pressure=pressure, speed=speed, preset=preset, sets=sets, config=config,
                     duration=duration, transient=transient, dt=dt, friction=friction, eps=eps,
@@ -53,11 +56,17 @@ def lyapunov(pressure, speed, preset, sets, config, system_name, duration, trans
     if vary is None:
         if pressures or speeds:
             raise ParameterError("--pressures/--speeds need --vary (the parameter along each curve)")
+        if dask or resume or overwrite or chunk_size is not None or (output is not None and output.suffix == ".zarr"):
+            raise ParameterError("--dask, --resume, --overwrite, --chunk-size and Zarr stores apply to sweeps (--vary)")
         _single(run, k, method, align_t, interval_t, blocks, seed, d0, output, plot, as_json)
     else:
         if k != 1:
             raise ParameterError("--spectrum applies to one operating point; a sweep computes the largest exponent")
-        _sweep(run, vary, pressures, speeds, method, align_t, seed, d0, workers, output, plot, as_json)
+        engine = sweep_engine(run, output, dask, resume, overwrite, chunk_size, workers,
+                              jsonable({"command": "lyapunov", "vary": vary, "pressures": pressures, "speeds": speeds,
+                                        "method": method, "parameters": run.parameters()}))  # fmt: skip
+        with engine:
+            _sweep(run, vary, pressures, speeds, method, align_t, seed, d0, workers, engine, plot, as_json)
 
 
 def _time(value, name: str, default: float, run: Run) -> float:
@@ -169,7 +178,7 @@ def _title(run: Run) -> str:
     return f"{run.system.name}: " + ", ".join(f"{k} = {v:g}" for k, v in run.parameters().items())
 
 
-def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, output, plot, as_json) -> None:
+def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, engine, plot, as_json) -> None:
     from ..dynamics.orbit import OrbitSettings, Section
     from ..model import RUN_SETTINGS
     from ..sweep import brake_bifurcation, brake_lyapunov_diagram, parse_values, parse_vary
@@ -182,7 +191,7 @@ def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, 
         var, values = parse_vary(vary)
         common = dict(friction=run.law, formulation=run.formulation, initial=run.initial,
                       perturbation=run.perturbation, dt=run.dt, duration=run.duration, transient=run.transient,
-                      d0=d0, seed=seed, workers=workers)  # fmt: skip
+                      d0=d0, seed=seed, workers=workers, engine=engine.engine, ensemble=engine.ensemble)  # fmt: skip
         with progress_bar("Lyapunov sweep", enabled=not as_json) as progress:
             if pressures or speeds:
                 second = ("pressure", parse_values(pressures, "--pressures")) if pressures else \
@@ -205,19 +214,16 @@ def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, 
         with progress_bar("Lyapunov sweep", enabled=not as_json) as progress:
             ds = _orbit_diagram(run)(run.p, name.strip(), values, settings, z0=run.z0, workers=workers,
                                      progress=progress)  # fmt: skip
-    if output is not None:
-        from ..results import save
-
-        save(ds, output)
+    out = sweep_json(ds)
+    engine.finish(ds, out)
     if plot is not None:
         from ..dynamics_plots import lyapunov_figure
 
         lyapunov_figure(ds, plot)
-    out = sweep_json(ds)
     if as_json:
         sys.stdout.write(json.dumps(jsonable(out)) + "\n")
     else:
-        _print_sweep(out, output, plot)
+        _print_sweep(out, engine.store or engine.netcdf, plot)
 
 
 def sweep_json(ds) -> dict:

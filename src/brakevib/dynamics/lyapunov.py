@@ -155,6 +155,13 @@ def initial_directions(dimension: int, k: int, seed: int, scale: np.ndarray | No
     return np.ascontiguousarray(q)
 
 
+def unit_direction(direction, weights: np.ndarray) -> np.ndarray:
+    """``direction`` scaled to unit length in the norm |w|^2 = sum_i weights_i w_i^2 (the
+    neighbour's offset of the two-trajectory method, here and in :mod:`brakevib.ensemble`)."""
+    d = np.asarray(direction, dtype=float)
+    return d / math.sqrt(float(np.sum(weights * d * d)))
+
+
 def _weights(system: System, scale) -> tuple[np.ndarray | None, np.ndarray]:
     if scale is None:
         return None, np.ones(system.dimension)
@@ -265,7 +272,7 @@ def two_trajectory(
         raise ParameterError(f"duration = {duration:g} is shorter than one renormalisation interval")
     scale, weights = _weights(system, scale)
     z, t0 = discard_transient(system, p, z, dt, transient, bound)
-    zp = z + d0 * initial_directions(system.dimension, 1, seed, scale)[:, 0]
+    zp = z + d0 * unit_direction(initial_directions(system.dimension, 1, seed, scale)[:, 0], weights)
     n_align = _steps("align", align, dt, allow_zero=True) // every
     total_intervals = n_align + n_intervals
     logs = np.zeros(total_intervals)

@@ -258,6 +258,16 @@ def run_tasks(tasks: list[_Task], workers: int | None, progress: Callable[[float
     return results
 
 
+def _records(tasks: list[_Task], workers: int | None, progress, runner: Callable | None) -> list[OrbitRecord]:
+    """The record of each one-value task: by ``runner`` on all at once, else in workers."""
+    if runner is None:
+        return [r[0] for r in run_tasks(tasks, workers, progress)]
+    system, settings = tasks[0].system, tasks[0].settings
+    P = np.array([_with(t.system, t.p, t.names, t.values[0]) for t in tasks])
+    Z0 = np.array([_start(t.z0, q) for t, q in zip(tasks, P)])
+    return runner(system, P, Z0, settings, progress, record=tasks[0].record)
+
+
 def _records_dataset(records: list[OrbitRecord], settings: OrbitSettings, system: System) -> dict:
     """Arrays over the values of one sweep direction."""
     rule = settings.rule
@@ -321,6 +331,7 @@ def orbit_diagram(
     workers: int | None = None,
     progress: Callable[[float], None] | None = None,
     record: Callable | None = None,
+    runner: Callable | None = None,
 ) -> xr.Dataset:
     """The orbit diagram of ``system`` over ``values`` of ``parameter``.
 
@@ -336,7 +347,10 @@ def orbit_diagram(
     ``sample_time``, ``regime`` (strings), ``period``, ``largest_lyapunov`` (if
     ``settings.lyapunov``), the observables' ranges; the rule and settings in attrs.
     ``record`` replaces :func:`record_orbit` (same signature; e.g. the event-driven
-    stick-slip recorder of :mod:`brakevib.stickslip.sweeps`).
+    stick-slip recorder of :mod:`brakevib.stickslip.sweeps`). ``runner`` replaces the
+    worker processes of a fresh sweep: ``runner(system, P, Z0, settings, progress,
+    record=record)`` returns an :class:`OrbitRecord` per row of the parameter matrix ``P``
+    and initial states ``Z0`` (e.g. :class:`brakevib.ensemble.orbits.OrbitEnsemble`).
     """
     names = (parameter,) if isinstance(parameter, str) else tuple(parameter)
     for name in names:
@@ -357,9 +371,11 @@ def orbit_diagram(
     label = label or names[0]
     coord_values = values if coordinate_values is None else np.asarray(coordinate_values, dtype=float)
     coord = xr.Variable(label, coord_values, {"units": units, "long_name": long_name or label})
+    if runner is not None and sweep != "fresh":
+        raise ParameterError("a runner replaces the worker processes of a fresh sweep only")
     if sweep == "fresh":
         tasks = [_Task(system, p, names, (float(v),), z0, settings, False, record) for v in values]
-        records = [r[0] for r in run_tasks(tasks, workers, progress)]
+        records = _records(tasks, workers, progress, runner)
         arrays = _records_dataset(records, settings, system)
         data = {k: ((label, "sample") if v[0].ndim == 2 else (label,), v[0], v[1]) for k, v in arrays.items()}
         data["final_state"] = ((label, "state"), arrays["final_state"][0], arrays["final_state"][1])
@@ -414,13 +430,15 @@ def lyapunov_diagram(
     workers: int | None = None,
     progress: Callable[[float], None] | None = None,
     record: Callable | None = None,
+    runner: Callable | None = None,
 ) -> xr.Dataset:
     """The largest Lyapunov exponent over ``first`` = (parameter, values) for each of
     ``second`` = (parameter, values) (the paper's Figures 5 and 14), from a fresh state at
     every point, with the orbit samples and regime of each point.
 
     Dataset dims (second label, first label, sample); ``largest_lyapunov`` is there with
-    ``settings.lyapunov`` (default ``tangent`` if None); ``record`` as in :func:`orbit_diagram`.
+    ``settings.lyapunov`` (default ``tangent`` if None); ``record`` and ``runner`` as in
+    :func:`orbit_diagram`.
     """
     settings = settings if settings.lyapunov is not None else replace(settings, lyapunov="tangent")
     (n1, v1), (n2, v2) = first, second
@@ -437,7 +455,7 @@ def lyapunov_diagram(
     p = np.ascontiguousarray(p, dtype=float)
     tasks = [_Task(system, _with(system, p, names2, b), names1, (float(a),), z0, settings, False, record)
              for b in v2 for a in v1]  # fmt: skip
-    records = [r[0] for r in run_tasks(tasks, workers, progress)]
+    records = _records(tasks, workers, progress, runner)
     l1, l2 = labels or (names1[0], names2[0])
     c1, c2 = coordinate_values or (v1, v2)
     rows = [_records_dataset(records[i * v1.size : (i + 1) * v1.size], settings, system) for i in range(v2.size)]

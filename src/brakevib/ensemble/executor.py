@@ -63,6 +63,10 @@ class EnsembleSpec:
         """Trajectories ``lo:hi`` as an ensemble of their own (what goes to a worker)."""
         return replace(self, P=np.ascontiguousarray(self.P[lo:hi]), Z0=np.ascontiguousarray(self.Z0[lo:hi]))
 
+    def describe(self) -> str:
+        """What else determines the results, for the store's fingerprint (here: nothing)."""
+        return ""
+
     def run(self, threads: int | None = None) -> EnsembleResult:
         return run_ensemble(get_system(self.system), self.P, self.Z0, self.dt, self.n_steps, self.reducer,
                             t0=self.t0, bound=self.bound, threads=threads)  # fmt: skip
@@ -223,11 +227,16 @@ class DaskExecutor(Executor):
 
 def make_executor(dask: str | None = None, workers: int | None = None) -> Executor:
     """The executor the CLI asks for: Dask at ``dask``, else a process pool of
-    ``workers`` (default: one per CPU), ``workers=0`` for this process's threads."""
+    ``workers`` (default: one per CPU), ``workers=0`` for this process's threads and
+    ``workers=1`` for this process's calling thread (no pool to start)."""
     if dask:
         return DaskExecutor(dask)
+    if workers is not None and workers < 0:
+        raise ParameterError(f"--workers {workers}: must be 0 or more")
     if workers == 0:
         return ThreadExecutor()
+    if workers == 1:
+        return ThreadExecutor(threads=1)
     return ProcessExecutor(workers)
 
 

@@ -12,7 +12,9 @@ the GIL). Nothing is stored per step; what a run keeps is reduced on the fly:
 * samples of one state: local maxima (vertex of the parabola through three steps),
   crossings of a hyperplane (Poincare section, linear interpolation) or stroboscopic
   samples, after a transient, at most ``capacity`` per trajectory (more are counted);
-  the rules are those of :func:`brakevib.dynamics._kernels.orbit_segment`;
+  the rules and sample times are those of :func:`brakevib.dynamics._kernels.orbit_segment`
+  as :func:`brakevib.dynamics.orbit.record_orbit` calls it, except that a Poincare crossing
+  is interpolated linearly here (cubic Hermite there);
 * the running min/max of linear observables over the first and the second half of the
   record;
 * the largest Lyapunov exponent by Benettin's two-trajectory method (a neighbour at
@@ -185,6 +187,15 @@ def _record(samples, times, counts, g, value, when):
 
 
 @nb.njit(inline="always")
+def _record_maximum(samples, times, counts, g, prev2, prev1, c, t, dt):
+    """The local maximum at the middle of three steps ending at time ``t``: the vertex of
+    the parabola through (-1, prev2), (0, prev1), (1, c)."""
+    curv = prev2 - 2.0 * prev1 + c
+    shift = 0.0 if curv == 0.0 else 0.5 * (prev2 - c) / curv
+    _record(samples, times, counts, g, prev1 - 0.25 * (prev2 - c) * shift, t - dt + shift * dt)
+
+
+@nb.njit(inline="always")
 def _start_record(W, zr, n, mem, normal, offset, coordinate):
     """Reducer memory at the first recorded step: (prev2, prev1, g_prev, c_prev) per lane."""
     for j in range(L):
@@ -207,9 +218,7 @@ def _sample(W, zr, n, j, g, s, t, dt, mode, coordinate, normal, offset, directio
     if mode == MAXIMA:
         prev2, prev1 = mem[0, j], mem[1, j]
         if s >= 1 and prev1 > prev2 and prev1 >= c:
-            curv = prev2 - 2.0 * prev1 + c
-            shift = 0.0 if curv == 0.0 else 0.5 * (prev2 - c) / curv
-            _record(samples, times, counts, g, prev1 - 0.25 * (prev2 - c) * shift, t - dt + shift * dt)
+            _record_maximum(samples, times, counts, g, prev2, prev1, c, t, dt)
         mem[0, j] = prev1
         mem[1, j] = c
     elif mode == POINCARE:
@@ -230,13 +239,14 @@ def _sample(W, zr, n, j, g, s, t, dt, mode, coordinate, normal, offset, directio
 
 
 @nb.njit(inline="always")
-def _renormalise(Z, zr, Zn, n, j, d0):
-    """log(d/d0) of the neighbour's distance d, the neighbour pulled back to d0
-    (``two_trajectory_segment``'s rule); NaN when d is 0 or not finite."""
+def _renormalise(Z, zr, Zn, n, j, d0, weights):
+    """log(d/d0) of the neighbour's distance d = sqrt(sum_i weights_i diff_i^2), the
+    neighbour pulled back to d0 (``two_trajectory_segment``'s rule); NaN when d is 0 or
+    not finite."""
     d = 0.0
     for i in range(n):
         diff = Zn[i * L + j] - Z[(zr + i) * L + j]
-        d += diff * diff
+        d += weights[i] * diff * diff
     d = math.sqrt(d)
     if not (d > 0.0 and d < math.inf):
         return math.nan
@@ -272,8 +282,8 @@ def _unit_rows(obs):
 
 
 @nb.njit(inline="always")
-def _after_step(Z, zr, Zn, n, b, step, config, fconfig, normal, obs, obs_unit, mem, samples, times, counts, R,
-                lyap, status):  # fmt: skip
+def _after_step(Z, zr, Zn, n, b, step, config, fconfig, normal, weights, obs, obs_unit, mem, samples, times, counts,
+                R, lyap, status):  # fmt: skip
     """Bookkeeping of block ``b`` after RK4 step ``step`` (0-based): box check, samples,
     ranges, Lyapunov renormalisation. Returns the number of lanes still running."""
     n_steps, transient = config[C_STEPS], config[C_TRANSIENT]
@@ -286,7 +296,29 @@ def _after_step(Z, zr, Zn, n, b, step, config, fconfig, normal, obs, obs_unit, m
     check_lanes = _outside(Z, zr, n, bound) > 0 or (lyap_every > 0 and _outside(Zn, 0, n, bound) > 0)
     renormalise = lyap_every > 0 and done % lyap_every == 0
     running = 0
-    if check_lanes or (s >= 0 and mode != NO_SAMPLES) or renormalise:
+    when = 0.0
+    if s >= 0 and mode != NO_SAMPLES:
+        # the time after this step as ``dynamics.orbit.record_orbit`` counts it, half of the record by half
+        half = (n_steps - transient) // 2
+        when = t0 + (s + 1) * dt if s < half else (t0 + half * dt) + (s - half + 1) * dt
+    # local maxima with every lane in the box and no renormalisation: the test of each lane
+    # vectorised, the rare maximum recorded lane by lane (the rule of ``_sample``)
+    fast_maxima = mode == MAXIMA and s >= 1 and not (check_lanes or renormalise)
+    if fast_maxima:
+        row = (zr + coordinate) * L
+        found = 0
+        for j in range(L):
+            found += 1 if (mem[1, j] > mem[0, j] and mem[1, j] >= Z[row + j]) else 0
+        if found > 0:
+            for j in range(L):
+                g = b * L + j
+                prev2, prev1, c = mem[0, j], mem[1, j], Z[row + j]
+                if status[g] < 0 and prev1 > prev2 and prev1 >= c:
+                    _record_maximum(samples, times, counts, g, prev2, prev1, c, when, dt)
+        for j in range(L):
+            mem[0, j] = mem[1, j]
+            mem[1, j] = Z[row + j]
+    if not fast_maxima and (check_lanes or (s >= 0 and mode != NO_SAMPLES) or renormalise):
         for j in range(L):
             g = b * L + j
             if status[g] >= 0:
@@ -295,10 +327,10 @@ def _after_step(Z, zr, Zn, n, b, step, config, fconfig, normal, obs, obs_unit, m
                 status[g] = done
                 continue
             if s >= 0 and mode != NO_SAMPLES:
-                _sample(Z, zr, n, j, g, s, t0 + (s + 1) * dt, dt, mode, coordinate, normal, offset,
+                _sample(Z, zr, n, j, g, s, when, dt, mode, coordinate, normal, offset,
                         config[C_DIRECTION], config[C_STROBE_EVERY], mem, samples, times, counts)  # fmt: skip
             if renormalise:
-                growth = _renormalise(Z, zr, Zn, n, j, d0)
+                growth = _renormalise(Z, zr, Zn, n, j, d0, weights)
                 if growth != growth:
                     status[g] = done
                     continue
@@ -354,12 +386,12 @@ def _store(W, row, A, b):
 
 f8, i8 = types.float64, types.int64
 _blocks = types.float64[:, :, ::1]
-_ENSEMBLE_SIGNATURE = types.void(_blocks, _blocks, _blocks, i8[::1], f8[::1], f8[::1], f8[:, ::1], f8[:, ::1],
-                                 f8[:, ::1], i8[::1], _blocks, f8[:, ::1], i8[::1])  # fmt: skip
+_ENSEMBLE_SIGNATURE = types.void(_blocks, _blocks, _blocks, i8[::1], f8[::1], f8[::1], f8[::1], f8[:, ::1],
+                                 f8[:, ::1], f8[:, ::1], i8[::1], _blocks, f8[:, ::1], i8[::1])  # fmt: skip
 
 
 @nb.njit(inline="always")
-def _brake_block(b, W, Zn, Z, Zp, P, config, fconfig, normal, obs, samples, times, counts, R, lyap, status):
+def _brake_block(b, W, Zn, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status):
     """Integrate block ``b`` of the brake for all steps."""
     _load(W, 0, P, b)
     _load(W, R_Z, Z, b)
@@ -379,8 +411,8 @@ def _brake_block(b, W, Zn, Z, Zp, P, config, fconfig, normal, obs, samples, time
             _swap(W, R_Z, Zn, _BN)
             _brake_step(W, t, dt, law)
             _swap(W, R_Z, Zn, _BN)
-        if _after_step(W, R_Z, Zn, _BN, b, step, config, fconfig, normal, obs, obs_unit, mem, samples, times, counts,
-                       R, lyap, status) == 0:  # fmt: skip
+        if _after_step(W, R_Z, Zn, _BN, b, step, config, fconfig, normal, weights, obs, obs_unit, mem, samples, times,
+                       counts, R, lyap, status) == 0:  # fmt: skip
             break
     _store(W, R_Z, Z, b)
     if with_neighbour:
@@ -388,13 +420,14 @@ def _brake_block(b, W, Zn, Z, Zp, P, config, fconfig, normal, obs, samples, time
 
 
 @nb.njit(_ENSEMBLE_SIGNATURE, cache=True, nogil=True, error_model="numpy")
-def brake_ensemble(Z, Zp, P, config, fconfig, normal, obs, samples, times, counts, R, lyap, status):
+def brake_ensemble(Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status):
     """The brake ensemble on the calling thread, block after block (release the GIL and
     call it from several threads on disjoint slices of blocks to use every core)."""
     W = np.empty(R_ROWS * L)
     Zn = np.empty(_BN * L)
     for b in range(Z.shape[0]):
-        _brake_block(b, W, Zn, Z, Zp, P, config, fconfig, normal, obs, samples, times, counts, R, lyap, status)
+        _brake_block(b, W, Zn, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap,
+                     status)
 
 
 @nb.njit(inline="always")
@@ -421,7 +454,7 @@ _GENERIC_SIGNATURE = types.void(RhsType, *_ENSEMBLE_SIGNATURE.args)
 
 
 @nb.njit(_GENERIC_SIGNATURE, cache=True, nogil=True)
-def generic_ensemble(rhs, Z, Zp, P, config, fconfig, normal, obs, samples, times, counts, R, lyap, status):
+def generic_ensemble(rhs, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status):
     """An ensemble of any system (its rhs a first-class function), block after block;
     within a block each trajectory is stepped by the system's own compiled rhs."""
     n, n_par = Z.shape[1], P.shape[1]
@@ -456,8 +489,8 @@ def generic_ensemble(rhs, Z, Zp, P, config, fconfig, normal, obs, samples, times
                     _rk4_lane(rhs, y, par, t, dt, k1, k2, k3, k4, tmp)
                     for i in range(n):
                         S[i * L + j] = y[i]
-            if _after_step(Zs, 0, Zn, n, b, step, config, fconfig, normal, obs, obs_unit, mem, samples, times,
-                           counts, R, lyap, status) == 0:  # fmt: skip
+            if _after_step(Zs, 0, Zn, n, b, step, config, fconfig, normal, weights, obs, obs_unit, mem, samples,
+                           times, counts, R, lyap, status) == 0:  # fmt: skip
                 break
         _store(Zs, 0, Z, b)
         if with_neighbour:

@@ -17,6 +17,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..dynamics.lyapunov import unit_direction
 from ..errors import ParameterError
 from ..integrate import DEFAULT_BOUND
 from ..model.brake import BRAKE
@@ -44,7 +45,8 @@ class Reducer:
       (neighbour at ``d0`` along ``lyapunov_direction``, default all states equally,
       renormalised every ``lyapunov_every`` steps), summed in ``lyapunov_blocks`` blocks
       of the record for an error estimate; the transient is rounded up to a multiple of
-      ``lyapunov_every``.
+      ``lyapunov_every``; distances in the norm |w|^2 = sum_i (w_i / lyapunov_scale_i)^2
+      (default all scales 1), the direction made a unit vector in that norm.
     """
 
     samples: str = "none"
@@ -60,6 +62,7 @@ class Reducer:
     lyapunov_blocks: int = 1
     d0: float = 1e-9
     lyapunov_direction: tuple[float, ...] | None = None
+    lyapunov_scale: tuple[float, ...] | None = None
 
     def validate(self, system: System, n_steps: int) -> None:
         n = system.dimension
@@ -78,6 +81,8 @@ class Reducer:
                 raise ParameterError(f"an observable needs {n} weights, got {len(row)}")
         if self.plane is not None and len(self.plane) != n:
             raise ParameterError(f"the Poincare plane needs {n} weights, got {len(self.plane)}")
+        if self.lyapunov_scale is not None and (len(self.lyapunov_scale) != n or min(self.lyapunov_scale) <= 0):
+            raise ParameterError(f"the Lyapunov norm needs {n} positive scales, got {self.lyapunov_scale!r}")
         if self.lyapunov_every < 0 or self.lyapunov_blocks < 1 or not (self.d0 > 0):
             raise ParameterError("lyapunov_every >= 0, lyapunov_blocks >= 1 and d0 > 0 are needed")
         if self.lyapunov_every > 0:
@@ -104,7 +109,8 @@ class EnsembleResult:
     ``samples``/``sample_times`` (n, capacity), NaN beyond what was stored; ``ranges``
     (n, observables, 4): min, max over the first half, min, max over the second half;
     ``lyapunov_sums`` (n, blocks) sums of log(d/d0); ``largest_lyapunov`` (n,) in 1/time
-    and its standard error over blocks ``lyapunov_error``.
+    and its standard error over blocks ``lyapunov_error``; ``diverged_at`` (n,) the time a
+    trajectory left the box (NaN: it did not).
     """
 
     final_state: np.ndarray
@@ -116,6 +122,7 @@ class EnsembleResult:
     lyapunov_sums: np.ndarray
     largest_lyapunov: np.ndarray
     lyapunov_error: np.ndarray
+    diverged_at: np.ndarray
     steps: int = 0
 
     def arrays(self) -> dict[str, np.ndarray]:
@@ -159,12 +166,12 @@ def _run_blocks(kernel, args, n_blocks: int, threads: int) -> None:
     A slice of every per-block or per-trajectory array is a view, so each call writes its
     own part of the outputs. Blocks go out one at a time, so threads stay busy to the end.
     """
-    Z, Zp, P, config, fconfig, normal, obs, samples, times, counts, R, lyap, status = args
+    Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status = args
 
     def piece(lo: int, hi: int) -> None:
         a, c = lo * K.L, hi * K.L
-        kernel(Z[lo:hi], Zp[lo:hi], P[lo:hi], config, fconfig, normal, obs, samples[a:c], times[a:c], counts[a:c],
-               R[lo:hi], lyap[a:c], status[a:c])  # fmt: skip
+        kernel(Z[lo:hi], Zp[lo:hi], P[lo:hi], config, fconfig, normal, weights, obs, samples[a:c], times[a:c],
+               counts[a:c], R[lo:hi], lyap[a:c], status[a:c])  # fmt: skip
 
     threads = max(1, min(threads, n_blocks))
     if threads == 1:
@@ -228,9 +235,9 @@ def run_ensemble(
     Pb = to_blocks(P)
     n_blocks = Z.shape[0]
     n_pad = n_blocks * K.LANES
+    weights = np.ones(dim) if r.lyapunov_scale is None else 1.0 / np.asarray(r.lyapunov_scale, dtype=float) ** 2
     if r.lyapunov_every > 0:
-        direction = np.asarray(r.lyapunov_direction or default_direction(dim), dtype=float)
-        direction = direction / np.linalg.norm(direction)
+        direction = unit_direction(r.lyapunov_direction or default_direction(dim), weights)
         Zp = to_blocks(Z0 + r.d0 * direction)
     else:
         Zp = np.empty((n_blocks, 0, K.LANES))
@@ -260,7 +267,7 @@ def run_ensemble(
     R[:, 1::2] = -np.inf
     lyap = np.zeros((n_pad, r.lyapunov_blocks if r.lyapunov_every > 0 else 0))
     status = np.full(n_pad, -1, dtype=np.int64)
-    args = (Z, Zp, Pb, config, fconfig, normal, obs, samples, times, counts, R, lyap, status)
+    args = (Z, Zp, Pb, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status)
 
     fast = path != "generic" and _has_fast_path(system)
     if path == "fast" and not fast:
@@ -305,5 +312,6 @@ def run_ensemble(
         lyapunov_sums=lyap,
         largest_lyapunov=lam,
         lyapunov_error=err,
+        diverged_at=np.where(status >= 0, t0 + status * dt, np.nan),
         steps=n_steps,
     )

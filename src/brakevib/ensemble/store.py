@@ -36,7 +36,7 @@ from .run import EnsembleResult
 
 FORMAT = "brakevib-sweep/1"
 _RESULT_ARRAYS = ("final_state", "status", "sample_count", "samples", "sample_times", "ranges", "lyapunov_sums",
-                  "largest_lyapunov", "lyapunov_error")  # fmt: skip
+                  "largest_lyapunov", "lyapunov_error", "diverged_at")  # fmt: skip
 
 
 def _zarr():
@@ -55,6 +55,7 @@ def fingerprint(spec: EnsembleSpec) -> str:
         h.update(np.ascontiguousarray(a, dtype=float).tobytes())
         h.update(str(a.shape).encode())
     h.update(json.dumps([spec.dt, spec.n_steps, spec.bound, spec.t0, spec.reducer.to_dict()], sort_keys=True).encode())
+    h.update(spec.describe().encode())
     return h.hexdigest()
 
 
@@ -72,6 +73,7 @@ def _shapes(spec: EnsembleSpec) -> dict[str, tuple[tuple[int, ...], str]]:
         "lyapunov_sums": ((n, blocks), "float64"),
         "largest_lyapunov": ((n,), "float64"),
         "lyapunov_error": ((n,), "float64"),
+        "diverged_at": ((n,), "float64"),
     }
 
 
@@ -85,6 +87,7 @@ _DIMS = {
     "lyapunov_sums": ("trajectory", "lyapunov_block"),
     "largest_lyapunov": ("trajectory",),
     "lyapunov_error": ("trajectory",),
+    "diverged_at": ("trajectory",),
 }
 
 

@@ -1,0 +1,323 @@
+"""Orbit and Lyapunov diagrams on the ensemble engine.
+
+:class:`OrbitEnsemble` is the *runner* that :func:`brakevib.dynamics.orbit_diagram` and
+:func:`brakevib.dynamics.lyapunov_diagram` accept for a fresh sweep: instead of one
+:func:`~brakevib.dynamics.orbit.record_orbit` per value in worker processes, all values
+go through :func:`~.executor.run_sweep` (chunks on this process's threads, a process
+pool or Dask; into a resumable :class:`~.store.SweepStore` when given a path). It
+returns the same :class:`~brakevib.dynamics.orbit.OrbitRecord` per value, so the regimes,
+periods and the Dataset are built by the same code as before.
+
+The work is what ``record_orbit`` does, in two ensembles:
+
+1. *record*: the transient, then ``duration`` with the samples of the section and the
+   ranges of the observables over each half of the record. Every sample, time, count
+   and range of a value that stays in the box is bit for bit the one of
+   ``record_orbit`` (same RK4 arithmetic, same sample rules, same time formula).
+2. *lyapunov* (``settings.lyapunov == "two-trajectory"``): from each record's final
+   state, Benettin's two trajectories in the scaled norm of ``settings.scale``, the
+   neighbour along the same seeded direction, renormalised every 10 steps, ``align``
+   uncounted. The logarithms are the ones of
+   :func:`~brakevib.dynamics.lyapunov.two_trajectory`; the exponent differs from it only
+   in the rounding of the final sum (by blocks, then their sum, where numpy sums
+   pairwise) and of the duration it is divided by (a few ulps), its uncertainty also by
+   where the blocks' edges fall when the intervals do not divide evenly.
+
+A diagram whose values are recorded by another function (``record``, e.g. the
+event-driven stick-slip recorder of :mod:`brakevib.stickslip.sweeps`, which no
+fixed-step kernel can run) goes through the same chunks, executors and stores one value
+at a time (:class:`RecordSpec`), with the same records as in worker processes.
+
+What cannot run here raises a one-line :class:`~brakevib.errors.ParameterError`
+(:func:`unsupported` says why): up-down sweeps (each value starts where the previous
+ended) and, on the kernel, the tangent method (it needs the Jacobian per value) and
+Poincare sections (``record_orbit`` locates crossings on the cubic Hermite interpolant,
+the kernel linearly).
+
+A value that leaves the box keeps the time and the samples ``record_orbit`` gives; its
+final state and ranges are those of the kernel, which integrates a block to its end.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..model.system import System
+from .executor import EnsembleSpec, Executor, SweepReport, ThreadExecutor, run_sweep
+from .run import EnsembleResult, Reducer
+
+RENORMALISE_EVERY = 10
+"""Steps between renormalisations of the two-trajectory method (its default)."""
+LYAPUNOV_BLOCKS = 10
+"""Blocks of the uncertainty estimate (the default of ``two_trajectory``)."""
+ENSEMBLE_OPTIONS = "--dask and Zarr stores (-o STORE.zarr)"
+
+
+def unsupported(*, event_driven: bool = False, sweep: str = "fresh", section: str = "maxima",
+                lyapunov: str | None = None) -> str | None:  # fmt: skip
+    """Why a sweep cannot run on the ensemble engine (a one-line message), or None; an
+    ``event_driven`` one runs there one value at a time, whatever its section and method."""
+    if sweep != "fresh":
+        return f"an {sweep} sweep carries the state from value to value; {ENSEMBLE_OPTIONS} need --sweep fresh"
+    if event_driven:
+        return None
+    if section == "poincare":
+        return (f"Poincare crossings are located on the cubic Hermite interpolant one value at a time; "
+                f"{ENSEMBLE_OPTIONS} need --section maxima or strobe")  # fmt: skip
+    if lyapunov is not None and lyapunov != "two-trajectory":
+        return (f"the {lyapunov} Lyapunov method needs the Jacobian one value at a time; {ENSEMBLE_OPTIONS} need "
+                "the two-trajectory method")  # fmt: skip
+    return None
+
+
+@dataclass
+class OrbitEnsemble:
+    """How a diagram runs on the ensemble engine: the ``executor`` (default: this
+    process's threads, ``threads`` of them, None for every CPU), an optional Zarr
+    ``store`` path (``resume`` an interrupted one, ``overwrite`` an old one), the
+    ``chunk_size`` in values and ``metadata`` recorded in the store. After a run,
+    ``reports`` holds the :class:`~.executor.SweepReport` of each phase."""
+
+    executor: Executor | None = None
+    store: Path | None = None
+    resume: bool = False
+    overwrite: bool = False
+    chunk_size: int | None = None
+    threads: int | None = None
+    metadata: dict[str, Any] = field(default_factory=dict)
+    reports: list[SweepReport] = field(default_factory=list)
+
+    def __call__(self, system: System, P: np.ndarray, Z0: np.ndarray, settings,
+                 progress: Callable[[float], None] | None = None, record: Callable | None = None) -> list:  # fmt: skip
+        """One :class:`~brakevib.dynamics.orbit.OrbitRecord` per row of ``P``/``Z0``: by the
+        kernel, or by ``record(system, p, z0, settings)`` one value at a time."""
+        from ..dynamics.orbit import OrbitRecord
+
+        s = settings
+        if record is not None:
+            record = portable(record)
+            spec = orbit_spec(system, P, Z0, s)
+            result = self._run(RecordSpec(**{f.name: getattr(spec, f.name) for f in fields(spec)}, record=record,
+                                          settings=s), "", progress)  # fmt: skip
+            return [_stored_record(result, i) for i in range(spec.size)]
+        reason = unsupported(section=s.section.kind, lyapunov=s.lyapunov)
+        if reason:
+            raise ParameterError(reason)
+        record_spec = orbit_spec(system, P, Z0, s)
+        lyapunov = s.lyapunov is not None
+        phase = _phases(progress, 2 if lyapunov else 1)
+        first = self._run(record_spec, "", next(phase))
+        n_transient, n_record = record_spec.reducer.transient, record_spec.n_steps - record_spec.reducer.transient
+        records = [_record(first, i, s.dt, n_transient, n_record) for i in range(record_spec.size)]
+        if not lyapunov:
+            return records
+        ok = np.flatnonzero(first.status < 0)
+        if ok.size == 0:
+            return records
+        second = self._run(lyapunov_spec(system, P[ok], first.final_state[ok], s), "lyapunov", next(phase))
+        for k, i in enumerate(ok):
+            r = records[i]
+            if second.status[k] >= 0:
+                records[i] = OrbitRecord(r.samples, r.times, r.found, r.ranges, r.final_state,
+                                         float(second.status[k] * s.dt))  # fmt: skip
+            else:
+                records[i] = OrbitRecord(r.samples, r.times, r.found, r.ranges, r.final_state, math.nan,
+                                         float(second.largest_lyapunov[k]), float(second.lyapunov_error[k]))  # fmt: skip
+        return records
+
+    def _run(self, spec: EnsembleSpec, part: str, progress) -> EnsembleResult:
+        from .store import SweepStore
+
+        executor = self.executor or ThreadExecutor(self.threads)
+        store = None
+        if self.store is not None:
+            path = Path(self.store) / part if part else Path(self.store)
+            if self.resume and (path.exists() or not part):
+                store = SweepStore.open(path, spec)
+            else:
+                # a resumed sweep interrupted before this phase began starts it afresh
+                store = SweepStore.create(path, spec, chunk_size=self.chunk_size, workers=executor.workers,
+                                          metadata={**self.metadata, "phase": part or "record"},
+                                          overwrite=self.overwrite and not part)  # fmt: skip
+        result, report = run_sweep(spec, executor, store=store, chunk_size=self.chunk_size, progress=progress)
+        self.reports.append(report)
+        return result
+
+
+@dataclass(frozen=True)
+class RecordSpec(EnsembleSpec):
+    """An ensemble whose trajectories ``record(system, p, z0, settings)`` integrates one
+    at a time (its :class:`~brakevib.dynamics.orbit.OrbitRecord` packed into the arrays
+    of an :class:`~.run.EnsembleResult`), so that it runs in the chunks, executors and
+    stores of any ensemble. ``reducer`` gives the arrays' shapes (samples, observables)."""
+
+    record: Callable | None = None
+    settings: Any = None
+
+    def describe(self) -> str:
+        rec = self.record
+        fields_ = {k: v for k, v in vars(rec).items() if isinstance(v, (int, float, str))} if hasattr(rec, "__dict__") \
+            else {}  # fmt: skip
+        return repr((type(rec).__qualname__, sorted(fields_.items()), self.settings))
+
+    def run(self, threads: int | None = None) -> EnsembleResult:
+        from ..model import get_system
+
+        system = get_system(self.system)
+        n, capacity = self.size, self.reducer.capacity
+        out = EnsembleResult(
+            final_state=np.full(self.Z0.shape, math.nan), status=np.full(n, -1, dtype=np.int64),
+            sample_count=np.zeros(n, dtype=np.int64), samples=np.full((n, capacity), math.nan),
+            sample_times=np.full((n, capacity), math.nan), ranges=np.full((n, len(self.reducer.observables), 4), math.nan),
+            lyapunov_sums=np.zeros((n, 0)), largest_lyapunov=np.full(n, math.nan),
+            lyapunov_error=np.full(n, math.nan), diverged_at=np.full(n, math.nan), steps=self.n_steps,
+        )  # fmt: skip
+        for i in range(n):
+            r = self.record(system, self.P[i], self.Z0[i], self.settings)
+            m = r.samples.size
+            out.samples[i, :m], out.sample_times[i, :m], out.sample_count[i] = r.samples, r.times, r.found
+            out.ranges[i], out.final_state[i] = r.ranges, r.final_state
+            out.diverged_at[i], out.largest_lyapunov[i], out.lyapunov_error[i] = (r.diverged_at, r.largest_lyapunov,
+                                                                                  r.lyapunov_error)  # fmt: skip
+            out.status[i] = -1 if math.isnan(r.diverged_at) else 0
+        return out
+
+
+@dataclass(frozen=True)
+class EventRecording:
+    """The event-driven recorder (:class:`brakevib.stickslip.sweeps.EventRecorder`) of the
+    built-in contact system ``system``, named instead of pickled: a worker builds it from
+    its own imports (compiled functions from the disk cache), where unpickling its
+    compiled functions would compile them again in every task."""
+
+    system: str
+    rtol: float
+    atol: float
+
+    def __call__(self, system: System, p: np.ndarray, z0: np.ndarray, settings):
+        return _event_recorder(self.system, self.rtol, self.atol)(system, p, z0, settings)
+
+
+@lru_cache(maxsize=None)
+def _event_recorder(name: str, rtol: float, atol: float):
+    from ..stickslip.sweeps import EventRecorder, contact_system
+
+    return EventRecorder(contact_system(name), rtol, atol)
+
+
+def portable(record: Callable) -> Callable:
+    """``record`` as it travels to workers: the event recorder of a built-in contact
+    system by name (:class:`EventRecording`), anything else as it is."""
+    from ..stickslip.sweeps import CONTACT_SYSTEMS, EventRecorder
+
+    if isinstance(record, EventRecorder):
+        name = next((k for k, v in CONTACT_SYSTEMS.items() if v is record.contacts), None)
+        if name is not None:
+            return EventRecording(name, record.rtol, record.atol)
+    return record
+
+
+def _stored_record(result: EnsembleResult, i: int):
+    """Value ``i``'s :class:`OrbitRecord` back from the arrays of a :class:`RecordSpec`."""
+    from ..dynamics.orbit import OrbitRecord
+
+    m = min(int(result.sample_count[i]), result.samples.shape[1])
+    return OrbitRecord(result.samples[i, :m].copy(), result.sample_times[i, :m].copy(), int(result.sample_count[i]),
+                       result.ranges[i].copy(), result.final_state[i].copy(), float(result.diverged_at[i]),
+                       float(result.largest_lyapunov[i]), float(result.lyapunov_error[i]))  # fmt: skip
+
+
+def orbit_spec(system: System, P: np.ndarray, Z0: np.ndarray, s) -> EnsembleSpec:
+    """The record ensemble of :func:`~brakevib.dynamics.orbit.record_orbit` with settings ``s``."""
+    idx = system.state_names.index
+    sec = s.section
+    n = system.dimension
+    coordinate = tuple(1.0 if i == idx(sec.coordinate) else 0.0 for i in range(n))
+    plane = None
+    if sec.kind == "poincare":
+        plane = tuple(1.0 if i == idx(sec.plane_state) else 0.0 for i in range(n))
+    n_transient = int(round(s.transient / s.dt))
+    n_record = int(round(s.duration / s.dt))
+    reducer = Reducer(
+        samples=sec.kind,
+        coordinate=idx(sec.coordinate),
+        capacity=s.max_samples,
+        transient=n_transient,
+        plane=plane,
+        offset=sec.level,
+        direction=sec.direction,
+        strobe_every=max(1, int(round(sec.period / s.dt))) if sec.kind == "strobe" else 1,
+        observables=(coordinate,) + tuple(tuple(float(w) for w in row) for row in s.observables.values()),
+    )
+    return EnsembleSpec(system.name, np.ascontiguousarray(P), np.ascontiguousarray(Z0), s.dt, n_transient + n_record,
+                        reducer, bound=s.bound)  # fmt: skip
+
+
+def lyapunov_spec(system: System, P: np.ndarray, Z0: np.ndarray, s) -> EnsembleSpec:
+    """The two-trajectory ensemble of :func:`~brakevib.dynamics.lyapunov.two_trajectory`
+    from the record's final states ``Z0`` (its defaults: renormalised every 10 steps,
+    10 blocks, the seeded direction)."""
+    from ..dynamics.lyapunov import initial_directions
+
+    every = RENORMALISE_EVERY
+    n_intervals = int(round((s.lyapunov_duration or s.duration) / s.dt)) // every
+    if n_intervals < 1:
+        raise ParameterError(f"duration = {s.lyapunov_duration or s.duration:g} is shorter than one renormalisation "
+                             "interval")  # fmt: skip
+    n_align = int(round(s.align / s.dt)) // every
+    scale = None if s.scale is None else np.asarray(s.scale, dtype=float)
+    direction = initial_directions(system.dimension, 1, s.seed, scale)[:, 0]
+    reducer = Reducer(
+        transient=n_align * every,
+        lyapunov_every=every,
+        lyapunov_blocks=min(LYAPUNOV_BLOCKS, n_intervals),
+        d0=s.d0,
+        lyapunov_direction=tuple(float(v) for v in direction),
+        lyapunov_scale=None if scale is None else tuple(float(v) for v in scale),
+    )
+    return EnsembleSpec(system.name, np.ascontiguousarray(P), np.ascontiguousarray(Z0), s.dt,
+                        (n_align + n_intervals) * every, reducer, bound=s.bound)  # fmt: skip
+
+
+def _record(result: EnsembleResult, i: int, dt: float, n_transient: int, n_record: int):
+    """Value ``i``'s :class:`OrbitRecord` as ``record_orbit`` reports it."""
+    from ..dynamics.orbit import OrbitRecord
+
+    count = int(result.sample_count[i])
+    m = min(count, result.samples.shape[1])
+    samples, times = result.samples[i, :m].copy(), result.sample_times[i, :m].copy()
+    ranges, final = result.ranges[i].copy(), result.final_state[i].copy()
+    status = int(result.status[i])
+    if status < 0:
+        return OrbitRecord(samples, times, count, ranges, final)
+    if status <= n_transient:
+        return OrbitRecord(samples[:0], times[:0], 0, np.full_like(ranges, math.nan), np.full_like(final, math.nan),
+                           status * dt)  # fmt: skip
+    # the failing half's start plus the steps done in it, as record_orbit adds them
+    local, half = status - n_transient, n_record // 2
+    t0 = n_transient * dt
+    t = t0 + local * dt if local <= half else (t0 + half * dt) + (local - half) * dt
+    return OrbitRecord(samples, times, count, ranges, final, t)
+
+
+def _phases(progress, n: int):
+    """Progress callbacks of ``n`` equal phases of one bar."""
+    for k in range(n):
+        yield None if progress is None else (lambda f, k=k: progress((k + f) / n))
+
+
+def write_diagram(ds, store: Path) -> None:
+    """The finished diagram Dataset into the ``diagram`` group of its sweep store
+    (read it back with ``xarray.open_zarr(store, group="diagram", consolidated=False)``)."""
+    import warnings
+
+    with warnings.catch_warnings():  # zarr v3 calls its string dtype and consolidation unstable
+        warnings.simplefilter("ignore")
+        ds.to_zarr(str(store), group="diagram", mode="w", consolidated=False)

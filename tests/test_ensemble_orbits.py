@@ -1,0 +1,153 @@
+"""Orbit and Lyapunov diagrams of the brake on the ensemble engine: the same samples,
+ranges and regimes as one value per task, bit for bit; the two-trajectory exponent to
+the last bits of a sum; event-driven values one at a time in the same chunks and store;
+a Zarr store killed midway and resumed equals an uninterrupted one; what cannot run on
+it is a one-line error."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from brakevib import BrakeParameters
+from brakevib.dynamics.orbit import Section
+from brakevib.errors import ParameterError
+from brakevib.sweep import brake_bifurcation, brake_lyapunov_diagram
+from ensemble_helpers import kill_after_chunks
+
+pytest.importorskip("zarr")
+
+PARAMS = BrakeParameters.preset("table1").with_(pressure=6000.0)
+SPEEDS = np.linspace(20.0, 80.0, 5)
+TIMES = dict(duration=0.05, transient=0.05, dt=1e-5)
+
+
+def _assert_same(a, b):
+    assert set(a.data_vars) == set(b.data_vars) and a.attrs == b.attrs
+    for name in a.data_vars:
+        x, y = a[name].values, b[name].values
+        assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), name
+
+
+@pytest.mark.parametrize("section", [Section("x2"), Section("x1", "strobe", period=2e-4)], ids=["maxima", "strobe"])
+def test_bifurcation_on_the_ensemble_equals_one_value_per_task_bit_for_bit(section):
+    one_by_one = brake_bifurcation(PARAMS, "speed", SPEEDS, section=section, engine="values", workers=1, **TIMES)
+    ensemble = brake_bifurcation(PARAMS, "speed", SPEEDS, section=section, engine="ensemble", workers=1, **TIMES)
+    assert one_by_one["regime"].values.tolist()[1:] == ["steady"] * 4  # the sweep holds more than one regime
+    assert one_by_one["regime"].values[0] != "steady"
+    _assert_same(one_by_one, ensemble)
+
+
+def test_two_trajectory_exponents_equal_one_value_per_task_to_the_summation_order():
+    """Same logarithms; the total is summed by blocks instead of pairwise (a few ulps)."""
+    common = dict(lyapunov="two-trajectory", align=0.01, workers=1, **TIMES)
+    one_by_one = brake_bifurcation(PARAMS, "speed", SPEEDS, engine="values", **common)
+    ensemble = brake_bifurcation(PARAMS, "speed", SPEEDS, engine="ensemble", **common)
+    for name in ("largest_lyapunov", "lyapunov_uncertainty"):
+        np.testing.assert_allclose(ensemble[name].values, one_by_one[name].values, rtol=1e-13, atol=0)
+    for name in ("samples", "sample_time", "regime", "n_samples"):
+        assert np.array_equal(ensemble[name].values, one_by_one[name].values), name
+
+
+def test_lyapunov_diagram_on_the_ensemble():
+    common = dict(method="two-trajectory", align=0.01, workers=1, **TIMES)
+    args = (PARAMS, ("speed", SPEEDS[:3]), ("pressure", [2000.0, 6000.0]))
+    one_by_one = brake_lyapunov_diagram(*args, engine="values", **common)
+    ensemble = brake_lyapunov_diagram(*args, engine="ensemble", **common)
+    assert ensemble["largest_lyapunov"].dims == ("pressure", "speed")
+    np.testing.assert_allclose(ensemble["largest_lyapunov"].values, one_by_one["largest_lyapunov"].values,
+                               rtol=1e-13, atol=0)  # fmt: skip
+    assert np.array_equal(ensemble["regime"].values, one_by_one["regime"].values)
+
+
+def test_event_driven_values_run_one_at_a_time_in_the_chunks_of_a_store(tmp_path):
+    """The event-driven recorder, value by value, through chunks into a store: the records
+    of worker processes, bit for bit."""
+    from brakevib.ensemble.executor import ThreadExecutor
+    from brakevib.ensemble.orbits import OrbitEnsemble
+    from brakevib.ensemble.store import SweepStore
+    from brakevib.model.friction import FrictionLaw
+
+    common = dict(friction=FrictionLaw.of("cubic", "event"), duration=0.02, transient=0.02, dt=1e-5, workers=1)
+    one_by_one = brake_bifurcation(PARAMS, "speed", SPEEDS[::2], engine="values", **common)
+    runner = OrbitEnsemble(executor=ThreadExecutor(1), store=tmp_path / "event.zarr", chunk_size=2)
+    chunked = brake_bifurcation(PARAMS, "speed", SPEEDS[::2], engine="ensemble", ensemble=runner, **common)
+    _assert_same(one_by_one, chunked)
+    assert one_by_one.attrs["friction_model"] == "event"
+    store = SweepStore.open(tmp_path / "event.zarr")
+    assert store.complete and len(store.chunks()) == 2
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        (dict(sweep="up-down"), "--sweep fresh"),
+        (dict(section=Section("x2", "poincare", "dx2")), "--section maxima or strobe"),
+        (dict(lyapunov="tangent"), "the two-trajectory method"),
+    ],
+)
+def test_what_the_ensemble_cannot_run_is_a_one_line_error(changes, message):
+    with pytest.raises(ParameterError, match=message) as info:
+        brake_bifurcation(PARAMS, "speed", SPEEDS, engine="ensemble", **{**TIMES, **changes})
+    assert "\n" not in str(info.value)
+
+
+def test_cli_errors_are_one_line(capsys, tmp_path):
+    from brakevib.cli.main import main
+
+    cases = [
+        (["bifurcation", "--vary", "speed=20:80:3", "--resume"], "--resume needs the store"),
+        (["bifurcation", "--vary", "speed=20:80:3", "--sweep", "up-down", "--dask", "local:1"], "--sweep fresh"),
+        (["bifurcation", "--system", "lorenz", "--vary", "rho=1:2:3", "-o", str(tmp_path / "l.zarr")],
+         "sweeps of the brake"),
+        (["lyapunov", "--vary", "speed=20:80:3", "-o", str(tmp_path / "l.zarr")], "the two-trajectory method"),
+        (["lyapunov", "--dask", "local:1"], "apply to sweeps (--vary)"),
+        (["bifurcation", "--vary", "speed=20:80:3", "-o", str(tmp_path / "r.zarr"), "--resume"], "cannot resume"),
+    ]  # fmt: skip
+    for argv, message in cases:
+        assert main(argv) != 0, argv
+        err = capsys.readouterr().err.strip()
+        assert message in err and len(err.splitlines()) == 1, (argv, err)
+
+
+BIFURCATION = ["bifurcation", "--vary", "speed=20:80:48", "--pressure", "6000", "--duration", "0.2", "--transient",
+               "0.2", "--dt", "1e-6", "--max-samples", "64", "--workers", "1", "--chunk-size", "8", "--json"]  # fmt: skip
+
+
+def test_a_bifurcation_killed_midway_and_resumed_equals_an_uninterrupted_one(tmp_path, capsys):
+    """SIGKILL after two of six chunks are stored; --resume computes only the other four."""
+    import xarray as xr
+
+    from brakevib.cli.main import main
+    from brakevib.ensemble.store import SweepStore
+
+    path = tmp_path / "killed.zarr"
+    brakevib = str(Path(sys.executable).parent / "brakevib")
+    proc = subprocess.Popen([brakevib] + BIFURCATION + ["-o", str(path)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)  # fmt: skip
+    done = kill_after_chunks(proc, path, 2)
+    assert 2 <= done < 6, "the sweep should have been killed midway"
+    before = SweepStore.open(path)
+    done_before, stamps = before.done_chunks(), before.finished_at()
+
+    assert main(BIFURCATION + ["-o", str(path), "--resume"]) == 0
+    resumed = json.loads(capsys.readouterr().out)
+    assert resumed["ensemble"]["skipped"] == len(done_before)
+    assert resumed["ensemble"]["computed"] == 6 - len(done_before)
+    after = SweepStore.open(path)
+    assert after.complete and all(after.finished_at()[i] == stamps[i] for i in done_before)
+
+    assert main(BIFURCATION + ["-o", str(tmp_path / "clean.zarr")]) == 0
+    clean = json.loads(capsys.readouterr().out)
+    assert {k: v for k, v in clean.items() if k not in ("store", "ensemble")} == \
+        {k: v for k, v in resumed.items() if k not in ("store", "ensemble")}  # fmt: skip
+    a, b = after.arrays(), SweepStore.open(tmp_path / "clean.zarr").arrays()
+    for name in a:
+        if name != "chunk_finished_at":
+            assert np.array_equal(a[name], b[name], equal_nan=True), name
+    d1 = xr.open_zarr(path, group="diagram", consolidated=False).load()
+    d2 = xr.open_zarr(tmp_path / "clean.zarr", group="diagram", consolidated=False).load()
+    assert d1.identical(d2)
