@@ -4,6 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 DOCS_STAMP := $(VENV)/.docs-installed
+BENCH_STAMP := $(VENV)/.bench-installed
 
 .PHONY: study test docs bench install clean
 
@@ -21,8 +22,13 @@ study: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
+# the peers of the benchmarks (jax + diffrax); the benchmark skips diffrax where it does not install
+$(BENCH_STAMP): $(STAMP)
+	-$(BIN)/python -m pip install --quiet -e ".[bench]"
+	touch $(BENCH_STAMP)
+
 # performance figures (table + JSON in benchmarks/results/); never pass/fail
-bench: $(STAMP)
+bench: $(BENCH_STAMP)
 	$(BIN)/python benchmarks/run.py --out benchmarks/results
 
 $(DOCS_STAMP): $(STAMP)
