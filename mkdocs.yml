@@ -25,6 +25,7 @@ nav:
       - Nonlinear dynamics: dynamics.md
       - "Nonlinear dynamics: what the brake does": dynamics_findings.md
       - Stick-slip done right: stickslip.md
+      - Periodic orbits and continuation: periodic.md
   - Reference:
       - Command line: reference/cli.md
       - Python API: reference/api.md

@@ -24,6 +24,7 @@ def _register() -> None:
     from . import stability  # noqa: F401
     from . import explore  # noqa: F401
     from . import ensemble  # noqa: F401
+    from . import periodic  # noqa: F401
 
 
 def main(argv: list[str] | None = None) -> int:

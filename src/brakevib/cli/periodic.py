@@ -1,0 +1,320 @@
+"""``brakevib periodic-orbit`` and ``brakevib continuation``: one limit cycle by shooting
+(from a simulation or from the Hopf mode) with its Floquet multipliers, and a branch of
+cycles continued in one parameter from a Hopf point, drawn with steady sliding over the
+brute-force orbit diagram."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import click
+import numpy as np
+
+from ..errors import ParameterError
+from ..results import jsonable
+from .main import app
+from .options import brake_options
+from .progress import progress_bar
+
+SYSTEMS = ("brake", "belt", "hopf")
+WINDOW = {"brake": 0.05, "belt": 60.0, "hopf": 60.0}
+"""Time searched for the first return of a simulation (several periods), per system."""
+AMPLITUDE = {"brake": 1e-3, "belt": 0.1, "hopf": 0.1}
+"""Default size of the Hopf-mode guess in the response coordinate, per system."""
+COORDINATE = {"brake": "x2", "belt": "q", "hopf": "x"}
+DEFAULT_RANGES = {("brake", "pressure"): "1000:100000", ("brake", "speed"): "1:100", ("hopf", "mu"): "-1:1"}
+"""--range when none is given (user units); other parameters: base / 10 ... base * 10."""
+
+
+def periodic_options(command):
+    """The system and its parameters, shared by both commands (after ``brake_options``)."""
+    from ..model.friction import LAWS, TREATMENTS
+
+    options = [
+        click.option("--system", "system_name", default="brake", show_default=True,
+                     help="brake, belt or hopf (the Hopf normal form); --set NAME=VALUE sets their parameters"),
+        click.option("--friction-law", default=None, help=f"friction law: {', '.join(LAWS)} [default: cubic]"),
+        click.option("--friction-model", default=None,
+                     help=f"treatment of vr = 0: {', '.join(TREATMENTS)} (event: stick-slip cycles, saltation "
+                          "matrices) [default: sgn]"),
+        click.option("--eps", default=None, help="tanh regularisation velocity; m/s [default: 1e-3]"),
+        click.option("--delta", default=None, help="decay rate of the decaying law; s/m [default: 0]"),
+        click.option("--formulation", default=None, help="brake equations: consistent (default) or printed"),
+        click.option("--coordinate", default=None,
+                     help="state whose amplitude is reported [default: x2 brake, q belt, x hopf]"),
+        click.option("--json", "as_json", is_flag=True, help="print one JSON object on stdout"),
+    ]  # fmt: skip
+    for option in reversed(options):
+        command = option(command)
+    return command
+
+
+@dataclass
+class Setup:
+    """A parsed system: its stability problem, flow, starting state and reporting names."""
+
+    problem: object
+    flow: object
+    z0: np.ndarray
+    coordinate: str
+    event: bool
+    label: str
+
+
+def _setup(system_name, pressure, speed, preset, sets, config, friction_law, friction_model, eps, delta,
+           formulation, coordinate) -> Setup:  # fmt: skip
+    from ..periodic import EventFlow, SmoothFlow
+    from ..stability import BeltProblem, BrakeProblem, StabilityProblem
+    from .dynamics_options import parse_run
+
+    if system_name not in SYSTEMS:
+        raise ParameterError(f"unknown system {system_name!r} for periodic orbits; known: {', '.join(SYSTEMS)}")
+    if system_name == "hopf":
+        from ..model.hopf import HOPF
+        from ..units import to_si
+        from .options import parse_assignments
+
+        for flag, value in (("--pressure", pressure), ("--speed", speed), ("--preset", preset), ("--config", config),
+                            ("--friction-law", friction_law), ("--friction-model", friction_model), ("--eps", eps),
+                            ("--delta", delta), ("--formulation", formulation)):  # fmt: skip
+            if value is not None:
+                raise ParameterError(f"{flag} does not apply to the hopf system; set mu, omega, a, b with --set")
+        values = {k: to_si(v, name=k, si_unit="") for k, v in parse_assignments(sets).items()}
+        problem = StabilityProblem(HOPF, values)
+        z0 = np.array([0.1, 0.0])
+        flow, event, label = SmoothFlow(HOPF), False, "Hopf normal form " + _describe(problem, ("mu", "omega", "a", "b"))
+    else:
+        run = parse_run(system_name=system_name, pressure=pressure, speed=speed, preset=preset, sets=sets,
+                        config=config, duration=None, transient=None, dt=None, friction=None, eps=eps,
+                        formulation=formulation, initial=None, perturb=(), friction_law=friction_law,
+                        friction_model=friction_model, delta=delta)  # fmt: skip
+        event = run.event_driven
+        if run.is_brake:
+            problem = BrakeProblem(run.params, run.law, run.formulation)
+            label = (f"brake, p = {run.params.pressure:g} N, v = {run.params.speed * 3.6:g} km/h, "
+                     f"{run.law.kind} friction")  # fmt: skip
+        else:
+            problem = BeltProblem(dict(zip(run.system.parameter_names, map(float, run.p))))
+            label = "belt " + _describe(problem, ("belt_speed", "c", "N"))
+        if event:
+            from ..stickslip.sweeps import contact_system
+
+            flow = EventFlow(contact_system(run.system), rtol=1e-10, atol=1e-13)
+        else:  # a trial orbit past grazing meets the jump of sgn friction: give it up early
+            flow = SmoothFlow(run.system, max_evaluations=60_000)
+        z0 = run.z0
+        if run.is_brake:  # from rest the load step dominates; start beside steady sliding instead
+            p = problem.vector()
+            z0 = problem.far_states(p, problem.equilibrium(p))[-1]
+    coordinate = coordinate or COORDINATE[system_name]
+    if coordinate not in problem.system.state_names:
+        raise ParameterError(f"unknown coordinate {coordinate!r} of {system_name!r}; states: "
+                             f"{', '.join(problem.system.state_names)}")  # fmt: skip
+    return Setup(problem, flow, z0, coordinate, event, label)
+
+
+def _fixed_label(problem, vary: str, label: str) -> str:
+    """The title of a diagram along ``vary``: the label without the varied value."""
+    if problem.system.name == "brake" and vary in ("pressure", "speed"):
+        kept = {"pressure": f"v = {problem.value('speed'):g} km/h", "speed": f"p = {problem.value('pressure'):g} N"}
+        return f"brake, {kept[vary]}, {problem.friction.kind} friction"
+    return f"{label} ({vary} varied)"
+
+
+def _describe(problem, names) -> str:
+    return ", ".join(f"{n} = {problem.value(n):g}" for n in names)
+
+
+def _time(text: str | None, name: str, default: float) -> float:
+    from ..units import to_si
+
+    value = default if text is None else to_si(text, name=name, si_unit="s")
+    if not (math.isfinite(value) and value >= 0):
+        raise ParameterError(f"--{name} {text!r}: must be a non-negative time")
+    return value
+
+
+@app.command("periodic-orbit")
+@brake_options
+@periodic_options
+@click.option("--guess", default="simulation", show_default=True,
+              help="simulation (run, then the first return to a section) or mode (the least stable mode of "
+                   "steady sliding, the Hopf mode near an onset)")  # fmt: skip
+@click.option("--amplitude", default=None, type=float,
+              help="with --guess mode: the guess's amplitude in the coordinate [default: brake 1e-3 m, else 0.1]")
+@click.option("--transient", default=None, help="with --guess simulation: time run first [default: 0.5 s brake, 200]")
+@click.option("--window", default=None, help="with --guess simulation: time searched for the return "
+              "[default: 0.05 s brake, 60]")  # fmt: skip
+def periodic_orbit(pressure, speed, preset, sets, config, system_name, friction_law, friction_model, eps, delta,
+                   formulation, coordinate, as_json, guess, amplitude, transient, window) -> None:  # fmt: skip
+    """One periodic orbit by shooting: period, amplitude, Floquet multipliers, stability."""
+    from ..periodic import guess_from_simulation, shoot
+    from ..periodic.shooting import guess_from_mode
+
+    s = _setup(system_name, pressure, speed, preset, sets, config, friction_law, friction_model, eps, delta,
+               formulation, coordinate)  # fmt: skip
+    p = s.problem.vector()
+    if guess == "mode":
+        z, T = guess_from_mode(s.problem, amplitude=amplitude or AMPLITUDE[system_name], coordinate=s.coordinate)
+    elif guess == "simulation":
+        if amplitude is not None:
+            raise ParameterError("--amplitude applies to --guess mode")
+        first = _time(transient, "transient", 0.5 if system_name == "brake" else 200.0)
+        z0 = s.z0
+        if first > 0 and not s.event:  # the transient by the compiled fixed-step RK4
+            from ..integrate import integrate
+
+            step = s.problem.step(p, s.problem.equilibrium(p))
+            z0, first = integrate(s.problem.system, p, z0, first, dt=step).states[-1], 0.0
+        z, T = guess_from_simulation(s.flow, p, z0, first, _time(window, "window", WINDOW[system_name]))
+    else:
+        raise ParameterError(f"--guess {guess!r}: known simulation, mode")
+    orbit = shoot(s.flow, p, z, T, tol=1e-9)
+    result = {**orbit.to_dict(s.coordinate), "guess": guess, "frequency_hz": 1.0 / orbit.period}
+    if as_json:
+        sys.stdout.write(json.dumps(jsonable(result)) + "\n")
+        return
+    from rich.console import Console
+
+    console = Console()
+    unit = s.problem.system.state_units[s.problem.system.state_names.index(s.coordinate)]
+    console.print(f"periodic orbit of the {s.label} ({orbit.flow} flow, {orbit.iterations} Newton iterations)")
+    console.print(f"period {orbit.period:.10g} s ({1 / orbit.period:.6g} Hz), amplitude of {s.coordinate} "
+                  f"{result['amplitude']:.6g} {unit}, {orbit.transitions} stick/slip transitions per period")  # fmt: skip
+    mults = ", ".join(f"{m.real:.6g}{m.imag:+.3g}i" if abs(m.imag) > 1e-12 else f"{m.real:.6g}"
+                      for m in orbit.multipliers)  # fmt: skip
+    console.print(f"Floquet multipliers: {mults}")
+    console.print("the cycle is " + ("stable" if orbit.stable else "[red]unstable[/red]")
+                  + f" (trivial multiplier 1 to {result['trivial_multiplier_error']:.1e})")  # fmt: skip
+
+
+@app.command()
+@brake_options
+@periodic_options
+@click.option("--from-hopf", "from_hopf", is_flag=True, required=True,
+              help="start at the Hopf point of steady sliding along --vary (the only start so far)")
+@click.option("--vary", required=True, metavar="NAME", help="continuation parameter: pressure (N), speed (km/h), "
+              "any symbol; belt and hopf: their parameter names")  # fmt: skip
+@click.option("--range", "range_", default=None, metavar="LOW:HIGH",
+              help="where to look for the Hopf point and keep the branch [default pressure 1000:100000 N, "
+                   "speed 1:100 km/h, else base/10:base*10]")  # fmt: skip
+@click.option("--max-points", default=60, show_default=True, type=int, help="most points on the branch")
+@click.option("--step", default=0.05, show_default=True, type=float, help="first step (scaled arclength)")
+@click.option("--samples", default=11, show_default=True, type=int,
+              help="brute-force orbit diagram values for --plot (brake: each from a stick; others swept up and "
+                   "down; 0: none)")
+@click.option("--output", "-o", type=click.Path(path_type=Path), default=None, help="write the branch as NetCDF (.nc)")
+@click.option("--plot", type=click.Path(path_type=Path), default=None, help="write the bifurcation diagram (.png)")
+def continuation(pressure, speed, preset, sets, config, system_name, friction_law, friction_model, eps, delta,
+                 formulation, coordinate, as_json, from_hopf, vary, range_, max_points, step, samples, output,
+                 plot) -> None:  # fmt: skip
+    """Continue the branch of cycles born at a Hopf point: amplitude, period and stability
+    against one parameter, with folds, period doublings and torus points."""
+    from ..periodic import ContinuationSettings, continue_from_hopf, family_of, steady_branch
+    from ..results import save
+    from ..stability import critical_value
+    from .stability import _parse_bounds
+
+    s = _setup(system_name, pressure, speed, preset, sets, config, friction_law, friction_model, eps, delta,
+               formulation, coordinate)  # fmt: skip
+    if s.event:
+        raise ParameterError("continuation from a Hopf point follows smooth cycles: use --friction-model sgn or "
+                             "tanh (the branch stops where the cycle grazes stick-slip)")  # fmt: skip
+    problem = s.problem
+    problem.check_name(vary)
+    if range_ is None:
+        base = problem.value(vary)
+        range_ = DEFAULT_RANGES.get((system_name, vary), f"{base / 10!r}:{base * 10!r}")
+    low, high = _parse_bounds(problem, vary, range_, "--range")
+    onset = critical_value(problem, vary, low, high)
+    if onset.critical_value is None or onset.kind != "hopf":
+        state = "stable" if onset.stable_throughout else "unstable"
+        raise ParameterError(f"no Hopf point of steady sliding for {vary} in {low:g}:{high:g} "
+                             f"{problem.unit(vary)} (steady sliding is {state} throughout): nothing to continue")
+    # the parameter's scale: 5 % of the Hopf value, so that a branch reaches grazing in tens of points
+    scale = 0.05 * abs(onset.critical_value) or None
+    settings = ContinuationSettings(step=step, max_step=max(step, 0.5), max_points=max_points, bounds=(low, high),
+                                    parameter_scale=scale)  # fmt: skip
+    family = family_of(problem, vary, flow=s.flow, coordinate=s.coordinate)
+    with progress_bar(f"continuation in {vary}", enabled=not as_json) as progress:
+        branch = continue_from_hopf(problem, vary, onset.critical_value, family=family, settings=settings,
+                                    progress=progress)  # fmt: skip
+    ds = branch.to_dataset()
+    values = ds[vary].values
+    lo_v, hi_v = (min(values.min(), onset.critical_value), max(values.max(), onset.critical_value))
+    pad = 0.25 * (hi_v - lo_v) or 0.01 * abs(onset.critical_value) or 1.0
+    grid = np.linspace(max(low, lo_v - pad), min(high, hi_v + pad), 41)
+    steady = steady_branch(problem, vary, grid, coordinate=s.coordinate)
+    ds = ds.merge(steady)
+    if output is not None:
+        save(ds, output)
+    if plot is not None:
+        from ..periodic.plots import branch_figure
+
+        brute = None
+        if samples > 0:
+            with progress_bar("orbit diagram", enabled=not as_json) as progress:
+                brute = _brute_force(s, problem, vary, np.linspace(grid[0], grid[-1], samples), branch, progress)
+        branch_figure(ds, plot, steady=steady, samples=brute, title=_fixed_label(problem, vary, s.label))
+    result = {**branch.to_dict(), "hopf": onset.to_dict(), "output": None if output is None else str(output),
+              "plot": None if plot is None else str(plot)}  # fmt: skip
+    if as_json:
+        sys.stdout.write(json.dumps(jsonable(result)) + "\n")
+        return
+    _print_branch(branch, result, vary, problem.unit(vary), s.label)
+
+
+def _brute_force(s: Setup, problem, vary: str, values: np.ndarray, branch, progress):
+    """The orbit diagram (maxima of the coordinate) over ``values``, a few hundred periods
+    of the cycle at every value: the brake from a stick at every value (the disc kicked to
+    -v: stick-slip wherever it attracts; carrying a near-critical steady state up would
+    take far longer to leave it), the other systems swept up and down."""
+    from ..dynamics.orbit import OrbitSettings, Section, orbit_diagram
+
+    period = branch.points[-1].orbit.period if branch.points else 1.0
+    if problem.system.name == "brake":
+        from ..sweep import brake_bifurcation
+
+        params = problem.parameters()
+        return brake_bifurcation(params, vary, values, friction=problem.friction, formulation=problem.formulation,
+                                 initial="steady", perturbation={"dx2": -params.speed}, dt=1e-5,
+                                 duration=60 * period, transient=400 * period, coordinate=s.coordinate,
+                                 sweep="fresh", progress=progress)  # fmt: skip
+    p = problem.vector()
+    dt = period / 200
+    settings = OrbitSettings(dt=dt, duration=20 * period, transient=300 * period, section=Section(s.coordinate))
+    z0 = problem.equilibrium(p) + 1e-2 * np.eye(problem.system.dimension)[1]
+    return orbit_diagram(problem.system, p, vary, values, settings, z0=z0, sweep="up-down", progress=progress)
+
+
+def _print_branch(branch, result, vary, unit, label) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    u = f" [{unit}]" if unit else ""
+    table = Table(title=f"cycles of the {label} along {vary} ({branch.info.get('nature', '')} Hopf point at "
+                        f"{branch.info.get('hopf_value', math.nan):.6g} {unit})")  # fmt: skip
+    from ..periodic.floquet import split_trivial
+
+    for col in (f"{vary}{u}", "period [s]", f"amplitude of {result['coordinate']}", "stable",
+                "largest nontrivial |multiplier|"):
+        table.add_column(col, justify="right")
+    points = result["branch"]
+    every = max(1, len(points) // 20)
+    for pt in points[::every] + ([points[-1]] if (len(points) - 1) % every else []):
+        _, others = split_trivial(np.array([complex(*m) for m in pt["multipliers"]]))
+        table.add_row(f"{pt['value']:.6g}", f"{pt['period_s']:.6g}", f"{pt['amplitude']:.4g}",
+                      "yes" if pt["stable"] else "[red]no[/red]", f"{np.max(np.abs(others), initial=0):.6g}")
+    console = Console()
+    console.print(table)
+    for sp in result["special_points"]:
+        console.print(f"{sp['type']} at {vary} = {sp['value']:.6g}{' ' + unit if unit else ''}"
+                      + (f": {sp['note']}" if sp.get("note") else ""))  # fmt: skip
+    console.print(f"the branch stopped: {branch.stopped}")
+    for what in ("output", "plot"):
+        if result[what]:
+            console.print(f"{what} written to {result[what]}")

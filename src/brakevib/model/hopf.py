@@ -1,0 +1,61 @@
+"""The Hopf normal form, a validation system with known branches of limit cycles.
+
+    dx/dt = x (mu + a r^2 + b r^4) - omega y
+    dy/dt = y (mu + a r^2 + b r^4) + omega x,     r^2 = x^2 + y^2
+
+In polar form r' = r (mu + a r^2 + b r^4), theta' = omega: every cycle is a circle of
+period 2 pi / omega, and its radial Floquet multiplier is exp(T d(r')/dr) (Kuznetsov,
+*Elements of Applied Bifurcation Theory*, 3rd ed., Springer 2004, Sec. 3.4).
+
+* supercritical (a = -1, b = 0, the defaults): a stable cycle of radius sqrt(mu) for
+  mu > 0, multiplier exp(-2 mu T);
+* subcritical (a = +1, b = -1): cycles at r^2 = (1 +- sqrt(1 + 4 mu)) / 2; the small one
+  (unstable) is born at the Hopf point mu = 0 on the side mu < 0 and meets the large one
+  (stable) in a fold of cycles at mu = -1/4, r^2 = 1/2.
+
+Not in :data:`brakevib.model.SYSTEMS` (the registry of the run commands); the
+periodic-orbit tools know it as ``hopf``.
+"""
+
+from __future__ import annotations
+
+from .system import System, jacobian_kernel, rhs_kernel
+
+PARAMETER_NAMES = ("mu", "omega", "a", "b")
+DEFAULTS = (0.1, 1.0, -1.0, 0.0)
+MU, OMEGA, A, B = range(4)
+
+
+@rhs_kernel
+def hopf_rhs(t, z, p, dz):
+    r2 = z[0] * z[0] + z[1] * z[1]
+    g = p[MU] + p[A] * r2 + p[B] * r2 * r2
+    dz[0] = z[0] * g - p[OMEGA] * z[1]
+    dz[1] = z[1] * g + p[OMEGA] * z[0]
+
+
+@jacobian_kernel
+def hopf_jacobian(t, z, p, J):
+    r2 = z[0] * z[0] + z[1] * z[1]
+    g = p[MU] + p[A] * r2 + p[B] * r2 * r2
+    dg = p[A] + 2.0 * p[B] * r2  # dg / d(r^2)
+    J[0, 0] = g + 2.0 * z[0] * z[0] * dg
+    J[0, 1] = 2.0 * z[0] * z[1] * dg - p[OMEGA]
+    J[1, 0] = 2.0 * z[0] * z[1] * dg + p[OMEGA]
+    J[1, 1] = g + 2.0 * z[1] * z[1] * dg
+
+
+HOPF = System(
+    name="hopf",
+    state_names=("x", "y"),
+    state_units=("", ""),
+    state_long_names=("x", "y"),
+    parameter_names=PARAMETER_NAMES,
+    defaults=DEFAULTS,
+    rhs=hopf_rhs,
+    jacobian=hopf_jacobian,
+    description="Hopf normal form (validation system for limit-cycle continuation)",
+)
+
+SUBCRITICAL = {"a": 1.0, "b": -1.0}
+"""Parameters of the subcritical variant with its fold of cycles at mu = -1/4."""
