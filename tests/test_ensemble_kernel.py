@@ -5,6 +5,7 @@ literature."""
 
 import math
 
+import numba as nb
 import numpy as np
 import pytest
 
@@ -12,7 +13,8 @@ from brakevib import BrakeParameters, FrictionLaw
 from brakevib.ensemble import Reducer, run_ensemble
 from brakevib.integrate.rk4 import rk4_segment
 from brakevib.model import BELT, BRAKE, LORENZ
-from brakevib.model.brake import STATE_NAMES, pack, steady_sliding
+from brakevib.model.brake import STATE_NAMES, brake_lane_tangent, pack, steady_sliding
+from brakevib.model.system import LANES
 
 
 def _bits(a):
@@ -168,6 +170,122 @@ def test_two_trajectory_sums_equal_a_python_loop():
         half = len(logs) // 2
         assert np.allclose(res.lyapunov_sums[i], [sum(logs[:half]), sum(logs[half:])], rtol=1e-12, atol=1e-12)
         assert np.array_equal(_bits(res.final_state[i]), _bits(z))
+
+
+def _tangent_one_at_a_time(system, P, Z0, w0, dt, n_intervals, every, weights):
+    """Final states and per-interval log norms of ``dynamics._kernels.tangent_segment``."""
+    from brakevib.dynamics._kernels import tangent_segment
+
+    finals, logs = [], []
+    for p, z0 in zip(P, Z0):
+        z, W = np.array(z0, dtype=float), np.array(w0, dtype=float)[:, None].copy()
+        log, div = np.zeros((n_intervals, 1)), np.zeros(n_intervals)
+        assert tangent_segment(system.rhs, system.jacobian, z, W, np.ascontiguousarray(p), 0.0, dt, n_intervals,
+                               every, weights, log, div, 1e3) == -1  # fmt: skip
+        finals.append(z)
+        logs.append(log[:, 0])
+    return np.array(finals), np.array(logs)
+
+
+@nb.njit
+def _lane_products(p, z, V, t):
+    """brake_lane_tangent(z, v) for each row v of ``V``, in lane 0 of a block workspace."""
+    out = np.empty_like(V)
+    w = np.zeros(p.size * LANES)
+    for i in range(p.size):
+        w[i * LANES] = p[i]
+    for g in range(V.shape[0]):
+        v = V[g]
+        r = brake_lane_tangent(w, 0, t, z[1], z[3], z[5], z[6], z[7], z[8], z[9], z[10], z[11],
+                               (v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], v[10], v[11]), -1)
+        for i in range(12):
+            out[g, i] = r[i]
+    return out
+
+
+@pytest.mark.parametrize("law", ["sgn", "tanh", "coulomb", "decaying-sgn", "decaying-tanh"])
+@pytest.mark.parametrize("formulation", ["consistent", "printed"])
+def test_brake_lane_tangent_is_the_jacobian_times_the_vector_bit_for_bit(law, formulation):
+    """``brake_lane_tangent`` (the scalar form of ``brake_jacobian`` the lanes use) against
+    the dense Jacobian: J e_m is column m, and J v the product of ``tangent_segment``
+    (sum over columns in order from 0.0), bit for bit, with a decelerating disc too."""
+    from brakevib.model.brake import brake_jacobian
+
+    rng = np.random.default_rng(3)
+    friction = FrictionLaw.named(law, eps=0.05 if "tanh" in law else None, delta=0.8 if "decaying" in law else None)
+    for speed, deceleration in ((11.0, 0.0), (3.0, 2.0)):
+        params = BrakeParameters().with_(speed=speed)
+        p = pack(params, friction, formulation, deceleration=deceleration)
+        z = steady_sliding(params, friction) + 1e-3 * rng.standard_normal(12)
+        t = 0.4
+        J = np.zeros((12, 12))
+        brake_jacobian(t, z, p, J)
+        assert np.array_equal(_bits(_lane_products(p, z, np.eye(12), t).T), _bits(J + 0.0))
+        V = rng.standard_normal((5, 12))
+        dense = np.zeros((5, 12))
+        for g in range(5):
+            for i in range(12):
+                acc = 0.0
+                for m in range(12):
+                    acc += J[i, m] * V[g, m]
+                dense[g, i] = acc
+        assert np.array_equal(_bits(_lane_products(p, z, V, t)), _bits(dense))
+
+
+@pytest.mark.parametrize("law", ["sgn", "tanh", "decaying-sgn"])
+@pytest.mark.parametrize("formulation", ["consistent", "printed"])
+def test_tangent_method_equals_tangent_segment_bit_for_bit(law, formulation):
+    """The tangent vector advanced beside each state (vectorised and generic paths): the
+    states and every interval's log norm are those of ``tangent_segment`` bit for bit (one
+    interval per block, so the block sums are the logarithms themselves)."""
+    P, Z0 = _brake_ensemble(n=9, law=law, formulation=formulation, initial="steady")
+    Z0[:, 9] += 1e-4
+    dt, every, n_intervals = 1e-6, 10, 40
+    w0 = np.random.default_rng(0).standard_normal(12)
+    scale = np.r_[np.ones(6), np.full(6, 900.0)]
+    weights = 1.0 / scale**2
+    w0 = w0 / math.sqrt(float(np.sum(weights * w0 * w0)))
+    ref, logs = _tangent_one_at_a_time(BRAKE, P, Z0, w0, dt, n_intervals, every, weights)
+    red = Reducer(lyapunov_every=every, lyapunov_blocks=n_intervals, lyapunov_direction=tuple(w0),
+                  lyapunov_scale=tuple(scale), lyapunov_method="tangent")  # fmt: skip
+    for path in ("fast", "generic"):
+        res = run_ensemble(BRAKE, P, Z0, dt, every * n_intervals, red, path=path, threads=2)
+        assert np.all(res.status == -1)
+        assert np.array_equal(_bits(res.final_state), _bits(ref)), path
+        assert np.array_equal(_bits(res.lyapunov_sums), _bits(logs)), path
+
+
+def test_lorenz_tangent_exponent_on_the_generic_path():
+    """Any system's Jacobian on the generic path: Lorenz's largest exponent, bit for bit
+    the logarithms of ``tangent_segment``, and the literature value 0.9056."""
+    p = np.array([LORENZ.pack({})] * 2)
+    z0 = np.array([[1.0, 1.0, 1.0], [-5.0, 3.0, 25.0]])
+    w0 = np.array([1.0, 0.0, 0.0])
+    red = Reducer(lyapunov_every=10, lyapunov_blocks=20, lyapunov_direction=tuple(w0), lyapunov_method="tangent")
+    ref, logs = _tangent_one_at_a_time(LORENZ, p, z0, w0, 0.01, 20, 10, np.ones(3))
+    res = run_ensemble(LORENZ, p, z0, 0.01, 200, red)
+    assert np.array_equal(_bits(res.lyapunov_sums), _bits(logs)) and np.array_equal(_bits(res.final_state), _bits(ref))
+    long = run_ensemble(LORENZ, p, z0, 0.01, 105_000, Reducer(transient=5000, lyapunov_every=10, lyapunov_blocks=5,
+                                                               lyapunov_method="tangent"))  # fmt: skip
+    assert np.all(np.abs(long.largest_lyapunov - 0.9056) < 0.05), long.largest_lyapunov
+
+
+def test_hermite_crossings_are_the_same_on_the_vectorised_and_the_generic_path():
+    """Poincare crossings on the cubic Hermite interpolant (``orbit_segment``'s rule, which
+    tests/test_ensemble_orbits.py checks against ``record_orbit`` bit for bit): the
+    vectorised brake kernel and the generic one agree bit for bit, and differ from the
+    linear interpolation by far less than a step's change."""
+    P, Z0 = _brake_ensemble(n=5)
+    c, plane = STATE_NAMES.index("x2"), tuple(1.0 if s == "dx2" else 0.0 for s in STATE_NAMES)
+    common = dict(samples="poincare", coordinate=c, capacity=64, transient=500, plane=plane, direction=0)
+    runs = {path: run_ensemble(BRAKE, P, Z0, 1e-6, 4000, Reducer(**common, interpolation="hermite"), path=path)
+            for path in ("fast", "generic")}  # fmt: skip
+    linear = run_ensemble(BRAKE, P, Z0, 1e-6, 4000, Reducer(**common))
+    fast, generic = runs["fast"], runs["generic"]
+    assert np.all(fast.sample_count > 0) and np.array_equal(fast.sample_count, linear.sample_count)
+    for name in ("samples", "sample_times", "sample_count", "final_state"):
+        assert np.array_equal(getattr(fast, name), getattr(generic, name), equal_nan=True), name
+    assert np.nanmax(np.abs(fast.sample_times - linear.sample_times)) < 1e-6
 
 
 def test_lorenz_largest_exponent_is_the_literature_value():

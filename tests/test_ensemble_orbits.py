@@ -1,8 +1,10 @@
 """Orbit and Lyapunov diagrams of the brake on the ensemble engine: the same samples,
-ranges and regimes as one value per task, bit for bit; the two-trajectory exponent to
-the last bits of a sum; event-driven values one at a time in the same chunks and store;
-a Zarr store killed midway and resumed equals an uninterrupted one; what cannot run on
-it is a one-line error."""
+ranges and regimes as one value per task, bit for bit (Poincare crossings on the cubic
+Hermite interpolant too); the two-trajectory and the tangent
+exponents to the last bits of a sum (the tangent one through the CLI into a Zarr store
+too, and at stable sliding the largest real part of the eigenvalues); event-driven
+values one at a time in the same chunks and store; a Zarr store killed midway and
+resumed equals an uninterrupted one; what cannot run on it is a one-line error."""
 
 import json
 import subprocess
@@ -32,7 +34,12 @@ def _assert_same(a, b):
         assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), name
 
 
-@pytest.mark.parametrize("section", [Section("x2"), Section("x1", "strobe", period=2e-4)], ids=["maxima", "strobe"])
+@pytest.mark.parametrize(
+    "section",
+    [Section("x2"), Section("x1", "strobe", period=2e-4), Section("x2", "poincare", "dx2"),
+     Section("x1", "poincare", "dx2", direction=0)],
+    ids=["maxima", "strobe", "poincare", "poincare-both"],
+)  # fmt: skip
 def test_bifurcation_on_the_ensemble_equals_one_value_per_task_bit_for_bit(section):
     one_by_one = brake_bifurcation(PARAMS, "speed", SPEEDS, section=section, engine="values", workers=1, **TIMES)
     ensemble = brake_bifurcation(PARAMS, "speed", SPEEDS, section=section, engine="ensemble", workers=1, **TIMES)
@@ -50,6 +57,43 @@ def test_two_trajectory_exponents_equal_one_value_per_task_to_the_summation_orde
         np.testing.assert_allclose(ensemble[name].values, one_by_one[name].values, rtol=1e-13, atol=0)
     for name in ("samples", "sample_time", "regime", "n_samples"):
         assert np.array_equal(ensemble[name].values, one_by_one[name].values), name
+
+
+@pytest.mark.parametrize("law", ["sgn", "tanh"])
+def test_tangent_exponents_equal_one_value_per_task_to_the_summation_order(law):
+    """The tangent vector of one value advances in the state's RK4 stages by the model's
+    Jacobian (``brake_lane_tangent``, the scalar form of ``brake_jacobian``): the logarithms
+    are the one-at-a-time ones bit for bit, so the exponent differs only in the order of
+    its final sum (blocks, then their sum, against numpy's pairwise sum: a few ulps of the
+    sum of |log| over ~500 intervals, measured 2e-15 relative), the uncertainty likewise."""
+    from brakevib import FrictionLaw
+
+    friction = FrictionLaw.named(law, eps=0.5 if law == "tanh" else None)  # tanh: eps large enough for dt = 1e-5
+    common = dict(lyapunov="tangent", align=0.01, workers=1, friction=friction, **TIMES)
+    one_by_one = brake_bifurcation(PARAMS, "speed", SPEEDS, engine="values", **common)
+    ensemble = brake_bifurcation(PARAMS, "speed", SPEEDS, engine="ensemble", **common)
+    assert ensemble.attrs["lyapunov_method"] == "tangent"
+    for name in ("largest_lyapunov", "lyapunov_uncertainty"):
+        assert np.all(np.isfinite(one_by_one[name].values)), name
+        np.testing.assert_allclose(ensemble[name].values, one_by_one[name].values, rtol=1e-12, atol=0)
+    for name in ("samples", "sample_time", "regime", "n_samples"):
+        assert np.array_equal(ensemble[name].values, one_by_one[name].values), name
+
+
+def test_tangent_exponent_at_stable_sliding_is_the_largest_real_eigenvalue():
+    """An independent check of the ensemble's tangent method (as tests/test_lyapunov.py
+    checks the one-at-a-time one): at stable sliding (Table 1, 4000 N, 40 km/h) the
+    exponent is the largest real part of the steady state's eigenvalues (the
+    ``steady_growth_rate`` the Dataset carries, from ``stability``'s modal analysis)."""
+    params = BrakeParameters.preset("table1")
+    ds = brake_bifurcation(params, "speed", [40.0], lyapunov="tangent", engine="ensemble", workers=1,
+                           initial="steady", perturbation={"dx2": 1e-3}, dt=1e-5, duration=1.0, transient=0.0,
+                           align=0.5)  # fmt: skip
+    from brakevib.sweep import stable_sliding_rate
+
+    expected = stable_sliding_rate(params)
+    assert expected < 0
+    assert float(ds["largest_lyapunov"][0]) == pytest.approx(expected, rel=0.01)
 
 
 def test_lyapunov_diagram_on_the_ensemble():
@@ -85,8 +129,6 @@ def test_event_driven_values_run_one_at_a_time_in_the_chunks_of_a_store(tmp_path
     ("changes", "message"),
     [
         (dict(sweep="up-down"), "--sweep fresh"),
-        (dict(section=Section("x2", "poincare", "dx2")), "--section maxima or strobe"),
-        (dict(lyapunov="tangent"), "the two-trajectory method"),
     ],
 )
 def test_what_the_ensemble_cannot_run_is_a_one_line_error(changes, message):
@@ -103,7 +145,6 @@ def test_cli_errors_are_one_line(capsys, tmp_path):
         (["bifurcation", "--vary", "speed=20:80:3", "--sweep", "up-down", "--dask", "local:1"], "--sweep fresh"),
         (["bifurcation", "--system", "lorenz", "--vary", "rho=1:2:3", "-o", str(tmp_path / "l.zarr")],
          "sweeps of the brake"),
-        (["lyapunov", "--vary", "speed=20:80:3", "-o", str(tmp_path / "l.zarr")], "the two-trajectory method"),
         (["lyapunov", "--dask", "local:1"], "apply to sweeps (--vary)"),
         (["bifurcation", "--vary", "speed=20:80:3", "-o", str(tmp_path / "r.zarr"), "--resume"], "cannot resume"),
     ]  # fmt: skip
@@ -151,3 +192,28 @@ def test_a_bifurcation_killed_midway_and_resumed_equals_an_uninterrupted_one(tmp
     d1 = xr.open_zarr(path, group="diagram", consolidated=False).load()
     d2 = xr.open_zarr(tmp_path / "clean.zarr", group="diagram", consolidated=False).load()
     assert d1.identical(d2)
+
+
+def test_tangent_lyapunov_diagram_through_the_cli_into_a_zarr_store(tmp_path, capsys):
+    """``brakevib lyapunov --vary`` with its default (tangent) method, into a Zarr store:
+    the record and the tangent ensembles stored, and the exponents those of the
+    one-value-per-task path to the summation order."""
+    import xarray as xr
+
+    from brakevib.cli.main import main
+    from brakevib.ensemble.store import SweepStore
+
+    path = tmp_path / "lyap.zarr"
+    argv = ["lyapunov", "--vary", "speed=20:80:3", "--pressures", "2000,6000", "--duration", "0.05", "--transient",
+            "0.05", "--dt", "1e-5", "--align", "0.01", "--workers", "1", "--json"]  # fmt: skip
+    assert main(argv + ["-o", str(path)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["ensemble"]["computed"] >= 2 and out["store"] == str(path)
+    assert SweepStore.open(path).complete and SweepStore.open(path / "lyapunov").complete
+    ds = xr.open_zarr(path, group="diagram", consolidated=False).load()
+    assert ds.attrs["lyapunov_method"] == "tangent"
+    one_by_one = brake_lyapunov_diagram(PARAMS, ("speed", [20.0, 50.0, 80.0]), ("pressure", [2000.0, 6000.0]),
+                                        method="tangent", align=0.01, engine="values", workers=1, **TIMES)  # fmt: skip
+    np.testing.assert_allclose(ds["largest_lyapunov"].values, one_by_one["largest_lyapunov"].values, rtol=1e-12,
+                               atol=0)  # fmt: skip
+    assert np.array_equal(np.asarray(out["largest_lyapunov"]), ds["largest_lyapunov"].values)

@@ -269,7 +269,7 @@ def brake_bifurcation(
     of :func:`brakevib.dynamics.orbit_diagram` with the coordinate named after the
     variable in user units, the sliding information (module docstring) and the
     parameters in attrs. ``engine`` (:func:`_runner`): a fresh sweep of the smooth
-    treatments with maxima or strobe samples and no or the two-trajectory exponent runs
+    treatments, any section, with no exponent or either method's, runs
     on the ensemble engine (``workers`` threads) with the same samples; event-driven
     values run there one at a time with ``engine="ensemble"``; ``ensemble``, an
     :class:`~brakevib.ensemble.orbits.OrbitEnsemble`, gives its executor and Zarr store.

@@ -10,17 +10,23 @@ turns each stage, a loop over the lanes, into SIMD instructions. Blocks are inde
 the GIL). Nothing is stored per step; what a run keeps is reduced on the fly:
 
 * samples of one state: local maxima (vertex of the parabola through three steps),
-  crossings of a hyperplane (Poincare section, linear interpolation) or stroboscopic
-  samples, after a transient, at most ``capacity`` per trajectory (more are counted);
-  the rules and sample times are those of :func:`brakevib.dynamics._kernels.orbit_segment`
-  as :func:`brakevib.dynamics.orbit.record_orbit` calls it, except that a Poincare crossing
-  is interpolated linearly here (cubic Hermite there);
+  crossings of a hyperplane (Poincare section: linear interpolation in the step, or, with
+  ``C_HERMITE``, on the cubic Hermite interpolant by ``orbit_segment``'s own functions, the
+  derivative at the step's end from one more right-hand side) or stroboscopic samples,
+  after a transient, at most ``capacity`` per trajectory (more are counted); the rules and
+  sample times are those of :func:`brakevib.dynamics._kernels.orbit_segment` as
+  :func:`brakevib.dynamics.orbit.record_orbit` calls it;
 * the running min/max of linear observables over the first and the second half of the
   record;
 * the largest Lyapunov exponent by Benettin's two-trajectory method (a neighbour at
   distance d0 advanced beside each trajectory, renormalised every ``lyapunov_every``
   steps, log(d/d0) summed per block of the record), the rule of
-  :func:`brakevib.dynamics._kernels.two_trajectory_segment`;
+  :func:`brakevib.dynamics._kernels.two_trajectory_segment`; or, ``C_TANGENT``, by the
+  tangent method: one tangent vector advanced by dW/dt = J(z) W in the state's RK4 stages
+  (the Jacobian at each stage's state: the brake's from
+  :func:`brakevib.model.brake.brake_lane_tangent`, any other system's own compiled one),
+  divided by its norm every ``lyapunov_every`` steps, log of the norm summed, the rule of
+  :func:`brakevib.dynamics._kernels.tangent_segment` for one vector;
 * the final state, and the step at which a trajectory left the box |z_i| <= bound.
 
 Every trajectory's arithmetic is the one of :func:`brakevib.integrate.rk4.rk4_segment`
@@ -30,8 +36,9 @@ another's data, so results are bit for bit those of one-at-a-time runs whatever 
 into blocks, threads, chunks or machines. ``error_model="numpy"`` lets divisions
 vectorise (no Python ZeroDivisionError branch); it changes no finite result.
 
-The brake has a vectorised path (:func:`brakevib.model.brake.brake_lane_accelerations`,
-its law code compiled in for ``sgn`` and ``tanh``). Any other :class:`System` runs on the
+The brake has a vectorised path (:func:`brakevib.model.brake.brake_lane_accelerations`
+and, for the tangent method, :func:`~brakevib.model.brake.brake_lane_tangent`, the law
+code compiled in for ``sgn``). Any other :class:`System` runs on the
 generic path, which calls its compiled right-hand side per trajectory (no SIMD across
 trajectories, still every core).
 """
@@ -46,16 +53,17 @@ import numba as nb
 import numpy as np
 from numba import types
 
+from ..dynamics import _kernels
 from ..model import brake, friction, system
 from ..model.friction import SGN
-from ..model.system import LANES, RhsType
+from ..model.system import LANES, JacobianType, RhsType
 
 
 def _drop_stale_cache() -> None:
     """Numba's disk cache of a kernel knows only the kernel's own source file, but these
     kernels inline the equations of other modules: drop the cache when any of them changed."""
     here = Path(__file__)
-    sources = [here, Path(brake.__file__), Path(friction.__file__), Path(system.__file__)]
+    sources = [here, Path(brake.__file__), Path(friction.__file__), Path(system.__file__), Path(_kernels.__file__)]
     stamp = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
     cache = here.parent / "__pycache__"
     record = cache / f"{here.stem}.sources"
@@ -78,8 +86,8 @@ NO_SAMPLES, MAXIMA, POINCARE, STROBE = -1, 0, 1, 2
 
 # integer settings, in this order, in the ``config`` argument of the kernels
 (C_STEPS, C_TRANSIENT, C_MODE, C_COORDINATE, C_DIRECTION, C_STROBE_EVERY, C_LYAPUNOV_EVERY,
- C_LYAPUNOV_BLOCKS, C_LAW) = range(9)  # fmt: skip
-CONFIG_SIZE = 9
+ C_LYAPUNOV_BLOCKS, C_LAW, C_TANGENT, C_HERMITE) = range(11)  # fmt: skip
+CONFIG_SIZE = 11
 # float settings in ``fconfig``
 F_DT, F_BOUND, F_OFFSET, F_D0, F_T0 = range(5)
 FCONFIG_SIZE = 5
@@ -92,20 +100,24 @@ _BN = 12
 R_T = _BP
 R_K1, R_K2, R_K3, R_K4 = (_BP + _BN * i for i in range(1, 5))
 R_Z = _BP + 5 * _BN
-R_ROWS = _BP + 6 * _BN
+# the tangent method's rows after them: the stage tangent vector, its four stages, the vector
+R_WT = _BP + 6 * _BN
+R_WK1, R_WK2, R_WK3, R_WK4 = (R_WT + _BN * i for i in range(1, 5))
+R_V = R_WT + 5 * _BN
+R_ROWS = R_WT + 6 * _BN
 
 
 @nb.njit(inline="always")
-def _stage(W, h, kr, n):
-    """The next stage's state T = Z + h K (rows of W)."""
+def _stage(W, h, kr, n, tr=R_T, zr=R_Z):
+    """The next stage's state T = Z + h K (rows of W; ``tr``, ``zr``: the tangent's rows)."""
     for q in range(n * L):
-        W[R_T * L + q] = W[R_Z * L + q] + h * W[kr * L + q]
+        W[tr * L + q] = W[zr * L + q] + h * W[kr * L + q]
 
 
 @nb.njit(inline="always")
-def _combine(W, sixth, n):
+def _combine(W, sixth, n, zr=R_Z, k1=R_K1, k2=R_K2, k3=R_K3, k4=R_K4):
     for q in range(n * L):
-        W[R_Z * L + q] += sixth * (W[R_K1 * L + q] + 2.0 * (W[R_K2 * L + q] + W[R_K3 * L + q]) + W[R_K4 * L + q])
+        W[zr * L + q] += sixth * (W[k1 * L + q] + 2.0 * (W[k2 * L + q] + W[k3 * L + q]) + W[k4 * L + q])
 
 
 @nb.njit(inline="always")
@@ -140,6 +152,61 @@ def _brake_lanes_law(W, t, kr, law):
         _brake_lanes(W, t, kr, SGN)
     else:
         _brake_lanes_any(W, t, kr)
+
+
+@nb.njit(inline="always")
+def _brake_tangent_lanes(W, t, kr, wkr, law):
+    """The state's stage (as :func:`_brake_lanes`) and the tangent's, J(T) WT
+    (:func:`brakevib.model.brake.brake_lane_tangent`), into rows ``kr`` and ``wkr``."""
+    _brake_lanes(W, t, kr, law)
+    for j in range(L):
+        b = R_T * L + j
+        v = R_WT * L + j
+        jv = brake.brake_lane_tangent(
+            W, j, t, W[b + L], W[b + 3 * L], W[b + 5 * L], W[b + 6 * L], W[b + 7 * L], W[b + 8 * L], W[b + 9 * L],
+            W[b + 10 * L], W[b + 11 * L],
+            (W[v], W[v + L], W[v + 2 * L], W[v + 3 * L], W[v + 4 * L], W[v + 5 * L], W[v + 6 * L], W[v + 7 * L],
+             W[v + 8 * L], W[v + 9 * L], W[v + 10 * L], W[v + 11 * L]), law,
+        )  # fmt: skip
+        k = wkr * L + j
+        for i in range(12):
+            W[k + i * L] = jv[i]
+
+
+@nb.njit(error_model="numpy", cache=True)
+def _brake_tangent_lanes_any(W, t, kr, wkr):
+    _brake_tangent_lanes(W, t, kr, wkr, -1)
+
+
+@nb.njit(inline="always")
+def _brake_tangent_lanes_law(W, t, kr, wkr, law):
+    if law == SGN:
+        _brake_tangent_lanes(W, t, kr, wkr, SGN)
+    else:
+        _brake_tangent_lanes_any(W, t, kr, wkr)
+
+
+@nb.njit(error_model="numpy", cache=True)
+def _brake_tangent_step(W, t, dt, law):
+    """One RK4 step of the block state (rows R_Z) and its tangent vector (rows R_V) in the
+    same stages, the Jacobian at each stage's state: ``tangent_segment``'s arithmetic."""
+    half = 0.5 * dt
+    for q in range(_BN * L):
+        W[R_T * L + q] = W[R_Z * L + q]
+        W[R_WT * L + q] = W[R_V * L + q]
+    _brake_tangent_lanes_law(W, t, R_K1, R_WK1, law)
+    _stage(W, half, R_K1, _BN)
+    _stage(W, half, R_WK1, _BN, R_WT, R_V)
+    _brake_tangent_lanes_law(W, t + half, R_K2, R_WK2, law)
+    _stage(W, half, R_K2, _BN)
+    _stage(W, half, R_WK2, _BN, R_WT, R_V)
+    _brake_tangent_lanes_law(W, t + half, R_K3, R_WK3, law)
+    _stage(W, dt, R_K3, _BN)
+    _stage(W, dt, R_WK3, _BN, R_WT, R_V)
+    _brake_tangent_lanes_law(W, t + dt, R_K4, R_WK4, law)
+    sixth = dt / 6.0
+    _combine(W, sixth, _BN)
+    _combine(W, sixth, _BN, R_V, R_WK1, R_WK2, R_WK3, R_WK4)
 
 
 @nb.njit(error_model="numpy", cache=True)
@@ -212,7 +279,7 @@ def _start_record(W, zr, n, mem, normal, offset, coordinate):
 
 @nb.njit(inline="always")
 def _sample(W, zr, n, j, g, s, t, dt, mode, coordinate, normal, offset, direction, strobe_every, mem,
-            samples, times, counts):  # fmt: skip
+            samples, times, counts, H, hermite):  # fmt: skip
     """The sample rules of ``dynamics._kernels.orbit_segment`` after local step ``s``."""
     c = W[(zr + coordinate) * L + j]
     if mode == MAXIMA:
@@ -230,7 +297,18 @@ def _sample(W, zr, n, j, g, s, t, dt, mode, coordinate, normal, offset, directio
         down = g_prev > 0.0 and gv <= 0.0
         if (up and direction >= 0) or (down and direction <= 0):
             frac = g_prev / (g_prev - gv)
-            _record(samples, times, counts, g, c_prev + frac * (c - c_prev), t - dt + frac * dt)
+            if hermite:  # on the cubic Hermite interpolant of the step, as ``orbit_segment`` locates it
+                z0, z1, f0, f1 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+                for i in range(n):
+                    z0[i] = H[i * L + j]
+                    z1[i] = W[(zr + i) * L + j]
+                    f0[i] = H[(n + i) * L + j]
+                    f1[i] = H[(2 * n + i) * L + j]
+                frac = _kernels._hermite_root(z0, z1, f0, f1, dt, normal, offset, frac)
+                value = _kernels._hermite(z0[coordinate], z1[coordinate], f0[coordinate], f1[coordinate], dt, frac)
+            else:
+                value = c_prev + frac * (c - c_prev)
+            _record(samples, times, counts, g, value, t - dt + frac * dt)
         mem[2, j] = gv
         mem[3, j] = c
     elif mode == STROBE:
@@ -254,6 +332,21 @@ def _renormalise(Z, zr, Zn, n, j, d0, weights):
     for i in range(n):
         Zn[i * L + j] = Z[(zr + i) * L + j] + (Zn[i * L + j] - Z[(zr + i) * L + j]) * scale
     return math.log(d / d0)
+
+
+@nb.njit(inline="always")
+def _normalise_tangent(V, n, j, weights):
+    """log |v| of the tangent vector in the norm |v|^2 = sum_i weights_i v_i^2, the vector
+    divided by it (``gram_schmidt``'s rule for one vector); NaN when |v| is 0 or not finite."""
+    norm = 0.0
+    for i in range(n):
+        norm += weights[i] * V[i * L + j] * V[i * L + j]
+    norm = math.sqrt(norm)
+    if not (norm > 0.0 and norm < math.inf):
+        return math.nan
+    for i in range(n):
+        V[i * L + j] /= norm
+    return 0.0 + math.log(norm)
 
 
 @nb.njit(inline="always")
@@ -283,7 +376,7 @@ def _unit_rows(obs):
 
 @nb.njit(inline="always")
 def _after_step(Z, zr, Zn, n, b, step, config, fconfig, normal, weights, obs, obs_unit, mem, samples, times, counts,
-                R, lyap, status):  # fmt: skip
+                R, lyap, status, H):  # fmt: skip
     """Bookkeeping of block ``b`` after RK4 step ``step`` (0-based): box check, samples,
     ranges, Lyapunov renormalisation. Returns the number of lanes still running."""
     n_steps, transient = config[C_STEPS], config[C_TRANSIENT]
@@ -293,7 +386,9 @@ def _after_step(Z, zr, Zn, n, b, step, config, fconfig, normal, weights, obs, ob
     done = step + 1
     s = step - transient  # local step of the record
     t0 = fconfig[F_T0] + transient * dt
-    check_lanes = _outside(Z, zr, n, bound) > 0 or (lyap_every > 0 and _outside(Zn, 0, n, bound) > 0)
+    tangent = config[C_TANGENT] != 0  # Zn holds a tangent vector (not boxed), else the neighbour
+    neighbour = lyap_every > 0 and not tangent
+    check_lanes = _outside(Z, zr, n, bound) > 0 or (neighbour and _outside(Zn, 0, n, bound) > 0)
     renormalise = lyap_every > 0 and done % lyap_every == 0
     running = 0
     when = 0.0
@@ -323,14 +418,18 @@ def _after_step(Z, zr, Zn, n, b, step, config, fconfig, normal, weights, obs, ob
             g = b * L + j
             if status[g] >= 0:
                 continue
-            if check_lanes and (not _in_box(Z, zr, n, j, bound) or (lyap_every > 0 and not _in_box(Zn, 0, n, j, bound))):
+            if check_lanes and (not _in_box(Z, zr, n, j, bound) or (neighbour and not _in_box(Zn, 0, n, j, bound))):
                 status[g] = done
                 continue
             if s >= 0 and mode != NO_SAMPLES:
                 _sample(Z, zr, n, j, g, s, when, dt, mode, coordinate, normal, offset,
-                        config[C_DIRECTION], config[C_STROBE_EVERY], mem, samples, times, counts)  # fmt: skip
+                        config[C_DIRECTION], config[C_STROBE_EVERY], mem, samples, times, counts, H,
+                        config[C_HERMITE] != 0)  # fmt: skip
             if renormalise:
-                growth = _renormalise(Z, zr, Zn, n, j, d0, weights)
+                if tangent:
+                    growth = _normalise_tangent(Zn, n, j, weights)
+                else:
+                    growth = _renormalise(Z, zr, Zn, n, j, d0, weights)
                 if growth != growth:
                     status[g] = done
                     continue
@@ -395,28 +494,49 @@ def _brake_block(b, W, Zn, Z, Zp, P, config, fconfig, normal, weights, obs, samp
     """Integrate block ``b`` of the brake for all steps."""
     _load(W, 0, P, b)
     _load(W, R_Z, Z, b)
-    with_neighbour = config[C_LYAPUNOV_EVERY] > 0
+    tangent = config[C_LYAPUNOV_EVERY] > 0 and config[C_TANGENT] != 0
+    with_neighbour = config[C_LYAPUNOV_EVERY] > 0 and not tangent
     if with_neighbour:
         _load(Zn, 0, Zp, b)
+    if tangent:  # the tangent vector lives in rows R_V of the workspace; Zn is a view of them
+        _load(W, R_V, Zp, b)
+        Zn = W[R_V * L : (R_V + _BN) * L]
     mem = np.zeros((4, L))
     obs_unit = _unit_rows(obs)
     dt, t_start = fconfig[F_DT], fconfig[F_T0]
     transient, mode, law = config[C_TRANSIENT], config[C_MODE], config[C_LAW]
+    hermite = mode == POINCARE and config[C_HERMITE] != 0
+    H = np.empty(3 * _BN * L)  # Hermite crossings: the state before the step, dz/dt there and after it
     for step in range(config[C_STEPS]):
         if step == transient and mode != NO_SAMPLES:
             _start_record(W, R_Z, _BN, mem, normal, fconfig[F_OFFSET], config[C_COORDINATE])
         t = t_start + step * dt
-        _brake_step(W, t, dt, law)
+        if hermite:
+            for q in range(_BN * L):
+                H[q] = W[R_Z * L + q]
+        if tangent:
+            _brake_tangent_step(W, t, dt, law)
+        else:
+            _brake_step(W, t, dt, law)
+        if hermite:  # k1 of the step is dz/dt at its start; one more stage gives it at its end
+            for q in range(_BN * L):
+                H[_BN * L + q] = W[R_K1 * L + q]
+                W[R_T * L + q] = W[R_Z * L + q]
+            _brake_lanes_law(W, t + dt, R_K2, law)
+            for q in range(_BN * L):
+                H[2 * _BN * L + q] = W[R_K2 * L + q]
         if with_neighbour:  # the neighbour takes the state's rows for its step
             _swap(W, R_Z, Zn, _BN)
             _brake_step(W, t, dt, law)
             _swap(W, R_Z, Zn, _BN)
         if _after_step(W, R_Z, Zn, _BN, b, step, config, fconfig, normal, weights, obs, obs_unit, mem, samples, times,
-                       counts, R, lyap, status) == 0:  # fmt: skip
+                       counts, R, lyap, status, H) == 0:  # fmt: skip
             break
     _store(W, R_Z, Z, b)
     if with_neighbour:
         _store(Zn, 0, Zp, b)
+    if tangent:
+        _store(W, R_V, Zp, b)
 
 
 @nb.njit(_ENSEMBLE_SIGNATURE, cache=True, nogil=True, error_model="numpy")
@@ -450,13 +570,55 @@ def _rk4_lane(rhs, y, p, t, dt, k1, k2, k3, k4, tmp):
         y[i] += sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
 
 
-_GENERIC_SIGNATURE = types.void(RhsType, *_ENSEMBLE_SIGNATURE.args)
+@nb.njit(inline="always")
+def _rk4_tangent_lane(rhs, jac, y, v, p, t, dt, J, k, K, tmp, tmpv):
+    """One RK4 step of a state ``y`` and its tangent vector ``v`` in the same stages, the
+    Jacobian at each stage's state: ``tangent_segment``'s arithmetic for one vector (rows of
+    ``k``/``K``: the four stages of the state/the vector)."""
+    n = y.size
+    half = 0.5 * dt
+    for i in range(n):
+        tmp[i] = y[i]
+        tmpv[i] = v[i]
+    for stage in range(4):
+        h = dt if stage >= 2 else half
+        ts = t if stage == 0 else (t + half if stage < 3 else t + dt)
+        jac(ts, tmp, p, J)
+        rhs(ts, tmp, p, k[stage])
+        for i in range(n):
+            s = 0.0
+            for m in range(n):
+                s += J[i, m] * tmpv[m]
+            K[stage, i] = s
+        if stage < 3:
+            for i in range(n):
+                tmp[i] = y[i] + h * k[stage, i]
+                tmpv[i] = v[i] + h * K[stage, i]
+    sixth = dt / 6.0
+    for i in range(n):
+        y[i] += sixth * (k[0, i] + 2.0 * (k[1, i] + k[2, i]) + k[3, i])
+        v[i] += sixth * (K[0, i] + 2.0 * (K[1, i] + K[2, i]) + K[3, i])
+
+
+@nb.njit(inline="always")
+def _hermite_ends(rhs, H, n, j, y, f0, p, t, tmp):
+    """Lane ``j``'s dz/dt at the start of the step (``f0``, its k1) and at its end ``y``
+    (one more rhs call, into ``tmp``) into the rows of ``H`` after the state before it."""
+    rhs(t, y, p, tmp)
+    for i in range(n):
+        H[(n + i) * L + j] = f0[i]
+        H[(2 * n + i) * L + j] = tmp[i]
+
+
+_GENERIC_SIGNATURE = types.void(RhsType, JacobianType, *_ENSEMBLE_SIGNATURE.args)
 
 
 @nb.njit(_GENERIC_SIGNATURE, cache=True, nogil=True)
-def generic_ensemble(rhs, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status):
-    """An ensemble of any system (its rhs a first-class function), block after block;
-    within a block each trajectory is stepped by the system's own compiled rhs."""
+def generic_ensemble(rhs, jac, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap,
+                     status):  # fmt: skip
+    """An ensemble of any system (its rhs and Jacobian first-class functions), block after
+    block; within a block each trajectory is stepped by the system's own compiled rhs (and,
+    for the tangent method, its Jacobian)."""
     n, n_par = Z.shape[1], P.shape[1]
     Zs = np.empty(n * L)
     Zn = np.empty(n * L)
@@ -466,7 +628,12 @@ def generic_ensemble(rhs, Z, Zp, P, config, fconfig, normal, weights, obs, sampl
     dt, t_start = fconfig[F_DT], fconfig[F_T0]
     transient, mode = config[C_TRANSIENT], config[C_MODE]
     with_neighbour = config[C_LYAPUNOV_EVERY] > 0
+    tangent = with_neighbour and config[C_TANGENT] != 0
+    J = np.zeros((n, n))
+    kk, KK, tmpv = np.empty((4, n)), np.empty((4, n)), np.empty(n)
     obs_unit = _unit_rows(obs)
+    hermite = mode == POINCARE and config[C_HERMITE] != 0
+    H = np.empty(3 * n * L)
     for b in range(Z.shape[0]):
         _load(Zs, 0, Z, b)
         if with_neighbour:
@@ -481,6 +648,21 @@ def generic_ensemble(rhs, Z, Zp, P, config, fconfig, normal, weights, obs, sampl
                     continue
                 for i in range(n_par):
                     par[i] = P[b, i, j]
+                if hermite:
+                    for i in range(n):
+                        H[i * L + j] = Zs[i * L + j]
+                if tangent:
+                    y, v = lane[0], lane[1]
+                    for i in range(n):
+                        y[i] = Zs[i * L + j]
+                        v[i] = Zn[i * L + j]
+                    _rk4_tangent_lane(rhs, jac, y, v, par, t, dt, J, kk, KK, tmp, tmpv)
+                    for i in range(n):
+                        Zs[i * L + j] = y[i]
+                        Zn[i * L + j] = v[i]
+                    if hermite:
+                        _hermite_ends(rhs, H, n, j, y, kk[0], par, t + dt, tmp)
+                    continue
                 for which in range(2 if with_neighbour else 1):
                     S = Zs if which == 0 else Zn
                     y = lane[which]
@@ -489,8 +671,10 @@ def generic_ensemble(rhs, Z, Zp, P, config, fconfig, normal, weights, obs, sampl
                     _rk4_lane(rhs, y, par, t, dt, k1, k2, k3, k4, tmp)
                     for i in range(n):
                         S[i * L + j] = y[i]
+                    if hermite and which == 0:
+                        _hermite_ends(rhs, H, n, j, y, k1, par, t + dt, tmp)
             if _after_step(Zs, 0, Zn, n, b, step, config, fconfig, normal, weights, obs, obs_unit, mem, samples,
-                           times, counts, R, lyap, status) == 0:  # fmt: skip
+                           times, counts, R, lyap, status, H) == 0:  # fmt: skip
                 break
         _store(Zs, 0, Z, b)
         if with_neighbour:

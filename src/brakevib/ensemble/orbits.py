@@ -14,14 +14,17 @@ The work is what ``record_orbit`` does, in two ensembles:
    ranges of the observables over each half of the record. Every sample, time, count
    and range of a value that stays in the box is bit for bit the one of
    ``record_orbit`` (same RK4 arithmetic, same sample rules, same time formula).
-2. *lyapunov* (``settings.lyapunov == "two-trajectory"``): from each record's final
-   state, Benettin's two trajectories in the scaled norm of ``settings.scale``, the
-   neighbour along the same seeded direction, renormalised every 10 steps, ``align``
-   uncounted. The logarithms are the ones of
-   :func:`~brakevib.dynamics.lyapunov.two_trajectory`; the exponent differs from it only
-   in the rounding of the final sum (by blocks, then their sum, where numpy sums
-   pairwise) and of the duration it is divided by (a few ulps), its uncertainty also by
-   where the blocks' edges fall when the intervals do not divide evenly.
+2. *lyapunov*: from each record's final state, the largest exponent in the scaled norm
+   of ``settings.scale``, renormalised every 10 steps, ``align`` uncounted, by the
+   method of ``settings.lyapunov``: ``two-trajectory`` (Benettin's two trajectories, the
+   neighbour along the same seeded direction, the logarithms those of
+   :func:`~brakevib.dynamics.lyapunov.two_trajectory`) or ``tangent`` (one tangent vector
+   from the same seeded direction, advanced by the model's Jacobian in the state's RK4
+   stages, the logarithms those of :func:`~brakevib.dynamics.lyapunov.lyapunov_spectrum`
+   with ``k=1``). The logarithms are bit for bit the one-at-a-time ones; the exponent
+   differs only in the rounding of the final sum (by blocks, then their sum, where numpy
+   sums pairwise) and of the duration it is divided by (a few ulps), its uncertainty
+   also by where the blocks' edges fall when the intervals do not divide evenly.
 
 A diagram whose values are recorded by another function (``record``, e.g. the
 event-driven stick-slip recorder of :mod:`brakevib.stickslip.sweeps`, which no
@@ -30,9 +33,8 @@ at a time (:class:`RecordSpec`), with the same records as in worker processes.
 
 What cannot run here raises a one-line :class:`~brakevib.errors.ParameterError`
 (:func:`unsupported` says why): up-down sweeps (each value starts where the previous
-ended) and, on the kernel, the tangent method (it needs the Jacobian per value) and
-Poincare sections (``record_orbit`` locates crossings on the cubic Hermite interpolant,
-the kernel linearly).
+ended). Poincare crossings are located on the cubic Hermite interpolant of the step, as
+``record_orbit`` locates them (``Reducer(interpolation="hermite")``).
 
 A value that leaves the box keeps the time and the samples ``record_orbit`` gives; its
 final state and ranges are those of the kernel, which integrates a block to its end.
@@ -51,7 +53,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..model.system import System
 from .executor import EnsembleSpec, Executor, SweepReport, ThreadExecutor, run_sweep
-from .run import EnsembleResult, Reducer
+from .run import LYAPUNOV_METHODS, EnsembleResult, Reducer
 
 RENORMALISE_EVERY = 10
 """Steps between renormalisations of the two-trajectory method (its default)."""
@@ -63,17 +65,14 @@ ENSEMBLE_OPTIONS = "--dask and Zarr stores (-o STORE.zarr)"
 def unsupported(*, event_driven: bool = False, sweep: str = "fresh", section: str = "maxima",
                 lyapunov: str | None = None) -> str | None:  # fmt: skip
     """Why a sweep cannot run on the ensemble engine (a one-line message), or None; an
-    ``event_driven`` one runs there one value at a time, whatever its section and method."""
+    ``event_driven`` one runs there one value at a time, whatever its section and method.
+    Both Lyapunov methods run on the kernel."""
     if sweep != "fresh":
         return f"an {sweep} sweep carries the state from value to value; {ENSEMBLE_OPTIONS} need --sweep fresh"
     if event_driven:
         return None
-    if section == "poincare":
-        return (f"Poincare crossings are located on the cubic Hermite interpolant one value at a time; "
-                f"{ENSEMBLE_OPTIONS} need --section maxima or strobe")  # fmt: skip
-    if lyapunov is not None and lyapunov != "two-trajectory":
-        return (f"the {lyapunov} Lyapunov method needs the Jacobian one value at a time; {ENSEMBLE_OPTIONS} need "
-                "the two-trajectory method")  # fmt: skip
+    if lyapunov is not None and lyapunov not in LYAPUNOV_METHODS:
+        return f"unknown Lyapunov method {lyapunov!r}; {ENSEMBLE_OPTIONS} know: {', '.join(LYAPUNOV_METHODS)}"
     return None
 
 
@@ -255,15 +254,17 @@ def orbit_spec(system: System, P: np.ndarray, Z0: np.ndarray, s) -> EnsembleSpec
         direction=sec.direction,
         strobe_every=max(1, int(round(sec.period / s.dt))) if sec.kind == "strobe" else 1,
         observables=(coordinate,) + tuple(tuple(float(w) for w in row) for row in s.observables.values()),
+        interpolation="hermite",  # Poincare crossings on the cubic Hermite interpolant, as record_orbit
     )
     return EnsembleSpec(system.name, np.ascontiguousarray(P), np.ascontiguousarray(Z0), s.dt, n_transient + n_record,
                         reducer, bound=s.bound)  # fmt: skip
 
 
 def lyapunov_spec(system: System, P: np.ndarray, Z0: np.ndarray, s) -> EnsembleSpec:
-    """The two-trajectory ensemble of :func:`~brakevib.dynamics.lyapunov.two_trajectory`
-    from the record's final states ``Z0`` (its defaults: renormalised every 10 steps,
-    10 blocks, the seeded direction)."""
+    """The Lyapunov ensemble of ``s.lyapunov`` from the record's final states ``Z0``:
+    :func:`~brakevib.dynamics.lyapunov.two_trajectory` or, ``tangent``,
+    :func:`~brakevib.dynamics.lyapunov.lyapunov_spectrum` with ``k=1`` (their defaults:
+    renormalised every 10 steps, 10 blocks, the seeded direction)."""
     from ..dynamics.lyapunov import initial_directions
 
     every = RENORMALISE_EVERY
@@ -281,6 +282,7 @@ def lyapunov_spec(system: System, P: np.ndarray, Z0: np.ndarray, s) -> EnsembleS
         d0=s.d0,
         lyapunov_direction=tuple(float(v) for v in direction),
         lyapunov_scale=None if scale is None else tuple(float(v) for v in scale),
+        lyapunov_method=s.lyapunov,
     )
     return EnsembleSpec(system.name, np.ascontiguousarray(P), np.ascontiguousarray(Z0), s.dt,
                         (n_align + n_intervals) * every, reducer, bound=s.bound)  # fmt: skip

@@ -24,6 +24,7 @@ from ..model.brake import BRAKE
 from ..model.system import System
 from . import kernel as K
 
+LYAPUNOV_METHODS = {"two-trajectory": 0, "tangent": 1}
 SAMPLE_KINDS = {"none": K.NO_SAMPLES, "maxima": K.MAXIMA, "poincare": K.POINCARE, "strobe": K.STROBE}
 FAST_PATHS = {"brake": K.brake_ensemble}
 """Systems whose equations are inlined and vectorised across trajectories."""
@@ -38,7 +39,10 @@ class Reducer:
       +1 increasing, -1 decreasing, 0 both; ``plane`` a weight per state, default the
       unit vector of ``coordinate``) or ``strobe`` (every ``strobe_every`` steps); at
       most ``capacity`` per trajectory are stored, all are counted; recorded after
-      ``transient`` steps;
+      ``transient`` steps; a crossing is interpolated linearly in the step, or with
+      ``interpolation="hermite"`` located on the cubic Hermite interpolant of the step
+      as :func:`brakevib.dynamics._kernels.orbit_segment` does (one more right-hand side
+      per step);
     * ``observables``: rows of weights per state; each row's min and max over the first
       and the second half of the record are kept (``ranges``);
     * ``lyapunov_every`` > 0: the largest Lyapunov exponent by the two-trajectory method
@@ -46,7 +50,14 @@ class Reducer:
       renormalised every ``lyapunov_every`` steps), summed in ``lyapunov_blocks`` blocks
       of the record for an error estimate; the transient is rounded up to a multiple of
       ``lyapunov_every``; distances in the norm |w|^2 = sum_i (w_i / lyapunov_scale_i)^2
-      (default all scales 1), the direction made a unit vector in that norm.
+      (default all scales 1), the direction made a unit vector in that norm;
+    * ``lyapunov_method="tangent"``: the same exponent from the tangent (variational)
+      dynamics dW/dt = J(z) W of one vector instead of a neighbour, the rule of
+      :func:`brakevib.dynamics._kernels.tangent_segment` (the vector advanced in the
+      state's RK4 stages, divided by its norm every ``lyapunov_every`` steps, log of the
+      norm summed). It starts at ``lyapunov_direction`` as given (default: the unit
+      vector of the default direction in that norm); ``d0`` is not used and the vector
+      is not boxed.
     """
 
     samples: str = "none"
@@ -63,6 +74,8 @@ class Reducer:
     d0: float = 1e-9
     lyapunov_direction: tuple[float, ...] | None = None
     lyapunov_scale: tuple[float, ...] | None = None
+    lyapunov_method: str = "two-trajectory"
+    interpolation: str = "linear"
 
     def validate(self, system: System, n_steps: int) -> None:
         n = system.dimension
@@ -83,6 +96,11 @@ class Reducer:
             raise ParameterError(f"the Poincare plane needs {n} weights, got {len(self.plane)}")
         if self.lyapunov_scale is not None and (len(self.lyapunov_scale) != n or min(self.lyapunov_scale) <= 0):
             raise ParameterError(f"the Lyapunov norm needs {n} positive scales, got {self.lyapunov_scale!r}")
+        if self.interpolation not in ("linear", "hermite"):
+            raise ParameterError(f"unknown interpolation {self.interpolation!r}; known: linear, hermite")
+        if self.lyapunov_method not in LYAPUNOV_METHODS:
+            raise ParameterError(f"unknown Lyapunov method {self.lyapunov_method!r}; known: "
+                                 f"{', '.join(LYAPUNOV_METHODS)}")  # fmt: skip
         if self.lyapunov_every < 0 or self.lyapunov_blocks < 1 or not (self.d0 > 0):
             raise ParameterError("lyapunov_every >= 0, lyapunov_blocks >= 1 and d0 > 0 are needed")
         if self.lyapunov_every > 0:
@@ -97,7 +115,13 @@ class Reducer:
         return -(-self.transient // self.lyapunov_every) * self.lyapunov_every
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        out = asdict(self)
+        # the fingerprint of stores made before these fields existed
+        if out["lyapunov_method"] == "two-trajectory":
+            del out["lyapunov_method"]
+        if out["interpolation"] == "linear":
+            del out["interpolation"]
+        return out
 
 
 @dataclass
@@ -236,7 +260,12 @@ def run_ensemble(
     n_blocks = Z.shape[0]
     n_pad = n_blocks * K.LANES
     weights = np.ones(dim) if r.lyapunov_scale is None else 1.0 / np.asarray(r.lyapunov_scale, dtype=float) ** 2
-    if r.lyapunov_every > 0:
+    tangent = r.lyapunov_every > 0 and r.lyapunov_method == "tangent"
+    if tangent:
+        direction = np.asarray(r.lyapunov_direction, dtype=float) if r.lyapunov_direction is not None else \
+            unit_direction(default_direction(dim), weights)  # fmt: skip
+        Zp = to_blocks(np.broadcast_to(direction, Z0.shape))
+    elif r.lyapunov_every > 0:
         direction = unit_direction(r.lyapunov_direction or default_direction(dim), weights)
         Zp = to_blocks(Z0 + r.d0 * direction)
     else:
@@ -250,6 +279,8 @@ def run_ensemble(
     config[K.C_STROBE_EVERY] = r.strobe_every
     config[K.C_LYAPUNOV_EVERY] = r.lyapunov_every
     config[K.C_LYAPUNOV_BLOCKS] = r.lyapunov_blocks
+    config[K.C_TANGENT] = LYAPUNOV_METHODS[r.lyapunov_method]
+    config[K.C_HERMITE] = 1 if r.interpolation == "hermite" else 0
     fconfig = np.zeros(K.FCONFIG_SIZE)
     fconfig[K.F_DT], fconfig[K.F_BOUND], fconfig[K.F_OFFSET], fconfig[K.F_D0], fconfig[K.F_T0] = (
         dt, bound, r.offset, r.d0, t0)  # fmt: skip
@@ -280,7 +311,7 @@ def run_ensemble(
         generic = K.generic_ensemble
 
         def kernel(*a):
-            generic(system.rhs, *a)
+            generic(system.rhs, system.jacobian, *a)
 
     _run_blocks(kernel, args, n_blocks, available_threads() if threads is None else int(threads))
 
