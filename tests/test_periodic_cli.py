@@ -84,3 +84,22 @@ def test_continuation_of_the_brake_in_speed(capsys):
     assert out["hopf"]["critical_value"] == pytest.approx(59.79, abs=0.01)
     assert out["hopf"]["frequency_hz"] == pytest.approx(275.75, abs=0.05)
     assert len(out["branch"]) == 3
+
+
+def test_continuation_through_grazing_onto_the_stick_slip_branch(capsys, tmp_path):
+    """The belt with the decaying law (subcritical): smooth points, then the stick-slip
+    branch from the grazing cycle; the grazing point and the non-smooth fold there."""
+    png = tmp_path / "through.png"
+    args = ["continuation", "--system", "belt", "--friction-law", "decaying", "--set", "c=0.05", "--set", "mu_s=1",
+            "--set", "delta=3", "--set", "belt_speed=1", "--from-hopf", "--vary", "belt_speed", "--range", "0.5:10",
+            "--samples", "0", "--max-points", "90"]  # fmt: skip
+    out = run_json(capsys, *args, "--plot", str(png))
+    kinds = [pt["kind"] for pt in out["branch"]]
+    assert kinds[0] == "smooth" and kinds[-1] == "stick-slip" and len(kinds) == 90
+    special = {s["type"]: s for s in out["special_points"]}
+    assert set(special) == {"hopf", "grazing", "fold"}
+    assert special["fold"]["value"] == special["grazing"]["value"] == pytest.approx(4.9968, abs=1e-3)
+    assert "non-smooth, at grazing" in special["fold"]["note"]
+    assert all(pt["stable"] for pt in out["branch"] if pt["kind"] == "stick-slip")
+    assert not any(pt["stable"] for pt in out["branch"] if pt["kind"] == "smooth")
+    assert png.stat().st_size > 10_000

@@ -13,7 +13,8 @@ import pytest
 from brakevib.model.belt import BELT_CONTACTS
 from brakevib.model.friction import FrictionLaw
 from brakevib.model.hopf import HOPF, SUBCRITICAL
-from brakevib.periodic import ContinuationSettings, SmoothFlow, continue_from_hopf, family_of, steady_branch
+from brakevib.periodic import (ContinuationSettings, EventFlow, SmoothFlow, continue_from_hopf, continue_through_grazing,
+                               family_of, steady_branch)  # fmt: skip
 from brakevib.simulation import belt_vector
 from brakevib.stability import BeltProblem, BrakeProblem, StabilityProblem, critical_value
 from brakevib.stickslip import integrate_events
@@ -212,3 +213,26 @@ def test_brake_stick_slip_cycle_disappears_at_the_grazing_pressure(decaying_brak
         run = integrate_events(BRAKE_CONTACTS, p, start, 0.6, sample_interval=2e-5, rtol=1e-9, atol=1e-12)
         vr1, vr3 = relative_velocities(run.states[run.times > 0.5], p[SPEED])
         assert (max(vr1.max(), vr3.max()) > -1e-6) == sticks, pressure
+
+
+def test_brake_stick_slip_branch_turns_at_grazing_inside_the_sweeps_bracket(decaying_brake):
+    """Through grazing: the stick-slip branch goes back up in pressure from the grazing
+    cycle, every cycle stable; the combined branch turns at the grazing pressure, inside
+    the bracket 9650 ... 9750 N of a sweep down from stick-slip (docs/periodic.md)."""
+    from brakevib.model.brake import BRAKE_CONTACTS
+
+    onset, smooth = decaying_brake
+    settings = ContinuationSettings(max_points=len(smooth.points) + 7, parameter_scale=0.05 * onset.critical_value,
+                                    max_step=0.5)  # fmt: skip
+    branch = continue_through_grazing(smooth, EventFlow(BRAKE_CONTACTS, rtol=1e-10, atol=1e-13), settings=settings)
+    p_g = branch.grazing.value
+    assert p_g == pytest.approx(9706.6, abs=0.5)
+    assert 9650 < p_g < 9750
+    stick = [pt for pt in branch.points if pt.kind == "stick-slip"]
+    assert len(stick) == 6
+    # measured: the first at 9711.8 N (x2 amplitude 4.816e-3 m), nontrivial |multipliers| 0.979, 0.940
+    assert all(pt.orbit.stable and pt.value > p_g and pt.orbit.transitions == 4 for pt in stick)
+    assert branch.values().min() == pytest.approx(p_g, abs=1e-9)
+    assert branch.info["turns_at_grazing"] is True
+    fold = [s for s in branch.special if s.type == "fold"]
+    assert len(fold) == 1 and fold[0].value == p_g and "non-smooth" in fold[0].note

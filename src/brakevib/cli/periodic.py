@@ -63,6 +63,7 @@ class Setup:
     coordinate: str
     event: bool
     label: str
+    treatment: str = ""
 
 
 def _setup(system_name, pressure, speed, preset, sets, config, friction_law, friction_model, eps, delta,
@@ -114,7 +115,8 @@ def _setup(system_name, pressure, speed, preset, sets, config, friction_law, fri
     if coordinate not in problem.system.state_names:
         raise ParameterError(f"unknown coordinate {coordinate!r} of {system_name!r}; states: "
                              f"{', '.join(problem.system.state_names)}")  # fmt: skip
-    return Setup(problem, flow, z0, coordinate, event, label)
+    treatment = "" if system_name == "hopf" else run.law.treatment if run.law is not None else "sgn"
+    return Setup(problem, flow, z0, coordinate, event, label, treatment)
 
 
 def _fixed_label(problem, vary: str, label: str) -> str:
@@ -209,11 +211,15 @@ def periodic_orbit(pressure, speed, preset, sets, config, system_name, friction_
                    "down; 0: none)")
 @click.option("--output", "-o", type=click.Path(path_type=Path), default=None, help="write the branch as NetCDF (.nc)")
 @click.option("--plot", type=click.Path(path_type=Path), default=None, help="write the bifurcation diagram (.png)")
+@click.option("--through-grazing/--stop-at-grazing", "through_grazing", default=True, show_default=True,
+              help="where the smooth cycle grazes (sgn friction), go on along the stick-slip branch with the "
+                   "event-driven flow (saltation monodromy), or stop there")  # fmt: skip
 def continuation(pressure, speed, preset, sets, config, system_name, friction_law, friction_model, eps, delta,
                  formulation, coordinate, as_json, from_hopf, vary, range_, max_points, step, samples, output,
-                 plot) -> None:  # fmt: skip
+                 plot, through_grazing) -> None:  # fmt: skip
     """Continue the branch of cycles born at a Hopf point: amplitude, period and stability
-    against one parameter, with folds, period doublings and torus points."""
+    against one parameter, with folds, period doublings and torus points, and (sgn
+    friction) on through grazing along the stick-slip branch."""
     from ..periodic import ContinuationSettings, continue_from_hopf, family_of, steady_branch
     from ..results import save
     from ..stability import critical_value
@@ -222,8 +228,8 @@ def continuation(pressure, speed, preset, sets, config, system_name, friction_la
     s = _setup(system_name, pressure, speed, preset, sets, config, friction_law, friction_model, eps, delta,
                formulation, coordinate)  # fmt: skip
     if s.event:
-        raise ParameterError("continuation from a Hopf point follows smooth cycles: use --friction-model sgn or "
-                             "tanh (the branch stops where the cycle grazes stick-slip)")  # fmt: skip
+        raise ParameterError("continuation from a Hopf point follows smooth cycles: use --friction-model sgn (the "
+                             "branch goes on through grazing along stick-slip cycles) or tanh")  # fmt: skip
     problem = s.problem
     problem.check_name(vary)
     if range_ is None:
@@ -243,6 +249,13 @@ def continuation(pressure, speed, preset, sets, config, system_name, friction_la
     with progress_bar(f"continuation in {vary}", enabled=not as_json) as progress:
         branch = continue_from_hopf(problem, vary, onset.critical_value, family=family, settings=settings,
                                     progress=progress)  # fmt: skip
+    if through_grazing and branch.stopped == "grazing" and s.treatment == "sgn":
+        from ..periodic import EventFlow, continue_through_grazing
+        from ..stickslip.sweeps import contact_system
+
+        event_flow = EventFlow(contact_system(problem.system), rtol=1e-10, atol=1e-13)
+        with progress_bar("stick-slip branch", enabled=not as_json) as progress:
+            branch = continue_through_grazing(branch, event_flow, settings=settings, progress=progress)
     ds = branch.to_dataset()
     values = ds[vary].values
     lo_v, hi_v = (min(values.min(), onset.critical_value), max(values.max(), onset.critical_value))
@@ -300,14 +313,14 @@ def _print_branch(branch, result, vary, unit, label) -> None:
                         f"{branch.info.get('hopf_value', math.nan):.6g} {unit})")  # fmt: skip
     from ..periodic.floquet import split_trivial
 
-    for col in (f"{vary}{u}", "period [s]", f"amplitude of {result['coordinate']}", "stable",
+    for col in (f"{vary}{u}", "kind", "period [s]", f"amplitude of {result['coordinate']}", "stable",
                 "largest nontrivial |multiplier|"):
         table.add_column(col, justify="right")
     points = result["branch"]
     every = max(1, len(points) // 20)
     for pt in points[::every] + ([points[-1]] if (len(points) - 1) % every else []):
         _, others = split_trivial(np.array([complex(*m) for m in pt["multipliers"]]))
-        table.add_row(f"{pt['value']:.6g}", f"{pt['period_s']:.6g}", f"{pt['amplitude']:.4g}",
+        table.add_row(f"{pt['value']:.6g}", pt["kind"], f"{pt['period_s']:.6g}", f"{pt['amplitude']:.4g}",
                       "yes" if pt["stable"] else "[red]no[/red]", f"{np.max(np.abs(others), initial=0):.6g}")
     console = Console()
     console.print(table)

@@ -12,13 +12,14 @@ stick-slip cycles included (issue 9).
 """
 
 from .continuation import (Branch, ContinuationSettings, Family, SpecialPoint, continue_cycle, continue_from_hopf,
-                           family_of, steady_branch)  # fmt: skip
+                           continue_through_grazing, family_of, steady_branch)  # fmt: skip
 from .floquet import counts, exponents, is_stable, multipliers
 from .shooting import (ConvergenceError, EventFlow, PeriodicOrbit, SmoothFlow, guess_from_mode, guess_from_simulation,
                        orbit_from, shoot)  # fmt: skip
 
 __all__ = [
     "Branch", "ContinuationSettings", "ConvergenceError", "EventFlow", "Family", "PeriodicOrbit", "SmoothFlow",
-    "SpecialPoint", "continue_cycle", "continue_from_hopf", "counts", "exponents", "family_of",
+    "SpecialPoint", "continue_cycle", "continue_from_hopf", "continue_through_grazing", "counts", "exponents",
+    "family_of",
     "guess_from_mode", "guess_from_simulation", "is_stable", "multipliers", "orbit_from", "shoot", "steady_branch",
 ]  # fmt: skip

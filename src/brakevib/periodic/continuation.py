@@ -28,6 +28,12 @@ multiplier passes -1), torus bifurcations (a complex pair leaves the unit circle
 for friction models in a smooth treatment, *grazing*: the cycle's sliding velocity
 reaches zero, where stick-slip begins and the smooth branch ends. Each is located by
 regula falsi (Illinois) on a continuous test function along the arclength.
+
+*Through grazing* (:func:`continue_through_grazing`): the family switches to the
+event-driven flow, the stick-slip cycle beside the grazing cycle is shot and continued,
+first on the side away from the smooth branch; every point says its ``kind`` (smooth,
+stick-slip), and a turn at grazing is a ``fold`` noted non-smooth when the parameter's
+extreme sits at the grazing cycle itself (Leine & Nijmeijer 2004, Ch. 8).
 """
 
 from __future__ import annotations
@@ -45,6 +51,7 @@ from . import floquet
 from .shooting import Flow, PeriodicOrbit, SmoothFlow, least_stable_pair, orbit_from, state_scale
 
 SPECIAL_TYPES = ("hopf", "fold", "period-doubling", "torus", "grazing")
+POINT_KINDS = ("smooth", "stick-slip")
 
 
 @dataclass(frozen=True)
@@ -160,6 +167,9 @@ class BranchPoint:
     scale: np.ndarray
     margin: float = math.nan
     iterations: int = 0
+    kind: str = "smooth"
+    """``smooth`` (every contact slides throughout) or ``stick-slip`` (an event-driven
+    cycle with stick phases)."""
 
     @property
     def Y(self) -> np.ndarray:
@@ -195,6 +205,8 @@ class Branch:
     special: list[SpecialPoint] = field(default_factory=list)
     stopped: str = ""
     info: dict = field(default_factory=dict)
+    grazing: BranchPoint | None = field(default=None, repr=False)
+    """The located grazing cycle where a smooth branch stopped (None otherwise)."""
 
     def values(self) -> np.ndarray:
         return np.array([pt.value for pt in self.points])
@@ -207,7 +219,8 @@ class Branch:
             "coordinate": self.family.system.state_names[r],
             "branch": [{"value": float(pt.value), "period_s": float(pt.orbit.period),
                         "amplitude": float(pt.orbit.amplitudes[r]), "stable": bool(pt.orbit.stable),
-                        "multipliers": floquet.as_pairs(pt.orbit.multipliers)} for pt in self.points],
+                        "multipliers": floquet.as_pairs(pt.orbit.multipliers), "kind": pt.kind,
+                        "transitions_per_period": int(pt.orbit.transitions)} for pt in self.points],
             "special_points": [s.to_dict() for s in self.special],
             "stopped": self.stopped,
             **self.info,
@@ -239,6 +252,8 @@ class Branch:
             "multiplier_imag": (("point", "multiplier"), mult.imag, {"long_name": "Floquet multipliers, imaginary part"}),
             "sliding_margin": ("point", [pt.margin for pt in self.points],
                                {"units": "m/s", "long_name": "largest sliding velocity over the cycle (0: grazing)"}),
+            "kind": ("point", np.array([pt.kind for pt in self.points], dtype=object),
+                     {"long_name": "kind of cycle: smooth (sliding throughout) or stick-slip"}),
             "special_type": ("special", np.array([s.type for s in self.special], dtype=object), {"long_name": "kind of special point"}),
             "special_value": ("special", [s.value for s in self.special], {"units": fam.unit, "long_name": f"{fam.name} at the special point"}),
             "special_amplitude": ("special", [s.amplitude for s in self.special],
@@ -326,7 +341,8 @@ def _point(family: Family, Y, p, res, tangent, scale, iterations, settings) -> B
     n = Y.size - 2
     orbit = orbit_from(family.flow, p, Y[:n], Y[n], res, iterations, 0.0, settings.stability_tolerance)
     margin = family.margin(orbit.states, p) if family.margin is not None else math.nan
-    return BranchPoint(float(Y[n + 1]), orbit, tangent, scale, margin, iterations)
+    kind = "stick-slip" if family.flow.kind == "event" and orbit.transitions > 0 else "smooth"
+    return BranchPoint(float(Y[n + 1]), orbit, tangent, scale, margin, iterations, kind)
 
 
 def _scale(orbit: PeriodicOrbit, reference: np.ndarray, settings, parameter_scale: float) -> np.ndarray:
@@ -401,6 +417,13 @@ def _locate(family: Family, a: BranchPoint, b: BranchPoint, h: float, kind: str,
     return best
 
 
+def _multiplier_near_one(mu: np.ndarray, tolerance: float = 1e-3) -> bool:
+    """Whether a nontrivial real positive multiplier lies within ``tolerance`` of +1 (a
+    smooth fold of the cycles needs one)."""
+    gap = floquet.test_value(mu, "fold")
+    return bool(np.isfinite(gap) and abs(gap) < tolerance)
+
+
 def _special(kind: str, pt: BranchPoint, index: int, family: Family, note: str = "") -> SpecialPoint:
     r = family.response
     return SpecialPoint(kind, pt.value, index, pt.orbit.period, float(pt.orbit.amplitudes[r]), pt.orbit.multipliers,
@@ -434,12 +457,17 @@ def _run(family: Family, first: BranchPoint, settings: ContinuationSettings, bra
         b = replace(b, scale=_scale(b.orbit, reference, settings, parameter_scale))
         ta, tb = _tests(a), _tests(b)
         index = len(branch.points) - 1
-        grazed = settings.stop_at_grazing and np.isfinite(tb["grazing"]) and tb["grazing"] >= 0
+        grazed = (settings.stop_at_grazing and a.kind == b.kind == "smooth" and np.isfinite(tb["grazing"])
+                  and tb["grazing"] >= 0)  # fmt: skip
         if grazed:
             hit = _locate(family, a, b, h, "grazing", settings) if settings.locate else b
             branch.special.append(_special("grazing", hit, index, family, "a contact reaches zero sliding speed: "
                                            "stick-slip begins, the smooth cycle ends"))  # fmt: skip
+            branch.grazing = hit
             branch.stopped = "grazing"
+            break
+        if a.kind == "stick-slip" and b.kind == "smooth":
+            branch.stopped = "the stick phase vanished (grazing)"
             break
         for kind in ("fold", "period-doubling", "torus"):
             if kind == "fold":
@@ -448,7 +476,11 @@ def _run(family: Family, first: BranchPoint, settings: ContinuationSettings, bra
                 changed = ta[kind] != tb[kind]
             if changed:
                 hit = _locate(family, a, b, h, kind, settings) if settings.locate else b
-                branch.special.append(_special(kind, hit, index, family))
+                note = ""
+                if kind == "fold" and hit.kind == "stick-slip" and not _multiplier_near_one(hit.orbit.multipliers):
+                    note = ("suspect: the tangent turned with no nontrivial multiplier near +1 (a non-smooth point "
+                            "of the branch, not a fold of its cycles?)")  # fmt: skip
+                branch.special.append(_special(kind, hit, index, family, note))
         branch.points.append(b)
         if progress is not None:
             progress(len(branch.points) / settings.max_points)
@@ -552,6 +584,97 @@ def continue_from_hopf(problem, name: str, hopf_value: float, *, fixed: Mapping[
                                   "_reference": reference})  # fmt: skip
     branch.special.append(SpecialPoint("hopf", float(hopf_value), 0, T, 0.0, None, f"{nature} Hopf point"))
     return _run(family, first, settings, branch, progress)
+
+
+def _stick_slip_start(family: Family, grazing: BranchPoint, value: float, settings: ContinuationSettings):
+    """The stick-slip cycle at ``value`` near the ``grazing`` cycle, shot with the event
+    flow of ``family``: a few periods simulated from the grazing cycle's point deepest in
+    slip (the stick-slip cycle attracts, the sliding one beside it repels), the guess
+    from the first return, the section through a sample deep in slip. None when the
+    simulation finds no stick-slip cycle there (then stick-slip lies on the other side)."""
+    from .shooting import ConvergenceError, guess_from_simulation, shoot
+
+    flow = family.flow
+    p = family.vector(value)
+    g = grazing.orbit
+    T = g.period
+
+    def deepest(states):
+        vr = [family.margin(states[i:i + 1], p) for i in range(states.shape[0])]
+        return states[int(np.argmin(vr))]
+
+    try:
+        z = deepest(g.states[:-1])
+        z = flow(z, 6 * T, p, False).end  # settle onto the attracting stick-slip cycle
+        window = flow(z, 1.5 * T, p, False)
+        z = deepest(window.states)
+        z, period = guess_from_simulation(flow, p, z, 0.0, 2.5 * T, closeness=0.05)
+        orbit = shoot(flow, p, z, period, tol=settings.tol, stability_tolerance=settings.stability_tolerance)
+    except (ConvergenceError, DivergenceError, BrakevibError):
+        return None
+    return orbit if orbit.transitions > 0 else None
+
+
+def continue_through_grazing(branch: Branch, event_flow: Flow, *, settings: ContinuationSettings | None = None,
+                             progress: Callable[[float], None] | None = None) -> Branch:  # fmt: skip
+    """The smooth ``branch`` (stopped at grazing) continued along the stick-slip branch:
+    the family switched to ``event_flow`` (:class:`~.shooting.EventFlow`), the stick-slip
+    cycle next to the grazing cycle shot on the side away from the smooth branch (the
+    branch turns) or, when none is there, on the far side (it passes through), and
+    continued from it with Floquet multipliers from the saltation monodromy. Returns the
+    combined branch: the smooth points, the grazing cycle, the stick-slip points (``kind``
+    of each point), the smooth branch's special points, a ``fold`` at grazing where the
+    branch turns there (non-smooth: the parameter reaches its extreme at the grazing cycle
+    itself while the smooth branch's tangent still moves the parameter), and the stick-slip
+    branch's own special points. A branch that did not stop at grazing is returned as is."""
+    settings = settings or ContinuationSettings()
+    g = branch.grazing
+    if g is None or branch.stopped != "grazing":
+        return branch
+    if branch.family.margin is None:
+        raise ParameterError("continuing through grazing needs a friction system (a sliding margin)")
+    family = replace(branch.family, flow=event_flow)
+    n = g.orbit.state.size
+    heading = 1.0 if g.tangent[-1] > 0 else -1.0  # the parameter's direction along the smooth branch at grazing
+    start = side = None
+    # turned first, then passing through; close to grazing Newton may slide onto the
+    # unstable smooth cycle beside the stick-slip one: then a little farther
+    for side in (-heading, heading):
+        for offset in (1e-3 * g.scale[n + 1], 1e-2 * g.scale[n + 1], 0.1 * g.scale[n + 1]):
+            start = _stick_slip_start(family, g, g.value + side * offset, settings)
+            if start is not None:
+                break
+        if start is not None:
+            break
+    info = {**branch.info}
+    combined = Branch(branch.family, list(branch.points) + [g], list(branch.special), branch.stopped, info, g)
+    if start is None:
+        combined.stopped = "grazing (no stick-slip cycle found beside the grazing cycle)"
+        return combined
+    rest = replace(settings, max_points=max(2, settings.max_points - len(combined.points)))
+    ev = continue_cycle(family, start, g.value + side * offset, settings=rest, direction=int(side), progress=progress)
+    turns = side != heading
+    first = len(combined.points)
+    values = ev.values()
+    extreme = bool(np.all((values - g.value) * heading <= 0)) if turns else False
+    info.update({"through_grazing": True, "turns_at_grazing": bool(turns),
+                 "grazing_tangent_parameter": float(g.tangent[-1]),
+                 "stick_slip_tangent_parameter": float(ev.points[0].tangent[-1]) if ev.points else math.nan,
+                 "stick_slip_flow": event_flow.kind})  # fmt: skip
+    if turns:
+        note = ("non-smooth, at grazing: the unstable smooth branch and the stick-slip branch meet at the grazing "
+                "cycle, where the parameter reaches its extreme while the smooth branch's tangent still moves it")
+        if not extreme:
+            note = "at grazing, but the stick-slip branch comes back past the grazing value"
+        combined.special.append(_special("fold", g, first - 1, branch.family, note))
+    else:
+        combined.special.append(SpecialPoint("grazing", g.value, first - 1, g.orbit.period,
+                                             float(g.orbit.amplitudes[branch.family.response]), g.orbit.multipliers,
+                                             "the branch passes through grazing onto stick-slip cycles"))  # fmt: skip
+    combined.points.extend(ev.points)
+    combined.special.extend(replace(sp, index=sp.index + first) for sp in ev.special)
+    combined.stopped = ev.stopped
+    return combined
 
 
 def _unit(x: np.ndarray) -> np.ndarray:

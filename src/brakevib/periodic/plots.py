@@ -1,6 +1,7 @@
 """The bifurcation diagram engineers read: steady sliding (stable solid, unstable dashed,
 from the stability analysis) and the branches of cycles (stable solid, unstable dashed,
-from their Floquet multipliers) against the parameter, drawn over the brute-force
+from their Floquet multipliers; smooth cycles blue, stick-slip cycles cyan) against the
+parameter, drawn over the brute-force
 samples of an orbit diagram (which only ever show attracting motions)."""
 
 from __future__ import annotations
@@ -33,10 +34,21 @@ def draw_branch(ax, branch: xr.Dataset, steady: xr.Dataset | None = None) -> Non
     name = branch.attrs["parameter"]
     x = branch[name].values
     stable = branch["stable"].values.astype(bool)
-    if x.size:
-        _line(ax, x, branch["maximum"].values, stable, "tab:blue", "cycle (max, min)")
-        for part in _runs(stable):
-            ax.plot(x[part], branch["minimum"].values[part], "-" if stable[part.start] else "--", color="tab:blue",
+    kinds = np.array([str(k) for k in branch["kind"].values]) if "kind" in branch else np.full(x.size, "smooth")
+    for kind, color, label in (("smooth", "tab:blue", "cycle (max, min)"),
+                               ("stick-slip", "tab:cyan", "stick-slip cycle (max, min)")):  # fmt: skip
+        pick = np.flatnonzero(kinds == kind)
+        if not pick.size:
+            continue
+        if kind == "stick-slip" and pick[0] > 0:  # joined to the grazing cycle it starts from
+            pick = np.concatenate([[pick[0] - 1], pick])
+        xs, st = x[pick], stable[pick]
+        if kind == "stick-slip" and pick.size > 1:
+            st = st.copy()
+            st[0] = st[1]
+        _line(ax, xs, branch["maximum"].values[pick], st, color, label)
+        for part in _runs(st):
+            ax.plot(xs[part], branch["minimum"].values[pick][part], "-" if st[part.start] else "--", color=color,
                     lw=1.6)  # fmt: skip
     if steady is not None:
         _line(ax, steady["steady_value"].values, steady["steady_response"].values,
