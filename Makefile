@@ -19,8 +19,9 @@ install: $(STAMP)
 study: $(STAMP)
 	$(BIN)/brakevib paper --out study
 
+# every core, one test file per worker (module fixtures are computed once)
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto --dist loadfile
 
 # the peers of the benchmarks (jax + diffrax); the benchmark skips diffrax where it does not install
 $(BENCH_STAMP): $(STAMP)
