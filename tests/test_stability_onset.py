@@ -7,35 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from brakevib.model.system import System, jacobian_kernel, rhs_kernel
+from brakevib.model.hopf import HOPF, SUBCRITICAL
 from brakevib.stability import StabilityProblem, critical_value, onset_nature
 
 OMEGA = 2 * math.pi
 
 
-@rhs_kernel
-def hopf_rhs(t, z, p, dz):
-    # p = (mu, cubic, quintic): r' = r (mu + cubic r^2 + quintic r^4), theta' = 2 pi
-    r2 = z[0] * z[0] + z[1] * z[1]
-    g = p[0] + p[1] * r2 + p[2] * r2 * r2
-    dz[0] = g * z[0] - 2 * math.pi * z[1]
-    dz[1] = 2 * math.pi * z[0] + g * z[1]
-
-
-@jacobian_kernel
-def hopf_jacobian(t, z, p, J):
-    x, y = z[0], z[1]
-    r2 = x * x + y * y
-    g = p[0] + p[1] * r2 + p[2] * r2 * r2
-    dg = p[1] + 2 * p[2] * r2  # dg / d(r^2)
-    J[0, 0] = g + 2 * x * x * dg
-    J[0, 1] = -2 * math.pi + 2 * x * y * dg
-    J[1, 0] = 2 * math.pi + 2 * x * y * dg
-    J[1, 1] = g + 2 * y * y * dg
-
-
-HOPF = System("hopf", ("x", "y"), ("", ""), ("x", "y"), ("mu", "cubic", "quintic"), (0.0, -1.0, 0.0),
-              hopf_rhs, hopf_jacobian, "Hopf normal form")  # fmt: skip
+# the package's normal form, rotating at 1 Hz: a = cubic, b = quintic coefficient
+ONE_HZ = {"omega": OMEGA}
 
 
 def far(p, z_eq):
@@ -43,14 +22,14 @@ def far(p, z_eq):
 
 
 def test_critical_value_and_frequency_of_the_normal_form():
-    onset = critical_value(StabilityProblem(HOPF, far_states=far), "mu", -0.5, 0.7)
+    onset = critical_value(StabilityProblem(HOPF, ONE_HZ, far_states=far), "mu", -0.5, 0.7)
     assert onset.critical_value == pytest.approx(0.0, abs=1e-12)
     assert onset.frequency_hz == pytest.approx(1.0, rel=1e-12)
     assert onset.kind == "hopf" and onset.unstable_side == "above"
 
 
 def test_supercritical_onset_and_its_cycle():
-    problem = StabilityProblem(HOPF, far_states=far)
+    problem = StabilityProblem(HOPF, ONE_HZ, far_states=far)
     onset = critical_value(problem, "mu", -0.5, 0.7)
     nature = onset_nature(problem, onset, delta=0.05)
     assert nature.nature == "supercritical"
@@ -60,7 +39,7 @@ def test_supercritical_onset_and_its_cycle():
 
 
 def test_subcritical_onset_is_found_by_the_coexisting_cycle():
-    problem = StabilityProblem(HOPF, {"cubic": 1.0, "quintic": -1.0}, far_states=far)
+    problem = StabilityProblem(HOPF, ONE_HZ | SUBCRITICAL, far_states=far)
     onset = critical_value(problem, "mu", -0.5, 0.7)
     assert onset.critical_value == pytest.approx(0.0, abs=1e-12)
     nature = onset_nature(problem, onset, delta=0.05)
@@ -73,7 +52,7 @@ def test_subcritical_onset_is_found_by_the_coexisting_cycle():
 
 
 def test_nature_needs_an_onset():
-    problem = StabilityProblem(HOPF, far_states=far)
+    problem = StabilityProblem(HOPF, ONE_HZ, far_states=far)
     onset = critical_value(problem, "mu", 0.1, 0.7)
     assert onset.critical_value is None and onset.stable_throughout is False
     with pytest.raises(ValueError, match="no onset"):
@@ -82,7 +61,7 @@ def test_nature_needs_an_onset():
 
 def test_runaway_above_the_onset_is_undetermined():
     # r' = r (mu + r^2): no quintic term, no large cycle; a start past sqrt(-mu) runs away
-    problem = StabilityProblem(HOPF, {"cubic": 1.0}, far_states=lambda p, z: [np.array([0.1, 0.0])])
+    problem = StabilityProblem(HOPF, ONE_HZ | {"a": 1.0}, far_states=lambda p, z: [np.array([0.1, 0.0])])
     onset = critical_value(problem, "mu", -0.5, 0.7)
     nature = onset_nature(problem, onset, delta=0.05)
     assert nature.nature == "undetermined" and nature.cycle.diverged
