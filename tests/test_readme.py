@@ -1,8 +1,11 @@
-"""The README's Python examples run as printed (in a scratch folder)."""
+"""The README runs as printed: its Python examples and every command of its CLI tour (in a
+scratch folder)."""
 
 import os
 import re
 import runpy
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -26,3 +29,29 @@ def test_readme_example_runs(index, tmp_path, capsys):
     finally:
         os.chdir(cwd)
     assert capsys.readouterr().out.strip()
+
+
+# -- the command-line tour: every command runs as printed (optional parts in [...] left out) --
+
+TOUR = README.read_text().split("## The command line", 1)[1].split("```")[1].replace("\\\n", " ")
+CONFIG = re.search(r"```toml\n(.*?)```", README.read_text(), flags=re.S).group(1)
+# not run here: the explorer serves until stopped (tests/test_explorer.py drives it), a
+# remote scheduler does not exist in a test (tests/test_ensemble_dask.py runs one on
+# loopback), and the study is tests/test_study.py's
+NOT_HERE = ("brakevib explore", "tcp://", "brakevib paper")
+COMMANDS = [re.sub(r"\[[^\]]*\]", "", line.split("  #")[0]).strip()
+            for line in TOUR.splitlines() if line.strip().startswith("brakevib ")]  # fmt: skip
+
+
+def test_readme_tour_is_read():
+    assert len(COMMANDS) >= 20 and any("--config run.toml" in c for c in COMMANDS)
+
+
+@pytest.mark.parametrize("command", [c for c in COMMANDS if not any(k in c for k in NOT_HERE)])
+def test_readme_command_runs(command, tmp_path):
+    (tmp_path / "run.toml").write_text(CONFIG)
+    brakevib = Path(sys.executable).with_name("brakevib")
+    result = subprocess.run(f"{brakevib}{command[len('brakevib'):]}", shell=True, cwd=tmp_path, capture_output=True,
+                            text=True, timeout=600)  # fmt: skip
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "Traceback" not in result.stderr
