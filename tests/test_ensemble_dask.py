@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("distributed")
-pytest.importorskip("zarr")
+import distributed  # noqa: E402,F401  (a test dependency: missing is a failure, not a skip)
+import zarr  # noqa: E402,F401  (a test dependency: missing is a failure, not a skip)
 
 from brakevib import BrakeParameters  # noqa: E402
 from brakevib.ensemble.brake_sweep import brake_sweep, parse_vary  # noqa: E402

@@ -20,7 +20,7 @@ from brakevib.errors import ParameterError
 from brakevib.sweep import brake_bifurcation, brake_lyapunov_diagram
 from ensemble_helpers import kill_after_chunks
 
-pytest.importorskip("zarr")
+import zarr  # noqa: E402,F401  (a test dependency: missing is a failure, not a skip)
 
 PARAMS = BrakeParameters.preset("table1").with_(pressure=6000.0)
 SPEEDS = np.linspace(20.0, 80.0, 5)

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("zarr")
+import zarr  # noqa: E402,F401  (a test dependency: missing is a failure, not a skip)
 
 from brakevib import BrakeParameters  # noqa: E402
 from brakevib.ensemble.brake_sweep import brake_sweep, parse_vary, sweep_dataset  # noqa: E402

@@ -9,7 +9,6 @@ Without Chromium or Playwright the browser test skips locally, and fails under C
 from __future__ import annotations
 
 import json
-import os
 import socket
 import subprocess
 import sys
@@ -111,9 +110,7 @@ def playwright_api():
         sync_playwright = None
     if problems:
         reason = "the browser test cannot run: " + "; ".join(problems)
-        if os.environ.get("CI", "").lower() == "true":
-            pytest.fail(reason)
-        pytest.skip(reason)
+        pytest.fail(reason)  # make test installs both: a missing one is a broken set-up, not a skip
     return sync_playwright
 
 

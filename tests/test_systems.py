@@ -1,6 +1,9 @@
 """The system registry, the validation systems' analytic Jacobians, and a user-defined
 system compiled the documented way (brakevib.model docstring, docs/systems.md)."""
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -13,7 +16,6 @@ from brakevib.model.friction import FrictionLaw
 from brakevib.model.linear import linear_system
 from brakevib.model.lorenz import LORENZ, lorenz_equilibrium
 from brakevib.model.parameters import BrakeParameters
-from brakevib.model.system import System, jacobian_kernel, rhs_kernel
 
 
 def test_registry_holds_the_four_builtins():
@@ -78,28 +80,11 @@ def test_builtins_run_through_the_common_integrator():
         assert np.all(np.isfinite(traj.states))
 
 
-# -- a system of one's own, exactly as the brakevib.model docstring tells ------------------
+# -- a system of one's own, exactly as the brakevib.model docstring tells: the docs' example
+# module (docs/_hooks/duffing_example.py, shown whole on the systems page) ---------------
 
-
-@rhs_kernel
-def duffing_rhs(t, z, p, dz):
-    dz[0] = z[1]
-    dz[1] = -p[0] * z[1] - p[1] * z[0] - p[2] * z[0] ** 3
-
-
-@jacobian_kernel
-def duffing_jacobian(t, z, p, J):
-    J[0, 0] = 0.0
-    J[0, 1] = 1.0
-    J[1, 0] = -p[1] - 3.0 * p[2] * z[0] ** 2
-    J[1, 1] = -p[0]
-
-
-DUFFING = System(
-    name="duffing", state_names=("q", "dq"), state_units=("", ""), state_long_names=("q", "dq"),
-    parameter_names=("delta", "alpha", "beta"), defaults=(0.1, -1.0, 1.0), rhs=duffing_rhs,
-    jacobian=duffing_jacobian,
-)  # fmt: skip
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "docs" / "_hooks"))
+from duffing_example import DUFFING  # noqa: E402
 
 
 def test_user_system_runs_through_the_compiled_lyapunov_kernel():
