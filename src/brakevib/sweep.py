@@ -219,7 +219,7 @@ def _runner(engine: str, ensemble, law: FrictionLaw, sweep: str, section: Sectio
 
     if engine not in ENGINES:
         raise ParameterError(f"unknown engine {engine!r}; known: {', '.join(ENGINES)}")
-    reason = unsupported(event_driven=law.event_driven, sweep=sweep, section=section.kind, lyapunov=lyapunov)
+    reason = unsupported(event_driven=law.event_driven, sweep=sweep, lyapunov=lyapunov)
     if engine == "ensemble" and reason:
         raise ParameterError(reason)
     if engine == "values" or reason or (engine == "auto" and law.event_driven):

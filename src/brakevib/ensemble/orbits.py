@@ -62,8 +62,7 @@ LYAPUNOV_BLOCKS = 10
 ENSEMBLE_OPTIONS = "--dask and Zarr stores (-o STORE.zarr)"
 
 
-def unsupported(*, event_driven: bool = False, sweep: str = "fresh", section: str = "maxima",
-                lyapunov: str | None = None) -> str | None:  # fmt: skip
+def unsupported(*, event_driven: bool = False, sweep: str = "fresh", lyapunov: str | None = None) -> str | None:
     """Why a sweep cannot run on the ensemble engine (a one-line message), or None; an
     ``event_driven`` one runs there one value at a time, whatever its section and method.
     Both Lyapunov methods run on the kernel."""
@@ -106,7 +105,7 @@ class OrbitEnsemble:
             result = self._run(RecordSpec(**{f.name: getattr(spec, f.name) for f in fields(spec)}, record=record,
                                           settings=s), "", progress)  # fmt: skip
             return [_stored_record(result, i) for i in range(spec.size)]
-        reason = unsupported(section=s.section.kind, lyapunov=s.lyapunov)
+        reason = unsupported(lyapunov=s.lyapunov)
         if reason:
             raise ParameterError(reason)
         record_spec = orbit_spec(system, P, Z0, s)
