@@ -60,7 +60,9 @@ def test_map_writes_dataset_and_figure(capsys, tmp_path):
     "argv, culprit",
     [
         (["--vary", "pressur=1:2:3", "--vary", "speed=0:100:5"], "pressur"),
-        (["--vary", "pressure=1000:2000:5"], "two --vary"),
+        (["--vary", "pressure=1000:2000:5", "--vary", "speed=0:1:2", "--vary", "k1=1:2:2"], "got 3"),
+        (["--vary", "pressure=1000:30000:1"], "N = 1"),
+        (["--vary", "pressure=1000:30000:20", "--critical", "pressure"], "--critical"),
         (["--vary", "pressure=1000:2000:x", "--vary", "speed=0:10:2"], "N = 'x'"),
         (["--critical", "speed", "--range", "50:10"], "--range"),
         (["--critical", "pressure", "--range", "-5:100"], "pressure"),

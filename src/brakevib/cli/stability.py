@@ -1,5 +1,6 @@
 """``brakevib stability``: complex eigenvalue analysis of steady sliding, the critical
-value of a parameter (and the nature of the onset), stability maps over two parameters."""
+value of a parameter (and the nature of the onset), the root locus along one parameter,
+stability maps over two parameters."""
 
 from __future__ import annotations
 
@@ -67,18 +68,21 @@ def _parse_vary(problem, text: str) -> tuple[str, np.ndarray]:
 @click.option("--max-duration", default=30.0, show_default=True, type=float,
               help="with --nature: longest simulated time of one run; s")
 @click.option("--vary", multiple=True, metavar="NAME=LOW:HIGH:N",
-              help="a map axis (give two): e.g. --vary pressure=1000:30000:60 --vary speed=0:100:51; "
-                   "the boundary is traced along the first")  # fmt: skip
+              help="one: the root locus (every mode's frequency and growth rate) along it, e.g. "
+                   "--vary pressure=1000:30000:200; two: a map, e.g. --vary pressure=1000:30000:60 "
+                   "--vary speed=0:100:51, the boundary traced along the first")  # fmt: skip
 @click.option("--output", "-o", type=click.Path(path_type=Path), default=None,
-              help="write the map (or the modes) as NetCDF (.nc)")
-@click.option("--plot", type=click.Path(path_type=Path), default=None, help="with --vary: contour figure (.png)")
+              help="write the modes, locus or map as NetCDF (.nc)")
+@click.option("--plot", type=click.Path(path_type=Path), default=None,
+              help="with --vary: locus or contour figure (.png)")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object on stdout")
 def stability(pressure, speed, preset, sets, config, friction, eps, formulation, critical, range_, nature, offset,
               max_duration, vary, output, plot, as_json) -> None:  # fmt: skip
     """Linear stability of steady sliding (complex eigenvalue analysis).
 
     By default: the modes at the operating point. With --critical: where a parameter
-    makes steady sliding unstable. With two --vary: a stability map.
+    makes steady sliding unstable. With one --vary: the root locus (frequency and growth
+    rate of every mode along it). With two --vary: a stability map.
     """
     from ..stability import BrakeProblem
 
@@ -91,14 +95,16 @@ def stability(pressure, speed, preset, sets, config, friction, eps, formulation,
     )
     problem = BrakeProblem(params, law, formulation or cfg.get("formulation", "consistent"))
     if critical is not None and vary:
-        raise ParameterError("--critical and --vary: choose one (a critical value or a map)")
+        raise ParameterError("--critical and --vary: choose one (a critical value, a locus or a map)")
     if range_ is not None and critical is None:
         raise ParameterError("--range needs --critical NAME")
     if nature and critical is None:
         raise ParameterError("--nature needs --critical NAME")
     if plot is not None and not vary:
-        raise ParameterError("--plot needs a map: give two --vary NAME=LOW:HIGH:N")
-    if vary:
+        raise ParameterError("--plot needs a locus or a map: give one or two --vary NAME=LOW:HIGH:N")
+    if len(vary) == 1:
+        _locus(problem, vary[0], output, plot, as_json)
+    elif vary:
         _map(problem, vary, output, plot, as_json)
     elif critical is not None:
         _critical(problem, critical, range_, nature, offset, max_duration, as_json)
@@ -186,12 +192,60 @@ def _critical(problem, name, range_, nature, offset, max_duration, as_json) -> N
                           f"in {run['duration']:.3g} s")  # fmt: skip
 
 
+def _locus(problem, vary, output, plot, as_json) -> None:
+    from ..results import save
+    from ..stability import locus_crossings, root_locus
+
+    name, values = _parse_vary(problem, vary)
+    ds = root_locus(problem, name, values)
+    if output is not None:
+        save(ds, output)
+    if plot is not None:
+        from ..stability.plots import root_locus_figure
+
+        root_locus_figure(ds, plot, title=f"root locus along {name}, {_fixed_label(problem, name)}")
+    crossings = locus_crossings(ds)
+    unit = problem.unit(name)
+    if as_json:
+        frequency, growth, damping = (ds[v].values for v in ("frequency", "growth_rate", "damping_ratio"))
+        locus = [{"value": float(x), "modes": [{"frequency_hz": float(f), "real": float(g), "damping_ratio": float(d)}
+                                               for f, g, d in zip(frequency[i], growth[i], damping[i])]}
+                 for i, x in enumerate(values)]  # fmt: skip
+        result = {"parameter": name, "unit": unit, "operating_point": _operating_point(problem), "locus": locus,
+                  "crossings": crossings, "output": None if output is None else str(output),
+                  "plot": None if plot is None else str(plot)}  # fmt: skip
+        sys.stdout.write(json.dumps(jsonable(result)) + "\n")
+        return
+    from rich.console import Console
+
+    console = Console()
+    suffix = f" {unit}" if unit else ""
+    console.print(f"root locus of {ds.sizes['mode']} modes along {name} = {values[0]:g}:{values[-1]:g}{suffix} "
+                  f"({values.size} values), {_fixed_label(problem, name)}")  # fmt: skip
+    if not crossings:
+        state = "unstable" if ds["max_real"].values[0] > 0 else "stable"
+        console.print(f"no zero crossing of the largest real part: steady sliding is {state} throughout")
+    for crossing in crossings:
+        console.print(f"largest real part crosses zero at {name} = {crossing['value']:.8g}{suffix} "
+                      f"({crossing['direction']}), mode at {crossing['frequency_hz']:.2f} Hz")  # fmt: skip
+    for label, path in (("locus", output), ("figure", plot)):
+        if path is not None:
+            console.print(f"{label} written to {path}")
+
+
+def _fixed_label(problem, name: str) -> str:
+    """The operating point without the varied parameter, for titles."""
+    kept = {"pressure": f"v = {problem.value('speed'):g} km/h", "speed": f"p = {problem.value('pressure'):g} N"}
+    held = kept.get(name, f"p = {problem.value('pressure'):g} N, v = {problem.value('speed'):g} km/h")
+    return f"{held}, {problem.friction.kind} friction"
+
+
 def _map(problem, vary, output, plot, as_json) -> None:
     from ..results import save
     from ..stability import stability_map
 
     if len(vary) != 2:
-        raise ParameterError(f"a map needs exactly two --vary NAME=LOW:HIGH:N, got {len(vary)}")
+        raise ParameterError(f"--vary: give one (a root locus) or two (a map), got {len(vary)}")
     first, second = (_parse_vary(problem, v) for v in vary)
     ds = stability_map(problem, first, second)
     if output is not None:

@@ -57,3 +57,42 @@ def stability_map_figure(ds: xr.Dataset, path: str | Path, title: str | None = N
     if title:
         fig.suptitle(title)
     return save_figure(fig, path)
+
+
+def root_locus_figure(ds: xr.Dataset, path: str | Path, title: str | None = None) -> Path:
+    """Frequency (top) and growth rate (bottom) of every tracked mode against the
+    parameter of a :func:`~brakevib.stability.root_locus`, a colour per mode, with the
+    zero line and the crossings of the largest real part marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..plots import save_figure
+
+    name = ds.attrs["parameter"]
+    x = ds[name].values
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6.6), sharex=True, layout="constrained")
+    colours = plt.get_cmap("tab10")
+    for k in ds["mode"].values:
+        # dashed every other mode: two modes of one frequency (lock-in) stay visible
+        style = dict(color=colours(int(k) % 10), lw=1.5, ls="-" if k % 2 == 0 else "--")
+        frequency, growth = ds["frequency"].sel(mode=k).values, ds["growth_rate"].sel(mode=k).values
+        start = frequency[np.isfinite(frequency)]
+        top.plot(x, frequency, label=f"mode {k}" + (f", from {start[0]:.4g} Hz" if start.size else ""), **style)
+        bottom.plot(x, growth, **style)
+    bottom.axhline(0.0, color="k", lw=0.8)
+    values, frequencies = ds["crossing_value"].values, ds["crossing_frequency"].values
+    if values.size:
+        top.plot(values, frequencies, "kx", ms=9, mew=2, label="max Re = 0")
+        bottom.plot(values, np.zeros_like(values), "kx", ms=9, mew=2)
+        for value in values:
+            for ax in (top, bottom):
+                ax.axvline(value, color="k", lw=0.6, ls=":")
+    top.set(ylabel=_label(ds, "frequency"), title="frequency of each mode")
+    bottom.set(xlabel=_label(ds, name), ylabel="growth rate (real part) [1/s]", xlim=(x.min(), x.max()),
+               title="growth rate (above zero: the mode grows)")  # fmt: skip
+    fig.legend(loc="outside right upper", fontsize=8)
+    if title:
+        fig.suptitle(title)
+    return save_figure(fig, path)
