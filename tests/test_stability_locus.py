@@ -116,6 +116,24 @@ def test_modes_keep_their_identity_where_frequencies_cross():
     assert ds.sizes["crossing"] == 0
 
 
+def test_a_pair_that_turns_real_becomes_two_modes():
+    # x'' + c x' + x = 0 with c swept through critical damping 2: lambda = -c/2 -+ sqrt(c^2/4 - 1)
+    system, p = linear_system([[0, 1], [-1, -1.0]])
+    problem = StabilityProblem(system, dict(zip(system.parameter_names, p)))
+    c = np.linspace(3.0, 1.0, 11)
+    ds = root_locus(problem, "a11", -c)  # a11 = -c, increasing
+    over, under = c > 2, c < 2
+    root = np.sqrt(c[over] ** 2 / 4 - 1)
+    np.testing.assert_allclose(ds["growth_rate"].values[over], np.c_[-c[over] / 2 - root, -c[over] / 2 + root],
+                               rtol=1e-12)  # fmt: skip
+    assert np.all(ds["frequency"].values[over] == 0)
+    # underdamped: one oscillating mode, the conjugate half is no mode
+    np.testing.assert_allclose(ds["growth_rate"].values[under, 0], -c[under] / 2, rtol=1e-12)
+    np.testing.assert_allclose(ds["frequency"].values[under, 0], np.sqrt(1 - c[under] ** 2 / 4) / (2 * np.pi),
+                               rtol=1e-12)  # fmt: skip
+    assert np.all(np.isnan(ds["frequency"].values[under, 1])) and np.all(np.isnan(ds["growth_rate"].values[under, 1]))
+
+
 def coupled_eigenvalues(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The two upper eigenvalues of the sliding coupled oscillator in closed form: the
     stiffness eigenvalues kappa = s -+ sqrt(delta^2 + k12 (k12 - mu k3)), s = (k11 + k22
