@@ -10,12 +10,14 @@ import xarray as xr
 from brakevib import ParameterError, simulate
 from brakevib.analysis import (
     dominant_frequency,
+    frequency_uncertainty,
     phase_plane,
     settling_time,
     spectrum,
     steady_amplitude,
     stick_fraction,
 )
+from brakevib.analysis.signal import crossing_times, cycle_period
 
 
 def _run(signals: dict, fs=2000.0, seconds=1.0):
@@ -94,3 +96,50 @@ def test_main_frequency_is_a_peak_not_the_floor_of_a_load_step():
     assert dominant_frequency(spec)["x"] == pytest.approx(210, abs=0.5)  # ... the peak is the vibration
     flat = _run({"x": lambda t: np.ones_like(t)})
     assert math.isnan(dominant_frequency(spectrum(flat))["x"])
+
+
+@pytest.mark.parametrize("f0", [276.0, 276.1, 276.37, 276.5, 276.93])
+@pytest.mark.parametrize("decay, noise", [(0.0, 0.0), (0.0, 0.1), (10.0, 0.0), (10.0, 0.02)])
+def test_dominant_frequency_is_interpolated_between_bins(f0, decay, noise):
+    """A tone between bins, 1 s at 50 kHz (1 Hz bins): the interpolated peak is within
+    2 % of a bin of the tone's frequency (noise-free) or within the printed uncertainty,
+    itself a small fraction of a bin (noisy), whatever the decay of the envelope."""
+    rng = np.random.default_rng(12)
+    ds = _run({"x": lambda t: np.exp(-decay * t) * np.cos(2 * np.pi * f0 * t + 0.3) + noise * rng.normal(size=t.size)},
+              fs=50_000)  # fmt: skip
+    spec = spectrum(ds, ["x"])
+    assert spec.attrs["resolution_hz"] == pytest.approx(1.0, rel=1e-12)  # 1 / T
+    error = dominant_frequency(spec)["x"] - f0
+    uncertainty = frequency_uncertainty(spec)["x"]
+    assert abs(error) <= uncertainty < 0.1
+    if noise == 0:
+        assert abs(error) < 0.02  # measured at most 0.014 bin (the Hann window's interpolation bias)
+
+
+def test_interpolated_frequency_of_a_decaying_brake_response_is_its_eigenvalue(table1):
+    """Steady sliding at 8000 N, 30 km/h is stable; a kick rings down at the least stable
+    pair's frequency Im(lambda) / 2 pi (the eigenvalues of the linearisation)."""
+    from brakevib.stability import BrakeProblem
+
+    params = table1.with_(pressure=8000.0, speed=30 / 3.6)
+    lam = np.linalg.eigvals(BrakeProblem(params).linearise()[0])
+    lam = max(lam[lam.imag > 0], key=lambda x: x.real)
+    assert -10 < lam.real < 0  # a slowly decaying disc mode
+    run = simulate(params, duration=1.0, initial="steady", perturbation={"dx2": 1e-4})
+    spec = spectrum(run, ["x2"])
+    error = dominant_frequency(spec)["x2"] - lam.imag / (2 * math.pi)
+    assert abs(error) <= frequency_uncertainty(spec)["x2"] < 0.05 * spec.attrs["resolution_hz"]  # measured 0.004 bin
+
+
+@pytest.mark.parametrize("samples_per_period", [8, 20, 50])
+def test_period_from_interpolated_crossings_of_a_sine(samples_per_period):
+    f0, phase = 7.3, 0.4
+    dt = 1 / (f0 * samples_per_period) * 1.0371  # off the period's grid
+    t = np.arange(0, 3, dt)
+    x = 0.2 + np.sin(2 * np.pi * f0 * t + phase)
+    crossings = crossing_times(t, x, 0.2)
+    exact = (np.arange(1, crossings.size + 1) - phase / (2 * np.pi)) / f0
+    assert np.max(np.abs(crossings - exact)) < 0.01 * dt  # measured 2e-3 dt at 8 samples per period
+    assert abs(cycle_period(t, x, 1.1 / f0) - 1 / f0) < 0.01 * dt
+    falling = crossing_times(t, x, 0.2, direction=-1)
+    assert falling[0] == pytest.approx((0.5 - phase / (2 * np.pi)) / f0, abs=0.01 * dt)

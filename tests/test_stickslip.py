@@ -59,6 +59,20 @@ def test_event_driven_cycle_reproduces_the_piecewise_solution(reference, belt_ru
     assert abs(cycle["amplitude"] / reference.amplitude - 1) < 1e-8
 
 
+@pytest.mark.parametrize("every", [1, 10, 50])
+def test_period_of_the_sampled_stick_slip_cycle_from_interpolated_crossings(reference, belt_run, every):
+    """The belt's cycle read off its samples only (every 0.01, 0.1, 0.5 s, as a sampled
+    run is): the period between interpolated crossings of the cycle's mean agrees with the
+    piecewise solution far inside one sample (maxima, parabola-refined, were off by
+    4e-6 to 6e-5 s)."""
+    from brakevib.stickslip.cycle import sampled_final_cycle
+
+    t, q = belt_run.times[::every], belt_run.states[::every, 0]
+    dt = t[1] - t[0]
+    cycle = sampled_final_cycle(t, q)
+    assert abs(cycle["period_s"] - reference.period) < 1e-6 * dt  # measured 1.5e-9 s at every spacing
+
+
 def test_stick_phases_hold_the_velocity_and_release_at_mu_s_n(belt_run, reference):
     p = belt_p()
     stuck = belt_run.modes[:, 0] == STICK

@@ -3,6 +3,7 @@
 from .signal import (
     DEFAULT_BAND,
     dominant_frequency,
+    frequency_uncertainty,
     peak_excursion,
     phase_plane,
     settling_time,
@@ -13,6 +14,6 @@ from .signal import (
 )
 
 __all__ = [
-    "DEFAULT_BAND", "dominant_frequency", "peak_excursion", "phase_plane", "settling_time", "spectrum", "steady_amplitude",
+    "DEFAULT_BAND", "dominant_frequency", "frequency_uncertainty", "peak_excursion", "phase_plane", "settling_time", "spectrum", "steady_amplitude",
     "stick_fraction", "summary",
 ]  # fmt: skip

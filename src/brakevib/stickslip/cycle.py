@@ -126,8 +126,11 @@ def _peaks(t: np.ndarray, x: np.ndarray, sign: float) -> tuple[np.ndarray, np.nd
 def sampled_final_cycle(t: np.ndarray, x: np.ndarray, tol: float = 1e-3, min_prominence: float = 1e-9) -> dict:
     """``period_s`` and ``amplitude`` of the last cycle of a sampled signal ``x(t)``: the
     maxima (parabola-refined) repeat with the period (smallest m for which the last m
-    peak values repeat the m before them within ``tol`` of the signal's range); the amplitude is half the largest minus smallest value over
-    the last period. None where the signal has no repeating oscillation."""
+    peak values repeat the m before them within ``tol`` of the signal's range); the
+    period is then measured between interpolated crossings of the cycle's mean
+    (:func:`brakevib.analysis.signal.cycle_period`), the amplitude is half the largest
+    minus smallest value over the last period. None where the signal has no repeating
+    oscillation."""
     none = {"period_s": None, "amplitude": None, "multiplicity": None, "cycle_start_s": None}
     if np.ptp(x[len(x) // 2:]) <= min_prominence * max(1.0, np.max(np.abs(x))):
         return none
@@ -149,8 +152,12 @@ def sampled_final_cycle(t: np.ndarray, x: np.ndarray, tol: float = 1e-3, min_pro
     highs = vmax[(tmax >= start) & (tmax <= end)]
     if lows.size == 0:
         return none
-    return {"period_s": float(end - start), "amplitude": float(0.5 * (highs.max() - lows.min())),
-            "multiplicity": int(m), "cycle_start_s": float(start)}  # fmt: skip
+    from ..analysis.signal import cycle_period
+
+    period = cycle_period(t, x, end - start)
+    return {"period_s": float(end - start) if period is None else period,
+            "amplitude": float(0.5 * (highs.max() - lows.min())), "multiplicity": int(m),
+            "cycle_start_s": float(start)}  # fmt: skip
 
 
 def stick_fractions(run: StickSlipRun, start: float | None = None, end: float | None = None) -> list[float]:
