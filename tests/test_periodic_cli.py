@@ -105,3 +105,37 @@ def test_continuation_through_grazing_onto_the_stick_slip_branch(capsys, tmp_pat
     assert all(pt["stable"] for pt in out["branch"] if pt["kind"] == "stick-slip")
     assert not any(pt["stable"] for pt in out["branch"] if pt["kind"] == "smooth")
     assert png.stat().st_size > 10_000
+
+
+def test_periodic_orbit_near_the_hopf_point_follows_the_normal_form(capsys):
+    """12600 and 12700 N at 30 km/h, just past the Hopf point: the default finds the
+    cycle from the Hopf mode (said in one line on stderr); its amplitude grows as
+    sqrt(p - p_H) (p_H from the stability analysis), and it is the cycle that an explicit
+    mode guess finds."""
+    onset = critical_value(BrakeProblem(), "pressure", 1000, 100000, fixed={"speed": 30}).critical_value
+    found = {}
+    for pressure in ("12600", "12700"):
+        assert main(["periodic-orbit", "--pressure", pressure, "--speed", "30", "--json"]) == 0
+        captured = capsys.readouterr()
+        found[pressure] = out = json.loads(captured.out)
+        assert captured.err.count("\n") == 1 and "Hopf" in captured.err and "--guess mode" in captured.err
+        assert out["guess"] == "mode" and out["stable"] is True
+    ratio = found["12700"]["amplitude"] / found["12600"]["amplitude"]
+    assert ratio == pytest.approx(math.sqrt((12700 - onset) / (12600 - onset)), rel=0.01)  # measured -0.4 %
+    explicit = run_json(capsys, "periodic-orbit", "--pressure", "12700", "--speed", "30", "--guess", "mode",
+                        "--amplitude", "3e-3")  # fmt: skip
+    assert explicit["period_s"] == pytest.approx(found["12700"]["period_s"], rel=1e-9)
+    assert explicit["amplitude"] == pytest.approx(found["12700"]["amplitude"], rel=1e-7)
+
+
+@pytest.mark.parametrize("args, option", [
+    (["--pressure", "12600", "--speed", "30", "--guess", "simulation"], "--guess mode --amplitude"),
+    (["--pressure", "16000", "--speed", "30"], "--friction-model event"),
+])  # fmt: skip
+def test_a_failing_periodic_orbit_names_the_option_that_finds_it(capsys, args, option):
+    assert main(["periodic-orbit", *args, "--json"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("brakevib: error:") and f"try {option}" in err
+    suggested = err.split("try ")[-1].split(" (")[0].split()
+    out = run_json(capsys, "periodic-orbit", *args[:4], *suggested)
+    assert out["period_s"] == pytest.approx(1 / 275.75, rel=1e-3)  # the disc mode's cycle

@@ -189,3 +189,16 @@ def test_no_cycle_is_a_convergence_error():
     p = HOPF.pack({"mu": -0.5})
     with pytest.raises(ConvergenceError):
         shoot(SmoothFlow(HOPF), p, np.array([0.5, 0.0]), 6.0, max_iterations=8)
+
+
+@pytest.mark.parametrize("mu, a", [(0.25, -1.0), (-0.5, 1.0), (0.01, -1.0)])
+def test_hopf_estimate_recovers_the_normal_form_coefficient(mu, a):
+    """r' = r (mu + a r^2): the probe's growth gives a, and the cycle's radius sqrt(-mu / a)."""
+    from brakevib.periodic.shooting import hopf_estimate
+    from brakevib.stability import StabilityProblem
+
+    problem = StabilityProblem(HOPF, {"mu": mu, "a": a})
+    estimate = hopf_estimate(SmoothFlow(HOPF), problem, probe=0.1, coordinate="x")
+    assert estimate.growth == pytest.approx(mu, rel=1e-12)
+    assert estimate.coefficient == pytest.approx(a, rel=1e-5)
+    assert estimate.amplitude == pytest.approx(math.sqrt(-mu / a), rel=1e-5)

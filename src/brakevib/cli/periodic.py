@@ -143,39 +143,47 @@ def _time(text: str | None, name: str, default: float) -> float:
 @app.command("periodic-orbit")
 @brake_options
 @periodic_options
-@click.option("--guess", default="simulation", show_default=True,
+@click.option("--guess", default=None,
               help="simulation (run, then the first return to a section) or mode (the least stable mode of "
-                   "steady sliding, the Hopf mode near an onset)")  # fmt: skip
+                   "steady sliding, the Hopf mode near an onset) [default: simulation, mode near a Hopf "
+                   "point]")  # fmt: skip
 @click.option("--amplitude", default=None, type=float,
-              help="with --guess mode: the guess's amplitude in the coordinate [default: brake 1e-3 m, else 0.1]")
+              help="the Hopf-mode guess's amplitude in the coordinate (implies --guess mode) [default: the Hopf "
+                   "normal form's, else brake 1e-3 m, others 0.1]")
 @click.option("--transient", default=None, help="with --guess simulation: time run first [default: 0.5 s brake, 200]")
 @click.option("--window", default=None, help="with --guess simulation: time searched for the return "
               "[default: 0.05 s brake, 60]")  # fmt: skip
 def periodic_orbit(pressure, speed, preset, sets, config, system_name, friction_law, friction_model, eps, delta,
                    formulation, coordinate, as_json, guess, amplitude, transient, window) -> None:  # fmt: skip
     """One periodic orbit by shooting: period, amplitude, Floquet multipliers, stability."""
-    from ..periodic import guess_from_simulation, shoot
-    from ..periodic.shooting import guess_from_mode
+    from ..periodic.shooting import CycleNotFound, find_cycle
 
     s = _setup(system_name, pressure, speed, preset, sets, config, friction_law, friction_model, eps, delta,
                formulation, coordinate)  # fmt: skip
-    p = s.problem.vector()
-    if guess == "mode":
-        z, T = guess_from_mode(s.problem, amplitude=amplitude or AMPLITUDE[system_name], coordinate=s.coordinate)
-    elif guess == "simulation":
-        if amplitude is not None:
-            raise ParameterError("--amplitude applies to --guess mode")
-        first = _time(transient, "transient", 0.5 if system_name == "brake" else 200.0)
-        z0 = s.z0
-        if first > 0 and not s.event:  # the transient by the compiled fixed-step RK4
-            from ..integrate import integrate
-
-            step = s.problem.step(p, s.problem.equilibrium(p))
-            z0, first = integrate(s.problem.system, p, z0, first, dt=step).states[-1], 0.0
-        z, T = guess_from_simulation(s.flow, p, z0, first, _time(window, "window", WINDOW[system_name]))
-    else:
+    if guess not in (None, "simulation", "mode"):
         raise ParameterError(f"--guess {guess!r}: known simulation, mode")
-    orbit = shoot(s.flow, p, z, T, tol=1e-9)
+    if amplitude is not None:
+        if guess == "simulation":
+            raise ParameterError("--amplitude applies to --guess mode")
+        guess = "mode"
+    first = _time(transient, "transient", 0.5 if system_name == "brake" else 200.0)
+    try:
+        orbit, guess = find_cycle(s.flow, s.problem, s.z0, guess=guess, amplitude=amplitude,
+                                  probe=AMPLITUDE[system_name], transient=first,
+                                  window=_time(window, "window", WINDOW[system_name]), coordinate=s.coordinate,
+                                  notify=lambda text: click.echo(f"brakevib: {text}", err=True))  # fmt: skip
+    except CycleNotFound as exc:
+        tried = exc.suggestion
+        unit = s.problem.system.state_units[s.problem.system.state_names.index(s.coordinate)]
+        options = []
+        if "friction_model" in tried:
+            options.append(f"--friction-model {tried['friction_model']}")
+        if "transient" in tried:
+            options.append(f"--transient {tried['transient']:g}")
+        if "amplitude" in tried:
+            options.append(f"--guess mode --amplitude {tried['amplitude']:.3g} ({unit + ' ' if unit else ''}of "
+                           f"{s.coordinate})")  # fmt: skip
+        raise CycleNotFound(f"{exc}: try {' or '.join(options)}", tried) from None
     result = {**orbit.to_dict(s.coordinate), "guess": guess, "frequency_hz": 1.0 / orbit.period}
     if as_json:
         sys.stdout.write(json.dumps(jsonable(result)) + "\n")

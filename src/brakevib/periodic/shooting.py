@@ -25,7 +25,7 @@ cycles are found as easily as stable ones: Newton does not care about attraction
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable, Mapping, Protocol
 
 import numpy as np
@@ -469,3 +469,179 @@ def guess_from_mode(problem, values: Mapping[str, float] | None = None, *, ampli
     if not (math.isfinite(amplitude) and amplitude > 0):
         raise ParameterError(f"amplitude {amplitude!r}: must be a positive number")
     return z_eq + amplitude * np.real(v / v[r]), 2 * math.pi / lam.imag
+
+
+HOPF_EFOLDS = 5.0
+"""Near a Hopf point: steady sliding's least stable pair grows or decays by fewer than
+this many e-folds over the transient of a simulation guess, so the simulation cannot
+settle on a cycle whose attraction rate (2 Re lambda near the onset) is as slow."""
+
+
+@dataclass(frozen=True)
+class HopfEstimate:
+    """Steady sliding's least stable pair lambda = ``growth`` + i 2 pi ``frequency_hz``
+    and the radial Hopf normal form r' = r (``growth`` + ``coefficient`` r^2) fitted to
+    one probing run: ``amplitude`` sqrt(-growth / coefficient) of the small cycle it
+    predicts in ``coordinate`` (None where it predicts none: growth and coefficient of
+    one sign, or the probe failed)."""
+
+    growth: float
+    frequency_hz: float
+    coefficient: float | None
+    amplitude: float | None
+    coordinate: str
+
+
+def hopf_estimate(flow: Flow, problem, values: Mapping[str, float] | None = None, *, probe: float,
+                  coordinate: str | None = None, periods: int = 20) -> HopfEstimate:  # fmt: skip
+    """The :class:`HopfEstimate` of steady sliding: lambda and its right and left
+    eigenvectors v, u (v scaled to one in ``coordinate``, default its largest component),
+    then a run from z_eq + ``probe`` Re v over ``periods`` mode periods (at most the time
+    Re lambda alone takes to change it twofold), whose mode amplitude
+    r(t) = |2 u^T (z(t) - z_eq) / u^T v| follows d ln r / dt = Re lambda + coefficient r^2
+    (the radial Hopf normal form, coefficient the first Lyapunov coefficient; Kuznetsov,
+    *Elements of Applied Bifurcation Theory*, 3rd ed., Springer 2004, Sec. 3.5): the
+    coefficient is the least-squares slope of ln r - Re lambda t against the integral of
+    r^2, over the run."""
+    lam, v, z_eq, J, p = least_stable_pair(problem, values)
+    names = problem.system.state_names
+    r = names.index(coordinate) if coordinate else int(np.argmax(np.abs(v)))
+    v = v / v[r]
+    left, vectors = np.linalg.eig(J.T)
+    u = vectors[:, int(np.argmin(np.abs(left - lam)))]
+    growth, frequency = float(lam.real), float(lam.imag) / (2 * math.pi)
+    none = HopfEstimate(growth, frequency, None, None, names[r])
+    duration = min(periods / frequency, math.log(2.0) / abs(growth) if growth else math.inf)
+    sampled = replace(flow, samples=32 * periods) if hasattr(flow, "samples") else flow
+    try:
+        run = sampled(z_eq + probe * np.real(v), duration, p, False)
+    except BrakevibError:  # the probe diverged or crawled (a stick on the way): no estimate
+        return none
+    radius = np.abs(2.0 * ((run.states - z_eq) @ u) / (u @ v))
+    if not np.all(radius > 0):
+        return none
+    squared = np.concatenate([[0.0], np.cumsum(0.5 * (radius[1:] ** 2 + radius[:-1] ** 2) * np.diff(run.times))])
+    coefficient = float(np.polyfit(squared, np.log(radius) - growth * run.times, 1)[0])
+    if coefficient == 0 or growth / coefficient >= 0:
+        return HopfEstimate(growth, frequency, coefficient, None, names[r])
+    return HopfEstimate(growth, frequency, coefficient, math.sqrt(-growth / coefficient), names[r])
+
+
+NEAR_HOPF_ITERATIONS = 10
+"""Newton iterations allowed a simulation guess near a Hopf point (30 elsewhere): there it
+starts on the slow spiral, not on the cycle, and rarely converges; fail soon instead."""
+
+
+class CycleNotFound(ConvergenceError):
+    """No guess led Newton to a cycle; ``suggestion`` holds settings to try next
+    (``guess``, ``amplitude`` in the coordinate's unit, ``transient`` in s, or
+    ``friction_model`` "event" for a stick-slip cycle)."""
+
+    def __init__(self, message: str, suggestion: Mapping[str, object]):
+        super().__init__(message)
+        self.suggestion = dict(suggestion)
+
+
+def _small_cycle(problem, estimate: HopfEstimate, p: np.ndarray) -> bool:
+    """Whether the normal form predicts a small smooth cycle: an amplitude, and the mode's
+    ellipse of that size about steady sliding does not stick (past grazing the cycle is a
+    stick-slip one, which a simulation finds)."""
+    if estimate.amplitude is None:
+        return False
+    lam, v, z_eq, _, _ = least_stable_pair(problem)
+    r = problem.system.state_names.index(estimate.coordinate)
+    phase = np.exp(1j * np.linspace(0.0, 2 * math.pi, 64))
+    ellipse = z_eq + estimate.amplitude * np.real(np.outer(phase, v / v[r]))
+    return not problem.sticking(ellipse, p)
+
+
+def find_cycle(flow: Flow, problem, start: np.ndarray, *, guess: str | None = None, amplitude: float | None = None,
+               probe: float, transient: float, window: float, coordinate: str | None = None, tol: float = 1e-9,
+               notify: Callable[[str], None] | None = None) -> tuple[PeriodicOrbit, str]:  # fmt: skip
+    """The periodic orbit of ``problem`` (base parameters) by :func:`shoot`, and the guess
+    it came from (``"simulation"`` or ``"mode"``).
+
+    ``guess="simulation"``: run ``transient`` [s] from ``start`` (by the compiled RK4 for
+    a smooth flow), then the first return within ``window`` (:func:`guess_from_simulation`).
+    ``guess="mode"``: the least stable mode of steady sliding (:func:`guess_from_mode`) of
+    ``amplitude`` in ``coordinate``, default the normal form's (:func:`hopf_estimate`,
+    probed at ``probe``) or ``probe``. ``guess=None``: the mode guess near a Hopf point
+    (|Re lambda| ``transient`` < :data:`HOPF_EFOLDS`: the simulation cannot settle) when
+    the normal form predicts a small smooth cycle there (``notify`` is told so), the
+    simulation guess otherwise or when that fails; near a Hopf point the simulation's
+    Newton gets :data:`NEAR_HOPF_ITERATIONS`. Raises :class:`CycleNotFound` with what to
+    try next."""
+    if guess not in (None, "simulation", "mode"):
+        raise ParameterError(f"guess {guess!r}: known simulation, mode")
+    p = problem.vector()
+    try:
+        growth = least_stable_pair(problem)[0].real
+    except ParameterError:  # no oscillating mode: only a simulation can give a guess
+        if guess == "mode":
+            raise
+        growth = math.inf
+    near = abs(growth) * transient < HOPF_EFOLDS
+    estimate = predicted = None
+    if (guess is None and near) or (guess == "mode" and amplitude is None):
+        estimate = hopf_estimate(flow, problem, probe=probe, coordinate=coordinate)
+        predicted = estimate.amplitude if _small_cycle(problem, estimate, p) else None
+    names = problem.system.state_names
+    shown = estimate.coordinate if estimate else coordinate or names[0]
+    unit = problem.system.state_units[names.index(shown)]
+    unit = f" {unit}" if unit else ""
+
+    def from_mode(size: float) -> PeriodicOrbit:
+        z, T = guess_from_mode(problem, amplitude=size, coordinate=coordinate)
+        return shoot(flow, p, z, T, tol=tol)
+
+    def from_simulation(iterations: int) -> PeriodicOrbit:
+        z0, first = np.asarray(start, dtype=float), transient
+        if first > 0 and not isinstance(flow, EventFlow):  # the transient by the compiled fixed-step RK4
+            from ..integrate import integrate
+
+            step = problem.step(p, problem.equilibrium(p))
+            z0, first = integrate(problem.system, p, z0, first, dt=step).states[-1], 0.0
+        z, T = guess_from_simulation(flow, p, z0, first, window)
+        return shoot(flow, p, z, T, tol=tol, max_iterations=iterations)
+
+    if guess == "mode":
+        size = amplitude or predicted or probe
+        try:
+            return from_mode(size), "mode"
+        except (ConvergenceError, DivergenceError) as exc:
+            raise CycleNotFound(f"{exc} from the mode guess of amplitude {size:.3g}{unit}",
+                                {"guess": "mode", "amplitude": 2 * size}) from None  # fmt: skip
+    failures = []
+    tried_mode = guess is None and near and predicted is not None
+    if tried_mode:
+        if notify is not None:
+            notify(f"near a Hopf point (steady sliding's least stable pair: Re lambda = {estimate.growth:.3g} 1/s, "
+                   f"{estimate.frequency_hz:.6g} Hz), a simulation cannot settle in {transient:g} s: shooting from "
+                   f"the Hopf mode at the normal form's amplitude {predicted:.3g}{unit} of {shown} "
+                   "(--guess mode)")  # fmt: skip
+        try:
+            return from_mode(predicted), "mode"
+        except (ConvergenceError, DivergenceError) as exc:
+            failures.append(f"from the mode guess ({exc})")
+    try:
+        return from_simulation(NEAR_HOPF_ITERATIONS if near else 30), "simulation"
+    except (ConvergenceError, DivergenceError) as exc:
+        failures.append(f"from the simulation guess ({exc})")
+    if near and estimate is None:
+        estimate = hopf_estimate(flow, problem, probe=probe, coordinate=coordinate)
+        predicted = estimate.amplitude if _small_cycle(problem, estimate, p) else None
+    sticks = estimate is not None and estimate.amplitude is not None and predicted is None
+    if sticks and not isinstance(flow, EventFlow):
+        suggestion = {"friction_model": "event"}
+        why = (f"near a Hopf point (Re lambda = {growth:.3g} 1/s) the normal form's cycle (amplitude "
+               f"{estimate.amplitude:.3g}{unit} of {shown}) would stick: the cycle is a stick-slip one")  # fmt: skip
+    elif near:  # Newton reaches a cycle near a Hopf point from a larger guess more surely than from a smaller
+        size = 2 * predicted if tried_mode else predicted or 2 * probe
+        suggestion = {"guess": "mode", "amplitude": size}
+        why = (f"near a Hopf point (Re lambda = {growth:.3g} 1/s"
+               + (f", normal-form amplitude {predicted:.3g}{unit}" if predicted else ", no small cycle predicted")
+               + ")")  # fmt: skip
+    else:
+        suggestion = {"transient": 4 * transient, "guess": "mode", "amplitude": 2 * (predicted or probe)}
+        why = "the simulation may not have settled on the cycle"
+    raise CycleNotFound(f"no periodic orbit found {'; '.join(failures)}; {why}", suggestion)
