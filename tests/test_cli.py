@@ -108,13 +108,3 @@ def test_unwritable_output_is_one_line(tmp_path):
     blocker.write_text("")
     r = brakevib("simulate", "-t", "0.01", "-o", str(blocker / "run.nc"))
     assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1 and "run.nc" in r.stderr
-
-
-def test_deprecated_friction_option_is_law_and_treatment(capsys):
-    from brakevib.cli.main import main
-
-    runs = []
-    for args in (["--friction", "tanh"], ["--friction-law", "cubic", "--friction-model", "tanh"]):
-        assert main(["simulate", "-t", "0.005", "--eps", "0.1", "--json", *args]) == 0
-        runs.append(json.loads(capsys.readouterr().out))
-    assert runs[0] == runs[1] and runs[0]["friction_model"] == "tanh"

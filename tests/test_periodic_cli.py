@@ -27,7 +27,7 @@ def test_periodic_orbit_of_the_normal_form(capsys):
 
 def test_periodic_orbit_of_the_stick_slip_benchmark_from_a_simulation(capsys):
     out = run_json(capsys, "periodic-orbit", "--system", "belt", "--friction-law", "decaying", "--friction-model",
-                   "event", "--set", "belt_speed=0.2", "--set", "c=0", "--set", "mu_s=1", "--set", "delta=3")
+                   "event", "--speed", "0.2", "--set", "c=0", "--set", "mu_s=1", "--set", "delta=3")
     assert out["period_s"] == pytest.approx(12.0010312948, rel=1e-9)
     assert out["amplitude"] == pytest.approx(0.844688683, rel=1e-8)
     assert out["transitions_per_period"] == 2 and out["stable"] is True
@@ -93,7 +93,7 @@ def test_continuation_through_grazing_onto_the_stick_slip_branch(capsys, tmp_pat
     branch from the grazing cycle; the grazing point and the non-smooth fold there."""
     png = tmp_path / "through.png"
     args = ["continuation", "--system", "belt", "--friction-law", "decaying", "--set", "c=0.05", "--set", "mu_s=1",
-            "--set", "delta=3", "--set", "belt_speed=1", "--from-hopf", "--vary", "belt_speed", "--range", "0.5:10",
+            "--set", "delta=3", "--speed", "1", "--from-hopf", "--vary", "belt_speed", "--range", "0.5:10",
             "--samples", "0", "--max-points", "90"]  # fmt: skip
     out = run_json(capsys, *args, "--plot", str(png))
     kinds = [pt["kind"] for pt in out["branch"]]

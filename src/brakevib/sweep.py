@@ -30,7 +30,7 @@ from .model.brake import BRAKE, BRAKE_CONTACTS, PHYSICAL_NAMES, STATE_NAMES, pac
 from .model.friction import FrictionLaw
 from .model.parameters import PARAMETER_GROUPS, BrakeParameters, unit_of
 from .simulation import initial_state, representative_states
-from .units import KMH
+from .units import KMH, parse_grid, reader, split_vary
 
 
 @dataclass(frozen=True)
@@ -65,33 +65,19 @@ def sweep_variable(name: str) -> SweepVariable:
     raise ParameterError(f"cannot vary {name!r}; known: {known}")
 
 
-def parse_values(text: str, what: str = "values") -> np.ndarray:
-    """``"0:100:51"`` (start:stop:count, both ends included) or ``"1000,2000,6000"``."""
-    text = text.strip()
-    try:
-        if ":" in text:
-            parts = text.split(":")
-            if len(parts) != 3:
-                raise ValueError
-            start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
-            if count < 1:
-                raise ValueError
-            values = np.linspace(start, stop, count)
-        else:
-            values = np.array([float(v) for v in text.split(",") if v.strip()])
-    except ValueError:
-        raise ParameterError(f"{what} {text!r}: expected START:STOP:COUNT (e.g. 0:100:51) or a list 1000,2000") from None
-    if values.size < 1 or not np.all(np.isfinite(values)):
-        raise ParameterError(f"{what} {text!r}: expected finite numbers")
-    return values
+def parse_values(text: str, what: str = "values", name: str | None = None) -> np.ndarray:
+    """``"0:100:51"`` (start:stop:count, both ends included) or ``"1000,2000,6000"``; with
+    the sweep variable ``name``, in its unit or with a unit (``"4kN:6kN:3"``)."""
+    number = float if name is None else reader(name, sweep_variable(name).unit)
+    return parse_grid(text, what, number)
 
 
 def parse_vary(text: str) -> tuple[SweepVariable, np.ndarray]:
-    """``"speed=0:100:51"`` -> (the variable, its values in user units)."""
-    name, sep, values = text.partition("=")
-    if not sep or not name.strip():
-        raise ParameterError(f"--vary {text!r}: expected NAME=START:STOP:COUNT, e.g. speed=0:100:51")
-    return sweep_variable(name.strip()), parse_values(values, f"--vary {name.strip()}")
+    """``"speed=0:100:51"`` or ``"speed=10km/h:30km/h:5"`` -> (the variable, its values in
+    user units)."""
+    name, values = split_vary(text)
+    var = sweep_variable(name)
+    return var, parse_grid(values, f"--vary {name}", reader(name, var.unit))
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ import click
 
 from ..errors import ParameterError
 from ..results import jsonable
-from .dynamics_options import dynamics_options, ensemble_options, parse_run, sweep_engine
+from .dynamics_options import dynamics_options, ensemble_options, parse_run, sweep_engine, system_vary
 from .main import app
 from .options import brake_options
 from .progress import progress_bar
@@ -24,7 +24,8 @@ DIRECTIONS = {"up": 1, "down": -1, "both": 0}
 @dynamics_options
 @click.option("--vary", required=True, metavar="NAME=START:STOP:COUNT",
               help="swept parameter: pressure (N), speed (km/h), pad_stiffness (k1=k3), disc_stiffness (k2x=k2y), "
-                   "any model symbol (SI); for other systems their parameter names")  # fmt: skip
+                   "any model symbol (SI); for other systems their parameter names; values bare or with a unit: "
+                   "pressure=4kN:6kN:3")  # fmt: skip
 @click.option("--coordinate", default=None, help="state sampled [default: x2 for the brake, per system otherwise]")
 @click.option("--section", default="maxima", show_default=True, help="maxima, poincare or strobe")
 @click.option("--plane", default=None, metavar="STATE=LEVEL",
@@ -42,19 +43,19 @@ DIRECTIONS = {"up": 1, "down": -1, "both": 0}
 @click.option("--plot", type=click.Path(path_type=Path), default=None, help="write the diagram as a figure (.png)")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object on stdout")
 @ensemble_options
-def bifurcation(pressure, speed, preset, sets, config, system_name, duration, transient, dt, friction, friction_law,
+def bifurcation(pressure, speed, preset, sets, config, system_name, duration, transient, dt, friction_law,
                 friction_model, eps, delta, formulation, initial, perturb, seed, d0, workers, vary, coordinate,
                 section, plane, direction, strobe_period, sweep, with_lyapunov, lyapunov_method, align, max_samples,
                 output, plot, as_json, dask, resume, overwrite, chunk_size) -> None:  # fmt: skip
     """Bifurcation (orbit) diagram: sampled coordinate and regime against one parameter."""
     from ..dynamics.orbit import SWEEPS, OrbitSettings, Section
     from ..model import RUN_SETTINGS
-    from ..sweep import brake_bifurcation, parse_values, parse_vary
+    from ..sweep import brake_bifurcation, parse_vary
     from ..units import to_si
     from .lyapunov import sweep_json
 
     run = parse_run(system_name=system_name, pressure=pressure, speed=speed, preset=preset, sets=sets, config=config,
-                    duration=duration, transient=transient, dt=dt, friction=friction, eps=eps,
+                    duration=duration, transient=transient, dt=dt, eps=eps,
                     formulation=formulation, initial=initial, perturb=perturb, friction_law=friction_law,
                     friction_model=friction_model, delta=delta)  # fmt: skip
     system = run.system
@@ -97,10 +98,7 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
                                    workers=workers, progress=progress, engine=engine.engine,
                                    ensemble=engine.ensemble)  # fmt: skip
         else:
-            name, sep, text = vary.partition("=")
-            if not sep:
-                raise ParameterError(f"--vary {vary!r}: expected NAME=START:STOP:COUNT")
-            values = parse_values(text, f"--vary {name.strip()}")
+            name, values = system_vary(run, vary)
             settings = OrbitSettings(dt=run.dt, duration=run.duration, transient=run.transient, section=sec,
                                      lyapunov=lmethod, d0=d0, align=align_t, seed=seed,
                                      max_samples=max_samples)  # fmt: skip

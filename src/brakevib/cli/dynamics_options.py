@@ -11,30 +11,26 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..model import RUN_SETTINGS, get_system
-from ..model.friction import LAWS, TREATMENTS, FrictionLaw
+from ..model.friction import FrictionLaw
 from ..model.parameters import BrakeParameters
 from ..model.system import System
 from ..units import to_si
-from .options import brake_parameters, friction_choice, load_config, parse_assignments
+from .options import (brake_parameters, friction_choice, friction_options, load_config, parse_assignments,
+                      refuse_set_speed, sliding_speed)
 
 
 def dynamics_options(command):
     """Options shared by the nonlinear-dynamics commands (after ``brake_options``)."""
-    options = [
+    before = [
         click.option("--system", "system_name", default="brake", show_default=True,
                      help="brake, belt, lorenz or rossler; --set NAME=VALUE sets their parameters"),
         click.option("--duration", "-t", default=None,
                      help="recorded time after the transient; s for the brake [default: per system, brake 1]"),
         click.option("--transient", default=None, help="time discarded first [default: per system, brake 0.5]"),
-        click.option("--dt", default=None, help="RK4 step [default: per system, brake 1e-5 s]"),
-        click.option("--friction", default=None, help="brake friction law: sgn (paper), tanh, coulomb [default: sgn]"),
-        click.option("--friction-law", default=None,
-                     help=f"friction law: {', '.join(LAWS)} [default: cubic; brake, belt]"),
-        click.option("--friction-model", default=None,
-                     help=f"treatment of the jump at vr = 0: {', '.join(TREATMENTS)} (event-driven stick-slip, "
-                          "adaptive: --dt is then the sampling interval) [default: sgn; brake, belt]"),
-        click.option("--eps", default=None, help="tanh regularisation velocity; m/s [default: 1e-3]"),
-        click.option("--delta", default=None, help="decay rate of the decaying law; s/m [default: 0]"),
+        click.option("--dt", default=None, help="RK4 step (--friction-model event: the sampling interval of the "
+                     "adaptive steps) [default: per system, brake 1e-5 s]"),
+    ]
+    after = [
         click.option("--formulation", default=None, help="brake equations: consistent (default) or printed"),
         click.option("--initial", default=None,
                      help="brake: rest (default) or steady (steady sliding); other systems: comma list of states"),
@@ -45,7 +41,7 @@ def dynamics_options(command):
         click.option("--workers", default=None, type=int,
                      help="processes for sweeps [default: all CPUs]; 1 runs in this process"),
     ]  # fmt: skip
-    return _with_options(command, options)
+    return _with_options(friction_options(_with_options(command, after)), before)
 
 
 def _with_options(command, options):
@@ -94,8 +90,8 @@ def _time(value, name: str, default: float, brake: bool) -> float:
     return to_si(value, name=name, si_unit="s") if brake else to_si(value, name=name, si_unit="")
 
 
-def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, transient, dt, friction, eps,
-              formulation, initial, perturb, friction_law=None, friction_model=None, delta=None) -> Run:  # fmt: skip
+def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, transient, dt, eps, formulation,
+              initial, perturb, friction_law=None, friction_model=None, delta=None) -> Run:  # fmt: skip
     """The :class:`Run` the options describe; every bad value raises :class:`ParameterError`."""
     from ..integrate import check_step
     from ..model.brake import pack
@@ -116,7 +112,7 @@ def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, t
     if brake:
         cfg = load_config(config)
         params = brake_parameters(preset, pressure, speed, sets, cfg)
-        law = friction_choice(friction, friction_law, friction_model, eps, delta, cfg)
+        law = friction_choice(friction_law, friction_model, eps, delta, cfg)
         form = formulation or cfg.get("formulation", "consistent")
         init = initial or cfg.get("initial", "rest")
         p = pack(params, law, form)
@@ -125,19 +121,23 @@ def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, t
             check_step(system, p, representative_states(params, law), times["dt"])
         return Run(system, p, z0, params=params, law=law, formulation=form, initial=init, perturbation=perturbation,
                    **times)  # fmt: skip
-    friction_flags = (("--friction", friction), ("--friction-law", friction_law), ("--friction-model", friction_model),
-                      ("--eps", eps), ("--delta", delta))  # fmt: skip
-    brake_only = (("--pressure", pressure), ("--speed", speed), ("--preset", preset), ("--config", config),
-                  ("--formulation", formulation)) + (friction_flags if system.name != "belt" else ())  # fmt: skip
+    friction_flags = (("--friction-law", friction_law), ("--friction-model", friction_model), ("--eps", eps),
+                      ("--delta", delta))  # fmt: skip
+    with_friction = "friction_law" in system.parameter_names
+    brake_only = (("--pressure", pressure), ("--preset", preset), ("--config", config),
+                  ("--formulation", formulation)) + (() if with_friction else friction_flags)  # fmt: skip
     for flag, value in brake_only:
         if value is not None:
             where = "the brake and the belt" if flag in dict(friction_flags) else "the brake only"
             raise ParameterError(f"{flag} applies to {where}; set {system.name} parameters with --set NAME=VALUE")
-    values = {k: to_si(v, name=k, si_unit="") for k, v in parse_assignments(sets).items()}
+    assignments = parse_assignments(sets)
+    refuse_set_speed(system, assignments)
+    values = {k: to_si(v, name=k, si_unit=system.parameter_unit(k)) for k, v in assignments.items()}
+    values.update(sliding_speed(system, speed))
     law = None
-    if system.name == "belt" and any(value is not None for _, value in friction_flags):
+    if with_friction and any(value is not None for _, value in friction_flags):
         # the belt's law, treatment, eps and delta as simulate sets them (a --set delta wins)
-        law = friction_choice(friction, friction_law, friction_model, eps, delta, {})
+        law = friction_choice(friction_law, friction_model, eps, delta, {})
         values.setdefault("delta", law.delta)
         values.update(friction_law=law.code, eps=law.eps)
     p = system.pack(values)
@@ -156,6 +156,15 @@ def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, t
             raise ParameterError(f"cannot perturb {name!r}: states are {', '.join(system.state_names)}")
         z0[system.state_names.index(name)] += value
     return Run(system, p, z0, law=law, initial="given" if initial else "default", perturbation=perturbation, **times)
+
+
+def system_vary(run: Run, text: str) -> tuple[str, np.ndarray]:
+    """The parameter and values of ``--vary NAME=...`` for a system other than the brake
+    (whose sweep variables :func:`brakevib.sweep.parse_vary` reads): SI, or with a unit."""
+    from ..units import parse_grid, reader, split_vary
+
+    name, values = split_vary(text)
+    return name, parse_grid(values, f"--vary {name}", reader(name, run.system.parameter_unit(name)))
 
 
 def ensemble_options(command):

@@ -9,11 +9,11 @@ from pathlib import Path
 
 import click
 
-from ..model.friction import FrictionLaw
 from ..results import jsonable
 from ..units import to_si
 from .main import app
-from .options import brake_options, brake_parameters, load_config, parse_assignments
+from .options import (brake_options, brake_parameters, friction_choice, friction_options, load_config,
+                      parse_assignments)
 from .progress import progress_bar
 
 
@@ -21,12 +21,12 @@ from .progress import progress_bar
 @brake_options
 @click.option("--vary", "varies", multiple=True, required=True, metavar="NAME=START:STOP:COUNT",
               help="a swept parameter (once or twice): pressure [N], speed [km/h], pad_stiffness (k1=k3), "
-                   "disc_stiffness (k2x=k2y) [N/m] or any symbol (SI); or NAME=V1,V2,...")  # fmt: skip
+                   "disc_stiffness (k2x=k2y) [N/m] or any symbol (SI); or NAME=V1,V2,...; values bare or with a "
+                   "unit: pressure=4kN:6kN:3")  # fmt: skip
 @click.option("--duration", "-t", default="0.2", show_default=True, help="simulated time per point, transient included; s")
 @click.option("--transient", default="0.1", show_default=True, help="time discarded before samples are kept; s")
 @click.option("--dt", default="1e-6", show_default=True, help="RK4 step; s")
-@click.option("--friction", default="sgn", show_default=True, help="friction law: sgn (paper), tanh, coulomb")
-@click.option("--eps", default=None, help="tanh regularisation velocity; m/s [default: 1e-3]")
+@friction_options
 @click.option("--formulation", default="consistent", show_default=True, help="consistent or printed")
 @click.option("--initial", default="rest", show_default=True, help="rest or steady (steady sliding of each point)")
 @click.option("--perturb", multiple=True, metavar="STATE=VALUE", help="add to the initial state, SI: dx1=0.01")
@@ -43,9 +43,9 @@ from .progress import progress_bar
               help="local worker processes [default: one per CPU]; 0 runs in this process's threads")  # fmt: skip
 @click.option("--chunk-size", type=int, default=None, help="trajectories per chunk [default: a few seconds of work]")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object with the sweep's summary on stdout")
-def ensemble(pressure, speed, preset, sets, config, varies, duration, transient, dt, friction, eps, formulation,
-             initial, perturb, record, coordinate, capacity, lyapunov_every, output, resume, overwrite, dask, workers,
-             chunk_size, as_json) -> None:  # fmt: skip
+def ensemble(pressure, speed, preset, sets, config, varies, duration, transient, dt, friction_law, friction_model,
+             eps, delta, formulation, initial, perturb, record, coordinate, capacity, lyapunov_every, output, resume,
+             overwrite, dask, workers, chunk_size, as_json) -> None:  # fmt: skip
     """Sweep the brake over one or two parameters: many runs in one compiled ensemble."""
     from ..ensemble.brake_sweep import brake_sweep, parse_vary, summary, sweep_dataset
     from ..ensemble.executor import make_executor, run_sweep
@@ -54,7 +54,10 @@ def ensemble(pressure, speed, preset, sets, config, varies, duration, transient,
 
     cfg = load_config(config)
     params = brake_parameters(preset, pressure, speed, sets, cfg)
-    law = FrictionLaw.named(friction, None if eps is None else to_si(eps, name="eps", si_unit="m/s"))
+    law = friction_choice(friction_law, friction_model, eps, delta, cfg)
+    if law.event_driven:
+        raise ParameterError("--friction-model event: the ensemble engine integrates fixed-step RK4; use sgn or tanh "
+                             "here, or bifurcation/lyapunov --vary ... --friction-model event")
     perturbation = {k: to_si(v, name=k, si_unit="") for k, v in parse_assignments(perturb, "--perturb").items()}
     if record not in ("maxima", "poincare", "none"):
         raise ParameterError(f"--record {record!r}: expected maxima, poincare or none")

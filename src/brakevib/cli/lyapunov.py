@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..results import jsonable
-from .dynamics_options import Run, dynamics_options, ensemble_options, parse_run, sweep_engine
+from .dynamics_options import Run, dynamics_options, ensemble_options, parse_run, sweep_engine, system_vary
 from .main import app
 from .options import brake_options
 from .progress import progress_bar
@@ -31,7 +31,8 @@ METHOD_CHOICES = ("both", "tangent", "two-trajectory")
 @click.option("--interval", default=None, help="re-orthonormalisation / renormalisation interval [default: 10 steps]")
 @click.option("--blocks", default=10, show_default=True, type=int, help="blocks of the uncertainty estimate")
 @click.option("--vary", default=None, metavar="NAME=START:STOP:COUNT",
-              help="sweep: largest exponent against a parameter, e.g. speed=0:100:51 (km/h)")
+              help="sweep: largest exponent against a parameter, e.g. speed=0:100:51 (km/h) or "
+                   "speed=10km/h:30km/h:5")
 @click.option("--pressures", default=None, help="with --vary: one curve per brake force, N: 1000,6000 or 1000:6000:6")
 @click.option("--speeds", default=None, help="with --vary: one curve per braking speed, km/h: 10,40,60")
 @click.option("--output", "-o", type=click.Path(path_type=Path), default=None,
@@ -40,13 +41,13 @@ METHOD_CHOICES = ("both", "tangent", "two-trajectory")
               help="write a figure: convergence history, or the exponent against the swept parameter (.png)")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object on stdout")
 @ensemble_options
-def lyapunov(pressure, speed, preset, sets, config, system_name, duration, transient, dt, friction, friction_law,
+def lyapunov(pressure, speed, preset, sets, config, system_name, duration, transient, dt, friction_law,
              friction_model, eps, delta, formulation, initial, perturb, seed, d0, workers, k, method, align, interval,
              blocks, vary, pressures, speeds, output, plot, as_json, dask, resume, overwrite,
              chunk_size) -> None:  # fmt: skip
     """Lyapunov exponents: the spectrum by tangent dynamics and the largest by two trajectories."""
     run = parse_run(system_name=system_name, pressure=pressure, speed=speed, preset=preset, sets=sets, config=config,
-                    duration=duration, transient=transient, dt=dt, friction=friction, eps=eps,
+                    duration=duration, transient=transient, dt=dt, eps=eps,
                     formulation=formulation, initial=initial, perturb=perturb, friction_law=friction_law,
                     friction_model=friction_model, delta=delta)  # fmt: skip
     if method not in METHOD_CHOICES:
@@ -194,8 +195,8 @@ def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, 
                       d0=d0, seed=seed, workers=workers, engine=engine.engine, ensemble=engine.ensemble)  # fmt: skip
         with progress_bar("Lyapunov sweep", enabled=not as_json) as progress:
             if pressures or speeds:
-                second = ("pressure", parse_values(pressures, "--pressures")) if pressures else \
-                    ("speed", parse_values(speeds, "--speeds"))  # fmt: skip
+                second = ("pressure", parse_values(pressures, "--pressures", "pressure")) if pressures else \
+                    ("speed", parse_values(speeds, "--speeds", "speed"))  # fmt: skip
                 ds = brake_lyapunov_diagram(run.params, (var.name, values), second, method=lmethod, progress=progress,
                                             align=align, **common)  # fmt: skip
             else:
@@ -204,10 +205,7 @@ def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, 
     else:
         if pressures or speeds:
             raise ParameterError("--pressures/--speeds apply to the brake only")
-        name, sep, text = vary.partition("=")
-        if not sep:
-            raise ParameterError(f"--vary {vary!r}: expected NAME=START:STOP:COUNT")
-        values = parse_values(text, f"--vary {name}")
+        name, values = system_vary(run, vary)
         settings = OrbitSettings(dt=run.dt, duration=run.duration, transient=run.transient,
                                  section=Section(RUN_SETTINGS[run.system.name].coordinate), lyapunov=lmethod,
                                  d0=d0, align=align, seed=seed)  # fmt: skip

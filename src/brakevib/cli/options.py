@@ -1,5 +1,7 @@
 """What several commands parse alike: the brake's parameters from presets, options,
-``--set SYMBOL=VALUE`` and a TOML config file, with units at this boundary only."""
+``--set SYMBOL=VALUE`` and a TOML config file, the friction law and treatment
+(:func:`friction_options`, one set of options for every command) and the sliding speed,
+with units at this boundary only."""
 
 from __future__ import annotations
 
@@ -10,13 +12,13 @@ from typing import Any
 import click
 
 from ..errors import ConfigError, ParameterError
-from ..model.friction import FrictionLaw
+from ..model.friction import LAWS, TREATMENTS, FrictionLaw
 from ..model.parameters import BrakeParameters
 from ..units import to_si
 
 CONFIG_KEYS = {
     "preset": str, "pressure": (int, float, str), "speed": (int, float, str), "duration": (int, float, str),
-    "dt": (int, float, str), "sample_rate": (int, float, str), "friction": str, "eps": (int, float, str),
+    "dt": (int, float, str), "sample_rate": (int, float, str), "eps": (int, float, str),
     "formulation": str, "initial": str, "method": str, "parameters": dict, "perturb": dict,
     "friction_law": str, "friction_model": str, "delta": (int, float, str), "deceleration": (int, float, str),
     "rtol": (int, float, str), "system": str, "speed_profile": str,
@@ -24,9 +26,52 @@ CONFIG_KEYS = {
 """Keys a config file may hold, and their TOML types."""
 
 PRESSURE_HELP = "brake force p on each pad; N unless a unit is given ('4 kN')"
-SPEED_HELP = "braking speed v; km/h unless a unit is given ('11 m/s')"
+SPEED_HELP = ("sliding speed: the brake's braking speed v, km/h unless a unit is given ('11 m/s'); "
+              "the belt's belt_speed, m/s")  # fmt: skip
 SET_HELP = "set a parameter by the paper's symbol, SI unless a unit is given: k2x=1e7, 'v_m=90 km/h' (repeatable)"
 
+FRICTION_LAW_DEFAULT = "cubic"
+FRICTION_MODEL_DEFAULT = "sgn"
+"""The friction law and treatment of every command when none is given (one place)."""
+FRICTION_LAW_HELP = (f"friction law mu(vr): {', '.join(LAWS)} (cubic: the paper's Eq. 8) "
+                     f"[default: {FRICTION_LAW_DEFAULT}; brake and belt]")  # fmt: skip
+FRICTION_MODEL_HELP = (f"treatment of the jump of mu at vr = 0: {', '.join(TREATMENTS)} (sgn as printed, tanh "
+                       f"regularised by --eps, event-driven stick-slip) [default: {FRICTION_MODEL_DEFAULT}]")  # fmt: skip
+
+
+def friction_options(command):
+    """Decorate a click command with the friction options every command shares:
+    ``--friction-law --friction-model --eps --delta`` (arguments ``friction_law,
+    friction_model, eps, delta``; resolve them with :func:`friction_choice`), and the
+    removed ``--friction``, which only says how to write it now."""
+    options = [
+        click.option("--friction-law", default=None, help=FRICTION_LAW_HELP),
+        click.option("--friction-model", default=None, help=FRICTION_MODEL_HELP),
+        click.option("--eps", default=None, help="tanh regularisation velocity; m/s unless a unit is given [default: 1e-3]"),
+        click.option("--delta", default=None, help="decay rate of the decaying law; s/m [default: 0]"),
+        click.option("--friction", hidden=True, expose_value=False, callback=_removed_friction),
+    ]  # fmt: skip
+    for option in reversed(options):
+        command = option(command)
+    return command
+
+
+def _legacy_friction(value: object) -> FrictionLaw | None:
+    """The law and treatment the removed ``--friction value`` meant (None for a name it
+    never knew)."""
+    try:
+        return FrictionLaw.named(str(value))
+    except ParameterError:
+        return None
+
+
+def _removed_friction(ctx, param, value):
+    if value is None:
+        return
+    old = _legacy_friction(value)
+    new = (f"--friction-law {old.law} --friction-model {old.treatment}" if old else
+           f"--friction-law ({', '.join(LAWS)}) and --friction-model ({', '.join(TREATMENTS)})")  # fmt: skip
+    raise ParameterError(f"--friction is gone: use {new}")
 
 
 def brake_options(command):
@@ -59,6 +104,11 @@ def load_config(path: Path | None) -> dict[str, Any]:
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file {path} is not valid TOML: {exc}") from None
     for key, value in data.items():
+        if key == "friction":
+            old = _legacy_friction(value)
+            new = (f'friction_law = "{old.law}" and friction_model = "{old.treatment}"' if old else
+                   f"friction_law ({', '.join(LAWS)}) and friction_model ({', '.join(TREATMENTS)})")  # fmt: skip
+            raise ConfigError(f"config file {path}: key friction is gone: use {new}")
         if key not in CONFIG_KEYS:
             raise ConfigError(f"config file {path}: unknown key {key!r}; known: {', '.join(CONFIG_KEYS)}")
         if not isinstance(value, CONFIG_KEYS[key]):
@@ -108,18 +158,34 @@ def _config_pick(cli_value, config: dict, key: str, default):
     return cli_value if cli_value is not None else config.get(key, default)
 
 
-def friction_choice(friction, friction_law, friction_model, eps, delta, cfg: dict) -> FrictionLaw:
-    """The law from ``--friction-law``/``--friction-model``/``--eps``/``--delta`` (or the
-    deprecated ``--friction`` with a legacy name such as ``sgn``, ``tanh``, ``coulomb``)."""
+def friction_choice(friction_law, friction_model, eps, delta, cfg: dict) -> FrictionLaw:
+    """The law from ``--friction-law``/``--friction-model``/``--eps``/``--delta`` (of
+    :func:`friction_options`), else the config's ``friction_law``/``friction_model``/
+    ``eps``/``delta``, else the defaults."""
     eps_value = _config_pick(eps, cfg, "eps", None)
     eps_si = None if eps_value is None else to_si(eps_value, name="eps", si_unit="m/s")
     delta_value = _config_pick(delta, cfg, "delta", None)
     delta_si = None if delta_value is None else to_si(delta_value, name="delta", si_unit="s/m")
-    legacy = _config_pick(friction, cfg, "friction", None)
-    law_name = _config_pick(friction_law, cfg, "friction_law", None)
-    model_name = _config_pick(friction_model, cfg, "friction_model", None)
-    if legacy is not None:
-        base = FrictionLaw.named(legacy)
-        law_name = law_name or base.law
-        model_name = model_name or base.treatment
-    return FrictionLaw.of(law_name or "cubic", model_name or "sgn", eps_si, delta_si)
+    law_name = _config_pick(friction_law, cfg, "friction_law", FRICTION_LAW_DEFAULT)
+    model_name = _config_pick(friction_model, cfg, "friction_model", FRICTION_MODEL_DEFAULT)
+    return FrictionLaw.of(law_name, model_name, eps_si, delta_si)
+
+
+def sliding_speed(system, speed) -> dict[str, float]:
+    """``{parameter: SI value}`` that ``--speed`` sets for ``system`` other than the brake
+    (whose speed :func:`brake_parameters` reads, km/h by default): its
+    :attr:`~brakevib.model.system.System.sliding_speed` in its SI unit; ``{}`` for no
+    ``--speed``; a system without a sliding speed raises :class:`ParameterError`."""
+    if speed is None:
+        return {}
+    if not system.sliding_speed:
+        raise ParameterError(f"--speed: {system.name} has no sliding speed; set its parameters with --set NAME=VALUE")
+    name = system.sliding_speed
+    return {name: to_si(speed, name="speed", si_unit=system.parameter_unit(name))}
+
+
+def refuse_set_speed(system, names) -> None:
+    """``--set`` of the sliding speed is refused: ``--speed`` sets it."""
+    if system.sliding_speed and system.sliding_speed in names:
+        raise ParameterError(f"--set {system.sliding_speed}=...: use --speed for the sliding speed "
+                             f"({system.parameter_unit(system.sliding_speed)} unless a unit is given)")  # fmt: skip

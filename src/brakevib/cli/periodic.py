@@ -17,7 +17,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..results import jsonable
 from .main import app
-from .options import brake_options
+from .options import brake_options, friction_options
 from .progress import progress_bar
 
 SYSTEMS = ("brake", "belt", "hopf")
@@ -32,17 +32,9 @@ DEFAULT_RANGES = {("brake", "pressure"): "1000:100000", ("brake", "speed"): "1:1
 
 def periodic_options(command):
     """The system and its parameters, shared by both commands (after ``brake_options``)."""
-    from ..model.friction import LAWS, TREATMENTS
-
+    system = click.option("--system", "system_name", default="brake", show_default=True,
+                          help="brake, belt or hopf (the Hopf normal form); --set NAME=VALUE sets their parameters")
     options = [
-        click.option("--system", "system_name", default="brake", show_default=True,
-                     help="brake, belt or hopf (the Hopf normal form); --set NAME=VALUE sets their parameters"),
-        click.option("--friction-law", default=None, help=f"friction law: {', '.join(LAWS)} [default: cubic]"),
-        click.option("--friction-model", default=None,
-                     help=f"treatment of vr = 0: {', '.join(TREATMENTS)} (event: stick-slip cycles, saltation "
-                          "matrices) [default: sgn]"),
-        click.option("--eps", default=None, help="tanh regularisation velocity; m/s [default: 1e-3]"),
-        click.option("--delta", default=None, help="decay rate of the decaying law; s/m [default: 0]"),
         click.option("--formulation", default=None, help="brake equations: consistent (default) or printed"),
         click.option("--coordinate", default=None,
                      help="state whose amplitude is reported [default: x2 brake, q belt, x hopf]"),
@@ -50,7 +42,7 @@ def periodic_options(command):
     ]  # fmt: skip
     for option in reversed(options):
         command = option(command)
-    return command
+    return system(friction_options(command))
 
 
 @dataclass
@@ -90,7 +82,7 @@ def _setup(system_name, pressure, speed, preset, sets, config, friction_law, fri
         flow, event, label = SmoothFlow(HOPF), False, "Hopf normal form " + _describe(problem, ("mu", "omega", "a", "b"))
     else:
         run = parse_run(system_name=system_name, pressure=pressure, speed=speed, preset=preset, sets=sets,
-                        config=config, duration=None, transient=None, dt=None, friction=None, eps=eps,
+                        config=config, duration=None, transient=None, dt=None, eps=eps,
                         formulation=formulation, initial=None, perturb=(), friction_law=friction_law,
                         friction_model=friction_model, delta=delta)  # fmt: skip
         event = run.event_driven

@@ -11,11 +11,11 @@ from typing import Any
 import click
 
 from ..errors import ParameterError
-from ..model.friction import LAWS, TREATMENTS
 from ..results import jsonable
 from ..units import to_si
 from .main import app
-from .options import brake_options, brake_parameters, friction_choice, load_config, parse_assignments
+from .options import (brake_options, brake_parameters, friction_choice, friction_options, load_config,
+                      parse_assignments, refuse_set_speed, sliding_speed)
 from .progress import progress_bar
 
 DEFAULTS = {
@@ -36,12 +36,7 @@ def _pick(cli_value, config: dict, key: str, default):
 @click.option("--duration", "-t", default=None, help="simulated time; s unless a unit is given [default: 0.5, belt 300]")
 @click.option("--dt", default=None, help="RK4 step; s unless a unit is given [default: 1e-5, belt 1e-3]")
 @click.option("--sample-rate", default=None, help="output sample rate; Hz [default: 20000, belt 100]")
-@click.option("--friction-law", default=None, help=f"friction law: {', '.join(LAWS)} [default: cubic, the paper's Eq. 8]")
-@click.option("--friction-model", default=None,
-              help=f"treatment of the jump at vr = 0: {', '.join(TREATMENTS)} (event-driven stick-slip) [default: sgn]")
-@click.option("--friction", default=None, hidden=True, help="deprecated: legacy law name sgn, tanh, coulomb")
-@click.option("--eps", default=None, help="tanh regularisation velocity; m/s [default: 1e-3]")
-@click.option("--delta", default=None, help="decay rate of the decaying law; s/m [default: 0] (also --set delta=...)")
+@friction_options
 @click.option("--deceleration", default=None,
               help="braking stop: the disc speed falls from --speed to rest at this rate; m/s^2 unless a unit is given")
 @click.option("--speed-profile", type=click.Path(path_type=Path), default=None,
@@ -60,7 +55,7 @@ def _pick(cli_value, config: dict, key: str, default):
               help="write a time-frequency figure of the run (.png), e.g. of a braking stop")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object with the run's summary on stdout")
 def simulate(pressure, speed, preset, sets, config, system, duration, dt, sample_rate, friction_law, friction_model,
-             friction, eps, delta, deceleration, speed_profile, rtol, formulation, initial, perturb, method, output,
+             eps, delta, deceleration, speed_profile, rtol, formulation, initial, perturb, method, output,
              plot, spectrogram, as_json) -> None:  # fmt: skip
     """Simulate the disc brake (or the belt oscillator) once and summarise the response."""
     from ..results import save
@@ -73,7 +68,10 @@ def simulate(pressure, speed, preset, sets, config, system, duration, dt, sample
     if "delta" in assignments:
         delta = delta if delta is not None else assignments.pop("delta")
         assignments.pop("delta", None)
-    law = friction_choice(friction, friction_law, friction_model, eps, delta, cfg)
+    law = friction_choice(friction_law, friction_model, eps, delta, cfg)
+    if law.event_driven and _pick(method, cfg, "method", None) is not None:
+        raise ParameterError("--method with --friction-model event: the event-driven integrator chooses its own "
+                             "steps (set --rtol); leave --method out")
     defaults = DEFAULTS[system]
     common = dict(
         duration=to_si(_pick(duration, cfg, "duration", defaults["duration"]), name="duration", si_unit="s"),
@@ -161,14 +159,13 @@ def _run_belt(pressure, speed, preset, assignments, cfg, common, decel, formulat
         raise ParameterError("--deceleration: the braking stop is a brake run; the belt runs at constant speed")
     values: dict[str, float] = {}
     allowed = [n for n in BELT.parameter_names if n not in ("friction_law", "eps", "delta", "belt_speed")]
-    for name, text in {**{k: str(v) for k, v in cfg.get("parameters", {}).items()}, **assignments}.items():
+    texts = {**{k: str(v) for k, v in cfg.get("parameters", {}).items()}, **assignments}
+    refuse_set_speed(BELT, texts)
+    for name, text in texts.items():
         if name not in allowed:
-            hint = " (use --speed)" if name == "belt_speed" else ""
-            raise ParameterError(f"unknown belt parameter {name!r}{hint}; known: {', '.join(allowed)}")
+            raise ParameterError(f"unknown belt parameter {name!r}; known: {', '.join(allowed)}")
         values[name] = to_si(text, name=name, si_unit=UNITS[name])
-    speed = _pick(speed, cfg, "speed", None)
-    if speed is not None:
-        values["belt_speed"] = to_si(speed, name="speed", si_unit="m/s")
+    values.update(sliding_speed(BELT, _pick(speed, cfg, "speed", None)))
     ds = simulate_belt(values, **common, initial=perturbation, progress=progress)
     cycle = cycle_of(ds, "q")
     result: dict[str, Any] = {

@@ -12,11 +12,10 @@ import click
 import numpy as np
 
 from ..errors import ParameterError
-from ..model.friction import FrictionLaw
 from ..results import jsonable
-from ..units import to_si
+from ..units import parse_grid, split_vary
 from .main import app
-from .options import brake_options, brake_parameters, load_config
+from .options import brake_options, brake_parameters, friction_choice, friction_options, load_config
 
 DEFAULT_RANGES = {"pressure": "1000:100000", "speed": "0:100"}
 """--range when none is given (user units: N, km/h); other parameters: base / 10 ... base * 10."""
@@ -33,26 +32,26 @@ def _parse_bounds(problem, name: str, text: str, what: str) -> tuple[float, floa
 
 
 def _parse_vary(problem, text: str) -> tuple[str, np.ndarray]:
-    name, sep, spec = text.partition("=")
-    name = name.strip()
+    name, spec = split_vary(text)
     parts = spec.split(":")
-    if not sep or not name or len(parts) != 3:
+    if len(parts) != 3:
         raise ParameterError(f"--vary {text!r}: expected NAME=LOW:HIGH:N, e.g. pressure=1000:30000:60")
     problem.check_name(name)
-    low, high = _parse_bounds(problem, name, ":".join(parts[:2]), f"--vary {name}")
     try:
         count = int(parts[2])
     except ValueError:
         raise ParameterError(f"--vary {text!r}: N = {parts[2]!r} must be a whole number of points") from None
     if count < 2:
         raise ParameterError(f"--vary {text!r}: N = {count} must be at least 2")
-    return name, np.linspace(low, high, count)
+    values = parse_grid(spec, f"--vary {name}", lambda item: problem.parse(name, item))
+    if not values[0] < values[-1]:
+        raise ParameterError(f"--vary {name} {spec!r}: LOW must be below HIGH")
+    return name, values
 
 
 @app.command()
 @brake_options
-@click.option("--friction", default=None, help="friction law: sgn (paper), tanh, coulomb [default: sgn]")
-@click.option("--eps", default=None, help="tanh regularisation velocity; m/s [default: 1e-3]")
+@friction_options
 @click.option("--formulation", default=None, help="consistent (default) or printed (Eq. 2 as printed)")
 @click.option("--critical", "critical", default=None, metavar="NAME",
               help="find the critical value of this parameter (pressure, speed, any symbol, pad_stiffness, "
@@ -73,8 +72,8 @@ def _parse_vary(problem, text: str) -> tuple[str, np.ndarray]:
               help="write the map (or the modes) as NetCDF (.nc)")
 @click.option("--plot", type=click.Path(path_type=Path), default=None, help="with --vary: contour figure (.png)")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object on stdout")
-def stability(pressure, speed, preset, sets, config, friction, eps, formulation, critical, range_, nature, offset,
-              max_duration, vary, output, plot, as_json) -> None:  # fmt: skip
+def stability(pressure, speed, preset, sets, config, friction_law, friction_model, eps, delta, formulation, critical,
+              range_, nature, offset, max_duration, vary, output, plot, as_json) -> None:  # fmt: skip
     """Linear stability of steady sliding (complex eigenvalue analysis).
 
     By default: the modes at the operating point. With --critical: where a parameter
@@ -84,11 +83,10 @@ def stability(pressure, speed, preset, sets, config, friction, eps, formulation,
 
     cfg = load_config(config)
     params = brake_parameters(preset, pressure, speed, sets, cfg)
-    eps_value = eps if eps is not None else cfg.get("eps")
-    law = FrictionLaw.named(
-        friction if friction is not None else cfg.get("friction", "sgn"),
-        None if eps_value is None else to_si(eps_value, name="eps", si_unit="m/s"),
-    )
+    law = friction_choice(friction_law, friction_model, eps, delta, cfg)
+    if nature and law.event_driven:
+        raise ParameterError("--nature with --friction-model event: its simulations run fixed-step RK4; use "
+                             "--friction-model sgn (steady sliding and its modes are the same as with event)")
     problem = BrakeProblem(params, law, formulation or cfg.get("formulation", "consistent"))
     if critical is not None and vary:
         raise ParameterError("--critical and --vary: choose one (a critical value or a map)")

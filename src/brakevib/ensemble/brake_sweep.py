@@ -23,7 +23,7 @@ from ..model.brake import BRAKE, PHYSICAL_NAMES, STATE_NAMES, STATE_UNITS, pack
 from ..model.friction import FrictionLaw
 from ..model.parameters import BrakeParameters, unit_of
 from ..simulation import initial_state
-from ..units import KMH, to_si
+from ..units import KMH, parse_grid, reader, split_vary
 from .executor import EnsembleSpec
 from .run import EnsembleResult, Reducer
 
@@ -61,40 +61,9 @@ def variable(name: str) -> Variable:
 def parse_vary(text: str) -> tuple[Variable, np.ndarray]:
     """``"pressure=1000:6000:11"`` (start:stop:count, ends included) or
     ``"speed=10,40,100"``, in the variable's user unit (or with a unit: ``4kN:6kN:3``)."""
-    name, sep, values = text.partition("=")
-    if not sep or not values.strip():
-        raise ParameterError(f"--vary {text!r}: expected NAME=START:STOP:COUNT or NAME=V1,V2,...")
-    var = variable(name.strip())
-
-    def number(item: str) -> float:
-        if _bare(item):
-            return float(item)
-        return to_si(item.strip(), name=var.name, si_unit=unit_of(var.fields[0])) / var.to_si
-
-    parts = values.split(":")
-    try:
-        if len(parts) == 3:
-            count = int(parts[2])
-            if count < 1:
-                raise ValueError
-            grid = np.linspace(number(parts[0]), number(parts[1]), count)
-        elif len(parts) == 1:
-            grid = np.array([number(v) for v in values.split(",") if v.strip()])
-        else:
-            raise ValueError
-    except ValueError:
-        raise ParameterError(f"--vary {text!r}: expected NAME=START:STOP:COUNT or NAME=V1,V2,...") from None
-    if grid.size == 0 or not np.all(np.isfinite(grid)):
-        raise ParameterError(f"--vary {text!r}: no finite values")
-    return var, grid
-
-
-def _bare(item: str) -> bool:
-    try:
-        float(item)
-        return True
-    except ValueError:
-        return False
+    name, values = split_vary(text)
+    var = variable(name)
+    return var, parse_grid(values, f"--vary {name}", reader(name, var.unit))
 
 
 def brake_sweep(

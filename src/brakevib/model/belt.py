@@ -127,6 +127,8 @@ BELT = System(
     rhs=belt_rhs,
     jacobian=belt_jacobian,
     description="1-DOF mass on a moving belt with friction (stick-slip oscillator)",
+    parameter_units=tuple(UNITS.get(name, "") for name in PARAMETER_NAMES),
+    sliding_speed="belt_speed",
 )
 
 BELT_CONTACTS = ContactSystem(

@@ -566,6 +566,7 @@ BRAKE = System(
     rhs=brake_rhs,
     jacobian=brake_jacobian,
     description="6-DOF disc brake (two pads and the disc, tangential and normal) with Stribeck friction",
+    sliding_speed="speed",
 )
 
 

@@ -91,6 +91,7 @@ COUPLED = System(
     rhs=coupled_rhs,
     jacobian=coupled_jacobian,
     description="2-DOF mode-coupling friction oscillator (Hoffmann et al. 2002) on a moving belt",
+    sliding_speed="belt_speed",
 )
 
 

@@ -57,6 +57,9 @@ class System:
 
     ``parameter_names`` lists the entries of the packed parameter vector in order and
     ``defaults`` their default values; :meth:`pack` builds a vector from names.
+    ``parameter_units`` gives their SI units as pint reads them (empty: all dimensionless)
+    and ``sliding_speed`` names the parameter that is the speed of sliding contact, which
+    the CLI sets with ``--speed`` ("" for a system without one).
     """
 
     name: str
@@ -68,6 +71,8 @@ class System:
     rhs: Callable = field(repr=False)
     jacobian: Callable = field(repr=False)
     description: str = ""
+    parameter_units: tuple[str, ...] = ()
+    sliding_speed: str = ""
 
     @property
     def dimension(self) -> int:
@@ -82,6 +87,10 @@ class System:
                 f"unknown parameter {unknown[0]!r} for system {self.name!r}; known: {', '.join(self.parameter_names)}"
             )
         return np.array([float(values.get(n, d)) for n, d in zip(self.parameter_names, self.defaults)])
+
+    def parameter_unit(self, name: str) -> str:
+        """The SI unit of parameter ``name`` ("" when dimensionless or not stated)."""
+        return dict(zip(self.parameter_names, self.parameter_units)).get(name, "")
 
     def f(self, t: float, z: np.ndarray, p: np.ndarray) -> np.ndarray:
         """dz/dt as a new array (for Python callers: scipy, tests)."""
