@@ -14,7 +14,9 @@ Measured, on the machine at hand:
    of the ensemble's RK4, as time ratios; diffrax under ``jax.vmap`` where it installs;
 6. peak memory of a sweep against its size and its duration;
 7. a work-precision diagram (error against time per trajectory) for the brake sliding
-   and in stick-slip.
+   and in stick-slip;
+8. peak memory (RSS) and wall time of ``brakevib simulate --duration 200 -o run.nc``
+   (2e7 RK4 steps, its record streamed to the file); ``--only memory`` runs only this.
 """
 
 from __future__ import annotations
@@ -391,6 +393,40 @@ def bench_memory(sizes=(256, 4096, 32768), durations=(2_000, 8_000)):
     return rows
 
 
+_RUN_CHILD = """
+import resource, subprocess, sys, time
+t = time.perf_counter()
+rc = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL).returncode
+print(rc, time.perf_counter() - t, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+"""
+
+
+def bench_long_run(duration: float = 200.0):
+    """Peak RSS of one long ``brakevib simulate -o run.nc`` process, and of a 0.01 s run
+    (the interpreter and libraries) for comparison."""
+    import tempfile
+
+    brakevib = str(Path(sys.executable).with_name("brakevib"))
+    rows = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for label, t in (("short", 0.01), ("long", duration)):
+            path = Path(tmp) / f"{label}.nc"
+            out = subprocess.run([sys.executable, "-c", _RUN_CHILD, brakevib, "simulate", "--duration", str(t), "-o",
+                                  str(path)], capture_output=True, text=True, check=True).stdout.split()  # fmt: skip
+            rc, seconds, peak = int(out[0]), float(out[1]), int(out[2])
+            rows[label] = {"duration_s": t, "exit_status": rc, "seconds": seconds, "peak_rss_mib": peak / 1024,
+                           "file_mib": path.stat().st_size / 2**20 if path.exists() else None}  # fmt: skip
+    return {"command": f"brakevib simulate --duration {duration:g} -o run.nc", "steps": int(round(duration / 1e-5)),
+            **rows["long"], "short_run_peak_rss_mib": rows["short"]["peak_rss_mib"]}  # fmt: skip
+
+
+def report_long_run(results: dict) -> None:
+    results["long_run_memory"] = r = bench_long_run()
+    print(f"\n8. `{r['command']}` ({r['steps']:.3g} steps): peak RSS {r['peak_rss_mib']:.0f} MiB "
+          f"(a 0.01 s run: {r['short_run_peak_rss_mib']:.0f} MiB), {r['seconds']:.1f} s, "
+          f"file {r['file_mib']:.0f} MiB, exit status {r['exit_status']}")  # fmt: skip
+
+
 # -- report --------------------------------------------------------------------------------
 
 
@@ -411,6 +447,8 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results"))
     parser.add_argument("--quick", action="store_true",
                         help="every item, smaller: fewer sizes, a 21-value diagram, fewer work-precision points")
+    parser.add_argument("--only", choices=["memory"], default=None,
+                        help="memory: only item 8, the peak memory of a 200 s run (written to bench-memory.json)")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     load = os.getloadavg()
@@ -418,6 +456,12 @@ def main() -> None:
                            "cpus": available_threads(), "load_average_at_start": load,
                            "note": "other processes may share the CPUs: see load_average_at_start"}}  # fmt: skip
     print(f"brakevib benchmarks on {available_threads()} CPUs, load average {load[0]:.2f} at start")
+    if args.only == "memory":
+        report_long_run(results)
+        path = args.out / "bench-memory.json"
+        path.write_text(json.dumps(results, indent=2, default=float))
+        print(f"\nwritten: {path}")
+        return
 
     results["single_rk4"] = single = bench_single()
     print(f"\n1. single-trajectory RK4 (rk4_segment, 1 thread): {single['steps_per_second']:.3g} steps/s")
@@ -492,6 +536,7 @@ def main() -> None:
         print(f"\n  diffrax (Tsit5 fixed step under jax.vmap, {dfx['trajectories']} runs): "
               f"{dfx['steps_per_second']:.3g} steps/s, ensemble {dfx['ensemble_steps_per_second']:.3g} steps/s, "
               f"time ratio {dfx['ratio_time_diffrax_over_ensemble']:.3g}x (compile {dfx['compile_seconds']:.1f} s)")  # fmt: skip
+    report_long_run(results)
     results["load_average_at_end"] = os.getloadavg()
     path = args.out / "bench.json"
     path.write_text(json.dumps(results, indent=2, default=float))

@@ -215,7 +215,9 @@ def sweep_engine(run: Run, output, dask, resume, overwrite, chunk_size, workers,
     from ..ensemble.executor import make_executor
     from ..ensemble.orbits import OrbitEnsemble
 
-    zarr = output is not None and output.suffix == ".zarr"
+    from ..results import output_format
+
+    zarr = output is not None and output_format(output, (".nc", ".zarr")) == ".zarr"
     if resume and not zarr:
         raise ParameterError("--resume needs the store to continue: -o STORE.zarr")
     if overwrite and not zarr:

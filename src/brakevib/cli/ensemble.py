@@ -52,6 +52,10 @@ def ensemble(pressure, speed, preset, sets, config, varies, duration, transient,
     from ..ensemble.store import SweepStore
     from ..errors import ParameterError
 
+    if output is not None:
+        from ..results import output_format
+
+        output_format(output, (".zarr",))
     cfg = load_config(config)
     params = brake_parameters(preset, pressure, speed, sets, cfg)
     law = FrictionLaw.named(friction, None if eps is None else to_si(eps, name="eps", si_unit="m/s"))

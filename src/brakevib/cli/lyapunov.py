@@ -51,6 +51,10 @@ def lyapunov(pressure, speed, preset, sets, config, system_name, duration, trans
                     friction_model=friction_model, delta=delta)  # fmt: skip
     if method not in METHOD_CHOICES:
         raise ParameterError(f"unknown method {method!r}; known: {', '.join(METHOD_CHOICES)}")
+    if output is not None:
+        from ..results import output_format
+
+        output_format(output, (".nc", ".zarr"))
     align_t = _time(align, "align", 0.5 if run.is_brake else 0.0, run)
     interval_t = None if interval is None else _time(interval, "interval", 0.0, run)
     if vary is None:

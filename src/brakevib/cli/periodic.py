@@ -225,6 +225,10 @@ def continuation(pressure, speed, preset, sets, config, system_name, friction_la
     from ..stability import critical_value
     from .stability import _parse_bounds
 
+    if output is not None:
+        from ..results import output_format
+
+        output_format(output, (".nc",))
     s = _setup(system_name, pressure, speed, preset, sets, config, friction_law, friction_model, eps, delta,
                formulation, coordinate)  # fmt: skip
     if s.event:

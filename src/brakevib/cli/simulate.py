@@ -53,7 +53,8 @@ def _pick(cli_value, config: dict, key: str, default):
 @click.option("--initial", default=None, help="initial state: rest (default) or steady (steady sliding)")
 @click.option("--perturb", multiple=True, metavar="STATE=VALUE", help="add to the initial state, SI: dx1=0.01")
 @click.option("--method", default=None, help="rk4 (default, fixed step) or dop853 (adaptive reference); sgn/tanh only")
-@click.option("--output", "-o", type=click.Path(path_type=Path), default=None, help="write the run as NetCDF (.nc)")
+@click.option("--output", "-o", type=click.Path(path_type=Path), default=None,
+              help="write the run, streamed as it runs, by suffix: NetCDF (.nc), Zarr store (.zarr) or CSV (.csv)")
 @click.option("--plot", type=click.Path(path_type=Path), default=None,
               help="write a figure: time response, spectrum, phase plane (.png)")
 @click.option("--spectrogram", type=click.Path(path_type=Path), default=None,
@@ -63,8 +64,10 @@ def simulate(pressure, speed, preset, sets, config, system, duration, dt, sample
              friction, eps, delta, deceleration, speed_profile, rtol, formulation, initial, perturb, method, output,
              plot, spectrogram, as_json) -> None:  # fmt: skip
     """Simulate the disc brake (or the belt oscillator) once and summarise the response."""
-    from ..results import save
+    from ..results import output_format
 
+    if output is not None:
+        output_format(output)
     cfg = load_config(config)
     system = _pick(system, cfg, "system", "brake")
     if system not in DEFAULTS:
@@ -103,15 +106,14 @@ def simulate(pressure, speed, preset, sets, config, system, duration, dt, sample
         if _pick(speed, cfg, "speed", None) is not None:
             raise ParameterError("--speed-profile and --speed: the profile gives the speed (its value at t = 0)")
         common["speed_profile"] = SpeedProfile.from_csv(profile_path)
+    files = {"output": output, "spectrogram": spectrogram}
     with progress_bar("simulating", enabled=not as_json) as progress:
         if system == "brake":
             ds, result = _run_brake(pressure, speed, preset, assignments, cfg, common, decel, formulation, initial,
-                                    perturbation, progress)  # fmt: skip
+                                    perturbation, progress, files)  # fmt: skip
         else:
             ds, result = _run_belt(pressure, speed, preset, assignments, cfg, common, decel, formulation, initial,
-                                   perturbation, progress)  # fmt: skip
-    if output is not None:
-        save(ds, output)
+                                   perturbation, progress, files)  # fmt: skip
     if plot is not None:
         if system != "brake":
             raise ParameterError("--plot draws the brake's pad and disc; for the belt use --spectrogram or --output")
@@ -128,29 +130,80 @@ def simulate(pressure, speed, preset, sets, config, system, duration, dt, sample
         _print_summary(system, result, output, plot, spectrogram)
 
 
-def _run_brake(pressure, speed, preset, assignments, cfg, common, decel, formulation, initial, perturbation, progress):
+STEPS_NOTED = 1e9
+"""Above this many RK4 steps a run says on stderr how long it will take."""
+STEPS_PER_SECOND = 1e6
+"""RK4 steps a second of one core, about (``make bench`` measures it), for that note."""
+
+
+def _streamed(common: dict) -> bool:
+    return common["method"] == "rk4" and not common["friction"].event_driven
+
+
+def _record(run, files: dict, progress, summarised: tuple[str, ...], sliding: tuple[str, ...]):
+    """Stream a fixed-step run to ``-o`` (if given) in bounded memory; its recorder."""
+    from ..record import DISK_REMEDY, KEPT_SAMPLES, Recorder, record_run
+    from ..results import require_disk
+
+    if files["output"] is not None:
+        require_disk(files["output"], run.samples, run.variables, DISK_REMEDY)
+    if files["spectrogram"] is not None and run.samples > KEPT_SAMPLES:
+        raise ParameterError(f"--spectrogram needs the whole record in memory, at most {KEPT_SAMPLES} samples, and "
+                             f"this run has {run.samples}: lower --sample-rate or shorten --duration")  # fmt: skip
+    if run.steps > STEPS_NOTED:
+        hours = run.steps / STEPS_PER_SECOND / 3600
+        sys.stderr.write(f"brakevib: note: {run.steps:.3g} RK4 steps (--duration / --dt) take about {hours:.3g} h "
+                         f"at {STEPS_PER_SECOND:.0e} steps/s\n")  # fmt: skip
+    return record_run(run, files["output"], Recorder(run, summarised, sliding), progress=progress)
+
+
+def _held(simulate_fn, files: dict, **settings):
+    """An event-driven or DOP853 run, held in memory whole (refused where it would not fit)."""
+    from ..results import write_record
+
+    ds = simulate_fn(**settings)
+    if files["output"] is not None:
+        write_record(ds, files["output"])
+    return ds
+
+
+def _run_brake(pressure, speed, preset, assignments, cfg, common, decel, formulation, initial, perturbation, progress,
+               files):  # fmt: skip
     from ..analysis.signal import summary
-    from ..simulation import simulate as run_simulation
     from ..stickslip.cycle import cycle_of
 
     params = brake_parameters(preset, pressure, speed, [f"{k}={v}" for k, v in assignments.items()], cfg)
-    ds = run_simulation(
-        params, **common, deceleration=decel, formulation=_pick(formulation, cfg, "formulation", "consistent"),
-        initial=_pick(initial, cfg, "initial", "rest"), perturbation=perturbation, progress=progress,
-    )  # fmt: skip
-    result = summary(ds)
+    settings = dict(common, deceleration=decel, formulation=_pick(formulation, cfg, "formulation", "consistent"),
+                    initial=_pick(initial, cfg, "initial", "rest"), perturbation=perturbation)  # fmt: skip
+    if _streamed(common):
+        from ..model.brake import COORDINATES
+        from ..record import brake_summary
+        from ..simulation import brake_run
+
+        run = brake_run(params, **{k: v for k, v in settings.items() if k not in ("method", "rtol")})
+        recorder = _record(run, files, progress, COORDINATES, ("vr1", "vr3"))
+        ds = recorder.dataset()
+        result = brake_summary(recorder)
+    else:
+        from ..simulation import simulate as run_simulation
+
+        ds = _held(run_simulation, files, params=params, **settings, progress=progress)
+        result = summary(ds)
     cycle = cycle_of(ds, "x2")
     result.update(period_s=cycle["period_s"], cycle_amplitude=cycle["amplitude"], cycle_coordinate="x2",
                   friction_law=ds.attrs["friction_law"], friction_model=ds.attrs["friction_model"])  # fmt: skip
+    if "record" in result:
+        result["record"]["from_kept_samples"] += ["period_s", "cycle_amplitude"]
+        result["record"] = result.pop("record")
     if "stop_time_s" in ds.attrs:
         result["stop_time_s"] = float(ds.attrs["stop_time_s"])
     _add_event_results(ds, result)
     return ds, result
 
 
-def _run_belt(pressure, speed, preset, assignments, cfg, common, decel, formulation, initial, perturbation, progress):
+def _run_belt(pressure, speed, preset, assignments, cfg, common, decel, formulation, initial, perturbation, progress,
+              files):  # fmt: skip
     from ..model.belt import BELT, UNITS
-    from ..simulation import simulate_belt
     from ..stickslip.cycle import cycle_of
 
     for flag, value in (("--pressure", pressure), ("--preset", preset), ("--formulation", formulation),
@@ -169,7 +222,18 @@ def _run_belt(pressure, speed, preset, assignments, cfg, common, decel, formulat
     speed = _pick(speed, cfg, "speed", None)
     if speed is not None:
         values["belt_speed"] = to_si(speed, name="speed", si_unit="m/s")
-    ds = simulate_belt(values, **common, initial=perturbation, progress=progress)
+    recorder = None
+    if _streamed(common):
+        from ..simulation import belt_run
+
+        run = belt_run(values, **{k: v for k, v in common.items() if k not in ("method", "rtol")},
+                       initial=perturbation)  # fmt: skip
+        recorder = _record(run, files, progress, (), ("vr",))
+        ds = recorder.dataset()
+    else:
+        from ..simulation import simulate_belt
+
+        ds = _held(simulate_belt, files, values=values, **common, initial=perturbation, progress=progress)
     cycle = cycle_of(ds, "q")
     result: dict[str, Any] = {
         "system": "belt",
@@ -181,6 +245,10 @@ def _run_belt(pressure, speed, preset, assignments, cfg, common, decel, formulat
         "final_state": {n: float(ds[n].values[-1]) for n in BELT.state_names},
         "stick_fraction": float(((ds["stick_belt"] == 1) if "stick_belt" in ds else (abs(ds["vr"]) < 1e-3)).mean()),
     }
+    if recorder is not None and not recorder.whole:
+        result["stick_fraction"] = recorder.stick_fraction("vr")
+        result["record"] = recorder.describe(["period_s", "amplitude", "cycle_multiplicity", "final_state"],
+                                             ["stick_fraction"])  # fmt: skip
     _add_event_results(ds, result)
     return ds, result
 
@@ -223,6 +291,11 @@ def _print_summary(system: str, result: dict, output: Path | None, plot: Path | 
         amplitude = result["amplitude"]
     period = result["period_s"]
     console.print("final cycle: " + ("none found" if period is None else f"period {period:.9g} s, amplitude {amplitude:.9g} m"))
+    if "record" in result:
+        rec = result["record"]
+        console.print(f"record: {rec['samples']} samples, the last {rec['kept_samples']} (from "
+                      f"{rec['kept_from_s']:.6g} s) kept in memory for the spectrum, the final cycle and the figure; "
+                      f"{', '.join(rec['from_running_summaries_of_all_samples'])} from all samples")  # fmt: skip
     for label, path in (("run", output), ("figure", plot), ("spectrogram", spectrogram)):
         if path is not None:
             console.print(f"{label} written to {path}")

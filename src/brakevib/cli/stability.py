@@ -82,6 +82,10 @@ def stability(pressure, speed, preset, sets, config, friction, eps, formulation,
     """
     from ..stability import BrakeProblem
 
+    if output is not None:
+        from ..results import output_format
+
+        output_format(output, (".nc",))
     cfg = load_config(config)
     params = brake_parameters(preset, pressure, speed, sets, cfg)
     eps_value = eps if eps is not None else cfg.get("eps")

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Iterable
+from typing import Callable, Iterable, Iterator
 
 import numpy as np
 
@@ -112,10 +112,8 @@ def integrate(
     n_out, every = output_grid(duration, dt, sample_rate)
     interval = every * dt
     times = np.arange(n_out + 1) * interval
-    z0 = np.array(z0, dtype=float)
+    z0 = _initial(system, z0)
     p = np.ascontiguousarray(p, dtype=float)
-    if z0.shape != (system.dimension,):
-        raise ParameterError(f"initial state has shape {z0.shape}, system {system.name!r} needs ({system.dimension},)")
     if method == "rk4":
         states = _rk4(system, p, z0, dt, n_out, every, bound, progress)
     else:
@@ -124,16 +122,49 @@ def integrate(
                       sample_interval=interval)  # fmt: skip
 
 
-def _rk4(system, p, z0, dt, n_out, every, bound, progress) -> np.ndarray:
-    states = np.empty((n_out + 1, z0.size))
-    states[0] = z0
+def rk4_blocks(
+    system: System,
+    p: np.ndarray,
+    z0: np.ndarray,
+    duration: float,
+    *,
+    dt: float = 1e-5,
+    sample_rate: float | None = None,
+    bound: float = DEFAULT_BOUND,
+    progress: Callable[[float], None] | None = None,
+) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """The RK4 record of :func:`integrate` one segment at a time, in bounded memory.
+
+    Yields ``(times, states)`` blocks: first the row at t = 0, then segments of about
+    2e5 steps, each continued from the last state of the one before. The segments are
+    fixed by the output grid alone, so the concatenated blocks are bit for bit the
+    record :func:`integrate` returns. ``states`` is a buffer reused for the next block:
+    copy what you keep. The arguments are checked before the first block is asked for;
+    a divergence raises :class:`DivergenceError` when its segment is reached.
+    """
+    n_out, every = output_grid(duration, dt, sample_rate)
+    z0 = _initial(system, z0)
+    return _rk4_blocks(system, np.ascontiguousarray(p, dtype=float), z0, dt, n_out, every, bound, progress)
+
+
+def _initial(system: System, z0) -> np.ndarray:
+    z0 = np.array(z0, dtype=float)
+    if z0.shape != (system.dimension,):
+        raise ParameterError(f"initial state has shape {z0.shape}, system {system.name!r} needs ({system.dimension},)")
+    return z0
+
+
+def _rk4_blocks(system, p, z0, dt, n_out, every, bound, progress):
+    interval = every * dt
+    yield np.zeros(1), z0[None].copy()
     z = z0.copy()
-    # segments of about 2e5 steps keep the progress display alive on long runs
+    # segments of about 2e5 steps keep the progress display alive and the memory bounded
     rows_per_segment = max(1, 200_000 // every)
+    buffer = np.empty((min(rows_per_segment, n_out), z0.size))
     row = 0
     while row < n_out:
         rows = min(rows_per_segment, n_out - row)
-        block = states[1 + row : 1 + row + rows]
+        block = buffer[:rows]
         t0 = row * every * dt
         failed = rk4_segment(system.rhs, z, p, t0, dt, rows, every, block, bound)
         if failed >= 0:
@@ -143,9 +174,18 @@ def _rk4(system, p, z0, dt, n_out, every, bound, progress) -> np.ndarray:
                 f"try a smaller step than dt = {dt:g} s",
                 time=t_fail,
             )
+        yield np.arange(row + 1, row + 1 + rows) * interval, block
         row += rows
         if progress is not None:
             progress(row / n_out)
+
+
+def _rk4(system, p, z0, dt, n_out, every, bound, progress) -> np.ndarray:
+    states = np.empty((n_out + 1, z0.size))
+    row = 0
+    for _, block in _rk4_blocks(system, p, z0, dt, n_out, every, bound, progress):
+        states[row : row + len(block)] = block
+        row += len(block)
     return states
 
 
