@@ -215,6 +215,8 @@ class RecordWriter:
             self._file = None
 
     def _flush(self) -> None:
+        import xarray as xr
+
         if not self._pending:
             return
         ds = self._pending[0] if len(self._pending) == 1 else xr.concat(self._pending, "time", data_vars="minimal",

@@ -134,6 +134,10 @@ def simulate(
     instead (``params.speed`` is then its speed at t = 0). Returns a Dataset with the
     12 states, the sliding velocities ``vr1``/``vr3``, the disc speed and every parameter,
     the friction law, treatment, formulation, method and step in ``attrs``.
+
+    The record is held in memory whole, so a run whose record would not fit is refused
+    before it starts (:func:`~brakevib.results.require_memory`); a long RK4 run streams
+    in bounded memory through :func:`brake_run` and :func:`brakevib.record.record_run`.
     """
     params, law, p, z0, attrs = _brake_setup(params, friction, formulation, initial, perturbation, deceleration,
                                              speed_profile)  # fmt: skip
