@@ -85,6 +85,10 @@ def stability(pressure, speed, preset, sets, config, friction_law, friction_mode
     """
     from ..stability import BrakeProblem
 
+    if output is not None:
+        from ..results import output_format
+
+        output_format(output, (".nc",))
     cfg = load_config(config)
     params = brake_parameters(preset, pressure, speed, sets, cfg)
     law = friction_choice(friction_law, friction_model, eps, delta, cfg)
