@@ -3,6 +3,7 @@ midway (SIGKILL) and resumed equals an uninterrupted one without recomputing wha
 finished, a resumed store must be the same sweep, and the CLI drives it all."""
 
 import json
+import shutil
 import os
 import subprocess
 import sys
@@ -139,3 +140,83 @@ def test_open_sweep_gives_the_grid_dataset(tmp_path):
     ds = open_sweep(tmp_path / "s.zarr")
     assert dict(ds.sizes)["pressure"] == 3 and dict(ds.sizes)["speed"] == 2 and ds.attrs["complete"] == 1
     assert np.array_equal(ds["final_state"].values.reshape(6, 12), result.final_state)
+
+
+DAMAGE_SWEEP = ["ensemble", "--vary", "pressure=2000:6000:8", "-t", "0.01", "--transient", "0.005", "--samples", "4",
+                "--chunk-size", "2", "--workers", "0", "--json"]  # fmt: skip
+
+
+def _run(args):
+    proc = _cli(args)
+    out, err = proc.communicate(timeout=300)
+    return proc.returncode, out, err
+
+
+@pytest.fixture(scope="module")
+def clean_store(tmp_path_factory):
+    """A finished store of DAMAGE_SWEEP, written by the CLI (copy it before damaging it)."""
+    path = tmp_path_factory.mktemp("clean") / "clean.zarr"
+    rc, _, err = _run(DAMAGE_SWEEP + ["-o", str(path)])
+    assert rc == 0, err
+    return path
+
+
+def test_a_damaged_store_is_resumed_to_an_uninterrupted_one(tmp_path, clean_store):
+    """One chunk file overwritten by garbage, one removed, one replaced by another chunk's
+    (it decodes, but not to its checksum): --resume names the three in one line and
+    recomputes them, keeping the intact chunk, and the store equals the undamaged one."""
+    clean, damaged = clean_store, tmp_path / "damaged.zarr"
+    shutil.copytree(clean, damaged)
+    (damaged / "samples" / "c" / "1" / "0").write_bytes(os.urandom(64))
+    (damaged / "ranges" / "c" / "2" / "0" / "0").unlink()
+    shutil.copyfile(damaged / "final_state" / "c" / "0" / "0", damaged / "final_state" / "c" / "3" / "0")
+    stamp = SweepStore.open(damaged).finished_at()[0]
+
+    rc, out, err = _run(DAMAGE_SWEEP + ["-o", str(damaged), "--resume"])
+    assert rc == 0, err
+    assert len(err.splitlines()) == 1, err
+    assert f"store {damaged}: chunk 1 of samples is damaged (" in err
+    assert "chunk 2 of ranges is missing" in err
+    assert "chunk 3 of final_state is damaged (its data differ from their checksum)" in err
+    assert err.rstrip().endswith("recomputing chunks 1, 2, 3")
+    info = json.loads(out)
+    assert (info["computed"], info["skipped"]) == (3, 1)
+    after = SweepStore.open(damaged)
+    assert after.complete and not after.damage and after.finished_at()[0] == stamp
+    expected = SweepStore.open(clean).arrays()
+    _same(after.arrays(), expected, tuple(n for n in expected if n != "chunk_finished_at"))
+
+
+@pytest.mark.parametrize("damage", ["group metadata", "array metadata", "parameters missing", "attribute missing"])
+def test_a_store_whose_metadata_is_damaged_is_refused_in_one_line(tmp_path, clean_store, damage):
+    path = tmp_path / "s.zarr"
+    shutil.copytree(clean_store, path)
+    if damage == "group metadata":
+        (path / "zarr.json").write_text("garbage{")
+        culprit = f"its metadata ({path / 'zarr.json'}) cannot be read"
+    elif damage == "array metadata":
+        (path / "samples" / "zarr.json").write_bytes(os.urandom(64))
+        culprit = f"the metadata of its array samples ({path / 'samples' / 'zarr.json'}) cannot be read"
+    elif damage == "parameters missing":
+        shutil.rmtree(path / "parameters")
+        culprit = "its array parameters is missing"
+    else:
+        meta = json.loads((path / "zarr.json").read_text())
+        del meta["attributes"]["n_chunks"]
+        (path / "zarr.json").write_text(json.dumps(meta))
+        culprit = "its attribute 'n_chunks' is missing or damaged"
+    rc, out, err = _run(DAMAGE_SWEEP + ["-o", str(path), "--resume"])
+    assert rc == 2 and out == ""
+    assert len(err.splitlines()) == 1, err
+    assert err.startswith(f"brakevib: error: store {path}: {culprit}") and err.endswith("; it is not a usable sweep store\n")
+
+
+def test_reading_a_damaged_store_names_the_chunk(tmp_path):
+    from brakevib.ensemble.brake_sweep import open_sweep
+
+    spec, grid = _spec(n=3)
+    path = tmp_path / "s.zarr"
+    run_sweep(spec, store=SweepStore.create(path, spec, chunk_size=2, grid=grid))
+    (path / "samples" / "c" / "1" / "0").unlink()
+    with pytest.raises(BrakevibError, match=r"chunk 1 of samples is missing; resume the sweep \(--resume\)"):
+        open_sweep(path)

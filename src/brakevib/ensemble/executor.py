@@ -268,15 +268,15 @@ def run_sweep(
 ) -> tuple[EnsembleResult, SweepReport]:
     """Run ``spec`` in chunks on ``executor`` (default: this process's threads).
 
-    With a :class:`~.store.SweepStore`, chunks the store records as done are not run
-    again, each finished chunk is written before the next result is taken, and the
+    With a :class:`~.store.SweepStore`, chunks the store records as done (and finds
+    intact) are not run again, each finished chunk is written before the next result is taken, and the
     chunking is the store's. Returns the whole result (read back from the store when
     there is one) and a :class:`SweepReport`.
     """
     executor = executor or ThreadExecutor()
     if store is not None:
         chunks = store.chunks()
-        done = store.done_chunks()
+        done = store.resume()
     else:
         chunks = plan_chunks(spec.size, spec.n_steps, chunk_size, executor.workers)
         done = set()
