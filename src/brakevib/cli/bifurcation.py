@@ -52,6 +52,9 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
     from ..sweep import brake_bifurcation, parse_values, parse_vary
     from ..units import to_si
     from .lyapunov import sweep_json
+    from .writable import check_writable
+
+    check_writable(output=output, plot=plot)
 
     run = parse_run(system_name=system_name, pressure=pressure, speed=speed, preset=preset, sets=sets, config=config,
                     duration=duration, transient=transient, dt=dt, friction=friction, eps=eps,

@@ -51,6 +51,9 @@ def ensemble(pressure, speed, preset, sets, config, varies, duration, transient,
     from ..ensemble.executor import make_executor, run_sweep
     from ..ensemble.store import SweepStore
     from ..errors import ParameterError
+    from .writable import check_writable
+
+    check_writable(output=output)
 
     cfg = load_config(config)
     params = brake_parameters(preset, pressure, speed, sets, cfg)

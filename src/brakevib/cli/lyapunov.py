@@ -45,6 +45,9 @@ def lyapunov(pressure, speed, preset, sets, config, system_name, duration, trans
              blocks, vary, pressures, speeds, output, plot, as_json, dask, resume, overwrite,
              chunk_size) -> None:  # fmt: skip
     """Lyapunov exponents: the spectrum by tangent dynamics and the largest by two trajectories."""
+    from .writable import check_writable
+
+    check_writable(output=output, plot=plot)
     run = parse_run(system_name=system_name, pressure=pressure, speed=speed, preset=preset, sets=sets, config=config,
                     duration=duration, transient=transient, dt=dt, friction=friction, eps=eps,
                     formulation=formulation, initial=initial, perturb=perturb, friction_law=friction_law,

@@ -19,6 +19,9 @@ def paper(out: Path, quick: bool) -> None:
     from rich.console import Console
 
     from ..study.paper import run_study
+    from .writable import check_writable
+
+    check_writable(out=out, folder=True)
 
     with progress_bar("paper study") as progress:
         written = run_study(out, quick=quick, progress=progress)

@@ -224,6 +224,9 @@ def continuation(pressure, speed, preset, sets, config, system_name, friction_la
     from ..results import save
     from ..stability import critical_value
     from .stability import _parse_bounds
+    from .writable import check_writable
+
+    check_writable(output=output, plot=plot)
 
     s = _setup(system_name, pressure, speed, preset, sets, config, friction_law, friction_model, eps, delta,
                formulation, coordinate)  # fmt: skip

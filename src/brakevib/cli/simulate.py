@@ -64,6 +64,9 @@ def simulate(pressure, speed, preset, sets, config, system, duration, dt, sample
              plot, spectrogram, as_json) -> None:  # fmt: skip
     """Simulate the disc brake (or the belt oscillator) once and summarise the response."""
     from ..results import save
+    from .writable import check_writable
+
+    check_writable(output=output, plot=plot, spectrogram=spectrogram)
 
     cfg = load_config(config)
     system = _pick(system, cfg, "system", "brake")

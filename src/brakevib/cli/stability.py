@@ -81,6 +81,9 @@ def stability(pressure, speed, preset, sets, config, friction, eps, formulation,
     makes steady sliding unstable. With two --vary: a stability map.
     """
     from ..stability import BrakeProblem
+    from .writable import check_writable
+
+    check_writable(output=output, plot=plot)
 
     cfg = load_config(config)
     params = brake_parameters(preset, pressure, speed, sets, cfg)
