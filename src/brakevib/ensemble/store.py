@@ -240,6 +240,8 @@ class SweepStore:
                           ("n_steps", int), ("grid", list)):  # fmt: skip
             if not isinstance(attrs.get(key), kind):
                 refuse(f"its attribute {key!r} is missing or damaged")
+        if not isinstance(attrs.get("layout", 1), int):
+            refuse("its attribute 'layout' is damaged")
         n, size, n_chunks = attrs["n_trajectories"], attrs["chunk_size"], attrs["n_chunks"]
         if size < 1 or n_chunks != -(-n // size):
             refuse(f"its attributes disagree: {n} trajectories in {n_chunks} chunks of {size}")
@@ -256,17 +258,19 @@ class SweepStore:
                 refuse(f"its array {name} is missing")
             except Exception as exc:
                 refuse(f"the metadata of its array {name} ({path / name / 'zarr.json'}) cannot be read ({_why(exc)})")
+            if not isinstance(array, _zarr().Array):
+                refuse(f"its {name} is not an array")
             if length is not None and (array.ndim == 0 or array.shape[0] != length):
                 refuse(f"its array {name} has shape {array.shape}, where {length} rows are due")
             if name in _RESULT_ARRAYS and array.chunks[0] != size:
                 refuse(f"its array {name} is in chunks of {array.chunks[0]} rows, where the store's are {size}")
+        expected = {} if spec is None else {"parameters": spec.P, "initial_state": spec.Z0}
         for name in ("parameters", "initial_state") + tuple(f"grid_{g}" for g in attrs["grid"]):
             try:
                 values = np.asarray(self.group[name][...])
             except Exception as exc:
                 refuse(f"its array {name} cannot be read ({_why(exc)})")
-            expected = {"parameters": None if spec is None else spec.P, "initial_state": None if spec is None else spec.Z0}
-            if expected.get(name) is not None and not np.array_equal(values, expected[name]):
+            if name in expected and not np.array_equal(values, expected[name]):
                 refuse(f"its array {name} differs from the sweep its fingerprint records (damaged)")
 
     @property
