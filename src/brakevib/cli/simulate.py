@@ -60,9 +60,11 @@ def simulate(pressure, speed, preset, sets, config, system, duration, dt, sample
              plot, spectrogram, as_json) -> None:  # fmt: skip
     """Simulate the disc brake (or the belt oscillator) once and summarise the response."""
     from ..results import output_format
+    from .writable import check_writable
 
     if output is not None:
         output_format(output)
+    check_writable(output=output, plot=plot, spectrogram=spectrogram)
     cfg = load_config(config)
     system = _pick(system, cfg, "system", "brake")
     if system not in DEFAULTS:

@@ -84,6 +84,9 @@ def stability(pressure, speed, preset, sets, config, friction_law, friction_mode
     rate of every mode along it). With two --vary: a stability map.
     """
     from ..stability import BrakeProblem
+    from .writable import check_writable
+
+    check_writable(output=output, plot=plot)
 
     if output is not None:
         from ..results import output_format
