@@ -167,3 +167,29 @@ def test_memory_stays_bounded_on_a_long_run(tmp_path):
     assert json.loads(lines[0])["record"]["samples"] == 5_000_001
     with xr.open_dataset(path, engine="h5netcdf") as back:
         assert back.sizes["time"] == 5_000_001
+
+
+def test_an_interrupted_run_keeps_what_it_computed(tmp_path, held):
+    """Ctrl-C midway through a streamed run: exit 130, one stderr line naming the kept
+    ``.partial`` file, and that file holds the first samples of the run bit for bit (a
+    5000 s braking stop interrupted once over 40 MB, i.e. three 12.6 MB chunks, are written)."""
+    import signal
+    import time
+
+    path = tmp_path / "stop.nc"
+    partial = tmp_path / "stop.nc.partial"
+    proc = subprocess.Popen([BRAKEVIB, "simulate", "--deceleration", "2", "-t", "5000", "-o", str(path)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and not (partial.exists() and partial.stat().st_size > 40_000_000):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert f"kept in {partial}" in err and "Traceback" not in err
+    assert not path.exists()
+    with xr.open_dataset(partial, engine="h5netcdf") as back:
+        n = held.sizes["time"]  # 100001 samples; more than 2 chunks of 65536 are written
+        assert back.sizes["time"] > n
+        for name in ("x2", "dx2", "vr1"):
+            np.testing.assert_array_equal(back[name].values[:n], held[name].values[:n], err_msg=name)

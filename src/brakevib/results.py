@@ -154,8 +154,9 @@ class RecordWriter:
 
     The first block gives the attributes and any variables not along ``time``; rows are
     buffered to ``chunk`` and written as one chunk. The record lives at
-    ``NAME.partial`` until :meth:`close` renames it; :meth:`abort` (or an exception
-    inside ``with``) removes it, so a failed run leaves no file that looks complete.
+    ``NAME.partial`` until :meth:`close` renames it, so a failed run leaves no file that
+    looks complete; an exception inside ``with`` (a failure, Ctrl-C) keeps what was
+    computed in ``NAME.partial`` and says so on stderr: a long run never loses finished work.
     """
 
     def __init__(self, path: str | Path, chunk: int = 1 << 16):
@@ -177,7 +178,26 @@ class RecordWriter:
         if kind is None:
             self.close()
         else:
+            self.keep_partial()
+
+    def keep_partial(self) -> Path | None:
+        """Write what is buffered, close, and leave the record at ``NAME.partial`` (said on
+        stderr); with nothing written yet, remove it. Returns the partial file, if kept."""
+        import sys
+
+        try:
+            self._flush()
+            self._close_file()
+        except Exception:  # what could be written is in the file; keep it
+            try:
+                self._close_file()
+            except Exception:
+                pass
+        if self.rows == 0:
             self.abort()
+            return None
+        print(f"brakevib: the {self.rows} samples computed so far are kept in {self.partial}", file=sys.stderr)
+        return self.partial
 
     def append(self, block: xr.Dataset) -> None:
         """Add the rows of ``block`` (its arrays are copied)."""
