@@ -44,8 +44,11 @@ def test_lorenz_spectrum_sums_to_the_constant_divergence(lorenz):
     sigma, _, beta = p
     # the RK4 tangent map's determinant differs from exp(trace dt) by O((lambda dt)^5):
     # 1.0e-4 measured at dt = 0.01 for lambda_3 = -14.6
-    assert res.exponents.sum() == pytest.approx(-(sigma + 1 + beta), abs=2e-4)
-    assert res.divergence == pytest.approx(-(sigma + 1 + beta), abs=1e-10)
+    assert res.sum_of_computed_exponents == pytest.approx(-(sigma + 1 + beta), abs=2e-4)
+    assert res.mean_divergence_full_spectrum == pytest.approx(-(sigma + 1 + beta), abs=1e-10)
+    assert res.divergence == res.mean_divergence_full_spectrum  # the old name
+    attrs = res.to_dataset(LORENZ).attrs
+    assert attrs["computed_exponents"] == 3 and attrs["sum_of_computed_exponents"] == res.exponents.sum()
 
 
 def test_lorenz_both_methods_agree(lorenz):
@@ -133,7 +136,7 @@ def test_brake_spectrum_sum_is_the_time_average_of_the_divergence():
     errors = []
     for dt in (1e-5, 5e-6):
         res = lyapunov_spectrum(BRAKE, p, np.zeros(12), dt=dt, duration=duration, scale=brake_scale(params))
-        assert res.divergence == pytest.approx(mean_divergence, rel=1e-7)
+        assert res.mean_divergence_full_spectrum == pytest.approx(mean_divergence, rel=1e-7)
         errors.append(abs(res.exponents.sum() - mean_divergence))
     # the remaining difference is RK4's truncation of the tangent map (|lambda dt| = 0.17
     # for the pads' 2.7 kHz modes at 1e-5 s): small, and falling at about the method's

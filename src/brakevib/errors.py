@@ -23,3 +23,13 @@ class DivergenceError(BrakevibError):
 
 class StepSizeError(BrakevibError):
     """The fixed step is too large for the explicit integrator to be stable."""
+
+
+class UnsettledError(BrakevibError):
+    """A run is still drifting (towards or away from its attractor) after the longest
+    transient allowed, so its exponents would measure that drift, not the attractor."""
+
+    def __init__(self, message: str, transient: float, drift: float):
+        super().__init__(message)
+        self.transient = transient
+        self.drift = drift

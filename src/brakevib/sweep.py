@@ -189,10 +189,10 @@ def brake_scale(params: BrakeParameters) -> tuple[float, ...]:
 
 
 def _settings(params, dt, duration, transient, section, lyapunov, lyapunov_duration, d0, align, seed, max_samples,
-              rule):  # fmt: skip
+              rule, settle=False):  # fmt: skip
     return OrbitSettings(dt=dt, duration=duration, transient=transient, section=section, lyapunov=lyapunov,
                          lyapunov_duration=lyapunov_duration, d0=d0, align=align, seed=seed, max_samples=max_samples,
-                         scale=brake_scale(params), observables=_observables(), rule=rule)  # fmt: skip
+                         scale=brake_scale(params), observables=_observables(), rule=rule, settle=settle)  # fmt: skip
 
 
 def _diagrams(law: FrictionLaw):
@@ -251,7 +251,8 @@ def brake_bifurcation(
     lyapunov: str | None = None,
     lyapunov_duration: float | None = None,
     d0: float = 1e-9,
-    align: float = 0.5,
+    align: float | str = 0.5,
+    settle: bool = False,
     seed: int = 0,
     max_samples: int = 1000,
     rule: RegimeRule = RegimeRule(),
@@ -265,7 +266,8 @@ def brake_bifurcation(
     ``section`` defaults to the maxima of ``coordinate``. Times in s; ``lyapunov``
     (``tangent`` or ``two-trajectory``) adds the largest exponent over
     ``lyapunov_duration`` (default ``duration``) after ``align`` s, in the norm of
-    :func:`brake_scale`. Returns the Dataset
+    :func:`brake_scale` (``align="auto"`` and ``settle``: chosen and checked per value,
+    :class:`~brakevib.dynamics.orbit.OrbitSettings`). Returns the Dataset
     of :func:`brakevib.dynamics.orbit_diagram` with the coordinate named after the
     variable in user units, the sliding information (module docstring) and the
     parameters in attrs. ``engine`` (:func:`_runner`): a fresh sweep of the smooth
@@ -280,7 +282,7 @@ def brake_bifurcation(
     _checked(params, var, values, law, dt)
     section = section or Section(coordinate)
     settings = _settings(params, dt, duration, transient, section, lyapunov, lyapunov_duration, d0, align, seed,
-                         max_samples, rule)  # fmt: skip
+                         max_samples, rule, settle)  # fmt: skip
     runner = _runner(engine, ensemble, law, sweep, section, lyapunov, workers)
     ds = _diagrams(law)[0](pack(params, law, formulation), var.fields, values * var.to_si, settings,
                        z0=_start(initial, perturbation, params, law), sweep=sweep, label=var.name,
@@ -307,7 +309,8 @@ def brake_lyapunov_diagram(
     coordinate: str = "x2",
     method: str = "tangent",
     d0: float = 1e-9,
-    align: float = 0.5,
+    align: float | str = 0.5,
+    settle: bool = False,
     seed: int = 0,
     max_samples: int = 1000,
     rule: RegimeRule = RegimeRule(),
@@ -328,7 +331,7 @@ def brake_lyapunov_diagram(
         q = params.with_(**{f: float(value) * v2.to_si for f in v2.fields})
         _checked(q, v1, a, law, dt)
     settings = _settings(params, dt, duration, transient, Section(coordinate), method, duration, d0, align, seed,
-                         max_samples, rule)  # fmt: skip
+                         max_samples, rule, settle)  # fmt: skip
     runner = _runner(engine, ensemble, law, "fresh", settings.section, method, workers)
     ds = _diagrams(law)[1](pack(params, law, formulation), (v1.fields, a * v1.to_si), (v2.fields, b * v2.to_si),
                           settings, z0=_start(initial, perturbation, params, law), labels=(v1.name, v2.name),

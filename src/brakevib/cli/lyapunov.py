@@ -27,7 +27,9 @@ METHOD_CHOICES = ("both", "tangent", "two-trajectory")
               help="number of exponents (tangent method), largest first")
 @click.option("--method", default="both", show_default=True,
               help="tangent, two-trajectory, or both (the two-trajectory largest exponent beside the tangent one)")
-@click.option("--align", default=None, help="time the directions evolve uncounted after the transient [brake: 0.5 s]")
+@click.option("--align", default=None,
+              help="time the directions evolve uncounted after the transient; s for the brake [default: auto, "
+                   "until two seeded frames stretch alike]")
 @click.option("--interval", default=None, help="re-orthonormalisation / renormalisation interval [default: 10 steps]")
 @click.option("--blocks", default=10, show_default=True, type=int, help="blocks of the uncertainty estimate")
 @click.option("--vary", default=None, metavar="NAME=START:STOP:COUNT",
@@ -51,7 +53,8 @@ def lyapunov(pressure, speed, preset, sets, config, system_name, duration, trans
                     friction_model=friction_model, delta=delta)  # fmt: skip
     if method not in METHOD_CHOICES:
         raise ParameterError(f"unknown method {method!r}; known: {', '.join(METHOD_CHOICES)}")
-    align_t = _time(align, "align", 0.5 if run.is_brake else 0.0, run)
+    # the transient is a minimum: extended while the motion still drifts (dynamics.lyapunov)
+    align_t = "auto" if align is None else _time(align, "align", 0.0, run)
     interval_t = None if interval is None else _time(interval, "interval", 0.0, run)
     if vary is None:
         if pressures or speeds:
@@ -90,7 +93,8 @@ def _event_exponents(run: Run, k, method, align, interval, blocks, seed, d0) -> 
     cs = contact_system(run.system)
     scale = _scale(run)
     common = dict(transient=run.transient, duration=run.duration,
-                  interval=interval or run.duration / LYAPUNOV_INTERVALS, align=align or None, seed=seed,
+                  interval=interval or run.duration / LYAPUNOV_INTERVALS,
+                  align=None if align == "auto" else (align or None), seed=seed,
                   blocks=blocks, scale=None if scale is None else np.asarray(scale))  # fmt: skip
     results = {}
     if method in ("both", "tangent"):
@@ -106,8 +110,8 @@ def _single(run: Run, k, method, align, interval, blocks, seed, d0, output, plot
     from ..dynamics.lyapunov import lyapunov_spectrum, two_trajectory
 
     scale = _scale(run)
-    common = dict(dt=run.dt, duration=run.duration, transient=run.transient, align=align, seed=seed, blocks=blocks,
-                  scale=scale)  # fmt: skip
+    common = dict(dt=run.dt, duration=run.duration, transient=run.transient, settle=True, align=align, seed=seed,
+                  blocks=blocks, scale=scale)  # fmt: skip
     results = {}
     with progress_bar("Lyapunov exponents", enabled=not as_json) as progress:
         if run.event_driven:
@@ -121,6 +125,8 @@ def _single(run: Run, k, method, align, interval, blocks, seed, d0, output, plot
             results["two-trajectory"] = two_trajectory(run.system, run.p, run.z0, renormalize=interval, d0=d0,
                                                        progress=progress, **common)  # fmt: skip
     main = results.get("tangent") or results["two-trajectory"]
+    _say_extended(results.values())
+    _say_drifting(results.values())
     out = {
         "system": run.system.name,
         "method": main.method,
@@ -128,9 +134,16 @@ def _single(run: Run, k, method, align, interval, blocks, seed, d0, output, plot
         "uncertainty": main.uncertainty.tolist(),
         "units": "1/s" if run.is_brake else "1/time",
     }
+    if main.standard_error is not None:
+        out["standard_error"] = main.standard_error.tolist()
+        out["half_difference"] = main.half_difference.tolist()
     if "tangent" in results:
-        out["sum"] = float(main.exponents.sum())
-        out["mean_divergence"] = main.divergence
+        out["computed_exponents"] = int(main.exponents.size)
+        out["sum_of_computed_exponents"] = main.sum_of_computed_exponents
+        out["mean_divergence_full_spectrum"] = main.mean_divergence_full_spectrum
+        out["mean_divergence_note"] = (f"the time average of the trace of the Jacobian, which all "
+                                       f"{run.system.dimension} exponents sum to (Liouville), not the "
+                                       f"{main.exponents.size} computed")  # fmt: skip
     if method == "both":
         other = results["two-trajectory"]
         out["two_trajectory"] = {"largest": other.largest, "uncertainty": float(other.uncertainty[0])}
@@ -164,6 +177,28 @@ def _single(run: Run, k, method, align, interval, blocks, seed, d0, output, plot
         _print(out, output, plot)
 
 
+def _say_drifting(results) -> None:
+    """One line on stderr when an estimate still drifts between the run's halves
+    (:attr:`~brakevib.dynamics.lyapunov.LyapunovResult.drifting`): a bias the uncertainty
+    may not cover."""
+    for r in results:
+        drifting = np.flatnonzero(r.drifting)
+        if drifting.size:
+            which = ", ".join(f"lambda_{i + 1}" for i in drifting)
+            click.echo(f"brakevib: {r.method} {which} still drifting between the run's halves: lengthen --duration "
+                       "(or --align, or leave it to choose itself)", err=True)  # fmt: skip
+            return
+
+
+def _say_extended(results) -> None:
+    """One line on stderr when the transient had to be extended before the exponents."""
+    longest = max(results, key=lambda r: r.settings.get("transient", 0.0))
+    if longest.settings.get("transient_doublings", 0) > 0:
+        click.echo(f"brakevib: the motion still drifted after the transient: extended to "
+                   f"{longest.settings['transient']:g} until it stopped (--transient sets where it starts)",
+                   err=True)  # fmt: skip
+
+
 def _scale(run: Run):
     if run.is_brake:
         from ..sweep import brake_scale
@@ -185,13 +220,17 @@ def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, 
     from .bifurcation import _orbit_diagram
 
     lmethod = "tangent" if method == "both" else method
+    # with the alignment chosen per value the transient is checked per value too, one value
+    # at a time; a fixed --align runs every value in one compiled ensemble, as given
+    settle = align == "auto"
     if pressures and speeds:
         raise ParameterError("give --pressures or --speeds, not both")
     if run.is_brake:
         var, values = parse_vary(vary)
         common = dict(friction=run.law, formulation=run.formulation, initial=run.initial,
                       perturbation=run.perturbation, dt=run.dt, duration=run.duration, transient=run.transient,
-                      d0=d0, seed=seed, workers=workers, engine=engine.engine, ensemble=engine.ensemble)  # fmt: skip
+                      d0=d0, seed=seed, workers=workers, engine=engine.engine, ensemble=engine.ensemble,
+                      settle=settle)  # fmt: skip
         with progress_bar("Lyapunov sweep", enabled=not as_json) as progress:
             if pressures or speeds:
                 second = ("pressure", parse_values(pressures, "--pressures")) if pressures else \
@@ -210,11 +249,17 @@ def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, 
         values = parse_values(text, f"--vary {name}")
         settings = OrbitSettings(dt=run.dt, duration=run.duration, transient=run.transient,
                                  section=Section(RUN_SETTINGS[run.system.name].coordinate), lyapunov=lmethod,
-                                 d0=d0, align=align, seed=seed)  # fmt: skip
+                                 d0=d0, align=align, seed=seed, settle=settle)  # fmt: skip
         with progress_bar("Lyapunov sweep", enabled=not as_json) as progress:
             ds = _orbit_diagram(run)(run.p, name.strip(), values, settings, z0=run.z0, workers=workers,
                                      progress=progress)  # fmt: skip
     out = sweep_json(ds)
+    if "lyapunov_settled" in ds and not bool(ds["lyapunov_settled"].all()):
+        unsettled = ds[ds.attrs["parameter"]].broadcast_like(ds["lyapunov_settled"]).values[
+            ~ds["lyapunov_settled"].values]
+        click.echo(f"brakevib: no exponent at {ds.attrs['parameter']} = {', '.join(f'{v:g}' for v in unsettled)}: "
+                   f"the motion still drifted after a transient of {float(ds['lyapunov_transient'].max()):g} "
+                   "(set a longer --transient)", err=True)  # fmt: skip
     engine.finish(ds, out)
     if plot is not None:
         from ..dynamics_plots import lyapunov_figure
@@ -235,7 +280,8 @@ def sweep_json(ds) -> dict:
         second = ds.attrs["second_parameter"]
         out.update(second_parameter=second, second_units=ds[second].attrs.get("units", ""),
                    second_values=ds[second].values.tolist())  # fmt: skip
-    for var in ("regime", "motion", "largest_lyapunov", "lyapunov_uncertainty", "period"):
+    for var in ("regime", "motion", "largest_lyapunov", "lyapunov_uncertainty", "period", "lyapunov_settled",
+                "lyapunov_transient"):
         if var in ds:
             out["uncertainty" if var == "lyapunov_uncertainty" else var] = ds[var].values.tolist()
     if "direction" in ds.dims:

@@ -14,9 +14,28 @@ Two independent methods:
 
 Both discard a ``transient`` of the state first, let the directions ``align`` for a while
 without counting their stretching (optional), start from seeded random directions, and
-return a :class:`LyapunovResult` with the convergence history and an uncertainty: the
-standard error of the mean over ``blocks`` equal blocks of the run. Exponents are in 1/s
-for the brake (1 / time unit of the system in general), largest first.
+return a :class:`LyapunovResult` with the convergence history and an uncertainty.
+Exponents are in 1/s for the brake (1 / time unit of the system in general), largest
+first.
+
+Three things bias a finite run, and each is checked from the data:
+
+* an unsettled transient: just past a Hopf point the run spirals out of unstable steady
+  sliding for seconds, and its exponents measure that departure (a positive exponent
+  that is not chaos). With ``settle=True`` (:func:`settle_transient`) the envelope of the
+  state over successive windows of the transient's last half must have stopped drifting
+  (a trend test), or be decaying exponentially (onto an equilibrium, whose linearisation
+  the tangent dynamics then see); else the transient is doubled, up to
+  :data:`SETTLE_CAP` times the one asked for, and at the cap the run is refused
+  (:class:`~brakevib.errors.UnsettledError`);
+* directions not yet aligned with the Oseledets directions: with ``align="auto"`` two
+  frames from different seeds are evolved together along the same trajectory, window by
+  window, until their stretching over a window agrees to :data:`ALIGN_TOLERANCE`
+  e-folds (at most :data:`ALIGN_CAP` durations);
+* what remains: ``uncertainty`` combines the standard error of the mean over ``blocks``
+  equal blocks (``standard_error``) with the difference between the estimates of the
+  first and the second half of the run (``half_difference``), which a drift or a late
+  alignment makes large: uncertainty = sqrt(standard_error^2 + half_difference^2).
 
 Lengths in tangent space are measured in the norm |w|^2 = sum_i (w_i / scale_i)^2. The
 exponents do not depend on the norm, but their convergence does: in a mechanical system
@@ -34,7 +53,7 @@ from typing import Callable
 import numpy as np
 import xarray as xr
 
-from ..errors import DivergenceError, ParameterError
+from ..errors import DivergenceError, ParameterError, UnsettledError
 from ..integrate import DEFAULT_BOUND
 from ..integrate.rk4 import rk4_segment
 from ..model.system import System
@@ -45,6 +64,25 @@ HISTORY_POINTS = 200
 """At most this many points of the convergence history are kept."""
 STEPS_PER_CALL = 200_000
 """Compiled calls are cut into pieces of about this many steps, for the progress display."""
+AUTO = "auto"
+SETTLE_CAP = 64
+"""An unsettled transient is doubled up to this multiple of the one asked for."""
+SETTLE_WINDOWS = 8
+"""Windows of the transient's last half whose envelopes the trend test compares."""
+DRIFT_TOLERANCE = 1e-3
+"""A trend of the envelope below this many e-folds over the recorded duration is settled:
+the exponents it biases (by about the drift rate, a few times it for the contracting
+directions) then move by less than 1e-3 / duration."""
+SETTLE_DECAY = 5.0
+"""e-folds: an exponential decay this deep across the windows is settled onto its equilibrium."""
+ALIGN_TOLERANCE = 1e-4
+"""e-folds: two seeded frames whose stretching over a window agrees this well are aligned."""
+ALIGN_TREND = 8
+"""Windows in which a mismatch that changes sign shows an oscillation, not a lag."""
+ALIGN_WINDOW = 1 / 16
+"""The alignment is checked every this fraction of the duration."""
+ALIGN_CAP = 8
+"""The directions align for at most this many durations."""
 
 
 @dataclass(frozen=True)
@@ -53,8 +91,12 @@ class LyapunovResult:
 
     ``exponents`` and ``uncertainty`` have shape (K,); ``history`` (m, K) is the running
     estimate at times ``history_time`` (m,) after the transient; ``block_exponents``
-    (blocks, K) the estimate of each block; ``divergence`` the time average of the trace
-    of the Jacobian along the trajectory (tangent method only, else NaN).
+    (blocks, K) the estimate of each block; ``uncertainty`` combines ``standard_error``
+    (of the mean over blocks) and ``half_difference`` (|first-half - second-half
+    estimate|, the drift left) in quadrature; ``mean_divergence_full_spectrum`` the time
+    average of the trace of the Jacobian along the trajectory, which the *full* spectrum
+    sums to (Liouville; tangent method only, else NaN): compare it with
+    ``sum_of_computed_exponents`` only when all exponents were computed.
     """
 
     exponents: np.ndarray
@@ -63,12 +105,34 @@ class LyapunovResult:
     history: np.ndarray
     block_exponents: np.ndarray
     method: str
-    divergence: float = math.nan
+    mean_divergence_full_spectrum: float = math.nan
     settings: dict = field(default_factory=dict)
+    standard_error: np.ndarray | None = None
+    half_difference: np.ndarray | None = None
 
     @property
     def largest(self) -> float:
         return float(self.exponents[0])
+
+    @property
+    def sum_of_computed_exponents(self) -> float:
+        """The sum of the K exponents computed (the full spectrum's only when K = dimension)."""
+        return float(self.exponents.sum())
+
+    @property
+    def drifting(self) -> np.ndarray:
+        """(K,) whether an estimate still drifts: its halves differ by more than 3 standard
+        deviations of that difference (2 standard errors each) for a stationary run, the
+        standard error taken from successive blocks (a trend does not inflate it).
+        A drift that outlasts the run can bias the exponent beyond its uncertainty."""
+        if self.half_difference is None:
+            return np.zeros(self.exponents.size, dtype=bool)
+        return drifting(self.block_exponents, self.half_difference)
+
+    @property
+    def divergence(self) -> float:
+        """Old name of :attr:`mean_divergence_full_spectrum`."""
+        return self.mean_divergence_full_spectrum
 
     def to_dataset(self, system: System | None = None) -> xr.Dataset:
         """The result as a Dataset: dims ``exponent`` (1..K), ``checkpoint``, ``block``."""
@@ -78,7 +142,13 @@ class LyapunovResult:
         data = {
             "exponents": ("exponent", self.exponents, {"units": unit, "long_name": "Lyapunov exponent"}),
             "uncertainty": ("exponent", self.uncertainty,
-                            {"units": unit, "long_name": "standard error of the mean over blocks"}),
+                            {"units": unit, "long_name": "sqrt(standard_error^2 + half_difference^2)"}),
+            "standard_error": ("exponent", self.standard_error if self.standard_error is not None else
+                               np.full(k, math.nan), {"units": unit, "long_name": "standard error of the mean "
+                                                                                  "over blocks"}),
+            "half_difference": ("exponent", self.half_difference if self.half_difference is not None else
+                                np.full(k, math.nan), {"units": unit, "long_name": "|first-half - second-half "
+                                                                                   "estimate|"}),
             "history": (("checkpoint", "exponent"), self.history, {"units": unit, "long_name": "running estimate"}),
             "block_exponents": (("block", "exponent"), self.block_exponents,
                                 {"units": unit, "long_name": "estimate of each block"}),
@@ -88,7 +158,12 @@ class LyapunovResult:
             "history_time": ("checkpoint", self.history_time, {"units": "s" if unit == "1/s" else "",
                                                                "long_name": "time after the transient"}),
         }  # fmt: skip
-        attrs = {"method": self.method, "divergence": self.divergence, **self.settings}
+        attrs = {"method": self.method, "computed_exponents": k,
+                 "sum_of_computed_exponents": self.sum_of_computed_exponents,
+                 "mean_divergence_full_spectrum": self.mean_divergence_full_spectrum,
+                 "mean_divergence_full_spectrum_note": "time average of the trace of the Jacobian: the sum of all "
+                                                       f"{system.dimension if system else 'the'} exponents, not of "
+                                                       "the computed ones", **self.settings}  # fmt: skip
         if system is not None:
             attrs["system"] = system.name
         return xr.Dataset(data, coords=coords, attrs=attrs)
@@ -109,32 +184,158 @@ def _check(system: System, p: np.ndarray, z0: np.ndarray, dt: float) -> tuple[np
     return z, np.ascontiguousarray(p, dtype=float)
 
 
+def _blocks(logs: np.ndarray, interval: float, blocks: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Block estimates (blocks, K), the standard error of their mean (K,) and the
+    difference between the estimates of the first and the second half of the run (K,)."""
+    n = logs.shape[0]
+    blocks = max(1, min(blocks, n))
+    edges = np.linspace(0, n, blocks + 1).astype(int)
+    est = np.array([logs[a:b].sum(axis=0) / ((b - a) * interval) for a, b in zip(edges[:-1], edges[1:])])
+    half = edges[blocks // 2] if blocks >= 2 else n // 2  # the halves along the blocks' edges
+    halves = np.full(logs.shape[1], math.nan) if half < 1 else \
+        np.abs(logs[:half].sum(axis=0) / (half * interval) - logs[half:].sum(axis=0) / ((n - half) * interval))
+    if blocks < 2:
+        return est, np.full(logs.shape[1], math.nan), halves
+    return est, est.std(axis=0, ddof=1) / math.sqrt(blocks), halves
+
+
+def drifting(block_exponents: np.ndarray, half_difference: np.ndarray) -> np.ndarray:
+    """Whether each estimate's halves differ by more than 3 standard deviations of that
+    difference in a stationary run (2 standard errors, the standard error of the mean
+    over the blocks from successive blocks' differences, which a trend does not inflate)."""
+    b = np.asarray(block_exponents, dtype=float)
+    if b.shape[0] < 3:
+        return np.zeros(b.shape[1], dtype=bool)
+    noise = np.sqrt((np.diff(b, axis=0) ** 2).sum(axis=0) / (2 * (b.shape[0] - 1)) / b.shape[0])
+    return np.asarray(half_difference) > 6 * noise
+
+
+def combined_uncertainty(standard_error: np.ndarray, half_difference: np.ndarray) -> np.ndarray:
+    """sqrt(standard_error^2 + half_difference^2): the statistical error and the drift left."""
+    d = np.where(np.isfinite(half_difference), half_difference, 0.0)
+    return np.sqrt(standard_error**2 + d**2)
+
+
+@dataclass(frozen=True)
+class Settling:
+    """How a transient went: ``transient`` run (``asked`` for, at least the duration,
+    ``doublings`` times doubled while unsettled), whether it ``settled``, and the
+    envelope's trend ``drift`` (1/time, NaN: not checked) over its last half."""
+
+    transient: float
+    asked: float
+    settled: bool = True
+    drift: float = math.nan
+    doublings: int = 0
+
+
+def envelope_trend(amplitudes: np.ndarray, window: float, duration: float) -> tuple[float, bool]:
+    """(trend rate of log amplitude [1/time], settled) of envelopes over successive windows.
+
+    Settled: the trend moves the envelope by at most :data:`DRIFT_TOLERANCE` e-folds over
+    ``duration``; or it is not significant (within 3 standard errors of the fitted slope,
+    as the envelope of a chaotic motion wanders); or the envelope decays exponentially
+    (the slope changes by under 10 % across the windows: the approach to an equilibrium)
+    by :data:`SETTLE_DECAY` e-folds or more across them (so that the motion is deep in the
+    equilibrium's linear range, where the nonlinear terms no longer bias the exponents).
+    Growth, a decay that slows (onto a cycle) and a slow decay are unsettled.
+    """
+    a = np.asarray(amplitudes, dtype=float)
+    if not np.any(a > 0):
+        return 0.0, True  # at rest, or at an equilibrium to the last bit
+    y = np.log(np.maximum(a, np.max(a) * 1e-300))
+    t = window * np.arange(a.size)
+    slope, _ = np.polyfit(t, y, 1)
+    resid = y - np.polyval(np.polyfit(t, y, 1), t)
+    stderr = math.sqrt(float(resid @ resid) / max(1, a.size - 2) / float(((t - t.mean()) ** 2).sum()))
+    if abs(slope) * duration <= DRIFT_TOLERANCE or abs(slope) <= 3 * stderr:
+        return float(slope), True
+    if slope < 0 and -slope * window * a.size >= SETTLE_DECAY:
+        curvature = np.polyfit(t, y, 2)[0]
+        return float(slope), bool(abs(2 * curvature * (t[-1] - t[0])) <= 0.1 * abs(slope))
+    return float(slope), False
+
+
+def _advance(system: System, p: np.ndarray, z: np.ndarray, t0: float, dt: float, n: int, out: np.ndarray,
+             every: int, bound: float) -> None:  # fmt: skip
+    """``n`` RK4 steps of ``z`` in place, in compiled pieces; with ``every`` > 0 the state
+    every ``every`` steps into the rows of ``out``."""
+    scratch = np.empty((1, z.size))
+    done = 0
+    while done < n:
+        chunk = min(STEPS_PER_CALL, n - done)
+        if every > 0:
+            rows = chunk // every
+            chunk = rows * every
+            failed = rk4_segment(system.rhs, z, p, t0 + done * dt, dt, rows, every,
+                                 out[done // every:done // every + rows], bound)  # fmt: skip
+        else:
+            failed = rk4_segment(system.rhs, z, p, t0 + done * dt, dt, 1, chunk, scratch, bound)
+        if failed >= 0:
+            t = t0 + (done + failed) * dt
+            raise DivergenceError(f"the run diverged during the transient at t = {t:.6g}", time=t)
+        done += chunk
+
+
 def discard_transient(system: System, p: np.ndarray, z: np.ndarray, dt: float, transient: float,
                       bound: float = DEFAULT_BOUND) -> tuple[np.ndarray, float]:  # fmt: skip
     """(state, time) after integrating ``z`` for ``transient`` with RK4 steps of ``dt``."""
     n = _steps("transient", transient, dt, allow_zero=True)
     z = np.array(z, dtype=float)
-    out = np.empty((1, z.size))
-    done = 0
-    while done < n:
-        chunk = min(STEPS_PER_CALL, n - done)
-        failed = rk4_segment(system.rhs, z, p, done * dt, dt, 1, chunk, out, bound)
-        if failed >= 0:
-            t = (done + failed) * dt
-            raise DivergenceError(f"the run diverged during the transient at t = {t:.6g}", time=t)
-        done += chunk
+    _advance(system, p, z, 0.0, dt, n, np.empty((0, z.size)), 0, bound)
     return z, n * dt
 
 
-def _blocks(logs: np.ndarray, interval: float, blocks: int) -> tuple[np.ndarray, np.ndarray]:
-    """Block estimates (blocks, K) and the standard error of their mean (K,)."""
-    n = logs.shape[0]
-    blocks = max(1, min(blocks, n))
-    edges = np.linspace(0, n, blocks + 1).astype(int)
-    est = np.array([logs[a:b].sum(axis=0) / ((b - a) * interval) for a, b in zip(edges[:-1], edges[1:])])
-    if blocks < 2:
-        return est, np.full(logs.shape[1], math.nan)
-    return est, est.std(axis=0, ddof=1) / math.sqrt(blocks)
+def settle_transient(system: System, p: np.ndarray, z: np.ndarray, dt: float, transient: float, *,
+                     duration: float, scale: np.ndarray | None = None, cap: int = SETTLE_CAP,
+                     bound: float = DEFAULT_BOUND) -> tuple[np.ndarray, Settling]:  # fmt: skip
+    """(state, :class:`Settling`) after a transient of at least ``transient`` that has
+    settled by :func:`envelope_trend`: the envelope (half the range of every state in the
+    ``scale``-weighted norm) over :data:`SETTLE_WINDOWS` windows of the transient's last
+    half; while unsettled the transient is doubled (the new half checked), up to ``cap``
+    times ``transient``. ``duration`` (the recorded time after it) sets the tolerance and
+    the shortest transient checked."""
+    # windows too short for the envelope of the slowest oscillation would read as noise:
+    # the checked half is at least half the duration
+    n0 = max(_steps("transient", transient, dt, allow_zero=True), _steps("duration", duration, dt))
+    z = np.array(z, dtype=float)
+    inv = 1.0 / (np.ones(z.size) if scale is None else np.asarray(scale, dtype=float))
+    if n0 < 2 * SETTLE_WINDOWS:
+        _advance(system, p, z, 0.0, dt, n0, np.empty((0, z.size)), 0, bound)
+        return z, Settling(n0 * dt, transient)
+    done = n0 - n0 // 2
+    _advance(system, p, z, 0.0, dt, done, np.empty((0, z.size)), 0, bound)
+    check = n0 // 2
+    doublings = 0
+    while True:
+        window = check // SETTLE_WINDOWS
+        every = max(1, window // 256)
+        window = window // every * every
+        lead = check - SETTLE_WINDOWS * window
+        _advance(system, p, z, done * dt, dt, lead, np.empty((0, z.size)), 0, bound)
+        out = np.empty((SETTLE_WINDOWS * window // every, z.size))
+        _advance(system, p, z, (done + lead) * dt, dt, SETTLE_WINDOWS * window, out, every, bound)
+        done += check
+        rows = out.reshape(SETTLE_WINDOWS, -1, z.size)
+        amplitudes = np.sqrt((((rows.max(axis=1) - rows.min(axis=1)) * 0.5 * inv) ** 2).sum(axis=1))
+        drift, settled = envelope_trend(amplitudes, window * dt, duration)
+        if settled or 2 * done > cap * n0:
+            return z, Settling(done * dt, transient, settled, drift, doublings)
+        check = done
+        doublings += 1
+
+
+def _settled(system, p, z, dt, transient, settle, duration, scale, bound) -> tuple[np.ndarray, Settling]:
+    if not settle:
+        z, t = discard_transient(system, p, z, dt, transient, bound)
+        return z, Settling(t, transient)
+    z, s = settle_transient(system, p, z, dt, transient, duration=duration, scale=scale, bound=bound)
+    if not s.settled:
+        raise UnsettledError(f"the transient has not settled after {s.transient:g} (the envelope of the motion "
+                             f"still drifts at {s.drift:+.3g} per time unit): exponents would measure that drift; "
+                             f"give a longer transient (--transient {2 * s.transient:g} or more)",
+                             transient=s.transient, drift=s.drift)  # fmt: skip
+    return z, s
 
 
 def _history(logs: np.ndarray, interval: float) -> tuple[np.ndarray, np.ndarray]:
@@ -171,6 +372,53 @@ def _weights(system: System, scale) -> tuple[np.ndarray | None, np.ndarray]:
     return s, 1.0 / s**2
 
 
+def _align_auto(advance, first, second, n_window: int, max_windows: int) -> tuple[int, float]:
+    """Evolve two frames along the same trajectory, ``n_window`` intervals at a time
+    (``advance(frame, n)`` returns the stretching of each direction over them, e-folds),
+    until they are aligned: the mismatch of their stretching over a window is below
+    :data:`ALIGN_TOLERANCE` e-folds for every direction, or it has changed sign within the
+    last :data:`ALIGN_TREND` windows (of at least twice as many) in every direction still
+    above it. A frame not yet
+    aligned lags the other with a steady sign; a mismatch that changes sign is an
+    oscillation that longer alignment cannot remove (the directions of a complex pair of
+    an equilibrium turn in their plane for ever). At most ``max_windows`` windows.
+    Returns (intervals evolved, the last mismatch in e-folds)."""
+    history = []
+    for w in range(1, max_windows + 1):
+        history.append(advance(second, n_window) - advance(first, n_window))
+        last = np.abs(history[-1])
+        open_ = last > ALIGN_TOLERANCE
+        if not np.any(open_):
+            break
+        if w >= 2 * ALIGN_TREND:  # the first windows hold the decay of the random start
+            recent = np.array(history[-ALIGN_TREND:])[:, open_]
+            if np.all((recent > 0).any(axis=0) & (recent < 0).any(axis=0)):
+                break
+    return w * n_window, float(np.max(np.abs(history[-1])))
+
+
+def _alignment(align, dt: float, every: int, n_intervals: int) -> tuple[int, int, int] | int:
+    """The fixed number of alignment intervals, or for ``"auto"`` (window, at most windows)."""
+    if isinstance(align, str):
+        if align != AUTO:
+            raise ParameterError(f"align = {align!r}: a non-negative time or {AUTO!r}")
+        window = max(1, int(round(n_intervals * ALIGN_WINDOW)))
+        return window, max(1, ALIGN_CAP * n_intervals // window), 0
+    return _steps("align", align, dt, allow_zero=True) // every
+
+
+def _finish(logs, interval, blocks, n_intervals, method, divergence, settings) -> LyapunovResult:
+    est, err, halves = _blocks(logs, interval, blocks)
+    h_t, h = _history(logs, interval)
+    total = n_intervals * interval
+    settings["blocks"] = est.shape[0]
+    return LyapunovResult(
+        exponents=logs.sum(axis=0) / total, uncertainty=combined_uncertainty(err, halves), history_time=h_t,
+        history=h, block_exponents=est, method=method, mean_divergence_full_spectrum=divergence, settings=settings,
+        standard_error=err, half_difference=halves,
+    )  # fmt: skip
+
+
 def lyapunov_spectrum(
     system: System,
     p: np.ndarray,
@@ -180,8 +428,9 @@ def lyapunov_spectrum(
     dt: float,
     duration: float,
     transient: float = 0.0,
+    settle: bool = False,
     reorthonormalize: float | None = None,
-    align: float = 0.0,
+    align: float | str = 0.0,
     scale: np.ndarray | None = None,
     seed: int = 0,
     blocks: int = 10,
@@ -190,10 +439,12 @@ def lyapunov_spectrum(
 ) -> LyapunovResult:
     """The first ``k`` Lyapunov exponents (all when None) by the tangent-space method.
 
-    Integrates ``duration`` after a ``transient`` (both in the system's time unit), RK4
-    step ``dt``, re-orthonormalising every ``reorthonormalize`` (default 10 steps); the
-    first ``align`` of the duration's start evolves the directions uncounted (it is
-    extra time, after the transient). ``scale``: per-state scales of the tangent norm.
+    Integrates ``duration`` after a ``transient`` (both in the system's time unit; with
+    ``settle`` extended until it has settled, :func:`settle_transient`), RK4 step ``dt``,
+    re-orthonormalising every ``reorthonormalize`` (default 10 steps); the first ``align``
+    of the duration's start evolves the directions uncounted (it is extra time, after the
+    transient; ``"auto"``: until two seeded frames agree, see the module docstring).
+    ``scale``: per-state scales of the tangent norm.
     """
     z, p = _check(system, p, z0, dt)
     n = system.dimension
@@ -205,38 +456,58 @@ def lyapunov_spectrum(
     if n_intervals < 1:
         raise ParameterError(f"duration = {duration:g} is shorter than one re-orthonormalisation interval")
     scale, weights = _weights(system, scale)
-    z, t0 = discard_transient(system, p, z, dt, transient, bound)
+    alignment = _alignment(align, dt, every, n_intervals)
+    z, settling = _settled(system, p, z, dt, transient, settle, duration, scale, bound)
+    t0 = settling.transient
     W = initial_directions(n, k, seed, scale)
-    n_align = _steps("align", align, dt, allow_zero=True) // every
+    clock = [0]  # intervals done after the transient
+
+    def advance(zz, WW, m, logs, div):
+        failed = tangent_segment(system.rhs, system.jacobian, zz, WW, p, t0 + clock[0] * every * dt, dt, m, every,
+                                 weights, logs, div, bound)  # fmt: skip
+        if failed >= 0:
+            t = t0 + (clock[0] * every + failed) * dt
+            raise DivergenceError(f"the tangent run diverged at t = {t:.6g} (state or tangent vectors)", time=t)
+
+    mismatch = math.nan
+    if isinstance(alignment, tuple):
+        window, windows, _ = alignment
+        other = [initial_directions(n, k, seed + 1, scale)]
+
+        def frame(which, m):
+            logs, div = np.zeros((m, k)), np.zeros(m)
+            if which is other:
+                zz = z.copy()
+                advance(zz, other[0], m, logs, div)
+            else:
+                advance(z, W, m, logs, div)
+                clock[0] += m
+            return logs.sum(axis=0)
+
+        n_align, mismatch = _align_auto(frame, W, other, window, windows)
+    else:
+        n_align = alignment
     logs = np.zeros((n_align + n_intervals, k))
     divergence = np.zeros(n_align + n_intervals)
-    total_intervals = n_align + n_intervals
+    start = clock[0]
     per_call = max(1, STEPS_PER_CALL // every)
-    done = 0
-    while done < total_intervals:
-        m = min(per_call, total_intervals - done)
-        failed = tangent_segment(system.rhs, system.jacobian, z, W, p, t0 + done * every * dt, dt, m, every,
-                                 weights, logs[done:done + m], divergence[done:done + m], bound)  # fmt: skip
-        if failed >= 0:
-            t = t0 + (done * every + failed) * dt
-            raise DivergenceError(f"the tangent run diverged at t = {t:.6g} (state or tangent vectors)", time=t)
-        done += m
+    while clock[0] < n_align + n_intervals:
+        m = min(per_call, n_align + n_intervals - clock[0])
+        advance(z, W, m, logs[clock[0]:clock[0] + m], divergence[clock[0]:clock[0] + m])
+        clock[0] += m
         if progress is not None:
-            progress(done / total_intervals)
+            progress((clock[0] - start) / (n_align + n_intervals - start))
     logs, divergence = logs[n_align:], divergence[n_align:]
     interval = every * dt
     order = np.argsort(-logs.sum(axis=0), kind="stable")
     logs = logs[:, order]
-    est, err = _blocks(logs, interval, blocks)
-    h_t, h = _history(logs, interval)
-    total = n_intervals * interval
-    settings = dict(dt=dt, duration=total, transient=transient, align=n_align * interval,
-                    reorthonormalization_interval=interval, seed=seed, blocks=est.shape[0],
+    settings = dict(dt=dt, duration=n_intervals * interval, transient=settling.transient,
+                    transient_asked=transient, transient_doublings=settling.doublings,
+                    transient_drift=settling.drift, align=n_align * interval,
+                    align_mismatch=mismatch, reorthonormalization_interval=interval, seed=seed,
                     scaled_norm=scale is not None)  # fmt: skip
-    return LyapunovResult(
-        exponents=logs.sum(axis=0) / total, uncertainty=err, history_time=h_t, history=h, block_exponents=est,
-        method="tangent", divergence=float(divergence.sum() / total), settings=settings,
-    )  # fmt: skip
+    return _finish(logs, interval, blocks, n_intervals, "tangent", float(divergence.sum() / (n_intervals * interval)),
+                   settings)  # fmt: skip
 
 
 def two_trajectory(
@@ -247,9 +518,10 @@ def two_trajectory(
     dt: float,
     duration: float,
     transient: float = 0.0,
+    settle: bool = False,
     renormalize: float | None = None,
     d0: float = 1e-9,
-    align: float = 0.0,
+    align: float | str = 0.0,
     scale: np.ndarray | None = None,
     seed: int = 0,
     blocks: int = 10,
@@ -261,7 +533,8 @@ def two_trajectory(
     The neighbour starts at distance ``d0`` (Euclidean, in the state's units: pick it far
     below the attractor's size and far above round-off) in a seeded random direction and
     is pulled back to ``d0`` every ``renormalize`` (default 10 steps). Distances are
-    in the ``scale``-weighted norm; ``align`` as in :func:`lyapunov_spectrum`.
+    in the ``scale``-weighted norm; ``settle`` and ``align`` as in :func:`lyapunov_spectrum`
+    (``"auto"``: a second neighbour from another seed).
     """
     z, p = _check(system, p, z0, dt)
     if not (math.isfinite(d0) and d0 > 0):
@@ -271,36 +544,57 @@ def two_trajectory(
     if n_intervals < 1:
         raise ParameterError(f"duration = {duration:g} is shorter than one renormalisation interval")
     scale, weights = _weights(system, scale)
-    z, t0 = discard_transient(system, p, z, dt, transient, bound)
-    zp = z + d0 * unit_direction(initial_directions(system.dimension, 1, seed, scale)[:, 0], weights)
-    n_align = _steps("align", align, dt, allow_zero=True) // every
-    total_intervals = n_align + n_intervals
-    logs = np.zeros(total_intervals)
-    per_call = max(1, STEPS_PER_CALL // (2 * every))
-    done = 0
-    while done < total_intervals:
-        m = min(per_call, total_intervals - done)
-        failed = two_trajectory_segment(system.rhs, z, zp, p, t0 + done * every * dt, dt, m, every, d0, weights,
-                                        logs[done:done + m], bound)  # fmt: skip
+    alignment = _alignment(align, dt, every, n_intervals)
+    z, settling = _settled(system, p, z, dt, transient, settle, duration, scale, bound)
+    t0 = settling.transient
+
+    def neighbour(s):
+        return z + d0 * unit_direction(initial_directions(system.dimension, 1, s, scale)[:, 0], weights)
+
+    zp = neighbour(seed)
+    clock = [0]
+
+    def advance(zz, zzp, m, logs):
+        failed = two_trajectory_segment(system.rhs, zz, zzp, p, t0 + clock[0] * every * dt, dt, m, every, d0,
+                                        weights, logs, bound)  # fmt: skip
         if failed >= 0:
-            t = t0 + (done * every + failed) * dt
+            t = t0 + (clock[0] * every + failed) * dt
             raise DivergenceError(f"the two-trajectory run diverged at t = {t:.6g}", time=t)
-        done += m
+
+    mismatch = math.nan
+    if isinstance(alignment, tuple):
+        window, windows, _ = alignment
+        other = [neighbour(seed + 1)]
+
+        def frame(which, m):
+            logs = np.zeros(m)
+            if which is other:
+                advance(z.copy(), other[0], m, logs)
+            else:
+                advance(z, zp, m, logs)
+                clock[0] += m
+            return np.array([logs.sum()])
+
+        n_align, mismatch = _align_auto(frame, zp, other, window, windows)
+    else:
+        n_align = alignment
+    logs = np.zeros(n_align + n_intervals)
+    start = clock[0]
+    per_call = max(1, STEPS_PER_CALL // (2 * every))
+    while clock[0] < n_align + n_intervals:
+        m = min(per_call, n_align + n_intervals - clock[0])
+        advance(z, zp, m, logs[clock[0]:clock[0] + m])
+        clock[0] += m
         if progress is not None:
-            progress(done / total_intervals)
-    logs = logs[n_align:]
+            progress((clock[0] - start) / (n_align + n_intervals - start))
     interval = every * dt
-    logs = logs[:, None]
-    est, err = _blocks(logs, interval, blocks)
-    h_t, h = _history(logs, interval)
-    total = n_intervals * interval
-    settings = dict(dt=dt, duration=total, transient=transient, align=n_align * interval,
-                    renormalization_interval=interval, d0=d0, seed=seed, blocks=est.shape[0],
+    logs = logs[n_align:, None]
+    settings = dict(dt=dt, duration=n_intervals * interval, transient=settling.transient,
+                    transient_asked=transient, transient_doublings=settling.doublings,
+                    transient_drift=settling.drift, align=n_align * interval,
+                    align_mismatch=mismatch, renormalization_interval=interval, d0=d0, seed=seed,
                     scaled_norm=scale is not None)  # fmt: skip
-    return LyapunovResult(
-        exponents=logs.sum(axis=0) / total, uncertainty=err, history_time=h_t, history=h, block_exponents=est,
-        method="two-trajectory", settings=settings,
-    )  # fmt: skip
+    return _finish(logs, interval, blocks, n_intervals, "two-trajectory", math.nan, settings)
 
 
 def largest_lyapunov(system: System, p: np.ndarray, z0: np.ndarray, *, method: str = "tangent",

@@ -24,7 +24,7 @@ import numpy as np
 import xarray as xr
 
 from .._version import __version__
-from ..errors import DivergenceError, ParameterError
+from ..errors import DivergenceError, ParameterError, UnsettledError
 from ..integrate import DEFAULT_BOUND
 from ..model.system import System
 from ._kernels import MAXIMA, POINCARE, STROBE, orbit_segment
@@ -71,8 +71,11 @@ class OrbitSettings:
     the system's unit): RK4 step, recorded ``duration`` after the ``transient``, the
     :class:`Section`, at most ``max_samples`` stored per value; with ``lyapunov`` (a
     method of :mod:`.lyapunov`) the largest exponent over ``lyapunov_duration`` (default
-    ``duration``) from the end of the record, with ``d0``, ``align``, ``scale``, ``seed``
-    as there; linear ``observables`` (name -> weights per state) whose range is kept."""
+    ``duration``) from the end of the record, with ``d0``, ``align`` (a time or
+    ``"auto"``), ``scale``, ``seed`` as there, and with ``settle`` after a further
+    transient from the record's end that must settle (else the value's exponent is NaN,
+    ``lyapunov_settled`` False); linear ``observables`` (name -> weights per state) whose
+    range is kept."""
 
     dt: float
     duration: float
@@ -82,7 +85,8 @@ class OrbitSettings:
     lyapunov: str | None = None
     lyapunov_duration: float | None = None
     d0: float = 1e-9
-    align: float = 0.0
+    align: float | str = 0.0
+    settle: bool = False
     scale: tuple[float, ...] | None = None
     seed: int = 0
     bound: float = DEFAULT_BOUND
@@ -120,6 +124,32 @@ class OrbitRecord:
     diverged_at: float = math.nan
     largest_lyapunov: float = math.nan
     lyapunov_error: float = math.nan
+    lyapunov_transient: float = 0.0  # the transient run before the exponent (settings.settle)
+    lyapunov_settled: bool = True
+
+
+def record_exponent(system: System, p: np.ndarray, z: np.ndarray, s: OrbitSettings) -> tuple[float, float, float, bool]:
+    """(largest exponent, uncertainty, transient run, settled) from the record's final
+    state ``z`` by the settings' method; with ``s.settle`` after a transient of at least
+    ``s.transient`` that must settle (:func:`~.lyapunov.settle_transient`), else NaN."""
+    try:
+        res = largest_lyapunov(system, p, z, method=s.lyapunov, dt=s.dt, duration=s.lyapunov_duration or s.duration,
+                               d0=s.d0, align=s.align, scale=s.scale, seed=s.seed, bound=s.bound,
+                               **({"transient": s.transient, "settle": True} if s.settle else {}))  # fmt: skip
+    except UnsettledError as exc:
+        return math.nan, math.nan, exc.transient, False
+    return res.largest, float(res.uncertainty[0]), res.settings["transient"], True
+
+
+def exponent_record(system: System, p: np.ndarray, z: np.ndarray, s: OrbitSettings) -> OrbitRecord:
+    """An :class:`OrbitRecord` holding only the exponent from ``z`` (:func:`record_exponent`),
+    for a runner whose records came from elsewhere (:mod:`brakevib.ensemble.orbits`)."""
+    empty = np.empty(0)
+    try:
+        lam, err, extra, settled = record_exponent(system, p, z, s)
+    except DivergenceError as exc:
+        return OrbitRecord(empty, empty, 0, np.empty((0, 4)), z, exc.time)
+    return OrbitRecord(empty, empty, 0, np.empty((0, 4)), z, math.nan, lam, err, extra, settled)
 
 
 def record_orbit(system: System, p: np.ndarray, z0: np.ndarray, settings: OrbitSettings) -> OrbitRecord:
@@ -165,14 +195,13 @@ def record_orbit(system: System, p: np.ndarray, z0: np.ndarray, settings: OrbitS
     if failed >= 0:
         return OrbitRecord(values[:m], times[:m], int(count[0]), ranges, z, t)
     lam = err = math.nan
+    extra, settled = 0.0, True
     if s.lyapunov is not None:
         try:
-            res = largest_lyapunov(system, p, z, method=s.lyapunov, dt=s.dt, duration=s.lyapunov_duration or s.duration,
-                                   d0=s.d0, align=s.align, scale=s.scale, seed=s.seed, bound=s.bound)  # fmt: skip
-            lam, err = res.largest, float(res.uncertainty[0])
+            lam, err, extra, settled = record_exponent(system, p, z, s)
         except DivergenceError as exc:
             return OrbitRecord(values[:m], times[:m], int(count[0]), ranges, z, exc.time)
-    return OrbitRecord(values[:m], times[:m], int(count[0]), ranges, z, math.nan, lam, err)
+    return OrbitRecord(values[:m], times[:m], int(count[0]), ranges, z, math.nan, lam, err, extra, settled)
 
 
 # -- sweeps -----------------------------------------------------------------------------
@@ -308,7 +337,13 @@ def _records_dataset(records: list[OrbitRecord], settings: OrbitSettings, system
         out["largest_lyapunov"] = (np.array([r.largest_lyapunov for r in records]),
                                    {"units": lunit, "long_name": "largest Lyapunov exponent"})  # fmt: skip
         out["lyapunov_uncertainty"] = (np.array([r.lyapunov_error for r in records]),
-                                       {"units": lunit, "long_name": "standard error of the largest exponent"})  # fmt: skip
+                                       {"units": lunit, "long_name": "uncertainty of the largest exponent"})  # fmt: skip
+        if settings.settle:
+            out["lyapunov_transient"] = (np.array([r.lyapunov_transient for r in records]),
+                                         {"units": "s" if system.name == "brake" else "",
+                                          "long_name": "transient run from the record's end before the exponent"})
+            out["lyapunov_settled"] = (np.array([r.lyapunov_settled for r in records]),
+                                       {"long_name": "the motion had stopped drifting (else the exponent is NaN)"})
     for j, name in enumerate(settings.observables):
         out[f"{name}_min"] = (obs_min[:, j], {"long_name": f"minimum of {name} over the record"})
         out[f"{name}_max"] = (obs_max[:, j], {"long_name": f"maximum of {name} over the record"})

@@ -43,7 +43,7 @@ final state and ranges are those of the kernel, which integrates a block to its 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from functools import lru_cache
 from pathlib import Path
 from typing import Any, Callable
@@ -119,15 +119,26 @@ class OrbitEnsemble:
         ok = np.flatnonzero(first.status < 0)
         if ok.size == 0:
             return records
-        second = self._run(lyapunov_spec(system, P[ok], first.final_state[ok], s), "lyapunov", next(phase))
+        checked = s.settle or isinstance(s.align, str)
+        spec = lyapunov_spec(system, P[ok], first.final_state[ok],
+                             replace(s, align=FIRST_ALIGN * (s.lyapunov_duration or s.duration))
+                             if isinstance(s.align, str) else s)  # fmt: skip
+        second = self._run(spec, "lyapunov", next(phase))
+        redo = []
         for k, i in enumerate(ok):
             r = records[i]
             if second.status[k] >= 0:
                 records[i] = OrbitRecord(r.samples, r.times, r.found, r.ranges, r.final_state,
                                          float(second.status[k] * s.dt))  # fmt: skip
-            else:
-                records[i] = OrbitRecord(r.samples, r.times, r.found, r.ranges, r.final_state, math.nan,
-                                         float(second.largest_lyapunov[k]), float(second.lyapunov_error[k]))  # fmt: skip
+                continue
+            lam = float(second.largest_lyapunov[k])
+            trusted, err = _trusted(second.lyapunov_sums[k], spec, lam, float(second.lyapunov_error[k]), r.ranges[0], s)
+            if checked and not trusted:
+                redo.append(i)
+            records[i] = OrbitRecord(r.samples, r.times, r.found, r.ranges, r.final_state, math.nan, lam, err)
+        if redo:
+            workers = self.executor.workers if self.executor is not None else self.threads
+            records = _checked_exponents(system, P, records, np.array(redo), s, workers, None)
         return records
 
     def _run(self, spec: EnsembleSpec, part: str, progress) -> EnsembleResult:
@@ -285,6 +296,64 @@ def lyapunov_spec(system: System, P: np.ndarray, Z0: np.ndarray, s) -> EnsembleS
     )
     return EnsembleSpec(system.name, np.ascontiguousarray(P), np.ascontiguousarray(Z0), s.dt,
                         (n_align + n_intervals) * every, reducer, bound=s.bound)  # fmt: skip
+
+
+FIRST_ALIGN = 0.5
+"""With ``align="auto"`` the ensemble first aligns for this fraction of the duration."""
+
+
+def _trusted(sums: np.ndarray, spec: EnsembleSpec, largest: float, error: float, coordinate_ranges: np.ndarray,
+             s) -> tuple[bool, float]:  # fmt: skip
+    """(whether the ensemble's exponent of one value can stand, its uncertainty with the
+    difference between its halves, as :func:`~brakevib.dynamics.lyapunov.lyapunov_spectrum`
+    reports it). It stands where the record had settled, by the
+    envelope of the coordinate over the record's halves: moved by at most
+    :data:`~brakevib.dynamics.lyapunov.DRIFT_TOLERANCE` e-folds over the record, or
+    decayed by :data:`~brakevib.dynamics.lyapunov.SETTLE_DECAY` e-folds or more at the
+    exponent's rate (to 10 %); and
+    where the exponent does not drift between its halves
+    (:func:`~brakevib.dynamics.lyapunov.drifting`). Else the value is done again by the
+    one-value rule, which extends the transient and aligns until the data agree."""
+    from ..dynamics.lyapunov import DRIFT_TOLERANCE, SETTLE_DECAY, combined_uncertainty, drifting
+
+    r = spec.reducer
+    n_intervals = (spec.n_steps - r.lyapunov_transient) // r.lyapunov_every
+    per_block = np.bincount(np.arange(n_intervals) * r.lyapunov_blocks // n_intervals, minlength=r.lyapunov_blocks)
+    times = per_block * r.lyapunov_every * spec.dt
+    half = r.lyapunov_blocks // 2
+    if half < 1:
+        return False, error
+    # the halves along the blocks' edges, as dynamics.lyapunov._blocks takes them
+    difference = abs(sums[:half].sum() / times[:half].sum() - sums[half:].sum() / times[half:].sum())
+    uncertainty = float(combined_uncertainty(np.array([error]), np.array([difference]))[0])
+    lo1, hi1, lo2, hi2 = coordinate_ranges
+    if not (hi1 - lo1 > 0 and hi2 - lo2 > 0):
+        settled = hi1 - lo1 == hi2 - lo2 == 0.0
+    else:
+        change = math.log((hi2 - lo2) / (hi1 - lo1)) * 2.0  # e-folds over the record
+        rate = change / s.duration
+        decayed = change <= -SETTLE_DECAY and abs(rate - largest) <= 0.1 * abs(largest)
+        settled = abs(change) <= DRIFT_TOLERANCE or decayed
+    steady = not bool(drifting((sums / times)[:, None], np.array([difference]))[0])
+    return settled and steady, uncertainty
+
+
+def _checked_exponents(system: System, P: np.ndarray, records: list, ok: np.ndarray, s, workers: int | None,
+                       progress) -> list:  # fmt: skip
+    """The records with the exponent of each value in ``ok`` from its final state, by the
+    one-value rule of :func:`~brakevib.dynamics.orbit.record_exponent` in worker processes:
+    a transient that must settle and an alignment chosen from the data
+    (``settings.settle``, ``align="auto"``) differ from value to value, which one compiled
+    ensemble call cannot do."""
+    from ..dynamics.orbit import OrbitRecord, _Task, exponent_record, run_tasks
+
+    tasks = [_Task(system, P[i], (), (0.0,), records[i].final_state, s, False, exponent_record) for i in ok]
+    for i, (e,) in zip(ok, run_tasks(tasks, workers, progress)):
+        r = records[i]
+        records[i] = OrbitRecord(r.samples, r.times, r.found, r.ranges, r.final_state, e.diverged_at,
+                                 e.largest_lyapunov, e.lyapunov_error, e.lyapunov_transient,
+                                 e.lyapunov_settled)  # fmt: skip
+    return records
 
 
 def _record(result: EnsembleResult, i: int, dt: float, n_transient: int, n_record: int):
