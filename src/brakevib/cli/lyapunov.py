@@ -137,6 +137,8 @@ def _single(run: Run, k, method, align, interval, blocks, seed, d0, output, plot
     if main.standard_error is not None:
         out["standard_error"] = main.standard_error.tolist()
         out["half_difference"] = main.half_difference.tolist()
+    if main.frame_difference is not None:
+        out["frame_difference"] = main.frame_difference.tolist()
     if "tangent" in results:
         out["computed_exponents"] = int(main.exponents.size)
         out["sum_of_computed_exponents"] = main.sum_of_computed_exponents

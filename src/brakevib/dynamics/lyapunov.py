@@ -35,7 +35,10 @@ Three things bias a finite run, and each is checked from the data:
 * what remains: ``uncertainty`` combines the standard error of the mean over ``blocks``
   equal blocks (``standard_error``) with the difference between the estimates of the
   first and the second half of the run (``half_difference``), which a drift or a late
-  alignment makes large: uncertainty = sqrt(standard_error^2 + half_difference^2).
+  alignment makes large, and with ``align="auto"`` the difference from the estimate of
+  the other frame, evolved beside it (``frame_difference``, what the start directions
+  still decide): uncertainty = sqrt(standard_error^2 + half_difference^2 +
+  frame_difference^2).
 
 Lengths in tangent space are measured in the norm |w|^2 = sum_i (w_i / scale_i)^2. The
 exponents do not depend on the norm, but their convergence does: in a mechanical system
@@ -92,8 +95,9 @@ class LyapunovResult:
     ``exponents`` and ``uncertainty`` have shape (K,); ``history`` (m, K) is the running
     estimate at times ``history_time`` (m,) after the transient; ``block_exponents``
     (blocks, K) the estimate of each block; ``uncertainty`` combines ``standard_error``
-    (of the mean over blocks) and ``half_difference`` (|first-half - second-half
-    estimate|, the drift left) in quadrature; ``mean_divergence_full_spectrum`` the time
+    (of the mean over blocks), ``half_difference`` (|first-half - second-half
+    estimate|, the drift left) and, with ``align="auto"``, ``frame_difference`` (|this
+    estimate - the other seeded frame's|, the alignment left) in quadrature; ``mean_divergence_full_spectrum`` the time
     average of the trace of the Jacobian along the trajectory, which the *full* spectrum
     sums to (Liouville; tangent method only, else NaN): compare it with
     ``sum_of_computed_exponents`` only when all exponents were computed.
@@ -109,6 +113,7 @@ class LyapunovResult:
     settings: dict = field(default_factory=dict)
     standard_error: np.ndarray | None = None
     half_difference: np.ndarray | None = None
+    frame_difference: np.ndarray | None = None
 
     @property
     def largest(self) -> float:
@@ -142,7 +147,8 @@ class LyapunovResult:
         data = {
             "exponents": ("exponent", self.exponents, {"units": unit, "long_name": "Lyapunov exponent"}),
             "uncertainty": ("exponent", self.uncertainty,
-                            {"units": unit, "long_name": "sqrt(standard_error^2 + half_difference^2)"}),
+                            {"units": unit, "long_name": "sqrt(standard_error^2 + half_difference^2 + "
+                                                         "frame_difference^2)"}),
             "standard_error": ("exponent", self.standard_error if self.standard_error is not None else
                                np.full(k, math.nan), {"units": unit, "long_name": "standard error of the mean "
                                                                                   "over blocks"}),
@@ -153,6 +159,9 @@ class LyapunovResult:
             "block_exponents": (("block", "exponent"), self.block_exponents,
                                 {"units": unit, "long_name": "estimate of each block"}),
         }  # fmt: skip
+        if self.frame_difference is not None:
+            data["frame_difference"] = ("exponent", self.frame_difference,
+                                        {"units": unit, "long_name": "|estimate - the other seeded frame's|"})
         coords = {
             "exponent": index,
             "history_time": ("checkpoint", self.history_time, {"units": "s" if unit == "1/s" else "",
@@ -397,25 +406,34 @@ def _align_auto(advance, first, second, n_window: int, max_windows: int) -> tupl
     return w * n_window, float(np.max(np.abs(history[-1])))
 
 
-def _alignment(align, dt: float, every: int, n_intervals: int) -> tuple[int, int, int] | int:
+def _alignment(align, dt: float, every: int, n_intervals: int) -> tuple[int, int] | int:
     """The fixed number of alignment intervals, or for ``"auto"`` (window, at most windows)."""
     if isinstance(align, str):
         if align != AUTO:
             raise ParameterError(f"align = {align!r}: a non-negative time or {AUTO!r}")
         window = max(1, int(round(n_intervals * ALIGN_WINDOW)))
-        return window, max(1, ALIGN_CAP * n_intervals // window), 0
+        return window, max(1, ALIGN_CAP * n_intervals // window)
     return _steps("align", align, dt, allow_zero=True) // every
 
 
-def _finish(logs, interval, blocks, n_intervals, method, divergence, settings) -> LyapunovResult:
+def _finish(logs, interval, blocks, n_intervals, method, divergence, settings, second=None) -> LyapunovResult:
+    """The result of the accumulated ``logs`` (intervals, K); ``second``: the logs of the
+    other frame (``align="auto"``), whose estimate's difference joins the uncertainty."""
     est, err, halves = _blocks(logs, interval, blocks)
     h_t, h = _history(logs, interval)
     total = n_intervals * interval
+    exponents = logs.sum(axis=0) / total
+    frames = None
+    if second is not None:
+        frames = np.abs(exponents - np.sort(second.sum(axis=0) / total)[::-1])
     settings["blocks"] = est.shape[0]
+    uncertainty = combined_uncertainty(err, halves)
+    if frames is not None:
+        uncertainty = np.sqrt(uncertainty**2 + frames**2)
     return LyapunovResult(
-        exponents=logs.sum(axis=0) / total, uncertainty=combined_uncertainty(err, halves), history_time=h_t,
-        history=h, block_exponents=est, method=method, mean_divergence_full_spectrum=divergence, settings=settings,
-        standard_error=err, half_difference=halves,
+        exponents=exponents, uncertainty=uncertainty, history_time=h_t, history=h, block_exponents=est,
+        method=method, mean_divergence_full_spectrum=divergence, settings=settings, standard_error=err,
+        half_difference=halves, frame_difference=frames,
     )  # fmt: skip
 
 
@@ -471,7 +489,7 @@ def lyapunov_spectrum(
 
     mismatch = math.nan
     if isinstance(alignment, tuple):
-        window, windows, _ = alignment
+        window, windows = alignment
         other = [initial_directions(n, k, seed + 1, scale)]
 
         def frame(which, m):
@@ -489,10 +507,14 @@ def lyapunov_spectrum(
         n_align = alignment
     logs = np.zeros((n_align + n_intervals, k))
     divergence = np.zeros(n_align + n_intervals)
+    second = np.zeros((n_intervals, k)) if isinstance(alignment, tuple) else None  # the other frame's
     start = clock[0]
     per_call = max(1, STEPS_PER_CALL // every)
     while clock[0] < n_align + n_intervals:
         m = min(per_call, n_align + n_intervals - clock[0])
+        if second is not None:
+            done = clock[0] - n_align
+            advance(z.copy(), other[0], m, second[done:done + m], np.zeros(m))
         advance(z, W, m, logs[clock[0]:clock[0] + m], divergence[clock[0]:clock[0] + m])
         clock[0] += m
         if progress is not None:
@@ -507,7 +529,7 @@ def lyapunov_spectrum(
                     align_mismatch=mismatch, reorthonormalization_interval=interval, seed=seed,
                     scaled_norm=scale is not None)  # fmt: skip
     return _finish(logs, interval, blocks, n_intervals, "tangent", float(divergence.sum() / (n_intervals * interval)),
-                   settings)  # fmt: skip
+                   settings, second)  # fmt: skip
 
 
 def two_trajectory(
@@ -563,7 +585,7 @@ def two_trajectory(
 
     mismatch = math.nan
     if isinstance(alignment, tuple):
-        window, windows, _ = alignment
+        window, windows = alignment
         other = [neighbour(seed + 1)]
 
         def frame(which, m):
@@ -579,10 +601,14 @@ def two_trajectory(
     else:
         n_align = alignment
     logs = np.zeros(n_align + n_intervals)
+    second = np.zeros(n_intervals) if isinstance(alignment, tuple) else None  # the other neighbour's
     start = clock[0]
     per_call = max(1, STEPS_PER_CALL // (2 * every))
     while clock[0] < n_align + n_intervals:
         m = min(per_call, n_align + n_intervals - clock[0])
+        if second is not None:
+            done = clock[0] - n_align
+            advance(z.copy(), other[0], m, second[done:done + m])
         advance(z, zp, m, logs[clock[0]:clock[0] + m])
         clock[0] += m
         if progress is not None:
@@ -594,7 +620,8 @@ def two_trajectory(
                     transient_drift=settling.drift, align=n_align * interval,
                     align_mismatch=mismatch, renormalization_interval=interval, d0=d0, seed=seed,
                     scaled_norm=scale is not None)  # fmt: skip
-    return _finish(logs, interval, blocks, n_intervals, "two-trajectory", math.nan, settings)
+    return _finish(logs, interval, blocks, n_intervals, "two-trajectory", math.nan, settings,
+                   None if second is None else second[:, None])  # fmt: skip
 
 
 def largest_lyapunov(system: System, p: np.ndarray, z0: np.ndarray, *, method: str = "tangent",
