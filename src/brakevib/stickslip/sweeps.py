@@ -163,8 +163,8 @@ def record_events(cs: ContactSystem, p: np.ndarray, z0: np.ndarray, settings: Or
         length = _whole_periods(s.lyapunov_duration or s.duration, values, times, ranges[0], s)
         settings_l = dict(transient=0.0, duration=length, interval=length / LYAPUNOV_INTERVALS,
                           scale=np.ones(n) if s.scale is None else np.asarray(s.scale, dtype=float), rtol=rtol,
-                          atol=atol, seed=s.seed, align=s.align or None, t0=t, modes=modes,
-                          blocks=LYAPUNOV_BLOCKS)  # fmt: skip
+                          atol=atol, seed=s.seed, align=None if isinstance(s.align, str) else (s.align or None),
+                          t0=t, modes=modes, blocks=LYAPUNOV_BLOCKS)  # fmt: skip
         try:
             if s.lyapunov == "tangent":
                 res = saltation_lyapunov(cs, p, z, k=1, **settings_l)
