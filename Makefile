@@ -19,8 +19,10 @@ install: $(STAMP)
 study: $(STAMP)
 	$(BIN)/brakevib paper --out study
 
-# every core, one test file per worker (module fixtures are computed once)
+# every core, one test file per worker (module fixtures are computed once); the browser
+# test's chromium is installed first where it is missing and may be
 test: $(STAMP)
+	.ci/ensure-chromium
 	$(BIN)/python -m pytest -n auto --dist loadfile
 
 # the peers of the benchmarks (jax + diffrax); the benchmark skips diffrax where it does not install

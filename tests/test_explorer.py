@@ -3,7 +3,8 @@ Debian's headless Chromium across the onset of instability found by the stabilit
 package, and through the friction laws and treatments, each checked against the stability
 and simulation API. The browser test saves ``test-artifacts/explorer.png``.
 
-Without Chromium or Playwright the browser test skips locally, and fails under CI=true.
+Without Chromium or Playwright the browser test fails naming what is missing (``make test``
+installs both: .ci/ensure-chromium).
 """
 
 from __future__ import annotations
@@ -99,7 +100,7 @@ def test_busy_port_is_a_one_line_error():
 
 @pytest.fixture
 def playwright_api():
-    """Playwright's sync API, or a skip (a failure under CI) naming what is missing."""
+    """Playwright's sync API, or a failure naming what is missing."""
     problems = []
     if not Path(CHROMIUM).exists():
         problems.append(f"{CHROMIUM} is missing (apt-get install chromium)")

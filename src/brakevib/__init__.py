@@ -5,13 +5,17 @@ RK4 or an adaptive reference (``brakevib.integrate``), analysed (``brakevib.anal
 plotted (``brakevib.plots``) and driven from the ``brakevib`` command.
 """
 
+from ._lazy import lazy_exports
 from ._version import __version__
 from .errors import BrakevibError, ConfigError, DivergenceError, ParameterError, StepSizeError
-from .model.brake import BRAKE, steady_sliding
-from .model.friction import FrictionLaw
-from .model.parameters import PRESETS, BrakeParameters
-from .model.system import System, jacobian_kernel, rhs_kernel
-from .simulation import simulate
+
+__getattr__, __dir__ = lazy_exports(globals(), {
+    ".model.brake": ("BRAKE", "steady_sliding"),
+    ".model.friction": ("FrictionLaw",),
+    ".model.parameters": ("PRESETS", "BrakeParameters"),
+    ".model.system": ("System", "jacobian_kernel", "rhs_kernel"),
+    ".simulation": ("simulate",),
+})  # fmt: skip
 
 __all__ = [
     "BRAKE", "PRESETS", "BrakeParameters", "BrakevibError", "ConfigError", "DivergenceError", "FrictionLaw",

@@ -5,19 +5,24 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 
 from ._version import __version__
 from .errors import BrakevibError
-from .integrate import Trajectory
-from .model.system import System
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+    from .integrate import Trajectory
+    from .model.system import System
 
 
 def trajectory_dataset(system: System, trajectory: Trajectory, attrs: dict | None = None) -> xr.Dataset:
     """A Dataset with dimension ``time`` [s] and one variable per state of ``system``."""
+    import xarray as xr
+
     time = xr.Variable("time", trajectory.times, {"units": "s", "long_name": "time"})
     data = {
         name: xr.Variable("time", trajectory.states[:, i], {"units": unit, "long_name": long})
@@ -50,6 +55,8 @@ def save(ds: xr.Dataset, path: str | Path) -> Path:
 
 def load(path: str | Path) -> xr.Dataset:
     """Read a Dataset written by :func:`save`."""
+    import xarray as xr
+
     try:
         return xr.load_dataset(path, engine="h5netcdf")
     except (OSError, ValueError) as exc:

@@ -13,6 +13,9 @@ from .errors import ParameterError
 
 KMH = 1.0 / 3.6
 """One km/h in m/s."""
+_FACTORS = {("km/h", "m/s"): 1000.0 / 3600.0}
+"""Default units converted without loading pint's registry (a second per process): the
+float pint itself multiplies by (tests/test_units.py)."""
 
 
 @functools.cache
@@ -60,6 +63,8 @@ def _parse_with_unit(text: str, name: str, si_unit: str, default_unit: str) -> f
 def _convert(number: float, unit: str, si_unit: str, name: str) -> float:
     if unit == si_unit:
         return number
+    if (unit, si_unit) in _FACTORS:
+        return number * _FACTORS[unit, si_unit]
     try:
         return float(_registry().Quantity(number, unit).to(si_unit).magnitude)
     except Exception:

@@ -1,16 +1,11 @@
 """Analyses of simulated responses."""
 
-from .signal import (
-    DEFAULT_BAND,
-    dominant_frequency,
-    peak_excursion,
-    phase_plane,
-    settling_time,
-    spectrum,
-    steady_amplitude,
-    stick_fraction,
-    summary,
-)
+from .._lazy import lazy_exports
+
+__getattr__, __dir__ = lazy_exports(globals(), {
+    ".signal": ("DEFAULT_BAND", "dominant_frequency", "peak_excursion", "phase_plane", "settling_time", "spectrum",
+                "steady_amplitude", "stick_fraction", "summary"),
+})  # fmt: skip
 
 __all__ = [
     "DEFAULT_BAND", "dominant_frequency", "peak_excursion", "phase_plane", "settling_time", "spectrum", "steady_amplitude",

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 import xarray as xr
-from scipy.signal import find_peaks, get_window
 
 from ..errors import ParameterError
 from ..model.brake import COORDINATES, steady_sliding
@@ -47,6 +46,8 @@ def spectrum(
     peak of height A (at a bin centre). ``start`` drops samples before that time [s].
     Dimension ``frequency`` [Hz]; each variable keeps its unit; ``attrs["resolution_hz"]``.
     """
+    from scipy.signal import get_window
+
     lo, hi = band
     if not (0 <= lo < hi):
         raise ParameterError(f"band = {band!r}: expected 0 <= low < high in Hz")
@@ -76,6 +77,8 @@ def dominant_frequency(spec: xr.Dataset) -> dict[str, float]:
     largest prominence (scipy.signal.peak_prominences), so that the broadband floor of a
     dying transient or a load step, which is largest at the lowest bins, is not taken for
     a vibration. NaN where the spectrum has no interior peak (e.g. a constant signal)."""
+    from scipy.signal import find_peaks
+
     f = spec["frequency"].values
     out = {}
     for name in spec.data_vars:

@@ -4,7 +4,7 @@ parameters and initial state, the run's times, the friction options of the brake
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 import numpy as np
@@ -13,9 +13,11 @@ from ..errors import ParameterError
 from ..model import RUN_SETTINGS, get_system
 from ..model.friction import LAWS, TREATMENTS, FrictionLaw
 from ..model.parameters import BrakeParameters
-from ..model.system import System
 from ..units import to_si
 from .options import brake_parameters, friction_choice, load_config, parse_assignments
+
+if TYPE_CHECKING:
+    from ..model.system import System
 
 
 def dynamics_options(command):

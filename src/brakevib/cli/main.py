@@ -3,6 +3,7 @@ and a non-zero exit status; set BRAKEVIB_DEBUG=1 to see tracebacks of internal e
 
 from __future__ import annotations
 
+import importlib
 import os
 import sys
 
@@ -12,24 +13,64 @@ from .._version import __version__
 from ..errors import BrakevibError
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+COMMANDS: dict[str, tuple[str, str]] = {
+    "bifurcation": (".bifurcation", "Bifurcation (orbit) diagram: sampled coordinate and regime against one parameter."),
+    "continuation": (".periodic", "Continue the branch of cycles born at a Hopf point: amplitude, period and "
+                                  "stability against one parameter."),
+    "ensemble": (".ensemble", "Sweep the brake over one or two parameters: many runs in one compiled ensemble."),
+    "explore": (".explore", "Interactive explorer of the brake in the browser (a local Bokeh server)."),
+    "lyapunov": (".lyapunov", "Lyapunov exponents: the spectrum by tangent dynamics and the largest by two "
+                              "trajectories."),
+    "paper": (".paper", "Regenerate the paper's figures (now: the single-run Figures 6-11 and 15-20)."),
+    "periodic-orbit": (".periodic", "One periodic orbit by shooting: period, amplitude, Floquet multipliers, "
+                                    "stability."),
+    "simulate": (".simulate", "Simulate the disc brake (or the belt oscillator) once and summarise the response."),
+    "stability": (".stability", "Linear stability of steady sliding (complex eigenvalue analysis)."),
+}  # fmt: skip
+"""Every command: the module that defines it (and attaches it to :data:`app` when
+imported) and its short help, which ``brakevib --help`` lists without importing it."""
+
+
+class LazyGroup(click.Group):
+    """A group whose commands are imported when one runs or shows its help, so that a
+    command loads only what it uses (``brakevib --help`` lists :data:`COMMANDS`)."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted(set(COMMANDS) | set(self.commands))
+
+    def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
+        if name not in self.commands and name in COMMANDS:
+            importlib.import_module(COMMANDS[name][0], __package__)
+        return self.commands.get(name)
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        names = self.list_commands(ctx)
+        if not names:
+            return
+        limit = formatter.width - 6 - max(len(name) for name in names)
+        rows = []
+        for name in names:
+            # a command not imported yet is described by a stand-in with its short help
+            command = self.commands.get(name) or click.Command(name, help=COMMANDS[name][1])
+            rows.append((name, command.get_short_help_str(limit)))
+        with formatter.section("Commands"):
+            formatter.write_dl(rows)
+
+
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @click.version_option(__version__, prog_name="brakevib")
 def app() -> None:
     """Friction-induced vibration of disc brakes: simulate, analyse, reproduce the paper."""
 
 
 def _register() -> None:
-    # each command lives in its own module; importing it adds it to ``app``
-    from . import bifurcation, lyapunov, paper, simulate  # noqa: F401
-    from . import stability  # noqa: F401
-    from . import explore  # noqa: F401
-    from . import ensemble  # noqa: F401
-    from . import periodic  # noqa: F401
+    """Import every command (for tools that read ``app.commands``, e.g. the docs)."""
+    for name in COMMANDS:
+        app.get_command(None, name)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI on ``argv`` (default: the process arguments); returns the exit status."""
-    _register()
     try:
         app.main(args=argv, prog_name="brakevib", standalone_mode=False)
     except click.exceptions.Exit as exc:

@@ -19,7 +19,7 @@ import numpy as np
 from numba import types
 
 from ..integrate.rk4 import rk4_step
-from ..model.system import JacobianType, RhsType
+from ..model.system import JacobianType, RhsType, compiled_on_first_use
 
 f8, i8 = types.float64, types.int64
 vec, mat = types.float64[::1], types.float64[:, ::1]
@@ -75,7 +75,7 @@ def gram_schmidt(W, weights, logs, row):
 _TANGENT_SIGNATURE = i8(RhsType, JacobianType, vec, mat, vec, f8, f8, i8, i8, vec, mat, vec, f8)
 
 
-@nb.njit(_TANGENT_SIGNATURE, cache=True)
+@compiled_on_first_use(_TANGENT_SIGNATURE)
 def tangent_segment(rhs, jac, z, W, p, t0, dt, n_intervals, every, weights, logs, divergence, bound):
     """Advance the state ``z`` and the tangent vectors (columns of ``W``) together.
 
@@ -154,7 +154,7 @@ def tangent_segment(rhs, jac, z, W, p, t0, dt, n_intervals, every, weights, logs
 _TWO_TRAJECTORY_SIGNATURE = i8(RhsType, vec, vec, vec, f8, f8, i8, i8, f8, vec, vec, f8)
 
 
-@nb.njit(_TWO_TRAJECTORY_SIGNATURE, cache=True)
+@compiled_on_first_use(_TWO_TRAJECTORY_SIGNATURE)
 def two_trajectory_segment(rhs, z, zp, p, t0, dt, n_intervals, every, d0, weights, logs, bound):
     """Benettin's two-trajectory method: advance a reference ``z`` and a neighbour ``zp``
     (at distance ``d0``) with RK4; after every ``every`` steps ``logs[interval]`` gets
@@ -220,7 +220,7 @@ MAXIMA, POINCARE, STROBE = 0, 1, 2
 _ORBIT_SIGNATURE = i8(RhsType, vec, vec, f8, f8, i8, i8, i8, vec, f8, i8, i8, vec, vec, mat, mat, types.int64[::1], f8)
 
 
-@nb.njit(_ORBIT_SIGNATURE, cache=True)
+@compiled_on_first_use(_ORBIT_SIGNATURE)
 def orbit_segment(rhs, z, p, t0, dt, n_steps, mode, coordinate, normal, offset, direction, strobe_every,
                   sample_values, sample_times, observables, ranges, count, bound):  # fmt: skip
     """Advance ``z`` by ``n_steps`` RK4 steps from ``t0`` and record samples of state

@@ -15,7 +15,11 @@ they finish.
 Every result is bit for bit independent of how the work is split.
 """
 
-from .executor import EnsembleSpec, make_executor, plan_chunks, run_sweep
-from .run import EnsembleResult, Reducer, run_ensemble
+from .._lazy import lazy_exports
+
+__getattr__, __dir__ = lazy_exports(globals(), {
+    ".executor": ("EnsembleSpec", "make_executor", "plan_chunks", "run_sweep"),
+    ".run": ("EnsembleResult", "Reducer", "run_ensemble"),
+})  # fmt: skip
 
 __all__ = ["EnsembleResult", "EnsembleSpec", "Reducer", "make_executor", "plan_chunks", "run_ensemble", "run_sweep"]

@@ -56,7 +56,7 @@ from numba import types
 from ..dynamics import _kernels
 from ..model import brake, friction, system
 from ..model.friction import SGN
-from ..model.system import LANES, JacobianType, RhsType
+from ..model.system import LANES, JacobianType, RhsType, compiled_on_first_use
 
 
 def _drop_stale_cache() -> None:
@@ -139,7 +139,14 @@ def _brake_lanes(W, t, kr, law):
         W[k + 11 * L] = a[5]
 
 
-@nb.njit(error_model="numpy", cache=True)
+_WORKSPACE = types.float64[::1]
+_LANES_SIGNATURE = types.void(_WORKSPACE, types.float64, types.int64)
+_TANGENT_LANES_SIGNATURE = types.void(_WORKSPACE, types.float64, types.int64, types.int64)
+
+
+# the rows as plain integers: one compiled function for the four stages (as literals, numba
+# would compile one per stage)
+@compiled_on_first_use(_LANES_SIGNATURE, error_model="numpy")
 def _brake_lanes_any(W, t, kr):
     # any law, each lane's code read from its parameters (tanh's call does not vectorise)
     _brake_lanes(W, t, kr, -1)
@@ -173,7 +180,7 @@ def _brake_tangent_lanes(W, t, kr, wkr, law):
             W[k + i * L] = jv[i]
 
 
-@nb.njit(error_model="numpy", cache=True)
+@compiled_on_first_use(_TANGENT_LANES_SIGNATURE, error_model="numpy")
 def _brake_tangent_lanes_any(W, t, kr, wkr):
     _brake_tangent_lanes(W, t, kr, wkr, -1)
 
@@ -539,7 +546,7 @@ def _brake_block(b, W, Zn, Z, Zp, P, config, fconfig, normal, weights, obs, samp
         _store(W, R_V, Zp, b)
 
 
-@nb.njit(_ENSEMBLE_SIGNATURE, cache=True, nogil=True, error_model="numpy")
+@compiled_on_first_use(_ENSEMBLE_SIGNATURE, nogil=True, error_model="numpy")
 def brake_ensemble(Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status):
     """The brake ensemble on the calling thread, block after block (release the GIL and
     call it from several threads on disjoint slices of blocks to use every core)."""
@@ -613,7 +620,7 @@ def _hermite_ends(rhs, H, n, j, y, f0, p, t, tmp):
 _GENERIC_SIGNATURE = types.void(RhsType, JacobianType, *_ENSEMBLE_SIGNATURE.args)
 
 
-@nb.njit(_GENERIC_SIGNATURE, cache=True, nogil=True)
+@compiled_on_first_use(_GENERIC_SIGNATURE, nogil=True)
 def generic_ensemble(rhs, jac, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap,
                      status):  # fmt: skip
     """An ensemble of any system (its rhs and Jacobian first-class functions), block after

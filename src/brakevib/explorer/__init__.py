@@ -7,8 +7,12 @@ eigenvalue analysis of steady sliding.
 runs the Bokeh server.
 """
 
-from .app import (CHOICES, CONTROLS, Choice, Control, Evaluation, default_values, evaluate, friction_from,
-                  make_document, parse_inputs, serve)  # fmt: skip
+from .._lazy import lazy_exports
+
+__getattr__, __dir__ = lazy_exports(globals(), {
+    ".app": ("CHOICES", "CONTROLS", "Choice", "Control", "Evaluation", "default_values", "evaluate", "friction_from",
+             "make_document", "parse_inputs", "serve"),
+})  # fmt: skip
 
 __all__ = ["CHOICES", "CONTROLS", "Choice", "Control", "Evaluation", "default_values", "evaluate", "friction_from",
            "make_document", "parse_inputs", "serve"]  # fmt: skip

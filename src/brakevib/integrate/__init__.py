@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Iterable
+from typing import TYPE_CHECKING, Callable, Iterable
 
 import numpy as np
 
 from ..errors import DivergenceError, ParameterError, StepSizeError
-from ..model.system import System
-from .rk4 import rk4_segment
+
+if TYPE_CHECKING:
+    from ..model.system import System
 
 METHODS = ("rk4", "dop853")
 DEFAULT_BOUND = 1e3
@@ -125,6 +126,8 @@ def integrate(
 
 
 def _rk4(system, p, z0, dt, n_out, every, bound, progress) -> np.ndarray:
+    from .rk4 import rk4_segment
+
     states = np.empty((n_out + 1, z0.size))
     states[0] = z0
     z = z0.copy()

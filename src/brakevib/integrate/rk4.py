@@ -10,7 +10,7 @@ import numba as nb
 import numpy as np
 from numba import types
 
-from ..model.system import RhsType
+from ..model.system import RhsType, compiled_on_first_use
 
 _SIGNATURE = types.int64(
     RhsType, types.float64[::1], types.float64[::1], types.float64, types.float64,
@@ -39,7 +39,7 @@ def rk4_step(rhs, z, p, t, dt, k1, k2, k3, k4, tmp):
         z[i] += sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
 
 
-@nb.njit(_SIGNATURE, cache=True)
+@compiled_on_first_use(_SIGNATURE)
 def rk4_segment(rhs, z, p, t0, dt, n_out, every, out, bound):
     """Advance ``z`` in place by ``n_out * every`` RK4 steps of ``dt`` from time ``t0``.
 

@@ -40,12 +40,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .._lazy import lazy_exports
 from ..errors import ParameterError
-from .belt import BELT
-from .brake import BRAKE
-from .lorenz import LORENZ
-from .rossler import ROSSLER
-from .system import System
+
+_export, _exported = lazy_exports(globals(), {
+    ".belt": ("BELT",), ".brake": ("BRAKE",), ".lorenz": ("LORENZ",), ".rossler": ("ROSSLER",), ".system": ("System",),
+})  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -61,8 +61,25 @@ class RunSettings:
     coordinate: str
 
 
-SYSTEMS: dict[str, System] = {"brake": BRAKE, "belt": BELT, "lorenz": LORENZ, "rossler": ROSSLER}
-"""Built-in systems by name."""
+_BUILTIN = {"brake": "BRAKE", "belt": "BELT", "lorenz": "LORENZ", "rossler": "ROSSLER"}
+
+
+def _systems() -> dict[str, System]:
+    """``SYSTEMS``, the built-in systems by name, made on first use (a system's module
+    loads numba); a system registered in it stays there."""
+    global SYSTEMS
+    if "SYSTEMS" not in globals():
+        SYSTEMS = {name: _export(attribute) for name, attribute in _BUILTIN.items()}
+    return SYSTEMS
+
+
+def __getattr__(name: str):
+    return _systems() if name == "SYSTEMS" else _export(name)
+
+
+def __dir__() -> list[str]:
+    return sorted(set(_exported()) | {"SYSTEMS"})
+
 
 RUN_SETTINGS: dict[str, RunSettings] = {
     # 1e-5 s resolves the pads' 2.7 kHz normal mode with RK4; 0.5 s lets the load step settle
@@ -76,10 +93,11 @@ RUN_SETTINGS: dict[str, RunSettings] = {
 
 def get_system(name: str) -> System:
     """The built-in system ``name``; an unknown name raises :class:`ParameterError`."""
+    systems = _systems()
     try:
-        return SYSTEMS[name]
+        return systems[name]
     except KeyError:
-        raise ParameterError(f"unknown system {name!r}; known: {', '.join(SYSTEMS)}") from None
+        raise ParameterError(f"unknown system {name!r}; known: {', '.join(systems)}") from None
 
 
 __all__ = ["BELT", "BRAKE", "LORENZ", "ROSSLER", "RUN_SETTINGS", "RunSettings", "SYSTEMS", "System", "get_system"]

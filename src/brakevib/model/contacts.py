@@ -27,10 +27,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable
 
-import numba as nb
 from numba import types
 
-from .system import System
+from .system import System, compiled_on_first_use
 
 SLIP_NEGATIVE, STICK, SLIP_POSITIVE, SMOOTH = -1, 0, 1, 2
 
@@ -47,17 +46,17 @@ ContactType = types.FunctionType(CONTACT_SIGNATURE)
 
 def mode_rhs_kernel(func: Callable) -> Callable:
     """Compile ``func(t, z, p, modes, dz)`` (also used for power integrands)."""
-    return nb.njit(MODE_RHS_SIGNATURE, cache=True)(func)
+    return compiled_on_first_use(MODE_RHS_SIGNATURE)(func)
 
 
 def mode_jacobian_kernel(func: Callable) -> Callable:
     """Compile ``func(t, z, p, modes, J)``."""
-    return nb.njit(MODE_JACOBIAN_SIGNATURE, cache=True)(func)
+    return compiled_on_first_use(MODE_JACOBIAN_SIGNATURE)(func)
 
 
 def contact_kernel(func: Callable) -> Callable:
     """Compile ``func(t, z, p, modes, out, grad)``."""
-    return nb.njit(CONTACT_SIGNATURE, cache=True)(func)
+    return compiled_on_first_use(CONTACT_SIGNATURE)(func)
 
 
 @dataclass(frozen=True)

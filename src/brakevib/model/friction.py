@@ -31,9 +31,8 @@ of the event treatment, :func:`sliding_friction` / :func:`sliding_friction_slope
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import Any, Callable, Literal
 
-import numba as nb
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -52,9 +51,18 @@ _TANH_OF = {SGN: TANH, COULOMB: COULOMB_TANH, DECAYING_SGN: DECAYING_TANH}
 _KIND = {v: k for k, v in LAW_CODES.items()}
 _LAW_OF_CODE = {SGN: "cubic", TANH: "cubic", COULOMB: "coulomb", COULOMB_TANH: "coulomb",
                 DECAYING_SGN: "decaying", DECAYING_TANH: "decaying"}  # fmt: skip
+_KERNELS: dict[str, Callable] = {}
 
 
-@nb.njit(cache=True, inline="always")
+def _kernel(func: Callable) -> Callable:
+    """Mark ``func`` a compiled kernel (numba, inlined into its callers, cached). The
+    kernels are made when first imported from this module (:func:`__getattr__`), not when
+    it is imported: the command line reads the laws' names here without loading numba."""
+    _KERNELS[func.__name__] = func
+    return func
+
+
+@_kernel
 def _family(code):
     """0 cubic, 1 coulomb, 2 decaying."""
     if code == COULOMB or code == COULOMB_TANH:
@@ -64,12 +72,12 @@ def _family(code):
     return 0
 
 
-@nb.njit(cache=True, inline="always")
+@_kernel
 def _is_tanh(code):
     return code == TANH or code == COULOMB_TANH or code == DECAYING_TANH
 
 
-@nb.njit(cache=True, inline="always")
+@_kernel
 def friction_coefficient(code, vr, mu_s, mu_m, alpha, beta, eps, delta):
     """mu at sliding velocity ``vr`` [m/s] for kernel ``code`` (law and sgn/tanh treatment)."""
     s = math.tanh(vr / eps) if _is_tanh(code) else np.sign(vr)
@@ -81,7 +89,7 @@ def friction_coefficient(code, vr, mu_s, mu_m, alpha, beta, eps, delta):
     return -mu_s * s + alpha * vr - beta * vr * vr * vr
 
 
-@nb.njit(cache=True, inline="always")
+@_kernel
 def friction_coefficient_slope(code, vr, mu_s, mu_m, alpha, beta, eps, delta):
     """d mu / d vr [s/m]; for the sgn treatment the jump at vr = 0 is left out."""
     fam = _family(code)
@@ -101,19 +109,19 @@ def friction_coefficient_slope(code, vr, mu_s, mu_m, alpha, beta, eps, delta):
     return -mu_s * ds + alpha - 3.0 * beta * vr * vr
 
 
-@nb.njit(cache=True, inline="always")
+@_kernel
 def friction_mu(law, vr, mu_s, mu_m, alpha, beta, eps):
     """Friction coefficient at ``vr`` [m/s] for code ``law`` (kept signature; delta = 0)."""
     return friction_coefficient(law, vr, mu_s, mu_m, alpha, beta, eps, 0.0)
 
 
-@nb.njit(cache=True, inline="always")
+@_kernel
 def friction_slope(law, vr, mu_s, mu_m, alpha, beta, eps):
     """d mu / d vr [s/m] for code ``law`` (kept signature; delta = 0)."""
     return friction_coefficient_slope(law, vr, mu_s, mu_m, alpha, beta, eps, 0.0)
 
 
-@nb.njit(cache=True, inline="always")
+@_kernel
 def sliding_friction(code, vr, direction, mu_s, mu_m, alpha, beta, delta):
     """mu while sliding in ``direction`` (+1 or -1, the sign of vr) for the law of ``code``:
     the sgn of the law replaced by the known direction, so that the phase starts at vr = 0
@@ -126,7 +134,7 @@ def sliding_friction(code, vr, direction, mu_s, mu_m, alpha, beta, delta):
     return -mu_s * direction + alpha * vr - beta * vr * vr * vr
 
 
-@nb.njit(cache=True, inline="always")
+@_kernel
 def sliding_friction_slope(code, vr, direction, mu_s, mu_m, alpha, beta, delta):
     """d mu / d vr of :func:`sliding_friction` [s/m]."""
     fam = _family(code)
@@ -227,7 +235,7 @@ class FrictionLaw(BaseModel):
         """mu at ``vr`` (array or float, m/s) for the given friction parameters."""
         alpha, beta = 3 * (mu_s - mu_m) / (2 * v_m), (mu_s - mu_m) / (2 * v_m**3)
         vr = np.asarray(vr, dtype=float)
-        out = np.vectorize(friction_coefficient.py_func)(self.code, vr, mu_s, mu_m, alpha, beta, self.eps, self.delta)
+        out = np.vectorize(_compiled("friction_coefficient").py_func)(self.code, vr, mu_s, mu_m, alpha, beta, self.eps, self.delta)
         return float(out) if out.ndim == 0 else out
 
     def describe(self) -> dict:
@@ -247,3 +255,22 @@ class FrictionLaw(BaseModel):
 def law_name_of_code(code: int) -> str:
     """The law family (cubic, decaying, coulomb) of a kernel code."""
     return _LAW_OF_CODE[int(code)]
+
+
+for _name in _KERNELS:  # the kernels come from __getattr__, compiled
+    del globals()[_name]
+
+
+def _compiled(name: str) -> Callable:
+    import numba as nb
+
+    namespace = globals()
+    for kernel, func in _KERNELS.items():  # all at once: they call each other by these names
+        namespace.setdefault(kernel, nb.njit(cache=True, inline="always")(func))
+    return namespace[name]
+
+
+def __getattr__(name: str) -> Callable:
+    if name not in _KERNELS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return _compiled(name)

@@ -10,10 +10,14 @@ its packed parameter vector, and two compiled kernels on plain arrays:
 Both are compiled with :data:`RHS_SIGNATURE` / :data:`JACOBIAN_SIGNATURE` (use
 :func:`rhs_kernel` and :func:`jacobian_kernel` as decorators), so integrators compiled
 once, and cached on disk, take any system as a first-class function argument.
+
+3. Kernels are compiled, or loaded from numba's disk cache, on first use, not at import
+   (:func:`compiled_on_first_use`): a command pays only for the kernels it runs.
 """
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
@@ -29,14 +33,65 @@ RhsType = types.FunctionType(RHS_SIGNATURE)
 JacobianType = types.FunctionType(JACOBIAN_SIGNATURE)
 
 
+_FIRST_USE = ("_compile_for_args", "get_compile_result", "get_call_template")
+_told = False
+
+
+def compiled_on_first_use(signature, **options) -> Callable:
+    """``numba.njit(signature, cache=True, **options)``, except that the kernel is compiled
+    (or loaded from the disk cache) when it is first called or passed to another kernel,
+    not when its module is imported. As with an explicit signature, only ``signature`` is
+    ever compiled, so the machine code, and every result, is the same."""
+
+    def decorate(func: Callable) -> Callable:
+        dispatcher = nb.njit(cache=True, **options)(func)
+
+        def first_use(name: str) -> Callable:
+            def compile_declared(*args, **kws):
+                for hook in _FIRST_USE:
+                    dispatcher.__dict__.pop(hook, None)
+                if not is_cached(dispatcher, signature):
+                    _tell_compiling()
+                dispatcher.compile(signature)
+                dispatcher.disable_compile()
+                # numba calls what _compile_for_args returns with the arguments
+                return dispatcher if name == "_compile_for_args" else getattr(dispatcher, name)(*args, **kws)
+
+            return compile_declared
+
+        for hook in _FIRST_USE:
+            setattr(dispatcher, hook, first_use(hook))
+        return dispatcher
+
+    return decorate
+
+
+def is_cached(dispatcher, signature) -> bool:
+    """Whether numba's disk cache holds ``dispatcher`` compiled for ``signature`` (reads
+    the cache's index only)."""
+    cache = dispatcher._cache
+    try:
+        index = cache._cache_file._load_index()
+        return cache._index_key(signature, dispatcher.targetctx.codegen()) in index
+    except Exception:  # no cache (a read-only install) or another numba: say nothing
+        return True
+
+
+def _tell_compiling() -> None:
+    global _told
+    if not _told:
+        _told = True
+        print("compiling kernels, once per install...", file=sys.stderr, flush=True)
+
+
 def rhs_kernel(func: Callable) -> Callable:
     """Compile ``func(t, z, p, dz)`` as a right-hand side that every integrator accepts."""
-    return nb.njit(RHS_SIGNATURE, cache=True)(func)
+    return compiled_on_first_use(RHS_SIGNATURE)(func)
 
 
 def jacobian_kernel(func: Callable) -> Callable:
     """Compile ``func(t, z, p, J)`` as an analytic Jacobian that every integrator accepts."""
-    return nb.njit(JACOBIAN_SIGNATURE, cache=True)(func)
+    return compiled_on_first_use(JACOBIAN_SIGNATURE)(func)
 
 
 LANES = 8

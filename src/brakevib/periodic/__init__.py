@@ -11,11 +11,15 @@ stick-slip cycles included (issue 9).
 * :mod:`.plots` -- the bifurcation diagram engineers read.
 """
 
-from .continuation import (Branch, ContinuationSettings, Family, SpecialPoint, continue_cycle, continue_from_hopf,
-                           continue_through_grazing, family_of, steady_branch)  # fmt: skip
-from .floquet import counts, exponents, is_stable, multipliers
-from .shooting import (ConvergenceError, EventFlow, PeriodicOrbit, SmoothFlow, guess_from_mode, guess_from_simulation,
-                       orbit_from, shoot)  # fmt: skip
+from .._lazy import lazy_exports
+
+__getattr__, __dir__ = lazy_exports(globals(), {
+    ".continuation": ("Branch", "ContinuationSettings", "Family", "SpecialPoint", "continue_cycle",
+                      "continue_from_hopf", "continue_through_grazing", "family_of", "steady_branch"),
+    ".floquet": ("counts", "exponents", "is_stable", "multipliers"),
+    ".shooting": ("ConvergenceError", "EventFlow", "PeriodicOrbit", "SmoothFlow", "guess_from_mode",
+                  "guess_from_simulation", "orbit_from", "shoot"),
+})  # fmt: skip
 
 __all__ = [
     "Branch", "ContinuationSettings", "ConvergenceError", "EventFlow", "Family", "PeriodicOrbit", "SmoothFlow",

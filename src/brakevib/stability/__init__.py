@@ -5,11 +5,15 @@ Written against :class:`~brakevib.model.system.System`; :class:`BrakeProblem` ad
 disc brake (parameters by name, speed in km/h). Layers: model -> stability -> cli.
 """
 
-from .equilibrium import newton_equilibrium, steady_state
-from .maps import stability_map
-from .modes import ModalAnalysis, Mode, largest_real_part, modal_analysis
-from .onset import Crossing, Nature, Onset, critical_value, onset_nature, refine_crossings
-from .problem import BeltProblem, BrakeProblem, StabilityProblem, belt_far_states
+from .._lazy import lazy_exports
+
+__getattr__, __dir__ = lazy_exports(globals(), {
+    ".equilibrium": ("newton_equilibrium", "steady_state"),
+    ".maps": ("stability_map",),
+    ".modes": ("ModalAnalysis", "Mode", "largest_real_part", "modal_analysis"),
+    ".onset": ("Crossing", "Nature", "Onset", "critical_value", "onset_nature", "refine_crossings"),
+    ".problem": ("BeltProblem", "BrakeProblem", "StabilityProblem", "belt_far_states"),
+})  # fmt: skip
 
 __all__ = [
     "BeltProblem", "BrakeProblem", "Crossing", "ModalAnalysis", "Mode", "Nature", "Onset", "StabilityProblem",

@@ -13,9 +13,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 NEUTRAL_TOLERANCE = 1e-9
 """A mode counts as unstable when sigma > NEUTRAL_TOLERANCE * |lambda|: eigenvalues
@@ -109,6 +112,8 @@ class ModalAnalysis:
 
     def to_dataset(self, attrs: dict | None = None) -> xr.Dataset:
         """Modes as a Dataset: dimension ``mode``, participation over ``coordinate``."""
+        import xarray as xr
+
         coords = {"mode": np.arange(len(self.modes)), "coordinate": list(self.coordinates)}
         data = {
             "frequency": ("mode", [m.frequency_hz for m in self.modes], {"units": "Hz", "long_name": "frequency"}),

@@ -14,8 +14,12 @@ switches, braking stops (issue 7).
 * :mod:`.sweeps` -- orbit and Lyapunov diagrams (every sweep) with the event treatment.
 """
 
-from .integrator import StickSlipRun, Transition, initial_modes, integrate_events, settle_modes, switch_modes
-from .saltation import saltation_matrix
+from .._lazy import lazy_exports
+
+__getattr__, __dir__ = lazy_exports(globals(), {
+    ".integrator": ("StickSlipRun", "Transition", "initial_modes", "integrate_events", "settle_modes", "switch_modes"),
+    ".saltation": ("saltation_matrix",),
+})  # fmt: skip
 
 __all__ = ["StickSlipRun", "Transition", "initial_modes", "integrate_events", "saltation_matrix", "settle_modes",
            "switch_modes"]  # fmt: skip

@@ -23,6 +23,7 @@ from numba import types
 from scipy.integrate._ivp import dop853_coefficients as _coefficients
 
 from ..model.contacts import SMOOTH, STICK, ContactType, ModeJacobianType, ModeRhsType
+from ..model.system import compiled_on_first_use
 
 _A = np.ascontiguousarray(_coefficients.A, dtype=np.float64)
 _B = np.ascontiguousarray(_coefficients.B, dtype=np.float64)
@@ -91,7 +92,7 @@ def _event_values(contact, t, z, p, modes, cout, cgrad, g):
             g[j] = m * cout[j, 0]
 
 
-@nb.njit(_SIGNATURE, cache=True)
+@compiled_on_first_use(_SIGNATURE)
 def event_segment(rhs, jac, contact, power, y, n, k, p, modes, tcur, t_end, hcur, rtol, atol, hmax,
                   out_times, out_states, out_modes, out_pos, quad, vel_index, obs_index, level, direction,
                   ext_t, ext_v, ext_count, bound, max_steps, stats):  # fmt: skip

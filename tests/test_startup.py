@@ -1,0 +1,123 @@
+"""Start-up: importing the package or asking for help loads none of the heavy libraries,
+every command's help runs, compiled kernels are loaded on first use (nothing compiles at
+import), and a cold cache is announced once. Each check runs in a fresh interpreter."""
+
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from brakevib.cli.main import COMMANDS
+
+HEAVY = ("xarray", "dask", "bokeh", "matplotlib", "zarr", "pandas", "scipy", "numba", "pint")
+BRAKEVIB = Path(sys.executable).with_name("brakevib")
+
+
+def _python(code: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True,
+                          env={**os.environ, **(env or {})}, timeout=300)  # fmt: skip
+
+
+def _loaded(code: str) -> list[str]:
+    run = _python(textwrap.dedent(code) + f"\nimport sys; print(sorted(m for m in {HEAVY!r} if m in sys.modules))")
+    assert run.returncode == 0, run.stderr
+    return eval(run.stdout.strip().splitlines()[-1])
+
+
+def test_import_brakevib_loads_no_heavy_library():
+    assert _loaded("import brakevib") == []
+
+
+def test_the_public_names_are_still_there():
+    run = _python("""
+        import brakevib
+        from brakevib import BRAKE, PRESETS, BrakeParameters, FrictionLaw, System, simulate, steady_sliding
+        from brakevib.model import SYSTEMS, get_system
+        assert set(brakevib.__all__) <= set(dir(brakevib))
+        missing = [name for name in brakevib.__all__ if getattr(brakevib, name, None) is None]
+        assert not missing, missing
+        assert get_system("brake") is BRAKE is SYSTEMS["brake"]
+        print(sorted(SYSTEMS))
+    """)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split("\n")[0] == "['belt', 'brake', 'lorenz', 'rossler']"
+
+
+def test_help_lists_every_command_without_importing_one():
+    code = """
+        import contextlib, io, sys
+        from brakevib.cli.main import main
+        with contextlib.redirect_stdout(io.StringIO()):
+            assert main(["--help"]) == 0
+        print(sorted(m for m in sys.modules if m.startswith("brakevib.cli.") and m != "brakevib.cli.main"))
+    """
+    assert _loaded(code) == []
+    run = _python(code)
+    assert run.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_help_listing_is_the_one_of_the_imported_commands():
+    """The short help kept in COMMANDS is what the commands themselves give."""
+    lazy = subprocess.run([str(BRAKEVIB), "--help"], capture_output=True, text=True, timeout=120)
+    eager = _python("from brakevib.cli.main import _register, main; _register(); main(['--help'])")
+    assert lazy.returncode == 0 and eager.returncode == 0, (lazy.stderr, eager.stderr)
+    assert lazy.stdout == eager.stdout
+    for name in COMMANDS:
+        assert f"\n  {name} " in lazy.stdout, name
+
+
+@pytest.mark.parametrize("name", sorted(COMMANDS))
+def test_every_command_help_runs(name):
+    run = subprocess.run([str(BRAKEVIB), name, "--help"], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.startswith(f"Usage: brakevib {name} [OPTIONS]"), run.stdout[:200]
+    assert run.stderr == ""
+
+
+def test_importing_every_module_compiles_nothing():
+    """Kernels are compiled (or loaded from the disk cache) on first use, not at import."""
+    run = _python("""
+        import importlib, pkgutil
+        from numba.core import event
+        compiled = []
+        class Compiles(event.Listener):
+            def on_start(self, ev):
+                compiled.append(ev.data["dispatcher"].py_func.__qualname__)
+            def on_end(self, ev):
+                pass
+        event.register("numba:compile", Compiles())
+        import brakevib
+        for module in pkgutil.walk_packages(brakevib.__path__, "brakevib."):
+            importlib.import_module(module.name)
+        from brakevib import BRAKE
+        assert BRAKE.rhs.signatures == [], BRAKE.rhs.signatures
+        print(compiled)
+        BRAKE.f(0.0, [0.0] * 12, BRAKE.pack())
+        assert len(BRAKE.rhs.signatures) == 1, BRAKE.rhs.signatures
+    """)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip().splitlines()[0] == "[]"
+
+
+def test_a_cold_cache_is_announced_once(tmp_path):
+    """A kernel that is not in the disk cache says once that it compiles; a warm one is
+    silent (the docs' Duffing system, cached in a fresh directory)."""
+    code = f"""
+        import sys
+        import numpy as np
+        sys.path.insert(0, {str(Path(__file__).resolve().parents[1] / "docs" / "_hooks")!r})
+        from duffing_example import DUFFING
+        p, z = DUFFING.pack(), np.array([1.0, 0.5])
+        print(DUFFING.f(0.0, z, p)[1], DUFFING.jac(0.0, z, p)[1, 0])
+    """
+    env = {"NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    runs = [_python(code, env) for _ in range(2)]
+    for run in runs:
+        assert run.returncode == 0, run.stderr
+        # the equations in plain Python at q = 1, q' = 0.5 (delta, alpha, beta = 0.1, -1, 1)
+        assert run.stdout.split() == [repr(-0.1 * 0.5 - -1.0 * 1.0 - 1.0 * 1.0**3), repr(1.0 - 3.0 * 1.0 * 1.0**2)]
+    assert runs[0].stderr.count("compiling kernels, once per install...") == 1
+    assert "compiling" not in runs[1].stderr
