@@ -104,7 +104,10 @@ R_Z = _BP + 5 * _BN
 R_WT = _BP + 6 * _BN
 R_WK1, R_WK2, R_WK3, R_WK4 = (R_WT + _BN * i for i in range(1, 5))
 R_V = R_WT + 5 * _BN
-R_ROWS = R_WT + 6 * _BN
+# where a stage function writes dz/dt (and the tangent's): copied from there to the stage's rows
+R_KS = R_WT + 6 * _BN
+R_WKS = R_KS + _BN
+R_ROWS = R_WKS + _BN
 
 
 @nb.njit(inline="always")
@@ -139,14 +142,7 @@ def _brake_lanes(W, t, kr, law):
         W[k + 11 * L] = a[5]
 
 
-_WORKSPACE = types.float64[::1]
-_LANES_SIGNATURE = types.void(_WORKSPACE, types.float64, types.int64)
-_TANGENT_LANES_SIGNATURE = types.void(_WORKSPACE, types.float64, types.int64, types.int64)
-
-
-# the rows as plain integers: one compiled function for the four stages (as literals, numba
-# would compile one per stage)
-@compiled_on_first_use(_LANES_SIGNATURE, error_model="numpy")
+@nb.njit(error_model="numpy", cache=True)
 def _brake_lanes_any(W, t, kr):
     # any law, each lane's code read from its parameters (tanh's call does not vectorise)
     _brake_lanes(W, t, kr, -1)
@@ -180,7 +176,7 @@ def _brake_tangent_lanes(W, t, kr, wkr, law):
             W[k + i * L] = jv[i]
 
 
-@compiled_on_first_use(_TANGENT_LANES_SIGNATURE, error_model="numpy")
+@nb.njit(error_model="numpy", cache=True)
 def _brake_tangent_lanes_any(W, t, kr, wkr):
     _brake_tangent_lanes(W, t, kr, wkr, -1)
 
@@ -193,42 +189,77 @@ def _brake_tangent_lanes_law(W, t, kr, wkr, law):
         _brake_tangent_lanes_any(W, t, kr, wkr)
 
 
+_STAGE_SIGNATURE = types.void(types.float64[::1], types.float64, types.int64)
+
+
+# The stage functions are compiled once and called for each of the four stages (and the
+# Hermite one); inlined, the equations were compiled once per call site, and most of
+# the kernels' compile time went into those copies.
+@compiled_on_first_use(_STAGE_SIGNATURE, error_model="numpy")
+def _brake_stage(W, t, law):
+    """dz/dt of the block at the stage state (rows R_T) into rows R_KS."""
+    _brake_lanes_law(W, t, R_KS, law)
+
+
+@compiled_on_first_use(_STAGE_SIGNATURE, error_model="numpy")
+def _brake_tangent_stage(W, t, law):
+    """dz/dt into rows R_KS (as :func:`_brake_stage`) and J(T) WT into rows R_WKS."""
+    _brake_tangent_lanes_law(W, t, R_KS, R_WKS, law)
+
+
+@nb.njit(inline="always")
+def _copy_rows(W, to, source, n):
+    for q in range(n * L):
+        W[to * L + q] = W[source * L + q]
+
+
+@nb.njit(inline="always")
+def _tangent_stage(W, t, law, kr, wkr):
+    _brake_tangent_stage(W, t, law)
+    _copy_rows(W, kr, R_KS, _BN)
+    _copy_rows(W, wkr, R_WKS, _BN)
+
+
 @nb.njit(error_model="numpy", cache=True)
 def _brake_tangent_step(W, t, dt, law):
     """One RK4 step of the block state (rows R_Z) and its tangent vector (rows R_V) in the
     same stages, the Jacobian at each stage's state: ``tangent_segment``'s arithmetic."""
     half = 0.5 * dt
-    for q in range(_BN * L):
-        W[R_T * L + q] = W[R_Z * L + q]
-        W[R_WT * L + q] = W[R_V * L + q]
-    _brake_tangent_lanes_law(W, t, R_K1, R_WK1, law)
+    _copy_rows(W, R_T, R_Z, _BN)
+    _copy_rows(W, R_WT, R_V, _BN)
+    _tangent_stage(W, t, law, R_K1, R_WK1)
     _stage(W, half, R_K1, _BN)
     _stage(W, half, R_WK1, _BN, R_WT, R_V)
-    _brake_tangent_lanes_law(W, t + half, R_K2, R_WK2, law)
+    _tangent_stage(W, t + half, law, R_K2, R_WK2)
     _stage(W, half, R_K2, _BN)
     _stage(W, half, R_WK2, _BN, R_WT, R_V)
-    _brake_tangent_lanes_law(W, t + half, R_K3, R_WK3, law)
+    _tangent_stage(W, t + half, law, R_K3, R_WK3)
     _stage(W, dt, R_K3, _BN)
     _stage(W, dt, R_WK3, _BN, R_WT, R_V)
-    _brake_tangent_lanes_law(W, t + dt, R_K4, R_WK4, law)
+    _tangent_stage(W, t + dt, law, R_K4, R_WK4)
     sixth = dt / 6.0
     _combine(W, sixth, _BN)
     _combine(W, sixth, _BN, R_V, R_WK1, R_WK2, R_WK3, R_WK4)
+
+
+@nb.njit(inline="always")
+def _plain_stage(W, t, law, kr):
+    _brake_stage(W, t, law)
+    _copy_rows(W, kr, R_KS, _BN)
 
 
 @nb.njit(error_model="numpy", cache=True)
 def _brake_step(W, t, dt, law):
     """One RK4 step of the block state (rows R_Z of W), the stages of ``integrate.rk4``."""
     half = 0.5 * dt
-    for q in range(_BN * L):
-        W[R_T * L + q] = W[R_Z * L + q]
-    _brake_lanes_law(W, t, R_K1, law)
+    _copy_rows(W, R_T, R_Z, _BN)
+    _plain_stage(W, t, law, R_K1)
     _stage(W, half, R_K1, _BN)
-    _brake_lanes_law(W, t + half, R_K2, law)
+    _plain_stage(W, t + half, law, R_K2)
     _stage(W, half, R_K2, _BN)
-    _brake_lanes_law(W, t + half, R_K3, law)
+    _plain_stage(W, t + half, law, R_K3)
     _stage(W, dt, R_K3, _BN)
-    _brake_lanes_law(W, t + dt, R_K4, law)
+    _plain_stage(W, t + dt, law, R_K4)
     _combine(W, dt / 6.0, _BN)
 
 
@@ -497,8 +528,10 @@ _ENSEMBLE_SIGNATURE = types.void(_blocks, _blocks, _blocks, i8[::1], f8[::1], f8
 
 
 @nb.njit(inline="always")
-def _brake_block(b, W, Zn, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status):
-    """Integrate block ``b`` of the brake for all steps."""
+def _brake_block(advance, stage, b, W, Zn, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R,
+                 lyap, status):  # fmt: skip
+    """Integrate block ``b`` of the brake for all steps with the RK4 step ``advance`` and the
+    ``stage`` function of the kernel (its dz/dt in rows R_KS)."""
     _load(W, 0, P, b)
     _load(W, R_Z, Z, b)
     tangent = config[C_LYAPUNOV_EVERY] > 0 and config[C_TANGENT] != 0
@@ -521,20 +554,17 @@ def _brake_block(b, W, Zn, Z, Zp, P, config, fconfig, normal, weights, obs, samp
         if hermite:
             for q in range(_BN * L):
                 H[q] = W[R_Z * L + q]
-        if tangent:
-            _brake_tangent_step(W, t, dt, law)
-        else:
-            _brake_step(W, t, dt, law)
+        advance(W, t, dt, law)
         if hermite:  # k1 of the step is dz/dt at its start; one more stage gives it at its end
             for q in range(_BN * L):
                 H[_BN * L + q] = W[R_K1 * L + q]
                 W[R_T * L + q] = W[R_Z * L + q]
-            _brake_lanes_law(W, t + dt, R_K2, law)
+            stage(W, t + dt, law)
             for q in range(_BN * L):
-                H[2 * _BN * L + q] = W[R_K2 * L + q]
+                H[2 * _BN * L + q] = W[R_KS * L + q]
         if with_neighbour:  # the neighbour takes the state's rows for its step
             _swap(W, R_Z, Zn, _BN)
-            _brake_step(W, t, dt, law)
+            advance(W, t, dt, law)
             _swap(W, R_Z, Zn, _BN)
         if _after_step(W, R_Z, Zn, _BN, b, step, config, fconfig, normal, weights, obs, obs_unit, mem, samples, times,
                        counts, R, lyap, status, H) == 0:  # fmt: skip
@@ -546,15 +576,31 @@ def _brake_block(b, W, Zn, Z, Zp, P, config, fconfig, normal, weights, obs, samp
         _store(W, R_V, Zp, b)
 
 
-@compiled_on_first_use(_ENSEMBLE_SIGNATURE, nogil=True, error_model="numpy")
-def brake_ensemble(Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status):
-    """The brake ensemble on the calling thread, block after block (release the GIL and
-    call it from several threads on disjoint slices of blocks to use every core)."""
+@nb.njit(inline="always")
+def _brake_blocks(advance, stage, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap,
+                  status):  # fmt: skip
     W = np.empty(R_ROWS * L)
     Zn = np.empty(_BN * L)
     for b in range(Z.shape[0]):
-        _brake_block(b, W, Zn, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap,
-                     status)
+        _brake_block(advance, stage, b, W, Zn, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times,
+                     counts, R, lyap, status)  # fmt: skip
+
+
+@compiled_on_first_use(_ENSEMBLE_SIGNATURE, nogil=True, error_model="numpy")
+def brake_ensemble(Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status):
+    """The brake ensemble on the calling thread, block after block (release the GIL and
+    call it from several threads on disjoint slices of blocks to use every core); not
+    for the tangent method (:func:`brake_tangent_ensemble`)."""
+    _brake_blocks(_brake_step, _brake_stage, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts,
+                  R, lyap, status)  # fmt: skip
+
+
+@compiled_on_first_use(_ENSEMBLE_SIGNATURE, nogil=True, error_model="numpy")
+def brake_tangent_ensemble(Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status):
+    """:func:`brake_ensemble` for the tangent method (``C_TANGENT`` set): a kernel of its
+    own, so that a run without it never compiles the tangent dynamics."""
+    _brake_blocks(_brake_tangent_step, _brake_tangent_stage, Z, Zp, P, config, fconfig, normal, weights, obs, samples,
+                  times, counts, R, lyap, status)  # fmt: skip
 
 
 @nb.njit(inline="always")

@@ -28,6 +28,8 @@ LYAPUNOV_METHODS = {"two-trajectory": 0, "tangent": 1}
 SAMPLE_KINDS = {"none": K.NO_SAMPLES, "maxima": K.MAXIMA, "poincare": K.POINCARE, "strobe": K.STROBE}
 FAST_PATHS = {"brake": K.brake_ensemble}
 """Systems whose equations are inlined and vectorised across trajectories."""
+TANGENT_FAST_PATHS = {"brake": K.brake_tangent_ensemble}
+"""Their kernels for the tangent method (compiled only for a run that uses it)."""
 
 
 @dataclass(frozen=True)
@@ -306,7 +308,7 @@ def run_ensemble(
     if fast:
         laws = np.unique(P[:, system.parameter_names.index("friction_law")])
         config[K.C_LAW] = int(laws[0]) if laws.size == 1 else -1
-        kernel = FAST_PATHS[system.name]
+        kernel = (TANGENT_FAST_PATHS if tangent else FAST_PATHS)[system.name]
     else:
         generic = K.generic_ensemble
 

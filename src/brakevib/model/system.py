@@ -24,6 +24,7 @@ from typing import Callable, Mapping
 import numba as nb
 import numpy as np
 from numba import types
+from numba.core.compiler_lock import global_compiler_lock
 
 from ..errors import ParameterError
 
@@ -48,12 +49,15 @@ def compiled_on_first_use(signature, **options) -> Callable:
 
         def first_use(name: str) -> Callable:
             def compile_declared(*args, **kws):
-                for hook in _FIRST_USE:
-                    dispatcher.__dict__.pop(hook, None)
-                if not is_cached(dispatcher, signature):
-                    _tell_compiling()
-                dispatcher.compile(signature)
-                dispatcher.disable_compile()
+                # numba's own lock: threads calling a kernel at once compile it once
+                with global_compiler_lock:
+                    if dispatcher._can_compile:
+                        if not is_cached(dispatcher, signature):
+                            _tell_compiling()
+                        dispatcher.compile(signature)
+                        dispatcher.disable_compile()
+                        for hook in _FIRST_USE:
+                            dispatcher.__dict__.pop(hook, None)
                 # numba calls what _compile_for_args returns with the arguments
                 return dispatcher if name == "_compile_for_args" else getattr(dispatcher, name)(*args, **kws)
 
