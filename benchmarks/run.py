@@ -14,7 +14,10 @@ Measured, on the machine at hand:
    of the ensemble's RK4, as time ratios; diffrax under ``jax.vmap`` where it installs;
 6. peak memory of a sweep against its size and its duration;
 7. a work-precision diagram (error against time per trajectory) for the brake sliding
-   and in stick-slip.
+   and in stick-slip;
+8. start-up: the median wall time of a few commands (help, a short run) against
+   ``python -c "import numpy"`` in the same run, and the cold compile time of the
+   commands (an empty numba cache): ``--only startup`` runs just these.
 """
 
 from __future__ import annotations
@@ -24,8 +27,10 @@ import json
 import os
 import platform
 import re
+import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -391,6 +396,83 @@ def bench_memory(sizes=(256, 4096, 32768), durations=(2_000, 8_000)):
     return rows
 
 
+# -- 8: start-up ----------------------------------------------------------------------------
+
+STARTUP = {
+    "python -c 'import numpy'": [sys.executable, "-c", "import numpy"],
+    "brakevib --help": ["--help"],
+    "brakevib simulate --help": ["simulate", "--help"],
+    "brakevib simulate --duration 0.01 --json": ["simulate", "--duration", "0.01", "--json"],
+    "brakevib stability --pressure 4000 --speed 40 --json": ["stability", "--pressure", "4000", "--speed", "40",
+                                                             "--json"],
+}  # fmt: skip
+"""Start-up figures: the command (arguments of ``brakevib`` unless a full command line)."""
+COLD = {
+    "simulate": ["simulate", "--duration", "0.01", "--json"],
+    "stability": ["stability", "--pressure", "4000", "--speed", "40", "--json"],
+    "bifurcation": ["bifurcation", "--vary", "pressure=1000:6000:3", "--speed", "40", "--duration", "0.01",
+                    "--transient", "0.01", "--json"],
+    "lyapunov": ["lyapunov", "--vary", "pressure=1000:6000:3", "--speed", "40", "--duration", "0.02",
+                 "--transient", "0.01", "--json"],
+    "ensemble": ["ensemble", "--vary", "pressure=1000:6000:3", "--duration", "0.01", "--transient", "0.005",
+                 "--json"],
+}  # fmt: skip
+"""Commands run first on an empty numba cache: the bifurcation diagram and the plain
+ensemble use the plain ensemble kernel, the Lyapunov diagram the tangent one."""
+
+
+def _command(args: list[str]) -> list[str]:
+    return args if args[0] == sys.executable else [str(Path(sys.executable).parent / "brakevib"), *args]
+
+
+def _timed(args: list[str], env: dict | None = None) -> float:
+    t = time.perf_counter()
+    subprocess.run(_command(args), capture_output=True, check=True, env=env)
+    return time.perf_counter() - t
+
+
+def bench_startup(runs: int = 5) -> dict:
+    """Median wall time of each command over ``runs`` (after one run that warms the
+    caches), and its ratio to the numpy import measured in the same round."""
+    out = {}
+    for name, args in STARTUP.items():
+        _timed(args)
+        seconds = [_timed(args) for _ in range(runs)]
+        out[name] = {"median_seconds": statistics.median(seconds), "seconds": seconds}
+    numpy_import = out["python -c 'import numpy'"]["median_seconds"]
+    for row in out.values():
+        row["vs_numpy_import"] = row["median_seconds"] / numpy_import
+    return out
+
+
+def bench_cold_compile(commands: dict = COLD) -> dict:
+    """Each command on an empty numba cache (NUMBA_CACHE_DIR a fresh directory), then
+    again on the cache it filled: the difference is the time it waited for compilation."""
+    out = {}
+    for name, args in commands.items():
+        with tempfile.TemporaryDirectory() as cache:
+            env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+            t = time.perf_counter()
+            cold = subprocess.run(_command(args), capture_output=True, text=True, check=True, env=env)
+            cold_seconds = time.perf_counter() - t
+            warm_seconds = _timed(args, env)
+        out[name] = {"command": "brakevib " + " ".join(args), "cold_seconds": cold_seconds,
+                     "warm_seconds": warm_seconds, "compile_seconds": cold_seconds - warm_seconds,
+                     "said_compiling": "compiling kernels, once per install..." in cold.stderr}  # fmt: skip
+    return out
+
+
+def report_startup(results: dict) -> None:
+    print("\n8. start-up (median of 5, warm caches) and cold compile (empty numba cache)")
+    columns = ["median_seconds", "vs_numpy_import"]
+    print(table([{"command": k, **{c: fmt(v[c]) for c in columns}} for k, v in results["startup"].items()],
+                ["command", *columns]))
+    print(table([{"command": v["command"], **{c: fmt(v[c]) for c in ("cold_seconds", "warm_seconds",
+                                                                      "compile_seconds", "said_compiling")}}
+                 for v in results["cold_compile"].values()],
+                ["command", "cold_seconds", "warm_seconds", "compile_seconds", "said_compiling"]))  # fmt: skip
+
+
 # -- report --------------------------------------------------------------------------------
 
 
@@ -411,6 +493,8 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results"))
     parser.add_argument("--quick", action="store_true",
                         help="every item, smaller: fewer sizes, a 21-value diagram, fewer work-precision points")
+    parser.add_argument("--only", choices=["startup"],
+                        help="run only this item (its results replace theirs in an existing bench.json)")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     load = os.getloadavg()
@@ -418,6 +502,16 @@ def main() -> None:
                            "cpus": available_threads(), "load_average_at_start": load,
                            "note": "other processes may share the CPUs: see load_average_at_start"}}  # fmt: skip
     print(f"brakevib benchmarks on {available_threads()} CPUs, load average {load[0]:.2f} at start")
+    if args.only == "startup":
+        path = args.out / "bench.json"
+        merged = json.loads(path.read_text()) if path.exists() else {}
+        results["startup"], results["cold_compile"] = bench_startup(), bench_cold_compile()
+        report_startup(results)
+        merged.update(startup=results["startup"], cold_compile=results["cold_compile"],
+                      startup_machine={**results["machine"], "load_average_at_end": os.getloadavg()})  # fmt: skip
+        path.write_text(json.dumps(merged, indent=2, default=float))
+        print(f"\nwritten: {path}")
+        return
 
     results["single_rk4"] = single = bench_single()
     print(f"\n1. single-trajectory RK4 (rk4_segment, 1 thread): {single['steps_per_second']:.3g} steps/s")
@@ -492,6 +586,8 @@ def main() -> None:
         print(f"\n  diffrax (Tsit5 fixed step under jax.vmap, {dfx['trajectories']} runs): "
               f"{dfx['steps_per_second']:.3g} steps/s, ensemble {dfx['ensemble_steps_per_second']:.3g} steps/s, "
               f"time ratio {dfx['ratio_time_diffrax_over_ensemble']:.3g}x (compile {dfx['compile_seconds']:.1f} s)")  # fmt: skip
+    results["startup"], results["cold_compile"] = bench_startup(), bench_cold_compile()
+    report_startup(results)
     results["load_average_at_end"] = os.getloadavg()
     path = args.out / "bench.json"
     path.write_text(json.dumps(results, indent=2, default=float))

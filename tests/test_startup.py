@@ -17,8 +17,10 @@ BRAKEVIB = Path(sys.executable).with_name("brakevib")
 
 
 def _python(code: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    # a fresh command: without the mark that this process already said it compiles
+    fresh = {k: v for k, v in os.environ.items() if k != "BRAKEVIB_SAID_COMPILING"}
     return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True,
-                          env={**os.environ, **(env or {})}, timeout=300)  # fmt: skip
+                          env={**fresh, **(env or {})}, timeout=300)  # fmt: skip
 
 
 def _loaded(code: str) -> list[str]:

@@ -14,7 +14,8 @@ from ..errors import BrakevibError
 
 
 COMMANDS: dict[str, tuple[str, str]] = {
-    "bifurcation": (".bifurcation", "Bifurcation (orbit) diagram: sampled coordinate and regime against one parameter."),
+    "bifurcation": (".bifurcation", "Bifurcation (orbit) diagram: sampled coordinate and regime against one "
+                                    "parameter."),
     "continuation": (".periodic", "Continue the branch of cycles born at a Hopf point: amplitude, period and "
                                   "stability against one parameter."),
     "ensemble": (".ensemble", "Sweep the brake over one or two parameters: many runs in one compiled ensemble."),

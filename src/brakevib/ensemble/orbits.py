@@ -51,9 +51,10 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import ParameterError
-from ..model.system import System
+from ..model.system import System, compile_elsewhere
+from . import kernel as K
 from .executor import EnsembleSpec, Executor, SweepReport, ThreadExecutor, run_sweep
-from .run import LYAPUNOV_METHODS, EnsembleResult, Reducer
+from .run import LYAPUNOV_METHODS, TANGENT_FAST_PATHS, EnsembleResult, Reducer
 
 RENORMALISE_EVERY = 10
 """Steps between renormalisations of the two-trajectory method (its default)."""
@@ -111,7 +112,12 @@ class OrbitEnsemble:
         record_spec = orbit_spec(system, P, Z0, s)
         lyapunov = s.lyapunov is not None
         phase = _phases(progress, 2 if lyapunov else 1)
+        # the tangent method's kernel compiles beside the record's, on another core
+        ahead = compile_elsewhere(K.__name__, "brake_tangent_ensemble") if (
+            s.lyapunov == "tangent" and system.name in TANGENT_FAST_PATHS) else None  # fmt: skip
         first = self._run(record_spec, "", next(phase))
+        if ahead is not None:
+            ahead.wait()
         n_transient, n_record = record_spec.reducer.transient, record_spec.n_steps - record_spec.reducer.transient
         records = [_record(first, i, s.dt, n_transient, n_record) for i in range(record_spec.size)]
         if not lyapunov:

@@ -235,7 +235,8 @@ class FrictionLaw(BaseModel):
         """mu at ``vr`` (array or float, m/s) for the given friction parameters."""
         alpha, beta = 3 * (mu_s - mu_m) / (2 * v_m), (mu_s - mu_m) / (2 * v_m**3)
         vr = np.asarray(vr, dtype=float)
-        out = np.vectorize(_compiled("friction_coefficient").py_func)(self.code, vr, mu_s, mu_m, alpha, beta, self.eps, self.delta)
+        mu = np.vectorize(_compiled("friction_coefficient").py_func)
+        out = mu(self.code, vr, mu_s, mu_m, alpha, beta, self.eps, self.delta)
         return float(out) if out.ndim == 0 else out
 
     def describe(self) -> dict:

@@ -17,6 +17,7 @@ once, and cached on disk, take any system as a first-class function argument.
 
 from __future__ import annotations
 
+import os
 import sys
 from dataclasses import dataclass, field
 from typing import Callable, Mapping
@@ -35,7 +36,7 @@ JacobianType = types.FunctionType(JACOBIAN_SIGNATURE)
 
 
 _FIRST_USE = ("_compile_for_args", "get_compile_result", "get_call_template")
-_told = False
+_TOLD = "BRAKEVIB_SAID_COMPILING"
 
 
 def compiled_on_first_use(signature, **options) -> Callable:
@@ -65,9 +66,26 @@ def compiled_on_first_use(signature, **options) -> Callable:
 
         for hook in _FIRST_USE:
             setattr(dispatcher, hook, first_use(hook))
+        dispatcher.declared_signature = signature
         return dispatcher
 
     return decorate
+
+
+def compile_elsewhere(module: str, name: str):
+    """Compile the :func:`compiled_on_first_use` kernel ``module.name`` into the disk
+    cache in a process of its own (numba compiles one function at a time per process),
+    so that this one can compile or run another meanwhile; ``wait()`` the returned
+    process before the kernel's first use. None when the cache holds it already."""
+    import importlib
+    import subprocess
+
+    kernel = getattr(importlib.import_module(module), name)
+    if not kernel._can_compile or is_cached(kernel, kernel.declared_signature):
+        return None
+    _tell_compiling()
+    code = f"import {module} as m; m.{name}.get_compile_result(m.{name}.declared_signature)"
+    return subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
 def is_cached(dispatcher, signature) -> bool:
@@ -82,9 +100,9 @@ def is_cached(dispatcher, signature) -> bool:
 
 
 def _tell_compiling() -> None:
-    global _told
-    if not _told:
-        _told = True
+    # once per command: the processes it starts afterwards (pools, compile_elsewhere) inherit the mark
+    if not os.environ.get(_TOLD):
+        os.environ[_TOLD] = "1"
         print("compiling kernels, once per install...", file=sys.stderr, flush=True)
 
 
