@@ -175,6 +175,7 @@ def test_kernels_are_compiled_once_with_explicit_signatures():
     from brakevib.dynamics import _kernels
 
     for kernel in (_kernels.tangent_segment, _kernels.two_trajectory_segment, _kernels.orbit_segment):
-        assert len(kernel.signatures) == 1  # one compiled version serves every system
+        kernel.get_compile_result(kernel.declared_signature)  # compiled (or loaded) on first use
+        assert len(kernel.signatures) == 1 and not kernel._can_compile  # one version serves every system
         assert type(kernel._cache).__name__ == "FunctionCache"  # cache=True: on disk
         assert not kernel.targetoptions.get("fastmath", False)
