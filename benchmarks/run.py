@@ -15,7 +15,10 @@ Measured, on the machine at hand:
 6. peak memory of a sweep against its size and its duration;
 7. a work-precision diagram (error against time per trajectory) for the brake sliding
    and in stick-slip;
-8. peak memory (RSS) and wall time of ``brakevib simulate --duration 200 -o run.nc``
+8. start-up: the median wall time of a few commands (help, a short run) against
+   ``python -c "import numpy"`` in the same run, and the cold compile time of the
+   commands (an empty numba cache): ``--only startup`` runs just these.
+9. peak memory (RSS) and wall time of ``brakevib simulate --duration 200 -o run.nc``
    (2e7 RK4 steps, its record streamed to the file); ``--only memory`` runs only this.
 """
 
@@ -26,8 +29,10 @@ import json
 import os
 import platform
 import re
+import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -404,7 +409,6 @@ print(rc, time.perf_counter() - t, resource.getrusage(resource.RUSAGE_CHILDREN).
 def bench_long_run(duration: float = 200.0):
     """Peak RSS of one long ``brakevib simulate -o run.nc`` process, and of a 0.01 s run
     (the interpreter and libraries) for comparison."""
-    import tempfile
 
     brakevib = str(Path(sys.executable).with_name("brakevib"))
     rows = {}
@@ -422,9 +426,86 @@ def bench_long_run(duration: float = 200.0):
 
 def report_long_run(results: dict) -> None:
     results["long_run_memory"] = r = bench_long_run()
-    print(f"\n8. `{r['command']}` ({r['steps']:.3g} steps): peak RSS {r['peak_rss_mib']:.0f} MiB "
+    print(f"\n9. `{r['command']}` ({r['steps']:.3g} steps): peak RSS {r['peak_rss_mib']:.0f} MiB "
           f"(a 0.01 s run: {r['short_run_peak_rss_mib']:.0f} MiB), {r['seconds']:.1f} s, "
           f"file {r['file_mib']:.0f} MiB, exit status {r['exit_status']}")  # fmt: skip
+
+
+# -- 8: start-up ----------------------------------------------------------------------------
+
+STARTUP = {
+    "python -c 'import numpy'": [sys.executable, "-c", "import numpy"],
+    "brakevib --help": ["--help"],
+    "brakevib simulate --help": ["simulate", "--help"],
+    "brakevib simulate --duration 0.01 --json": ["simulate", "--duration", "0.01", "--json"],
+    "brakevib stability --pressure 4000 --speed 40 --json": ["stability", "--pressure", "4000", "--speed", "40",
+                                                             "--json"],
+}  # fmt: skip
+"""Start-up figures: the command (arguments of ``brakevib`` unless a full command line)."""
+COLD = {
+    "simulate": ["simulate", "--duration", "0.01", "--json"],
+    "stability": ["stability", "--pressure", "4000", "--speed", "40", "--json"],
+    "bifurcation": ["bifurcation", "--vary", "pressure=1000:6000:3", "--speed", "40", "--duration", "0.01",
+                    "--transient", "0.01", "--json"],
+    "lyapunov": ["lyapunov", "--vary", "pressure=1000:6000:3", "--speed", "40", "--duration", "0.02",
+                 "--transient", "0.01", "--json"],
+    "ensemble": ["ensemble", "--vary", "pressure=1000:6000:3", "--duration", "0.01", "--transient", "0.005",
+                 "--json"],
+}  # fmt: skip
+"""Commands run first on an empty numba cache: the bifurcation diagram and the plain
+ensemble use the plain ensemble kernel, the Lyapunov diagram the tangent one."""
+
+
+def _command(args: list[str]) -> list[str]:
+    return args if args[0] == sys.executable else [str(Path(sys.executable).parent / "brakevib"), *args]
+
+
+def _timed(args: list[str], env: dict | None = None) -> float:
+    t = time.perf_counter()
+    subprocess.run(_command(args), capture_output=True, check=True, env=env)
+    return time.perf_counter() - t
+
+
+def bench_startup(runs: int = 5) -> dict:
+    """Median wall time of each command over ``runs`` (after one run that warms the
+    caches), and its ratio to the numpy import measured in the same round."""
+    out = {}
+    for name, args in STARTUP.items():
+        _timed(args)
+        seconds = [_timed(args) for _ in range(runs)]
+        out[name] = {"median_seconds": statistics.median(seconds), "seconds": seconds}
+    numpy_import = out["python -c 'import numpy'"]["median_seconds"]
+    for row in out.values():
+        row["vs_numpy_import"] = row["median_seconds"] / numpy_import
+    return out
+
+
+def bench_cold_compile(commands: dict = COLD) -> dict:
+    """Each command on an empty numba cache (NUMBA_CACHE_DIR a fresh directory), then
+    again on the cache it filled: the difference is the time it waited for compilation."""
+    out = {}
+    for name, args in commands.items():
+        with tempfile.TemporaryDirectory() as cache:
+            env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+            t = time.perf_counter()
+            cold = subprocess.run(_command(args), capture_output=True, text=True, check=True, env=env)
+            cold_seconds = time.perf_counter() - t
+            warm_seconds = _timed(args, env)
+        out[name] = {"command": "brakevib " + " ".join(args), "cold_seconds": cold_seconds,
+                     "warm_seconds": warm_seconds, "compile_seconds": cold_seconds - warm_seconds,
+                     "said_compiling": "compiling kernels, once per install..." in cold.stderr}  # fmt: skip
+    return out
+
+
+def report_startup(results: dict) -> None:
+    print("\n8. start-up (median of 5, warm caches) and cold compile (empty numba cache)")
+    columns = ["median_seconds", "vs_numpy_import"]
+    print(table([{"command": k, **{c: fmt(v[c]) for c in columns}} for k, v in results["startup"].items()],
+                ["command", *columns]))
+    print(table([{"command": v["command"], **{c: fmt(v[c]) for c in ("cold_seconds", "warm_seconds",
+                                                                      "compile_seconds", "said_compiling")}}
+                 for v in results["cold_compile"].values()],
+                ["command", "cold_seconds", "warm_seconds", "compile_seconds", "said_compiling"]))  # fmt: skip
 
 
 # -- report --------------------------------------------------------------------------------
@@ -447,8 +528,9 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results"))
     parser.add_argument("--quick", action="store_true",
                         help="every item, smaller: fewer sizes, a 21-value diagram, fewer work-precision points")
-    parser.add_argument("--only", choices=["memory"], default=None,
-                        help="memory: only item 8, the peak memory of a 200 s run (written to bench-memory.json)")
+    parser.add_argument("--only", choices=["startup", "memory"], default=None,
+                        help="run only this item (startup: 8, memory: 9, the peak memory of a 200 s run); its "
+                             "results replace theirs in an existing bench.json")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     load = os.getloadavg()
@@ -456,10 +538,18 @@ def main() -> None:
                            "cpus": available_threads(), "load_average_at_start": load,
                            "note": "other processes may share the CPUs: see load_average_at_start"}}  # fmt: skip
     print(f"brakevib benchmarks on {available_threads()} CPUs, load average {load[0]:.2f} at start")
-    if args.only == "memory":
-        report_long_run(results)
-        path = args.out / "bench-memory.json"
-        path.write_text(json.dumps(results, indent=2, default=float))
+    if args.only is not None:
+        path = args.out / "bench.json"
+        merged = json.loads(path.read_text()) if path.exists() else {}
+        if args.only == "startup":
+            results["startup"], results["cold_compile"] = bench_startup(), bench_cold_compile()
+            report_startup(results)
+            merged.update(startup=results["startup"], cold_compile=results["cold_compile"])
+        else:
+            report_long_run(results)
+            merged.update(long_run_memory=results["long_run_memory"])
+        merged[f"{args.only}_machine"] = {**results["machine"], "load_average_at_end": os.getloadavg()}
+        path.write_text(json.dumps(merged, indent=2, default=float))
         print(f"\nwritten: {path}")
         return
 
@@ -536,6 +626,8 @@ def main() -> None:
         print(f"\n  diffrax (Tsit5 fixed step under jax.vmap, {dfx['trajectories']} runs): "
               f"{dfx['steps_per_second']:.3g} steps/s, ensemble {dfx['ensemble_steps_per_second']:.3g} steps/s, "
               f"time ratio {dfx['ratio_time_diffrax_over_ensemble']:.3g}x (compile {dfx['compile_seconds']:.1f} s)")  # fmt: skip
+    results["startup"], results["cold_compile"] = bench_startup(), bench_cold_compile()
+    report_startup(results)
     report_long_run(results)
     results["load_average_at_end"] = os.getloadavg()
     path = args.out / "bench.json"

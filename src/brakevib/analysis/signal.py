@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 import xarray as xr
-from scipy.signal import find_peaks, get_window
 
 from ..errors import ParameterError
 from ..model.brake import COORDINATES, steady_sliding
@@ -47,6 +46,8 @@ def spectrum(
     peak of height A (at a bin centre). ``start`` drops samples before that time [s].
     Dimension ``frequency`` [Hz]; each variable keeps its unit; ``attrs["resolution_hz"]``.
     """
+    from scipy.signal import get_window
+
     lo, hi = band
     if not (0 <= lo < hi):
         raise ParameterError(f"band = {band!r}: expected 0 <= low < high in Hz")
@@ -90,6 +91,8 @@ def interpolation_bias(window: str) -> float:
     """Largest error, in bins, of :func:`_log_parabola` on a pure tone seen through
     ``window``: the window's own transform sampled at offsets 0 ... 0.5 bin from the tone
     (a property of the window: 0.0136 bin for the Hann window, 0 for a Gaussian)."""
+    from scipy.signal import get_window
+
     if window in _BIAS:
         return _BIAS[window]
     n = 4096
@@ -107,6 +110,8 @@ def interpolation_bias(window: str) -> float:
 def _peak(a: np.ndarray) -> tuple[int, float, float] | None:
     """The dominant peak of an amplitude spectrum ``a``: (bin, interpolated offset in bins,
     its noise standard deviation in bins), or None where there is no interior peak."""
+    from scipy.signal import find_peaks
+
     peaks, props = find_peaks(a, prominence=0)
     if peaks.size == 0 or a.max() == 0:
         return None

@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Iterable, Iterator
+from typing import TYPE_CHECKING, Callable, Iterable, Iterator
 
 import numpy as np
 
 from ..errors import DivergenceError, ParameterError, StepSizeError
-from ..model.system import System
-from .rk4 import rk4_segment
+
+if TYPE_CHECKING:
+    from ..model.system import System
 
 METHODS = ("rk4", "dop853")
 DEFAULT_BOUND = 1e3
@@ -155,6 +156,8 @@ def _initial(system: System, z0) -> np.ndarray:
 
 
 def _rk4_blocks(system, p, z0, dt, n_out, every, bound, progress):
+    from .rk4 import rk4_segment
+
     interval = every * dt
     yield np.zeros(1), z0[None].copy()
     z = z0.copy()
