@@ -143,3 +143,31 @@ def test_period_from_interpolated_crossings_of_a_sine(samples_per_period):
     assert abs(cycle_period(t, x, 1.1 / f0) - 1 / f0) < 0.01 * dt
     falling = crossing_times(t, x, 0.2, direction=-1)
     assert falling[0] == pytest.approx((0.5 - phase / (2 * np.pi)) / f0, abs=0.01 * dt)
+
+
+@pytest.mark.parametrize("n", [2, 3, 8, 1001, 4096, 65536, 100_001])
+def test_hann_window_is_scipys_bit_for_bit(n):
+    """The numpy Hann window of the spectra (no scipy.signal import at start-up) is
+    scipy.signal.get_window("hann", n) exactly."""
+    from scipy.signal import get_window
+
+    from brakevib.analysis.signal import window_of
+
+    np.testing.assert_array_equal(window_of("hann", n), get_window("hann", n))
+
+
+def test_peaks_and_prominences_are_scipys():
+    """Local maxima (flat tops, edges, ties) and prominences as scipy.signal.find_peaks
+    computes them, on random spectra and on integer-valued signals full of plateaus."""
+    from scipy.signal import find_peaks
+
+    from brakevib.analysis.signal import peaks_and_prominences
+
+    rng = np.random.default_rng(3)
+    cases = [rng.random(n) for n in (3, 10, 501)] + [rng.integers(0, 4, 300).astype(float) for _ in range(20)]
+    cases += [np.array([0.0, 1, 1, 1, 0, 2, 2, 0]), np.ones(5), np.array([1.0, 0, 1]), np.zeros(0)]
+    for x in cases:
+        ref, props = find_peaks(x, prominence=0) if x.size else (np.zeros(0, int), {"prominences": np.zeros(0)})
+        peaks, prominences = peaks_and_prominences(x)
+        np.testing.assert_array_equal(peaks, ref)
+        np.testing.assert_array_equal(prominences, props["prominences"])

@@ -102,7 +102,7 @@ class Recorder:
             self._add_to_spectrum(np.stack([block[n].values for n in self.summarised], axis=-1))
 
     def _add_to_spectrum(self, x: np.ndarray) -> None:
-        from scipy.signal import get_window
+        from .analysis.signal import window_of
 
         while x.shape[0]:
             take = min(SEGMENT_SAMPLES - self._filled, x.shape[0])
@@ -111,7 +111,7 @@ class Recorder:
             x = x[take:]
             if self._filled == SEGMENT_SAMPLES:
                 seg = self._segment - self._segment.mean(axis=0)
-                w = get_window("hann", SEGMENT_SAMPLES)[:, None]
+                w = window_of("hann", SEGMENT_SAMPLES)[:, None]
                 self._power += np.abs(np.fft.rfft(seg * w, axis=0)) ** 2
                 self._segments += 1
                 self._filled = 0
@@ -123,9 +123,10 @@ class Recorder:
         by the coherent gain, so a steady sine of amplitude A peaks at A; Welch's method
         without overlap; the samples after the last whole segment are left out)."""
         import xarray as xr
-        from scipy.signal import get_window
 
-        w = get_window("hann", SEGMENT_SAMPLES)
+        from .analysis.signal import window_of
+
+        w = window_of("hann", SEGMENT_SAMPLES)
         freqs = np.fft.rfftfreq(SEGMENT_SAMPLES, self.interval)
         keep = (freqs >= band[0]) & (freqs <= band[1])
         amp = 2.0 * np.sqrt(self._power / max(1, self._segments)) / w.sum()

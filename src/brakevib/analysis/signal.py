@@ -31,6 +31,48 @@ def _after(ds: xr.Dataset, start: float | None) -> xr.Dataset:
     return ds if start is None else ds.sel(time=slice(start, None))
 
 
+def window_of(name: str, n: int) -> np.ndarray:
+    """The periodic (spectral-analysis) window ``name`` of ``n`` samples, as
+    ``scipy.signal.get_window(name, n)`` gives it. The Hann window, the default of every
+    spectrum here, is computed by the same operations in numpy, bit for bit, because
+    importing ``scipy.signal`` costs about a second of start-up; other names ask scipy."""
+    if name != "hann" or n < 2:
+        from scipy.signal import get_window
+
+        return get_window(name, n)
+    fac = np.linspace(-np.pi, np.pi, n + 1)
+    w = np.zeros(n + 1)
+    for k, a in enumerate((0.5, 0.5)):
+        w += a * np.cos(k * fac)
+    return w[:-1]
+
+
+def peaks_and_prominences(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Interior local maxima of ``x`` (the middle sample of a flat top) and their
+    topographic prominences: what ``scipy.signal.find_peaks(x, prominence=0)`` returns,
+    by the same search, without importing ``scipy.signal`` (see :func:`window_of`)."""
+    x = np.asarray(x, dtype=float)
+    peaks = []
+    i, last = 1, x.size - 1
+    while i < last:
+        if x[i - 1] < x[i]:
+            ahead = i + 1
+            while ahead < last and x[ahead] == x[i]:
+                ahead += 1
+            if x[ahead] < x[i]:
+                peaks.append((i + ahead - 1) // 2)
+                i = ahead
+        i += 1
+    prominences = np.empty(len(peaks))
+    for n, k in enumerate(peaks):
+        higher_left = np.flatnonzero(x[:k] > x[k])
+        higher_right = np.flatnonzero(x[k + 1 :] > x[k])
+        lo = higher_left[-1] + 1 if higher_left.size else 0
+        hi = k + 1 + higher_right[0] if higher_right.size else x.size
+        prominences[n] = x[k] - max(x[lo : k + 1].min(), x[k:hi].min())
+    return np.array(peaks, dtype=np.intp), prominences
+
+
 def spectrum(
     ds: xr.Dataset,
     variables: list[str] | None = None,
@@ -46,8 +88,6 @@ def spectrum(
     peak of height A (at a bin centre). ``start`` drops samples before that time [s].
     Dimension ``frequency`` [Hz]; each variable keeps its unit; ``attrs["resolution_hz"]``.
     """
-    from scipy.signal import get_window
-
     lo, hi = band
     if not (0 <= lo < hi):
         raise ParameterError(f"band = {band!r}: expected 0 <= low < high in Hz")
@@ -56,7 +96,7 @@ def spectrum(
     if t.size < 8:
         raise ParameterError("the run is too short for a spectrum (fewer than 8 samples)")
     interval = float(np.mean(np.diff(t)))
-    w = get_window(window, t.size)
+    w = window_of(window, t.size)
     freqs = np.fft.rfftfreq(t.size, interval)
     keep = (freqs >= lo) & (freqs <= hi)
     out = {}
@@ -91,12 +131,10 @@ def interpolation_bias(window: str) -> float:
     """Largest error, in bins, of :func:`_log_parabola` on a pure tone seen through
     ``window``: the window's own transform sampled at offsets 0 ... 0.5 bin from the tone
     (a property of the window: 0.0136 bin for the Hann window, 0 for a Gaussian)."""
-    from scipy.signal import get_window
-
     if window in _BIAS:
         return _BIAS[window]
     n = 4096
-    w = get_window(window, n)
+    w = window_of(window, n)
     worst = 0.0
     for true in np.linspace(0.0, 0.5, 51):
         bins = np.arange(-1, 2)
@@ -110,12 +148,10 @@ def interpolation_bias(window: str) -> float:
 def _peak(a: np.ndarray) -> tuple[int, float, float] | None:
     """The dominant peak of an amplitude spectrum ``a``: (bin, interpolated offset in bins,
     its noise standard deviation in bins), or None where there is no interior peak."""
-    from scipy.signal import find_peaks
-
-    peaks, props = find_peaks(a, prominence=0)
+    peaks, prominences = peaks_and_prominences(a)
     if peaks.size == 0 or a.max() == 0:
         return None
-    k = int(peaks[np.argmax(props["prominences"])])
+    k = int(peaks[np.argmax(prominences)])
     offset, grad = _log_parabola(a, k)
     # each bin's amplitude is off by about the spectrum's floor (its median): first-order
     # propagation of those relative errors into the vertex
