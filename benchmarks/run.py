@@ -453,12 +453,11 @@ def bench_cold_compile(commands: dict = COLD) -> dict:
         with tempfile.TemporaryDirectory() as cache:
             env = {**os.environ, "NUMBA_CACHE_DIR": cache}
             t = time.perf_counter()
-            cold = subprocess.run(_command(args), capture_output=True, text=True, check=True, env=env)
+            subprocess.run(_command(args), capture_output=True, check=True, env=env)
             cold_seconds = time.perf_counter() - t
             warm_seconds = _timed(args, env)
         out[name] = {"command": "brakevib " + " ".join(args), "cold_seconds": cold_seconds,
-                     "warm_seconds": warm_seconds, "compile_seconds": cold_seconds - warm_seconds,
-                     "said_compiling": "compiling kernels, once per install..." in cold.stderr}  # fmt: skip
+                     "warm_seconds": warm_seconds, "compile_seconds": cold_seconds - warm_seconds}  # fmt: skip
     return out
 
 
@@ -467,10 +466,9 @@ def report_startup(results: dict) -> None:
     columns = ["median_seconds", "vs_numpy_import"]
     print(table([{"command": k, **{c: fmt(v[c]) for c in columns}} for k, v in results["startup"].items()],
                 ["command", *columns]))
-    print(table([{"command": v["command"], **{c: fmt(v[c]) for c in ("cold_seconds", "warm_seconds",
-                                                                      "compile_seconds", "said_compiling")}}
-                 for v in results["cold_compile"].values()],
-                ["command", "cold_seconds", "warm_seconds", "compile_seconds", "said_compiling"]))  # fmt: skip
+    columns = ["cold_seconds", "warm_seconds", "compile_seconds"]
+    print(table([{"command": v["command"], **{c: fmt(v[c]) for c in columns}} for v in results["cold_compile"].values()],
+                ["command", *columns]))
 
 
 # -- report --------------------------------------------------------------------------------

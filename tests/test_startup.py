@@ -3,6 +3,7 @@ every command's help runs, compiled kernels are loaded on first use (nothing com
 import), and a cold cache is announced once. Each check runs in a fresh interpreter."""
 
 import os
+import pty
 import subprocess
 import sys
 import textwrap
@@ -104,9 +105,31 @@ def test_importing_every_module_compiles_nothing():
     assert run.stdout.strip().splitlines()[0] == "[]"
 
 
-def test_a_cold_cache_is_announced_once(tmp_path):
+def _on_a_terminal(code: str, env: dict) -> tuple[int, str, str]:
+    """(status, stdout, stderr) of ``code`` in a fresh interpreter whose stderr is a terminal."""
+    main, child = pty.openpty()
+    fresh = {k: v for k, v in os.environ.items() if k != "BRAKEVIB_SAID_COMPILING"}
+    run = subprocess.Popen([sys.executable, "-c", textwrap.dedent(code)], stdout=subprocess.PIPE, stderr=child,
+                           text=True, env={**fresh, **env})  # fmt: skip
+    os.close(child)
+    err = b""
+    while True:
+        try:
+            chunk = os.read(main, 4096)
+        except OSError:  # the terminal closed with the process
+            break
+        if not chunk:
+            break
+        err += chunk
+    os.close(main)
+    out = run.stdout.read()
+    return run.wait(timeout=300), out, err.decode()
+
+
+def test_a_cold_cache_is_announced_once_on_a_terminal(tmp_path):
     """A kernel that is not in the disk cache says once that it compiles; a warm one is
-    silent (the docs' Duffing system, cached in a fresh directory)."""
+    silent, and so is a cold one whose stderr is not a terminal (an error stays one line)
+    (the docs' Duffing system, cached in a fresh directory)."""
     code = f"""
         import sys
         import numpy as np
@@ -115,11 +138,14 @@ def test_a_cold_cache_is_announced_once(tmp_path):
         p, z = DUFFING.pack(), np.array([1.0, 0.5])
         print(DUFFING.f(0.0, z, p)[1], DUFFING.jac(0.0, z, p)[1, 0])
     """
+    # the equations in plain Python at q = 1, q' = 0.5 (delta, alpha, beta = 0.1, -1, 1)
+    expected = [repr(-0.1 * 0.5 - -1.0 * 1.0 - 1.0 * 1.0**3), repr(1.0 - 3.0 * 1.0 * 1.0**2)]
+    piped = _python(code, {"NUMBA_CACHE_DIR": str(tmp_path / "piped")})
+    assert piped.returncode == 0 and piped.stdout.split() == expected and piped.stderr == "", piped.stderr
     env = {"NUMBA_CACHE_DIR": str(tmp_path / "cache")}
-    runs = [_python(code, env) for _ in range(2)]
-    for run in runs:
-        assert run.returncode == 0, run.stderr
-        # the equations in plain Python at q = 1, q' = 0.5 (delta, alpha, beta = 0.1, -1, 1)
-        assert run.stdout.split() == [repr(-0.1 * 0.5 - -1.0 * 1.0 - 1.0 * 1.0**3), repr(1.0 - 3.0 * 1.0 * 1.0**2)]
-    assert runs[0].stderr.count("compiling kernels, once per install...") == 1
-    assert "compiling" not in runs[1].stderr
+    runs = [_on_a_terminal(code, env) for _ in range(2)]
+    for status, out, err in runs:
+        assert status == 0, err
+        assert out.split() == expected
+    assert runs[0][2].count("compiling kernels, once per install...") == 1
+    assert "compiling" not in runs[1][2]

@@ -12,7 +12,8 @@ Both are compiled with :data:`RHS_SIGNATURE` / :data:`JACOBIAN_SIGNATURE` (use
 once, and cached on disk, take any system as a first-class function argument.
 
 3. Kernels are compiled, or loaded from numba's disk cache, on first use, not at import
-   (:func:`compiled_on_first_use`): a command pays only for the kernels it runs.
+   (:func:`compiled_on_first_use`): a command pays only for the kernels it runs, and
+   says once on a terminal when it has to compile.
 """
 
 from __future__ import annotations
@@ -100,8 +101,10 @@ def is_cached(dispatcher, signature) -> bool:
 
 
 def _tell_compiling() -> None:
-    # once per command: the processes it starts afterwards (pools, compile_elsewhere) inherit the mark
-    if not os.environ.get(_TOLD):
+    # once per command (the processes it starts afterwards, pools and compile_elsewhere,
+    # inherit the mark), and, as the progress displays, only on a terminal: piped, an
+    # error stays the one line on stderr
+    if not os.environ.get(_TOLD) and sys.stderr.isatty():
         os.environ[_TOLD] = "1"
         print("compiling kernels, once per install...", file=sys.stderr, flush=True)
 
