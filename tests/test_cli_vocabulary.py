@@ -214,8 +214,9 @@ def _without_timings(out: dict) -> dict:
      {"pressure": 3}),
     (["bifurcation", "--vary", "{}", "--duration", "0.002", "--transient", "0", "--workers", "1"], "values",
      [4000.0, 5000.0, 6000.0]),
-    (["lyapunov", "--vary", "{}", "--duration", "0.002", "--transient", "0", "--workers", "1"], "values",
-     [4000.0, 5000.0, 6000.0]),
+    # a fixed --align keeps the sweep on the compiled ensemble (the default aligns from the data)
+    (["lyapunov", "--vary", "{}", "--duration", "0.002", "--transient", "0", "--align", "0.001", "--workers", "1"],
+     "values", [4000.0, 5000.0, 6000.0]),
 ], ids=["stability", "ensemble", "bifurcation", "lyapunov"])  # fmt: skip
 def test_vary_takes_units(capsys, argv, key, expected):
     outs = [_without_timings(run_json(capsys, *[a.format(vary) if a == "{}" else a for a in argv]))
