@@ -149,3 +149,24 @@ def test_a_cold_cache_is_announced_once_on_a_terminal(tmp_path):
         assert out.split() == expected
     assert runs[0][2].count("compiling kernels, once per install...") == 1
     assert "compiling" not in runs[1][2]
+
+
+def test_precompile_compiles_each_pending_kernel_once_into_the_cache(tmp_path):
+    """``python -m brakevib.precompile`` (what make install runs): on an empty cache the
+    kernels are pending, after it none is, and they load from the cache; run again it
+    compiles nothing (0). Restricted to the Lorenz kernels to stay quick."""
+    script = """
+import sys
+from brakevib import precompile
+from brakevib.model.lorenz import LORENZ
+precompile.KERNEL_MODULES = ("brakevib.model.lorenz",)
+before = precompile.pending_kernels()
+n = precompile.precompile(jobs=2)
+after = precompile.pending_kernels()
+print(sorted(name for _, name in before), n, after, precompile.precompile(jobs=2))
+"""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split("\n")[0] == "['lorenz_jacobian', 'lorenz_rhs'] 2 [] 0"
+    assert len(list(tmp_path.rglob("lorenz.lorenz_rhs-*.nbi"))) == 1
