@@ -170,3 +170,23 @@ print(sorted(name for _, name in before), n, after, precompile.precompile(jobs=2
     assert out.returncode == 0, out.stderr
     assert out.stdout.split("\n")[0] == "['lorenz_jacobian', 'lorenz_rhs'] 2 [] 0"
     assert len(list(tmp_path.rglob("lorenz.lorenz_rhs-*.nbi"))) == 1
+
+
+def test_precompile_knows_every_module_with_declared_kernels():
+    """precompile.KERNEL_MODULES is a hand-kept list (ordered by compile time): every
+    module of the package that declares a kernel must be on it, or make install would
+    leave that kernel to be compiled on first use, and no other module."""
+    run = _python("""
+        import importlib, pkgutil
+        import brakevib
+        from brakevib.precompile import KERNEL_MODULES
+        found = set()
+        for info in pkgutil.walk_packages(brakevib.__path__, "brakevib."):
+            module = importlib.import_module(info.name)
+            for value in vars(module).values():
+                if getattr(value, "declared_signature", None) is not None and value.__module__ == info.name:
+                    found.add(info.name)
+        print(sorted(found ^ set(KERNEL_MODULES)))
+    """)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "[]"  # none missing, none listed in vain

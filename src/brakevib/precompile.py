@@ -22,7 +22,6 @@ KERNEL_MODULES = (
     "brakevib.dynamics._kernels",
     "brakevib.stickslip._kernel",
     "brakevib.integrate.rk4",
-    "brakevib.model.contacts",
     "brakevib.model.brake",
     "brakevib.model.belt",
     "brakevib.model.lorenz",
