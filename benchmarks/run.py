@@ -124,7 +124,7 @@ def bench_bifurcation(count: int = 201):
     """The 201-value orbit diagram: the real ``brakevib bifurcation`` command (a fresh
     process, its default local process pool, regimes and the Dataset included), and the
     same diagram from Python in this process's threads (``brake_bifurcation``)."""
-    from brakevib.sweep import brake_bifurcation
+    from brakevib.sweep.diagram import brake_bifurcation
 
     brakevib = Path(sys.executable).parent / "brakevib"
     t = time.perf_counter()

@@ -20,9 +20,10 @@ import time
 KERNEL_MODULES = (
     "brakevib.ensemble.kernel",  # the SIMD ensemble blocks: by far the slowest to compile
     "brakevib.dynamics._kernels",
-    "brakevib.stickslip._kernel",
+    "brakevib.integrate._event_kernel",
     "brakevib.integrate.rk4",
-    "brakevib.model.brake",
+    "brakevib.model.brake.scalar",
+    "brakevib.model.brake.stick",
     "brakevib.model.belt",
     "brakevib.model.lorenz",
     "brakevib.model.rossler",

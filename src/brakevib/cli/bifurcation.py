@@ -50,7 +50,7 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
     """Bifurcation (orbit) diagram: sampled coordinate and regime against one parameter."""
     from ..dynamics.orbit import SWEEPS, OrbitSettings, Section
     from ..model import RUN_SETTINGS
-    from ..sweep import brake_bifurcation, parse_vary
+    from ..sweep.diagram import brake_bifurcation, parse_vary
     from ..units import to_si
     from .lyapunov import sweep_json
     from .writable import check_writable
@@ -113,7 +113,7 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
     out["sweep"] = sweep
     engine.finish(ds, out)
     if plot is not None:
-        from ..dynamics_plots import bifurcation_figure
+        from ..plots.dynamics import bifurcation_figure
 
         bifurcation_figure(ds, plot)
     if as_json:
@@ -128,7 +128,7 @@ def _orbit_diagram(run):
     from functools import partial
 
     if run.event_driven:
-        from ..stickslip.sweeps import contact_system, event_orbit_diagram
+        from ..sweep.events import contact_system, event_orbit_diagram
 
         return partial(event_orbit_diagram, contact_system(run.system))
     from ..dynamics.orbit import orbit_diagram

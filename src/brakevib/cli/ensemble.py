@@ -47,7 +47,7 @@ def ensemble(pressure, speed, preset, sets, config, varies, duration, transient,
              eps, delta, formulation, initial, perturb, record, coordinate, capacity, lyapunov_every, output, resume,
              overwrite, dask, workers, chunk_size, as_json) -> None:  # fmt: skip
     """Sweep the brake over one or two parameters: many runs in one compiled ensemble."""
-    from ..ensemble.brake_sweep import brake_sweep, parse_vary, summary, sweep_dataset
+    from ..sweep.ensemble import brake_sweep, parse_vary, summary, sweep_dataset
     from ..ensemble.executor import make_executor, run_sweep
     from ..ensemble.store import SweepStore
     from ..errors import ParameterError

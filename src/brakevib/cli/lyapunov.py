@@ -96,7 +96,7 @@ def _event_exponents(run: Run, k, method, align, interval, blocks, seed, d0) -> 
     event-driven trajectories (:mod:`brakevib.stickslip.lyapunov`); the interval defaults to
     1/100 of the duration."""
     from ..stickslip.lyapunov import saltation_lyapunov, two_trajectory_lyapunov
-    from ..stickslip.sweeps import LYAPUNOV_INTERVALS, contact_system
+    from ..sweep.events import LYAPUNOV_INTERVALS, contact_system
 
     cs = contact_system(run.system)
     scale = _scale(run)
@@ -158,7 +158,7 @@ def _single(run: Run, k, method, align, interval, blocks, seed, d0, output, plot
         other = results["two-trajectory"]
         out["two_trajectory"] = {"largest": other.largest, "uncertainty": float(other.uncertainty[0])}
     if run.is_brake:
-        from ..sweep import stable_sliding_rate
+        from ..sweep.diagram import stable_sliding_rate
 
         out["steady_sliding_max_real_eigenvalue"] = stable_sliding_rate(run.params, run.law, run.formulation)
     out["settings"] = {k_: v for k_, v in main.settings.items()}
@@ -177,7 +177,7 @@ def _single(run: Run, k, method, align, interval, blocks, seed, d0, output, plot
         ds.attrs["parameters"] = run.parameters()
         save(ds, output)
     if plot is not None:
-        from ..dynamics_plots import convergence_figure
+        from ..plots.dynamics import convergence_figure
 
         convergence_figure({name: r.to_dataset(run.system) for name, r in results.items()}, plot,
                            title=_title(run))  # fmt: skip
@@ -211,7 +211,7 @@ def _say_extended(results) -> None:
 
 def _scale(run: Run):
     if run.is_brake:
-        from ..sweep import brake_scale
+        from ..sweep.diagram import brake_scale
 
         return brake_scale(run.params)
     return None
@@ -226,7 +226,7 @@ def _title(run: Run) -> str:
 def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, engine, plot, as_json) -> None:
     from ..dynamics.orbit import OrbitSettings, Section
     from ..model import RUN_SETTINGS
-    from ..sweep import brake_bifurcation, brake_lyapunov_diagram, parse_values, parse_vary
+    from ..sweep.diagram import brake_bifurcation, brake_lyapunov_diagram, parse_values, parse_vary
     from .bifurcation import _orbit_diagram
 
     lmethod = "tangent" if method == "both" else method
@@ -269,7 +269,7 @@ def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, 
                    "(set a longer --transient)", err=True)  # fmt: skip
     engine.finish(ds, out)
     if plot is not None:
-        from ..dynamics_plots import lyapunov_figure
+        from ..plots.dynamics import lyapunov_figure
 
         lyapunov_figure(ds, plot)
     if as_json:

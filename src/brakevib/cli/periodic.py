@@ -94,7 +94,7 @@ def _setup(system_name, pressure, speed, preset, sets, config, friction_law, fri
             problem = BeltProblem(dict(zip(run.system.parameter_names, map(float, run.p))))
             label = "belt " + _describe(problem, ("belt_speed", "c", "N"))
         if event:
-            from ..stickslip.sweeps import contact_system
+            from ..sweep.events import contact_system
 
             flow = EventFlow(contact_system(run.system), rtol=1e-10, atol=1e-13)
         else:  # a trial orbit past grazing meets the jump of sgn friction: give it up early
@@ -258,7 +258,7 @@ def continuation(pressure, speed, preset, sets, config, system_name, friction_la
                                     progress=progress)  # fmt: skip
     if through_grazing and branch.stopped == "grazing" and s.treatment == "sgn":
         from ..periodic import EventFlow, continue_through_grazing
-        from ..stickslip.sweeps import contact_system
+        from ..sweep.events import contact_system
 
         event_flow = EventFlow(contact_system(problem.system), rtol=1e-10, atol=1e-13)
         with progress_bar("stick-slip branch", enabled=not as_json) as progress:
@@ -273,7 +273,7 @@ def continuation(pressure, speed, preset, sets, config, system_name, friction_la
     if output is not None:
         save(ds, output)
     if plot is not None:
-        from ..periodic.plots import branch_figure
+        from ..plots.periodic import branch_figure
 
         brute = None
         if samples > 0:
@@ -297,7 +297,7 @@ def _brute_force(s: Setup, problem, vary: str, values: np.ndarray, branch, progr
 
     period = branch.points[-1].orbit.period if branch.points else 1.0
     if problem.system.name == "brake":
-        from ..sweep import brake_bifurcation
+        from ..sweep.diagram import brake_bifurcation
 
         params = problem.parameters()
         return brake_bifurcation(params, vary, values, friction=problem.friction, formulation=problem.formulation,

@@ -117,11 +117,11 @@ def simulate(pressure, speed, preset, sets, config, system, duration, dt, sample
     if plot is not None:
         if system != "brake":
             raise ParameterError("--plot draws the brake's pad and disc; for the belt use --spectrogram or --output")
-        from ..plots import run_figure
+        from ..plots.run import run_figure
 
         run_figure(ds, plot)
     if spectrogram is not None:
-        from ..stickslip.braking import spectrogram_figure
+        from ..plots.stickslip import spectrogram_figure
 
         spectrogram_figure(ds, spectrogram, "x2" if system == "brake" else "q")
     if as_json:

@@ -206,7 +206,7 @@ def _locus(problem, vary, output, plot, as_json) -> None:
     if output is not None:
         save(ds, output)
     if plot is not None:
-        from ..stability.plots import root_locus_figure
+        from ..plots.stability import root_locus_figure
 
         root_locus_figure(ds, plot, title=f"root locus along {name}, {_fixed_label(problem, name)}")
     crossings = locus_crossings(ds)
@@ -256,7 +256,7 @@ def _map(problem, vary, output, plot, as_json) -> None:
     if output is not None:
         save(ds, output)
     if plot is not None:
-        from ..stability.plots import stability_map_figure
+        from ..plots.stability import stability_map_figure
 
         stability_map_figure(ds, plot, title=f"steady sliding, {problem.friction.kind} friction, {problem.formulation}")
     name1, name2 = first[0], second[0]

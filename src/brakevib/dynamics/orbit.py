@@ -382,7 +382,7 @@ def orbit_diagram(
     ``sample_time``, ``regime`` (strings), ``period``, ``largest_lyapunov`` (if
     ``settings.lyapunov``), the observables' ranges; the rule and settings in attrs.
     ``record`` replaces :func:`record_orbit` (same signature; e.g. the event-driven
-    stick-slip recorder of :mod:`brakevib.stickslip.sweeps`). ``runner`` replaces the
+    stick-slip recorder of :mod:`brakevib.sweep.events`). ``runner`` replaces the
     worker processes of a fresh sweep: ``runner(system, P, Z0, settings, progress,
     record=record)`` returns an :class:`OrbitRecord` per row of the parameter matrix ``P``
     and initial states ``Z0`` (e.g. :class:`brakevib.ensemble.orbits.OrbitEnsemble`).

@@ -63,7 +63,7 @@ def _drop_stale_cache() -> None:
     """Numba's disk cache of a kernel knows only the kernel's own source file, but these
     kernels inline the equations of other modules: drop the cache when any of them changed."""
     here = Path(__file__)
-    sources = [here, Path(brake.__file__), Path(friction.__file__), Path(system.__file__), Path(_kernels.__file__)]
+    sources = [here, *sorted(Path(brake.__file__).parent.glob("*.py")), Path(friction.__file__), Path(system.__file__), Path(_kernels.__file__)]
     stamp = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
     cache = here.parent / "__pycache__"
     record = cache / f"{here.stem}.sources"

@@ -27,7 +27,7 @@ The work is what ``record_orbit`` does, in two ensembles:
    also by where the blocks' edges fall when the intervals do not divide evenly.
 
 A diagram whose values are recorded by another function (``record``, e.g. the
-event-driven stick-slip recorder of :mod:`brakevib.stickslip.sweeps`, which no
+event-driven stick-slip recorder of :mod:`brakevib.sweep.events`, which no
 fixed-step kernel can run) goes through the same chunks, executors and stores one value
 at a time (:class:`RecordSpec`), with the same records as in worker processes.
 
@@ -207,7 +207,7 @@ class RecordSpec(EnsembleSpec):
 
 @dataclass(frozen=True)
 class EventRecording:
-    """The event-driven recorder (:class:`brakevib.stickslip.sweeps.EventRecorder`) of the
+    """The event-driven recorder (:class:`brakevib.sweep.events.EventRecorder`) of the
     built-in contact system ``system``, named instead of pickled: a worker builds it from
     its own imports (compiled functions from the disk cache), where unpickling its
     compiled functions would compile them again in every task."""
@@ -222,7 +222,7 @@ class EventRecording:
 
 @lru_cache(maxsize=None)
 def _event_recorder(name: str, rtol: float, atol: float):
-    from ..stickslip.sweeps import EventRecorder, contact_system
+    from ..sweep.events import EventRecorder, contact_system
 
     return EventRecorder(contact_system(name), rtol, atol)
 
@@ -230,7 +230,7 @@ def _event_recorder(name: str, rtol: float, atol: float):
 def portable(record: Callable) -> Callable:
     """``record`` as it travels to workers: the event recorder of a built-in contact
     system by name (:class:`EventRecording`), anything else as it is."""
-    from ..stickslip.sweeps import CONTACT_SYSTEMS, EventRecorder
+    from ..sweep.events import CONTACT_SYSTEMS, EventRecorder
 
     if isinstance(record, EventRecorder):
         name = next((k for k, v in CONTACT_SYSTEMS.items() if v is record.contacts), None)

@@ -6,7 +6,7 @@ period-doubling route to chaos.
 At a = b = 0.2, c = 5.7 the largest exponent is about 0.071 (Sprott, *Chaos and
 Time-Series Analysis*, 2003; spectrum 0.0714, 0, -5.3943). With a = b = 0.2 and c
 increasing, the limit cycle doubles its period (1 -> 2 where a Floquet multiplier of the
-cycle crosses -1, at c = 2.8115 by the computation in ``tests/test_bifurcation.py``;
+cycle crosses -1, at c = 2.8115 by the computation in ``tests/sweep/test_bifurcation.py``;
 2 -> 4 between c = 3.75 and 4) and the cascade ends in chaos near c = 4.2 (Strogatz,
 *Nonlinear Dynamics and Chaos*, Sec. 12.3).
 """

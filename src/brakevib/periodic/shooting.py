@@ -18,7 +18,7 @@ with the monodromy M = d phi_T / d z0 from the tangent dynamics: the variational
 equations dPhi/dt = J Phi integrated with the state (DOP853, see
 :class:`SmoothFlow`) or, for stick-slip cycles, the event-driven integrator carrying
 the tangent vectors across every stick and slip transition with its saltation matrix
-(:class:`EventFlow`, :mod:`brakevib.stickslip.saltation`). Converged or not, unstable
+(:class:`EventFlow`, :mod:`brakevib.integrate.saltation`). Converged or not, unstable
 cycles are found as easily as stable ones: Newton does not care about attraction.
 """
 
@@ -175,13 +175,13 @@ class EventFlow:
         return initial_modes(self.contacts, 0.0, np.asarray(z, dtype=float), p)
 
     def field(self, z: np.ndarray, p: np.ndarray) -> np.ndarray:
-        from ..stickslip.saltation import mode_field
+        from ..integrate.saltation import mode_field
 
         return mode_field(self.contacts, 0.0, np.asarray(z, dtype=float), p, self._modes(z, p))
 
     def __call__(self, z0: np.ndarray, T: float, p: np.ndarray, tangent: bool = True) -> FlowResult:
         from ..stickslip import integrate_events
-        from ..stickslip.saltation import mode_field
+        from ..integrate.saltation import mode_field
 
         if not (math.isfinite(T) and T > 0):
             raise DivergenceError(f"period {T!r} is not a positive time", time=0.0)

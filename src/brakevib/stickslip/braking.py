@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -128,25 +127,3 @@ def spectrogram(ds: xr.Dataset, variable: str = "x2", window: float | None = Non
         out = out.assign_coords(disc_speed=("time", np.interp(tc, t, ds["disc_speed"].values),
                                             {"units": "m/s", "long_name": "disc speed"}))  # fmt: skip
     return out
-
-
-def spectrogram_figure(ds: xr.Dataset, path: str | Path, variable: str = "x2") -> Path:
-    """A time-frequency figure of a run (a braking stop): the spectrogram of ``variable``
-    in dB over time, the disc speed on a second axis, the stop time marked."""
-    from ..plots import plt, save_figure
-
-    spec = spectrogram(ds, variable)
-    fig, ax = plt.subplots(figsize=(9, 5), constrained_layout=True)
-    amp = spec[variable].values
-    floor = max(amp.max() * 1e-6, 1e-300)
-    mesh = ax.pcolormesh(spec["time"], spec["frequency"], 20 * np.log10(np.maximum(amp, floor)), shading="auto",
-                         cmap="magma")  # fmt: skip
-    fig.colorbar(mesh, ax=ax, label=f"amplitude of {variable} [dB re 1 {spec[variable].attrs['units']}]")
-    ax.set(xlabel="time [s]", ylabel="frequency [Hz]", title=f"spectrogram of {variable}")
-    if "disc_speed" in ds:
-        twin = ax.twinx()
-        twin.plot(ds["time"], ds["disc_speed"] * 3.6, color="cyan", lw=1.2)
-        twin.set_ylabel("disc speed [km/h]", color="cyan")
-    if "stop_time_s" in ds.attrs:
-        ax.axvline(float(ds.attrs["stop_time_s"]), color="white", ls="--", lw=1)
-    return save_figure(fig, path)

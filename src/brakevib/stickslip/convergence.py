@@ -21,7 +21,7 @@ from ..integrate import integrate
 from ..model.contacts import ContactSystem
 from ..model.friction import FrictionLaw
 from .cycle import final_cycle, sampled_cycle_statistics
-from .integrator import integrate_events
+from ..integrate.event import integrate_events
 
 
 SPREAD = {"period_s": "period_spread_s", "amplitude": "amplitude_spread"}
@@ -94,18 +94,3 @@ def regime_convergence(
             if ok.sum() >= 2:
                 ds.attrs[f"{name}_{label}_order"] = fitted_order(ds[dim].values[ok], err[ok])
     return ds
-
-
-def convergence_figure(ds: xr.Dataset, path) -> object:
-    """Relative errors of period and amplitude against dt (sgn) and eps (tanh), log-log."""
-    from ..plots import plt, save_figure
-
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
-    for ax, (name, dim, label) in zip(axes, (("sgn", "dt", "RK4 step dt [s]"), ("tanh", "eps", "tanh eps [m/s]"))):
-        for quantity in ("period", "amplitude"):
-            err = np.abs(ds[f"{name}_{quantity}_error"].values)
-            order = ds.attrs.get(f"{name}_{quantity}_order", np.nan)
-            ax.loglog(ds[dim], err, "o-", label=f"{quantity} (order {order:.2f})")
-        ax.set(xlabel=label, ylabel="relative error against the event-driven cycle", title=f"{name} -> event")
-        ax.legend()
-    return save_figure(fig, path)

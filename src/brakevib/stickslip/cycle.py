@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from ..model.contacts import STICK
-from .integrator import StickSlipRun
+from ..integrate.event import StickSlipRun
 
 MAX_MULTIPLICITY = 8
 

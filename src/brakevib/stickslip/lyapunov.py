@@ -3,7 +3,7 @@
 * :func:`saltation_lyapunov` -- tangent vectors integrated with the variational equations
   of each phase's smooth dynamics (dW/dt = J_mode(z) W, in the event integrator's stages)
   and carried across every transition by its saltation matrix
-  (:func:`~brakevib.stickslip.saltation.saltation_matrix`), QR re-orthonormalised every
+  (:func:`~brakevib.integrate.saltation.saltation_matrix`), QR re-orthonormalised every
   ``interval`` (Benettin et al., Meccanica 15, 1980; Müller, Chaos Solitons Fractals 5,
   1995, for the non-smooth extension). A stick collapses the perturbation of the sticking
   contact's sliding velocity, so exponents beyond the ones the sticks leave can be -inf.
@@ -26,7 +26,7 @@ import numpy as np
 from ..dynamics.lyapunov import LyapunovResult
 from ..errors import ParameterError
 from ..model.contacts import STICK, ContactSystem
-from .integrator import initial_modes, integrate_events
+from ..integrate.event import initial_modes, integrate_events
 
 HISTORY_POINTS = 200
 

@@ -24,7 +24,7 @@ import xarray as xr
 
 from ..analysis.signal import dominant_frequency, peak_excursion, settling_time, spectrum, stick_fraction
 from ..model.parameters import STIFFNESS_STUDIES, BrakeParameters
-from ..plots import family_figure, paper_figure
+from ..plots.run import family_figure, paper_figure
 from ..results import jsonable, save
 from ..simulation import simulate
 from ..units import KMH
@@ -273,7 +273,7 @@ def stability_section(study: Study) -> list[Claim]:
     """The pressure-speed stability map of steady sliding with the onset traced, and the
     claims it decides: is the paper's vibration at 1000-6000 N self-excited?"""
     from ..stability import BrakeProblem, critical_value, stability_map
-    from ..stability.plots import stability_map_figure
+    from ..plots.stability import stability_map_figure
 
     problem = BrakeProblem(BrakeParameters.preset("table1"))
     n_p, n_v = (25, 11) if study.quick else (60, 51)

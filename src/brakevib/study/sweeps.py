@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ..dynamics_plots import draw_lyapunov, draw_orbit, lyapunov_figure
+from ..plots.dynamics import draw_lyapunov, draw_orbit, lyapunov_figure
 from ..model.parameters import BrakeParameters
-from ..plots import save_figure
-from ..sweep import brake_bifurcation, brake_lyapunov_diagram
+from ..plots.run import save_figure
+from ..sweep.diagram import brake_bifurcation, brake_lyapunov_diagram
 from ..units import KMH
 from .claims import Check, Claim
 

@@ -98,7 +98,7 @@ def test_alignment_from_the_data_removes_the_bias_a_fixed_one_leaves(floquet_129
     from brakevib.model import BRAKE
     from brakevib.model.brake import pack
     from brakevib.model.parameters import BrakeParameters
-    from brakevib.sweep import brake_scale
+    from brakevib.sweep.diagram import brake_scale
 
     params = BrakeParameters().with_(pressure=12900.0, speed=30 / 3.6)
     p, scale = pack(params), np.array(brake_scale(params))

@@ -10,7 +10,8 @@ from brakevib.model.belt import BELT_CONTACTS
 from brakevib.model.brake import BRAKE_CONTACTS, pack
 from brakevib.model.friction import FrictionLaw
 from brakevib.simulation import belt_vector
-from brakevib.stickslip.convergence import convergence_figure, regime_convergence
+from brakevib.plots.stickslip import treatment_convergence_figure
+from brakevib.stickslip.convergence import regime_convergence
 from brakevib.stickslip.reference import belt_cycle
 
 BELT_VALUES = dict(m=1.0, k=1.0, c=0.0, N=1.0, mu_s=1.0, belt_speed=0.2, delta=3.0)
@@ -57,4 +58,4 @@ def test_brake_sgn_and_tanh_converge_to_the_event_driven_cycle(tmp_path):
     # the sgn run jitters from cycle to cycle (its chatter at stick), less with a finer step
     spread = ds["sgn_amplitude_spread"].values
     assert spread[-1] < spread[0]
-    assert convergence_figure(ds, tmp_path / "convergence.png").exists()
+    assert treatment_convergence_figure(ds, tmp_path / "convergence.png").exists()

@@ -59,7 +59,7 @@ def _stability(capsys, law, tmp_path):
 
 
 def _lyapunov(capsys, law, tmp_path):
-    from brakevib.sweep import stable_sliding_rate
+    from brakevib.sweep.diagram import stable_sliding_rate
 
     out = run_json(capsys, "lyapunov", "--initial", "steady", "--transient", "0", "--duration", "0.002", "--method",
                    "tangent", *friction_args(law))  # fmt: skip
@@ -68,7 +68,7 @@ def _lyapunov(capsys, law, tmp_path):
 
 
 def _bifurcation(capsys, law, tmp_path):
-    from brakevib.sweep import stable_sliding_rate
+    from brakevib.sweep.diagram import stable_sliding_rate
 
     nc = tmp_path / "diagram.nc"
     run_json(capsys, "bifurcation", "--vary", "pressure=4000", "--initial", "steady", "--transient", "0",
@@ -80,7 +80,7 @@ def _bifurcation(capsys, law, tmp_path):
 
 
 def _ensemble(capsys, law, tmp_path):
-    from brakevib.ensemble.brake_sweep import brake_sweep, parse_vary, summary, sweep_dataset
+    from brakevib.sweep.ensemble import brake_sweep, parse_vary, summary, sweep_dataset
     from brakevib.ensemble.executor import make_executor, run_sweep
 
     out = run_json(capsys, "ensemble", "--vary", "pressure=4000", "--transient", "0", "--duration", "0.002",
@@ -226,8 +226,8 @@ def test_vary_takes_units(capsys, argv, key, expected):
 
 
 def test_vary_parser_reads_units_into_the_sweep_unit():
-    from brakevib.ensemble.brake_sweep import parse_vary as ensemble_vary
-    from brakevib.sweep import parse_values, parse_vary
+    from brakevib.sweep.ensemble import parse_vary as ensemble_vary
+    from brakevib.sweep.diagram import parse_values, parse_vary
 
     var, values = parse_vary("speed=10km/h:30 km/h:5")
     assert var.unit == "km/h" and values.tolist() == [10.0, 15.0, 20.0, 25.0, 30.0]

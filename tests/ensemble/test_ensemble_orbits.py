@@ -17,7 +17,7 @@ import pytest
 from brakevib import BrakeParameters
 from brakevib.dynamics.orbit import Section
 from brakevib.errors import ParameterError
-from brakevib.sweep import brake_bifurcation, brake_lyapunov_diagram
+from brakevib.sweep.diagram import brake_bifurcation, brake_lyapunov_diagram
 from ensemble_helpers import kill_after_chunks
 
 import zarr  # noqa: E402,F401  (a test dependency: missing is a failure, not a skip)
@@ -89,7 +89,7 @@ def test_tangent_exponent_at_stable_sliding_is_the_largest_real_eigenvalue():
     ds = brake_bifurcation(params, "speed", [40.0], lyapunov="tangent", engine="ensemble", workers=1,
                            initial="steady", perturbation={"dx2": 1e-3}, dt=1e-5, duration=1.0, transient=0.0,
                            align=0.5)  # fmt: skip
-    from brakevib.sweep import stable_sliding_rate
+    from brakevib.sweep.diagram import stable_sliding_rate
 
     expected = stable_sliding_rate(params)
     assert expected < 0

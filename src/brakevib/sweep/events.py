@@ -42,8 +42,8 @@ from ..model.belt import BELT_CONTACTS
 from ..model.brake import BRAKE_CONTACTS
 from ..model.contacts import ContactSystem
 from ..model.system import System
-from .integrator import integrate_events
-from .lyapunov import saltation_lyapunov, two_trajectory_lyapunov
+from ..integrate.event import integrate_events
+from ..stickslip.lyapunov import saltation_lyapunov, two_trajectory_lyapunov
 
 RTOL, ATOL = 1e-10, 1e-13
 """Tolerances of the event-driven integration in sweeps (those of ``brakevib simulate``)."""

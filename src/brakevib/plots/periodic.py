@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ..plots import save_figure
+from .run import save_figure
 
 
 def _runs(stable: np.ndarray) -> list[slice]:

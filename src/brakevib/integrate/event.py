@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import DivergenceError, ParameterError
 from ..integrate import DEFAULT_BOUND
 from ..model.contacts import SLIP_NEGATIVE, SLIP_POSITIVE, SMOOTH, STICK, ContactSystem
-from . import _kernel
+from . import _event_kernel as _kernel
 from .saltation import saltation_matrix
 
 MODE_NAMES = {SLIP_NEGATIVE: "slip-", STICK: "stick", SLIP_POSITIVE: "slip+", SMOOTH: "smooth"}

@@ -17,8 +17,8 @@ from brakevib.model.brake import BRAKE_CONTACTS, pack
 from brakevib.model.friction import FrictionLaw
 from brakevib.simulation import belt_vector
 from brakevib.stickslip.reference import belt_cycle
-from brakevib.stickslip.sweeps import event_orbit_diagram
-from brakevib.sweep import brake_bifurcation
+from brakevib.sweep.events import event_orbit_diagram
+from brakevib.sweep.diagram import brake_bifurcation
 
 BELT_P = belt_vector(dict(m=1.0, k=1.0, c=0.0, N=1.0, mu_s=1.0, delta=3.0), FrictionLaw.of("decaying", "event"))
 SPEEDS = [0.1, 0.2, 0.3]

@@ -15,7 +15,7 @@ import pytest
 import zarr  # noqa: E402,F401  (a test dependency: missing is a failure, not a skip)
 
 from brakevib import BrakeParameters  # noqa: E402
-from brakevib.ensemble.brake_sweep import brake_sweep, parse_vary, sweep_dataset  # noqa: E402
+from brakevib.sweep.ensemble import brake_sweep, parse_vary, sweep_dataset  # noqa: E402
 from brakevib.ensemble.executor import ProcessExecutor, ThreadExecutor, run_sweep  # noqa: E402
 from brakevib.ensemble.store import SweepStore  # noqa: E402
 from brakevib.errors import BrakevibError, ParameterError  # noqa: E402
@@ -132,7 +132,7 @@ def test_cli_errors_are_one_line(tmp_path):
 
 
 def test_open_sweep_gives_the_grid_dataset(tmp_path):
-    from brakevib.ensemble.brake_sweep import open_sweep
+    from brakevib.sweep.ensemble import open_sweep
 
     spec, grid = _spec(n=3)
     store = SweepStore.create(tmp_path / "s.zarr", spec, chunk_size=2, grid=grid)
@@ -212,7 +212,7 @@ def test_a_store_whose_metadata_is_damaged_is_refused_in_one_line(tmp_path, clea
 
 
 def test_reading_a_damaged_store_names_the_chunk(tmp_path):
-    from brakevib.ensemble.brake_sweep import open_sweep
+    from brakevib.sweep.ensemble import open_sweep
 
     spec, grid = _spec(n=3)
     path = tmp_path / "s.zarr"

@@ -16,7 +16,7 @@ import distributed  # noqa: E402,F401  (a test dependency: missing is a failure,
 import zarr  # noqa: E402,F401  (a test dependency: missing is a failure, not a skip)
 
 from brakevib import BrakeParameters  # noqa: E402
-from brakevib.ensemble.brake_sweep import brake_sweep, parse_vary  # noqa: E402
+from brakevib.sweep.ensemble import brake_sweep, parse_vary  # noqa: E402
 from brakevib.ensemble.executor import DaskExecutor, ThreadExecutor, plan_chunks, run_sweep  # noqa: E402
 from brakevib.ensemble.store import SweepStore  # noqa: E402
 

@@ -14,8 +14,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from .analysis.signal import phase_plane, spectrum  # noqa: E402
-from .errors import BrakevibError  # noqa: E402
+from ..analysis.signal import phase_plane, spectrum  # noqa: E402
+from ..errors import BrakevibError  # noqa: E402
 
 PANELS = (("x1", "brake pad (x1)"), ("x2", "brake disc (x2)"))
 

@@ -17,7 +17,7 @@ from brakevib.model.linear import linear_system
 from brakevib.model.lorenz import lorenz_equilibrium
 from brakevib.model.parameters import BrakeParameters
 from brakevib.results import load, save
-from brakevib.sweep import brake_bifurcation, parse_values, parse_vary, sweep_variable
+from brakevib.sweep.diagram import brake_bifurcation, parse_values, parse_vary, sweep_variable
 
 ROTATION, ROTATION_P = linear_system([[0.0, 1.0], [-1.0, 0.0]])  # x = cos t, y = -sin t from (1, 0)
 

@@ -24,8 +24,8 @@ from ..model.friction import FrictionLaw
 from ..model.parameters import BrakeParameters, unit_of
 from ..simulation import initial_state
 from ..units import KMH, parse_grid, reader, split_vary
-from .executor import EnsembleSpec
-from .run import EnsembleResult, Reducer
+from ..ensemble.executor import EnsembleSpec
+from ..ensemble.run import EnsembleResult, Reducer
 
 
 @dataclass(frozen=True)
@@ -180,7 +180,7 @@ def summary(ds: xr.Dataset) -> dict:
 def open_sweep(path) -> xr.Dataset:
     """The Dataset of a finished (or partly finished) brake sweep store on its grid; the
     points of chunks not yet done are NaN (``diverged_at_step`` -1, ``sample_count`` 0)."""
-    from .store import SweepStore
+    from ..ensemble.store import SweepStore
 
     store = SweepStore.open(path)
     grid = {name: np.asarray(store.group[f"grid_{name}"][...]) for name in store.attrs["grid"]}

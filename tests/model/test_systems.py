@@ -83,7 +83,7 @@ def test_builtins_run_through_the_common_integrator():
 # -- a system of one's own, exactly as the brakevib.model docstring tells: the docs' example
 # module (docs/_hooks/duffing_example.py, shown whole on the systems page) ---------------
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "docs" / "_hooks"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "docs" / "_hooks"))
 from duffing_example import DUFFING  # noqa: E402
 
 

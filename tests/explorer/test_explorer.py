@@ -26,7 +26,7 @@ from brakevib.model.friction import FrictionLaw
 from brakevib.simulation import simulate
 from brakevib.stability import BrakeProblem, critical_value
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ARTIFACTS = ROOT / "test-artifacts"
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--headless", "--disable-gpu", "--disable-background-networking",

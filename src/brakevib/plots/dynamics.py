@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from .plots import save_figure  # noqa: E402
+from .run import save_figure  # noqa: E402
 
 REGIME_COLORS = {
     "steady": "tab:green", "periodic": "tab:blue", "quasiperiodic": "tab:purple", "chaotic": "tab:red",

@@ -22,15 +22,15 @@ from typing import Callable, Mapping
 import numpy as np
 import xarray as xr
 
-from .dynamics.orbit import OrbitSettings, Section, lyapunov_diagram, orbit_diagram
-from .dynamics.regimes import RegimeRule
-from .errors import ParameterError
-from .integrate import check_step
-from .model.brake import BRAKE, BRAKE_CONTACTS, PHYSICAL_NAMES, STATE_NAMES, pack, steady_sliding
-from .model.friction import FrictionLaw
-from .model.parameters import PARAMETER_GROUPS, BrakeParameters, unit_of
-from .simulation import initial_state, representative_states
-from .units import KMH, parse_grid, reader, split_vary
+from ..dynamics.orbit import OrbitSettings, Section, lyapunov_diagram, orbit_diagram
+from ..dynamics.regimes import RegimeRule
+from ..errors import ParameterError
+from ..integrate import check_step
+from ..model.brake import BRAKE, BRAKE_CONTACTS, PHYSICAL_NAMES, STATE_NAMES, pack, steady_sliding
+from ..model.friction import FrictionLaw
+from ..model.parameters import PARAMETER_GROUPS, BrakeParameters, unit_of
+from ..simulation import initial_state, representative_states
+from ..units import KMH, parse_grid, reader, split_vary
 
 
 @dataclass(frozen=True)
@@ -183,9 +183,9 @@ def _settings(params, dt, duration, transient, section, lyapunov, lyapunov_durat
 
 def _diagrams(law: FrictionLaw):
     """(orbit diagram, Lyapunov diagram) of the brake for the law's treatment: fixed-step
-    RK4 for sgn/tanh, event-driven stick-slip (:mod:`brakevib.stickslip.sweeps`) for event."""
+    RK4 for sgn/tanh, event-driven stick-slip (:mod:`brakevib.sweep.events`) for event."""
     if law.event_driven:
-        from .stickslip.sweeps import event_lyapunov_diagram, event_orbit_diagram
+        from .events import event_lyapunov_diagram, event_orbit_diagram
 
         return partial(event_orbit_diagram, BRAKE_CONTACTS), partial(event_lyapunov_diagram, BRAKE_CONTACTS)
     return partial(orbit_diagram, BRAKE), partial(lyapunov_diagram, BRAKE)
@@ -201,7 +201,7 @@ def _runner(engine: str, ensemble, law: FrictionLaw, sweep: str, section: Sectio
     one value per task in worker processes. ``engine``: ``ensemble`` (required: a sweep it
     cannot run is an error), ``values`` (one value per task) or ``auto`` (the ensemble
     wherever its kernel can run the sweep)."""
-    from .ensemble.orbits import OrbitEnsemble, unsupported
+    from ..ensemble.orbits import OrbitEnsemble, unsupported
 
     if engine not in ENGINES:
         raise ParameterError(f"unknown engine {engine!r}; known: {', '.join(ENGINES)}")

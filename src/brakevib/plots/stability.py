@@ -24,7 +24,7 @@ def stability_map_figure(ds: xr.Dataset, path: str | Path, title: str | None = N
     import matplotlib.pyplot as plt
     from matplotlib.colors import TwoSlopeNorm
 
-    from ..plots import save_figure
+    from .run import save_figure
 
     name2, name1 = ds["max_real"].dims
     x, y = ds[name1].values, ds[name2].values
@@ -68,7 +68,7 @@ def root_locus_figure(ds: xr.Dataset, path: str | Path, title: str | None = None
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..plots import save_figure
+    from .run import save_figure
 
     name = ds.attrs["parameter"]
     x = ds[name].values

@@ -1,0 +1,196 @@
+"""The brake in stick-slip modes (consistent formulation): the mode forces, right-hand
+side, Jacobian and contact functions of :data:`BRAKE_CONTACTS`."""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from ..contacts import SMOOTH, STICK, ContactSystem, contact_kernel, mode_jacobian_kernel, mode_rhs_kernel
+from ..friction import friction_coefficient, friction_coefficient_slope, sliding_friction, sliding_friction_slope
+from .scalar import (
+    BRAKE,
+    C1,
+    C12,
+    C23,
+    C2X,
+    C3,
+    DELTA,
+    EPS,
+    K1,
+    K12,
+    K23,
+    K2X,
+    K3,
+    LAW,
+    M1,
+    M2,
+    M3,
+    MU_S,
+    _PAD_DX,
+    _PAD_X,
+    _check_event_formulation,
+    _equations,
+    _friction_coefficients,
+    _frictionless_jacobian,
+    _smooth_jacobian,
+    _smooth_rhs,
+    disc_speed,
+)
+from .scalar import C2Y, PRESSURE
+
+@nb.njit(cache=True)
+def _mode_forces(t, z, p, modes, F, G, out):
+    """Friction forces on the pads F = (F1, F3) [N] in ``modes`` and their gradients G
+    (2, 12); ``out`` (2, 3) gets (vr, F, mu_s N) per contact. Sticking contacts get the
+    force that keeps vr = 0 (d vr/dt = 0 solved for F); sliding ones mu(vr) N with the
+    law's sgn replaced by the mode's direction; SMOOTH ones the run's sgn/tanh treatment.
+    Consistent formulation (the pad and the disc feel the same force)."""
+    mu_s, mu_m, alpha, beta = _friction_coefficients(p)
+    v, dv = disc_speed(t, p)
+    law, eps, delta = int(p[LAW]), p[EPS], p[DELTA]
+    G[:, :] = 0.0
+    normal = np.empty(2)
+    for j in range(2):
+        ia = 1 if j == 0 else 3
+        k = p[K12] if j == 0 else p[K23]
+        c = p[C12] if j == 0 else p[C23]
+        normal[j] = k * (z[ia] - z[ia + 2]) + c * (z[ia + 6] - z[ia + 8])
+        vr = z[_PAD_DX[j]] - v - z[8]
+        out[j, 0] = vr
+        out[j, 2] = mu_s * normal[j]
+        mode = modes[j]
+        if mode == STICK:
+            continue
+        if mode == SMOOTH:
+            mu = friction_coefficient(law, vr, mu_s, mu_m, alpha, beta, eps, delta)
+            slope = friction_coefficient_slope(law, vr, mu_s, mu_m, alpha, beta, eps, delta)
+        else:
+            mu = sliding_friction(law, vr, float(mode), mu_s, mu_m, alpha, beta, delta)
+            slope = sliding_friction_slope(law, vr, float(mode), mu_s, mu_m, alpha, beta, delta)
+        F[j] = mu * normal[j]
+        G[j, ia] += mu * k
+        G[j, ia + 2] -= mu * k
+        G[j, ia + 6] += mu * c
+        G[j, ia + 8] -= mu * c
+        G[j, _PAD_DX[j]] += normal[j] * slope
+        G[j, 8] -= normal[j] * slope
+    stick0, stick1 = modes[0] == STICK, modes[1] == STICK
+    if stick0 or stick1:
+        m = (p[M1], p[M3])
+        kx = (p[K1], p[K3])
+        cx = (p[C1], p[C3])
+        inv2 = 1.0 / p[M2]
+        b2 = p[C2X] * z[8] + p[K2X] * z[2]
+        # d vr_j/dt = (F_j - B_j)/m_j + (F1 + F3 + B2)/m2 - dv/dt = 0, B = c dx + k x
+        r = np.empty(2)
+        dr = np.zeros((2, 12))
+        for j in range(2):
+            r[j] = dv + (cx[j] * z[_PAD_DX[j]] + kx[j] * z[_PAD_X[j]]) / m[j] - b2 * inv2
+            dr[j, _PAD_X[j]] += kx[j] / m[j]
+            dr[j, _PAD_DX[j]] += cx[j] / m[j]
+            dr[j, 2] -= p[K2X] * inv2
+            dr[j, 8] -= p[C2X] * inv2
+        if stick0 and stick1:
+            a, b, d = 1.0 / m[0] + inv2, inv2, 1.0 / m[1] + inv2
+            det = a * d - b * b
+            F[0] = (d * r[0] - b * r[1]) / det
+            F[1] = (a * r[1] - b * r[0]) / det
+            for i in range(12):
+                G[0, i] = (d * dr[0, i] - b * dr[1, i]) / det
+                G[1, i] = (a * dr[1, i] - b * dr[0, i]) / det
+        else:
+            j = 0 if stick0 else 1
+            o = 1 - j
+            a = 1.0 / m[j] + inv2
+            F[j] = (r[j] - F[o] * inv2) / a
+            for i in range(12):
+                G[j, i] = (dr[j, i] - G[o, i] * inv2) / a
+    out[0, 1], out[1, 1] = F[0], F[1]
+    return normal[0], normal[1]
+
+
+@mode_rhs_kernel
+def brake_mode_rhs(t, z, p, modes, dz):
+    if modes[0] == SMOOTH and modes[1] == SMOOTH:
+        _smooth_rhs(t, z, p, dz)
+        return
+    F = np.zeros(2)
+    G = np.empty((2, 12))
+    out = np.empty((2, 3))
+    n1, n3 = _mode_forces(t, z, p, modes, F, G, out)
+    _equations(z, p, F[0], F[0], F[1], F[1], n1, n3, n3, dz)
+
+
+@mode_jacobian_kernel
+def brake_mode_jacobian(t, z, p, modes, J):
+    if modes[0] == SMOOTH and modes[1] == SMOOTH:
+        _smooth_jacobian(t, z, p, J)
+        return
+    F = np.zeros(2)
+    G = np.empty((2, 12))
+    out = np.empty((2, 3))
+    _mode_forces(t, z, p, modes, F, G, out)
+    _frictionless_jacobian(p, p[C23], J)
+    for i in range(12):
+        J[6, i] += G[0, i] / p[M1]
+        J[8, i] -= (G[0, i] + G[1, i]) / p[M2]
+        J[10, i] += G[1, i] / p[M3]
+
+
+@contact_kernel
+def brake_contact(t, z, p, modes, out, grad):
+    F = np.zeros(2)
+    G = np.empty((2, 12))
+    _mode_forces(t, z, p, modes, F, G, out)
+    grad[:, :, :] = 0.0
+    for j in range(2):
+        ia = 1 if j == 0 else 3
+        k = p[K12] if j == 0 else p[K23]
+        c = p[C12] if j == 0 else p[C23]
+        grad[j, 0, _PAD_DX[j]] = 1.0
+        grad[j, 0, 8] = -1.0
+        for i in range(12):
+            grad[j, 1, i] = G[j, i]
+        grad[j, 2, ia] = p[MU_S] * k
+        grad[j, 2, ia + 2] = -p[MU_S] * k
+        grad[j, 2, ia + 6] = p[MU_S] * c
+        grad[j, 2, ia + 8] = -p[MU_S] * c
+
+
+
+@mode_rhs_kernel
+def brake_power(t, z, p, modes, out):
+    """Integrands of the energy books [W] (consistent formulation): friction power on the
+    bodies F1 (dx1 - dx2) + F3 (dx3 - dx2), damper power, pressure power p (dy1 - dy3),
+    friction heat -(F1 vr1 + F3 vr3) and the drive power (F1 + F3) v the disc's rotation
+    delivers; drive + pressure = heat + damping + dE/dt."""
+    F = np.zeros(2)
+    G = np.empty((2, 12))
+    c = np.empty((2, 3))
+    _mode_forces(t, z, p, modes, F, G, c)
+    v, _ = disc_speed(t, p)
+    dx1, dy1, dx2, dy2, dx3, dy3 = z[6], z[7], z[8], z[9], z[10], z[11]
+    out[0] = F[0] * (dx1 - dx2) + F[1] * (dx3 - dx2)
+    out[1] = (p[C1] * dx1 * dx1 + p[C3] * dx3 * dx3 + p[C2X] * dx2 * dx2 + p[C2Y] * dy2 * dy2
+              + p[C12] * (dy1 - dy2) ** 2 + p[C23] * (dy2 - dy3) ** 2)  # fmt: skip
+    out[2] = p[PRESSURE] * (dy1 - dy3)
+    out[3] = -(F[0] * c[0, 0] + F[1] * c[1, 0])
+    out[4] = (F[0] + F[1]) * v
+
+
+
+BRAKE_CONTACTS = ContactSystem(
+    system=BRAKE,
+    contact_names=("pad1", "pad3"),
+    rhs=brake_mode_rhs,
+    jacobian=brake_mode_jacobian,
+    contact=brake_contact,
+    power=brake_power,
+    power_names=("friction_power", "damping_power", "pressure_power", "friction_heat", "drive_power"),
+    observed=2,
+    velocity_index=8,
+    check=_check_event_formulation,
+)
+"""The brake as a contact system (pad 1 and pad 3 on the disc) for :mod:`brakevib.stickslip`;
+extrema are recorded for the disc's tangential displacement x2."""

@@ -1,0 +1,11 @@
+"""Every figure of the package, a module per kind of result; each function takes the
+Dataset an analysis returns (or writes) and a path, and returns the path it wrote.
+
+* :mod:`.run` -- a single run: time series, spectrum, phase plane; the paper's figures;
+* :mod:`.dynamics` -- orbit (bifurcation) and Lyapunov diagrams, convergence of exponents;
+* :mod:`.stability` -- stability maps and root loci;
+* :mod:`.periodic` -- branches of cycles from continuation;
+* :mod:`.stickslip` -- braking stops and the event/sgn/tanh convergence study.
+
+matplotlib is imported by these modules only, when a figure is drawn.
+"""
