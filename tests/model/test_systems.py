@@ -10,7 +10,7 @@ import pytest
 from brakevib.dynamics import lyapunov_spectrum
 from brakevib.errors import ParameterError
 from brakevib.integrate import integrate
-from brakevib.model import RUN_SETTINGS, SYSTEMS, get_system
+from brakevib.model import SYSTEMS, get_system
 from brakevib.model.brake import BRAKE, pack, steady_sliding
 from brakevib.model.friction import FrictionLaw
 from brakevib.model.linear import linear_system
@@ -18,12 +18,11 @@ from brakevib.model.lorenz import LORENZ, lorenz_equilibrium
 from brakevib.model.parameters import BrakeParameters
 
 
-def test_registry_holds_the_four_builtins():
-    assert set(SYSTEMS) == {"brake", "belt", "lorenz", "rossler"}
-    assert set(RUN_SETTINGS) == set(SYSTEMS)
+def test_registry_holds_the_builtins():
+    assert set(SYSTEMS) == {"brake", "belt", "lorenz", "rossler", "hopf", "coupled"}
     for name, system in SYSTEMS.items():
         assert system.name == name
-        settings = RUN_SETTINGS[name]
+        settings = system.settings
         assert len(settings.initial) == system.dimension
         assert settings.coordinate in system.state_names
 
@@ -74,7 +73,7 @@ def test_lorenz_equilibria_are_fixed_points():
 
 def test_builtins_run_through_the_common_integrator():
     for name, system in SYSTEMS.items():
-        s = RUN_SETTINGS[name]
+        s = system.settings
         traj = integrate(system, system.pack(), np.array(s.initial), 200 * s.dt, dt=s.dt)
         assert traj.states.shape == (201, system.dimension)
         assert np.all(np.isfinite(traj.states))

@@ -49,7 +49,6 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
                 output, plot, as_json, dask, resume, overwrite, chunk_size) -> None:  # fmt: skip
     """Bifurcation (orbit) diagram: sampled coordinate and regime against one parameter."""
     from ..dynamics.orbit import SWEEPS, OrbitSettings, Section
-    from ..model import RUN_SETTINGS
     from ..sweep.diagram import brake_bifurcation, parse_vary
     from ..units import to_si
     from .lyapunov import sweep_json
@@ -63,7 +62,7 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
                     friction_model=friction_model, delta=delta)  # fmt: skip
     system = run.system
     unit = "s" if run.is_brake else ""
-    coordinate = coordinate or RUN_SETTINGS[system.name].coordinate
+    coordinate = coordinate or system.settings.coordinate
     if coordinate not in system.state_names:
         raise ParameterError(f"--coordinate {coordinate!r}: states of {system.name} are {', '.join(system.state_names)}")
     if sweep not in SWEEPS:

@@ -10,7 +10,7 @@ import click
 import numpy as np
 
 from ..errors import ParameterError
-from ..model import RUN_SETTINGS, get_system
+from ..model import get_system
 from ..model.friction import FrictionLaw
 from ..model.parameters import BrakeParameters
 from ..units import to_si
@@ -100,7 +100,7 @@ def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, t
     from ..simulation import initial_state, representative_states
 
     system = get_system(system_name)
-    defaults = RUN_SETTINGS[system.name]
+    defaults = system.settings
     brake = system.name == "brake"
     times = dict(
         dt=_time(dt, "dt", defaults.dt, brake),

@@ -225,7 +225,6 @@ def _title(run: Run) -> str:
 
 def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, engine, plot, as_json) -> None:
     from ..dynamics.orbit import OrbitSettings, Section
-    from ..model import RUN_SETTINGS
     from ..sweep.diagram import brake_bifurcation, brake_lyapunov_diagram, parse_values, parse_vary
     from .bifurcation import _orbit_diagram
 
@@ -255,7 +254,7 @@ def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, 
             raise ParameterError("--pressures/--speeds apply to the brake only")
         name, values = system_vary(run, vary)
         settings = OrbitSettings(dt=run.dt, duration=run.duration, transient=run.transient,
-                                 section=Section(RUN_SETTINGS[run.system.name].coordinate), lyapunov=lmethod,
+                                 section=Section(run.system.settings.coordinate), lyapunov=lmethod,
                                  d0=d0, align=align, seed=seed, settle=settle)  # fmt: skip
         with progress_bar("Lyapunov sweep", enabled=not as_json) as progress:
             ds = _orbit_diagram(run)(run.p, name.strip(), values, settings, z0=run.z0, workers=workers,

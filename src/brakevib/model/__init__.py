@@ -1,76 +1,52 @@
-"""The dynamical systems the package knows, by name.
+"""The dynamical systems the package knows, and the one way to name one.
 
-:data:`SYSTEMS` maps a name to a :class:`~brakevib.model.system.System`; every algorithm
-(integration, Lyapunov exponents, orbit diagrams, regimes) takes one of these, and the CLI
-picks one with ``--system NAME``. :data:`RUN_SETTINGS` holds, per system, a step and
-times that resolve its dynamics and a default initial state.
+Every algorithm (integration, Lyapunov exponents, orbit diagrams, stability, periodic
+orbits, ensembles) takes a :class:`~brakevib.model.system.System`, which carries all it
+may ask (:class:`~brakevib.model.system.System`'s numbered list). :func:`get_system`
+turns what a user types after ``--system`` into one:
 
-Adding a system of your own
----------------------------
-1. Write the right-hand side and its analytic Jacobian as plain functions on arrays and
-   compile them with the decorators of :mod:`brakevib.model.system`::
+* a built-in name (:data:`BUILTIN`: brake, belt, lorenz, rossler, hopf, coupled);
+* ``path/to/file.py:NAME``: the ``System`` called NAME in a Python file of yours;
+* ``package.module:NAME``: the ``System`` NAME in an importable module;
+* a name an installed package registers in the ``brakevib.systems`` entry-point group
+  (``[project.entry-points."brakevib.systems"] duffing = "mypkg.duffing:DUFFING"``).
 
-       from brakevib.model.system import System, rhs_kernel, jacobian_kernel
-
-       @rhs_kernel
-       def duffing_rhs(t, z, p, dz):          # p = (delta, alpha, beta)
-           dz[0] = z[1]
-           dz[1] = -p[0] * z[1] - p[1] * z[0] - p[2] * z[0] ** 3
-
-       @jacobian_kernel
-       def duffing_jacobian(t, z, p, J):
-           J[0, 0] = 0.0; J[0, 1] = 1.0
-           J[1, 0] = -p[1] - 3.0 * p[2] * z[0] ** 2; J[1, 1] = -p[0]
-
-   Both must be free of Python objects (numba ``nopython``); write every entry of ``J``.
-2. Describe it: ``DUFFING = System(name="duffing", state_names=("q", "dq"), ...,
-   parameter_names=("delta", "alpha", "beta"), defaults=(0.1, -1.0, 1.0),
-   rhs=duffing_rhs, jacobian=duffing_jacobian)``.
-3. Register it (optional, for the CLI): ``SYSTEMS["duffing"] = DUFFING`` and
-   ``RUN_SETTINGS["duffing"] = RunSettings(dt=0.01, duration=500, transient=100,
-   initial=(0.1, 0.0))``. Put the module in ``brakevib/model`` and the two lines below to
-   make it a built-in.
-
-The compiled integrators take the kernels as first-class function arguments, so a new
-system needs no new integrator code and nothing is recompiled but its own two kernels.
-See ``docs/systems.md``.
+A plug-in file or module is Python code that brakevib imports and runs, with your
+permissions: use only files you trust. See ``docs/systems.md`` for a system of your own
+(a Duffing oscillator in one file).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import importlib
+from pathlib import Path
 
 from .._lazy import lazy_exports
 from ..errors import ParameterError
 
 _export, _exported = lazy_exports(globals(), {
-    ".belt": ("BELT",), ".brake": ("BRAKE",), ".lorenz": ("LORENZ",), ".rossler": ("ROSSLER",), ".system": ("System",),
+    ".belt": ("BELT",), ".brake": ("BRAKE",), ".coupled": ("COUPLED",), ".hopf": ("HOPF",), ".lorenz": ("LORENZ",),
+    ".rossler": ("ROSSLER",), ".system": ("FastPath", "RunSettings", "System"), ".quantity": ("Quantity",),
 })  # fmt: skip
 
+BUILTIN = {
+    "brake": "brakevib.model.brake:BRAKE",
+    "belt": "brakevib.model.belt:BELT",
+    "lorenz": "brakevib.model.lorenz:LORENZ",
+    "rossler": "brakevib.model.rossler:ROSSLER",
+    "hopf": "brakevib.model.hopf:HOPF",
+    "coupled": "brakevib.model.coupled:COUPLED",
+}
+"""The built-in systems: name -> ``module:ATTRIBUTE`` (imported on first use)."""
 
-@dataclass(frozen=True)
-class RunSettings:
-    """How to run a system by default: RK4 step ``dt``, ``duration`` of the recorded part,
-    ``transient`` discarded before it (all in the system's time unit), the ``initial``
-    state, and the ``coordinate`` an orbit diagram samples."""
+ENTRY_POINTS = "brakevib.systems"
+"""The entry-point group where installed packages register systems."""
 
-    dt: float
-    duration: float
-    transient: float
-    initial: tuple[float, ...]
-    coordinate: str
+SYSTEM_HELP = ("system: " + ", ".join(BUILTIN) + ", or your own as FILE.py:NAME or package.module:NAME "
+               "(Python that brakevib imports and runs: trust it)")  # fmt: skip
+"""The help of every command's ``--system``."""
 
-
-_BUILTIN = {"brake": "BRAKE", "belt": "BELT", "lorenz": "LORENZ", "rossler": "ROSSLER"}
-
-
-def _systems() -> dict[str, System]:
-    """``SYSTEMS``, the built-in systems by name, made on first use (a system's module
-    loads numba); a system registered in it stays there."""
-    global SYSTEMS
-    if "SYSTEMS" not in globals():
-        SYSTEMS = {name: _export(attribute) for name, attribute in _BUILTIN.items()}
-    return SYSTEMS
+_LOADED: dict[str, object] = {}
 
 
 def __getattr__(name: str):
@@ -81,23 +57,109 @@ def __dir__() -> list[str]:
     return sorted(set(_exported()) | {"SYSTEMS"})
 
 
-RUN_SETTINGS: dict[str, RunSettings] = {
-    # 1e-5 s resolves the pads' 2.7 kHz normal mode with RK4; 0.5 s lets the load step settle
-    "brake": RunSettings(dt=1e-5, duration=1.0, transient=0.5, initial=(0.0,) * 12, coordinate="x2"),
-    # the belt defaults (m = k = 1) have a period of about 2 pi
-    "belt": RunSettings(dt=1e-3, duration=300.0, transient=200.0, initial=(0.0, 0.0), coordinate="q"),
-    "lorenz": RunSettings(dt=0.01, duration=1000.0, transient=50.0, initial=(1.0, 1.0, 1.0), coordinate="z"),
-    "rossler": RunSettings(dt=0.02, duration=2000.0, transient=200.0, initial=(1.0, 1.0, 0.0), coordinate="x"),
-}
+def _systems() -> dict:
+    """``SYSTEMS``: the built-in systems by name (imports every one)."""
+    return {name: get_system(name) for name in BUILTIN}
 
 
-def get_system(name: str) -> System:
-    """The built-in system ``name``; an unknown name raises :class:`ParameterError`."""
-    systems = _systems()
+def _plugins() -> dict[str, object]:
+    from importlib.metadata import entry_points
+
+    return {ep.name: ep for ep in entry_points(group=ENTRY_POINTS)}
+
+
+def _attribute(module, name: str, where: str):
+    from .system import System
+
     try:
-        return systems[name]
-    except KeyError:
-        raise ParameterError(f"unknown system {name!r}; known: {', '.join(systems)}") from None
+        value = getattr(module, name)
+    except AttributeError:
+        raise ParameterError(f"--system {where}: no {name!r} in it") from None
+    if not isinstance(value, System):
+        raise ParameterError(f"--system {where}: {name} is a {type(value).__name__}, not a brakevib System")
+    return value
 
 
-__all__ = ["BELT", "BRAKE", "LORENZ", "ROSSLER", "RUN_SETTINGS", "RunSettings", "SYSTEMS", "System", "get_system"]
+def _from_file(path: str, name: str, spec: str):
+    import importlib.util
+    import sys
+
+    file = Path(path).expanduser()
+    if not file.is_file():
+        raise ParameterError(f"--system {spec}: no file {str(file)!r}")
+    import hashlib
+
+    digest = hashlib.sha1(str(file.resolve()).encode()).hexdigest()[:12]
+    module_name = f"brakevib_plugin_{file.stem}_{digest}"
+    if module_name in sys.modules:
+        return _attribute(sys.modules[module_name], name, spec)
+    loader = importlib.util.spec_from_file_location(module_name, file)
+    if loader is None or loader.loader is None:
+        raise ParameterError(f"--system {spec}: {str(file)!r} is not a Python file")
+    module = importlib.util.module_from_spec(loader)
+    sys.modules[module_name] = module  # numba's cache and pickling find the module by name
+    try:
+        loader.loader.exec_module(module)
+    except Exception as exc:  # a user's file: its own error, in one line
+        del sys.modules[module_name]
+        where = f"{exc.__class__.__name__}: {exc}".splitlines()[0]
+        raise ParameterError(f"--system {spec}: importing {str(file)!r} failed: {where}") from None
+    return _attribute(module, name, spec)
+
+
+def _from_module(module_name: str, name: str, spec: str):
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ParameterError(f"--system {spec}: cannot import {module_name!r} ({exc})") from None
+    except Exception as exc:
+        where = f"{exc.__class__.__name__}: {exc}".splitlines()[0]
+        raise ParameterError(f"--system {spec}: importing {module_name!r} failed: {where}") from None
+    return _attribute(module, name, spec)
+
+
+def get_system(spec: str):
+    """The :class:`~brakevib.model.system.System` ``spec`` names (module docstring); a
+    bad spec raises :class:`ParameterError` in one line."""
+    if not isinstance(spec, str) or not spec.strip():
+        raise ParameterError(f"--system {spec!r}: expected a name, FILE.py:NAME or package.module:NAME")
+    spec = spec.strip()
+    if spec in _LOADED:
+        return _LOADED[spec]
+    if spec in BUILTIN:
+        module, _, name = BUILTIN[spec].partition(":")
+        system = getattr(importlib.import_module(module), name)
+    elif ":" in spec:
+        where, _, name = spec.rpartition(":")
+        if not name.isidentifier():
+            raise ParameterError(f"--system {spec}: {name!r} is not a Python name")
+        if where.endswith(".py") or "/" in where or "\\" in where:
+            system = _from_file(where, name, spec)
+        else:
+            system = _from_module(where, name, spec)
+    else:
+        plugins = _plugins()
+        if spec not in plugins:
+            known = ", ".join(list(BUILTIN) + sorted(plugins))
+            raise ParameterError(f"unknown system {spec!r}; known: {known}, or FILE.py:NAME / package.module:NAME")
+        try:
+            system = plugins[spec].load()
+        except Exception as exc:
+            raise ParameterError(f"--system {spec}: the installed plug-in failed to load ({exc})") from None
+        from .system import System
+
+        if not isinstance(system, System):
+            raise ParameterError(f"--system {spec}: the plug-in gives a {type(system).__name__}, not a brakevib System")
+    if not system.origin and spec not in BUILTIN:
+        object.__setattr__(system, "origin", spec)  # where a spawned worker finds it again
+    _LOADED[spec] = system
+    return system
+
+
+def system_names() -> list[str]:
+    """The names ``--system`` takes without a path: built-in and installed plug-ins."""
+    return list(BUILTIN) + sorted(n for n in _plugins() if n not in BUILTIN)
+
+
+__all__ = ["BELT", "BRAKE", "BUILTIN", "COUPLED", "ENTRY_POINTS", "FastPath", "HOPF", "LORENZ", "Quantity",
+           "ROSSLER", "RunSettings", "SYSTEMS", "SYSTEM_HELP", "System", "get_system", "system_names"]  # fmt: skip

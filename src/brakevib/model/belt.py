@@ -22,12 +22,15 @@ sliding (known direction) or sticking (q' = v_belt, friction k q + c v_belt).
 
 from __future__ import annotations
 
+import math
+
 import numba as nb
 import numpy as np
 
 from .contacts import SMOOTH, STICK, ContactSystem, contact_kernel, mode_jacobian_kernel, mode_rhs_kernel
 from .friction import friction_coefficient, friction_coefficient_slope, sliding_friction, sliding_friction_slope
-from .system import System, jacobian_kernel, rhs_kernel
+from .quantity import Quantity
+from .system import RunSettings, System, jacobian_kernel, rhs_kernel
 
 PARAMETER_NAMES = ("m", "c", "k", "N", "belt_speed", "mu_s", "mu_m", "v_m", "friction_law", "eps", "delta")
 DEFAULTS = (1.0, 0.0, 1.0, 1.0, 0.2, 0.57, 0.35, 0.5, 0.0, 1e-3, 0.0)
@@ -117,32 +120,7 @@ def belt_power(t, z, p, modes, out):
     out[3] = force * p[V]
 
 
-BELT = System(
-    name="belt",
-    state_names=("q", "dq"),
-    state_units=("m", "m/s"),
-    state_long_names=("mass displacement", "mass velocity"),
-    parameter_names=PARAMETER_NAMES,
-    defaults=DEFAULTS,
-    rhs=belt_rhs,
-    jacobian=belt_jacobian,
-    description="1-DOF mass on a moving belt with friction (stick-slip oscillator)",
-    parameter_units=tuple(UNITS.get(name, "") for name in PARAMETER_NAMES),
-    sliding_speed="belt_speed",
-)
 
-BELT_CONTACTS = ContactSystem(
-    system=BELT,
-    contact_names=("belt",),
-    rhs=belt_mode_rhs,
-    jacobian=belt_mode_jacobian,
-    contact=belt_contact,
-    power=belt_power,
-    power_names=("friction_power", "damping_power", "friction_heat", "drive_power"),
-    observed=0,
-    velocity_index=1,
-)
-"""The belt as a contact system for :mod:`brakevib.stickslip`."""
 
 
 def belt_equilibrium(p: np.ndarray) -> np.ndarray:
@@ -155,3 +133,47 @@ def belt_equilibrium(p: np.ndarray) -> np.ndarray:
 def belt_energy(states: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Mechanical energy m q'^2/2 + k q^2/2 [J] along states (..., 2)."""
     return 0.5 * p[M] * states[..., 1] ** 2 + 0.5 * p[K] * states[..., 0] ** 2
+
+
+def belt_far_states(p: np.ndarray, z_eq: np.ndarray) -> list[np.ndarray]:
+    """Starts far from steady sliding: the mass kicked to twice the belt speed (it
+    sticks on the way back) and the mass at rest undeformed."""
+    kicked = z_eq.copy()
+    kicked[1] += 2.0 * p[V]
+    return [kicked, np.zeros(2)]
+
+
+BELT_CONTACTS = ContactSystem(
+    contact_names=("belt",),
+    rhs=belt_mode_rhs,
+    jacobian=belt_mode_jacobian,
+    contact=belt_contact,
+    power=belt_power,
+    power_names=("friction_power", "damping_power", "friction_heat", "drive_power"),
+    observed=0,
+    velocity_index=1,
+)
+"""The belt as a contact system for :mod:`brakevib.stickslip`."""
+
+BELT = System(
+    name="belt",
+    state_names=("q", "dq"),
+    state_units=("m", "m/s"),
+    state_long_names=("mass displacement", "mass velocity"),
+    parameter_names=PARAMETER_NAMES,
+    defaults=DEFAULTS,
+    rhs=belt_rhs,
+    jacobian=belt_jacobian,
+    description="1-DOF mass on a moving belt with friction (stick-slip oscillator)",
+    parameter_units=tuple(UNITS.get(name, "") for name in PARAMETER_NAMES),
+    sliding_speed="belt_speed",
+    time_unit="s",
+    # the defaults (m = k = 1) have periods of about 2 pi s
+    run=RunSettings(dt=1e-3, duration=300.0, transient=200.0, initial=(0.0, 0.0), coordinate="q", span=300.0,
+                    sample_rate=100.0, window=60.0, amplitude=0.1),  # fmt: skip
+    quantities=(Quantity("belt_speed", "m/s", "belt speed", bounds=(0.0, math.inf)),),
+    steady=belt_equilibrium,
+    far_states=belt_far_states,
+    contacts=BELT_CONTACTS,
+)
+"""The belt oscillator."""

@@ -18,8 +18,12 @@ The model supplies three compiled kernels (physics stays in the model):
    gradient d out[j, i] / dz.
 
 plus ``power(t, z, p, modes, out)``, the integrands of the energy books (model-defined,
-integrated along a run by the event integrator), ``velocity_index`` (the state whose zero
-crossings mark extrema of ``observed``), and ``disc_speed(t, p)`` for the sliding surface.
+integrated along a run by the event integrator), and ``velocity_index``, the state whose
+zero crossings mark extrema of ``observed``. The sliding surfaces are the zeros of the
+``contact`` kernel's vr (the model's own speed of the sliding counterpart is inside it).
+
+A system names its contacts with ``System(..., contacts=ContactSystem(...))``; the
+contacts then know their system (:attr:`ContactSystem.system`).
 """
 
 from __future__ import annotations
@@ -63,7 +67,6 @@ def contact_kernel(func: Callable) -> Callable:
 class ContactSystem:
     """A system with ``contacts`` frictional contacts and its mode kernels (module doc)."""
 
-    system: System
     contact_names: tuple[str, ...]
     rhs: Callable = field(repr=False)
     jacobian: Callable = field(repr=False)
@@ -74,6 +77,9 @@ class ContactSystem:
     velocity_index: int
     check: Callable | None = field(default=None, repr=False)
     """``check(p)`` raises ParameterError where the model cannot run event-driven."""
+    system: System | None = field(default=None, repr=False, compare=False)
+    """The system these contacts belong to: set when the :class:`System` is made with
+    ``contacts=`` this."""
 
     @property
     def contacts(self) -> int:

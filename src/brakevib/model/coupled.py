@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from .system import System, jacobian_kernel, rhs_kernel
+from .system import RunSettings, System, jacobian_kernel, rhs_kernel
 
 PARAMETER_NAMES = ("m", "c", "k1", "k2", "k3", "angle1", "angle2", "mu", "normal_load", "belt_speed")
 DEFAULTS = (1.0, 10.0, 1.0e6, 5.0e5, 1.0e6, 30.0, 150.0, 0.2, 1000.0, 1.0)
@@ -81,18 +81,6 @@ def coupled_jacobian(t, z, p, J):
     J[3, 3] = -p[C] / m
 
 
-COUPLED = System(
-    name="coupled",
-    state_names=("x", "y", "dx", "dy"),
-    state_units=("m", "m", "m/s", "m/s"),
-    state_long_names=("tangential displacement", "normal displacement", "tangential velocity", "normal velocity"),
-    parameter_names=PARAMETER_NAMES,
-    defaults=DEFAULTS,
-    rhs=coupled_rhs,
-    jacobian=coupled_jacobian,
-    description="2-DOF mode-coupling friction oscillator (Hoffmann et al. 2002) on a moving belt",
-    sliding_speed="belt_speed",
-)
 
 
 def coupled_equilibrium(p: np.ndarray) -> np.ndarray:
@@ -118,3 +106,23 @@ def flutter_frequency_hz(p: np.ndarray) -> float:
     """Frequency [Hz] of the merged mode at the flutter point."""
     k11, _, k22 = stiffness_terms(p)
     return math.sqrt((k11 + k22 + p[K3]) / (2 * p[M])) / (2 * math.pi)
+
+
+COUPLED = System(
+    name="coupled",
+    state_names=("x", "y", "dx", "dy"),
+    state_units=("m", "m", "m/s", "m/s"),
+    state_long_names=("tangential displacement", "normal displacement", "tangential velocity", "normal velocity"),
+    parameter_names=PARAMETER_NAMES,
+    defaults=DEFAULTS,
+    rhs=coupled_rhs,
+    jacobian=coupled_jacobian,
+    description="2-DOF mode-coupling friction oscillator (Hoffmann et al. 2002) on a moving belt",
+    sliding_speed="belt_speed",
+    parameter_units=("kg", "N*s/m", "N/m", "N/m", "N/m", "deg", "deg", "", "N", "m/s"),
+    time_unit="s",
+    # the modes of the defaults are near 190 Hz
+    run=RunSettings(dt=1e-5, duration=1.0, transient=0.5, initial=(0.0, 0.0, 0.0, 0.0), coordinate="x",
+                    window=0.05, amplitude=1e-4),  # fmt: skip
+    steady=coupled_equilibrium,
+)

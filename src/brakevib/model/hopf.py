@@ -19,7 +19,10 @@ periodic-orbit tools know it as ``hopf``.
 
 from __future__ import annotations
 
-from .system import System, jacobian_kernel, rhs_kernel
+import numpy as np
+
+from .quantity import Quantity
+from .system import RunSettings, System, jacobian_kernel, rhs_kernel
 
 PARAMETER_NAMES = ("mu", "omega", "a", "b")
 DEFAULTS = (0.1, 1.0, -1.0, 0.0)
@@ -45,6 +48,11 @@ def hopf_jacobian(t, z, p, J):
     J[1, 1] = g + 2.0 * z[1] * z[1] * dg
 
 
+def origin(p: np.ndarray) -> np.ndarray:
+    """The equilibrium: the origin, for every parameter value."""
+    return np.zeros(2)
+
+
 HOPF = System(
     name="hopf",
     state_names=("x", "y"),
@@ -55,6 +63,10 @@ HOPF = System(
     rhs=hopf_rhs,
     jacobian=hopf_jacobian,
     description="Hopf normal form (validation system for limit-cycle continuation)",
+    run=RunSettings(dt=0.01, duration=300.0, transient=200.0, initial=(0.1, 0.0), coordinate="x", window=60.0,
+                    amplitude=0.1),  # fmt: skip
+    quantities=(Quantity("mu", "", "bifurcation parameter mu", span=(-1.0, 1.0)),),
+    steady=origin,
 )
 
 SUBCRITICAL = {"a": 1.0, "b": -1.0}

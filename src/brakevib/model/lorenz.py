@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from .system import System, jacobian_kernel, rhs_kernel
+from .system import RunSettings, System, jacobian_kernel, rhs_kernel
 
 PARAMETER_NAMES = ("sigma", "rho", "beta")
 DEFAULTS = (10.0, 28.0, 8.0 / 3.0)
@@ -51,6 +51,7 @@ LORENZ = System(
     rhs=lorenz_rhs,
     jacobian=lorenz_jacobian,
     description="Lorenz-63 convection model (validation system)",
+    run=RunSettings(dt=0.01, duration=1000.0, transient=50.0, initial=(1.0, 1.0, 1.0), coordinate="z"),
 )
 
 

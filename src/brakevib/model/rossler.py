@@ -13,7 +13,7 @@ cycle crosses -1, at c = 2.8115 by the computation in ``tests/sweep/test_bifurca
 
 from __future__ import annotations
 
-from .system import System, jacobian_kernel, rhs_kernel
+from .system import RunSettings, System, jacobian_kernel, rhs_kernel
 
 PARAMETER_NAMES = ("a", "b", "c")
 DEFAULTS = (0.2, 0.2, 5.7)
@@ -50,4 +50,5 @@ ROSSLER = System(
     rhs=rossler_rhs,
     jacobian=rossler_jacobian,
     description="Rossler attractor (validation system)",
+    run=RunSettings(dt=0.02, duration=2000.0, transient=200.0, initial=(1.0, 1.0, 0.0), coordinate="x"),
 )

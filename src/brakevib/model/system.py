@@ -21,7 +21,7 @@ from __future__ import annotations
 import os
 import sys
 from dataclasses import dataclass, field
-from typing import Callable, Mapping
+from typing import Any, Callable, Mapping
 
 import numba as nb
 import numpy as np
@@ -132,14 +132,86 @@ def lane_value(w, row, j):
 
 
 @dataclass(frozen=True)
-class System:
-    """A first-order system dz/dt = f(t, z; p) with its analytic Jacobian.
+class RunSettings:
+    """How to run a system by default, in its time unit: the fixed ``dt`` of RK4, the
+    ``transient`` an analysis discards and the ``duration`` it records after it (Lyapunov
+    exponents, orbit diagrams, ensembles), the ``initial`` state (empty: 0.1 in the first
+    state, zero elsewhere), the ``coordinate`` an orbit diagram samples, and for a plain
+    run (``simulate``) its whole length ``span`` and output ``sample_rate`` (None: every
+    step). ``window`` is the time a periodic-orbit search simulates to find a first
+    return (several periods), ``amplitude`` the size of a Hopf-mode guess in
+    ``coordinate``."""
 
-    ``parameter_names`` lists the entries of the packed parameter vector in order and
-    ``defaults`` their default values; :meth:`pack` builds a vector from names.
-    ``parameter_units`` gives their SI units as pint reads them (empty: all dimensionless)
-    and ``sliding_speed`` names the parameter that is the speed of sliding contact, which
-    the CLI sets with ``--speed`` ("" for a system without one).
+    dt: float = 0.01
+    duration: float = 100.0
+    transient: float = 0.0
+    initial: tuple[float, ...] = ()
+    coordinate: str = ""
+    span: float | None = None
+    sample_rate: float | None = None
+    window: float | None = None
+    amplitude: float = 0.1
+
+
+@dataclass(frozen=True)
+class FastPath:
+    """A system's own compiled ensemble kernels (optional): ``module`` and the names of
+    its ``plain`` and ``tangent`` (Lyapunov) entry points, with the signature of
+    :mod:`brakevib.ensemble.kernel`'s blocks; imported on first use."""
+
+    module: str
+    plain: str
+    tangent: str = ""
+
+    def kernel(self, tangent: bool = False) -> Callable | None:
+        import importlib
+
+        name = self.tangent if tangent else self.plain
+        return getattr(importlib.import_module(self.module), name) if name else None
+
+
+def pack_parameters(system_name: str, names: tuple[str, ...], defaults: tuple[float, ...],
+                    values: Mapping[str, float] | None = None) -> np.ndarray:  # fmt: skip
+    """The packed vector of parameters ``names`` with ``values`` (by name) over ``defaults``;
+    an unknown name raises :class:`ParameterError`."""
+    values = dict(values or {})
+    unknown = sorted(set(values) - set(names))
+    if unknown:
+        raise ParameterError(f"unknown parameter {unknown[0]!r} for system {system_name!r}; known: {', '.join(names)}")
+    return np.array([float(values.get(n, d)) for n, d in zip(names, defaults)])
+
+
+@dataclass(frozen=True)
+class System:
+    """A first-order system dz/dt = f(t, z; p) with its analytic Jacobian, and everything
+    an algorithm may ask of it. Only the first eight fields are required; every other one
+    has a default, so a minimal system is its kernels and names.
+
+    What the algorithms ask, numbered once:
+
+    1. ``state_names`` / ``state_units`` / ``state_long_names``: the state z;
+    2. ``parameter_names`` / ``defaults`` (SI) / ``parameter_units`` (pint's spelling,
+       empty: dimensionless) / ``parameter_long_names``: the packed vector p
+       (:meth:`pack`);
+    3. ``rhs`` / ``jacobian``: the compiled kernels (module docstring);
+    4. ``time_unit``: "s" for a physical system, "" for a dimensionless one; rates are
+       per that unit (:attr:`rate_unit`);
+    5. ``run``: default run settings (:class:`RunSettings`, :attr:`settings`);
+    6. ``quantities``: what a user may set and vary beyond the bare parameters, with user
+       units, aliases and bounds (:class:`~brakevib.model.quantity.Quantity`,
+       :meth:`quantity`); ``sliding_speed`` names the quantity ``--speed`` sets;
+    7. ``build``: the parameter vector from user values (:meth:`vector`): validation,
+       presets, a friction law, a formulation (default: :meth:`pack` of the values);
+    8. ``steady``: the steady (sliding) state at p in closed form (default: Newton,
+       :meth:`steady_state`); ``far_states``: starts far from it for the nature of an
+       onset (default: the zero state);
+    9. ``state_scale``: per-state scales of the norm of Lyapunov distances at p
+       (:meth:`scale`, default ones);
+    10. ``contacts``: its friction contacts for the event-driven treatment
+        (:class:`~brakevib.model.contacts.ContactSystem`), None without any;
+    11. ``fast_path``: its own compiled ensemble kernels (:class:`FastPath`), None to run
+        ensembles on the generic kernels with ``rhs`` / ``jacobian``;
+    12. ``presets`` / ``formulations``: names ``build`` accepts, for help and errors.
     """
 
     name: str
@@ -153,24 +225,130 @@ class System:
     description: str = ""
     parameter_units: tuple[str, ...] = ()
     sliding_speed: str = ""
+    time_unit: str = ""
+    parameter_long_names: tuple[str, ...] = ()
+    run: RunSettings | None = None
+    quantities: tuple = ()
+    build: Callable | None = field(default=None, repr=False)
+    steady: Callable | None = field(default=None, repr=False)
+    far_states: Callable | None = field(default=None, repr=False)
+    state_scale: Callable | None = field(default=None, repr=False)
+    contacts: Any = field(default=None, repr=False, compare=False)
+    fast_path: FastPath | None = None
+    presets: tuple[str, ...] = ()
+    formulations: tuple[str, ...] = ()
+    origin: str = field(default="", compare=False)
+    """How :func:`brakevib.model.get_system` was asked for it (``brake``,
+    ``path/to/file.py:NAME``): what another process, a spawned worker or a store's
+    reader, passes to ``get_system`` to get it back (:attr:`spec`)."""
+
+    def __post_init__(self):
+        if self.contacts is not None:  # the contacts describe this system
+            object.__setattr__(self.contacts, "system", self)
 
     @property
     def dimension(self) -> int:
         return len(self.state_names)
 
+    @property
+    def spec(self) -> str:
+        """What :func:`brakevib.model.get_system` takes to give this system back."""
+        return self.origin or self.name
+
+    # -- 1, 2, 4: names and units ---------------------------------------------------------
+
     def pack(self, values: Mapping[str, float] | None = None) -> np.ndarray:
         """Parameter vector with ``values`` (by name) over the defaults."""
-        values = dict(values or {})
-        unknown = sorted(set(values) - set(self.parameter_names))
-        if unknown:
-            raise ParameterError(
-                f"unknown parameter {unknown[0]!r} for system {self.name!r}; known: {', '.join(self.parameter_names)}"
-            )
-        return np.array([float(values.get(n, d)) for n, d in zip(self.parameter_names, self.defaults)])
+        return pack_parameters(self.name, self.parameter_names, self.defaults, values)
 
     def parameter_unit(self, name: str) -> str:
         """The SI unit of parameter ``name`` ("" when dimensionless or not stated)."""
         return dict(zip(self.parameter_names, self.parameter_units)).get(name, "")
+
+    def state_unit(self, name: str) -> str:
+        """The unit of state ``name``."""
+        return dict(zip(self.state_names, self.state_units)).get(name, "")
+
+    @property
+    def rate_unit(self) -> str:
+        """The unit of rates (eigenvalue real parts, Lyapunov exponents): "1/s", or "" for
+        a dimensionless time."""
+        return f"1/{self.time_unit}" if self.time_unit else ""
+
+    @property
+    def frequency_unit(self) -> str:
+        """The unit of frequencies: "Hz", or "" for a dimensionless time."""
+        return "Hz" if self.time_unit == "s" else (f"1/{self.time_unit}" if self.time_unit else "")
+
+    # -- 5: run settings ----------------------------------------------------------------
+
+    @property
+    def settings(self) -> RunSettings:
+        """The run settings with every default filled in (initial state, coordinate)."""
+        import dataclasses
+
+        run = self.run or RunSettings()
+        initial = run.initial or (0.1,) + (0.0,) * (self.dimension - 1)
+        return dataclasses.replace(run, initial=tuple(initial), coordinate=run.coordinate or self.state_names[0],
+                                   span=run.duration + run.transient if run.span is None else run.span,
+                                   window=run.window if run.window is not None else run.duration)  # fmt: skip
+
+    # -- 6, 7: quantities and parameter vectors -------------------------------------------
+
+    def quantity(self, name: str):
+        """The :class:`~brakevib.model.quantity.Quantity` users call ``name``: a declared
+        quantity or alias, else the packed parameter of that name (SI); anything else
+        raises :class:`ParameterError` listing what is known."""
+        from .quantity import Quantity
+
+        for q in self.quantities:
+            if name == q.name or name in q.aliases:
+                return q
+        if name in self.parameter_names:
+            i = self.parameter_names.index(name)
+            long = self.parameter_long_names[i] if i < len(self.parameter_long_names) else ""
+            return Quantity(name, unit=self.parameter_unit(name), long_name=long or name)
+        raise ParameterError(f"unknown parameter {name!r} for system {self.name!r}; known: "
+                             f"{', '.join(self.quantity_names())}")  # fmt: skip
+
+    def quantity_names(self) -> tuple[str, ...]:
+        """Every name :meth:`quantity` knows: declared quantities first, then the packed
+        parameters they do not cover."""
+        declared = tuple(q.name for q in self.quantities)
+        return declared + tuple(n for n in self.parameter_names if n not in declared)
+
+    def vector(self, values: Mapping[str, float] | None = None, **options) -> np.ndarray:
+        """The parameter vector for ``values`` (SI, by quantity name) and the ``options``
+        :attr:`build` takes (``friction``, ``formulation``, ``preset``): ``build`` when the
+        system has one, else each quantity's packed fields over the defaults."""
+        if self.build is not None:
+            return self.build(dict(values or {}), **options)
+        given = {k: v for k, v in options.items() if v is not None}
+        if given:
+            raise ParameterError(f"{', '.join(sorted(given))}: not a choice of system {self.name!r}")
+        packed: dict[str, float] = {}
+        for name, value in (values or {}).items():
+            q = self.quantity(name)
+            for target in q.fields:
+                packed[target] = q.check(float(value))
+        return self.pack(packed)
+
+    # -- 8, 9: steady state, norm scale --------------------------------------------------
+
+    def steady_state(self, p: np.ndarray, guess: np.ndarray | None = None) -> np.ndarray:
+        """The steady (sliding) state at ``p``: the closed form :attr:`steady` when the
+        system has one and no ``guess`` is given, else Newton from ``guess`` (zero)."""
+        if self.steady is not None and guess is None:
+            return np.asarray(self.steady(np.asarray(p, dtype=float)), dtype=float)
+        return newton_equilibrium(self, p, guess)
+
+    def scale(self, p: np.ndarray) -> np.ndarray:
+        """Per-state scales of the norm for Lyapunov distances at ``p`` (ones by default)."""
+        if self.state_scale is None:
+            return np.ones(self.dimension)
+        return np.asarray(self.state_scale(np.asarray(p, dtype=float)), dtype=float)
+
+    # -- 3: calls from Python -------------------------------------------------------------
 
     def f(self, t: float, z: np.ndarray, p: np.ndarray) -> np.ndarray:
         """dz/dt as a new array (for Python callers: scipy, tests)."""
@@ -183,3 +361,35 @@ class System:
         J = np.zeros((self.dimension, self.dimension))
         self.jacobian(float(t), np.ascontiguousarray(z, dtype=float), p, J)
         return J
+
+
+def newton_equilibrium(
+    system: System,
+    p: np.ndarray,
+    guess: np.ndarray | None = None,
+    *,
+    rtol: float = 1e-13,
+    max_iterations: int = 50,
+) -> np.ndarray:
+    """A state z with f(0, z; p) = 0, by Newton's method from ``guess`` (default zero).
+
+    Steps use the system's analytic Jacobian; the iteration stops when a step is below
+    ``rtol`` times the size of the state (or below 1e-300 for a zero state). Raises
+    :class:`BrakevibError` when the Jacobian is singular or Newton does not converge.
+    """
+    from ..errors import BrakevibError
+
+    z = np.zeros(system.dimension) if guess is None else np.array(guess, dtype=float)
+    p = np.ascontiguousarray(p, dtype=float)
+    for _ in range(max_iterations):
+        f = system.f(0.0, z, p)
+        try:
+            step = np.linalg.solve(system.jac(0.0, z, p), -f)
+        except np.linalg.LinAlgError:
+            raise BrakevibError(f"steady state of {system.name!r}: singular Jacobian, Newton cannot go on") from None
+        z = z + step
+        if not np.all(np.isfinite(z)):
+            break
+        if np.max(np.abs(step)) <= rtol * np.max(np.abs(z)) or np.max(np.abs(step)) < 1e-300:
+            return z
+    raise BrakevibError(f"steady state of {system.name!r}: Newton did not converge in {max_iterations} iterations")

@@ -21,7 +21,8 @@ term reversed, and the disc equations use c12 where c23 belongs (MODEL.md, errat
 The equations have four audiences, a module each: :mod:`.scalar` (one trajectory: the
 right-hand side, the Jacobian, :data:`BRAKE`, :func:`pack`, steady sliding),
 :mod:`.lanes` (the ensemble blocks), :mod:`.stick` (stick-slip modes and contacts,
-:data:`BRAKE_CONTACTS`) and :mod:`.energy` (energy and power books).
+:data:`BRAKE_CONTACTS`) and :mod:`.energy` (energy and power books); :mod:`.system` describes it to the algorithms
+(:data:`BRAKE`).
 """
 
 from .scalar import (  # fmt: skip
@@ -66,7 +67,6 @@ from .scalar import (  # fmt: skip
     speed_breakpoints,
     brake_rhs,
     brake_jacobian,
-    BRAKE,
     pack,
     steady_sliding,
     natural_frequencies_hz,
@@ -74,3 +74,4 @@ from .scalar import (  # fmt: skip
 from .lanes import brake_lane_accelerations, brake_lane_tangent
 from .stick import brake_mode_rhs, brake_mode_jacobian, brake_contact, brake_power, BRAKE_CONTACTS
 from .energy import relative_velocities, normal_forces, energy_budget, mechanical_energy
+from .system import BRAKE, QUANTITIES, build, far_states, friction_of, parameters_of, state_scale, steady

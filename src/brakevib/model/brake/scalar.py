@@ -12,7 +12,7 @@ from ...errors import ParameterError
 from ..friction import FrictionLaw, friction_coefficient, friction_coefficient_slope
 from ..parameters import BrakeParameters
 from ..speed_profile import SpeedProfile
-from ..system import System, jacobian_kernel, rhs_kernel
+from ..system import jacobian_kernel, pack_parameters, rhs_kernel
 
 CONSISTENT, PRINTED = 0, 1
 FORMULATIONS = {"consistent": CONSISTENT, "printed": PRINTED}
@@ -258,18 +258,8 @@ def _check_event_formulation(p: np.ndarray) -> None:
                              "not the printed one (its pad and disc feel different friction forces)")  # fmt: skip
 
 
-BRAKE = System(
-    name="brake",
-    state_names=STATE_NAMES,
-    state_units=STATE_UNITS,
-    state_long_names=STATE_LONG_NAMES,
-    parameter_names=PARAMETER_NAMES,
-    defaults=tuple(BrakeParameters().model_dump().values()) + (0.0, 1e-3, 0.0, 0.0, 0.0),
-    rhs=brake_rhs,
-    jacobian=brake_jacobian,
-    description="6-DOF disc brake (two pads and the disc, tangential and normal) with Stribeck friction",
-    sliding_speed="speed",
-)
+DEFAULTS = tuple(BrakeParameters().model_dump().values()) + (0.0, 1e-3, 0.0, 0.0, 0.0)
+"""Default packed parameters: Table 1, the cubic law with sgn, consistent equations."""
 
 
 def pack(
@@ -291,7 +281,7 @@ def pack(
     values = params.model_dump()
     values.update(friction_law=friction.code, eps=friction.eps, formulation=FORMULATIONS[formulation],
                   deceleration=deceleration, delta=friction.delta)  # fmt: skip
-    p = BRAKE.pack(values)
+    p = pack_parameters("brake", PARAMETER_NAMES, DEFAULTS, values)
     if speed_profile is None:
         return p
     if deceleration:

@@ -8,35 +8,7 @@ import numpy as np
 
 from ..contacts import SMOOTH, STICK, ContactSystem, contact_kernel, mode_jacobian_kernel, mode_rhs_kernel
 from ..friction import friction_coefficient, friction_coefficient_slope, sliding_friction, sliding_friction_slope
-from .scalar import (
-    BRAKE,
-    C1,
-    C12,
-    C23,
-    C2X,
-    C3,
-    DELTA,
-    EPS,
-    K1,
-    K12,
-    K23,
-    K2X,
-    K3,
-    LAW,
-    M1,
-    M2,
-    M3,
-    MU_S,
-    _PAD_DX,
-    _PAD_X,
-    _check_event_formulation,
-    _equations,
-    _friction_coefficients,
-    _frictionless_jacobian,
-    _smooth_jacobian,
-    _smooth_rhs,
-    disc_speed,
-)
+from .scalar import C1, C12, C23, C2X, C3, DELTA, EPS, K1, K12, K23, K2X, K3, LAW, M1, M2, M3, MU_S, _PAD_DX, _PAD_X, _check_event_formulation, _equations, _friction_coefficients, _frictionless_jacobian, _smooth_jacobian, _smooth_rhs, disc_speed
 from .scalar import C2Y, PRESSURE
 
 @nb.njit(cache=True)
@@ -181,7 +153,6 @@ def brake_power(t, z, p, modes, out):
 
 
 BRAKE_CONTACTS = ContactSystem(
-    system=BRAKE,
     contact_names=("pad1", "pad3"),
     rhs=brake_mode_rhs,
     jacobian=brake_mode_jacobian,
