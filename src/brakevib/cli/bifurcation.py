@@ -12,14 +12,13 @@ import click
 from ..errors import ParameterError
 from ..results import jsonable
 from .dynamics_options import dynamics_options, ensemble_options, parse_run, sweep_engine, system_vary
-from .main import app
 from .options import brake_options
 from .progress import progress_bar
 
 DIRECTIONS = {"up": 1, "down": -1, "both": 0}
 
 
-@app.command()
+@click.command()
 @brake_options
 @dynamics_options
 @click.option("--vary", required=True, metavar="NAME=START:STOP:COUNT",

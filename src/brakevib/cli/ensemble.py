@@ -11,13 +11,12 @@ import click
 
 from ..results import jsonable
 from ..units import to_si
-from .main import app
 from .options import (brake_options, brake_parameters, friction_choice, friction_options, load_config,
                       parse_assignments)
 from .progress import progress_bar
 
 
-@app.command()
+@click.command()
 @brake_options
 @click.option("--vary", "varies", multiple=True, required=True, metavar="NAME=START:STOP:COUNT",
               help="a swept parameter (once or twice): pressure [N], speed [km/h], pad_stiffness (k1=k3), "

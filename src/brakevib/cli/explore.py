@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import click
 
-from .main import app
 
 
-@app.command()
+@click.command()
 @click.option("--host", default="127.0.0.1", show_default=True,
               help="address to listen on (the default serves this machine only)")
 @click.option("--port", default=5006, show_default=True, type=click.IntRange(1, 65535), help="port to listen on")

@@ -13,14 +13,13 @@ import numpy as np
 from ..errors import ParameterError
 from ..results import jsonable
 from .dynamics_options import Run, dynamics_options, ensemble_options, parse_run, sweep_engine, system_vary
-from .main import app
 from .options import brake_options
 from .progress import progress_bar
 
 METHOD_CHOICES = ("both", "tangent", "two-trajectory")
 
 
-@app.command()
+@click.command()
 @brake_options
 @dynamics_options
 @click.option("--spectrum", "-k", "k", default=1, show_default=True, type=int,

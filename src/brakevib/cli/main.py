@@ -28,8 +28,11 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "simulate": (".simulate", "Simulate the disc brake (or the belt oscillator) once and summarise the response."),
     "stability": (".stability", "Linear stability of steady sliding (complex eigenvalue analysis)."),
 }  # fmt: skip
-"""Every command: the module that defines it (and attaches it to :data:`app` when
-imported) and its short help, which ``brakevib --help`` lists without importing it."""
+"""Every command: the module that defines it, as a plain ``click.command`` named like
+the command (``periodic-orbit`` -> ``periodic_orbit``), and its short help, which
+``brakevib --help`` lists without importing it. :class:`LazyGroup` attaches a command
+to :data:`app` when it runs or shows its help; the command modules never import this
+one, so the CLI has no import cycle."""
 
 
 class LazyGroup(click.Group):
@@ -41,7 +44,8 @@ class LazyGroup(click.Group):
 
     def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
         if name not in self.commands and name in COMMANDS:
-            importlib.import_module(COMMANDS[name][0], __package__)
+            module = importlib.import_module(COMMANDS[name][0], __package__)
+            self.add_command(getattr(module, name.replace("-", "_")), name)
         return self.commands.get(name)
 
     def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:

@@ -6,11 +6,10 @@ from pathlib import Path
 
 import click
 
-from .main import app
 from .progress import progress_bar
 
 
-@app.command()
+@click.command()
 @click.option("--out", type=click.Path(path_type=Path), default=Path("study"), show_default=True,
               help="folder for the figures, their data and the report")  # fmt: skip
 @click.option("--quick", is_flag=True, help="shorter runs, coarser sweeps (a smoke test of the study)")

@@ -16,7 +16,6 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..results import jsonable
-from .main import app
 from .options import brake_options, friction_options
 from .progress import progress_bar
 
@@ -132,7 +131,7 @@ def _time(text: str | None, name: str, default: float) -> float:
     return value
 
 
-@app.command("periodic-orbit")
+@click.command("periodic-orbit")
 @brake_options
 @periodic_options
 @click.option("--guess", default=None,
@@ -194,7 +193,7 @@ def periodic_orbit(pressure, speed, preset, sets, config, system_name, friction_
                   + f" (trivial multiplier 1 to {result['trivial_multiplier_error']:.1e})")  # fmt: skip
 
 
-@app.command()
+@click.command()
 @brake_options
 @periodic_options
 @click.option("--from-hopf", "from_hopf", is_flag=True, required=True,

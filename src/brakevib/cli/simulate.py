@@ -13,7 +13,6 @@ import click
 from ..errors import ParameterError
 from ..results import jsonable
 from ..units import to_si
-from .main import app
 from .options import (brake_options, brake_parameters, friction_choice, friction_options, load_config,
                       parse_assignments, refuse_set_speed, sliding_speed)
 from .progress import progress_bar
@@ -30,7 +29,7 @@ def _pick(cli_value, config: dict, key: str, default):
     return cli_value if cli_value is not None else config.get(key, default)
 
 
-@app.command()
+@click.command()
 @brake_options
 @click.option("--system", default=None, help="brake (default, the 6-DOF disc brake) or belt (1-DOF mass on a belt)")
 @click.option("--duration", "-t", default=None, help="simulated time; s unless a unit is given [default: 0.5, belt 300]")

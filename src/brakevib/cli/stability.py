@@ -15,7 +15,6 @@ import numpy as np
 from ..errors import ParameterError
 from ..results import jsonable
 from ..units import parse_grid, split_vary
-from .main import app
 from .options import brake_options, brake_parameters, friction_choice, friction_options, load_config
 
 DEFAULT_RANGES = {"pressure": "1000:100000", "speed": "0:100"}
@@ -50,7 +49,7 @@ def _parse_vary(problem, text: str) -> tuple[str, np.ndarray]:
     return name, values
 
 
-@app.command()
+@click.command()
 @brake_options
 @friction_options
 @click.option("--formulation", default=None, help="consistent (default) or printed (Eq. 2 as printed)")
