@@ -22,6 +22,7 @@ the last valid state.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time
@@ -34,10 +35,10 @@ from ..analysis import spectrum
 from ..errors import BrakevibError, ParameterError
 from ..model.brake import BRAKE, STATE_NAMES, pack
 from ..model.friction import LAWS, TREATMENTS, FrictionLaw
-from ..model.parameters import PARAMETER_GROUPS, BrakeParameters
+from ..model.parameters import BrakeParameters
+from ..model.quantity import Quantity
 from ..simulation import representative_states, simulate
 from ..stability import BrakeProblem, ModalAnalysis, Onset, critical_value, stability_map
-from ..units import to_si
 
 SPECTRUM_BAND = (0.0, 1000.0)
 """Frequency band of the explorer's spectrum [Hz]: the disc modes (276 Hz tangential,
@@ -71,24 +72,44 @@ is refused with a message rather than leaving the page unanswered."""
 
 @dataclass(frozen=True)
 class Control:
-    """One input of the page: a text field and a slider, in the user's unit.
-
-    ``symbols`` are the :class:`BrakeParameters` fields it sets (all to the same value),
-    ``scale`` converts the user unit to SI (km/h -> m/s: 1 / 3.6). A control without
-    symbols is a parameter of the friction law (``eps``, ``delta``: :func:`friction_from`)
-    or a run setting (the duration).
+    """One input of the page: a text field and a slider in the user unit of its
+    :class:`~brakevib.model.quantity.Quantity` (the brake's own, ``BRAKE.quantity``,
+    where the page sets one of its quantities: the speed in km/h, ``pad_stiffness`` =
+    k1 = k3, ...). A control that is not a ``parameter`` is a parameter of the friction
+    law (``eps``, ``delta``: :func:`friction_from`) or a run setting (the duration).
+    ``caption`` overrides the quantity's long name on the page.
     """
 
-    name: str
-    label: str
-    unit: str
+    quantity: Quantity
     default: float
     start: float
     end: float
     step: float
-    symbols: tuple[str, ...] = ()
-    si_unit: str = ""
-    scale: float = 1.0
+    parameter: bool = True
+    caption: str = ""
+
+    @property
+    def name(self) -> str:
+        return self.quantity.name
+
+    @property
+    def label(self) -> str:
+        return self.caption or self.quantity.long_name or self.name
+
+    @property
+    def unit(self) -> str:
+        """The unit of the field and the slider."""
+        return self.quantity.display_unit
+
+    @property
+    def symbols(self) -> tuple[str, ...]:
+        """The :class:`BrakeParameters` fields it sets (all to the same value)."""
+        return self.quantity.fields if self.parameter else ()
+
+    @property
+    def scale(self) -> float:
+        """SI value of one unit of the control (km/h -> m/s: 1 / 3.6)."""
+        return self.quantity.factor
 
     @property
     def title(self) -> str:
@@ -96,10 +117,7 @@ class Control:
 
     def parse(self, text: str) -> float:
         """The value of ``text`` in the control's unit; :class:`ParameterError` if bad."""
-        si = to_si(text, name=self.label, si_unit=self.si_unit or self.unit, default_unit=self.unit or None)
-        if not math.isfinite(si):
-            raise ParameterError(f"{self.label} = {text!r}: must be a finite number")
-        return si / self.scale
+        return self.quantity.parse(text, what=self.label) / self.scale
 
     def format(self, value: float) -> str:
         return f"{value:.6g}"
@@ -131,29 +149,29 @@ CHOICES: tuple[Choice, ...] = (
 and ``--friction-model``)."""
 
 
-def _group(name: str, default: float, start: float, end: float, step: float) -> Control:
-    """A stiffness control that sets a group of symbols (:data:`PARAMETER_GROUPS`)."""
-    symbols, label = PARAMETER_GROUPS[name]
-    return Control(name, label, "N/m", default, start, end, step, symbols)
+def _brake(name: str, default: float, start: float, end: float, step: float, label: str = "", **unit) -> Control:
+    """A control of the brake's quantity ``name`` (``BRAKE.quantity``), in ``user_unit``
+    when given."""
+    quantity = BRAKE.quantity(name)
+    return Control(dataclasses.replace(quantity, **unit) if unit else quantity, default, start, end, step, caption=label)
 
 
 CONTROLS: tuple[Control, ...] = (
-    Control("pressure", "brake force p", "N", _T1.pressure, 0.0, 40000.0, 100.0, ("pressure",)),
-    Control("speed", "braking speed v", "km/h", round(_T1.speed * 3.6, 6), 0.0, 100.0, 1.0, ("speed",),
-            si_unit="m/s", scale=1 / 3.6),
-    _group("pad_stiffness", _T1.k1, 5e6, 1e8, 1e6),
-    _group("disc_stiffness", _T1.k2x, 5e6, 1e8, 1e6),
-    Control("support_damping", "support damping c1 = c3 = c2x = c2y", "N s/m", _T1.c1, 0.0, 2000.0, 5.0,
-            ("c1", "c3", "c2x", "c2y"), si_unit="N*s/m"),
-    Control("contact_damping", "contact damping c12 = c23", "N s/m", _T1.c12, 0.0, 2000.0, 5.0, ("c12", "c23"),
-            si_unit="N*s/m"),
-    Control("mu_s", "static friction mu_s", "", _T1.mu_s, 0.05, 1.0, 0.01, ("mu_s",)),
-    Control("mu_m", "minimum friction mu_m", "", _T1.mu_m, 0.0, 1.0, 0.01, ("mu_m",)),
-    Control("v_m", "speed of the friction minimum v_m", "km/h", round(_T1.v_m * 3.6, 6), 5.0, 200.0, 1.0, ("v_m",),
-            si_unit="m/s", scale=1 / 3.6),
-    Control("eps", "tanh regularisation velocity eps", "m/s", _LAW.eps, 1e-4, 0.1, 1e-4),
-    Control("delta", "decay rate delta of the decaying law", "s/m", _LAW.delta, 0.0, 5.0, 0.05),
-    Control("duration", "simulated time", "s", 0.2, 0.05, 1.0, 0.01, si_unit="s"),
+    _brake("pressure", _T1.pressure, 0.0, 40000.0, 100.0),
+    _brake("speed", round(_T1.speed * 3.6, 6), 0.0, 100.0, 1.0),
+    _brake("pad_stiffness", _T1.k1, 5e6, 1e8, 1e6),
+    _brake("disc_stiffness", _T1.k2x, 5e6, 1e8, 1e6),
+    Control(Quantity("support_damping", "N*s/m", "support damping c1 = c3 = c2x = c2y",
+                     targets=("c1", "c3", "c2x", "c2y"), bounds=(0.0, math.inf)), _T1.c1, 0.0, 2000.0, 5.0),
+    Control(Quantity("contact_damping", "N*s/m", "contact damping c12 = c23", targets=("c12", "c23"),
+                     bounds=(0.0, math.inf)), _T1.c12, 0.0, 2000.0, 5.0),
+    _brake("mu_s", _T1.mu_s, 0.05, 1.0, 0.01, "static friction mu_s"),
+    _brake("mu_m", _T1.mu_m, 0.0, 1.0, 0.01, "minimum friction mu_m"),
+    _brake("v_m", round(_T1.v_m * 3.6, 6), 5.0, 200.0, 1.0, "speed of the friction minimum v_m", user_unit="km/h"),
+    Control(Quantity("eps", "m/s", "tanh regularisation velocity eps"), _LAW.eps, 1e-4, 0.1, 1e-4, parameter=False),
+    Control(Quantity("delta", "s/m", "decay rate delta of the decaying law"), _LAW.delta, 0.0, 5.0, 0.05,
+            parameter=False),
+    Control(Quantity("duration", "s", "simulated time"), 0.2, 0.05, 1.0, 0.01, parameter=False),
 )  # fmt: skip
 """The page's inputs, in order; defaults are Table 1 at p = 4000 N, v = 40 km/h."""
 
@@ -254,9 +272,10 @@ class Evaluation:
                 f"(mode at {self.onset.frequency_hz:.1f} Hz)")  # fmt: skip
 
 
-def rk4_step(params: BrakeParameters, friction: FrictionLaw, modes: ModalAnalysis, duration: float) -> float:
-    """The explorer's RK4 step [s] (:data:`MAX_STEP`, :data:`STIFF_STEP`), a whole number
-    of steps per output sample; :class:`ParameterError` if ``duration`` would take more
+def choose_step(params: BrakeParameters, friction: FrictionLaw, modes: ModalAnalysis, duration: float) -> float:
+    """The step [s] the explorer's run takes with RK4 (:func:`brakevib.integrate.rk4.rk4_step`,
+    through :func:`~brakevib.simulation.simulate`): :data:`MAX_STEP` or less where the
+    modes need it (:data:`STIFF_STEP`), a whole number of steps per output sample; :class:`ParameterError` if ``duration`` would take more
     than :data:`MAX_STEPS` of them."""
     fastest = float(np.max(np.abs(modes.eigenvalues)))
     p = pack(params, friction)
@@ -293,7 +312,7 @@ def evaluate(values: dict[str, float | str]) -> Evaluation:
     timings["stability"] = time.perf_counter() - clock
 
     start = time.perf_counter()
-    dt = rk4_step(params, friction, modes, values["duration"])
+    dt = choose_step(params, friction, modes, values["duration"])
     if friction.event_driven:  # adaptive steps; the RK4 step above only bounds the work
         dt = None
     run = simulate(params, duration=values["duration"], dt=dt or MAX_STEP, sample_rate=SAMPLE_RATE, friction=friction)
