@@ -46,7 +46,7 @@ def test_the_public_names_are_still_there():
         print(sorted(SYSTEMS))
     """)
     assert run.returncode == 0, run.stderr
-    assert run.stdout.split("\n")[0] == "['belt', 'brake', 'lorenz', 'rossler']"
+    assert run.stdout.split("\n")[0] == "['belt', 'brake', 'coupled', 'hopf', 'lorenz', 'rossler']"
 
 
 def test_help_lists_every_command_without_importing_one():

@@ -81,7 +81,9 @@ def brake_options(command):
     options = [
         click.option("--pressure", "-p", default=None, help=PRESSURE_HELP),
         click.option("--speed", "-v", default=None, help=SPEED_HELP),
-        click.option("--preset", default=None, help="parameter preset: table1, table2, table3 [default: table1]"),
+        click.option("--preset", default=None, help="brake parameter preset: table1 (the paper's Table 1, 4000 N, "
+                     "40 km/h); table2, table3: the same values, the base of its pad and disc stiffness studies "
+                     "[default: table1]"),
         click.option("--set", "sets", multiple=True, metavar="SYMBOL=VALUE", help=SET_HELP),
         click.option("--config", type=click.Path(path_type=Path), default=None,
                      help="TOML file with run settings and a [parameters] table"),

@@ -89,7 +89,10 @@ class BrakeParameters(BaseModel):
 
     @classmethod
     def preset(cls, name: str) -> "BrakeParameters":
-        """Parameters of a named preset: ``table1``, ``table2`` or ``table3``."""
+        """Parameters of a named preset (:data:`PRESETS`): ``table1``, the paper's Table 1
+        at p = 4000 N, v = 40 km/h; ``table2`` and ``table3`` are the same values, named
+        for the base points of the paper's pad (k1 = k3) and disc (k2x = k2y) support
+        stiffness studies, whose sweeps :data:`STIFFNESS_STUDIES` gives."""
         try:
             return cls.create(**PRESETS[name])
         except KeyError:
@@ -149,8 +152,9 @@ PRESETS: dict[str, dict[str, float]] = {
     # Table 3: the disc support stiffness study, k2x (and k2y) swept 1e7 ... 6e7 N/m.
     "table3": dict(_TABLE1, pressure=4000.0, speed=40 * KMH),
 }
-"""Named parameter sets. Tables 2 and 3 share Table 1's values at their operating point;
-what they sweep is in :data:`STIFFNESS_STUDIES`."""
+"""Named parameter sets. ``table2`` and ``table3`` equal ``table1``: the paper's Tables 2
+and 3 list no other values, only the stiffness each study sweeps from this base point
+(:data:`STIFFNESS_STUDIES`); the names are kept for the paper's studies and configs."""
 
 PARAMETER_GROUPS: dict[str, tuple[tuple[str, ...], str]] = {
     "pad_stiffness": (("k1", "k3"), "pad support stiffness k1 = k3"),
