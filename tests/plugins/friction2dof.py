@@ -31,7 +31,7 @@ from brakevib.model.system import jacobian_kernel, rhs_kernel
 from numba import njit
 
 NAMES = ("m1", "m2", "k1", "k2", "k12", "c1", "c2", "N", "belt_speed", "mu_s", "mu_k", "v_s", "eps")
-DEFAULTS = (1.0, 1.0, 1.0, 1.0, 0.5, 0.05, 0.05, 1.0, 1.5, 0.6, 0.3, 0.3, 0.0)
+DEFAULTS = (1.0, 2.0, 1.0, 3.0, 0.5, 0.05, 0.02, 1.0, 1.5, 0.6, 0.3, 0.3, 0.0)
 UNITS = ("kg", "kg", "N/m", "N/m", "N/m", "N*s/m", "N*s/m", "N", "m/s", "", "", "m/s", "m/s")
 M1, M2, K1, K2, K12, C1, C2, N, V, MU_S, MU_K, V_S, EPS = range(len(NAMES))
 
