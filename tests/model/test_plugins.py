@@ -149,3 +149,22 @@ def test_help_says_a_plugin_is_python_that_brakevib_runs(command):
     assert run.returncode == 0, run.stderr
     flat = re.sub(r"\s+", " ", run.stdout)
     assert re.sub(r"\s+", " ", SYSTEM_HELP) in flat, f"{command} --help lacks SYSTEM_HELP"
+
+
+def test_one_file_as_a_file_and_as_a_module_keeps_two_caches(tmp_path):
+    """numba caches a kernel by its source file, and the cached code names the module it
+    was compiled in: loaded as ``file.py:NAME`` and as ``module:NAME`` by turns, in fresh
+    processes, each form must find its own cache entries (not the other's, whose module
+    it cannot import), and compute the same."""
+    (tmp_path / "duffing_twice.py").write_text((PLUGINS / "duffing.py").read_text())
+    code = ("import sys; from brakevib.model import get_system; s = get_system(sys.argv[1]); p = s.pack(); "
+            "print(repr(float(s.f(0.0, s.steady_state(p) + 0.1, p)[1])))")  # fmt: skip
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(map(str, (SRC, tmp_path)))}
+    outputs = []
+    for spec in (f"{tmp_path / 'duffing_twice.py'}:DUFFING", "duffing_twice:DUFFING") * 2:
+        run = subprocess.run([sys.executable, "-c", code, spec], capture_output=True, text=True, env=env,
+                             cwd=tmp_path, timeout=120)  # fmt: skip
+        assert run.returncode == 0, run.stderr[-2000:]
+        outputs.append(run.stdout.strip())
+    # at x = v = 0.1: -delta v - alpha x - beta x^3 (0.2, 1, 1)
+    assert set(outputs) == {repr(-0.2 * 0.1 - 1.0 * 0.1 - 1.0 * 0.1**3)}

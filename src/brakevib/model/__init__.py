@@ -80,6 +80,26 @@ def _attribute(module, name: str, where: str):
     return value
 
 
+def _cache_by_module(module) -> None:
+    """Key the numba disk cache of the kernels defined in ``module`` by its module name as
+    well as its file. numba names a cache entry after the source file only, while the
+    cached code names the module it was compiled in: one file loaded under two module
+    names (``file.py:NAME`` here, ``import file`` elsewhere) would find the other's
+    entries and fail to import a module of that name. For a module imported by its
+    file's name the key is numba's own."""
+    import sys
+
+    from numba.core.caching import IndexDataCacheFile
+
+    for value in list(vars(module).values()):
+        cache, func = getattr(value, "_cache", None), getattr(value, "py_func", None)
+        if func is None or getattr(func, "__module__", None) != module.__name__ or not hasattr(cache, "_cache_file"):
+            continue
+        base = cache._impl.get_filename_base(f"{module.__name__}.{func.__qualname__}", getattr(sys, "abiflags", ""))
+        cache._cache_file = IndexDataCacheFile(cache_path=cache._cache_path, filename_base=base,
+                                               source_stamp=cache._impl.locator.get_source_stamp())  # fmt: skip
+
+
 def _from_file(path: str, name: str, spec: str):
     import importlib.util
     import sys
@@ -104,6 +124,7 @@ def _from_file(path: str, name: str, spec: str):
         del sys.modules[module_name]
         where = f"{exc.__class__.__name__}: {exc}".splitlines()[0]
         raise ParameterError(f"--system {spec}: importing {str(file)!r} failed: {where}") from None
+    _cache_by_module(module)
     return _attribute(module, name, spec)
 
 
@@ -115,6 +136,7 @@ def _from_module(module_name: str, name: str, spec: str):
     except Exception as exc:
         where = f"{exc.__class__.__name__}: {exc}".splitlines()[0]
         raise ParameterError(f"--system {spec}: importing {module_name!r} failed: {where}") from None
+    _cache_by_module(module)
     return _attribute(module, name, spec)
 
 
@@ -146,6 +168,10 @@ def get_system(spec: str):
             system = plugins[spec].load()
         except Exception as exc:
             raise ParameterError(f"--system {spec}: the installed plug-in failed to load ({exc})") from None
+        import sys
+
+        if plugins[spec].module in sys.modules:
+            _cache_by_module(sys.modules[plugins[spec].module])
         from .system import System
 
         if not isinstance(system, System):
