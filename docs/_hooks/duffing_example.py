@@ -1,6 +1,7 @@
 """A system of your own: the damped Duffing oscillator q'' + delta q' + alpha q + beta q^3 = 0."""
 
-from brakevib.model.system import System, jacobian_kernel, rhs_kernel
+from brakevib.model import RunSettings, System
+from brakevib.model.system import jacobian_kernel, rhs_kernel
 
 
 @rhs_kernel
@@ -21,4 +22,6 @@ DUFFING = System(
     name="duffing", state_names=("q", "dq"), state_units=("", ""), state_long_names=("q", "dq"),
     parameter_names=("delta", "alpha", "beta"), defaults=(0.1, -1.0, 1.0),
     rhs=duffing_rhs, jacobian=duffing_jacobian,
+    # optional: how the commands run it when no option says otherwise
+    run=RunSettings(dt=0.01, duration=500.0, transient=100.0, initial=(0.5, 0.0), coordinate="q"),
 )
