@@ -142,12 +142,13 @@ def test_a_file_that_raises_does_not_stay_half_imported(tmp_path):
 
 
 @pytest.mark.parametrize("command", COMMANDS_WITH_SYSTEM)
-def test_help_says_a_plugin_is_python_that_brakevib_runs(command):
+def test_help_says_a_plugin_is_python_that_brakevib_runs(command, capsys):
     """Every --system help is model.SYSTEM_HELP, which says so plainly."""
+    from brakevib.cli.main import main
+
     assert "Python that brakevib imports and runs" in SYSTEM_HELP
-    run = _brakevib(command, "--help")
-    assert run.returncode == 0, run.stderr
-    flat = re.sub(r"\s+", " ", run.stdout)
+    assert main([command, "--help"]) == 0
+    flat = re.sub(r"\s+", " ", capsys.readouterr().out)
     assert re.sub(r"\s+", " ", SYSTEM_HELP) in flat, f"{command} --help lacks SYSTEM_HELP"
 
 
@@ -161,7 +162,8 @@ def test_one_file_as_a_file_and_as_a_module_keeps_two_caches(tmp_path):
             "print(repr(float(s.f(0.0, s.steady_state(p) + 0.1, p)[1])))")  # fmt: skip
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(map(str, (SRC, tmp_path)))}
     outputs = []
-    for spec in (f"{tmp_path / 'duffing_twice.py'}:DUFFING", "duffing_twice:DUFFING") * 2:
+    as_file = f"{tmp_path / 'duffing_twice.py'}:DUFFING"
+    for spec in (as_file, "duffing_twice:DUFFING", as_file):  # each form after the other
         run = subprocess.run([sys.executable, "-c", code, spec], capture_output=True, text=True, env=env,
                              cwd=tmp_path, timeout=120)  # fmt: skip
         assert run.returncode == 0, run.stderr[-2000:]
