@@ -170,3 +170,9 @@ def test_one_file_as_a_file_and_as_a_module_keeps_two_caches(tmp_path):
         outputs.append(run.stdout.strip())
     # at x = v = 0.1: -delta v - alpha x - beta x^3 (0.2, 1, 1)
     assert set(outputs) == {repr(-0.2 * 0.1 - 1.0 * 0.1 - 1.0 * 0.1**3)}
+
+
+def test_a_plugin_that_re_exports_a_builtin_leaves_its_spec_alone(tmp_path):
+    (tmp_path / "again.py").write_text("from brakevib.model.lorenz import LORENZ\n")
+    lorenz = get_system(f"{tmp_path / 'again.py'}:LORENZ")
+    assert lorenz is get_system("lorenz") and lorenz.spec == "lorenz"

@@ -176,10 +176,19 @@ def get_system(spec: str):
 
         if not isinstance(system, System):
             raise ParameterError(f"--system {spec}: the plug-in gives a {type(system).__name__}, not a brakevib System")
-    if not system.origin and spec not in BUILTIN:
+    if not system.origin and spec not in BUILTIN and not _is_builtin(system):
         object.__setattr__(system, "origin", spec)  # where a spawned worker finds it again
     _LOADED[spec] = system
     return system
+
+
+def _is_builtin(system) -> bool:
+    """Whether ``system`` is a built-in one (a plug-in may re-export it): its spec stays
+    its name."""
+    import sys
+
+    module, _, attribute = BUILTIN.get(system.name, "").partition(":")
+    return getattr(sys.modules.get(module), attribute, None) is system
 
 
 def system_names() -> list[str]:
