@@ -220,8 +220,10 @@ def test_continuation_of_the_normal_form_follows_r_squared_equal_mu(capsys):
               "--max-points", "12", "--samples", "0")  # fmt: skip
     assert out["hopf_value"] == pytest.approx(0.0, abs=1e-8) and out["nature"] == "supercritical"
     assert len(out["branch"]) >= 5
-    for point in out["branch"]:
+    for point in out["branch"]:  # r = sqrt(mu) to the shooting's 1e-8
         period = key(point, "period", "period_s")
         assert period == pytest.approx(math.pi, rel=1e-8)
-        assert point["amplitude"] ** 2 == pytest.approx(point["value"], rel=1e-6)
+        assert point["amplitude"] == pytest.approx(math.sqrt(point["value"]), abs=1e-8)
+        radial = min(complex(*m).real for m in point["multipliers"])
+        assert radial == pytest.approx(math.exp(-2 * point["value"] * period), rel=1e-6)
         assert point["stable"] is True
