@@ -24,11 +24,11 @@ smooth law.
 import math
 
 import numpy as np
+from numba import njit
 
 from brakevib.model import Quantity, RunSettings, System
 from brakevib.model.contacts import SMOOTH, STICK, ContactSystem, contact_kernel, mode_jacobian_kernel, mode_rhs_kernel
 from brakevib.model.system import jacobian_kernel, rhs_kernel
-from numba import njit
 
 NAMES = ("m1", "m2", "k1", "k2", "k12", "c1", "c2", "N", "belt_speed", "mu_s", "mu_k", "v_s", "eps")
 DEFAULTS = (1.0, 2.0, 1.0, 3.0, 0.5, 0.05, 0.02, 1.0, 1.5, 0.6, 0.3, 0.3, 0.0)
