@@ -11,7 +11,8 @@ against a closed form:
 * the 2-DOF friction oscillator (``friction2dof.py``): steady sliding in closed form
   (simulate), its modes = the roots of det(M s^2 + C s + K) = 0 with the friction slope
   in C (stability), and the critical belt speed where the largest real part of those
-  roots crosses zero (stability --critical);
+  roots crosses zero (stability --critical); its contact sticks and slips in the
+  event-driven integrator with its energy balanced (a conservation law);
 * a user's copy of the Hopf normal form (``normal_form.py``): the cycle of radius
   sqrt(mu), period 2 pi / omega and radial multiplier exp(-2 mu T) (periodic-orbit,
   continuation).
@@ -199,6 +200,30 @@ def test_stability_critical_belt_speed_is_where_the_roots_cross(capsys):
     assert out["critical_value"] == pytest.approx(critical, rel=1e-6)
     assert out["frequency_hz"] == pytest.approx(frequency, rel=1e-6)
     assert out["unstable_side"] == "below" and out["unit"] == "m/s"
+
+
+def test_friction_oscillator_contact_sticks_and_slips_with_its_energy_balanced():
+    """Its contact through the event-driven integrator, from rest at 0.5 m/s (steady
+    sliding unstable): stick phases hold x1' = belt_speed exactly, and the mechanical
+    energy gained is the friction work on mass 1 less the dampers' dissipation, both
+    integrated from the plug-in's power kernel (a conservation law, to the integrator's
+    tolerance)."""
+    from brakevib.integrate.event import integrate_events
+    from brakevib.model import get_system
+
+    system = get_system(FRICTION)
+    p = system.pack({"belt_speed": 0.5})
+    run = integrate_events(system.contacts, p, np.zeros(4), 100.0, sample_interval=0.05, books=True)
+    sticking = run.modes[:, 0] == 0
+    assert len(run.transitions) >= 10 and sticking.any() and not sticking.all()
+    assert np.max(np.abs(run.states[sticking, 1] - 0.5)) < 1e-12
+    m1, m2, k1, k2, k12 = p[:5]
+
+    def energy(z):
+        return (m1 * z[1] ** 2 + m2 * z[3] ** 2 + k1 * z[0] ** 2 + k2 * z[2] ** 2 + k12 * (z[0] - z[2]) ** 2) / 2
+
+    gained = energy(run.final_state) - energy(np.zeros(4))
+    assert gained == pytest.approx(run.books["friction_power"] - run.books["damping_power"], rel=1e-7)
 
 
 # -- the Hopf normal form: its cycles ------------------------------------------------------
