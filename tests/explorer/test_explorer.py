@@ -24,6 +24,7 @@ from brakevib.errors import ParameterError
 from brakevib.explorer import CHOICES, CONTROLS, default_values, evaluate, parse_inputs
 from brakevib.model.friction import FrictionLaw
 from brakevib.simulation import simulate
+from brakevib.model.brake import parameters_of
 from brakevib.stability import BrakeProblem, critical_value
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -231,7 +232,7 @@ def _library(law: FrictionLaw, pressure: float):
     problem = BrakeProblem(friction=law)
     at = {"pressure": pressure, "speed": SPEED}
     onset = critical_value(problem, "pressure", 1000, 100_000, fixed={"speed": SPEED})
-    run = simulate(problem.parameters(at), duration=0.2, dt=1e-5, sample_rate=20_000.0, friction=law)
+    run = simulate(parameters_of(problem.vector(at)), duration=0.2, dt=1e-5, sample_rate=20_000.0, friction=law)
     return problem.modes(at), onset, run["x2"].values * 1e6
 
 

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from brakevib.model.belt import BELT_CONTACTS
+from brakevib.model.belt import BELT, BELT_CONTACTS
 from brakevib.model.friction import FrictionLaw
 from brakevib.model.hopf import HOPF, SUBCRITICAL
 from brakevib.periodic import (ContinuationSettings, EventFlow, SmoothFlow, continue_from_hopf, continue_through_grazing,
@@ -136,7 +136,7 @@ def decaying_belt():
 
 
 def problem_names():
-    return BeltProblem().names
+    return BELT.parameter_names
 
 
 def test_decaying_law_onset_is_subcritical_and_its_branch_unstable_up_to_grazing(decaying_belt):

@@ -10,7 +10,7 @@ which shares the smooth branch of test_periodic_continuation.py, is tested there
 import numpy as np
 import pytest
 
-from brakevib.model.belt import BELT_CONTACTS
+from brakevib.model.belt import BELT, BELT_CONTACTS
 from brakevib.model.friction import FrictionLaw
 from brakevib.periodic import (ContinuationSettings, EventFlow, SmoothFlow, continue_from_hopf,
                                continue_through_grazing, family_of, guess_from_simulation, shoot)  # fmt: skip
@@ -29,7 +29,7 @@ def release(v):
 @pytest.fixture(scope="module")
 def belt():
     p = belt_vector({**DECAYING_BELT, "belt_speed": 1.0}, FrictionLaw.of("decaying", "sgn"))
-    problem = BeltProblem(dict(zip(BeltProblem().names, p)))
+    problem = BeltProblem(dict(zip(BELT.parameter_names, p)))
     onset = critical_value(problem, "belt_speed", 0.5, 10.0)
     family = family_of(problem, "belt_speed", flow=SmoothFlow(problem.system, max_evaluations=30_000))
     settings = ContinuationSettings(max_points=80, parameter_scale=0.3, max_step=0.5)

@@ -74,14 +74,17 @@ def test_onset_at_40_kmh_is_supercritical():
 
 
 def test_stiffness_aliases_and_speed_units():
+    from brakevib.model.brake import parameters_of
+
     problem = BrakeProblem()
-    params = problem.parameters({"pad_stiffness": 4e7, "disc_stiffness": 1e7, "speed": 72.0})
+    params = parameters_of(problem.vector({"pad_stiffness": 4e7, "disc_stiffness": 1e7, "speed": 72.0}))
     assert (params.k1, params.k3, params.k2x, params.k2y) == (4e7, 4e7, 1e7, 1e7)
     assert params.speed == pytest.approx(20.0)
     assert problem.unit("speed") == "km/h" and problem.unit("pad_stiffness") == "N/m"
     assert problem.parse("speed", "20 m/s") == pytest.approx(72.0)
+    assert problem.value("speed") == pytest.approx(BrakeParameters().speed * 3.6, rel=1e-15)  # km/h, Table 1
     with pytest.raises(ValueError, match="speed"):
-        problem.parameters({"speed": -1.0})
+        problem.vector({"speed": -1.0})
 
 
 @pytest.mark.parametrize("pressure, speed_kmh", [(5000.0, 0.0), (22348.5, 0.0), (60000.0, 40.0)])

@@ -67,7 +67,8 @@ def test_netcdf_round_trips_to_the_json(locus_30):
                                       [[m["real"] for m in row["modes"]] for row in data["locus"]])
         np.testing.assert_array_equal(ds["crossing_value"].values, [c["value"] for c in data["crossings"]])
         np.testing.assert_array_equal(ds["crossing_frequency"].values, [c["frequency_hz"] for c in data["crossings"]])
-        assert json.loads(ds.attrs["parameters"])["speed_kmh"] == pytest.approx(30.0)
+        assert json.loads(ds.attrs["parameters"])["speed"] == pytest.approx(30.0)  # in its user unit
+        assert json.loads(ds.attrs["parameter_units"])["speed"] == "km/h"
 
 
 def test_figure_is_a_png_of_the_expected_size(locus_30):

@@ -6,6 +6,7 @@ with units at this boundary only."""
 from __future__ import annotations
 
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -189,3 +190,73 @@ def refuse_set_speed(system, names) -> None:
     if system.sliding_speed and system.sliding_speed in names:
         raise ParameterError(f"--set {system.sliding_speed}=...: use --speed for the sliding speed "
                              f"({system.parameter_unit(system.sliding_speed)} unless a unit is given)")  # fmt: skip
+
+
+@dataclass
+class SystemValues:
+    """A system's parameters as the options give them: ``values`` (SI, by quantity name)
+    and the ``options`` of its parameter builder (``friction``, ``formulation``,
+    ``preset``) for :meth:`~brakevib.model.system.System.vector`, and the friction law
+    (None for a system without one, or a law left at the system's defaults)."""
+
+    system: Any
+    values: dict[str, float]
+    options: dict[str, Any]
+    law: FrictionLaw | None = None
+
+    @property
+    def event_driven(self) -> bool:
+        return self.law is not None and self.law.event_driven
+
+
+def system_values(system, *, pressure=None, speed=None, preset=None, sets=(), config=None, friction_law=None,
+                  friction_model=None, eps=None, delta=None, formulation=None) -> SystemValues:  # fmt: skip
+    """The parameters of any ``system`` from the shared options, by its descriptor: the
+    config's [parameters] then ``--set NAME=VALUE`` (each read by its quantity, units
+    allowed), ``--pressure`` (the quantity ``pressure``) and ``--speed`` (the system's
+    sliding speed, in its user unit), which win; ``--preset`` and ``--formulation`` where
+    the system has presets and formulations; the friction options where ``friction_law`` is
+    one of its parameters (through the builder when it has one, else as packed values).
+    Anything a system does not have is one :class:`ParameterError` naming it."""
+    cfg = load_config(config) if not isinstance(config, dict) else config
+    assignments = {k: str(v) for k, v in cfg.get("parameters", {}).items()}
+    assignments.update(parse_assignments(sets))
+    refuse_set_speed(system, assignments)
+    values = {name: system.quantity(name).parse(text) for name, text in assignments.items()}
+    pressure = pressure if pressure is not None else cfg.get("pressure")
+    speed = speed if speed is not None else cfg.get("speed")
+    if pressure is not None:
+        if "pressure" not in system.quantity_names():
+            raise ParameterError(f"--pressure: system {system.name!r} has no pressure; set its parameters with "
+                                 "--set NAME=VALUE")  # fmt: skip
+        values["pressure"] = system.quantity("pressure").parse(pressure, what="pressure")
+    if speed is not None:
+        if not system.sliding_speed:
+            raise ParameterError(f"--speed: system {system.name!r} has no sliding speed; set its parameters with "
+                                 "--set NAME=VALUE")  # fmt: skip
+        q = system.quantity(system.sliding_speed)
+        values[q.name] = q.parse(speed, what="speed")
+    options: dict[str, Any] = {}
+    for flag, value, known in (("--preset", preset or cfg.get("preset"), system.presets),
+                               ("--formulation", formulation or cfg.get("formulation"), system.formulations)):
+        if value is not None:
+            if not known:
+                raise ParameterError(f"{flag} {value}: system {system.name!r} has none; set its parameters with "
+                                     "--set NAME=VALUE")  # fmt: skip
+            options[flag[2:]] = value
+    flags = (("--friction-law", friction_law), ("--friction-model", friction_model), ("--eps", eps),
+             ("--delta", delta))  # fmt: skip
+    law = None
+    if "friction_law" not in system.parameter_names:
+        for flag, value in flags:
+            if value is not None:
+                raise ParameterError(f"{flag}: system {system.name!r} has no friction law; set its parameters with "
+                                     "--set NAME=VALUE")  # fmt: skip
+    elif system.build is not None:  # the builder takes the law
+        law = options["friction"] = friction_choice(friction_law, friction_model, eps, delta, cfg)
+    elif any(value is not None for _, value in flags) or any(k in cfg for k in ("friction_law", "friction_model")):
+        # the law, treatment, eps and delta as packed values (a --set delta wins)
+        law = friction_choice(friction_law, friction_model, eps, delta, cfg)
+        values.setdefault("delta", law.delta)
+        values.update(friction_law=law.code, eps=law.eps)
+    return SystemValues(system, values, options, law)

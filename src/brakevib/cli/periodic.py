@@ -16,28 +16,21 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..results import jsonable
+from ..model import DEFAULT_SYSTEM, SYSTEM_HELP
 from .main import app
-from .options import brake_options, friction_options
+from .options import brake_options, friction_options, system_values
 from .progress import progress_bar
-
-SYSTEMS = ("brake", "belt", "hopf")
-WINDOW = {"brake": 0.05, "belt": 60.0, "hopf": 60.0}
-"""Time searched for the first return of a simulation (several periods), per system."""
-AMPLITUDE = {"brake": 1e-3, "belt": 0.1, "hopf": 0.1}
-"""Default size of the Hopf-mode guess in the response coordinate, per system."""
-COORDINATE = {"brake": "x2", "belt": "q", "hopf": "x"}
-DEFAULT_RANGES = {("brake", "pressure"): "1000:100000", ("brake", "speed"): "1:100", ("hopf", "mu"): "-1:1"}
-"""--range when none is given (user units); other parameters: base / 10 ... base * 10."""
-
 
 def periodic_options(command):
     """The system and its parameters, shared by both commands (after ``brake_options``)."""
-    system = click.option("--system", "system_name", default="brake", show_default=True,
-                          help="brake, belt or hopf (the Hopf normal form); --set NAME=VALUE sets their parameters")
+    system = click.option("--system", "system_name", default=DEFAULT_SYSTEM, show_default=True,
+                          help=SYSTEM_HELP + "; --set NAME=VALUE sets its parameters")
     options = [
-        click.option("--formulation", default=None, help="brake equations: consistent (default) or printed"),
+        click.option("--formulation", default=None, help="the system's formulation (the brake: consistent, the "
+                     "default, or printed)"),
         click.option("--coordinate", default=None,
-                     help="state whose amplitude is reported [default: x2 brake, q belt, x hopf]"),
+                     help="state whose amplitude is reported [default: the system's sampled coordinate: x2 brake, "
+                          "q belt, x hopf]"),
         click.option("--json", "as_json", is_flag=True, help="print one JSON object on stdout"),
     ]  # fmt: skip
     for option in reversed(options):
@@ -56,77 +49,57 @@ class Setup:
     event: bool
     label: str
     treatment: str = ""
+    given: object = None
 
 
 def _setup(system_name, pressure, speed, preset, sets, config, friction_law, friction_model, eps, delta,
            formulation, coordinate) -> Setup:  # fmt: skip
+    """Any system by its descriptor: parameters from the shared options, the flow (event-driven
+    for the event treatment of a system with contacts), a start off steady sliding (its last
+    far start: the brake's disc kicked to stick; else its default initial state)."""
+    from ..model import get_system
     from ..periodic import EventFlow, SmoothFlow
-    from ..stability import BeltProblem, BrakeProblem, StabilityProblem
-    from .dynamics_options import parse_run
+    from ..stability import StabilityProblem
+    from .stability import _headline
 
-    if system_name not in SYSTEMS:
-        raise ParameterError(f"unknown system {system_name!r} for periodic orbits; known: {', '.join(SYSTEMS)}")
-    if system_name == "hopf":
-        from ..model.hopf import HOPF
-        from ..units import to_si
-        from .options import parse_assignments
-
-        for flag, value in (("--pressure", pressure), ("--speed", speed), ("--preset", preset), ("--config", config),
-                            ("--friction-law", friction_law), ("--friction-model", friction_model), ("--eps", eps),
-                            ("--delta", delta), ("--formulation", formulation)):  # fmt: skip
-            if value is not None:
-                raise ParameterError(f"{flag} does not apply to the hopf system; set mu, omega, a, b with --set")
-        values = {k: to_si(v, name=k, si_unit="") for k, v in parse_assignments(sets).items()}
-        problem = StabilityProblem(HOPF, values)
-        z0 = np.array([0.1, 0.0])
-        flow, event, label = SmoothFlow(HOPF), False, "Hopf normal form " + _describe(problem, ("mu", "omega", "a", "b"))
+    system = get_system(system_name)
+    given = system_values(system, pressure=pressure, speed=speed, preset=preset, sets=sets, config=config,
+                          friction_law=friction_law, friction_model=friction_model, eps=eps, delta=delta,
+                          formulation=formulation)  # fmt: skip
+    problem = StabilityProblem(system, given.values, **given.options)
+    event = given.event_driven
+    if event:
+        if system.contacts is None:
+            raise ParameterError(f"--friction-model event: system {system.name!r} has no friction contacts")
+        flow = EventFlow(system.contacts, rtol=1e-10, atol=1e-13)
+    elif system.contacts is not None:  # a trial orbit past grazing meets the jump of sgn friction: give it up early
+        flow = SmoothFlow(system, max_evaluations=60_000)
     else:
-        run = parse_run(system_name=system_name, pressure=pressure, speed=speed, preset=preset, sets=sets,
-                        config=config, duration=None, transient=None, dt=None, eps=eps,
-                        formulation=formulation, initial=None, perturb=(), friction_law=friction_law,
-                        friction_model=friction_model, delta=delta)  # fmt: skip
-        event = run.event_driven
-        if run.is_brake:
-            problem = BrakeProblem(run.params, run.law, run.formulation)
-            label = (f"brake, p = {run.params.pressure:g} N, v = {run.params.speed * 3.6:g} km/h, "
-                     f"{run.law.kind} friction")  # fmt: skip
-        else:
-            problem = BeltProblem(dict(zip(run.system.parameter_names, map(float, run.p))))
-            label = "belt " + _describe(problem, ("belt_speed", "c", "N"))
-        if event:
-            from ..sweep.events import contact_system
-
-            flow = EventFlow(contact_system(run.system), rtol=1e-10, atol=1e-13)
-        else:  # a trial orbit past grazing meets the jump of sgn friction: give it up early
-            flow = SmoothFlow(run.system, max_evaluations=60_000)
-        z0 = run.z0
-        if run.is_brake:  # from rest the load step dominates; start beside steady sliding instead
-            p = problem.vector()
-            z0 = problem.far_states(p, problem.equilibrium(p))[-1]
-    coordinate = coordinate or COORDINATE[system_name]
-    if coordinate not in problem.system.state_names:
-        raise ParameterError(f"unknown coordinate {coordinate!r} of {system_name!r}; states: "
-                             f"{', '.join(problem.system.state_names)}")  # fmt: skip
-    treatment = "" if system_name == "hopf" else run.law.treatment if run.law is not None else "sgn"
-    return Setup(problem, flow, z0, coordinate, event, label, treatment)
+        flow = SmoothFlow(system)
+    if system.far_states is not None:  # from rest a load step may dominate; start beside steady sliding instead
+        p = problem.vector()
+        z0 = problem.far_states(p, problem.equilibrium(p))[-1]
+    else:
+        z0 = np.array(system.settings.initial, dtype=float)
+    coordinate = coordinate or system.settings.coordinate
+    if coordinate not in system.state_names:
+        raise ParameterError(f"unknown coordinate {coordinate!r} of {system.name!r}; states: "
+                             f"{', '.join(system.state_names)}")  # fmt: skip
+    treatment = given.law.treatment if given.law is not None else ("sgn" if system.contacts is not None else "")
+    return Setup(problem, flow, z0, coordinate, event, _headline(problem, given), treatment, given)
 
 
-def _fixed_label(problem, vary: str, label: str) -> str:
+def _fixed_label(s: Setup, vary: str) -> str:
     """The title of a diagram along ``vary``: the label without the varied value."""
-    if problem.system.name == "brake" and vary in ("pressure", "speed"):
-        kept = {"pressure": f"v = {problem.value('speed'):g} km/h", "speed": f"p = {problem.value('pressure'):g} N"}
-        return f"brake, {kept[vary]}, {problem.friction.kind} friction"
-    return f"{label} ({vary} varied)"
+    from .stability import _headline
+
+    return f"{_headline(s.problem, s.given, without=(vary,))} ({vary} varied)"
 
 
-def _describe(problem, names) -> str:
-    return ", ".join(f"{n} = {problem.value(n):g}" for n in names)
-
-
-def _time(text: str | None, name: str, default: float) -> float:
+def _time(text: str | None, name: str, default: float, unit: str) -> float:
     from ..units import to_si
 
-    value = default if text is None else to_si(text, name=name, si_unit="s")
+    value = default if text is None else to_si(text, name=name, si_unit=unit)
     if not (math.isfinite(value) and value >= 0):
         raise ParameterError(f"--{name} {text!r}: must be a non-negative time")
     return value
@@ -142,9 +115,10 @@ def _time(text: str | None, name: str, default: float) -> float:
 @click.option("--amplitude", default=None, type=float,
               help="the Hopf-mode guess's amplitude in the coordinate (implies --guess mode) [default: the Hopf "
                    "normal form's, else brake 1e-3 m, others 0.1]")
-@click.option("--transient", default=None, help="with --guess simulation: time run first [default: 0.5 s brake, 200]")
+@click.option("--transient", default=None, help="with --guess simulation: time run first, in the system's time "
+              "unit [default: the system's transient, brake 0.5 s, belt and hopf 200]")  # fmt: skip
 @click.option("--window", default=None, help="with --guess simulation: time searched for the return "
-              "[default: 0.05 s brake, 60]")  # fmt: skip
+              "[default: the system's window, brake 0.05 s, belt and hopf 60]")  # fmt: skip
 def periodic_orbit(pressure, speed, preset, sets, config, system_name, friction_law, friction_model, eps, delta,
                    formulation, coordinate, as_json, guess, amplitude, transient, window) -> None:  # fmt: skip
     """One periodic orbit by shooting: period, amplitude, Floquet multipliers, stability."""
@@ -158,11 +132,14 @@ def periodic_orbit(pressure, speed, preset, sets, config, system_name, friction_
         if guess == "simulation":
             raise ParameterError("--amplitude applies to --guess mode")
         guess = "mode"
-    first = _time(transient, "transient", 0.5 if system_name == "brake" else 200.0)
+    system = s.problem.system
+    settings = system.settings
+    first = _time(transient, "transient", settings.transient, system.time_unit)
     try:
         orbit, guess = find_cycle(s.flow, s.problem, s.z0, guess=guess, amplitude=amplitude,
-                                  probe=AMPLITUDE[system_name], transient=first,
-                                  window=_time(window, "window", WINDOW[system_name]), coordinate=s.coordinate,
+                                  probe=settings.amplitude, transient=first,
+                                  window=_time(window, "window", settings.window, system.time_unit),
+                                  coordinate=s.coordinate,
                                   notify=lambda text: click.echo(f"brakevib: {text}", err=True))  # fmt: skip
     except CycleNotFound as exc:
         tried = exc.suggestion
@@ -176,7 +153,8 @@ def periodic_orbit(pressure, speed, preset, sets, config, system_name, friction_
             options.append(f"--guess mode --amplitude {tried['amplitude']:.3g} ({unit + ' ' if unit else ''}of "
                            f"{s.coordinate})")  # fmt: skip
         raise CycleNotFound(f"{exc}: try {' or '.join(options)}", tried) from None
-    result = {**orbit.to_dict(s.coordinate), "guess": guess, "frequency_hz": 1.0 / orbit.period}
+    result = {**orbit.to_dict(s.coordinate), "guess": guess, "frequency_hz": 1.0 / orbit.period,
+              "frequency_unit": s.problem.system.frequency_unit}
     if as_json:
         sys.stdout.write(json.dumps(jsonable(result)) + "\n")
         return
@@ -184,8 +162,9 @@ def periodic_orbit(pressure, speed, preset, sets, config, system_name, friction_
 
     console = Console()
     unit = s.problem.system.state_units[s.problem.system.state_names.index(s.coordinate)]
+    time, freq = (f" {u}" if u else "" for u in (system.time_unit, system.frequency_unit))
     console.print(f"periodic orbit of the {s.label} ({orbit.flow} flow, {orbit.iterations} Newton iterations)")
-    console.print(f"period {orbit.period:.10g} s ({1 / orbit.period:.6g} Hz), amplitude of {s.coordinate} "
+    console.print(f"period {orbit.period:.10g}{time} ({1 / orbit.period:.6g}{freq}), amplitude of {s.coordinate} "
                   f"{result['amplitude']:.6g} {unit}, {orbit.transitions} stick/slip transitions per period")  # fmt: skip
     mults = ", ".join(f"{m.real:.6g}{m.imag:+.3g}i" if abs(m.imag) > 1e-12 else f"{m.real:.6g}"
                       for m in orbit.multipliers)  # fmt: skip
@@ -223,7 +202,7 @@ def continuation(pressure, speed, preset, sets, config, system_name, friction_la
     from ..periodic import ContinuationSettings, continue_from_hopf, family_of, steady_branch
     from ..results import save
     from ..stability import critical_value
-    from .stability import _parse_bounds
+    from .stability import _parse_bounds, default_range
     from .writable import check_writable
 
     check_writable(output=output, plot=plot)
@@ -240,8 +219,7 @@ def continuation(pressure, speed, preset, sets, config, system_name, friction_la
     problem = s.problem
     problem.check_name(vary)
     if range_ is None:
-        base = problem.value(vary)
-        range_ = DEFAULT_RANGES.get((system_name, vary), f"{base / 10!r}:{base * 10!r}")
+        range_ = default_range(problem, vary)
     low, high = _parse_bounds(problem, vary, range_, "--range")
     onset = critical_value(problem, vary, low, high)
     if onset.critical_value is None or onset.kind != "hopf":
@@ -279,39 +257,41 @@ def continuation(pressure, speed, preset, sets, config, system_name, friction_la
         if samples > 0:
             with progress_bar("orbit diagram", enabled=not as_json) as progress:
                 brute = _brute_force(s, problem, vary, np.linspace(grid[0], grid[-1], samples), branch, progress)
-        branch_figure(ds, plot, steady=steady, samples=brute, title=_fixed_label(problem, vary, s.label))
+        branch_figure(ds, plot, steady=steady, samples=brute, title=_fixed_label(s, vary))
     result = {**branch.to_dict(), "hopf": onset.to_dict(), "output": None if output is None else str(output),
               "plot": None if plot is None else str(plot)}  # fmt: skip
     if as_json:
         sys.stdout.write(json.dumps(jsonable(result)) + "\n")
         return
-    _print_branch(branch, result, vary, problem.unit(vary), s.label)
+    _print_branch(branch, result, vary, problem.unit(vary), s.label, problem.system.time_unit)
 
 
 def _brute_force(s: Setup, problem, vary: str, values: np.ndarray, branch, progress):
     """The orbit diagram (maxima of the coordinate) over ``values``, a few hundred periods
-    of the cycle at every value: the brake from a stick at every value (the disc kicked to
-    -v: stick-slip wherever it attracts; carrying a near-critical steady state up would
-    take far longer to leave it), the other systems swept up and down."""
+    of the cycle at every value: a system with far starts from its last one at every value
+    (the brake's disc kicked to -v, a stick: stick-slip wherever it attracts; carrying a
+    near-critical steady state up would take far longer to leave it), at its own step;
+    other systems swept up and down from beside steady sliding, 200 steps a period."""
     from ..dynamics.orbit import OrbitSettings, Section, orbit_diagram
 
+    system = problem.system
     period = branch.points[-1].orbit.period if branch.points else 1.0
-    if problem.system.name == "brake":
-        from ..sweep.diagram import brake_bifurcation
-
-        params = problem.parameters()
-        return brake_bifurcation(params, vary, values, friction=problem.friction, formulation=problem.formulation,
-                                 initial="steady", perturbation={"dx2": -params.speed}, dt=1e-5,
-                                 duration=60 * period, transient=400 * period, coordinate=s.coordinate,
-                                 sweep="fresh", progress=progress)  # fmt: skip
+    q = problem.quantity(vary)
     p = problem.vector()
-    dt = period / 200
-    settings = OrbitSettings(dt=dt, duration=20 * period, transient=300 * period, section=Section(s.coordinate))
-    z0 = problem.equilibrium(p) + 1e-2 * np.eye(problem.system.dimension)[1]
-    return orbit_diagram(problem.system, p, vary, values, settings, z0=z0, sweep="up-down", progress=progress)
+    coords = dict(label=vary, coordinate_values=values, units=q.display_unit, long_name=q.long_name or vary)
+    if system.far_states is not None:
+        settings = OrbitSettings(dt=system.settings.dt, duration=60 * period, transient=400 * period,
+                                 section=Section(s.coordinate))  # fmt: skip
+        return orbit_diagram(system, p, q.fields, [q.to_si(v) for v in values], settings,
+                             z0=lambda p: problem.far_states(p, problem.equilibrium(p))[-1], sweep="fresh",
+                             workers=1, progress=progress, **coords)  # fmt: skip
+    settings = OrbitSettings(dt=period / 200, duration=20 * period, transient=300 * period, section=Section(s.coordinate))
+    z0 = problem.equilibrium(p) + 1e-2 * np.eye(system.dimension)[1 % system.dimension]
+    return orbit_diagram(system, p, q.fields, [q.to_si(v) for v in values], settings, z0=z0, sweep="up-down",
+                         progress=progress, **coords)  # fmt: skip
 
 
-def _print_branch(branch, result, vary, unit, label) -> None:
+def _print_branch(branch, result, vary, unit, label, time_unit) -> None:
     from rich.console import Console
     from rich.table import Table
 
@@ -320,7 +300,7 @@ def _print_branch(branch, result, vary, unit, label) -> None:
                         f"{branch.info.get('hopf_value', math.nan):.6g} {unit})")  # fmt: skip
     from ..periodic.floquet import split_trivial
 
-    for col in (f"{vary}{u}", "kind", "period [s]", f"amplitude of {result['coordinate']}", "stable",
+    for col in (f"{vary}{u}", "kind", f"period [{time_unit}]" if time_unit else "period", f"amplitude of {result['coordinate']}", "stable",
                 "largest nontrivial |multiplier|"):
         table.add_column(col, justify="right")
     points = result["branch"]

@@ -78,24 +78,12 @@ class Family:
     def response(self) -> int:
         return self.system.state_names.index(self.coordinate or self.system.state_names[0])
 
-
-def sliding_margin(problem) -> Callable[[np.ndarray, np.ndarray], float] | None:
-    """The grazing test of the package's friction problems: max vr over a cycle."""
-    from ..stability.problem import BeltProblem, BrakeProblem
-
-    if isinstance(problem, BrakeProblem):
-        from ..model.brake import SPEED, relative_velocities
-
-        def brake(states, p):
-            vr1, vr3 = relative_velocities(states, p[SPEED])
-            return float(max(np.max(vr1), np.max(vr3)))
-
-        return brake
-    if isinstance(problem, BeltProblem):
-        from ..model.belt import V
-
-        return lambda states, p: float(np.max(states[:, 1] - p[V]))
-    return None
+    @property
+    def velocity_unit(self) -> str:
+        """The unit of the sliding margin: that of the contacts' velocity state ("" without
+        contacts)."""
+        contacts = self.system.contacts
+        return self.system.state_units[contacts.velocity_index] if contacts is not None else ""
 
 
 def family_of(problem, name: str, *, fixed: Mapping[str, float] | None = None, flow: Flow | None = None,
@@ -112,9 +100,15 @@ def family_of(problem, name: str, *, fixed: Mapping[str, float] | None = None, f
     def vector(value: float) -> np.ndarray:
         return problem.vector({**fixed, name: float(value)})
 
-    time_unit = "s" if system.name in ("brake", "belt") else ""
-    return Family(flow or SmoothFlow(system), vector, name, problem.unit(name), coordinate, sliding_margin(problem),
-                  time_unit)  # fmt: skip
+    margin = None
+    if system.contacts is not None:  # the grazing test: the contacts' sliding velocities over a cycle
+        from ..stability.problem import sliding_margin
+
+        def margin(states: np.ndarray, p: np.ndarray) -> float:
+            return sliding_margin(system, states, p)
+
+    return Family(flow or SmoothFlow(system), vector, name, problem.unit(name), coordinate, margin,
+                  system.time_unit)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -216,6 +210,7 @@ class Branch:
         return {
             "parameter": self.family.name,
             "unit": self.family.unit,
+            "time_unit": self.family.time_unit,
             "coordinate": self.family.system.state_names[r],
             "branch": [{"value": float(pt.value), "period_s": float(pt.orbit.period),
                         "amplitude": float(pt.orbit.amplitudes[r]), "stable": bool(pt.orbit.stable),
@@ -251,7 +246,7 @@ class Branch:
             "multiplier_real": (("point", "multiplier"), mult.real, {"long_name": "Floquet multipliers, real part"}),
             "multiplier_imag": (("point", "multiplier"), mult.imag, {"long_name": "Floquet multipliers, imaginary part"}),
             "sliding_margin": ("point", [pt.margin for pt in self.points],
-                               {"units": "m/s", "long_name": "largest sliding velocity over the cycle (0: grazing)"}),
+                               {"units": fam.velocity_unit, "long_name": "largest sliding velocity over the cycle (0: grazing)"}),
             "kind": ("point", np.array([pt.kind for pt in self.points], dtype=object),
                      {"long_name": "kind of cycle: smooth (sliding throughout) or stick-slip"}),
             "special_type": ("special", np.array([s.type for s in self.special], dtype=object), {"long_name": "kind of special point"}),
@@ -719,7 +714,7 @@ def steady_branch(problem, name: str, values: np.ndarray, *, fixed: Mapping[str,
     return xr.Dataset(
         {"steady_response": ("steady_point", response, {"units": system.state_units[r],
                                                         "long_name": f"{system.state_names[r]} at steady sliding"}),
-         "steady_max_real": ("steady_point", growth, {"units": "1/s", "long_name": "largest real part of the eigenvalues"}),
+         "steady_max_real": ("steady_point", growth, {"units": system.rate_unit, "long_name": "largest real part of the eigenvalues"}),
          "steady_stable": ("steady_point", (growth < 0).astype(np.int8), {"long_name": "steady sliding stable (1)"})},
         coords={"steady_value": ("steady_point", np.asarray(values, float), {"units": problem.unit(name), "long_name": name})},
     )  # fmt: skip

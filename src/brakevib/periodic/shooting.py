@@ -290,6 +290,7 @@ class PeriodicOrbit:
         return {
             "system": self.system.name,
             "period_s": float(self.period),
+            "time_unit": self.system.time_unit,
             "amplitude": self.amplitude(coordinate),
             "coordinate": coordinate,
             "multipliers": floquet.as_pairs(self.multipliers),
@@ -589,6 +590,9 @@ def find_cycle(flow: Flow, problem, start: np.ndarray, *, guess: str | None = No
     shown = estimate.coordinate if estimate else coordinate or names[0]
     unit = problem.system.state_units[names.index(shown)]
     unit = f" {unit}" if unit else ""
+    system = problem.system
+    rate, frequency = (f" {u}" if u else "" for u in (system.rate_unit, system.frequency_unit))
+    duration = f"{transient:g}{' ' + system.time_unit if system.time_unit else ''}"
 
     def from_mode(size: float) -> PeriodicOrbit:
         z, T = guess_from_mode(problem, amplitude=size, coordinate=coordinate)
@@ -615,8 +619,8 @@ def find_cycle(flow: Flow, problem, start: np.ndarray, *, guess: str | None = No
     tried_mode = guess is None and near and predicted is not None
     if tried_mode:
         if notify is not None:
-            notify(f"near a Hopf point (steady sliding's least stable pair: Re lambda = {estimate.growth:.3g} 1/s, "
-                   f"{estimate.frequency_hz:.6g} Hz), a simulation cannot settle in {transient:g} s: shooting from "
+            notify(f"near a Hopf point (steady sliding's least stable pair: Re lambda = {estimate.growth:.3g}{rate}, "
+                   f"{estimate.frequency_hz:.6g}{frequency}), a simulation cannot settle in {duration}: shooting from "
                    f"the Hopf mode at the normal form's amplitude {predicted:.3g}{unit} of {shown} "
                    "(--guess mode)")  # fmt: skip
         try:
@@ -633,12 +637,12 @@ def find_cycle(flow: Flow, problem, start: np.ndarray, *, guess: str | None = No
     sticks = estimate is not None and estimate.amplitude is not None and predicted is None
     if sticks and not isinstance(flow, EventFlow):
         suggestion = {"friction_model": "event"}
-        why = (f"near a Hopf point (Re lambda = {growth:.3g} 1/s) the normal form's cycle (amplitude "
+        why = (f"near a Hopf point (Re lambda = {growth:.3g}{rate}) the normal form's cycle (amplitude "
                f"{estimate.amplitude:.3g}{unit} of {shown}) would stick: the cycle is a stick-slip one")  # fmt: skip
     elif near:  # Newton reaches a cycle near a Hopf point from a larger guess more surely than from a smaller
         size = 2 * predicted if tried_mode else predicted or 2 * probe
         suggestion = {"guess": "mode", "amplitude": size}
-        why = (f"near a Hopf point (Re lambda = {growth:.3g} 1/s"
+        why = (f"near a Hopf point (Re lambda = {growth:.3g}{rate}"
                + (f", normal-form amplitude {predicted:.3g}{unit}" if predicted else ", no small cycle predicted")
                + ")")  # fmt: skip
     else:

@@ -79,7 +79,7 @@ def root_locus_figure(ds: xr.Dataset, path: str | Path, title: str | None = None
         style = dict(color=colours(int(k) % 10), lw=1.5, ls="-" if k % 2 == 0 else "--")
         frequency, growth = ds["frequency"].sel(mode=k).values, ds["growth_rate"].sel(mode=k).values
         start = frequency[np.isfinite(frequency)]
-        top.plot(x, frequency, label=f"mode {k}" + (f", from {start[0]:.4g} Hz" if start.size else ""), **style)
+        top.plot(x, frequency, label=f"mode {k}" + (f", from {start[0]:.4g} {ds['frequency'].attrs.get('units', '')}".rstrip() if start.size else ""), **style)
         bottom.plot(x, growth, **style)
     bottom.axhline(0.0, color="k", lw=0.8)
     values, frequencies = ds["crossing_value"].values, ds["crossing_frequency"].values
@@ -90,7 +90,7 @@ def root_locus_figure(ds: xr.Dataset, path: str | Path, title: str | None = None
             for ax in (top, bottom):
                 ax.axvline(value, color="k", lw=0.6, ls=":")
     top.set(ylabel=_label(ds, "frequency"), title="frequency of each mode")
-    bottom.set(xlabel=_label(ds, name), ylabel="growth rate (real part) [1/s]", xlim=(x.min(), x.max()),
+    bottom.set(xlabel=_label(ds, name), ylabel=_label(ds, "growth_rate"), xlim=(x.min(), x.max()),
                title="growth rate (above zero: the mode grows)")  # fmt: skip
     fig.legend(loc="outside right upper", fontsize=8)
     if title:

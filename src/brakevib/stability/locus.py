@@ -109,28 +109,30 @@ def root_locus(
     with np.errstate(invalid="ignore", divide="ignore"):
         damping = np.where(absent, np.nan, np.where(magnitude > 0, -modes.real / magnitude, 0.0))
     dims = (name, "mode")
+    rate_unit, freq_unit = problem.system.rate_unit, problem.system.frequency_unit
     coords = {
         name: xr.Variable(name, values, {"units": problem.unit(name), "long_name": problem.long_name(name)}),
         "mode": xr.Variable("mode", np.arange(modes.shape[1]), {"long_name": "tracked mode (continuous branch)"}),
         "crossing": np.arange(len(crossings)),
     }
     data = {
-        "frequency": (dims, frequency, {"units": "Hz", "long_name": "frequency"}),
-        "growth_rate": (dims, modes.real, {"units": "1/s", "long_name": "growth rate (real part of the eigenvalue)"}),
+        "frequency": (dims, frequency, {"units": freq_unit, "long_name": "frequency"}),
+        "growth_rate": (dims, modes.real, {"units": rate_unit, "long_name": "growth rate (real part of the eigenvalue)"}),
         "damping_ratio": (dims, damping, {"units": "", "long_name": "damping ratio"}),
-        "max_real": (name, growth, {"units": "1/s", "long_name": "largest real part of the eigenvalues"}),
+        "max_real": (name, growth, {"units": rate_unit, "long_name": "largest real part of the eigenvalues"}),
         "crossing_value": ("crossing", [c.value for c in crossings],
                            {"units": problem.unit(name), "long_name": f"{name} where the largest real part is 0"}),
         "crossing_frequency": ("crossing", [c.frequency_hz for c in crossings],
-                               {"units": "Hz", "long_name": "frequency of the mode crossing zero"}),
+                               {"units": freq_unit, "long_name": "frequency of the mode crossing zero"}),
         "crossing_direction": ("crossing", np.array([_direction(c) for c in crossings], dtype=np.int8),
                                {"units": "", "long_name": "+1: stable to unstable as the parameter grows; -1: back"}),
     }  # fmt: skip
     attrs = {
-        "system": problem.system.name,
+        "system": problem.system.spec,
         "parameter": name,
         "fixed": fixed,
         "parameters": problem.describe(fixed),
+        "parameter_units": problem.units(),
         "brakevib_version": __version__,
     }
     return xr.Dataset(data, coords=coords, attrs=attrs)

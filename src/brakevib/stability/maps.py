@@ -65,17 +65,19 @@ def stability_map(
         return xr.Variable(name, values, {"units": problem.unit(name), "long_name": problem.long_name(name)})
 
     coords = {name1: coord(name1, values1), name2: coord(name2, values2)}
+    rate_unit, freq_unit = problem.system.rate_unit, problem.system.frequency_unit
     dims = (name2, name1)
     data = {
-        "max_real": (dims, max_real, {"units": "1/s", "long_name": "largest real part of the eigenvalues"}),
-        "frequency": (dims, frequency, {"units": "Hz", "long_name": "frequency of the least stable mode"}),
+        "max_real": (dims, max_real, {"units": rate_unit, "long_name": "largest real part of the eigenvalues"}),
+        "frequency": (dims, frequency, {"units": freq_unit, "long_name": "frequency of the least stable mode"}),
         "damping_ratio": (dims, damping, {"units": "", "long_name": "damping ratio of the least stable mode"}),
         "unstable": (dims, (max_real > 0).astype(np.int8), {"units": "", "long_name": "steady sliding unstable (1)"}),
     }
     attrs = {
-        "system": problem.system.name,
+        "system": problem.system.spec,
         "traced_along": name1,
         "parameters": problem.describe(),
+        "parameter_units": problem.units(),
         "brakevib_version": __version__,
     }
     ds = xr.Dataset(data, coords=coords, attrs=attrs)
@@ -92,6 +94,6 @@ def stability_map(
         ds["boundary"] = ((name2, "crossing"), boundary,
                           {"units": problem.unit(name1), "long_name": f"critical {name1} (max_real = 0)"})
         ds["boundary_frequency"] = ((name2, "crossing"), boundary_frequency,
-                                    {"units": "Hz", "long_name": "frequency of the mode crossing the boundary"})
+                                    {"units": freq_unit, "long_name": "frequency of the mode crossing the boundary"})
         ds = ds.assign_coords(crossing=np.arange(count))
     return ds

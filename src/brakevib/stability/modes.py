@@ -110,15 +110,17 @@ class ModalAnalysis:
             "modes": [m.to_dict() for m in self.modes],
         }
 
-    def to_dataset(self, attrs: dict | None = None) -> xr.Dataset:
-        """Modes as a Dataset: dimension ``mode``, participation over ``coordinate``."""
+    def to_dataset(self, attrs: dict | None = None, *, rate_unit: str = "1/s", frequency_unit: str = "Hz") -> xr.Dataset:
+        """Modes as a Dataset: dimension ``mode``, participation over ``coordinate``;
+        growth rates in ``rate_unit``, frequencies in ``frequency_unit`` (the system's)."""
         import xarray as xr
 
         coords = {"mode": np.arange(len(self.modes)), "coordinate": list(self.coordinates)}
         data = {
-            "frequency": ("mode", [m.frequency_hz for m in self.modes], {"units": "Hz", "long_name": "frequency"}),
+            "frequency": ("mode", [m.frequency_hz for m in self.modes],
+                          {"units": frequency_unit, "long_name": "frequency"}),
             "growth_rate": ("mode", [m.growth_rate for m in self.modes],
-                            {"units": "1/s", "long_name": "growth rate (real part of the eigenvalue)"}),
+                            {"units": rate_unit, "long_name": "growth rate (real part of the eigenvalue)"}),
             "damping_ratio": ("mode", [m.damping_ratio for m in self.modes],
                               {"units": "", "long_name": "damping ratio"}),
             "unstable": ("mode", np.array([m.unstable for m in self.modes], dtype=np.int8),

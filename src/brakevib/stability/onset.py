@@ -253,7 +253,7 @@ def onset_nature(
         if (side == "unstable") != (sigma > 0):
             raise ParameterError(
                 f"{name} = {value:g} is on the {side} side of the onset at {critical:g} but has max Re lambda = "
-                f"{sigma:.3g} 1/s; choose a smaller offset"
+                f"{sigma:.3g} {problem.system.rate_unit}; choose a smaller offset"
             )
         fars = problem.far_states(p, z_eq)
         distance = max(abs(float(z[index] - z_eq[index])) for z in fars)
