@@ -48,3 +48,29 @@ def test_brake_quantities_in_user_units():
     assert problem.value("speed", p) == pytest.approx(36.0, rel=1e-15)
     with pytest.raises(ValueError, match="k9"):
         problem.vector({"k9": 1.0})
+
+
+def test_margin_takes_the_steady_sign_of_a_contact_that_slides_forward():
+    """A user's contact whose sliding velocity vr = v_belt - q' is positive while it
+    slides: the margin is -vr = q' - v_belt (negative while sliding, zero at stick)."""
+    from brakevib.model.contacts import ContactSystem, contact_kernel
+    from brakevib.model.system import System
+
+    @contact_kernel
+    def forward_contact(t, z, p, modes, out, grad):
+        out[0, 0] = p[1] - z[1]
+        out[0, 1] = 0.0
+        out[0, 2] = 0.0
+        grad[0, :, :] = 0.0
+
+    contacts = ContactSystem(contact_names=("belt",), rhs=None, jacobian=None, contact=forward_contact, power=None,
+                             power_names=(), observed=0, velocity_index=1)  # fmt: skip
+    # kernels borrowed for the descriptor only: nothing here integrates the system
+    system = System("forward", ("q", "dq"), ("m", "m/s"), ("q", "dq"), ("k", "v_belt"), (1.0, 0.5), BELT.rhs,
+                    BELT.jacobian, steady=lambda p: np.zeros(2), contacts=contacts)  # fmt: skip
+    p = np.array([1.0, 0.5])
+    states = np.array([[0.0, 0.1], [0.0, -0.2], [0.0, 0.3]])
+    assert sliding_margin(system, states, p) == np.max(states[:, 1] - 0.5)
+    problem = StabilityProblem(system)
+    assert problem.sticking(states, p) is False
+    assert problem.sticking(np.vstack([states, [0.0, 0.5]]), p) is True

@@ -195,12 +195,19 @@ _DIRECTIONS: dict = {}
 
 def _sliding_directions(system: System, p: np.ndarray) -> np.ndarray:
     """Per contact +1 or -1: the sign of its sliding velocity at steady sliding (-1 where
-    it is zero, as at rest relative to a counterpart at speed 0)."""
+    it is zero, as at rest relative to a counterpart at speed 0, or where the system has
+    no steady state at ``p``: the sign of the built-in systems, whose counterpart moves
+    forward). Kept for the last few ``p``: a cycle's margin is asked point by point."""
+    from ..errors import BrakevibError
+
     key = (id(system), p.tobytes())
     if key not in _DIRECTIONS:
         if len(_DIRECTIONS) > 64:
             _DIRECTIONS.clear()
-        vr = sliding_velocities(system, system.steady_state(p), p)[0]
+        try:
+            vr = sliding_velocities(system, system.steady_state(p), p)[0]
+        except BrakevibError:  # no steady sliding to read it from: the built-in systems' sign
+            vr = np.full(system.contacts.contacts, -1.0)
         _DIRECTIONS[key] = np.where(vr > 0, 1.0, -1.0)
     return _DIRECTIONS[key]
 
