@@ -163,7 +163,8 @@ class StabilityProblem:
         (:meth:`units`), and the parameter builder's options, for attrs."""
         p = self.vector(values)
         out = {name: self.value(name, p) for name in self.names}
-        out.update({k: getattr(v, "kind", v) for k, v in self.options.items()})
+        for option, value in self.options.items():  # by name: the law's kind (the packed code's place)
+            out["friction_law" if option == "friction" else option] = getattr(value, "kind", value)
         return out
 
     def units(self) -> dict[str, str]:
