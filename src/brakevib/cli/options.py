@@ -203,6 +203,8 @@ class SystemValues:
     values: dict[str, float]
     options: dict[str, Any]
     law: FrictionLaw | None = None
+    given: tuple[str, ...] = ()
+    """The quantities the user set by name (``--set``, ``--pressure``, ``--speed``), for labels."""
 
     @property
     def event_driven(self) -> bool:
@@ -257,6 +259,8 @@ def system_values(system, *, pressure=None, speed=None, preset=None, sets=(), co
     elif any(value is not None for _, value in flags) or any(k in cfg for k in ("friction_law", "friction_model")):
         # the law, treatment, eps and delta as packed values (a --set delta wins)
         law = friction_choice(friction_law, friction_model, eps, delta, cfg)
+        given = tuple(values)
         values.setdefault("delta", law.delta)
         values.update(friction_law=law.code, eps=law.eps)
-    return SystemValues(system, values, options, law)
+        return SystemValues(system, values, options, law, given)
+    return SystemValues(system, values, options, law, tuple(values))

@@ -114,7 +114,7 @@ def _time(text: str | None, name: str, default: float, unit: str) -> float:
                    "point]")  # fmt: skip
 @click.option("--amplitude", default=None, type=float,
               help="the Hopf-mode guess's amplitude in the coordinate (implies --guess mode) [default: the Hopf "
-                   "normal form's, else brake 1e-3 m, others 0.1]")
+                   "normal form's, else the system's (brake 1e-3 m, belt and hopf 0.1)]")
 @click.option("--transient", default=None, help="with --guess simulation: time run first, in the system's time "
               "unit [default: the system's transient, brake 0.5 s, belt and hopf 200]")  # fmt: skip
 @click.option("--window", default=None, help="with --guess simulation: time searched for the return "
@@ -178,16 +178,16 @@ def periodic_orbit(pressure, speed, preset, sets, config, system_name, friction_
 @periodic_options
 @click.option("--from-hopf", "from_hopf", is_flag=True, required=True,
               help="start at the Hopf point of steady sliding along --vary (the only start so far)")
-@click.option("--vary", required=True, metavar="NAME", help="continuation parameter: pressure (N), speed (km/h), "
-              "any symbol; belt and hopf: their parameter names")  # fmt: skip
+@click.option("--vary", required=True, metavar="NAME", help="continuation parameter: any quantity of the system "
+              "(the brake's pressure in N, speed in km/h, any symbol; the belt's belt_speed, c, N...)")  # fmt: skip
 @click.option("--range", "range_", default=None, metavar="LOW:HIGH",
-              help="where to look for the Hopf point and keep the branch [default pressure 1000:100000 N, "
-                   "speed 1:100 km/h, else base/10:base*10]")  # fmt: skip
+              help="where to look for the Hopf point and keep the branch [default: the quantity's span (brake "
+                   "pressure 1000:100000 N, speed 1:100 km/h, hopf mu -1:1), else base/10:base*10]")  # fmt: skip
 @click.option("--max-points", default=60, show_default=True, type=int, help="most points on the branch")
 @click.option("--step", default=0.05, show_default=True, type=float, help="first step (scaled arclength)")
 @click.option("--samples", default=11, show_default=True, type=int,
-              help="brute-force orbit diagram values for --plot (brake: each from a stick; others swept up and "
-                   "down; 0: none)")
+              help="brute-force orbit diagram values for --plot (a system with friction contacts: each from a "
+                   "stick; others swept up and down; 0: none)")
 @click.option("--output", "-o", type=click.Path(path_type=Path), default=None, help="write the branch as NetCDF (.nc)")
 @click.option("--plot", type=click.Path(path_type=Path), default=None, help="write the bifurcation diagram (.png)")
 @click.option("--through-grazing/--stop-at-grazing", "through_grazing", default=True, show_default=True,
@@ -268,8 +268,9 @@ def continuation(pressure, speed, preset, sets, config, system_name, friction_la
 
 def _brute_force(s: Setup, problem, vary: str, values: np.ndarray, branch, progress):
     """The orbit diagram (maxima of the coordinate) over ``values``, a few hundred periods
-    of the cycle at every value: a system with far starts from its last one at every value
-    (the brake's disc kicked to -v, a stick: stick-slip wherever it attracts; carrying a
+    of the cycle at every value: a system with friction contacts from a stick at every
+    value (its first far start where a contact sticks: the brake's disc kicked to -v, the
+    belt's mass kicked past the belt; stick-slip wherever it attracts; carrying a
     near-critical steady state up would take far longer to leave it), at its own step;
     other systems swept up and down from beside steady sliding, 200 steps a period."""
     from ..dynamics.orbit import OrbitSettings, Section, orbit_diagram
@@ -279,16 +280,20 @@ def _brute_force(s: Setup, problem, vary: str, values: np.ndarray, branch, progr
     q = problem.quantity(vary)
     p = problem.vector()
     coords = dict(label=vary, coordinate_values=values, units=q.display_unit, long_name=q.long_name or vary)
-    if system.far_states is not None:
+    si = [q.to_si(v) for v in values]
+
+    def stick(p):
+        starts = problem.far_states(p, problem.equilibrium(p))
+        return next((z for z in starts if problem.sticking(z[None, :], p)), None)
+
+    if system.contacts is not None and stick(p) is not None:
         settings = OrbitSettings(dt=system.settings.dt, duration=60 * period, transient=400 * period,
                                  section=Section(s.coordinate))  # fmt: skip
-        return orbit_diagram(system, p, q.fields, [q.to_si(v) for v in values], settings,
-                             z0=lambda p: problem.far_states(p, problem.equilibrium(p))[-1], sweep="fresh",
-                             workers=1, progress=progress, **coords)  # fmt: skip
+        return orbit_diagram(system, p, q.fields, si, settings, z0=stick, sweep="fresh", workers=1, progress=progress,
+                             **coords)  # fmt: skip
     settings = OrbitSettings(dt=period / 200, duration=20 * period, transient=300 * period, section=Section(s.coordinate))
     z0 = problem.equilibrium(p) + 1e-2 * np.eye(system.dimension)[1 % system.dimension]
-    return orbit_diagram(system, p, q.fields, [q.to_si(v) for v in values], settings, z0=z0, sweep="up-down",
-                         progress=progress, **coords)  # fmt: skip
+    return orbit_diagram(system, p, q.fields, si, settings, z0=z0, sweep="up-down", progress=progress, **coords)
 
 
 def _print_branch(branch, result, vary, unit, label, time_unit) -> None:

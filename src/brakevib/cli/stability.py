@@ -147,7 +147,7 @@ def _in(unit: str) -> str:
 def _headline(problem, given, without: tuple[str, ...] = ()) -> str:
     """The system and the parameters set at the command line (and its sliding speed), for
     titles: ``brake: pressure = 4000 N, speed = 40 km/h, cubic-sgn friction``."""
-    names = list(given.values)
+    names = list(given.given)
     if problem.system.sliding_speed and problem.system.sliding_speed not in names:
         names.append(problem.system.sliding_speed)
     parts = []
