@@ -80,16 +80,17 @@ def _bifurcation(capsys, law, tmp_path):
 
 
 def _ensemble(capsys, law, tmp_path):
-    from brakevib.sweep.ensemble import brake_sweep, parse_vary, summary, sweep_dataset
     from brakevib.ensemble.executor import make_executor, run_sweep
+    from brakevib.model import BRAKE
+    from brakevib.sweep.ensemble import ensemble_sweep, parse_vary, summary, sweep_dataset
 
     out = run_json(capsys, "ensemble", "--vary", "pressure=4000", "--transient", "0", "--duration", "0.002",
                    "--workers", "0", *friction_args(law))  # fmt: skip
-    spec, grid = brake_sweep(BrakeParameters(), [parse_vary("pressure=4000")], duration=0.002, dt=1e-6,
-                             transient=0.0, friction=law)  # fmt: skip
+    spec, grid = ensemble_sweep(BRAKE, [parse_vary(BRAKE, "pressure=4000")], duration=0.002, dt=1e-6,
+                                transient=0.0, options={"friction": law})  # fmt: skip
     with make_executor(None, 0) as executor:
         result, _ = run_sweep(spec, executor)
-    return out["max_x2_amplitude_m"], summary(sweep_dataset(result, grid))["max_x2_amplitude_m"]
+    return out["max_x2_amplitude_m"], summary(sweep_dataset(BRAKE, result, grid))["max_x2_amplitude_m"]
 
 
 def _periodic_orbit(capsys, law, tmp_path):
@@ -226,13 +227,14 @@ def test_vary_takes_units(capsys, argv, key, expected):
 
 
 def test_vary_parser_reads_units_into_the_sweep_unit():
+    from brakevib.model import BRAKE
     from brakevib.sweep.ensemble import parse_vary as ensemble_vary
     from brakevib.sweep.diagram import parse_values, parse_vary
 
     var, values = parse_vary("speed=10km/h:30 km/h:5")
-    assert var.unit == "km/h" and values.tolist() == [10.0, 15.0, 20.0, 25.0, 30.0]
+    assert var.display_unit == "km/h" and values.tolist() == [10.0, 15.0, 20.0, 25.0, 30.0]
     assert parse_vary("pressure=4kN:6kN:3")[1].tolist() == [4000.0, 5000.0, 6000.0]
-    assert ensemble_vary("pressure=4 kN,5000")[1].tolist() == [4000.0, 5000.0]
+    assert ensemble_vary(BRAKE, "pressure=4 kN,5000")[1].tolist() == [4000.0, 5000.0]
     assert parse_values("1 kN,2000", "--pressures", "pressure").tolist() == [1000.0, 2000.0]
     assert parse_vary("speed=3 m/s:3 m/s:1")[1][0] == pytest.approx(10.8, rel=1e-14)
 

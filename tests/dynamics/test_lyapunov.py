@@ -15,7 +15,11 @@ from brakevib.model.brake import pack, steady_sliding
 from brakevib.model.linear import linear_system
 from brakevib.model.lorenz import lorenz_equilibrium
 from brakevib.model.parameters import BrakeParameters
-from brakevib.sweep.diagram import brake_scale, stable_sliding_rate
+from brakevib.sweep.diagram import stable_sliding_rate
+
+
+def brake_scale(params):
+    return BRAKE.scale(pack(params))  # the brake's norm scale of Lyapunov distances
 
 # Sprott, Chaos and Time-Series Analysis (Oxford 2003), Table of Lyapunov exponents
 LORENZ_SPECTRUM = (0.9056, 0.0, -14.5723)

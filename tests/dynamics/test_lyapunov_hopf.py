@@ -98,10 +98,10 @@ def test_alignment_from_the_data_removes_the_bias_a_fixed_one_leaves(floquet_129
     from brakevib.model import BRAKE
     from brakevib.model.brake import pack
     from brakevib.model.parameters import BrakeParameters
-    from brakevib.sweep.diagram import brake_scale
 
     params = BrakeParameters().with_(pressure=12900.0, speed=30 / 3.6)
-    p, scale = pack(params), np.array(brake_scale(params))
+    p = pack(params)
+    scale = BRAKE.scale(p)
     z, settling = settle_transient(BRAKE, p, np.zeros(12), 1e-5, 16.0, duration=1.0, scale=scale)
     assert settling.settled
     ref = np.array(floquet_12900)

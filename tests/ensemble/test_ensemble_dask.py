@@ -15,8 +15,8 @@ import pytest
 import distributed  # noqa: E402,F401  (a test dependency: missing is a failure, not a skip)
 import zarr  # noqa: E402,F401  (a test dependency: missing is a failure, not a skip)
 
-from brakevib import BrakeParameters  # noqa: E402
-from brakevib.sweep.ensemble import brake_sweep, parse_vary  # noqa: E402
+from brakevib.model import BRAKE  # noqa: E402
+from brakevib.sweep.ensemble import ensemble_sweep, parse_vary  # noqa: E402
 from brakevib.ensemble.executor import DaskExecutor, ThreadExecutor, plan_chunks, run_sweep  # noqa: E402
 from brakevib.ensemble.store import SweepStore  # noqa: E402
 
@@ -59,8 +59,8 @@ def cluster(tmp_path_factory):
 
 
 def _spec(duration):
-    varies = [parse_vary("pressure=1000:6000:6"), parse_vary("speed=20,90")]
-    return brake_sweep(BrakeParameters(), varies, duration=duration, dt=1e-6, transient=duration / 2, capacity=16)
+    varies = [parse_vary(BRAKE, "pressure=1000:6000:6"), parse_vary(BRAKE, "speed=20,90")]
+    return ensemble_sweep(BRAKE, varies, duration=duration, dt=1e-6, transient=duration / 2, capacity=16)
 
 
 def _same(a, b):

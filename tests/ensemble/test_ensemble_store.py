@@ -14,8 +14,8 @@ import pytest
 
 import zarr  # noqa: E402,F401  (a test dependency: missing is a failure, not a skip)
 
-from brakevib import BrakeParameters  # noqa: E402
-from brakevib.sweep.ensemble import brake_sweep, parse_vary, sweep_dataset  # noqa: E402
+from brakevib.model import BRAKE  # noqa: E402
+from brakevib.sweep.ensemble import ensemble_sweep, parse_vary, sweep_dataset  # noqa: E402
 from brakevib.ensemble.executor import ProcessExecutor, ThreadExecutor, run_sweep  # noqa: E402
 from brakevib.ensemble.store import SweepStore  # noqa: E402
 from brakevib.errors import BrakevibError, ParameterError  # noqa: E402
@@ -27,8 +27,8 @@ RESULTS = ("final_state", "status", "sample_count", "samples", "sample_times", "
 
 
 def _spec(n=21, duration=0.02):
-    varies = [parse_vary(f"pressure=1000:6000:{n}"), parse_vary("speed=10,80")]
-    return brake_sweep(BrakeParameters(), varies, duration=duration, dt=1e-6, transient=duration / 2, capacity=16)
+    varies = [parse_vary(BRAKE, f"pressure=1000:6000:{n}"), parse_vary(BRAKE, "speed=10,80")]
+    return ensemble_sweep(BRAKE, varies, duration=duration, dt=1e-6, transient=duration / 2, capacity=16)
 
 
 def _same(a: dict, b: dict, names=RESULTS):
@@ -81,7 +81,7 @@ def test_store_records_parameters_version_and_chunks(tmp_path):
     arrays = store.arrays()
     assert np.array_equal(arrays["parameters"], spec.P) and np.all(arrays["chunk_done"] == 1)
     assert np.all(np.isfinite(arrays["chunk_finished_at"]))
-    ds = sweep_dataset(store.result(), grid)
+    ds = sweep_dataset(BRAKE, store.result(), grid)
     assert ds["amplitude"].dims == ("pressure", "speed", "state") and ds.pressure.attrs["units"] == "N"
 
 
@@ -126,9 +126,9 @@ def test_cli_errors_are_one_line(tmp_path):
     assert main(["ensemble", "--vary", "nonsense=1:2:3", "--workers", "0"]) == 2
     assert main(["ensemble", "--vary", "pressure=1000:2000:2", "--resume", "--workers", "0"]) == 2
     with pytest.raises(ParameterError):
-        parse_vary("pressure=1:2")
-    var, values = parse_vary("speed=36 km/h:72 km/h:3")
-    assert var.unit == "km/h" and np.allclose(values, [36, 54, 72])
+        parse_vary(BRAKE, "pressure=1:2")
+    var, values = parse_vary(BRAKE, "speed=36 km/h:72 km/h:3")
+    assert var.display_unit == "km/h" and np.allclose(values, [36, 54, 72])
 
 
 def test_open_sweep_gives_the_grid_dataset(tmp_path):

@@ -214,7 +214,7 @@ def test_sweep_parsing_and_errors():
     np.testing.assert_allclose(parse_values("1000, 6000"), [1000, 6000])
     var, values = parse_vary("disc_stiffness=1e7:6e7:6")
     assert var.fields == ("k2x", "k2y") and values.size == 6
-    assert sweep_variable("c12").unit == "N s/m"
+    assert sweep_variable("c12").display_unit == "N*s/m"  # pint's spelling, as every parameter unit
     for bad in ("speed", "speed=1:2", "speed=a:b:3", "speed=1:2:0", "warp=1:2:3"):
         with pytest.raises(ParameterError):
             parse_vary(bad)

@@ -1,5 +1,6 @@
-"""``brakevib ensemble``: a plain sweep over one or two parameters on the ensemble engine,
-in chunks (this machine's processes or a Dask cluster), into a resumable Zarr store."""
+"""``brakevib ensemble``: a plain sweep of any system over one or two of its parameters on
+the ensemble engine, in chunks (this machine's processes or a Dask cluster), into a
+resumable Zarr store."""
 
 from __future__ import annotations
 
@@ -9,29 +10,44 @@ from pathlib import Path
 
 import click
 
+from ..model import DEFAULT_SYSTEM, SYSTEM_HELP
 from ..results import jsonable
 from ..units import to_si
 from .main import app
-from .options import (brake_options, brake_parameters, friction_choice, friction_options, load_config,
-                      parse_assignments)
+from .options import (SET_HELP, friction_choice, friction_options, load_config, parse_assignments,
+                      refuse_set_speed)  # fmt: skip
 from .progress import progress_bar
 
 
 @app.command()
-@brake_options
+@click.option("--system", "system_name", default=DEFAULT_SYSTEM, show_default=True, help=SYSTEM_HELP)
+@click.option("--pressure", "-p", default=None,
+              help="the system's quantity pressure (the brake's force p on each pad; N unless a unit is given)")
+@click.option("--speed", "-v", default=None,
+              help="the system's sliding speed (the brake's braking speed v, km/h unless a unit is given)")
+@click.option("--preset", default=None, help="parameter preset of the system (the brake's: table1, table2, table3)")
+@click.option("--set", "sets", multiple=True, metavar="SYMBOL=VALUE", help=SET_HELP)
+@click.option("--config", type=click.Path(path_type=Path), default=None,
+              help="TOML file with run settings and a [parameters] table")
 @click.option("--vary", "varies", multiple=True, required=True, metavar="NAME=START:STOP:COUNT",
-              help="a swept parameter (once or twice): pressure [N], speed [km/h], pad_stiffness (k1=k3), "
-                   "disc_stiffness (k2x=k2y) [N/m] or any symbol (SI); or NAME=V1,V2,...; values bare or with a "
-                   "unit: pressure=4kN:6kN:3")  # fmt: skip
-@click.option("--duration", "-t", default="0.2", show_default=True, help="simulated time per point, transient included; s")
-@click.option("--transient", default="0.1", show_default=True, help="time discarded before samples are kept; s")
-@click.option("--dt", default="1e-6", show_default=True, help="RK4 step; s")
+              help="a swept parameter (once or twice), in its unit: the brake's pressure [N], speed [km/h], "
+                   "pad_stiffness (k1=k3), disc_stiffness (k2x=k2y) [N/m] or any symbol (SI); any parameter of "
+                   "another system; or NAME=V1,V2,...; values bare or with a unit: pressure=4kN:6kN:3")  # fmt: skip
+@click.option("--duration", "-t", default=None,
+              help="simulated time per point, transient included; in the system's time unit (s for the brake) "
+                   "[default: per system, brake 0.2 s]")  # fmt: skip
+@click.option("--transient", default=None,
+              help="time discarded before samples are kept [default: per system, brake 0.1 s]")
+@click.option("--dt", default=None, help="RK4 step [default: per system, brake 1e-6 s]")
 @friction_options
-@click.option("--formulation", default="consistent", show_default=True, help="consistent or printed")
-@click.option("--initial", default="rest", show_default=True, help="rest or steady (steady sliding of each point)")
+@click.option("--formulation", default=None, help="equations of the system's formulations (the brake's: consistent "
+              "(default) or printed)")  # fmt: skip
+@click.option("--initial", default="default", show_default=True,
+              help="default (the system's start: the brake at rest), rest (the zero state) or steady (the steady "
+                   "state of each point)")  # fmt: skip
 @click.option("--perturb", multiple=True, metavar="STATE=VALUE", help="add to the initial state, SI: dx1=0.01")
 @click.option("--record", default="maxima", show_default=True, help="samples kept: maxima, poincare, none")
-@click.option("--coordinate", default="x2", show_default=True, help="the state sampled")
+@click.option("--coordinate", default=None, help="the state sampled [default: per system, brake x2]")
 @click.option("--samples", "capacity", default=64, show_default=True, help="samples stored per point (all are counted)")
 @click.option("--lyapunov-every", default=0, show_default=True,
               help="also the largest Lyapunov exponent, renormalising every N steps (0: off)")  # fmt: skip
@@ -43,14 +59,16 @@ from .progress import progress_bar
               help="local worker processes [default: one per CPU]; 0 runs in this process's threads")  # fmt: skip
 @click.option("--chunk-size", type=int, default=None, help="trajectories per chunk [default: a few seconds of work]")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object with the sweep's summary on stdout")
-def ensemble(pressure, speed, preset, sets, config, varies, duration, transient, dt, friction_law, friction_model,
-             eps, delta, formulation, initial, perturb, record, coordinate, capacity, lyapunov_every, output, resume,
-             overwrite, dask, workers, chunk_size, as_json) -> None:  # fmt: skip
-    """Sweep the brake over one or two parameters: many runs in one compiled ensemble."""
-    from ..sweep.ensemble import brake_sweep, parse_vary, summary, sweep_dataset
+def ensemble(system_name, pressure, speed, preset, sets, config, varies, duration, transient, dt, friction_law,
+             friction_model, eps, delta, formulation, initial, perturb, record, coordinate, capacity, lyapunov_every,
+             output, resume, overwrite, dask, workers, chunk_size, as_json) -> None:  # fmt: skip
+    """Sweep a system (the brake by default) over one or two parameters: many runs in one
+    compiled ensemble (the system's own vectorised kernel where it has one)."""
     from ..ensemble.executor import make_executor, run_sweep
     from ..ensemble.store import SweepStore
     from ..errors import ParameterError
+    from ..model import get_system
+    from ..sweep.ensemble import ensemble_sweep, parse_vary, summary, summary_keys, sweep_dataset
     from .writable import check_writable
 
     check_writable(output=output)
@@ -60,24 +78,32 @@ def ensemble(pressure, speed, preset, sets, config, varies, duration, transient,
 
         output_format(output, (".zarr",))
     cfg = load_config(config)
-    params = brake_parameters(preset, pressure, speed, sets, cfg)
-    law = friction_choice(friction_law, friction_model, eps, delta, cfg)
-    if law.event_driven:
+    system = get_system(cfg.get("system", system_name) if system_name == DEFAULT_SYSTEM else system_name)
+    values = _values(system, pressure, speed, sets, cfg)
+    options, law = _options(system, preset or cfg.get("preset"), formulation or cfg.get("formulation"),
+                            (friction_law, friction_model, eps, delta), cfg)  # fmt: skip
+    if law is not None and law.event_driven:
         raise ParameterError("--friction-model event: the ensemble engine integrates fixed-step RK4; use sgn or tanh "
                              "here, or bifurcation/lyapunov --vary ... --friction-model event")
-    perturbation = {k: to_si(v, name=k, si_unit="") for k, v in parse_assignments(perturb, "--perturb").items()}
-    if record not in ("maxima", "poincare", "none"):
-        raise ParameterError(f"--record {record!r}: expected maxima, poincare or none")
+    perturbation = {k: to_si(v, name=k, si_unit=system.state_unit(k))
+                    for k, v in parse_assignments(perturb, "--perturb").items()}  # fmt: skip
     if resume and output is None:
         raise ParameterError("--resume needs the store to continue: -o STORE.zarr")
-    spec, grid = brake_sweep(
-        params,
-        [parse_vary(v) for v in varies],
-        duration=to_si(duration, name="duration", si_unit="s"),
-        dt=to_si(dt, name="dt", si_unit="s"),
-        transient=to_si(transient, name="transient", si_unit="s"),
-        friction=law,
-        formulation=formulation,
+    s_dt, s_duration, s_transient = system.settings.ensemble
+    unit = system.time_unit
+
+    def time(text, name, default):
+        return default if text is None else to_si(text, name=name, si_unit=unit)
+
+    coordinate = coordinate or system.settings.coordinate
+    spec, grid = ensemble_sweep(
+        system,
+        [parse_vary(system, v) for v in varies],
+        duration=time(duration, "duration", s_duration),
+        dt=time(dt, "dt", s_dt),
+        transient=time(transient, "transient", s_transient),
+        values=values,
+        options=options,
         initial=initial,
         perturbation=perturbation,
         samples=record,
@@ -92,18 +118,19 @@ def ensemble(pressure, speed, preset, sets, config, varies, duration, transient,
             if resume:
                 store = SweepStore.open(output, spec)
             else:
+                metadata = {"varies": list(varies), "initial": initial, "coordinate": coordinate,
+                            "time_unit": system.time_unit, "rate_unit": system.rate_unit,
+                            **{k: getattr(v, "kind", v) for k, v in options.items() if v is not None}}  # fmt: skip
                 store = SweepStore.create(output, spec, chunk_size=chunk_size, workers=executor.workers, grid=grid,
-                                          metadata={"varies": list(varies), "friction": law.kind,
-                                                    "formulation": formulation, "initial": initial},
-                                          overwrite=overwrite)  # fmt: skip
+                                          metadata=metadata, overwrite=overwrite)  # fmt: skip
         with progress_bar("ensemble", enabled=not as_json) as progress:
             result, report = run_sweep(spec, executor, store=store, chunk_size=chunk_size, progress=progress)
-    ds = sweep_dataset(result, grid)
+    ds = sweep_dataset(system, result, grid, coordinate=coordinate)
     info = summary(ds)
     info.update(
-        trajectories=spec.size, steps_per_trajectory=spec.n_steps, chunks=report.chunks, computed=report.computed,
-        skipped=report.skipped, seconds=report.seconds, steps_per_second=report.steps_per_second,
-        store=None if output is None else str(output),
+        system=system.spec, trajectories=spec.size, steps_per_trajectory=spec.n_steps, chunks=report.chunks,
+        computed=report.computed, skipped=report.skipped, seconds=report.seconds,
+        steps_per_second=report.steps_per_second, store=None if output is None else str(output),
     )  # fmt: skip
     if as_json:
         sys.stdout.write(json.dumps(jsonable(info)) + "\n")
@@ -112,10 +139,61 @@ def ensemble(pressure, speed, preset, sets, config, varies, duration, transient,
 
     console = Console()
     dims = " x ".join(f"{n} ({len(v)})" for n, v in grid.items())
-    console.print(f"{spec.size} runs over {dims}, {spec.n_steps} RK4 steps each")
+    state_unit = system.state_unit(coordinate)
+    largest, smallest = summary_keys(coordinate, state_unit)
+    console.print(f"{spec.size} runs of {system.name} over {dims}, {spec.n_steps} RK4 steps each")
     console.print(f"chunks: {report.chunks} ({report.computed} computed, {report.skipped} already in the store)")
     console.print(f"time: {report.seconds:.2f} s, {report.steps_per_second:.3g} RK4 steps/s")
-    console.print(f"x2 half-range after the transient: {info['min_x2_amplitude_m']:.3e} ... "
-                  f"{info['max_x2_amplitude_m']:.3e} m; diverged: {info['diverged']}")  # fmt: skip
+    console.print(f"{coordinate} half-range after the transient: {info[smallest]:.3e} ... {info[largest]:.3e} "
+                  f"{state_unit}".rstrip() + f"; diverged: {info['diverged']}")  # fmt: skip
     if output is not None:
         console.print(f"store written to {output}")
+
+
+def _values(system, pressure, speed, sets, cfg) -> dict[str, float]:
+    """SI values by quantity name: the config's [parameters], then ``--set``, then
+    ``--pressure`` (the system's quantity ``pressure``) and ``--speed`` (its sliding speed)."""
+    from ..errors import ParameterError
+
+    assignments = {k: str(v) for k, v in cfg.get("parameters", {}).items()}
+    assignments.update(parse_assignments(sets))
+    refuse_set_speed(system, [system.quantity(n).name for n in assignments])
+    values = {system.quantity(n).name: system.quantity(n).parse(text, what=n) for n, text in assignments.items()}
+    pressure = pressure if pressure is not None else cfg.get("pressure")
+    speed = speed if speed is not None else cfg.get("speed")
+    if pressure is not None:
+        if "pressure" not in system.quantity_names():
+            raise ParameterError(f"--pressure: {system.name} has no quantity pressure; set its parameters with "
+                                 "--set NAME=VALUE")  # fmt: skip
+        values["pressure"] = system.quantity("pressure").parse(pressure, what="pressure")
+    if speed is not None:
+        if not system.sliding_speed:
+            raise ParameterError(f"--speed: {system.name} has no sliding speed; set its parameters with --set NAME=VALUE")
+        q = system.quantity(system.sliding_speed)
+        values[q.name] = q.parse(speed, what="speed")
+    return values
+
+
+def _options(system, preset, formulation, friction, cfg) -> tuple[dict, object]:
+    """The options of the system's parameter builder (:meth:`System.vector`): the friction
+    law where the system has one (a packed ``friction_law``), the formulation and the
+    preset where it names some; and the law (None: the system has none)."""
+    from ..errors import ParameterError
+    from ..ensemble.run import LAW_PARAMETER
+
+    options: dict = {}
+    law = None
+    friction_law, friction_model, eps, delta = friction
+    if LAW_PARAMETER in system.parameter_names:
+        law = options["friction"] = friction_choice(friction_law, friction_model, eps, delta, cfg)
+    elif any(v is not None for v in friction):
+        raise ParameterError(f"--friction-law/--friction-model/--eps/--delta: {system.name} has no friction law")
+    for name, value, known in (("formulation", formulation, system.formulations), ("preset", preset, system.presets)):
+        if value is None:
+            continue
+        if not known:
+            raise ParameterError(f"--{name}: {system.name} has no {name}s")
+        if value not in known:
+            raise ParameterError(f"--{name} {value!r}: {system.name} knows {', '.join(known)}")
+        options[name] = value
+    return options, law

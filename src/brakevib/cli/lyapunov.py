@@ -211,9 +211,7 @@ def _say_extended(results) -> None:
 
 def _scale(run: Run):
     if run.is_brake:
-        from ..sweep.diagram import brake_scale
-
-        return brake_scale(run.params)
+        return run.system.scale(run.p)
     return None
 
 

@@ -9,8 +9,8 @@ they finish.
   (:func:`make_executor`);
 * :class:`~.store.SweepStore` (:mod:`.store`) writes each finished chunk into a Zarr
   store, so that a resumed sweep goes on where an interrupted one stopped;
-* :func:`brakevib.sweep.ensemble.brake_sweep` builds, on these, the plain sweep of the
-  brake over one or two parameters that ``brakevib ensemble`` runs.
+* :func:`brakevib.sweep.ensemble.ensemble_sweep` builds, on these, the plain sweep of any
+  system over one or two parameters that ``brakevib ensemble`` runs.
 
 Every result is bit for bit independent of how the work is split.
 """

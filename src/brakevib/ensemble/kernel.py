@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import types as types_
 from pathlib import Path
 
 import numba as nb
@@ -59,11 +60,33 @@ from ..model.friction import SGN
 from ..model.system import LANES, JacobianType, RhsType, compiled_on_first_use
 
 
+def _inlined_sources(namespace: dict) -> list[Path]:
+    """The source files of the package's modules imported into ``namespace`` (an imported
+    package: its loaded submodules) that define compiled functions: what the kernels here
+    may inline."""
+    import sys
+
+    package = __name__.split(".")[0]
+    files: set[Path] = set()
+    for value in namespace.values():
+        if not isinstance(value, types_.ModuleType) or not value.__name__.startswith(package + "."):
+            continue
+        inner = [m for n, m in sorted(sys.modules.items()) if n.startswith(value.__name__ + ".")] \
+            if hasattr(value, "__path__") else []  # fmt: skip
+        for module in (value, *inner):
+            compiled = any(isinstance(v, nb.core.dispatcher.Dispatcher) and v.py_func.__module__ == module.__name__
+                           for v in vars(module).values())  # fmt: skip
+            if compiled and getattr(module, "__file__", None):
+                files.add(Path(module.__file__))
+    return sorted(files)
+
+
 def _drop_stale_cache() -> None:
     """Numba's disk cache of a kernel knows only the kernel's own source file, but these
-    kernels inline the equations of other modules: drop the cache when any of them changed."""
+    kernels inline the functions of the modules they import: drop the cache when this
+    file or any of those (:func:`_inlined_sources`) changed."""
     here = Path(__file__)
-    sources = [here, *sorted(Path(brake.__file__).parent.glob("*.py")), Path(friction.__file__), Path(system.__file__), Path(_kernels.__file__)]
+    sources = [here, *_inlined_sources(globals())]
     stamp = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
     cache = here.parent / "__pycache__"
     record = cache / f"{here.stem}.sources"
@@ -413,10 +436,11 @@ def _unit_rows(obs):
 
 
 @nb.njit(inline="always")
-def _after_step(Z, zr, Zn, n, b, step, config, fconfig, normal, weights, obs, obs_unit, mem, samples, times, counts,
-                R, lyap, status, H):  # fmt: skip
+def _after_step(Z, zr, Zn, n, b, step, arrays, obs_unit, mem, H):
     """Bookkeeping of block ``b`` after RK4 step ``step`` (0-based): box check, samples,
-    ranges, Lyapunov renormalisation. Returns the number of lanes still running."""
+    ranges, Lyapunov renormalisation, into the outputs among the kernel's ``arrays``
+    (:data:`ARRAYS`). Returns the number of lanes still running."""
+    config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status = arrays[3:]
     n_steps, transient = config[C_STEPS], config[C_TRANSIENT]
     mode, coordinate = config[C_MODE], config[C_COORDINATE]
     lyap_every, lyap_blocks = config[C_LYAPUNOV_EVERY], config[C_LYAPUNOV_BLOCKS]
@@ -521,6 +545,11 @@ def _store(W, row, A, b):
 
 # -- the kernels ---------------------------------------------------------------------------
 
+ARRAYS = ("Z", "Zp", "P", "config", "fconfig", "normal", "weights", "obs", "samples", "times", "counts", "R", "lyap",
+          "status")  # fmt: skip
+"""The arrays every ensemble kernel takes, in this order (:data:`_ENSEMBLE_SIGNATURE`): the
+block inputs (states, neighbours or tangent vectors, parameters), the settings and the
+outputs; inside, they travel together as one tuple."""
 f8, i8 = types.float64, types.int64
 _blocks = types.float64[:, :, ::1]
 _ENSEMBLE_SIGNATURE = types.void(_blocks, _blocks, _blocks, i8[::1], f8[::1], f8[::1], f8[::1], f8[:, ::1],
@@ -528,10 +557,11 @@ _ENSEMBLE_SIGNATURE = types.void(_blocks, _blocks, _blocks, i8[::1], f8[::1], f8
 
 
 @nb.njit(inline="always")
-def _brake_block(advance, stage, b, W, Zn, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R,
-                 lyap, status):  # fmt: skip
+def _brake_block(advance, stage, b, W, Zn, arrays):
     """Integrate block ``b`` of the brake for all steps with the RK4 step ``advance`` and the
-    ``stage`` function of the kernel (its dz/dt in rows R_KS)."""
+    ``stage`` function of the kernel (its dz/dt in rows R_KS); ``arrays``: the kernel's
+    arguments (:data:`ARRAYS`)."""
+    Z, Zp, P, config, fconfig, normal = arrays[:6]
     _load(W, 0, P, b)
     _load(W, R_Z, Z, b)
     tangent = config[C_LYAPUNOV_EVERY] > 0 and config[C_TANGENT] != 0
@@ -542,7 +572,7 @@ def _brake_block(advance, stage, b, W, Zn, Z, Zp, P, config, fconfig, normal, we
         _load(W, R_V, Zp, b)
         Zn = W[R_V * L : (R_V + _BN) * L]
     mem = np.zeros((4, L))
-    obs_unit = _unit_rows(obs)
+    obs_unit = _unit_rows(arrays[7])
     dt, t_start = fconfig[F_DT], fconfig[F_T0]
     transient, mode, law = config[C_TRANSIENT], config[C_MODE], config[C_LAW]
     hermite = mode == POINCARE and config[C_HERMITE] != 0
@@ -566,8 +596,7 @@ def _brake_block(advance, stage, b, W, Zn, Z, Zp, P, config, fconfig, normal, we
             _swap(W, R_Z, Zn, _BN)
             advance(W, t, dt, law)
             _swap(W, R_Z, Zn, _BN)
-        if _after_step(W, R_Z, Zn, _BN, b, step, config, fconfig, normal, weights, obs, obs_unit, mem, samples, times,
-                       counts, R, lyap, status, H) == 0:  # fmt: skip
+        if _after_step(W, R_Z, Zn, _BN, b, step, arrays, obs_unit, mem, H) == 0:
             break
     _store(W, R_Z, Z, b)
     if with_neighbour:
@@ -577,13 +606,11 @@ def _brake_block(advance, stage, b, W, Zn, Z, Zp, P, config, fconfig, normal, we
 
 
 @nb.njit(inline="always")
-def _brake_blocks(advance, stage, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap,
-                  status):  # fmt: skip
+def _brake_blocks(advance, stage, arrays):
     W = np.empty(R_ROWS * L)
     Zn = np.empty(_BN * L)
-    for b in range(Z.shape[0]):
-        _brake_block(advance, stage, b, W, Zn, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times,
-                     counts, R, lyap, status)  # fmt: skip
+    for b in range(arrays[0].shape[0]):
+        _brake_block(advance, stage, b, W, Zn, arrays)
 
 
 @compiled_on_first_use(_ENSEMBLE_SIGNATURE, nogil=True, error_model="numpy")
@@ -591,16 +618,16 @@ def brake_ensemble(Z, Zp, P, config, fconfig, normal, weights, obs, samples, tim
     """The brake ensemble on the calling thread, block after block (release the GIL and
     call it from several threads on disjoint slices of blocks to use every core); not
     for the tangent method (:func:`brake_tangent_ensemble`)."""
-    _brake_blocks(_brake_step, _brake_stage, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts,
-                  R, lyap, status)  # fmt: skip
+    _brake_blocks(_brake_step, _brake_stage, (Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts,
+                                              R, lyap, status))  # fmt: skip
 
 
 @compiled_on_first_use(_ENSEMBLE_SIGNATURE, nogil=True, error_model="numpy")
 def brake_tangent_ensemble(Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status):
     """:func:`brake_ensemble` for the tangent method (``C_TANGENT`` set): a kernel of its
     own, so that a run without it never compiles the tangent dynamics."""
-    _brake_blocks(_brake_tangent_step, _brake_tangent_stage, Z, Zp, P, config, fconfig, normal, weights, obs, samples,
-                  times, counts, R, lyap, status)  # fmt: skip
+    _brake_blocks(_brake_tangent_step, _brake_tangent_stage, (Z, Zp, P, config, fconfig, normal, weights, obs, samples,
+                                                              times, counts, R, lyap, status))  # fmt: skip
 
 
 @nb.njit(inline="always")
@@ -687,6 +714,7 @@ def generic_ensemble(rhs, jac, Z, Zp, P, config, fconfig, normal, weights, obs, 
     obs_unit = _unit_rows(obs)
     hermite = mode == POINCARE and config[C_HERMITE] != 0
     H = np.empty(3 * n * L)
+    arrays = (Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status)
     for b in range(Z.shape[0]):
         _load(Zs, 0, Z, b)
         if with_neighbour:
@@ -726,8 +754,7 @@ def generic_ensemble(rhs, jac, Z, Zp, P, config, fconfig, normal, weights, obs, 
                         S[i * L + j] = y[i]
                     if hermite and which == 0:
                         _hermite_ends(rhs, H, n, j, y, k1, par, t + dt, tmp)
-            if _after_step(Zs, 0, Zn, n, b, step, config, fconfig, normal, weights, obs, obs_unit, mem, samples,
-                           times, counts, R, lyap, status, H) == 0:  # fmt: skip
+            if _after_step(Zs, 0, Zn, n, b, step, arrays, obs_unit, mem, H) == 0:
                 break
         _store(Zs, 0, Z, b)
         if with_neighbour:

@@ -52,9 +52,8 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..model.system import System, compile_elsewhere
-from . import kernel as K
 from .executor import EnsembleSpec, Executor, SweepReport, ThreadExecutor, run_sweep
-from .run import LYAPUNOV_METHODS, TANGENT_FAST_PATHS, EnsembleResult, Reducer
+from .run import LYAPUNOV_METHODS, EnsembleResult, Reducer
 
 RENORMALISE_EVERY = 10
 """Steps between renormalisations of the two-trajectory method (its default)."""
@@ -113,8 +112,9 @@ class OrbitEnsemble:
         lyapunov = s.lyapunov is not None
         phase = _phases(progress, 2 if lyapunov else 1)
         # the tangent method's kernel compiles beside the record's, on another core
-        ahead = compile_elsewhere(K.__name__, "brake_tangent_ensemble") if (
-            s.lyapunov == "tangent" and system.name in TANGENT_FAST_PATHS) else None  # fmt: skip
+        fast = system.fast_path
+        ahead = compile_elsewhere(fast.module, fast.tangent) if (
+            s.lyapunov == "tangent" and fast is not None and fast.tangent) else None  # fmt: skip
         first = self._run(record_spec, "", next(phase))
         if ahead is not None:
             ahead.wait()
@@ -208,9 +208,10 @@ class RecordSpec(EnsembleSpec):
 @dataclass(frozen=True)
 class EventRecording:
     """The event-driven recorder (:class:`brakevib.sweep.events.EventRecorder`) of the
-    built-in contact system ``system``, named instead of pickled: a worker builds it from
-    its own imports (compiled functions from the disk cache), where unpickling its
-    compiled functions would compile them again in every task."""
+    contacts of the system ``system`` (its :attr:`~brakevib.model.system.System.spec`),
+    named instead of pickled: a worker builds it from its own imports (compiled functions
+    from the disk cache), where unpickling its compiled functions would compile them
+    again in every task."""
 
     system: str
     rtol: float
@@ -221,21 +222,27 @@ class EventRecording:
 
 
 @lru_cache(maxsize=None)
-def _event_recorder(name: str, rtol: float, atol: float):
+def _event_recorder(spec: str, rtol: float, atol: float):
+    from ..model import get_system
     from ..sweep.events import EventRecorder, contact_system
 
-    return EventRecorder(contact_system(name), rtol, atol)
+    return EventRecorder(contact_system(get_system(spec)), rtol, atol)
 
 
 def portable(record: Callable) -> Callable:
-    """``record`` as it travels to workers: the event recorder of a built-in contact
-    system by name (:class:`EventRecording`), anything else as it is."""
-    from ..sweep.events import CONTACT_SYSTEMS, EventRecorder
+    """``record`` as it travels to workers: the event recorder of a system's own contacts
+    by the system's spec (:class:`EventRecording`), anything else as it is."""
+    from ..model import get_system
+    from ..sweep.events import EventRecorder
 
     if isinstance(record, EventRecorder):
-        name = next((k for k, v in CONTACT_SYSTEMS.items() if v is record.contacts), None)
-        if name is not None:
-            return EventRecording(name, record.rtol, record.atol)
+        system = getattr(record.contacts, "system", None)
+        try:
+            found = system is not None and get_system(system.spec).contacts is record.contacts
+        except ParameterError:
+            found = False
+        if found:
+            return EventRecording(system.spec, record.rtol, record.atol)
     return record
 
 
@@ -272,7 +279,7 @@ def orbit_spec(system: System, P: np.ndarray, Z0: np.ndarray, s) -> EnsembleSpec
         observables=(coordinate,) + tuple(tuple(float(w) for w in row) for row in s.observables.values()),
         interpolation="hermite",  # Poincare crossings on the cubic Hermite interpolant, as record_orbit
     )
-    return EnsembleSpec(system.name, np.ascontiguousarray(P), np.ascontiguousarray(Z0), s.dt, n_transient + n_record,
+    return EnsembleSpec(system.spec, np.ascontiguousarray(P), np.ascontiguousarray(Z0), s.dt, n_transient + n_record,
                         reducer, bound=s.bound)  # fmt: skip
 
 
@@ -300,7 +307,7 @@ def lyapunov_spec(system: System, P: np.ndarray, Z0: np.ndarray, s) -> EnsembleS
         lyapunov_scale=None if scale is None else tuple(float(v) for v in scale),
         lyapunov_method=s.lyapunov,
     )
-    return EnsembleSpec(system.name, np.ascontiguousarray(P), np.ascontiguousarray(Z0), s.dt,
+    return EnsembleSpec(system.spec, np.ascontiguousarray(P), np.ascontiguousarray(Z0), s.dt,
                         (n_align + n_intervals) * every, reducer, bound=s.bound)  # fmt: skip
 
 

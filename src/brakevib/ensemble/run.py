@@ -20,16 +20,14 @@ import numpy as np
 from ..dynamics.lyapunov import unit_direction
 from ..errors import ParameterError
 from ..integrate import DEFAULT_BOUND
-from ..model.brake import BRAKE
 from ..model.system import System
 from . import kernel as K
 
 LYAPUNOV_METHODS = {"two-trajectory": 0, "tangent": 1}
 SAMPLE_KINDS = {"none": K.NO_SAMPLES, "maxima": K.MAXIMA, "poincare": K.POINCARE, "strobe": K.STROBE}
-FAST_PATHS = {"brake": K.brake_ensemble}
-"""Systems whose equations are inlined and vectorised across trajectories."""
-TANGENT_FAST_PATHS = {"brake": K.brake_tangent_ensemble}
-"""Their kernels for the tangent method (compiled only for a run that uses it)."""
+LAW_PARAMETER = "friction_law"
+"""The packed parameter holding a friction law's code: where all trajectories share one, a
+fast path compiles it in (``config[C_LAW]``, -1: read per lane)."""
 
 
 @dataclass(frozen=True)
@@ -208,9 +206,10 @@ def _run_blocks(kernel, args, n_blocks: int, threads: int) -> None:
             future.result()
 
 
-def _has_fast_path(system: System) -> bool:
-    builtin = {"brake": BRAKE}.get(system.name)
-    return builtin is not None and builtin.parameter_names == system.parameter_names
+def fast_kernel(system: System, tangent: bool = False):
+    """The system's own vectorised ensemble kernel (:attr:`System.fast_path`) for the plain
+    or the tangent method, or None to run it on the generic kernel."""
+    return None if system.fast_path is None else system.fast_path.kernel(tangent)
 
 
 def default_direction(dimension: int) -> np.ndarray:
@@ -235,7 +234,8 @@ def run_ensemble(
 
     ``threads``: None uses every CPU (blocks of trajectories on threads), 1 runs on the
     calling thread (inside a worker that is itself one of many). ``path``: ``auto`` (the
-    vectorised kernel for the brake, the generic one otherwise), ``fast`` or ``generic``.
+    system's vectorised kernel, :attr:`System.fast_path`, where it has one, else the
+    generic kernel on its ``rhs`` and ``jacobian``), ``fast`` or ``generic``.
     The result does not depend on ``threads`` or ``path``.
     """
     reducer = reducer or Reducer()
@@ -302,13 +302,13 @@ def run_ensemble(
     status = np.full(n_pad, -1, dtype=np.int64)
     args = (Z, Zp, Pb, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status)
 
-    fast = path != "generic" and _has_fast_path(system)
-    if path == "fast" and not fast:
+    kernel = None if path == "generic" else fast_kernel(system, tangent)
+    if path == "fast" and kernel is None:
         raise ParameterError(f"no vectorised kernel for system {system.name!r}")
-    if fast:
-        laws = np.unique(P[:, system.parameter_names.index("friction_law")])
+    if kernel is not None:
+        laws = np.unique(P[:, system.parameter_names.index(LAW_PARAMETER)]) if LAW_PARAMETER in \
+            system.parameter_names else np.empty(0)  # fmt: skip
         config[K.C_LAW] = int(laws[0]) if laws.size == 1 else -1
-        kernel = (TANGENT_FAST_PATHS if tangent else FAST_PATHS)[system.name]
     else:
         generic = K.generic_ensemble
 

@@ -151,6 +151,9 @@ class RunSettings:
     sample_rate: float | None = None
     window: float | None = None
     amplitude: float = 0.1
+    ensemble: tuple[float, float, float] | None = None
+    """(dt, duration, transient) of a plain ensemble sweep (``brakevib ensemble``, whose
+    duration includes the transient); None: ``dt``, ``transient + duration``, ``transient``."""
 
 
 @dataclass(frozen=True)
@@ -291,7 +294,8 @@ class System:
         initial = run.initial or (0.1,) + (0.0,) * (self.dimension - 1)
         return dataclasses.replace(run, initial=tuple(initial), coordinate=run.coordinate or self.state_names[0],
                                    span=run.duration + run.transient if run.span is None else run.span,
-                                   window=run.window if run.window is not None else run.duration)  # fmt: skip
+                                   window=run.window if run.window is not None else run.duration,
+                                   ensemble=run.ensemble or (run.dt, run.transient + run.duration, run.transient))  # fmt: skip
 
     # -- 6, 7: quantities and parameter vectors -------------------------------------------
 

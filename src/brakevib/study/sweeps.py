@@ -181,7 +181,7 @@ def lyapunov_diagrams(study) -> list[Claim]:
                    source=name),
              Check("fraction of grid points with a positive largest exponent", float(np.mean(lam > 0)), "above",
                    0.99, source=name)],
-            reading="tangent method with the scaled norm of brakevib.sweep.brake_scale, after a transient and an "
+            reading="tangent method with the scaled norm of the brake descriptor (BRAKE.scale), after a transient and an "
                     "alignment time, from rest; speed from 1 km/h",
         ))  # fmt: skip
     return claims

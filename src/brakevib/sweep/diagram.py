@@ -1,10 +1,11 @@
 """Parameter sweeps of the disc brake: the brake's names and units on top of the general
 orbit and Lyapunov diagrams of :mod:`brakevib.dynamics`.
 
-A sweep varies one *sweep variable* (:data:`SWEEP_VARIABLES`): ``pressure`` [N],
-``speed`` [km/h, as users speak], ``pad_stiffness`` (k1 = k3) and ``disc_stiffness``
-(k2x = k2y) [N/m], or any symbol of the model (SI). Coordinates of the results are in
-these user units, with a ``units`` attribute; inside, everything is SI.
+A sweep varies one of the brake's quantities (:class:`~brakevib.model.quantity.Quantity`,
+:meth:`~brakevib.model.system.System.quantity`): ``pressure`` [N], ``speed`` [km/h, as
+users speak], ``pad_stiffness`` (k1 = k3) and ``disc_stiffness`` (k2x = k2y) [N/m], or
+any symbol of the model (SI). Coordinates of the results are in the quantities' user
+units, with a ``units`` attribute; inside, everything is SI.
 
 Besides the regime, brake sweeps report how the pads slide: ``min_sliding_speed_pad1``/
 ``_pad3`` is the smallest |vr| over the record (0 when the pad reaches the disc's
@@ -26,58 +27,35 @@ from ..dynamics.orbit import OrbitSettings, Section, lyapunov_diagram, orbit_dia
 from ..dynamics.regimes import RegimeRule
 from ..errors import ParameterError
 from ..integrate import check_step
-from ..model.brake import BRAKE, BRAKE_CONTACTS, PHYSICAL_NAMES, STATE_NAMES, pack, steady_sliding
+from ..model.brake import BRAKE, PHYSICAL_NAMES, STATE_NAMES, pack, steady_sliding
 from ..model.friction import FrictionLaw
-from ..model.parameters import PARAMETER_GROUPS, BrakeParameters, unit_of
+from ..model.parameters import BrakeParameters
+from ..model.quantity import Quantity
 from ..simulation import initial_state, representative_states
-from ..units import KMH, parse_grid, reader, split_vary
+from ..units import parse_grid, reader, split_vary
 
-
-@dataclass(frozen=True)
-class SweepVariable:
-    """A quantity a sweep varies: the model ``fields`` it sets together, its user
-    ``unit`` and the factor ``to_si`` from that unit to SI."""
-
-    name: str
-    fields: tuple[str, ...]
-    unit: str
-    to_si: float
-    long_name: str
-
-
-SWEEP_VARIABLES: dict[str, SweepVariable] = {
-    "pressure": SweepVariable("pressure", ("pressure",), "N", 1.0, "brake force p"),
-    "speed": SweepVariable("speed", ("speed",), "km/h", KMH, "braking speed v"),
-    **{name: SweepVariable(name, symbols, unit_of(symbols[0]), 1.0, long_name)
-       for name, (symbols, long_name) in PARAMETER_GROUPS.items()},
-}
 STICK_THRESHOLD = 1e-3
 """A pad within this sliding speed [m/s] of the disc counts as sticking."""
 
 
-def sweep_variable(name: str) -> SweepVariable:
-    """The sweep variable ``name``: one of :data:`SWEEP_VARIABLES` or a model symbol (SI)."""
-    if name in SWEEP_VARIABLES:
-        return SWEEP_VARIABLES[name]
-    if name in PHYSICAL_NAMES:
-        return SweepVariable(name, (name,), unit_of(name).replace("*", " "), 1.0, name)
-    known = ", ".join(list(SWEEP_VARIABLES) + [n for n in PHYSICAL_NAMES if n not in ("pressure", "speed")])
-    raise ParameterError(f"cannot vary {name!r}; known: {known}")
+def sweep_variable(name: str) -> Quantity:
+    """The brake's quantity ``name`` (:meth:`~brakevib.model.system.System.quantity`)."""
+    return BRAKE.quantity(name)
 
 
 def parse_values(text: str, what: str = "values", name: str | None = None) -> np.ndarray:
     """``"0:100:51"`` (start:stop:count, both ends included) or ``"1000,2000,6000"``; with
-    the sweep variable ``name``, in its unit or with a unit (``"4kN:6kN:3"``)."""
-    number = float if name is None else reader(name, sweep_variable(name).unit)
+    the quantity ``name``, in its user unit or with a unit (``"4kN:6kN:3"``)."""
+    number = float if name is None else reader(name, sweep_variable(name).display_unit)
     return parse_grid(text, what, number)
 
 
-def parse_vary(text: str) -> tuple[SweepVariable, np.ndarray]:
-    """``"speed=0:100:51"`` or ``"speed=10km/h:30km/h:5"`` -> (the variable, its values in
+def parse_vary(text: str) -> tuple[Quantity, np.ndarray]:
+    """``"speed=0:100:51"`` or ``"speed=10km/h:30km/h:5"`` -> (the quantity, its values in
     user units)."""
     name, values = split_vary(text)
     var = sweep_variable(name)
-    return var, parse_grid(values, f"--vary {name}", reader(name, var.unit))
+    return var, parse_grid(values, f"--vary {name}", reader(name, var.display_unit))
 
 
 @dataclass(frozen=True)
@@ -108,11 +86,11 @@ def _start(initial: str, perturbation: Mapping[str, float] | None, params: Brake
     return BrakeStart(initial, tuple((STATE_NAMES.index(k), float(v)) for k, v in (perturbation or {}).items()), law)
 
 
-def _checked(params: BrakeParameters, var: SweepVariable, values: np.ndarray, law: FrictionLaw, dt: float) -> None:
+def _checked(params: BrakeParameters, var: Quantity, values: np.ndarray, law: FrictionLaw, dt: float) -> None:
     """Every value must give valid parameters and a stable RK4 step (event-driven runs
     choose their own steps)."""
     for v in values:
-        q = params.with_(**{f: float(v) * var.to_si for f in var.fields})
+        q = params.with_(**{f: var.to_si(float(v)) for f in var.fields})
         if not law.event_driven:
             check_step(BRAKE, pack(q, law), representative_states(q, law), dt)
 
@@ -130,7 +108,8 @@ def _observables() -> dict[str, tuple[float, ...]]:
 def _add_sliding(ds: xr.Dataset, speed_name: str | None, speed: float, threshold: float) -> xr.Dataset:
     """Add the sliding information; the braking speed [m/s] is the swept coordinate
     ``speed_name`` (km/h) when there is one, else ``speed``."""
-    speeds = xr.DataArray(ds[speed_name].values * KMH, dims=(speed_name,)) if speed_name else speed
+    to_si = np.vectorize(sweep_variable(speed_name).to_si) if speed_name else None
+    speeds = xr.DataArray(to_si(ds[speed_name].values), dims=(speed_name,)) if speed_name else speed
     stick = None
     for pad in ("pad1", "pad3"):
         lo, hi = ds[f"relative_velocity_{pad}_min"], ds[f"relative_velocity_{pad}_max"]
@@ -151,34 +130,26 @@ def _add_sliding(ds: xr.Dataset, speed_name: str | None, speed: float, threshold
 
 
 def _add_steady_rates(ds: xr.Dataset, params: BrakeParameters, law: FrictionLaw, formulation: str,
-                      sets: dict[str, SweepVariable]) -> xr.Dataset:  # fmt: skip
+                      sets: dict[str, Quantity]) -> xr.Dataset:  # fmt: skip
     """The largest real part of the Jacobian's eigenvalues at steady sliding at every point:
     the largest exponent there whenever steady sliding is the attractor."""
     dims = [d for d in ds["regime"].dims if d != "direction"]
     grids = np.meshgrid(*[ds[d].values for d in dims], indexing="ij")
     rate = np.empty(grids[0].shape)
     for index in np.ndindex(rate.shape):
-        changes = {f: float(g[index]) * sets[d].to_si for d, g in zip(dims, grids) for f in sets[d].fields}
+        changes = {f: sets[d].to_si(float(g[index])) for d, g in zip(dims, grids) for f in sets[d].fields}
         rate[index] = stable_sliding_rate(params.with_(**changes), law, formulation)
     ds["steady_sliding_rate"] = (tuple(dims), rate, {"units": "1/s", "long_name":
                                  "largest real part of the Jacobian's eigenvalues at steady sliding"})  # fmt: skip
     return ds
 
 
-def brake_scale(params: BrakeParameters) -> tuple[float, ...]:
-    """Per-state scales of the tangent norm for Lyapunov exponents of the brake:
-    displacements 1 m, velocities omega = sqrt(k2x / m2) m/s (the disc's tangential mode,
-    the slowest), so that an oscillating tangent vector keeps its length over a period
-    (see :mod:`brakevib.dynamics.lyapunov`)."""
-    omega = float(np.sqrt(params.k2x / params.m2))
-    return (1.0,) * 6 + (omega,) * 6
-
-
 def _settings(params, dt, duration, transient, section, lyapunov, lyapunov_duration, d0, align, seed, max_samples,
               rule, settle=False):  # fmt: skip
     return OrbitSettings(dt=dt, duration=duration, transient=transient, section=section, lyapunov=lyapunov,
                          lyapunov_duration=lyapunov_duration, d0=d0, align=align, seed=seed, max_samples=max_samples,
-                         scale=brake_scale(params), observables=_observables(), rule=rule, settle=settle)  # fmt: skip
+                         scale=tuple(float(x) for x in BRAKE.scale(pack(params))), observables=_observables(), rule=rule,
+                         settle=settle)  # fmt: skip
 
 
 def _diagrams(law: FrictionLaw):
@@ -187,7 +158,7 @@ def _diagrams(law: FrictionLaw):
     if law.event_driven:
         from .events import event_lyapunov_diagram, event_orbit_diagram
 
-        return partial(event_orbit_diagram, BRAKE_CONTACTS), partial(event_lyapunov_diagram, BRAKE_CONTACTS)
+        return partial(event_orbit_diagram, BRAKE.contacts), partial(event_lyapunov_diagram, BRAKE.contacts)
     return partial(orbit_diagram, BRAKE), partial(lyapunov_diagram, BRAKE)
 
 
@@ -221,7 +192,7 @@ def _attrs(params: BrakeParameters, law: FrictionLaw, formulation: str, initial:
 
 def brake_bifurcation(
     params: BrakeParameters,
-    vary: str | SweepVariable,
+    vary: str | Quantity,
     values: np.ndarray,
     *,
     friction: FrictionLaw | None = None,
@@ -252,7 +223,7 @@ def brake_bifurcation(
     ``section`` defaults to the maxima of ``coordinate``. Times in s; ``lyapunov``
     (``tangent`` or ``two-trajectory``) adds the largest exponent over
     ``lyapunov_duration`` (default ``duration``) after ``align`` s, in the norm of
-    :func:`brake_scale` (``align="auto"`` and ``settle``: chosen and checked per value,
+    ``BRAKE.scale`` (``align="auto"`` and ``settle``: chosen and checked per value,
     :class:`~brakevib.dynamics.orbit.OrbitSettings`). Returns the Dataset
     of :func:`brakevib.dynamics.orbit_diagram` with the coordinate named after the
     variable in user units, the sliding information (module docstring) and the
@@ -262,7 +233,7 @@ def brake_bifurcation(
     values run there one at a time with ``engine="ensemble"``; ``ensemble``, an
     :class:`~brakevib.ensemble.orbits.OrbitEnsemble`, gives its executor and Zarr store.
     """
-    var = vary if isinstance(vary, SweepVariable) else sweep_variable(vary)
+    var = vary if isinstance(vary, Quantity) else sweep_variable(vary)
     law = friction or FrictionLaw()
     values = np.asarray(values, dtype=float)
     _checked(params, var, values, law, dt)
@@ -270,9 +241,9 @@ def brake_bifurcation(
     settings = _settings(params, dt, duration, transient, section, lyapunov, lyapunov_duration, d0, align, seed,
                          max_samples, rule, settle)  # fmt: skip
     runner = _runner(engine, ensemble, law, sweep, section, lyapunov, workers)
-    ds = _diagrams(law)[0](pack(params, law, formulation), var.fields, values * var.to_si, settings,
+    ds = _diagrams(law)[0](pack(params, law, formulation), var.fields, values * var.factor, settings,
                        z0=_start(initial, perturbation, params, law), sweep=sweep, label=var.name,
-                       coordinate_values=values, units=var.unit, long_name=var.long_name, workers=workers,
+                       coordinate_values=values, units=var.display_unit, long_name=var.long_name, workers=workers,
                        progress=progress, **({"runner": runner} if runner else {}))  # fmt: skip
     ds = _add_sliding(ds, "speed" if var.name == "speed" else None, params.speed, STICK_THRESHOLD)
     ds = _add_steady_rates(ds, params, law, formulation, {var.name: var})
@@ -314,14 +285,14 @@ def brake_lyapunov_diagram(
     law = friction or FrictionLaw()
     a, b = np.asarray(first[1], dtype=float), np.asarray(second[1], dtype=float)
     for value in b:
-        q = params.with_(**{f: float(value) * v2.to_si for f in v2.fields})
+        q = params.with_(**{f: v2.to_si(float(value)) for f in v2.fields})
         _checked(q, v1, a, law, dt)
     settings = _settings(params, dt, duration, transient, Section(coordinate), method, duration, d0, align, seed,
                          max_samples, rule, settle)  # fmt: skip
     runner = _runner(engine, ensemble, law, "fresh", settings.section, method, workers)
-    ds = _diagrams(law)[1](pack(params, law, formulation), (v1.fields, a * v1.to_si), (v2.fields, b * v2.to_si),
+    ds = _diagrams(law)[1](pack(params, law, formulation), (v1.fields, a * v1.factor), (v2.fields, b * v2.factor),
                           settings, z0=_start(initial, perturbation, params, law), labels=(v1.name, v2.name),
-                          coordinate_values=(a, b), units=(v1.unit, v2.unit), workers=workers,
+                          coordinate_values=(a, b), units=(v1.display_unit, v2.display_unit), workers=workers,
                           progress=progress, **({"runner": runner} if runner else {}))  # fmt: skip
     ds[v1.name].attrs["long_name"] = v1.long_name
     ds[v2.name].attrs["long_name"] = v2.long_name
@@ -341,6 +312,6 @@ def stable_sliding_rate(params: BrakeParameters, friction: FrictionLaw | None = 
 
 
 __all__ = [
-    "BrakeStart", "ENGINES", "STICK_THRESHOLD", "brake_scale", "SWEEP_VARIABLES", "SweepVariable", "brake_bifurcation", "brake_lyapunov_diagram",
+    "BrakeStart", "ENGINES", "STICK_THRESHOLD", "brake_bifurcation", "brake_lyapunov_diagram",
     "parse_values", "parse_vary", "stable_sliding_rate", "sweep_variable",
 ]  # fmt: skip

@@ -38,8 +38,6 @@ import xarray as xr
 from ..dynamics.orbit import OrbitRecord, OrbitSettings, lyapunov_diagram, orbit_diagram
 from ..dynamics.regimes import classify
 from ..errors import DivergenceError, ParameterError
-from ..model.belt import BELT_CONTACTS
-from ..model.brake import BRAKE_CONTACTS
 from ..model.contacts import ContactSystem
 from ..model.system import System
 from ..integrate.event import integrate_events
@@ -54,18 +52,19 @@ LYAPUNOV_INTERVALS = 100
 LYAPUNOV_BLOCKS = 10
 """Blocks of the exponent's uncertainty (standard error of the block means)."""
 
-CONTACT_SYSTEMS: dict[str, ContactSystem] = {"brake": BRAKE_CONTACTS, "belt": BELT_CONTACTS}
-"""The built-in systems with frictional contacts, by name."""
-
-
 def contact_system(system: System | str) -> ContactSystem:
-    """The contact system (:mod:`brakevib.model.contacts`) of a built-in system; others
-    have no frictional contact to treat event-driven."""
-    name = system if isinstance(system, str) else system.name
-    if name not in CONTACT_SYSTEMS:
-        raise ParameterError(f"the event-driven friction treatment needs a system with frictional contacts "
-                             f"({', '.join(CONTACT_SYSTEMS)}), not {name!r}")  # fmt: skip
-    return CONTACT_SYSTEMS[name]
+    """The frictional contacts (:mod:`brakevib.model.contacts`) a system declares
+    (:attr:`~brakevib.model.system.System.contacts`; ``system`` or what
+    :func:`~brakevib.model.get_system` takes); a system without any has nothing to treat
+    event-driven (:class:`ParameterError`)."""
+    if isinstance(system, str):
+        from ..model import get_system
+
+        system = get_system(system)
+    if system.contacts is None:
+        raise ParameterError(f"the event-driven friction treatment needs a system with frictional contacts; "
+                             f"{system.name!r} declares none")  # fmt: skip
+    return system.contacts
 
 
 def _section_crossing(cs: ContactSystem, settings: OrbitSettings) -> tuple[tuple[int, float, int], bool]:
@@ -240,5 +239,5 @@ def event_lyapunov_diagram(cs: ContactSystem, p: np.ndarray, first, second, sett
     return _mark(lyapunov_diagram(cs.system, p, first, second, settings, record=recorder, **kwargs), recorder)
 
 
-__all__ = ["CONTACT_SYSTEMS", "EventRecorder", "contact_system", "event_lyapunov_diagram", "event_orbit_diagram",
+__all__ = ["EventRecorder", "contact_system", "event_lyapunov_diagram", "event_orbit_diagram",
            "record_events"]  # fmt: skip

@@ -142,7 +142,7 @@ BRAKE = System(
     # 1e-5 s resolves the pads' 2.7 kHz normal mode with RK4; 0.5 s lets the load step
     # settle; a plain run shows 0.5 s at 20 kHz; the cycles have periods of a few ms
     run=RunSettings(dt=1e-5, duration=1.0, transient=0.5, initial=(0.0,) * 12, coordinate="x2", span=0.5,
-                    sample_rate=20_000.0, window=0.05, amplitude=1e-3),  # fmt: skip
+                    sample_rate=20_000.0, window=0.05, amplitude=1e-3, ensemble=(1e-6, 0.2, 0.1)),  # fmt: skip
     quantities=QUANTITIES,
     build=build,
     steady=steady,
