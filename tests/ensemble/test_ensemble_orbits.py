@@ -217,3 +217,37 @@ def test_tangent_lyapunov_diagram_through_the_cli_into_a_zarr_store(tmp_path, ca
     np.testing.assert_allclose(ds["largest_lyapunov"].values, one_by_one["largest_lyapunov"].values, rtol=1e-12,
                                atol=0)  # fmt: skip
     assert np.array_equal(np.asarray(out["largest_lyapunov"]), ds["largest_lyapunov"].values)
+
+
+def test_a_plugin_system_runs_on_the_generic_kernels_into_a_store_and_resumes(tmp_path, capsys):
+    """A user's Duffing oscillator (a file outside the package, no fast path of its own) on
+    the ensemble engine into a Zarr store: the samples of one value per task bit for bit,
+    its tangent exponent that of one value per task to the summation order and, beta = 0,
+    the real part of the eigenvalues -delta/2 +- i sqrt(alpha - delta^2/4); a resumed store
+    (a chunk's samples lost) equals the whole."""
+    import shutil
+
+    from brakevib.dynamics.orbit import OrbitSettings, orbit_diagram
+    from brakevib.ensemble.orbits import OrbitEnsemble
+    from brakevib.model import get_system
+
+    shutil.copy(Path(__file__).with_name("duffing_plugin.py"), tmp_path / "duffing.py")
+    system = get_system(f"{tmp_path / 'duffing.py'}:DUFFING")
+    assert system.fast_path is None
+    p, deltas, z0 = system.vector({"beta": 0.0}), [0.1, 0.2], np.array([0.1, 0.0])
+    settings = OrbitSettings(dt=0.01, duration=200.0, transient=10.0, section=Section("x"), lyapunov="tangent",
+                             align=10.0)  # fmt: skip
+    one = orbit_diagram(system, p, "delta", deltas, settings, z0=z0, workers=1)
+    store = tmp_path / "duffing.zarr"
+    whole = orbit_diagram(system, p, "delta", deltas, settings, z0=z0,
+                          runner=OrbitEnsemble(store=store, chunk_size=1, threads=1))  # fmt: skip
+    for name in ("samples", "sample_time", "period"):
+        assert np.array_equal(whole[name].values, one[name].values, equal_nan=True), name
+    np.testing.assert_allclose(whole["largest_lyapunov"].values, one["largest_lyapunov"].values, rtol=1e-12)
+    np.testing.assert_allclose(whole["largest_lyapunov"].values, -np.array(deltas) / 2, rtol=5e-3)
+    for f in [f for f in (store / "samples" / "c" / "1").rglob("*") if f.is_file()]:
+        f.unlink()
+    resumed = orbit_diagram(system, p, "delta", deltas, settings, z0=z0,
+                            runner=OrbitEnsemble(store=store, resume=True, threads=1))  # fmt: skip
+    assert "recomputing chunk 1" in capsys.readouterr().err
+    _assert_same(resumed, whole)

@@ -11,8 +11,10 @@ Layout of a store (Zarr v3, one directory):
   when all its data is on disk; every chunk file is written, even one that holds only
   the fill value, so that a missing file is a damaged store;
 * the sweep's coordinates (``grid_*`` arrays, one per swept variable) and attributes:
-  the system, the parameter matrix's fingerprint, the base parameters, step, steps,
-  reducer, chunk size, the package version and when the store was created.
+  the system (what :func:`~brakevib.model.get_system` takes) and its units (``time_unit``
+  of times, ``rate_unit`` of exponents, ``state_units``), the parameter matrix's
+  fingerprint, the base parameters, step, steps, reducer, chunk size, the package version
+  and when the store was created.
 
 ``SweepStore.create`` makes a new store (refusing to overwrite one unless asked);
 ``SweepStore.open`` reopens one for ``--resume`` and checks that it holds the same sweep
@@ -75,6 +77,17 @@ def _why(exc: Exception) -> str:
     """An exception as a short phrase for a one-line message."""
     text = " ".join(str(exc).split()) or type(exc).__name__
     return text if len(text) <= 120 else text[:117] + "..."
+
+
+def _units(spec: str) -> dict[str, Any]:
+    """The units of a store's results, from the system's descriptor: times (``dt``, ``t0``,
+    ``sample_times``, ``diverged_at``) in ``time_unit``, exponents in ``rate_unit``, states
+    (``final_state``, ``initial_state``, ranges) in ``state_units``."""
+    from ..model import get_system
+
+    system = get_system(spec)
+    return {"time_unit": system.time_unit, "rate_unit": system.rate_unit, "state_names": list(system.state_names),
+            "state_units": list(system.state_units)}  # fmt: skip
 
 
 def fingerprint(spec: EnsembleSpec) -> str:
@@ -172,6 +185,7 @@ class SweepStore:
                 "brakevib_version": __version__,
                 "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                 "system": spec.system,
+                **_units(spec.system),
                 "fingerprint": fingerprint(spec),
                 "dt": spec.dt,
                 "n_steps": spec.n_steps,
