@@ -146,6 +146,9 @@ def ensemble(system_name, pressure, speed, preset, sets, config, varies, duratio
     console.print(f"time: {report.seconds:.2f} s, {report.steps_per_second:.3g} RK4 steps/s")
     console.print(f"{coordinate} half-range after the transient: {info[smallest]:.3e} ... {info[largest]:.3e} "
                   f"{state_unit}".rstrip() + f"; diverged: {info['diverged']}")  # fmt: skip
+    if "max_largest_lyapunov" in info:
+        console.print(f"largest Lyapunov exponent: {info['min_largest_lyapunov']:.4g} ... "
+                      f"{info['max_largest_lyapunov']:.4g} {system.rate_unit}".rstrip())  # fmt: skip
     if output is not None:
         console.print(f"store written to {output}")
 

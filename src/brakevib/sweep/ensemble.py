@@ -197,7 +197,7 @@ def summary(ds: xr.Dataset) -> dict:
     unit = dict(zip(ds["state"].values.tolist(), ds.attrs["state_units"])).get(coordinate, "")
     amp = ds["amplitude"].sel(state=coordinate)
     largest, smallest = summary_keys(coordinate, unit)
-    return {
+    out = {
         "dims": {n: int(ds.sizes[n]) for n in names},
         "diverged": int((ds["diverged_at_step"] >= 0).sum()),
         largest: float(np.nanmax(amp.values)) if amp.size else math.nan,
@@ -206,6 +206,10 @@ def summary(ds: xr.Dataset) -> dict:
         "time_unit": ds.attrs["time_unit"],
         "rate_unit": ds.attrs["rate_unit"],
     }
+    if "largest_lyapunov" in ds:  # in rate_unit
+        lam = ds["largest_lyapunov"].values
+        out.update(max_largest_lyapunov=float(np.nanmax(lam)), min_largest_lyapunov=float(np.nanmin(lam)))
+    return out
 
 
 def open_sweep(path) -> xr.Dataset:
