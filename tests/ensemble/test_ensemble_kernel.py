@@ -304,3 +304,15 @@ def test_a_diverging_trajectory_is_flagged_and_leaves_its_neighbours_alone():
     assert res.status[1] > 0 and res.status[0] == res.status[2] == -1
     alone = run_ensemble(BRAKE, P[[0, 2]], Z0[[0, 2]], 1e-6, 3000, bound=1e2)
     assert np.array_equal(_bits(alone.final_state), _bits(res.final_state[[0, 2]]))
+
+
+def test_the_kernels_cache_is_dropped_for_every_module_whose_compiled_functions_they_inline():
+    """numba's disk cache knows only kernel.py: its stamp covers the modules whose compiled
+    functions the kernels inline (the brake's lanes and scalar equations, the friction
+    laws, the lanes' helpers, the orbit rules), not the brake's descriptor (run settings)
+    nor modules without compiled functions."""
+    from brakevib.ensemble import kernel as K
+
+    names = {(p.parent.name, p.name) for p in K._inlined_sources(vars(K))}
+    assert names == {("brake", "lanes.py"), ("brake", "scalar.py"), ("brake", "stick.py"), ("model", "friction.py"),
+                     ("model", "system.py"), ("dynamics", "_kernels.py")}  # fmt: skip

@@ -1,6 +1,6 @@
 """Run an ensemble in chunks: in this process, on a local process pool or on Dask.
 
-An :class:`EnsembleSpec` is the whole ensemble (system by name, parameter matrix,
+An :class:`EnsembleSpec` is the whole ensemble (system by spec, parameter matrix,
 initial states, step, steps, reducer). :func:`plan_chunks` cuts it into chunks of
 trajectories sized to take a few seconds each; an executor runs chunks and hands back
 each one as it finishes, in any order; :func:`run_sweep` writes each finished chunk into
@@ -44,7 +44,9 @@ MAX_ATTEMPTS = 4
 @dataclass(frozen=True)
 class EnsembleSpec:
     """A whole ensemble: trajectory i starts at ``Z0[i]`` with parameters ``P[i]`` of the
-    built-in system ``system``, and runs ``n_steps`` RK4 steps of ``dt``."""
+    system ``system`` names (its :attr:`~brakevib.model.system.System.spec`, what
+    :func:`~brakevib.model.get_system` takes in every worker: a built-in name or a
+    plug-in's ``FILE.py:NAME``), and runs ``n_steps`` RK4 steps of ``dt``."""
 
     system: str
     P: np.ndarray
