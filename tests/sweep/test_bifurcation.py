@@ -226,3 +226,30 @@ def test_sweep_parsing_and_errors():
                                                                     section=Section("x9")))  # fmt: skip
     with pytest.raises(ParameterError):
         brake_bifurcation(BrakeParameters(), "pressure", np.array([-5.0]), duration=0.01, transient=0.0)
+
+
+def test_a_plugin_systems_orbit_diagram_on_the_ensemble_engine_meets_its_closed_forms(tmp_path):
+    """A user's Duffing oscillator (a file outside the package, beta = 0: the damped linear
+    oscillator) swept over its quantity ``damping`` on the generic ensemble kernels: the
+    coordinate in the quantity's unit, the tangent exponent and the steady state's rate both
+    the real part of the eigenvalues, -delta/2; the same samples as one value per task."""
+    import shutil
+    from pathlib import Path
+
+    from brakevib.model import get_system
+    from brakevib.sweep.diagram import system_bifurcation
+
+    plugin = tmp_path / "duffing.py"
+    shutil.copy(Path(__file__).parents[1] / "ensemble" / "duffing_plugin.py", plugin)
+    system = get_system(f"{plugin}:DUFFING")
+    p, deltas = system.vector({"beta": 0.0}), np.array([0.1, 0.2])
+    settings = OrbitSettings(dt=0.01, duration=200.0, transient=10.0, section=Section("x"), lyapunov="tangent",
+                             align=10.0)  # fmt: skip
+    common = dict(z0=np.array([0.1, 0.0]), workers=1)
+    ds = system_bifurcation(system, p, "damping", deltas, settings, engine="ensemble", **common)
+    one = system_bifurcation(system, p, "damping", deltas, settings, engine="values", **common)
+    assert ds["delta"].attrs["units"] == "1/s" and ds.attrs["rate_unit"] == "1/s"
+    np.testing.assert_array_equal(ds["samples"].values, one["samples"].values)
+    np.testing.assert_allclose(ds["steady_state_rate"].values, -deltas / 2, rtol=1e-12)
+    np.testing.assert_allclose(ds["largest_lyapunov"].values, -deltas / 2, rtol=5e-3)
+    assert ds["steady_state_rate"].attrs["units"] == "1/s"

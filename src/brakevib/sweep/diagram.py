@@ -31,6 +31,7 @@ from ..model.brake import BRAKE, PHYSICAL_NAMES, STATE_NAMES, pack, steady_slidi
 from ..model.friction import FrictionLaw
 from ..model.parameters import BrakeParameters
 from ..model.quantity import Quantity
+from ..model.system import System
 from ..simulation import initial_state, representative_states
 from ..units import parse_grid, reader, split_vary
 
@@ -165,7 +166,7 @@ def _diagrams(law: FrictionLaw):
 ENGINES = ("auto", "ensemble", "values")
 
 
-def _runner(engine: str, ensemble, law: FrictionLaw, sweep: str, section: Section, lyapunov: str | None,
+def _runner(engine: str, ensemble, event_driven: bool, sweep: str, section: Section, lyapunov: str | None,
             workers: int | None):  # fmt: skip
     """The ensemble runner of a sweep (``ensemble``, default an
     :class:`brakevib.ensemble.orbits.OrbitEnsemble` on ``workers`` threads), or None for
@@ -176,10 +177,10 @@ def _runner(engine: str, ensemble, law: FrictionLaw, sweep: str, section: Sectio
 
     if engine not in ENGINES:
         raise ParameterError(f"unknown engine {engine!r}; known: {', '.join(ENGINES)}")
-    reason = unsupported(event_driven=law.event_driven, sweep=sweep, lyapunov=lyapunov)
+    reason = unsupported(event_driven=event_driven, sweep=sweep, lyapunov=lyapunov)
     if engine == "ensemble" and reason:
         raise ParameterError(reason)
-    if engine == "values" or reason or (engine == "auto" and law.event_driven):
+    if engine == "values" or reason or (engine == "auto" and event_driven):
         return None  # event-driven values run in worker processes unless a store or Dask asks for chunks
     return ensemble or OrbitEnsemble(threads=workers)
 
@@ -240,7 +241,7 @@ def brake_bifurcation(
     section = section or Section(coordinate)
     settings = _settings(params, dt, duration, transient, section, lyapunov, lyapunov_duration, d0, align, seed,
                          max_samples, rule, settle)  # fmt: skip
-    runner = _runner(engine, ensemble, law, sweep, section, lyapunov, workers)
+    runner = _runner(engine, ensemble, law.event_driven, sweep, section, lyapunov, workers)
     ds = _diagrams(law)[0](pack(params, law, formulation), var.fields, values * var.factor, settings,
                        z0=_start(initial, perturbation, params, law), sweep=sweep, label=var.name,
                        coordinate_values=values, units=var.display_unit, long_name=var.long_name, workers=workers,
@@ -289,7 +290,7 @@ def brake_lyapunov_diagram(
         _checked(q, v1, a, law, dt)
     settings = _settings(params, dt, duration, transient, Section(coordinate), method, duration, d0, align, seed,
                          max_samples, rule, settle)  # fmt: skip
-    runner = _runner(engine, ensemble, law, "fresh", settings.section, method, workers)
+    runner = _runner(engine, ensemble, law.event_driven, "fresh", settings.section, method, workers)
     ds = _diagrams(law)[1](pack(params, law, formulation), (v1.fields, a * v1.factor), (v2.fields, b * v2.factor),
                           settings, z0=_start(initial, perturbation, params, law), labels=(v1.name, v2.name),
                           coordinate_values=(a, b), units=(v1.display_unit, v2.display_unit), workers=workers,
@@ -299,6 +300,56 @@ def brake_lyapunov_diagram(
     ds = _add_sliding(ds, "speed" if "speed" in (v1.name, v2.name) else None, params.speed, STICK_THRESHOLD)
     ds = _add_steady_rates(ds, params, law, formulation, {v1.name: v1, v2.name: v2})
     ds.attrs.update(_attrs(params, law, formulation, initial, perturbation))
+    return ds
+
+
+def system_bifurcation(
+    system: System,
+    p: np.ndarray,
+    vary: str | Quantity,
+    values: np.ndarray,
+    settings: OrbitSettings,
+    *,
+    z0: np.ndarray | Callable[[np.ndarray], np.ndarray] | None = None,
+    sweep: str = "fresh",
+    event_driven: bool = False,
+    workers: int | None = None,
+    progress: Callable[[float], None] | None = None,
+    engine: str = "auto",
+    ensemble=None,
+) -> xr.Dataset:
+    """Orbit diagram of any system over ``values`` (user units) of its quantity ``vary``
+    from the packed parameters ``p``: on the ensemble engine (the system's own kernel, else
+    the generic one; ``engine`` and ``ensemble`` as in :func:`brake_bifurcation`, with its
+    executor and Zarr store) wherever it can run the sweep, else one value per task;
+    ``event_driven``: stick-slip on the system's contacts. The coordinate is named after
+    the quantity, in its user unit; a system with a steady state in closed form
+    (``system.steady``) gets ``steady_state_rate``, the largest real part of the
+    Jacobian's eigenvalues there at every value (the largest exponent where it attracts),
+    in the system's rate unit."""
+    q = vary if isinstance(vary, Quantity) else system.quantity(vary)
+    values = np.asarray(values, dtype=float)
+    runner = _runner(engine, ensemble, event_driven, sweep, settings.section, settings.lyapunov, workers)
+    if event_driven:
+        from .events import contact_system, event_orbit_diagram
+
+        diagram = partial(event_orbit_diagram, contact_system(system))
+    else:
+        diagram = partial(orbit_diagram, system)
+    ds = diagram(p, q.fields, values * q.factor, settings, z0=z0, sweep=sweep, label=q.name, coordinate_values=values,
+                 units=q.display_unit, long_name=q.long_name or q.name, workers=workers, progress=progress,
+                 **({"runner": runner} if runner else {}))  # fmt: skip
+    if system.steady is not None:
+        index = [system.parameter_names.index(f) for f in q.fields]
+        rates = np.empty(values.size)
+        for k, v in enumerate(values * q.factor):
+            p_k = np.array(p, dtype=float)
+            p_k[index] = v
+            z = system.steady_state(p_k)
+            rates[k] = np.max(np.linalg.eigvals(system.jac(0.0, z, p_k)).real)
+        ds["steady_state_rate"] = (q.name, rates, {"units": system.rate_unit, "long_name":
+                                   "largest real part of the Jacobian's eigenvalues at the steady state"})  # fmt: skip
+    ds.attrs.update(system=system.spec, time_unit=system.time_unit, rate_unit=system.rate_unit)
     return ds
 
 
@@ -313,5 +364,5 @@ def stable_sliding_rate(params: BrakeParameters, friction: FrictionLaw | None = 
 
 __all__ = [
     "BrakeStart", "ENGINES", "STICK_THRESHOLD", "brake_bifurcation", "brake_lyapunov_diagram",
-    "parse_values", "parse_vary", "stable_sliding_rate", "sweep_variable",
+    "parse_values", "parse_vary", "stable_sliding_rate", "sweep_variable", "system_bifurcation",
 ]  # fmt: skip
