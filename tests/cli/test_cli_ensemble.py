@@ -42,7 +42,7 @@ def sweep_args(plugin: Path, store: Path) -> list[str]:
             "--chunk-size", "1", "--workers", "0", "-o", str(store), "--json"]  # fmt: skip
 
 
-def test_a_plugin_system_sweeps_resumes_and_meets_the_closed_forms(plugin, tmp_path):
+def test_a_plugin_system_sweeps_resumes_and_meets_the_closed_forms(plugin, tmp_path, capsys):
     store = tmp_path / "duffing.zarr"
     first = brakevib(tmp_path, *sweep_args(plugin, store))
     assert first.returncode == 0, first.stderr
@@ -55,9 +55,12 @@ def test_a_plugin_system_sweeps_resumes_and_meets_the_closed_forms(plugin, tmp_p
     # an interrupted sweep: chunk 1's samples lost; --resume computes that chunk only
     for f in [f for f in (store / "samples" / "c" / "1").rglob("*") if f.is_file()]:
         f.unlink()
-    again = brakevib(tmp_path, *sweep_args(plugin, store), "--resume")
-    assert again.returncode == 0, again.stderr
-    assert "recomputing chunk 1" in again.stderr and json.loads(again.stdout)["computed"] == 1
+    from brakevib.cli.main import main
+
+    capsys.readouterr()
+    assert main([*sweep_args(plugin, store), "--resume"]) == 0  # in this process this time
+    again = capsys.readouterr()
+    assert "recomputing chunk 1" in again.err and json.loads(again.out)["computed"] == 1
 
     from brakevib.ensemble.store import SweepStore
     from brakevib.sweep.ensemble import open_sweep
@@ -81,11 +84,14 @@ def test_a_plugin_system_sweeps_resumes_and_meets_the_closed_forms(plugin, tmp_p
         np.testing.assert_allclose(np.diff(np.log(x)), -delta / 2 * period, rtol=1e-5)
 
 
-def test_a_plugin_without_the_brakes_options_refuses_them_in_one_line(plugin, tmp_path):
+def test_a_plugin_without_the_brakes_options_refuses_them_in_one_line(plugin, capsys):
+    from brakevib.cli.main import main
+
     for option, value, message in (("--pressure", "3", "duffing has no quantity pressure"),
                                    ("--friction-law", "cubic", "duffing has no friction law"),
                                    ("--record", "poincare", "duffing has no state dx")):  # fmt: skip
-        result = brakevib(tmp_path, "ensemble", "--system", f"{plugin}:DUFFING", "--vary", "delta=0.1",
-                          "--workers", "0", option, value)  # fmt: skip
-        assert result.returncode == 2 and result.stdout == "", result.stderr
-        assert result.stderr.count("\n") == 1 and message in result.stderr, result.stderr
+        status = main(["ensemble", "--system", f"{plugin}:DUFFING", "--vary", "delta=0.1", "--workers", "0", option,
+                       value])  # fmt: skip
+        out, err = capsys.readouterr()
+        assert status == 2 and out == "", err
+        assert err.count("\n") == 1 and err.startswith("brakevib: error: ") and message in err, err
