@@ -38,9 +38,11 @@ vectorise (no Python ZeroDivisionError branch); it changes no finite result.
 
 The brake has a vectorised path (:func:`brakevib.model.brake.brake_lane_accelerations`
 and, for the tangent method, :func:`~brakevib.model.brake.brake_lane_tangent`, the law
-code compiled in for ``sgn``). Any other :class:`System` runs on the
-generic path, which calls its compiled right-hand side per trajectory (no SIMD across
-trajectories, still every core).
+code compiled in for ``sgn``): :func:`brake_ensemble` and :func:`brake_tangent_ensemble`,
+which its descriptor names as its :attr:`~brakevib.model.system.System.fast_path` (any
+system may name kernels of its own with the signature of :data:`ARRAYS`). Any other
+:class:`System` runs on the generic path, :func:`generic_ensemble`, which calls its
+compiled right-hand side per trajectory (no SIMD across trajectories, still every core).
 """
 
 from __future__ import annotations
@@ -55,30 +57,42 @@ import numpy as np
 from numba import types
 
 from ..dynamics import _kernels
-from ..model import brake, friction, system
+from ..model import brake
 from ..model.friction import SGN
 from ..model.system import LANES, JacobianType, RhsType, compiled_on_first_use
 
 
 def _inlined_sources(namespace: dict) -> list[Path]:
-    """The source files of the package's modules imported into ``namespace`` (an imported
-    package: its loaded submodules) that define compiled functions: what the kernels here
-    may inline."""
+    """The source files whose compiled functions the kernels of ``namespace`` may inline:
+    the package's modules that define compiled functions and that ``namespace`` reaches
+    through the modules (a package: its loaded submodules) and compiled functions it
+    holds, and they hold in turn."""
     import sys
 
-    package = __name__.split(".")[0]
+    package = __name__.split(".")[0] + "."
+    Dispatcher = nb.core.dispatcher.Dispatcher
+    seen: set[str] = set()
     files: set[Path] = set()
-    for value in namespace.values():
-        if not isinstance(value, types_.ModuleType) or not value.__name__.startswith(package + "."):
-            continue
-        inner = [m for n, m in sorted(sys.modules.items()) if n.startswith(value.__name__ + ".")] \
-            if hasattr(value, "__path__") else []  # fmt: skip
-        for module in (value, *inner):
-            compiled = any(isinstance(v, nb.core.dispatcher.Dispatcher) and v.py_func.__module__ == module.__name__
-                           for v in vars(module).values())  # fmt: skip
-            if compiled and getattr(module, "__file__", None):
-                files.add(Path(module.__file__))
-    return sorted(files)
+    todo = [namespace]
+    while todo:
+        for value in list(todo.pop().values()):
+            if isinstance(value, types_.ModuleType):
+                modules = [value, *(m for n, m in sorted(sys.modules.items()) if n.startswith(value.__name__ + "."))] \
+                    if hasattr(value, "__path__") else [value]  # fmt: skip
+            elif isinstance(value, Dispatcher):
+                modules = [sys.modules[value.py_func.__module__]]
+            else:
+                continue
+            for module in modules:
+                if not module.__name__.startswith(package) or module.__name__ in seen:
+                    continue
+                seen.add(module.__name__)
+                todo.append(vars(module))
+                if getattr(module, "__file__", None) and any(
+                        isinstance(v, Dispatcher) and v.py_func.__module__ == module.__name__
+                        for v in vars(module).values()):  # fmt: skip
+                    files.add(Path(module.__file__))
+    return sorted(files - {Path(__file__)})
 
 
 def _drop_stale_cache() -> None:
