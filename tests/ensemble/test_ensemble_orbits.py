@@ -144,7 +144,7 @@ def test_cli_errors_are_one_line(capsys, tmp_path):
         (["bifurcation", "--vary", "speed=20:80:3", "--resume"], "--resume needs the store"),
         (["bifurcation", "--vary", "speed=20:80:3", "--sweep", "up-down", "--dask", "local:1"], "--sweep fresh"),
         (["bifurcation", "--system", "lorenz", "--vary", "rho=1:2:3", "-o", str(tmp_path / "l.zarr")],
-         "sweeps of the brake"),
+         "--dask and Zarr stores apply to sweeps of"),  # until bifurcation runs any system on the engine
         (["lyapunov", "--dask", "local:1"], "apply to sweeps (--vary)"),
         (["bifurcation", "--vary", "speed=20:80:3", "-o", str(tmp_path / "r.zarr"), "--resume"], "cannot resume"),
     ]  # fmt: skip
