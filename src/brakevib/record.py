@@ -205,25 +205,38 @@ def record_run(run: FixedStepRun, path=None, recorder: Recorder | None = None,
     return recorder
 
 
-def brake_summary(recorder: Recorder) -> dict:
-    """:func:`~brakevib.analysis.signal.summary` of a brake run held by ``recorder``:
-    the run's own for a record kept whole; for a long run, the final state from the
-    samples kept, and the spectrum (averaged over segments, :meth:`Recorder.spectrum`),
+def run_summary(recorder: Recorder) -> dict:
+    """:func:`~brakevib.analysis.signal.summary` of a run held by ``recorder``, of any
+    system: the run's own for a record kept whole; for a long run, the final state from
+    the samples kept, and the spectrum (averaged over segments, :meth:`Recorder.spectrum`),
     amplitude, settling time and stick fraction of all samples from the running
-    summaries, said in ``record``."""
-    from .analysis.signal import dominant_frequency, summary
-    from .model.brake import COORDINATES
+    summaries (of the recorder's ``summarised`` and ``sliding`` variables), said in
+    ``record``."""
+    from .analysis.signal import dominant_frequency, summary, unit_key
 
-    out = summary(recorder.dataset())
+    run = recorder.run
+    system = run.system
+    out = summary(recorder.dataset(), system=system, p=run.p)
     if recorder.whole:
         return out
-    settle = [recorder.settling_time(c) for c in COORDINATES]
+    coords = recorder.summarised
+    settle = [recorder.settling_time(c) for c in coords]
     spec = recorder.spectrum()
-    out.update(dominant_frequency_hz=dominant_frequency(spec), frequency_resolution_hz=float(spec.attrs["resolution_hz"]),
-               amplitude={c: recorder.amplitude(c) for c in COORDINATES},
-               settling_time_s=max(settle) if all(math.isfinite(v) for v in settle) else None,
-               stick_fraction={"pad1": recorder.stick_fraction("vr1"), "pad3": recorder.stick_fraction("vr3")})  # fmt: skip
-    out["record"] = recorder.describe(["final_state"], ["dominant_frequency_hz (segment-averaged spectrum)",
-                                                        "frequency_resolution_hz", "amplitude", "settling_time_s",
+    freq, time = system.frequency_unit, system.time_unit
+    out.update({unit_key("dominant_frequency", freq): dominant_frequency(spec),
+                unit_key("frequency_resolution", freq): float(spec.attrs["resolution_hz"]),
+                "amplitude": {c: recorder.amplitude(c) for c in coords},
+                unit_key("settling_time", time): max(settle) if all(math.isfinite(v) for v in settle) else None})
+    if recorder.sliding and system.contacts is not None:
+        sticking = {name: recorder.stick_fraction(vr) for name, vr in zip(system.contacts.contact_names,
+                                                                            recorder.sliding)}  # fmt: skip
+        out["stick_fraction"] = next(iter(sticking.values())) if len(sticking) == 1 else sticking
+    out["record"] = recorder.describe(["final_state"], [f"{unit_key('dominant_frequency', freq)} (segment-averaged "
+                                                        "spectrum)", unit_key("frequency_resolution", freq),
+                                                        "amplitude", unit_key("settling_time", time),
                                                         "stick_fraction"])  # fmt: skip
     return out
+
+
+brake_summary = run_summary
+"""The old name of :func:`run_summary` (it summarises a run of any system)."""

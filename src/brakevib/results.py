@@ -20,10 +20,11 @@ if TYPE_CHECKING:
 
 
 def trajectory_dataset(system: System, trajectory: Trajectory, attrs: dict | None = None) -> xr.Dataset:
-    """A Dataset with dimension ``time`` [s] and one variable per state of ``system``."""
+    """A Dataset with dimension ``time`` (in the system's time unit) and one variable per
+    state of ``system``."""
     import xarray as xr
 
-    time = xr.Variable("time", trajectory.times, {"units": "s", "long_name": "time"})
+    time = xr.Variable("time", trajectory.times, {"units": system.time_unit, "long_name": "time"})
     data = {
         name: xr.Variable("time", trajectory.states[:, i], {"units": unit, "long_name": long})
         for i, (name, unit, long) in enumerate(zip(system.state_names, system.state_units, system.state_long_names))

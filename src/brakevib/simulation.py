@@ -1,5 +1,5 @@
-"""One run of the disc brake (or the belt oscillator): parameters in, a labelled
-``xarray.Dataset`` out.
+"""One run of any system (:func:`simulate_system`; the disc brake's :func:`simulate`, the
+belt's :func:`simulate_belt`): parameters in, a labelled ``xarray.Dataset`` out.
 
 The friction treatment picks the integrator: ``sgn`` and ``tanh`` run fixed-step RK4 (or
 the DOP853 reference), ``event`` the event-driven stick-slip integrator of
@@ -20,10 +20,8 @@ import xarray as xr
 
 from .errors import ParameterError
 from .integrate import DEFAULT_BOUND, Trajectory, check_step, integrate, output_grid, rk4_blocks
-from .model.belt import BELT, BELT_CONTACTS, belt_equilibrium
-from .model.belt import UNITS as BELT_UNITS
-from .model.brake import BRAKE, BRAKE_CONTACTS, STATE_NAMES, disc_speeds, pack, speed_breakpoints, steady_sliding
-from .model.brake import stop_time
+from .model.belt import BELT, belt_equilibrium
+from .model.brake import BRAKE, STATE_NAMES, pack, steady_sliding
 from .model.contacts import STICK, ContactSystem
 from .model.friction import FrictionLaw
 from .model.parameters import BrakeParameters
@@ -32,7 +30,6 @@ from .model.system import System
 from .results import require_memory, trajectory_dataset
 
 INITIAL_STATES = ("rest", "steady")
-SYSTEM_NAMES = ("brake", "belt")
 
 
 def initial_state(
@@ -85,7 +82,7 @@ def event_dataset(cs: ContactSystem, run, attrs: dict) -> xr.Dataset:
     tr = run.transitions
     nc, dim = cs.contacts, cs.dimension
     ds = ds.assign_coords(state=("state", list(system.state_names)), contact=("contact", list(cs.contact_names)))
-    ds["transition_time"] = ("transition", np.array([t.time for t in tr]), {"units": "s", "long_name": "transition time"})
+    ds["transition_time"] = ("transition", np.array([t.time for t in tr]), {"units": system.time_unit, "long_name": "transition time"})
     ds["transition_contact"] = ("transition", np.array([t.contact for t in tr], dtype=np.int64),
                                 {"long_name": "index of the contact that switched"})  # fmt: skip
     ds["transition_mode_before"] = (("transition", "contact"), np.array([t.before for t in tr], dtype=np.int64).reshape(-1, nc),
@@ -95,7 +92,7 @@ def event_dataset(cs: ContactSystem, run, attrs: dict) -> xr.Dataset:
     ds["transition_state"] = (("transition", "state"), np.array([t.state for t in tr]).reshape(-1, dim),
                               {"long_name": "state at the transition"})  # fmt: skip
     observed = system.state_names[cs.observed]
-    ds["extremum_time"] = ("extremum", run.extrema_times, {"units": "s", "long_name": f"time of an extremum of {observed}"})
+    ds["extremum_time"] = ("extremum", run.extrema_times, {"units": system.time_unit, "long_name": f"time of an extremum of {observed}"})
     ds["extremum_value"] = ("extremum", run.extrema_values, {"units": system.state_units[cs.observed],
                                                              "long_name": f"extremum of {observed}"})  # fmt: skip
     ds.attrs["energy_books"] = dict(run.books)
@@ -103,6 +100,107 @@ def event_dataset(cs: ContactSystem, run, attrs: dict) -> xr.Dataset:
     ds.attrs["steps"] = run.stats["steps"]
     ds.attrs["observed"] = observed
     return ds
+
+
+def simulate_system(
+    system: System,
+    p: np.ndarray,
+    z0: np.ndarray,
+    *,
+    duration: float,
+    dt: float,
+    sample_rate: float | None = None,
+    event_driven: bool = False,
+    method: str = "rk4",
+    rtol: float = 1e-10,
+    atol: float = 1e-13,
+    bound: float = DEFAULT_BOUND,
+    attrs: Mapping | None = None,
+    progress: Callable[[float], None] | None = None,
+    states: list[np.ndarray] | None = None,
+) -> xr.Dataset:
+    """One run of any ``system`` from ``z0`` at ``p`` for ``duration`` (its time unit):
+    fixed-step RK4 of ``dt`` (or ``method="dop853"`` at ``rtol``/``atol``), or with
+    ``event_driven`` the event-driven stick-slip integrator on the system's contacts
+    (adaptive, ``dt`` not used). Output sampled at ``sample_rate`` (per time unit; None:
+    every step). The Dataset holds the states, what the system records beside them
+    (:meth:`~brakevib.model.system.System.record`: sliding velocities...) and ``attrs``.
+    RK4's step is checked at ``states`` (:func:`fixed_step_run`).
+
+    The record is held in memory whole, so a run whose record would not fit is refused
+    before it starts (:func:`~brakevib.results.require_memory`); a long RK4 run streams
+    in bounded memory through :func:`fixed_step_run` and :func:`brakevib.record.record_run`.
+    """
+    recorded = system.record(p)
+    attrs = {**dict(attrs or {}), **recorded.attrs}
+    extra = len(recorded.derived(np.zeros(1), np.asarray(z0, dtype=float)[None])) if recorded.derived else 0
+    if event_driven:
+        from .stickslip import integrate_events
+
+        cs = system.contacts
+        if cs is None:
+            raise ParameterError(f"the event-driven treatment needs contacts: {system.name} has none")
+        interval = 1.0 / sample_rate if sample_rate is not None else dt
+        _require_record(system, duration, interval, extra + len(cs.contact_names))
+        run = integrate_events(cs, p, z0, duration, sample_interval=interval, rtol=rtol, atol=atol, books=True,
+                               breakpoints=list(recorded.breakpoints), bound=bound, progress=progress)  # fmt: skip
+        attrs.update(rtol=rtol, atol=atol)
+        ds = event_dataset(cs, run, attrs)
+    elif method == "rk4":
+        return fixed_step_run(system, p, z0, duration=duration, dt=dt, sample_rate=sample_rate, bound=bound,
+                              attrs=attrs, states=states).collect(progress)  # fmt: skip
+    else:
+        _require_record(system, duration, output_grid(duration, dt, sample_rate)[1] * dt, extra)
+        traj = integrate(system, p, z0, duration, dt=dt, sample_rate=sample_rate, method=method, rtol=rtol,
+                         atol=atol, bound=bound, progress=progress)  # fmt: skip
+        if method == "dop853":
+            attrs.update(rtol=rtol, atol=atol)
+        ds = trajectory_dataset(system, traj, attrs)
+    return _with_derived(ds, system, recorded.derived) if recorded.derived else ds
+
+
+def fixed_step_run(
+    system: System,
+    p: np.ndarray,
+    z0: np.ndarray,
+    *,
+    duration: float,
+    dt: float,
+    sample_rate: float | None = None,
+    bound: float = DEFAULT_BOUND,
+    attrs: Mapping | None = None,
+    states: list[np.ndarray] | None = None,
+) -> FixedStepRun:
+    """The fixed-step RK4 run :func:`simulate_system` makes, set up and its step checked
+    (:func:`~brakevib.integrate.check_step` at ``states``, default those a run visits:
+    the start, the steady state and the starts far from it) but not started: stream its
+    record with :meth:`FixedStepRun.blocks`, or collect it with :meth:`FixedStepRun.collect`."""
+    output_grid(duration, dt, sample_rate)
+    check_step(system, p, visited_states(system, p, z0) if states is None else states, dt)
+    recorded = system.record(p)
+    return FixedStepRun(system, p, np.asarray(z0, dtype=float), duration, dt, sample_rate, bound,
+                        {**dict(attrs or {}), **recorded.attrs}, recorded.derived or _nothing)  # fmt: skip
+
+
+def _nothing(t, states) -> dict:
+    return {}
+
+
+def visited_states(system: System, p: np.ndarray, z0: np.ndarray) -> list[np.ndarray]:
+    """States a run visits, for the step-size check (:func:`~brakevib.integrate.check_step`):
+    the start, the steady state and the starts far from it (sticking contacts, where a
+    regularised law is stiffest), where the system has them."""
+    from .errors import BrakevibError
+
+    states = [np.asarray(z0, dtype=float)]
+    try:
+        steady = np.array(system.steady_state(p), dtype=float)
+    except BrakevibError:  # no steady state to speak of (a braking stop, a singular one)
+        return states
+    states.append(steady)
+    if system.far_states is not None:
+        states.extend(np.asarray(z, dtype=float) for z in system.far_states(p, steady))
+    return states
 
 
 def simulate(
@@ -123,7 +221,7 @@ def simulate(
     bound: float = DEFAULT_BOUND,
     progress: Callable[[float], None] | None = None,
 ) -> xr.Dataset:
-    """Simulate the brake for ``duration`` s.
+    """Simulate the brake for ``duration`` s (:func:`simulate_system` of :data:`BRAKE`).
 
     ``sgn``/``tanh`` treatments: fixed-step RK4 of ``dt`` s (or ``method="dop853"``);
     ``event``: event-driven stick-slip (adaptive DOP853 at ``rtol``/``atol``, ``dt`` is
@@ -134,32 +232,12 @@ def simulate(
     instead (``params.speed`` is then its speed at t = 0). Returns a Dataset with the
     12 states, the sliding velocities ``vr1``/``vr3``, the disc speed and every parameter,
     the friction law, treatment, formulation, method and step in ``attrs``.
-
-    The record is held in memory whole, so a run whose record would not fit is refused
-    before it starts (:func:`~brakevib.results.require_memory`); a long RK4 run streams
-    in bounded memory through :func:`brake_run` and :func:`brakevib.record.record_run`.
     """
     params, law, p, z0, attrs = _brake_setup(params, friction, formulation, initial, perturbation, deceleration,
                                              speed_profile)  # fmt: skip
-    if law.event_driven:
-        from .stickslip import integrate_events
-
-        interval = 1.0 / sample_rate if sample_rate is not None else dt
-        _require_record(BRAKE, duration, interval, 3 + len(BRAKE_CONTACTS.contact_names))
-        run = integrate_events(BRAKE_CONTACTS, p, z0, duration, sample_interval=interval, rtol=rtol, atol=atol,
-                               books=True, breakpoints=speed_breakpoints(p), bound=bound,
-                               progress=progress)  # fmt: skip
-        attrs.update(rtol=rtol, atol=atol)
-        return _with_derived(event_dataset(BRAKE_CONTACTS, run, attrs), BRAKE, _brake_derived(p))
-    if method == "rk4":
-        run = _brake_run(params, law, p, z0, attrs, duration, dt, sample_rate, bound)
-        return run.collect(progress)
-    _require_record(BRAKE, duration, output_grid(duration, dt, sample_rate)[1] * dt, 3)
-    traj = integrate(BRAKE, p, z0, duration, dt=dt, sample_rate=sample_rate, method=method, rtol=rtol, atol=atol,
-                     bound=bound, progress=progress)  # fmt: skip
-    if method == "dop853":
-        attrs.update(rtol=rtol, atol=atol)
-    return _with_derived(trajectory_dataset(BRAKE, traj, attrs), BRAKE, _brake_derived(p))
+    return simulate_system(BRAKE, p, z0, duration=duration, dt=dt, sample_rate=sample_rate,
+                           event_driven=law.event_driven, method=method, rtol=rtol, atol=atol, bound=bound,
+                           attrs=attrs, progress=progress, states=representative_states(params, law))  # fmt: skip
 
 
 def brake_run(
@@ -177,13 +255,14 @@ def brake_run(
     bound: float = DEFAULT_BOUND,
 ) -> FixedStepRun:
     """The fixed-step RK4 run :func:`simulate` makes with these settings (a ``sgn`` or
-    ``tanh`` treatment), set up and its step checked but not started: stream its record
-    with :meth:`FixedStepRun.blocks`, or collect it with :meth:`FixedStepRun.collect`."""
+    ``tanh`` treatment), set up and its step checked but not started
+    (:func:`fixed_step_run` of :data:`BRAKE`)."""
     params, law, p, z0, attrs = _brake_setup(params, friction, formulation, initial, perturbation, deceleration,
                                              speed_profile)  # fmt: skip
     if law.event_driven:
         raise ParameterError(f"the {law.treatment} treatment is event-driven, not a fixed-step run")
-    return _brake_run(params, law, p, z0, attrs, duration, dt, sample_rate, bound)
+    return fixed_step_run(BRAKE, p, z0, duration=duration, dt=dt, sample_rate=sample_rate, bound=bound, attrs=attrs,
+                          states=representative_states(params, law))  # fmt: skip
 
 
 def _brake_setup(params, friction, formulation, initial, perturbation, deceleration, speed_profile):
@@ -196,30 +275,7 @@ def _brake_setup(params, friction, formulation, initial, perturbation, decelerat
     attrs = dict(params.model_dump())
     attrs.update(speed_kmh=params.speed * 3.6, **law.describe(), formulation=formulation, initial_state=initial,
                  perturbation=json.dumps(dict(perturbation or {})), deceleration=deceleration)  # fmt: skip
-    if speed_profile is not None:
-        attrs.update(speed_profile_time_s=speed_profile.times, speed_profile_speed_m_s=speed_profile.speeds)
-    t_stop = stop_time(p)
-    if math.isfinite(t_stop):
-        attrs["stop_time_s"] = t_stop
     return params, law, p, z0, attrs
-
-
-def _brake_run(params, law, p, z0, attrs, duration, dt, sample_rate, bound) -> FixedStepRun:
-    output_grid(duration, dt, sample_rate)
-    check_step(BRAKE, p, representative_states(params, law), dt)
-    return FixedStepRun(BRAKE, p, z0, duration, dt, sample_rate, bound, attrs, _brake_derived(p))
-
-
-def _brake_derived(p: np.ndarray) -> Callable:
-    def derived(t, states):
-        v = disc_speeds(np.ascontiguousarray(t, dtype=float), p)
-        out = {"disc_speed": (v, {"units": "m/s", "long_name": "speed of the disc surface"})}
-        for name, i, pad in (("vr1", 6, "fixed pad"), ("vr3", 10, "movable pad")):
-            out[name] = (states[:, i] - v - states[:, 8],
-                         {"units": "m/s", "long_name": f"sliding velocity of the {pad} on the disc"})  # fmt: skip
-        return out
-
-    return derived
 
 
 def _with_derived(ds: xr.Dataset, system: System, derived: Callable) -> xr.Dataset:
@@ -308,18 +364,9 @@ class FixedStepRun:
 
 def belt_vector(values: Mapping[str, float] | None, friction: FrictionLaw) -> np.ndarray:
     """The belt's parameter vector: ``values`` by name over the defaults, the law's code,
-    eps and delta (``delta`` in ``values`` wins over the law's)."""
-    values = dict(values or {})
-    values.setdefault("delta", friction.delta)
-    values.update(friction_law=friction.code, eps=friction.eps)
-    p = BELT.pack(values)
-    for name in ("m", "k"):
-        if not p[BELT.parameter_names.index(name)] > 0:
-            raise ParameterError(f"{name} = {p[BELT.parameter_names.index(name)]!r}: must be positive")
-    for name in ("c", "N", "mu_s", "mu_m", "delta"):
-        if not p[BELT.parameter_names.index(name)] >= 0:
-            raise ParameterError(f"{name} = {p[BELT.parameter_names.index(name)]!r}: must not be negative")
-    return p
+    eps and delta (``delta`` in ``values`` wins over the law's); the belt's builder
+    (:func:`brakevib.model.belt.belt_build`)."""
+    return BELT.vector(values, friction=friction)
 
 
 def simulate_belt(
@@ -338,78 +385,52 @@ def simulate_belt(
 ) -> xr.Dataset:
     """Simulate the belt oscillator (:mod:`brakevib.model.belt`) from rest (plus
     ``initial`` by state name, q and dq). Treatments as in :func:`simulate`."""
-    law, p, z0, attrs = _belt_setup(values, friction, initial)
-    if law.event_driven:
-        from .stickslip import integrate_events
-
-        interval = 1.0 / sample_rate if sample_rate is not None else dt
-        _require_record(BELT, duration, interval, 2)
-        run = integrate_events(BELT_CONTACTS, p, z0, duration, sample_interval=interval, rtol=rtol, atol=atol,
-                               books=True, bound=bound, progress=progress)  # fmt: skip
-        attrs.update(rtol=rtol, atol=atol)
-        ds = event_dataset(BELT_CONTACTS, run, attrs)
-    elif method == "rk4":
-        ds = _belt_run(law, p, z0, attrs, duration, dt, sample_rate, bound).collect(progress)
-    else:
-        _require_record(BELT, duration, output_grid(duration, dt, sample_rate)[1] * dt, 1)
-        traj = integrate(BELT, p, z0, duration, dt=dt, sample_rate=sample_rate, method=method, rtol=rtol, atol=atol,
-                         bound=bound, progress=progress)  # fmt: skip
-        ds = trajectory_dataset(BELT, traj, attrs)
-    if "vr" not in ds:
-        ds = _with_derived(ds, BELT, _belt_derived(p))
-    return _with_units(ds)
-
-
-def belt_run(
-    values: Mapping[str, float] | None = None,
-    *,
-    duration: float = 300.0,
-    dt: float = 1e-3,
-    sample_rate: float | None = 100.0,
-    friction: FrictionLaw | str = "sgn",
-    initial: Mapping[str, float] | None = None,
-    bound: float = DEFAULT_BOUND,
-) -> FixedStepRun:
-    """The fixed-step RK4 run :func:`simulate_belt` makes with these settings, set up but
-    not started (as :func:`brake_run`)."""
-    law, p, z0, attrs = _belt_setup(values, friction, initial)
-    if law.event_driven:
-        raise ParameterError(f"the {law.treatment} treatment is event-driven, not a fixed-step run")
-    return _belt_run(law, p, z0, attrs, duration, dt, sample_rate, bound)
-
-
-def _belt_setup(values, friction, initial):
     law = _law(friction)
     p = belt_vector(values, law)
     z0 = _perturbed(np.zeros(2), BELT.state_names, initial)
-    attrs = {name: float(p[i]) for i, name in enumerate(BELT.parameter_names) if name not in ("friction_law", "eps", "delta")}
-    attrs.update(**law.describe(), initial_state=dict(initial or {}))
-    return law, p, z0, attrs
-
-
-def _belt_run(law, p, z0, attrs, duration, dt, sample_rate, bound) -> FixedStepRun:
-    output_grid(duration, dt, sample_rate)
+    attrs = {**run_attrs(BELT, p, law), "initial_state": json.dumps(dict(initial or {}))}
     # sliding at steady state, and sticking (vr = 0), where tanh is stiffest
     sticking = np.array([0.0, p[BELT.parameter_names.index("belt_speed")]])
-    check_step(BELT, p, [belt_equilibrium(p), sticking], dt)
-    attrs = {**attrs, **{f"{name}_unit": unit for name, unit in BELT_UNITS.items() if name in attrs}}
-    return FixedStepRun(BELT, p, z0, duration, dt, sample_rate, bound, attrs, _belt_derived(p))
+    return simulate_system(BELT, p, z0, duration=duration, dt=dt, sample_rate=sample_rate,
+                           event_driven=law.event_driven, method=method, rtol=rtol, atol=atol, bound=bound,
+                           attrs=attrs, progress=progress, states=[belt_equilibrium(p), sticking])  # fmt: skip
 
 
-def _belt_derived(p: np.ndarray) -> Callable:
-    speed = p[BELT.parameter_names.index("belt_speed")]
+def run_parameters(system: System, p: np.ndarray, law: FrictionLaw | None = None,
+                   formulation: str | None = None) -> dict:  # fmt: skip
+    """What a command reports of a parameter vector: every packed parameter by name
+    (SI), except the friction law's codes (its names instead: ``friction_law``,
+    ``friction_model``, ``eps``, ``delta``) and the formulation's (its name); each
+    quantity read in a user unit also in that unit (``speed_kmh``)."""
+    out: dict = {}
+    coded = {"friction_law", "formulation"}
+    for name, value in zip(system.parameter_names, map(float, p)):
+        if name not in coded:
+            out[name] = value
+    for q in system.quantities:
+        if q.user_unit not in (None, q.unit) and q.name in out:
+            out[f"{q.name}_{q.user_unit.replace('/', '')}"] = q.from_si(out[q.name])
+    if law is not None:
+        out.update(friction_law=law.kind, friction_model=law.treatment, eps=law.eps)
+    elif "friction_law" in system.parameter_names:
+        out["friction_law"] = float(p[system.parameter_names.index("friction_law")])
+    if formulation is not None:
+        out["formulation"] = formulation
+    return out
 
-    def derived(t, states):
-        return {"vr": (states[:, 1] - speed, {"units": "m/s", "long_name": "sliding velocity of the mass on the belt"})}
 
-    return derived
-
-
-def _with_units(ds: xr.Dataset) -> xr.Dataset:
-    for name, unit in BELT_UNITS.items():
-        if name in ds.attrs:
-            ds.attrs[f"{name}_unit"] = unit
-    return ds
+def run_attrs(system: System, p: np.ndarray, law: FrictionLaw | None = None, formulation: str | None = None) -> dict:
+    """The attributes of a run's Dataset: its parameters by name, the friction law by name
+    (:meth:`~brakevib.model.friction.FrictionLaw.describe`), the formulation, and each
+    parameter's unit as ``NAME_unit``."""
+    attrs = run_parameters(system, p, law, formulation)
+    if law is not None:
+        attrs.update(law.describe())
+    for name in list(attrs):
+        unit = system.parameter_unit(name)
+        if unit:
+            attrs[f"{name}_unit"] = unit
+    return attrs
 
 
 def parameters_of(ds: xr.Dataset) -> BrakeParameters:

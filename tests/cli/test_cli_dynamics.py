@@ -101,7 +101,7 @@ def test_bifurcation_other_system_poincare_up_down(capsys):
         (["bifurcation", "--vary", "speed=1:2:3", "--section", "strobe"], "needs --strobe-period"),
         (["bifurcation", "--vary", "speed=1:2:3", "--coordinate", "x9"], "--coordinate 'x9'"),
         (["bifurcation", "--vary", "pressure=-10:10:3", "--duration", "0.01"], "pressure = -10.0"),
-        (["bifurcation", "--system", "lorenz", "--vary", "rho=1:2:3", "--pressure", "10"], "applies to the brake"),
+        (["bifurcation", "--system", "lorenz", "--vary", "rho=1:2:3", "--pressure", "10"], "--pressure: lorenz has no pressure"),
         (["lyapunov", "--system", "nope"], "unknown system 'nope'"),
         (["lyapunov", "--pressures", "1000"], "need --vary"),
         (["lyapunov", "--method", "wolf"], "unknown method"),

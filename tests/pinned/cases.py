@@ -110,9 +110,11 @@ def simulate_belt_event(tmp: Path) -> dict:
     text = cli(tmp, "simulate", "--system", "belt", "--friction-law", "decaying", "--friction-model", "event",
                "--speed", "0.2 m/s", "--set", "m=1", "--set", "k=1", "--set", "c=0", "--set", "N=1",
                "--set", "mu_s=1", "--set", "delta=3", "--duration", "30", "-o", "belt.nc", "--json")  # fmt: skip
-    return netcdf(tmp / "belt.nc") | json_leaves(text, (
-        "period_s", "amplitude", "cycle_multiplicity", "final_state.*", "stick_fraction", "transitions",
+    out = netcdf(tmp / "belt.nc") | json_leaves(text, (
+        "period_s", "cycle_amplitude", "cycle_multiplicity", "final_state.*", "stick_fraction", "transitions",
         "energy_books_j.*"))  # fmt: skip
+    out["json:amplitude"] = out.pop("json:cycle_amplitude")  # the cycle's amplitude, "amplitude" before issue 13
+    return out
 
 
 ENSEMBLE = ("ensemble", "--vary", "pressure=1000:6000:3", "--vary", "speed=10:50:2", "--duration", "0.004",

@@ -10,10 +10,8 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from ..errors import ParameterError
-from ..model.brake import COORDINATES, steady_sliding
+from ..errors import BrakevibError, ParameterError
 from ..model.friction import FrictionLaw
-from ..simulation import parameters_of
 
 DEFAULT_BAND = (0.0, 500.0)
 """Frequency band of the paper's spectra [Hz]."""
@@ -300,29 +298,87 @@ def settling_time(
     return out
 
 
-def stick_fraction(ds: xr.Dataset, threshold: float = 1e-3) -> dict[str, float]:
-    """Fraction of the run each pad sticks, |vr| < ``threshold`` [m/s], keyed ``pad1``/``pad3``."""
+def unit_key(name: str, unit: str) -> str:
+    """A JSON key that states its unit: ``period_s``, ``dominant_frequency_hz``, and the
+    bare name for a dimensionless quantity (a system with a dimensionless time)."""
+    return f"{name}_{unit.lower().replace('/', '_per_')}" if unit else name
+
+
+def _system_of(ds: xr.Dataset, system):
+    """``system``, else the one the run's attributes name (the default system for a
+    Dataset that names none)."""
+    from ..model import DEFAULT_SYSTEM, get_system
+
+    return system if system is not None else get_system(ds.attrs.get("system_spec", ds.attrs.get("system", DEFAULT_SYSTEM)))
+
+
+def vector_of(ds: xr.Dataset, system=None) -> np.ndarray:
+    """The parameter vector a run was made with, read back from its attributes: its
+    quantities (packed parameters for a system without a builder), friction law and
+    formulation (:meth:`~brakevib.model.system.System.vector`)."""
+    system = _system_of(ds, system)
+    options = {}
+    if "friction_law" in system.parameter_names:
+        options["friction"] = FrictionLaw.from_attrs(ds.attrs)
+    if system.formulations and "formulation" in ds.attrs:
+        options["formulation"] = str(ds.attrs["formulation"])
+    names = [q.name for q in system.quantities] if system.build is not None else list(system.parameter_names)
+    coded = ("friction_law", "eps", "delta", "formulation")
+    values = {n: float(ds.attrs[n]) for n in names
+              if n in ds.attrs and n not in coded and isinstance(ds.attrs[n], (int, float, np.number))}  # fmt: skip
+    return system.vector(values, **options)
+
+
+def stick_fraction(ds: xr.Dataset, threshold: float = 1e-3, *, system=None, p=None) -> dict[str, float]:
+    """Fraction of the run each contact of the system sticks, keyed by contact name (the
+    brake's ``pad1``/``pad3``): its stick mode where the run has one (event-driven), else
+    |vr| < ``threshold`` [m/s] of its sliding velocity."""
     if not threshold > 0:
         raise ParameterError(f"stick threshold = {threshold!r}: must be a positive speed in m/s")
-    return {pad: float(np.mean(np.abs(ds[vr].values) < threshold)) for pad, vr in (("pad1", "vr1"), ("pad3", "vr3"))}
+    system = _system_of(ds, system)
+    if system.contacts is None:
+        return {}
+    sliding = system.record(vector_of(ds, system) if p is None else p).sliding
+    out = {}
+    for name, vr in zip(system.contacts.contact_names, sliding):
+        mode = f"stick_{name}"
+        out[name] = float((ds[mode] == 1).mean()) if mode in ds else \
+            float(np.mean(np.abs(ds[vr].values) < threshold))  # fmt: skip
+    return out
 
 
-def summary(ds: xr.Dataset, band: tuple[float, float] = DEFAULT_BAND, stick_threshold: float = 1e-3) -> dict:
-    """Everything ``brakevib simulate --json`` reports about one brake run."""
-    params = parameters_of(ds)
-    law = FrictionLaw.from_attrs(ds.attrs)
-    equilibrium = steady_sliding(params, law)
-    coords = list(COORDINATES)
+def summary(ds: xr.Dataset, band: tuple[float, float] = DEFAULT_BAND, stick_threshold: float = 1e-3, *,
+            system=None, p=None) -> dict:  # fmt: skip
+    """Everything ``brakevib simulate --json`` reports about one run of a system: of its
+    summarised states (:attr:`~brakevib.model.system.RunSettings.summarised`) the final
+    value, the steady state (where it has one), the dominant frequencies, amplitudes and
+    settling time; the stick fraction of its contacts (a number for one contact). Keys
+    carry the system's units (``settling_time_s``, ``dominant_frequency_hz``)."""
+    system = _system_of(ds, system)
+    p = vector_of(ds, system) if p is None else p
+    coords = list(system.settings.summarised or system.state_names)
     settle = settling_time(ds, coords)
     finite = [v for v in settle.values() if np.isfinite(v)]
     spec = spectrum(ds, coords, band=band)
-    return {
-        "final_state": {c: float(ds[c].values[-1]) for c in coords},
-        "equilibrium": dict(zip(coords, map(float, equilibrium[:6]))),
-        "dominant_frequency_hz": dominant_frequency(spec),
-        "frequency_resolution_hz": float(spec.attrs["resolution_hz"]),
-        "frequency_uncertainty_hz": frequency_uncertainty(spec),
+    freq, time = system.frequency_unit, system.time_unit
+    out: dict = {"final_state": {c: float(ds[c].values[-1]) for c in coords}}
+    steady = None
+    for q in (p, None):  # a braking stop's: steady sliding at its starting speed (its attributes)
+        try:
+            steady = system.steady_state(vector_of(ds, system) if q is None else q)
+            break
+        except BrakevibError:  # a singular system: no steady state
+            continue
+    if steady is not None:
+        out["equilibrium"] = {c: float(steady[system.state_names.index(c)]) for c in coords}
+    out.update({
+        unit_key("dominant_frequency", freq): dominant_frequency(spec),
+        unit_key("frequency_resolution", freq): float(spec.attrs["resolution_hz"]),
+        unit_key("frequency_uncertainty", freq): frequency_uncertainty(spec),
         "amplitude": steady_amplitude(ds, coords),
-        "settling_time_s": max(finite) if len(finite) == len(coords) else None,
-        "stick_fraction": stick_fraction(ds, stick_threshold),
-    }
+        unit_key("settling_time", time): max(finite) if len(finite) == len(coords) else None,
+    })  # fmt: skip
+    sticking = stick_fraction(ds, stick_threshold, system=system, p=p)
+    if sticking:
+        out["stick_fraction"] = next(iter(sticking.values())) if len(sticking) == 1 else sticking
+    return out

@@ -31,12 +31,13 @@ DIRECTIONS = {"up": 1, "down": -1, "both": 0}
 @click.option("--plane", default=None, metavar="STATE=LEVEL",
               help="Poincare section hyperplane, e.g. dx2=0 [default: d<coordinate>=0, or the coordinate's own 0]")
 @click.option("--direction", default="up", show_default=True, help="Poincare crossing direction: up, down, both")
-@click.option("--strobe-period", default=None, help="stroboscopic sampling period (s for the brake)")
+@click.option("--strobe-period", default=None, help="stroboscopic sampling period, in the system's time unit (s for the brake)")
 @click.option("--sweep", default="fresh", show_default=True,
               help="fresh (new initial state at every value) or up-down (carry the state, sweep up then down)")
 @click.option("--lyapunov", "with_lyapunov", is_flag=True, help="also compute the largest Lyapunov exponent")
 @click.option("--lyapunov-method", default="tangent", show_default=True, help="tangent or two-trajectory")
-@click.option("--align", default=None, help="Lyapunov: time the direction evolves uncounted [brake: 0.5 s]")
+@click.option("--align", default=None, help="Lyapunov: time the direction evolves uncounted, in the system's time unit [default: per "
+                   "system, brake 0.5 s]")
 @click.option("--max-samples", default=1000, show_default=True, type=int, help="samples kept per value")
 @click.option("--output", "-o", type=click.Path(path_type=Path), default=None,
               help="write the diagram: NetCDF (.nc), or a resumable Zarr sweep store (.zarr) written chunk by chunk")
@@ -61,7 +62,7 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
                     formulation=formulation, initial=initial, perturb=perturb, friction_law=friction_law,
                     friction_model=friction_model, delta=delta)  # fmt: skip
     system = run.system
-    unit = "s" if run.is_brake else ""
+    unit = system.time_unit
     coordinate = coordinate or system.settings.coordinate
     if coordinate not in system.state_names:
         raise ParameterError(f"--coordinate {coordinate!r}: states of {system.name} are {', '.join(system.state_names)}")
@@ -86,12 +87,11 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
         raise ParameterError("--section strobe needs --strobe-period")
     sec = Section(coordinate, section, plane_state, level, DIRECTIONS[direction], period)
     lmethod = lyapunov_method if with_lyapunov else None
-    align_t = 0.5 if (align is None and run.is_brake) else (0.0 if align is None else to_si(align, name="--align",
-                                                                                             si_unit=unit))  # fmt: skip
+    align_t = system.settings.align if align is None else to_si(align, name="--align", si_unit=unit)
     metadata = jsonable({"command": "bifurcation", "vary": vary, "section": section, "parameters": run.parameters()})
     engine = sweep_engine(run, output, dask, resume, overwrite, chunk_size, workers, metadata)
     with engine, progress_bar("bifurcation sweep", enabled=not as_json) as progress:
-        if run.is_brake:
+        if system.fast_path is not None:  # the sweeps of brakevib.sweep.diagram
             var, values = parse_vary(vary)
             ds = brake_bifurcation(run.params, var, values, friction=run.law, formulation=run.formulation,
                                    initial=run.initial, perturbation=run.perturbation, dt=run.dt,
@@ -100,11 +100,11 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
                                    workers=workers, progress=progress, engine=engine.engine,
                                    ensemble=engine.ensemble)  # fmt: skip
         else:
-            name, values = system_vary(run, vary)
+            varied = system_vary(run, vary)
             settings = OrbitSettings(dt=run.dt, duration=run.duration, transient=run.transient, section=sec,
                                      lyapunov=lmethod, d0=d0, align=align_t, seed=seed,
                                      max_samples=max_samples)  # fmt: skip
-            ds = _orbit_diagram(run)(run.p, name.strip(), values, settings, z0=run.z0, sweep=sweep,
+            ds = _orbit_diagram(run)(run.p, settings=settings, z0=run.z0, sweep=sweep, **varied,
                                      workers=workers, progress=progress)  # fmt: skip
     out = sweep_json(ds)
     out["coordinate"] = coordinate

@@ -1,5 +1,7 @@
-"""What ``brakevib lyapunov`` and ``brakevib bifurcation`` parse alike: the system, its
-parameters and initial state, the run's times, the friction options of the brake."""
+"""What ``brakevib lyapunov``, ``brakevib bifurcation`` and ``brakevib simulate`` parse
+alike, for any system (:class:`~brakevib.model.system.System`): the system, its parameters
+(its quantities, presets, formulations and friction law where it has them) and initial
+state, the run's times in its time unit."""
 
 from __future__ import annotations
 
@@ -10,12 +12,10 @@ import click
 import numpy as np
 
 from ..errors import ParameterError
-from ..model import get_system
+from ..model import DEFAULT_SYSTEM, SYSTEM_HELP, get_system
 from ..model.friction import FrictionLaw
-from ..model.parameters import BrakeParameters
 from ..units import to_si
-from .options import (brake_parameters, friction_choice, friction_options, load_config, parse_assignments,
-                      refuse_set_speed, sliding_speed)
+from .options import friction_choice, friction_options, load_config, parse_assignments, refuse_set_speed
 
 if TYPE_CHECKING:
     from ..model.system import System
@@ -24,22 +24,25 @@ if TYPE_CHECKING:
 def dynamics_options(command):
     """Options shared by the nonlinear-dynamics commands (after ``brake_options``)."""
     before = [
-        click.option("--system", "system_name", default="brake", show_default=True,
-                     help="brake, belt, lorenz or rossler; --set NAME=VALUE sets their parameters"),
+        click.option("--system", "system_name", default=DEFAULT_SYSTEM, show_default=True,
+                     help=SYSTEM_HELP + "; --set NAME=VALUE sets its parameters"),
         click.option("--duration", "-t", default=None,
-                     help="recorded time after the transient; s for the brake [default: per system, brake 1]"),
-        click.option("--transient", default=None, help="time discarded first [default: per system, brake 0.5]"),
+                     help="recorded time after the transient, in the system's time unit (s for the brake and the "
+                          "belt) [default: per system, brake 1 s]"),
+        click.option("--transient", default=None, help="time discarded first [default: per system, brake 0.5 s]"),
         click.option("--dt", default=None, help="RK4 step (--friction-model event: the sampling interval of the "
                      "adaptive steps) [default: per system, brake 1e-5 s]"),
     ]
     after = [
-        click.option("--formulation", default=None, help="brake equations: consistent (default) or printed"),
+        click.option("--formulation", default=None,
+                     help="equations of a system that has several (the brake: consistent (default) or printed)"),
         click.option("--initial", default=None,
-                     help="brake: rest (default) or steady (steady sliding); other systems: comma list of states"),
+                     help="rest (the zero state), steady (the steady state) or a comma list of states "
+                          "[default: per system: the brake at rest]"),
         click.option("--perturb", multiple=True, metavar="STATE=VALUE", help="add to the initial state: dx2=1e-3"),
         click.option("--seed", default=0, show_default=True, type=int, help="seed of the initial tangent vectors"),
         click.option("--d0", default=1e-9, show_default=True, type=float,
-                     help="two-trajectory distance (scaled norm: m for the brake)"),
+                     help="two-trajectory distance (the system's scaled norm: m for the brake)"),
         click.option("--workers", default=None, type=int,
                      help="processes for sweeps [default: all CPUs]; 1 runs in this process"),
     ]  # fmt: skip
@@ -55,7 +58,8 @@ def _with_options(command, options):
 
 @dataclass
 class Run:
-    """A parsed run: the system, its packed parameters, the start and the times."""
+    """A parsed run: the system, its packed parameters, the start and the times (in the
+    system's time unit), and the choices its parameter vector was built with."""
 
     system: System
     p: np.ndarray
@@ -63,15 +67,20 @@ class Run:
     dt: float
     duration: float
     transient: float
-    params: BrakeParameters | None = None  # the brake's
     law: FrictionLaw | None = None
-    formulation: str = "consistent"
+    formulation: str | None = None
     initial: str = "rest"
     perturbation: dict | None = None
+    preset: str | None = None
 
     @property
-    def is_brake(self) -> bool:
-        return self.system.name == "brake"
+    def params(self):
+        """The brake's :class:`~brakevib.model.parameters.BrakeParameters` inside :attr:`p`,
+        for the sweeps of :mod:`brakevib.sweep.diagram` that still take them (systems with
+        their own ensemble kernels, :attr:`~brakevib.model.system.System.fast_path`)."""
+        from ..model.brake.system import parameters_of
+
+        return parameters_of(self.p)
 
     @property
     def event_driven(self) -> bool:
@@ -79,94 +88,158 @@ class Run:
         return self.law is not None and self.law.event_driven
 
     def parameters(self) -> dict[str, Any]:
-        if self.is_brake:
-            return {**self.params.model_dump(), "speed_kmh": self.params.speed * 3.6, "friction_law": self.law.kind,
-                    "friction_model": self.law.treatment, "eps": self.law.eps,
-                    "formulation": self.formulation}  # fmt: skip
-        return dict(zip(self.system.parameter_names, map(float, self.p)))
+        """The parameters by name (SI), the friction law by name, the formulation and the
+        quantities given in a user unit also in that unit (``speed_km_h``)."""
+        from ..simulation import run_parameters
+
+        return run_parameters(self.system, self.p, self.law, self.formulation)
 
 
-def _time(value, name: str, default: float, brake: bool) -> float:
+def _time(value, name: str, default: float, system: System) -> float:
     if value is None:
         return default
-    return to_si(value, name=name, si_unit="s") if brake else to_si(value, name=name, si_unit="")
+    return to_si(value, name=name, si_unit=system.time_unit)
+
+
+def system_parameters(system: System, *, pressure=None, speed=None, preset=None, sets=(), cfg=None,
+                      friction_law=None, friction_model=None, eps=None, delta=None, formulation=None,
+                      speed_si=None, **options) -> tuple[np.ndarray, FrictionLaw | None, str | None]:  # fmt: skip
+    """The parameter vector the options give ``system`` (:meth:`~brakevib.model.system.System.vector`),
+    its friction law (None for a system without one) and formulation.
+
+    A config's ``[parameters]``, then ``--set NAME=VALUE`` (any of its quantities, SI
+    unless a unit is given), then ``--pressure`` and ``--speed`` (the quantity
+    ``pressure`` and the :attr:`~brakevib.model.system.System.sliding_speed`, in their
+    user units), which win; ``--preset`` and ``--formulation`` where the system has
+    presets and formulations, the friction options where ``friction_law`` is one of its
+    packed parameters (``--set delta=...`` is the law's ``--delta``). An option the system
+    does not take raises :class:`ParameterError` naming it. ``options`` (a braking stop's
+    ``deceleration``, ``speed_profile``) go to the system's builder as given; a speed
+    profile, or ``speed_si``, sets the sliding speed (SI) too."""
+    cfg = cfg or {}
+    assignments = {k: str(v) for k, v in cfg.get("parameters", {}).items()}
+    assignments.update(parse_assignments(sets))
+    refuse_set_speed(system, assignments)
+    with_friction = "friction_law" in system.parameter_names
+    if with_friction and "delta" in assignments:
+        text = assignments.pop("delta")
+        delta = delta if delta is not None else text
+    friction_flags = (("--friction-law", friction_law), ("--friction-model", friction_model), ("--eps", eps),
+                      ("--delta", delta))  # fmt: skip
+    build: dict[str, Any] = {}
+    if with_friction:
+        build["friction"] = friction_choice(friction_law, friction_model, eps, delta, cfg)
+    else:
+        for flag, value in friction_flags:
+            if value is not None:
+                raise ParameterError(f"{flag}: {system.name} has no friction law; set its parameters with --set "
+                                     "NAME=VALUE")  # fmt: skip
+    for flag, value, choices in (("--preset", preset if preset is not None else cfg.get("preset"), system.presets),
+                                 ("--formulation", formulation if formulation is not None else cfg.get("formulation"),
+                                  system.formulations)):  # fmt: skip
+        if value is None:
+            continue
+        if not choices:
+            raise ParameterError(f"{flag}: {system.name} has none; set its parameters with --set NAME=VALUE")
+        if value not in choices:
+            raise ParameterError(f"unknown {flag[2:]} {value!r} of {system.name}; known: {', '.join(choices)}")
+        build[flag[2:]] = value
+    values = {}
+    for name, text in assignments.items():
+        quantity = system.quantity(name)
+        values[quantity.name] = quantity.parse(text, what=name)
+    pressure = pressure if pressure is not None else cfg.get("pressure")
+    if pressure is not None:
+        if "pressure" not in system.quantity_names():
+            raise ParameterError(f"--pressure: {system.name} has no pressure; set its parameters with --set NAME=VALUE")
+        values["pressure"] = system.quantity("pressure").parse(pressure)
+    speed = speed if speed is not None else cfg.get("speed")
+    if speed is not None:
+        if not system.sliding_speed:
+            raise ParameterError(f"--speed: {system.name} has no sliding speed; set its parameters with --set "
+                                 "NAME=VALUE")  # fmt: skip
+        values[system.sliding_speed] = system.quantity(system.sliding_speed).parse(speed, what="speed")
+    build.update({k: v for k, v in options.items() if v is not None})
+    if "speed_profile" in build:
+        speed_si = build["speed_profile"].initial_speed
+    if speed_si is not None:
+        values[system.sliding_speed] = float(speed_si)
+    return system.vector(values, **build), build.get("friction"), build.get("formulation")
+
+
+def initial_state(system: System, p: np.ndarray, initial: str | None, perturbation: dict | None) -> tuple[np.ndarray, str]:
+    """The start ``--initial`` names: ``rest`` (the zero state), ``steady`` (the system's
+    steady state at ``p``), a comma list of the states, or None for the system's default
+    (:attr:`~brakevib.model.system.RunSettings.initial`); plus ``perturbation`` by state
+    name. Returns the state and how it was chosen (rest, steady, given, default)."""
+    if initial is None:
+        z0 = np.array(system.settings.initial, dtype=float)
+        kind = "rest" if not np.any(z0) else "default"
+    elif initial.strip() == "rest":
+        z0, kind = np.zeros(system.dimension), "rest"
+    elif initial.strip() == "steady":
+        z0, kind = np.array(system.steady_state(p), dtype=float), "steady"
+    else:
+        try:
+            z0 = np.array([float(v) for v in initial.split(",")])
+        except ValueError:
+            raise ParameterError(f"--initial {initial!r}: expected rest, steady or {system.dimension} "
+                                 "comma-separated numbers") from None  # fmt: skip
+        if z0.size != system.dimension:
+            raise ParameterError(f"--initial {initial!r}: {system.name} has {system.dimension} states "
+                                 f"({', '.join(system.state_names)})")  # fmt: skip
+        kind = "given"
+    for name, value in (perturbation or {}).items():
+        if name not in system.state_names:
+            raise ParameterError(f"cannot perturb {name!r}: states are {', '.join(system.state_names)}")
+        z0[system.state_names.index(name)] += float(value)
+    return z0, kind
 
 
 def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, transient, dt, eps, formulation,
               initial, perturb, friction_law=None, friction_model=None, delta=None) -> Run:  # fmt: skip
     """The :class:`Run` the options describe; every bad value raises :class:`ParameterError`."""
     from ..integrate import check_step
-    from ..model.brake import pack
-    from ..simulation import initial_state, representative_states
+    from ..simulation import visited_states
 
     system = get_system(system_name)
     defaults = system.settings
-    brake = system.name == "brake"
     times = dict(
-        dt=_time(dt, "dt", defaults.dt, brake),
-        duration=_time(duration, "duration", defaults.duration, brake),
-        transient=_time(transient, "transient", defaults.transient, brake),
+        dt=_time(dt, "dt", defaults.dt, system),
+        duration=_time(duration, "duration", defaults.duration, system),
+        transient=_time(transient, "transient", defaults.transient, system),
     )
     for name, value in times.items():
         if not (np.isfinite(value) and (value > 0 or (name == "transient" and value == 0))):
             raise ParameterError(f"--{name} = {value!r}: must be a {'non-negative' if name == 'transient' else 'positive'} time")
     perturbation = {k: to_si(v, name=k, si_unit="") for k, v in parse_assignments(perturb, "--perturb").items()}
-    if brake:
-        cfg = load_config(config)
-        params = brake_parameters(preset, pressure, speed, sets, cfg)
-        law = friction_choice(friction_law, friction_model, eps, delta, cfg)
-        form = formulation or cfg.get("formulation", "consistent")
-        init = initial or cfg.get("initial", "rest")
-        p = pack(params, law, form)
-        z0 = initial_state(params, init, perturbation, law)
-        if not law.event_driven:  # the event-driven integrator chooses its own steps
-            check_step(system, p, representative_states(params, law), times["dt"])
-        return Run(system, p, z0, params=params, law=law, formulation=form, initial=init, perturbation=perturbation,
-                   **times)  # fmt: skip
-    friction_flags = (("--friction-law", friction_law), ("--friction-model", friction_model), ("--eps", eps),
-                      ("--delta", delta))  # fmt: skip
-    with_friction = "friction_law" in system.parameter_names
-    brake_only = (("--pressure", pressure), ("--preset", preset), ("--config", config),
-                  ("--formulation", formulation)) + (() if with_friction else friction_flags)  # fmt: skip
-    for flag, value in brake_only:
-        if value is not None:
-            where = "the brake and the belt" if flag in dict(friction_flags) else "the brake only"
-            raise ParameterError(f"{flag} applies to {where}; set {system.name} parameters with --set NAME=VALUE")
-    assignments = parse_assignments(sets)
-    refuse_set_speed(system, assignments)
-    values = {k: to_si(v, name=k, si_unit=system.parameter_unit(k)) for k, v in assignments.items()}
-    values.update(sliding_speed(system, speed))
-    law = None
-    if with_friction and any(value is not None for _, value in friction_flags):
-        # the belt's law, treatment, eps and delta as simulate sets them (a --set delta wins)
-        law = friction_choice(friction_law, friction_model, eps, delta, {})
-        values.setdefault("delta", law.delta)
-        values.update(friction_law=law.code, eps=law.eps)
-    p = system.pack(values)
-    if initial is None:
-        z0 = np.array(defaults.initial, dtype=float)
-    else:
-        try:
-            z0 = np.array([float(v) for v in initial.split(",")])
-        except ValueError:
-            raise ParameterError(f"--initial {initial!r}: expected {system.dimension} comma-separated numbers") from None
-        if z0.size != system.dimension:
-            raise ParameterError(f"--initial {initial!r}: {system.name} has {system.dimension} states "
-                                 f"({', '.join(system.state_names)})")  # fmt: skip
-    for name, value in perturbation.items():
-        if name not in system.state_names:
-            raise ParameterError(f"cannot perturb {name!r}: states are {', '.join(system.state_names)}")
-        z0[system.state_names.index(name)] += value
-    return Run(system, p, z0, law=law, initial="given" if initial else "default", perturbation=perturbation, **times)
+    cfg = load_config(config)
+    p, law, form = system_parameters(system, pressure=pressure, speed=speed, preset=preset, sets=sets, cfg=cfg,
+                                     friction_law=friction_law, friction_model=friction_model, eps=eps, delta=delta,
+                                     formulation=formulation)  # fmt: skip
+    z0, init = initial_state(system, p, initial if initial is not None else cfg.get("initial"), perturbation)
+    if law is None or not law.event_driven:  # the event-driven integrator chooses its own steps
+        check_step(system, p, visited_states(system, p, z0), times["dt"])
+    if form is None and system.formulations:
+        form = system.formulations[0]
+    return Run(system, p, z0, law=law, formulation=form, initial=init, perturbation=perturbation,
+               preset=preset if preset is not None else cfg.get("preset"), **times)  # fmt: skip
 
 
-def system_vary(run: Run, text: str) -> tuple[str, np.ndarray]:
-    """The parameter and values of ``--vary NAME=...`` for a system other than the brake
-    (whose sweep variables :func:`brakevib.sweep.parse_vary` reads): SI, or with a unit."""
-    from ..units import parse_grid, reader, split_vary
+def system_vary(run: Run, text: str) -> dict[str, Any]:
+    """``--vary NAME=...`` over any of the system's quantities, in its user unit or with a
+    unit: the keyword arguments of :func:`~brakevib.dynamics.orbit.orbit_diagram` (the
+    packed parameters it sets, their SI values, and the axis: the quantity's name, values
+    in its user unit, unit and long name)."""
+    from ..units import split_vary
 
-    name, values = split_vary(text)
-    return name, parse_grid(values, f"--vary {name}", reader(name, run.system.parameter_unit(name)))
+    name, text = split_vary(text)
+    quantity = run.system.quantity(name.strip())
+    shown = quantity.parse_values(text)
+    fields = quantity.fields
+    return dict(parameter=fields[0] if len(fields) == 1 else fields, values=shown * quantity.factor,
+                label=quantity.name, coordinate_values=shown, units=quantity.display_unit,
+                long_name=quantity.long_name or quantity.name)  # fmt: skip
 
 
 def ensemble_options(command):
@@ -220,7 +293,8 @@ class SweepEngine:
 
 
 def sweep_engine(run: Run, output, dask, resume, overwrite, chunk_size, workers, metadata: dict) -> SweepEngine:
-    """The :class:`SweepEngine` of a brake sweep: with ``--dask`` or ``-o STORE.zarr`` the
+    """The :class:`SweepEngine` of a sweep of a system with its own ensemble kernels
+    (:attr:`~brakevib.model.system.System.fast_path`): with ``--dask`` or ``-o STORE.zarr`` the
     ensemble engine is required (a sweep it cannot run is a one-line error); otherwise it
     runs where it can, on a local process pool (``--workers``)."""
     from ..ensemble.executor import make_executor
@@ -236,9 +310,10 @@ def sweep_engine(run: Run, output, dask, resume, overwrite, chunk_size, workers,
     if chunk_size is not None and chunk_size < 1:
         raise ParameterError(f"--chunk-size {chunk_size}: must be at least 1")
     required = bool(dask) or zarr
-    if not run.is_brake:
+    if run.system.fast_path is None:
         if required:
-            raise ParameterError("--dask and Zarr stores apply to sweeps of the brake")
+            raise ParameterError(f"--dask and Zarr stores apply to sweeps of systems with their own ensemble kernels; "
+                                 f"{run.system.name} has none")
         return SweepEngine("values", None, netcdf=output)
     if run.event_driven and not required:
         return SweepEngine("values", None, netcdf=output)

@@ -85,7 +85,7 @@ def _time(value, name: str, default: float, run: Run) -> float:
 
     if value is None:
         return default
-    t = to_si(value, name=name, si_unit="s" if run.is_brake else "")
+    t = to_si(value, name=name, si_unit=run.system.time_unit)
     if not (np.isfinite(t) and t >= 0):
         raise ParameterError(f"--{name} = {value!r}: must be a non-negative time")
     return t
@@ -140,7 +140,7 @@ def _single(run: Run, k, method, align, interval, blocks, seed, d0, output, plot
         "method": main.method,
         "exponents": main.exponents.tolist(),
         "uncertainty": main.uncertainty.tolist(),
-        "units": "1/s" if run.is_brake else "1/time",
+        "units": run.system.rate_unit,
     }
     if main.standard_error is not None:
         out["standard_error"] = main.standard_error.tolist()
@@ -157,10 +157,9 @@ def _single(run: Run, k, method, align, interval, blocks, seed, d0, output, plot
     if method == "both":
         other = results["two-trajectory"]
         out["two_trajectory"] = {"largest": other.largest, "uncertainty": float(other.uncertainty[0])}
-    if run.is_brake:
-        from ..sweep.diagram import stable_sliding_rate
-
-        out["steady_sliding_max_real_eigenvalue"] = stable_sliding_rate(run.params, run.law, run.formulation)
+    rate = _steady_rate(run)
+    if rate is not None:
+        out["steady_sliding_max_real_eigenvalue"] = rate
     out["settings"] = {k_: v for k_, v in main.settings.items()}
     out["parameters"] = run.parameters()
     if output is not None:
@@ -210,17 +209,38 @@ def _say_extended(results) -> None:
 
 
 def _scale(run: Run):
-    if run.is_brake:
-        from ..sweep.diagram import brake_scale
+    """The system's norm scale of Lyapunov distances (None: the plain norm)."""
+    return None if run.system.state_scale is None else run.system.scale(run.p)
 
-        return brake_scale(run.params)
-    return None
+
+def _steady_rate(run: Run) -> float | None:
+    """The largest real part of the Jacobian's eigenvalues at the system's steady state in
+    closed form (the largest Lyapunov exponent there when it is stable); None for a system
+    without one."""
+    from ..errors import BrakevibError
+
+    if run.system.steady is None:
+        return None
+    try:
+        z = run.system.steady_state(run.p)
+    except BrakevibError:
+        return None
+    return float(np.max(np.linalg.eigvals(run.system.jac(0.0, z, run.p)).real))
 
 
 def _title(run: Run) -> str:
-    if run.is_brake:
-        return f"brake, p = {run.params.pressure:g} N, v = {run.params.speed * 3.6:g} km/h, {run.law.kind} friction"
-    return f"{run.system.name}: " + ", ".join(f"{k} = {v:g}" for k, v in run.parameters().items())
+    """The system and its operating point: the quantities with a default range, else every
+    parameter; the friction law."""
+    system = run.system
+    point = [q for q in system.quantities if q.span is not None]
+    if point:
+        bits = [f"{q.name} = {q.from_si(run.p[system.parameter_names.index(q.fields[0])]):g} {q.display_unit}".rstrip()
+                for q in point]  # fmt: skip
+    else:
+        bits = [f"{k} = {v:g}" for k, v in run.parameters().items() if isinstance(v, float)]
+    if run.law is not None:
+        bits.append(f"{run.law.kind} friction")
+    return f"{system.name}: " + ", ".join(bits)
 
 
 def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, engine, plot, as_json) -> None:
@@ -234,7 +254,7 @@ def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, 
     settle = align == "auto"
     if pressures and speeds:
         raise ParameterError("give --pressures or --speeds, not both")
-    if run.is_brake:
+    if run.system.fast_path is not None:  # the sweeps of brakevib.sweep.diagram
         var, values = parse_vary(vary)
         common = dict(friction=run.law, formulation=run.formulation, initial=run.initial,
                       perturbation=run.perturbation, dt=run.dt, duration=run.duration, transient=run.transient,
@@ -251,13 +271,14 @@ def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, 
                                        **common)  # fmt: skip
     else:
         if pressures or speeds:
-            raise ParameterError("--pressures/--speeds apply to the brake only")
-        name, values = system_vary(run, vary)
+            raise ParameterError(f"--pressures/--speeds: {run.system.name} has no second sweep parameter; "
+                                 "sweep one parameter with --vary")
+        varied = system_vary(run, vary)
         settings = OrbitSettings(dt=run.dt, duration=run.duration, transient=run.transient,
                                  section=Section(run.system.settings.coordinate), lyapunov=lmethod,
                                  d0=d0, align=align, seed=seed, settle=settle)  # fmt: skip
         with progress_bar("Lyapunov sweep", enabled=not as_json) as progress:
-            ds = _orbit_diagram(run)(run.p, name.strip(), values, settings, z0=run.z0, workers=workers,
+            ds = _orbit_diagram(run)(run.p, settings=settings, z0=run.z0, workers=workers, **varied,
                                      progress=progress)  # fmt: skip
     out = sweep_json(ds)
     if "lyapunov_settled" in ds and not bool(ds["lyapunov_settled"].all()):
@@ -300,7 +321,7 @@ def _print(out: dict, output, plot) -> None:
     from rich.console import Console
 
     console = Console(markup=False, highlight=False)
-    console.print(f"system {out['system']}, method {out['method']} [{out['units']}]")
+    console.print(f"system {out['system']}, method {out['method']}" + (f" [{out['units']}]" if out["units"] else ""))
     for i, (lam, err) in enumerate(zip(out["exponents"], out["uncertainty"]), start=1):
         console.print(f"  lambda_{i} = {lam: .6g} +- {err:.2g}")
     if "two_trajectory" in out:

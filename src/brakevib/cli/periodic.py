@@ -86,7 +86,7 @@ def _setup(system_name, pressure, speed, preset, sets, config, friction_law, fri
                         formulation=formulation, initial=None, perturb=(), friction_law=friction_law,
                         friction_model=friction_model, delta=delta)  # fmt: skip
         event = run.event_driven
-        if run.is_brake:
+        if run.system.name == "brake":
             problem = BrakeProblem(run.params, run.law, run.formulation)
             label = (f"brake, p = {run.params.pressure:g} N, v = {run.params.speed * 3.6:g} km/h, "
                      f"{run.law.kind} friction")  # fmt: skip
@@ -100,7 +100,7 @@ def _setup(system_name, pressure, speed, preset, sets, config, friction_law, fri
         else:  # a trial orbit past grazing meets the jump of sgn friction: give it up early
             flow = SmoothFlow(run.system, max_evaluations=60_000)
         z0 = run.z0
-        if run.is_brake:  # from rest the load step dominates; start beside steady sliding instead
+        if run.system.name == "brake":  # from rest the load step dominates; start beside steady sliding instead
             p = problem.vector()
             z0 = problem.far_states(p, problem.equilibrium(p))[-1]
     coordinate = coordinate or COORDINATE[system_name]

@@ -1,4 +1,5 @@
-"""``brakevib simulate``: one run, its summary, NetCDF and figures."""
+"""``brakevib simulate``: one run of any system, its summary, NetCDF and figures; a braking
+stop (``--deceleration``, ``--speed-profile``) of a system whose sliding speed falls."""
 
 from __future__ import annotations
 
@@ -6,25 +7,16 @@ import json
 import math
 import sys
 from pathlib import Path
-from typing import Any
 
 import click
 
 from ..errors import ParameterError
+from ..model import DEFAULT_SYSTEM, SYSTEM_HELP
 from ..results import jsonable
 from ..units import to_si
 from .main import app
-from .options import (brake_options, brake_parameters, friction_choice, friction_options, load_config,
-                      parse_assignments, refuse_set_speed, sliding_speed)
+from .options import brake_options, friction_options, load_config, parse_assignments
 from .progress import progress_bar
-
-DEFAULTS = {
-    "brake": {"duration": 0.5, "dt": 1e-5, "sample_rate": 20_000.0},
-    "belt": {"duration": 300.0, "dt": 1e-3, "sample_rate": 100.0},
-}
-"""Run settings by system: the brake's 1e-5 s step resolves its 2.7 kHz pad modes; the
-belt (m = k = 1 by default) has periods of about 2 pi."""
-
 
 def _pick(cli_value, config: dict, key: str, default):
     return cli_value if cli_value is not None else config.get(key, default)
@@ -32,58 +24,63 @@ def _pick(cli_value, config: dict, key: str, default):
 
 @app.command()
 @brake_options
-@click.option("--system", default=None, help="brake (default, the 6-DOF disc brake) or belt (1-DOF mass on a belt)")
-@click.option("--duration", "-t", default=None, help="simulated time; s unless a unit is given [default: 0.5, belt 300]")
-@click.option("--dt", default=None, help="RK4 step; s unless a unit is given [default: 1e-5, belt 1e-3]")
-@click.option("--sample-rate", default=None, help="output sample rate; Hz [default: 20000, belt 100]")
+@click.option("--system", default=None, help=SYSTEM_HELP + f" [default: {DEFAULT_SYSTEM}]")
+@click.option("--duration", "-t", default=None,
+              help="simulated time, in the system's time unit (s for the brake and the belt) unless a unit is given "
+                   "[default: per system: brake 0.5 s, belt 300 s]")
+@click.option("--dt", default=None,
+              help="RK4 step, in the system's time unit unless a unit is given [default: per system: brake 1e-5 s, "
+                   "belt 1e-3 s]")
+@click.option("--sample-rate", default=None,
+              help="output sample rate, per time unit (Hz for the brake and the belt) [default: per system: brake "
+                   "20000 Hz, belt 100 Hz, otherwise every step]")
 @friction_options
 @click.option("--deceleration", default=None,
-              help="braking stop: the disc speed falls from --speed to rest at this rate; m/s^2 unless a unit is given")
+              help="braking stop (a system with a deceleration parameter, the brake): the disc speed falls from "
+                   "--speed to rest at this rate; m/s^2 unless a unit is given")
 @click.option("--speed-profile", type=click.Path(path_type=Path), default=None,
-              help="braking stop along a given disc speed: CSV with a header 't [s], v [km/h]' (or v [m/s]) and "
-                   "one knot per row, piecewise linear between them; its speed at t = 0 is the run's (not with "
-                   "--speed or --deceleration)")
+              help="braking stop along a given disc speed (as --deceleration): CSV with a header 't [s], v [km/h]' "
+                   "(or v [m/s]) and one knot per row, piecewise linear between them; its speed at t = 0 is the "
+                   "run's (not with --speed or --deceleration)")
 @click.option("--rtol", default=None, help="relative tolerance of the adaptive integrators (event, dop853) [default: 1e-10]")
-@click.option("--formulation", default=None, help="consistent (default) or printed (Eq. 2 as printed)")
-@click.option("--initial", default=None, help="initial state: rest (default) or steady (steady sliding)")
+@click.option("--formulation", default=None,
+              help="equations of a system that has several (the brake: consistent (default) or printed, Eq. 2 as "
+                   "printed)")
+@click.option("--initial", default=None,
+              help="initial state: rest (the zero state), steady (the steady state) or a comma list of states "
+                   "[default: per system: the brake and the belt at rest]")
 @click.option("--perturb", multiple=True, metavar="STATE=VALUE", help="add to the initial state, SI: dx1=0.01")
 @click.option("--method", default=None, help="rk4 (default, fixed step) or dop853 (adaptive reference); sgn/tanh only")
 @click.option("--output", "-o", type=click.Path(path_type=Path), default=None,
               help="write the run, streamed as it runs, by suffix: NetCDF (.nc), Zarr store (.zarr) or CSV (.csv)")
 @click.option("--plot", type=click.Path(path_type=Path), default=None,
-              help="write a figure: time response, spectrum, phase plane (.png)")
+              help="write a figure: time response, spectrum, phase plane of two summarised states (.png)")
 @click.option("--spectrogram", type=click.Path(path_type=Path), default=None,
               help="write a time-frequency figure of the run (.png), e.g. of a braking stop")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object with the run's summary on stdout")
 def simulate(pressure, speed, preset, sets, config, system, duration, dt, sample_rate, friction_law, friction_model,
              eps, delta, deceleration, speed_profile, rtol, formulation, initial, perturb, method, output,
              plot, spectrogram, as_json) -> None:  # fmt: skip
-    """Simulate the disc brake (or the belt oscillator) once and summarise the response."""
+    """Simulate a system once (the disc brake by default) and summarise the response."""
+    from ..model import get_system
     from ..results import output_format
+    from ..simulation import run_attrs, visited_states
+    from .dynamics_options import initial_state, system_parameters
     from .writable import check_writable
 
     if output is not None:
         output_format(output)
     check_writable(output=output, plot=plot, spectrogram=spectrogram)
     cfg = load_config(config)
-    system = _pick(system, cfg, "system", "brake")
-    if system not in DEFAULTS:
-        raise ParameterError(f"unknown system {system!r}; known: {', '.join(DEFAULTS)}")
-    assignments = parse_assignments(sets)
-    if "delta" in assignments:
-        delta = delta if delta is not None else assignments.pop("delta")
-        assignments.pop("delta", None)
-    law = friction_choice(friction_law, friction_model, eps, delta, cfg)
-    if law.event_driven and _pick(method, cfg, "method", None) is not None:
-        raise ParameterError("--method with --friction-model event: the event-driven integrator chooses its own "
-                             "steps (set --rtol); leave --method out")
-    defaults = DEFAULTS[system]
+    system = get_system(_pick(system, cfg, "system", DEFAULT_SYSTEM))
+    settings = system.settings
+    unit = system.time_unit
+    given_rate = _pick(sample_rate, cfg, "sample_rate", None)
     common = dict(
-        duration=to_si(_pick(duration, cfg, "duration", defaults["duration"]), name="duration", si_unit="s"),
-        dt=to_si(_pick(dt, cfg, "dt", defaults["dt"]), name="dt", si_unit="s"),
-        sample_rate=to_si(_pick(sample_rate, cfg, "sample_rate", defaults["sample_rate"]), name="sample_rate",
-                          si_unit="Hz"),
-        friction=law,
+        duration=to_si(_pick(duration, cfg, "duration", settings.span), name="duration", si_unit=unit),
+        dt=to_si(_pick(dt, cfg, "dt", settings.dt), name="dt", si_unit=unit),
+        sample_rate=settings.sample_rate if given_rate is None else to_si(given_rate, name="sample_rate",
+                                                                           si_unit=system.frequency_unit),
         method=_pick(method, cfg, "method", "rk4"),
         rtol=to_si(_pick(rtol, cfg, "rtol", 1e-10), name="rtol", si_unit=""),
     )  # fmt: skip
@@ -91,53 +88,85 @@ def simulate(pressure, speed, preset, sets, config, system, duration, dt, sample
         raise ParameterError(f"rtol = {common['rtol']!r}: must lie between 0 and 1")
     perturbation = {k: to_si(v, name=k, si_unit="") for k, v in parse_assignments(perturb, "--perturb").items()}
     perturbation = {**{k: float(v) for k, v in cfg.get("perturb", {}).items()}, **perturbation}
-    decel_value = _pick(deceleration, cfg, "deceleration", None)
-    decel = 0.0 if decel_value is None else to_si(decel_value, name="deceleration", si_unit="m/s^2")
-    if not (math.isfinite(decel) and decel >= 0):
-        raise ParameterError(f"deceleration = {decel!r}: must be a non-negative rate in m/s^2")
-    profile_path = _pick(speed_profile, cfg, "speed_profile", None)
-    if profile_path is not None:
-        from ..model.speed_profile import SpeedProfile
-
-        if system != "brake":
-            raise ParameterError("--speed-profile: the braking stop is a brake run; the belt runs at constant speed")
-        if decel:
-            raise ParameterError("--speed-profile and --deceleration: give one of them")
-        if _pick(speed, cfg, "speed", None) is not None:
-            raise ParameterError("--speed-profile and --speed: the profile gives the speed (its value at t = 0)")
-        common["speed_profile"] = SpeedProfile.from_csv(profile_path)
+    stop = _braking_stop(system, _pick(deceleration, cfg, "deceleration", None),
+                         _pick(speed_profile, cfg, "speed_profile", None), _pick(speed, cfg, "speed", None))
+    choices = dict(pressure=pressure, speed=speed, preset=preset, sets=sets, cfg=cfg, friction_law=friction_law,
+                   friction_model=friction_model, eps=eps, delta=delta, formulation=formulation)  # fmt: skip
+    p, law, form = system_parameters(system, **choices, **stop)
+    if law is not None and law.event_driven and _pick(method, cfg, "method", None) is not None:
+        raise ParameterError("--method with --friction-model event: the event-driven integrator chooses its own "
+                             "steps (set --rtol); leave --method out")
+    if form is None and system.formulations:
+        form = system.formulations[0]
+    z0, init = initial_state(system, p, _pick(initial, cfg, "initial", None), perturbation)
+    attrs = {**run_attrs(system, p, law, form), "initial_state": init, "perturbation": json.dumps(perturbation)}
+    if "deceleration" in stop:
+        attrs["deceleration"] = stop["deceleration"]
+    # the step is checked where the run goes at its starting speed (a braking stop has no
+    # steady state of its own)
+    states = visited_states(system, system_parameters(system, **choices, **_start_of(stop))[0] if stop else p, z0)
     files = {"output": output, "spectrogram": spectrogram}
+    event = law is not None and law.event_driven
     with progress_bar("simulating", enabled=not as_json) as progress:
-        if system == "brake":
-            ds, result = _run_brake(pressure, speed, preset, assignments, cfg, common, decel, formulation, initial,
-                                    perturbation, progress, files)  # fmt: skip
-        else:
-            ds, result = _run_belt(pressure, speed, preset, assignments, cfg, common, decel, formulation, initial,
-                                   perturbation, progress, files)  # fmt: skip
+        ds, result = _run(system, p, z0, attrs, states, common, event, progress, files)
     if plot is not None:
-        if system != "brake":
-            raise ParameterError("--plot draws the brake's pad and disc; for the belt use --spectrogram or --output")
         from ..plots.run import run_figure
 
-        run_figure(ds, plot)
+        run_figure(ds, plot, coordinates=_panels(system))
     if spectrogram is not None:
         from ..plots.stickslip import spectrogram_figure
 
-        spectrogram_figure(ds, spectrogram, "x2" if system == "brake" else "q")
+        spectrogram_figure(ds, spectrogram, settings.coordinate)
     if as_json:
         sys.stdout.write(json.dumps(jsonable(result)) + "\n")
     else:
         _print_summary(system, result, output, plot, spectrogram)
 
 
+def _panels(system) -> tuple[str, str]:
+    """The two states a run's figure shows: the first two summarised states with a
+    velocity ``d<name>`` among the states (the brake's pad x1 and disc x2)."""
+    names = [n for n in (system.settings.summarised or system.state_names)]
+    with_velocity = [n for n in names if "d" + n in system.state_names] or names
+    if len(with_velocity) < 2:
+        with_velocity = (with_velocity + list(system.state_names))[:2]
+    return tuple(with_velocity[:2])
+
+
+def _braking_stop(system, deceleration, speed_profile, speed) -> dict:
+    """The build options of a braking stop (``--deceleration``, ``--speed-profile``), for
+    a system with a ``deceleration`` parameter; {} for none."""
+    if deceleration is None and speed_profile is None:
+        return {}
+    flag = "--deceleration" if deceleration is not None else "--speed-profile"
+    if "deceleration" not in system.parameter_names or not system.sliding_speed:
+        raise ParameterError(f"{flag}: a braking stop needs a system whose sliding speed falls (a deceleration "
+                             f"parameter); {system.name} has none")  # fmt: skip
+    if speed_profile is not None:
+        from ..model.speed_profile import SpeedProfile
+
+        decel = None if deceleration is None else to_si(deceleration, name="deceleration", si_unit="m/s^2")
+        if decel:
+            raise ParameterError("--speed-profile and --deceleration: give one of them")
+        if speed is not None:
+            raise ParameterError("--speed-profile and --speed: the profile gives the speed (its value at t = 0)")
+        return {"speed_profile": SpeedProfile.from_csv(speed_profile)}
+    decel = to_si(deceleration, name="deceleration", si_unit="m/s^2")
+    if not (math.isfinite(decel) and decel >= 0):
+        raise ParameterError(f"deceleration = {decel!r}: must be a non-negative rate in m/s^2")
+    return {"deceleration": decel} if decel else {}
+
+
+def _start_of(stop: dict) -> dict:
+    """The build options of a braking stop's start: its speed, no stop."""
+    profile = stop.get("speed_profile")
+    return {} if profile is None else {"speed_si": profile.initial_speed}
+
+
 STEPS_NOTED = 1e9
 """Above this many RK4 steps a run says on stderr how long it will take."""
 STEPS_PER_SECOND = 1e6
 """RK4 steps a second of one core, about (``make bench`` measures it), for that note."""
-
-
-def _streamed(common: dict) -> bool:
-    return common["method"] == "rk4" and not common["friction"].event_driven
 
 
 def _record(run, files: dict, progress, summarised: tuple[str, ...], sliding: tuple[str, ...]):
@@ -157,97 +186,46 @@ def _record(run, files: dict, progress, summarised: tuple[str, ...], sliding: tu
     return record_run(run, files["output"], Recorder(run, summarised, sliding), progress=progress)
 
 
-def _held(simulate_fn, files: dict, **settings):
-    """An event-driven or DOP853 run, held in memory whole (refused where it would not fit)."""
-    from ..results import write_record
-
-    ds = simulate_fn(**settings)
-    if files["output"] is not None:
-        write_record(ds, files["output"])
-    return ds
-
-
-def _run_brake(pressure, speed, preset, assignments, cfg, common, decel, formulation, initial, perturbation, progress,
-               files):  # fmt: skip
-    from ..analysis.signal import summary
+def _run(system, p, z0, attrs, states, common, event, progress, files):
+    """Run ``system`` (streamed where it is fixed-step RK4, else held in memory) and
+    summarise it: :func:`~brakevib.record.run_summary`, the final cycle of its sampled
+    coordinate, the transitions and energy books of an event-driven run."""
+    from ..analysis.signal import summary, unit_key
     from ..stickslip.cycle import cycle_of
 
-    params = brake_parameters(preset, pressure, speed, [f"{k}={v}" for k, v in assignments.items()], cfg)
-    settings = dict(common, deceleration=decel, formulation=_pick(formulation, cfg, "formulation", "consistent"),
-                    initial=_pick(initial, cfg, "initial", "rest"), perturbation=perturbation)  # fmt: skip
-    if _streamed(common):
-        from ..model.brake import COORDINATES
-        from ..record import brake_summary
-        from ..simulation import brake_run
+    coordinate = system.settings.coordinate
+    if common["method"] == "rk4" and not event:
+        from ..record import run_summary
+        from ..simulation import fixed_step_run
 
-        run = brake_run(params, **{k: v for k, v in settings.items() if k not in ("method", "rtol")})
-        recorder = _record(run, files, progress, COORDINATES, ("vr1", "vr3"))
+        run = fixed_step_run(system, p, z0, duration=common["duration"], dt=common["dt"],
+                             sample_rate=common["sample_rate"], attrs=attrs, states=states)  # fmt: skip
+        summarised = tuple(system.settings.summarised or system.state_names)
+        recorder = _record(run, files, progress, summarised, system.record(p).sliding)
         ds = recorder.dataset()
-        result = brake_summary(recorder)
+        result = {"system": system.name, **run_summary(recorder)}
     else:
-        from ..simulation import simulate as run_simulation
+        from ..results import write_record
+        from ..simulation import simulate_system
 
-        ds = _held(run_simulation, files, params=params, **settings, progress=progress)
-        result = summary(ds)
-    cycle = cycle_of(ds, "x2")
-    result.update(period_s=cycle["period_s"], cycle_amplitude=cycle["amplitude"], cycle_coordinate="x2",
-                  friction_law=ds.attrs["friction_law"], friction_model=ds.attrs["friction_model"])  # fmt: skip
+        ds = simulate_system(system, p, z0, duration=common["duration"], dt=common["dt"],
+                             sample_rate=common["sample_rate"], event_driven=event, method=common["method"],
+                             rtol=common["rtol"], atol=system.settings.atol, attrs=attrs, progress=progress,
+                             states=states)  # fmt: skip
+        if files["output"] is not None:
+            write_record(ds, files["output"])
+        result = {"system": system.name, **summary(ds, system=system, p=p)}
+    cycle = cycle_of(ds, coordinate)
+    period = unit_key("period", system.time_unit)
+    result.update({period: cycle["period_s"], "cycle_amplitude": cycle["amplitude"],
+                   "cycle_multiplicity": cycle["multiplicity"], "cycle_coordinate": coordinate})  # fmt: skip
+    if "friction_law" in ds.attrs:
+        result.update(friction_law=ds.attrs["friction_law"], friction_model=ds.attrs["friction_model"])
     if "record" in result:
-        result["record"]["from_kept_samples"] += ["period_s", "cycle_amplitude"]
+        result["record"]["from_kept_samples"] += [period, "cycle_amplitude", "cycle_multiplicity"]
         result["record"] = result.pop("record")
     if "stop_time_s" in ds.attrs:
         result["stop_time_s"] = float(ds.attrs["stop_time_s"])
-    _add_event_results(ds, result)
-    return ds, result
-
-
-def _run_belt(pressure, speed, preset, assignments, cfg, common, decel, formulation, initial, perturbation, progress,
-              files):  # fmt: skip
-    from ..model.belt import BELT, UNITS
-    from ..stickslip.cycle import cycle_of
-
-    for flag, value in (("--pressure", pressure), ("--preset", preset), ("--formulation", formulation),
-                        ("--initial", initial)):  # fmt: skip
-        if value is not None:
-            raise ParameterError(f"{flag} applies to the brake, not the belt (set N, and --perturb q=... / dq=...)")
-    if decel:
-        raise ParameterError("--deceleration: the braking stop is a brake run; the belt runs at constant speed")
-    values: dict[str, float] = {}
-    allowed = [n for n in BELT.parameter_names if n not in ("friction_law", "eps", "delta", "belt_speed")]
-    texts = {**{k: str(v) for k, v in cfg.get("parameters", {}).items()}, **assignments}
-    refuse_set_speed(BELT, texts)
-    for name, text in texts.items():
-        if name not in allowed:
-            raise ParameterError(f"unknown belt parameter {name!r}; known: {', '.join(allowed)}")
-        values[name] = to_si(text, name=name, si_unit=UNITS[name])
-    values.update(sliding_speed(BELT, _pick(speed, cfg, "speed", None)))
-    recorder = None
-    if _streamed(common):
-        from ..simulation import belt_run
-
-        run = belt_run(values, **{k: v for k, v in common.items() if k not in ("method", "rtol")},
-                       initial=perturbation)  # fmt: skip
-        recorder = _record(run, files, progress, (), ("vr",))
-        ds = recorder.dataset()
-    else:
-        from ..simulation import simulate_belt
-
-        ds = _held(simulate_belt, files, values=values, **common, initial=perturbation, progress=progress)
-    cycle = cycle_of(ds, "q")
-    result: dict[str, Any] = {
-        "system": "belt",
-        "friction_law": ds.attrs["friction_law"],
-        "friction_model": ds.attrs["friction_model"],
-        "period_s": cycle["period_s"],
-        "amplitude": cycle["amplitude"],
-        "cycle_multiplicity": cycle["multiplicity"],
-        "final_state": {n: float(ds[n].values[-1]) for n in BELT.state_names},
-        "stick_fraction": float(((ds["stick_belt"] == 1) if "stick_belt" in ds else (abs(ds["vr"]) < 1e-3)).mean()),
-    }
-    if recorder is not None and not recorder.whole:
-        result["stick_fraction"] = recorder.stick_fraction("vr")
-        result["record"] = recorder.describe(["period_s", "amplitude", "cycle_multiplicity", "final_state"],
-                                             ["stick_fraction"])  # fmt: skip
     _add_event_results(ds, result)
     return ds, result
 
@@ -258,43 +236,49 @@ def _add_event_results(ds, result: dict) -> None:
         result["energy_books_j"] = dict(ds.attrs["energy_books"])
 
 
-def _print_summary(system: str, result: dict, output: Path | None, plot: Path | None, spectrogram: Path | None) -> None:
+def _print_summary(system, result: dict, output: Path | None, plot: Path | None, spectrogram: Path | None) -> None:
     from rich.console import Console
     from rich.table import Table
 
+    from ..analysis.signal import unit_key
+
     console = Console()
-    if system == "brake":
-        table = Table(title="brake run", show_lines=False)
-        for col in ("coordinate", "final [m]", "equilibrium [m]", "amplitude [m]", "dominant [Hz]"):
-            table.add_column(col, justify="right")
-        for c in result["final_state"]:
-            f = result["dominant_frequency_hz"][c]
-            table.add_row(
-                c,
-                f"{result['final_state'][c]:.4e}",
-                f"{result['equilibrium'][c]:.4e}",
-                f"{result['amplitude'][c]:.3e}",
-                "-" if not math.isfinite(f) else f"{f:.1f}",
-            )
-        console.print(table)
-        settle = result["settling_time_s"]
-        console.print(f"settling time: {'not settled' if settle is None else f'{settle:.4f} s'}")
-        sf = result["stick_fraction"]
-        console.print(f"stick fraction: pad 1 {sf['pad1']:.3f}, pad 3 {sf['pad3']:.3f}")
-        if "stop_time_s" in result:
-            console.print(f"stop time: {result['stop_time_s']:.4f} s")
-        amplitude = result["cycle_amplitude"]
-    else:
-        console.print(f"belt run: final q = {result['final_state']['q']:.6g} m, dq = {result['final_state']['dq']:.6g} m/s")
-        console.print(f"stick fraction: {result['stick_fraction']:.3f}")
-        amplitude = result["amplitude"]
-    period = result["period_s"]
-    console.print("final cycle: " + ("none found" if period is None else f"period {period:.9g} s, amplitude {amplitude:.9g} m"))
+    freq, time = system.frequency_unit, system.time_unit
+    table = Table(title=f"{system.name} run", show_lines=False)
+    units = {c: system.state_unit(c) for c in result["final_state"]}
+    for col in ("state", "final", "equilibrium", "amplitude", "dominant" + (f" [{freq}]" if freq else "")):
+        table.add_column(col, justify="right")
+    for c, final in result["final_state"].items():
+        f = result[unit_key("dominant_frequency", freq)][c]
+        unit = _with(units[c])
+        eq = result.get("equilibrium", {}).get(c)
+        table.add_row(c, f"{final:.4e}{unit}", "-" if eq is None else f"{eq:.4e}{unit}",
+                      f"{result['amplitude'][c]:.3e}{unit}", "-" if not math.isfinite(f) else f"{f:.1f}")  # fmt: skip
+    console.print(table)
+    settle = result[unit_key("settling_time", time)]
+    console.print(f"settling time: {'not settled' if settle is None else f'{settle:.4f}{_with(time)}'}")
+    sf = result.get("stick_fraction")
+    if isinstance(sf, dict):
+        console.print("stick fraction: " + ", ".join(f"{name} {v:.3f}" for name, v in sf.items()))
+    elif sf is not None:
+        console.print(f"stick fraction: {sf:.3f}")
+    if "stop_time_s" in result:
+        console.print(f"stop time: {result['stop_time_s']:.4f} s")
+    period = result[unit_key("period", time)]
+    coordinate = result["cycle_coordinate"]
+    console.print(f"final cycle of {coordinate}: " + ("none found" if period is None else
+                  f"period {period:.9g}{_with(time)}, amplitude {result['cycle_amplitude']:.9g}"
+                  f"{_with(system.state_unit(coordinate))}"))  # fmt: skip
     if "record" in result:
         rec = result["record"]
         console.print(f"record: {rec['samples']} samples, the last {rec['kept_samples']} (from "
-                      f"{rec['kept_from_s']:.6g} s) kept in memory for the spectrum, the final cycle and the figure; "
-                      f"{', '.join(rec['from_running_summaries_of_all_samples'])} from all samples")  # fmt: skip
+                      f"{rec['kept_from_s']:.6g}{_with(time)}) kept in memory for the spectrum, the final cycle and the "
+                      f"figure; {', '.join(rec['from_running_summaries_of_all_samples'])} from all samples")  # fmt: skip
     for label, path in (("run", output), ("figure", plot), ("spectrogram", spectrogram)):
         if path is not None:
             console.print(f"{label} written to {path}")
+
+
+def _with(unit: str) -> str:
+    """`` unit`` after a number, nothing for a dimensionless one."""
+    return f" {unit}" if unit else ""

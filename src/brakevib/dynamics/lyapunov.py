@@ -143,7 +143,7 @@ class LyapunovResult:
         """The result as a Dataset: dims ``exponent`` (1..K), ``checkpoint``, ``block``."""
         k = self.exponents.size
         index = xr.Variable("exponent", np.arange(1, k + 1), {"long_name": "exponent index, largest first"})
-        unit = "1/s" if system is not None and system.name == "brake" else "1/time"
+        unit = "" if system is None else system.rate_unit
         data = {
             "exponents": ("exponent", self.exponents, {"units": unit, "long_name": "Lyapunov exponent"}),
             "uncertainty": ("exponent", self.uncertainty,
@@ -164,7 +164,7 @@ class LyapunovResult:
                                         {"units": unit, "long_name": "|estimate - the other seeded frame's|"})
         coords = {
             "exponent": index,
-            "history_time": ("checkpoint", self.history_time, {"units": "s" if unit == "1/s" else "",
+            "history_time": ("checkpoint", self.history_time, {"units": "" if system is None else system.time_unit,
                                                                "long_name": "time after the transient"}),
         }  # fmt: skip
         attrs = {"method": self.method, "computed_exponents": k,

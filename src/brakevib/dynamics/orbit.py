@@ -324,23 +324,23 @@ def _records_dataset(records: list[OrbitRecord], settings: OrbitSettings, system
     unit = system.state_units[system.state_names.index(settings.section.coordinate)]
     out = {
         "samples": (samples, {"units": unit, "long_name": f"{settings.section.kind} samples of {settings.section.coordinate}"}),
-        "sample_time": (times, {"units": "s" if system.name == "brake" else "", "long_name": "time of each sample"}),
+        "sample_time": (times, {"units": system.time_unit, "long_name": "time of each sample"}),
         "n_samples": (np.array([r.found for r in records]), {"long_name": "samples found (also those not stored)"}),
         "regime": (np.array(regime, dtype=object), {"long_name": "regime of motion (rule in attrs)"}),
-        "period": (period, {"units": "s" if system.name == "brake" else "", "long_name": "period of a periodic regime"}),
+        "period": (period, {"units": system.time_unit, "long_name": "period of a periodic regime"}),
         "period_samples": (period_samples, {"long_name": "period in samples (0 unless periodic)"}),
         "diverged_at": (np.array([r.diverged_at for r in records]), {"long_name": "time the run diverged (NaN: it did not)"}),
         "final_state": (np.array([r.final_state for r in records]), {"long_name": "state at the end of the record"}),
     }  # fmt: skip
     if settings.lyapunov is not None:
-        lunit = "1/s" if system.name == "brake" else ""
+        lunit = system.rate_unit
         out["largest_lyapunov"] = (np.array([r.largest_lyapunov for r in records]),
                                    {"units": lunit, "long_name": "largest Lyapunov exponent"})  # fmt: skip
         out["lyapunov_uncertainty"] = (np.array([r.lyapunov_error for r in records]),
                                        {"units": lunit, "long_name": "uncertainty of the largest exponent"})  # fmt: skip
         if settings.settle:
             out["lyapunov_transient"] = (np.array([r.lyapunov_transient for r in records]),
-                                         {"units": "s" if system.name == "brake" else "",
+                                         {"units": system.time_unit,
                                           "long_name": "transient run from the record's end before the exponent"})
             out["lyapunov_settled"] = (np.array([r.lyapunov_settled for r in records]),
                                        {"long_name": "the motion had stopped drifting (else the exponent is NaN)"})

@@ -39,6 +39,9 @@ BUILTIN = {
 }
 """The built-in systems: name -> ``module:ATTRIBUTE`` (imported on first use)."""
 
+DEFAULT_SYSTEM = "brake"
+"""The system of a command without ``--system``."""
+
 ENTRY_POINTS = "brakevib.systems"
 """The entry-point group where installed packages register systems."""
 
@@ -161,5 +164,5 @@ def system_names() -> list[str]:
     return list(BUILTIN) + sorted(n for n in _plugins() if n not in BUILTIN)
 
 
-__all__ = ["BELT", "BRAKE", "BUILTIN", "COUPLED", "ENTRY_POINTS", "FastPath", "HOPF", "LORENZ", "Quantity",
+__all__ = ["BELT", "BRAKE", "BUILTIN", "COUPLED", "DEFAULT_SYSTEM", "ENTRY_POINTS", "FastPath", "HOPF", "LORENZ", "Quantity",
            "ROSSLER", "RunSettings", "SYSTEMS", "SYSTEM_HELP", "System", "get_system", "system_names"]  # fmt: skip

@@ -30,7 +30,7 @@ import numpy as np
 from .contacts import SMOOTH, STICK, ContactSystem, contact_kernel, mode_jacobian_kernel, mode_rhs_kernel
 from .friction import friction_coefficient, friction_coefficient_slope, sliding_friction, sliding_friction_slope
 from .quantity import Quantity
-from .system import RunSettings, System, jacobian_kernel, rhs_kernel
+from .system import Recorded, RunSettings, System, jacobian_kernel, rhs_kernel
 
 PARAMETER_NAMES = ("m", "c", "k", "N", "belt_speed", "mu_s", "mu_m", "v_m", "friction_law", "eps", "delta")
 DEFAULTS = (1.0, 0.0, 1.0, 1.0, 0.2, 0.57, 0.35, 0.5, 0.0, 1e-3, 0.0)
@@ -155,6 +155,43 @@ BELT_CONTACTS = ContactSystem(
 )
 """The belt as a contact system for :mod:`brakevib.stickslip`."""
 
+def belt_build(values, *, friction=None) -> np.ndarray:
+    """The belt's parameter vector: ``values`` (SI, by name) over the defaults, the
+    friction law's code, eps and delta (a ``delta`` in ``values`` wins over the law's);
+    m, k > 0 and c, N, mu_s, mu_m, delta >= 0, else :class:`ParameterError`."""
+    from ..errors import ParameterError
+    from .friction import FrictionLaw
+
+    law = FrictionLaw.named(friction) if isinstance(friction, str) else (friction or FrictionLaw())
+    packed: dict[str, float] = {}
+    for name, value in dict(values or {}).items():
+        for target in BELT.quantity(name).fields:
+            if target in ("friction_law", "eps"):
+                raise ParameterError(f"{name} is set by the friction options (--friction-law, --eps), not as a value")
+            packed[target] = float(value)
+    packed.setdefault("delta", law.delta)
+    packed.update(friction_law=law.code, eps=law.eps)
+    p = BELT.pack(packed)
+    for name in ("m", "k"):
+        if not p[PARAMETER_NAMES.index(name)] > 0:
+            raise ParameterError(f"{name} = {p[PARAMETER_NAMES.index(name)]!r}: must be positive")
+    for name in ("c", "N", "mu_s", "mu_m", "delta"):
+        if not p[PARAMETER_NAMES.index(name)] >= 0:
+            raise ParameterError(f"{name} = {p[PARAMETER_NAMES.index(name)]!r}: must not be negative")
+    return p
+
+
+def belt_recorded(p: np.ndarray) -> Recorded:
+    """What a belt run records beside its states: the sliding velocity ``vr`` of the mass
+    on the belt."""
+    speed = p[V]
+
+    def derived(t, states):
+        return {"vr": (states[:, 1] - speed, {"units": "m/s", "long_name": "sliding velocity of the mass on the belt"})}
+
+    return Recorded(derived, ("vr",))
+
+
 BELT = System(
     name="belt",
     state_names=("q", "dq"),
@@ -172,6 +209,8 @@ BELT = System(
     run=RunSettings(dt=1e-3, duration=300.0, transient=200.0, initial=(0.0, 0.0), coordinate="q", span=300.0,
                     sample_rate=100.0, window=60.0, amplitude=0.1),  # fmt: skip
     quantities=(Quantity("belt_speed", "m/s", "belt speed", bounds=(0.0, math.inf)),),
+    build=belt_build,
+    recorded=belt_recorded,
     steady=belt_equilibrium,
     far_states=belt_far_states,
     contacts=BELT_CONTACTS,

@@ -140,7 +140,13 @@ class RunSettings:
     run (``simulate``) its whole length ``span`` and output ``sample_rate`` (None: every
     step). ``window`` is the time a periodic-orbit search simulates to find a first
     return (several periods), ``amplitude`` the size of a Hopf-mode guess in
-    ``coordinate``."""
+    ``coordinate``. ``align`` is the time an orbit diagram's Lyapunov direction evolves
+    uncounted before its exponent (``bifurcation --lyapunov``).
+
+    A plain run's ``span`` is its whole length from the start, nothing discarded; an
+    analysis runs ``transient`` and then records ``duration`` (``span`` defaults to
+    their sum). These are the only run defaults: every command reads them here
+    (:attr:`System.settings`)."""
 
     dt: float = 0.01
     duration: float = 100.0
@@ -151,6 +157,28 @@ class RunSettings:
     sample_rate: float | None = None
     window: float | None = None
     amplitude: float = 0.1
+    align: float = 0.0
+    summarised: tuple[str, ...] = ()
+    """The states a run's summary reports (``simulate``: final state, amplitude,
+    spectrum, settling time); empty: every state."""
+    atol: float = 1e-12
+    """Absolute tolerance of the adaptive integrators (event-driven, DOP853) of a plain run,
+    in the states' units."""
+
+
+@dataclass(frozen=True)
+class Recorded:
+    """What a run of a system records beside its states at a parameter vector
+    (:attr:`System.recorded`): ``derived`` variables, ``(times, states) -> {name: (values,
+    attrs)}`` (sliding velocities, a disc speed); ``sliding``, the derived sliding
+    velocity of each contact (its stick fraction); ``attrs``, facts of the run (a stop
+    time); ``breakpoints``, times where the right-hand side has a kink in t, for the
+    event-driven integrator."""
+
+    derived: Callable | None = None
+    sliding: tuple[str, ...] = ()
+    attrs: Mapping[str, Any] = field(default_factory=dict)
+    breakpoints: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -212,6 +240,8 @@ class System:
     11. ``fast_path``: its own compiled ensemble kernels (:class:`FastPath`), None to run
         ensembles on the generic kernels with ``rhs`` / ``jacobian``;
     12. ``presets`` / ``formulations``: names ``build`` accepts, for help and errors.
+    13. ``recorded``: what a run records beside its states (:class:`Recorded`: derived
+        variables such as sliding velocities, facts such as a stop time, kinks in time).
     """
 
     name: str
@@ -241,6 +271,9 @@ class System:
     """How :func:`brakevib.model.get_system` was asked for it (``brake``,
     ``path/to/file.py:NAME``): what another process, a spawned worker or a store's
     reader, passes to ``get_system`` to get it back (:attr:`spec`)."""
+    recorded: Callable | None = field(default=None, repr=False)
+    """``p -> Recorded``: what a run records beside the states (:class:`Recorded`,
+    :meth:`record`); None: the states only."""
 
     def __post_init__(self):
         if self.contacts is not None:  # the contacts describe this system
@@ -332,6 +365,10 @@ class System:
             for target in q.fields:
                 packed[target] = q.check(float(value))
         return self.pack(packed)
+
+    def record(self, p: np.ndarray) -> Recorded:
+        """What a run at ``p`` records beside the states (:attr:`recorded`)."""
+        return Recorded() if self.recorded is None else self.recorded(p)
 
     # -- 8, 9: steady state, norm scale --------------------------------------------------
 

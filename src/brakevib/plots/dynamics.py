@@ -99,13 +99,27 @@ def draw_lyapunov(ax, ds: xr.Dataset) -> None:
     ax.set(xlabel=_axis_label(ds, name), ylabel="largest Lyapunov exponent" + (f" [{unit}]" if unit else ""))
 
 
+def _quantities(attrs) -> tuple:
+    """The quantities of the system a Dataset's attributes name (none for one brakevib
+    cannot load)."""
+    from ..errors import BrakevibError
+    from ..model import get_system
+
+    try:
+        return get_system(str(attrs.get("system_spec", attrs.get("system", "")))).quantities
+    except BrakevibError:
+        return ()
+
+
 def _title(ds: xr.Dataset) -> str:
     a = ds.attrs
     bits = [a.get("system", "")]
-    if a.get("system") == "brake":
-        fixed = [(k, u, f) for k, u, f in (("pressure", "N", 1.0), ("speed", "km/h", 3.6))
-                 if k not in (a.get("parameter"), a.get("second_parameter"))]  # fmt: skip
-        bits += [f"{k} = {a[f'param_{k}'] * f:g} {u}" for k, u, f in fixed]
+    # the operating point of a sweep of brakevib.sweep (attributes param_NAME, SI): the
+    # system's quantities with a default range, in their user units
+    swept = (a.get("parameter"), a.get("second_parameter"))
+    fixed = [q for q in _quantities(a) if q.span is not None and q.name not in swept and f"param_{q.name}" in a]
+    bits += [f"{q.name} = {q.from_si(a[f'param_{q.name}']):g} {q.display_unit}".rstrip() for q in fixed]
+    if "friction_law" in a and "initial_state" in a:
         bits.append(f"{a.get('friction_law')} friction, from {a.get('initial_state')}")
     bits.append(f"transient {a['transient']:g}, record {a['duration']:g}")
     return ", ".join(b for b in bits if b)

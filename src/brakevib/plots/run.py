@@ -18,30 +18,48 @@ from ..analysis.signal import phase_plane, spectrum  # noqa: E402
 from ..errors import BrakevibError  # noqa: E402
 
 PANELS = (("x1", "brake pad (x1)"), ("x2", "brake disc (x2)"))
+"""The paper's two panels: the fixed pad left, the disc right (:func:`paper_figure`)."""
 
 
 def _title(ds: xr.Dataset) -> str:
     a = ds.attrs
-    return f"p = {a['pressure']:g} N, v = {a['speed_kmh']:g} km/h, {a['friction_law']} friction"
+    if {"pressure", "speed_kmh", "friction_law"} <= set(a):
+        return f"p = {a['pressure']:g} N, v = {a['speed_kmh']:g} km/h, {a['friction_law']} friction"
+    return ", ".join(str(b) for b in (a.get("system", ""), a.get("friction_law") and f"{a['friction_law']} friction")
+                     if b)  # fmt: skip
 
 
-def draw_time(axes, ds: xr.Dataset) -> None:
-    for ax, (name, label) in zip(axes, PANELS):
+def _unit(da) -> str:
+    unit = da.attrs.get("units", "")
+    return f" [{unit}]" if unit else ""
+
+
+def panels_of(ds: xr.Dataset, names) -> tuple[tuple[str, str], ...]:
+    """Panels for the states ``names`` of a run: (name, "long name (name)")."""
+    return tuple((n, f"{ds[n].attrs.get('long_name', n)} ({n})") for n in names)
+
+
+def draw_time(axes, ds: xr.Dataset, panels=PANELS) -> None:
+    for ax, (name, label) in zip(axes, panels):
         ax.plot(ds["time"], ds[name], lw=0.7)
-        ax.set(xlabel="time [s]", ylabel=f"displacement {name} [m]", title=label)
+        ax.set(xlabel="time" + _unit(ds["time"]), ylabel=f"{name}{_unit(ds[name])}", title=label)
 
 
-def draw_spectrum(axes, spec: xr.Dataset) -> None:
-    for ax, (name, label) in zip(axes, PANELS):
+def draw_spectrum(axes, spec: xr.Dataset, panels=PANELS) -> None:
+    for ax, (name, label) in zip(axes, panels):
         ax.plot(spec["frequency"], spec[name], lw=0.8)
-        ax.set(xlabel="frequency [Hz]", ylabel=f"amplitude of {name} [m]", title=label)
+        ax.set(xlabel="frequency" + _unit(spec["frequency"]), ylabel=f"amplitude of {name}{_unit(spec[name])}",
+               title=label)  # fmt: skip
 
 
-def draw_phase(axes, ds: xr.Dataset, start: float | None = None) -> None:
-    for ax, (name, label) in zip(axes, PANELS):
+def draw_phase(axes, ds: xr.Dataset, start: float | None = None, panels=PANELS) -> None:
+    for ax, (name, label) in zip(axes, panels):
+        if "d" + name not in ds:
+            ax.set_axis_off()
+            continue
         q, dq = phase_plane(ds, name, start)
         ax.plot(q, dq, lw=0.5)
-        ax.set(xlabel=f"{name} [m]", ylabel=f"d{name}/dt [m/s]", title=label)
+        ax.set(xlabel=f"{name}{_unit(ds[name])}", ylabel=f"d{name}/dt{_unit(ds['d' + name])}", title=label)
         ax.ticklabel_format(axis="x", style="sci", scilimits=(-2, 3))
 
 
@@ -67,12 +85,14 @@ def paper_figure(kind: str, data: xr.Dataset, path: str | Path, title: str | Non
     return save_figure(fig, path)
 
 
-def run_figure(ds: xr.Dataset, path: str | Path, band=(0.0, 500.0)) -> Path:
-    """Time response, spectrum and phase plane of one run, pad left and disc right."""
+def run_figure(ds: xr.Dataset, path: str | Path, band=(0.0, 500.0), coordinates=None) -> Path:
+    """Time response, spectrum and phase plane of one run, two states side by side: the
+    ``coordinates`` (default the paper's pad x1 left and disc x2 right)."""
+    panels = PANELS if coordinates is None else panels_of(ds, coordinates)
     fig, axes = plt.subplots(3, 2, figsize=(10, 9), layout="constrained")
-    draw_time(axes[0], ds)
-    draw_spectrum(axes[1], spectrum(ds, [n for n, _ in PANELS], band=band))
-    draw_phase(axes[2], ds)
+    draw_time(axes[0], ds, panels)
+    draw_spectrum(axes[1], spectrum(ds, [n for n, _ in panels], band=band), panels)
+    draw_phase(axes[2], ds, panels=panels)
     fig.suptitle(_title(ds))
     return save_figure(fig, path)
 

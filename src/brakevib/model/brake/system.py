@@ -15,23 +15,28 @@ from ...errors import ParameterError
 from ..friction import LAW_CODES, FrictionLaw
 from ..parameters import PARAMETER_GROUPS, PRESETS, BrakeParameters, unit_of
 from ..quantity import Quantity
-from ..system import FastPath, RunSettings, System, newton_equilibrium
+from ..system import FastPath, Recorded, RunSettings, System, newton_equilibrium
 from .scalar import (
     CONSISTENT,
     DEFAULTS,
     FORMULATIONS,
+    COORDINATES,
     K2X,
     M2,
     PARAMETER_NAMES,
     PHYSICAL_NAMES,
+    PROFILE,
     SPEED,
     STATE_LONG_NAMES,
     STATE_NAMES,
     STATE_UNITS,
     brake_jacobian,
     brake_rhs,
+    disc_speeds,
     pack,
+    speed_breakpoints,
     steady_sliding,
+    stop_time,
 )
 from .stick import BRAKE_CONTACTS
 
@@ -122,6 +127,32 @@ def state_scale(p: np.ndarray) -> tuple[float, ...]:
     return (1.0,) * 6 + (omega,) * 6
 
 
+def recorded(p: np.ndarray) -> Recorded:
+    """What a brake run records beside its states: the disc speed and the sliding
+    velocities of the pads (``vr1``, ``vr3``), the stop time of a braking stop and the
+    knots of a speed profile, where the disc speed has kinks."""
+    v_of = disc_speeds
+
+    def derived(t, states):
+        v = v_of(np.ascontiguousarray(t, dtype=float), p)
+        out = {"disc_speed": (v, {"units": "m/s", "long_name": "speed of the disc surface"})}
+        for name, i, pad in (("vr1", 6, "fixed pad"), ("vr3", 10, "movable pad")):
+            out[name] = (states[:, i] - v - states[:, 8],
+                         {"units": "m/s", "long_name": f"sliding velocity of the {pad} on the disc"})  # fmt: skip
+        return out
+
+    attrs: dict = {}
+    if p.size > PROFILE:
+        from ..speed_profile import SpeedProfile
+
+        profile = SpeedProfile.from_packed(p[PROFILE:])
+        attrs.update(speed_profile_time_s=profile.times, speed_profile_speed_m_s=profile.speeds)
+    t_stop = stop_time(p)
+    if math.isfinite(t_stop):
+        attrs["stop_time_s"] = t_stop
+    return Recorded(derived, ("vr1", "vr3"), attrs, tuple(speed_breakpoints(p)))
+
+
 _UNITS = {symbol: unit_of(symbol) for symbol in PHYSICAL_NAMES}
 _UNITS.update(eps="m/s", delta="s/m", deceleration="m/s**2")
 
@@ -142,7 +173,8 @@ BRAKE = System(
     # 1e-5 s resolves the pads' 2.7 kHz normal mode with RK4; 0.5 s lets the load step
     # settle; a plain run shows 0.5 s at 20 kHz; the cycles have periods of a few ms
     run=RunSettings(dt=1e-5, duration=1.0, transient=0.5, initial=(0.0,) * 12, coordinate="x2", span=0.5,
-                    sample_rate=20_000.0, window=0.05, amplitude=1e-3),  # fmt: skip
+                    sample_rate=20_000.0, window=0.05, amplitude=1e-3, align=0.5,
+                    summarised=COORDINATES, atol=1e-13),  # fmt: skip
     quantities=QUANTITIES,
     build=build,
     steady=steady,
@@ -152,5 +184,6 @@ BRAKE = System(
     fast_path=FastPath("brakevib.ensemble.kernel", "brake_ensemble", "brake_tangent_ensemble"),
     presets=tuple(PRESETS),
     formulations=tuple(FORMULATIONS),
+    recorded=recorded,
 )
 """The disc brake (MODEL.md) with every answer an algorithm may ask for."""

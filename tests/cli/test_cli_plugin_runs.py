@@ -1,0 +1,127 @@
+"""simulate, lyapunov and bifurcation run a user's own system, a damped Duffing oscillator
+written to a file outside the package and named ``--system FILE.py:NAME``, with no edit of
+the package; each result is checked against the closed form of its linearisation at the
+origin (a stable focus: x(t) of the damped linear oscillator, Lyapunov exponents both equal
+to the real part -delta/2 of its eigenvalues), and the units it reports are its own."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+BRAKEVIB = Path(sys.executable).with_name("brakevib")
+
+DUFFING = '''
+import math
+
+import numpy as np
+
+from brakevib.model import Quantity, RunSettings, System
+from brakevib.model.system import jacobian_kernel, rhs_kernel
+
+
+@rhs_kernel
+def rhs(t, z, p, dz):
+    dz[0] = z[1]
+    dz[1] = -p[0] * z[1] - p[1] * z[0] - p[2] * z[0] ** 3
+
+
+@jacobian_kernel
+def jacobian(t, z, p, J):
+    J[0, 0] = 0.0
+    J[0, 1] = 1.0
+    J[1, 0] = -p[1] - 3.0 * p[2] * z[0] ** 2
+    J[1, 1] = -p[0]
+
+
+DUFFING = System(
+    name="duffing", state_names=("x", "v"), state_units=("m", "m/s"), state_long_names=("displacement", "velocity"),
+    parameter_names=("delta", "alpha", "beta"), defaults=(0.2, 1.0, 1.0), rhs=rhs, jacobian=jacobian,
+    parameter_units=("1/s", "1/s**2", "1/(m**2*s**2)"), time_unit="s",
+    run=RunSettings(dt=0.01, duration=40.0, transient=10.0, initial=(1e-3, 0.0), coordinate="x"),
+    quantities=(Quantity("delta", "1/s", "damping rate", bounds=(0.0, math.inf), aliases=("damping",)),),
+    steady=lambda p: np.zeros(2),
+)
+'''
+
+
+@pytest.fixture(scope="module")
+def duffing(tmp_path_factory) -> str:
+    path = tmp_path_factory.mktemp("plugin") / "duffing.py"
+    path.write_text(DUFFING)
+    return f"{path}:DUFFING"
+
+
+def brakevib(cwd: Path, *args: str) -> dict:
+    result = subprocess.run([str(BRAKEVIB), *args, "--json"], cwd=cwd, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-2000:]
+    return json.loads(result.stdout)
+
+
+def damped(t: np.ndarray, x0: float, delta: float, alpha: float) -> np.ndarray:
+    """x(t) of x'' + delta x' + alpha x = 0 from x0 at rest."""
+    sigma, omega = delta / 2, math.sqrt(alpha - delta**2 / 4)
+    return x0 * np.exp(-sigma * t) * (np.cos(omega * t) + sigma / omega * np.sin(omega * t))
+
+
+def test_simulate_follows_the_damped_oscillator(duffing, tmp_path):
+    import xarray as xr
+
+    # amplitude 1e-3 m: the cubic term shifts the frequency by 3/8 beta x0^2 / alpha ~ 4e-7
+    out = brakevib(tmp_path, "simulate", "--system", duffing, "--set", "damping=0.3 1/s", "--set", "alpha=2",
+                   "--duration", "20", "--sample-rate", "10", "-o", "run.nc")  # fmt: skip
+    with xr.open_dataset(tmp_path / "run.nc") as ds:
+        t, x = ds["time"].values, ds["x"].values
+        assert ds["time"].attrs["units"] == "s" and ds["x"].attrs["units"] == "m"
+        assert ds.attrs["delta"] == 0.3 and ds.attrs["delta_unit"] == "1/s"
+    assert t[-1] == pytest.approx(20.0) and t.size == 201
+    np.testing.assert_allclose(x, damped(t, 1e-3, 0.3, 2.0), rtol=0, atol=2e-8)
+    assert out["system"] == "duffing" and out["final_state"]["x"] == pytest.approx(damped(np.array([20.0]), 1e-3, 0.3,
+                                                                                          2.0)[0], abs=2e-8)
+    assert out["equilibrium"] == {"x": 0.0, "v": 0.0}
+    assert out["dominant_frequency_hz"]["x"] == pytest.approx(math.sqrt(2.0 - 0.3**2 / 4) / (2 * math.pi), abs=0.05)
+    assert "stick_fraction" not in out  # no contacts
+
+
+def test_lyapunov_exponents_are_the_real_parts_of_the_eigenvalues(duffing, tmp_path):
+    out = brakevib(tmp_path, "lyapunov", "--system", duffing, "--set", "delta=0.4", "--spectrum", "2",
+                   "--duration", "200", "--transient", "10")  # fmt: skip
+    # eigenvalues at the origin -delta/2 +- i sqrt(alpha - delta^2/4): both exponents -0.2 1/s
+    assert out["units"] == "1/s"
+    np.testing.assert_allclose(out["exponents"], [-0.2, -0.2], atol=0.02)
+    assert all(abs(lam + 0.2) <= 3 * err + 1e-3 for lam, err in zip(out["exponents"], out["uncertainty"]))
+    assert out["two_trajectory"]["largest"] == pytest.approx(-0.2, abs=0.02)
+    assert out["steady_sliding_max_real_eigenvalue"] == pytest.approx(-0.2, rel=1e-12)
+    assert out["sum_of_computed_exponents"] == pytest.approx(-0.4, abs=0.02)  # the trace -delta
+
+
+def test_bifurcation_over_the_damping_is_steady_with_exponent_minus_half_delta(duffing, tmp_path):
+    import xarray as xr
+
+    out = brakevib(tmp_path, "bifurcation", "--system", duffing, "--vary", "damping=0.2:0.6:3", "--lyapunov",
+                   "--duration", "100", "--transient", "10", "--workers", "1", "-o", "bif.nc")  # fmt: skip
+    assert out["system"] == "duffing" and out["values"] == [0.2, 0.4, 0.6] and out["units"] == "1/s"
+    assert out["regime"] == ["steady"] * 3
+    np.testing.assert_allclose(out["largest_lyapunov"], [-0.1, -0.2, -0.3], atol=0.02)
+    with xr.open_dataset(tmp_path / "bif.nc") as ds:
+        assert ds["largest_lyapunov"].attrs["units"] == "1/s" and ds["sample_time"].attrs["units"] == "s"
+
+
+def test_options_the_system_lacks_are_one_line_errors(duffing, tmp_path):
+    for args, message in ((("--pressure", "10"), "--pressure: duffing has no pressure"),
+                          (("--speed", "1"), "--speed: duffing has no sliding speed"),
+                          (("--preset", "table1"), "--preset: duffing has none"),
+                          (("--friction-model", "tanh"), "--friction-model: duffing has no friction law"),
+                          (("--deceleration", "1"), "duffing has none"),
+                          (("--set", "gamma=1"), "unknown parameter 'gamma'")):  # fmt: skip
+        result = subprocess.run([str(BRAKEVIB), "simulate", "--system", duffing, *args], cwd=tmp_path,
+                                capture_output=True, text=True, timeout=120)  # fmt: skip
+        assert result.returncode == 2 and result.stdout == ""
+        assert result.stderr.count("\n") == 1 and result.stderr.startswith("brakevib: error:"), result.stderr
+        assert message in result.stderr

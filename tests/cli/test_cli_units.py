@@ -1,0 +1,41 @@
+"""Every system reports the same units in every run command's JSON and NetCDF: times in its
+time unit (the belt's "s", lorenz's "" dimensionless), rates per that unit."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+BRAKEVIB = Path(sys.executable).with_name("brakevib")
+
+
+def brakevib(cwd: Path, *args: str) -> dict:
+    result = subprocess.run([str(BRAKEVIB), *args, "--json"], cwd=cwd, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-2000:]
+    return json.loads(result.stdout)
+
+
+@pytest.mark.parametrize("system, time, rate, vary", [("belt", "s", "1/s", "c=0.1,0.2"),
+                                                      ("lorenz", "", "", "rho=20,28")])  # fmt: skip
+def test_times_and_rates_in_the_systems_units(system, time, rate, vary, tmp_path):
+    import xarray as xr
+
+    short = ("--duration", "5", "--transient", "1")
+    run = brakevib(tmp_path, "simulate", "--system", system, "--duration", "5", "-o", "run.nc")
+    lyap = brakevib(tmp_path, "lyapunov", "--system", system, *short, "-o", "lyap.nc")
+    bif = brakevib(tmp_path, "bifurcation", "--system", system, "--vary", vary, "--lyapunov", *short, "--workers",
+                   "1", "-o", "bif.nc")  # fmt: skip
+    assert ("period_s" in run) == (time == "s") and ("period" in run) == (time == "")
+    assert lyap["units"] == rate
+    with xr.open_dataset(tmp_path / "run.nc") as ds:
+        assert ds["time"].attrs["units"] == time
+    with xr.open_dataset(tmp_path / "lyap.nc") as ds:
+        assert ds["exponents_tangent"].attrs["units"] == rate and ds["history_time"].attrs["units"] == time
+    with xr.open_dataset(tmp_path / "bif.nc") as ds:
+        assert ds["sample_time"].attrs["units"] == time and ds["period"].attrs["units"] == time
+        assert ds["largest_lyapunov"].attrs["units"] == rate
+    assert bif["units"] == ("N*s/m" if system == "belt" else "")
