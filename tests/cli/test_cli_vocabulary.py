@@ -243,7 +243,7 @@ def test_vary_parser_reads_units_into_the_sweep_unit():
     (["stability", "--critical", "pressure", "--nature", "--friction-model", "event"], "--nature with --friction-model event"),
     (["continuation", "--from-hopf", "--vary", "pressure", "--friction-model", "event"], "use --friction-model sgn"),
     (["simulate", "--friction-model", "event", "--method", "dop853"], "--method with --friction-model event"),
-    (["lyapunov", "--system", "lorenz", "--friction-law", "decaying"], "--friction-law applies to the brake and the belt"),
+    (["lyapunov", "--system", "lorenz", "--friction-law", "decaying"], "--friction-law: lorenz has no friction law"),
     # a speed where there is none, or spelt the old way
     (["lyapunov", "--system", "lorenz", "--speed", "3"], "--speed: lorenz has no sliding speed"),
     (["bifurcation", "--system", "rossler", "--vary", "c=2:3:2", "--speed", "3"], "--speed: rossler has no sliding"),

@@ -103,7 +103,7 @@ def test_cli_reports_period_and_amplitude_of_the_final_cycle(reference):
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["period_s"] == pytest.approx(reference.period, rel=1e-6)
-    assert out["amplitude"] == pytest.approx(reference.amplitude, rel=1e-6)
+    assert out["cycle_amplitude"] == pytest.approx(reference.amplitude, rel=1e-6)
     assert out["friction_law"] == "decaying" and out["friction_model"] == "event"
 
 

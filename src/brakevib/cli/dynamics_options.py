@@ -112,7 +112,7 @@ def system_parameters(system: System, *, pressure=None, speed=None, preset=None,
     ``pressure`` and the :attr:`~brakevib.model.system.System.sliding_speed`, in their
     user units), which win; ``--preset`` and ``--formulation`` where the system has
     presets and formulations, the friction options where ``friction_law`` is one of its
-    packed parameters (``--set delta=...`` is the law's ``--delta``). An option the system
+    packed parameters (``--set delta=...`` is the law's ``--delta``, and wins over it). An option the system
     does not take raises :class:`ParameterError` naming it. ``options`` (a braking stop's
     ``deceleration``, ``speed_profile``) go to the system's builder as given; a speed
     profile, or ``speed_si``, sets the sliding speed (SI) too."""
@@ -121,9 +121,8 @@ def system_parameters(system: System, *, pressure=None, speed=None, preset=None,
     assignments.update(parse_assignments(sets))
     refuse_set_speed(system, assignments)
     with_friction = "friction_law" in system.parameter_names
-    if with_friction and "delta" in assignments:
-        text = assignments.pop("delta")
-        delta = delta if delta is not None else text
+    if with_friction and "delta" in assignments:  # the parameter wins over the law's --delta
+        delta = assignments.pop("delta")
     friction_flags = (("--friction-law", friction_law), ("--friction-model", friction_model), ("--eps", eps),
                       ("--delta", delta))  # fmt: skip
     build: dict[str, Any] = {}

@@ -25,7 +25,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "paper": (".paper", "Regenerate the paper's figures (now: the single-run Figures 6-11 and 15-20)."),
     "periodic-orbit": (".periodic", "One periodic orbit by shooting: period, amplitude, Floquet multipliers, "
                                     "stability."),
-    "simulate": (".simulate", "Simulate the disc brake (or the belt oscillator) once and summarise the response."),
+    "simulate": (".simulate", "Simulate a system once (the disc brake by default) and summarise the response."),
     "stability": (".stability", "Linear stability of steady sliding (complex eigenvalue analysis)."),
 }  # fmt: skip
 """Every command: the module that defines it (and attaches it to :data:`app` when

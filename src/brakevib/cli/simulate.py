@@ -98,13 +98,14 @@ def simulate(pressure, speed, preset, sets, config, system, duration, dt, sample
                              "steps (set --rtol); leave --method out")
     if form is None and system.formulations:
         form = system.formulations[0]
-    z0, init = initial_state(system, p, _pick(initial, cfg, "initial", None), perturbation)
+    # a braking stop starts where it would slide steadily at its starting speed: the steady
+    # state and the step check are those of that start
+    start = system_parameters(system, **choices, **_start_of(stop))[0] if stop else p
+    z0, init = initial_state(system, start, _pick(initial, cfg, "initial", None), perturbation)
     attrs = {**run_attrs(system, p, law, form), "initial_state": init, "perturbation": json.dumps(perturbation)}
     if "deceleration" in stop:
         attrs["deceleration"] = stop["deceleration"]
-    # the step is checked where the run goes at its starting speed (a braking stop has no
-    # steady state of its own)
-    states = visited_states(system, system_parameters(system, **choices, **_start_of(stop))[0] if stop else p, z0)
+    states = visited_states(system, start, z0)
     files = {"output": output, "spectrogram": spectrogram}
     event = law is not None and law.event_driven
     with progress_bar("simulating", enabled=not as_json) as progress:
