@@ -410,8 +410,10 @@ def run_parameters(system: System, p: np.ndarray, law: FrictionLaw | None = None
     for q in system.quantities:
         if q.user_unit not in (None, q.unit) and q.name in out:
             out[f"{q.name}_{q.user_unit.replace('/', '')}"] = q.from_si(out[q.name])
-    if law is not None:
+    if law is not None and "friction_law" in system.parameter_names:
         out.update(friction_law=law.kind, friction_model=law.treatment, eps=law.eps)
+    elif law is not None:  # a friction of the system's own: only its treatment was chosen
+        out["friction_model"] = law.treatment
     elif "friction_law" in system.parameter_names:
         out["friction_law"] = float(p[system.parameter_names.index("friction_law")])
     if formulation is not None:
@@ -424,7 +426,7 @@ def run_attrs(system: System, p: np.ndarray, law: FrictionLaw | None = None, for
     (:meth:`~brakevib.model.friction.FrictionLaw.describe`), the formulation, and each
     parameter's unit as ``NAME_unit``."""
     attrs = run_parameters(system, p, law, formulation)
-    if law is not None:
+    if law is not None and "friction_law" in system.parameter_names:
         attrs.update(law.describe())
     for name in list(attrs):
         unit = system.parameter_unit(name)

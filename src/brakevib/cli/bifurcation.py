@@ -122,14 +122,14 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
 
 
 def _orbit_diagram(run):
-    """The orbit diagram of a non-brake run's system: fixed-step RK4, or event-driven
-    stick-slip for ``--friction-model event`` (the brake's choice is :mod:`brakevib.sweep`'s)."""
+    """The orbit diagram of a run's system without its own ensemble kernels: fixed-step RK4,
+    or event-driven stick-slip on its contacts for ``--friction-model event``."""
     from functools import partial
 
     if run.event_driven:
-        from ..sweep.events import contact_system, event_orbit_diagram
+        from ..sweep.events import event_orbit_diagram
 
-        return partial(event_orbit_diagram, contact_system(run.system))
+        return partial(event_orbit_diagram, run.system.contacts)
     from ..dynamics.orbit import orbit_diagram
 
     return partial(orbit_diagram, run.system)

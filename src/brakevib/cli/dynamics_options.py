@@ -112,7 +112,9 @@ def system_parameters(system: System, *, pressure=None, speed=None, preset=None,
     ``pressure`` and the :attr:`~brakevib.model.system.System.sliding_speed`, in their
     user units), which win; ``--preset`` and ``--formulation`` where the system has
     presets and formulations, the friction options where ``friction_law`` is one of its
-    packed parameters (``--set delta=...`` is the law's ``--delta``, and wins over it). An option the system
+    packed parameters (``--set delta=...`` is the law's ``--delta``, and wins over it), and
+    of those only ``--friction-model`` (event or not) for a system with contacts and a
+    friction of its own. An option the system
     does not take raises :class:`ParameterError` naming it. ``options`` (a braking stop's
     ``deceleration``, ``speed_profile``) go to the system's builder as given; a speed
     profile, or ``speed_si``, sets the sliding speed (SI) too."""
@@ -126,9 +128,15 @@ def system_parameters(system: System, *, pressure=None, speed=None, preset=None,
     friction_flags = (("--friction-law", friction_law), ("--friction-model", friction_model), ("--eps", eps),
                       ("--delta", delta))  # fmt: skip
     build: dict[str, Any] = {}
+    law = None
     if with_friction:
-        build["friction"] = friction_choice(friction_law, friction_model, eps, delta, cfg)
+        law = build["friction"] = friction_choice(friction_law, friction_model, eps, delta, cfg)
     else:
+        if system.contacts is not None and friction_model is not None:
+            # a system with contacts and its own friction: only the treatment is a choice
+            # (the event-driven one, or its smooth right-hand side as written)
+            law = FrictionLaw.of(treatment=friction_model)
+            friction_flags = friction_flags[:1] + friction_flags[2:]
         for flag, value in friction_flags:
             if value is not None:
                 raise ParameterError(f"{flag}: {system.name} has no friction law; set its parameters with --set "
@@ -163,7 +171,9 @@ def system_parameters(system: System, *, pressure=None, speed=None, preset=None,
         speed_si = build["speed_profile"].initial_speed
     if speed_si is not None:
         values[system.sliding_speed] = float(speed_si)
-    return system.vector(values, **build), build.get("friction"), build.get("formulation")
+    if law is not None and law.event_driven and system.contacts is None:
+        raise ParameterError(f"--friction-model event: {system.name} has no frictional contacts to treat event-driven")
+    return system.vector(values, **build), law, build.get("formulation")
 
 
 def initial_state(system: System, p: np.ndarray, initial: str | None, perturbation: dict | None) -> tuple[np.ndarray, str]:

@@ -96,9 +96,9 @@ def _event_exponents(run: Run, k, method, align, interval, blocks, seed, d0) -> 
     event-driven trajectories (:mod:`brakevib.stickslip.lyapunov`); the interval defaults to
     1/100 of the duration."""
     from ..stickslip.lyapunov import saltation_lyapunov, two_trajectory_lyapunov
-    from ..sweep.events import LYAPUNOV_INTERVALS, contact_system
+    from ..sweep.events import LYAPUNOV_INTERVALS
 
-    cs = contact_system(run.system)
+    cs = run.system.contacts
     scale = _scale(run)
     common = dict(transient=run.transient, duration=run.duration,
                   interval=interval or run.duration / LYAPUNOV_INTERVALS,
