@@ -81,9 +81,9 @@ def test_simulate_follows_the_damped_oscillator(duffing, tmp_path):
         assert ds["time"].attrs["units"] == "s" and ds["x"].attrs["units"] == "m"
         assert ds.attrs["delta"] == 0.3 and ds.attrs["delta_unit"] == "1/s"
     assert t[-1] == pytest.approx(20.0) and t.size == 201
-    np.testing.assert_allclose(x, damped(t, 1e-3, 0.3, 2.0), rtol=0, atol=2e-8)
+    np.testing.assert_allclose(x, damped(t, 1e-3, 0.3, 2.0), rtol=0, atol=1e-9)  # measured 3.8e-10
     assert out["system"] == "duffing" and out["final_state"]["x"] == pytest.approx(damped(np.array([20.0]), 1e-3, 0.3,
-                                                                                          2.0)[0], abs=2e-8)
+                                                                                          2.0)[0], abs=1e-9)
     assert out["equilibrium"] == {"x": 0.0, "v": 0.0}
     assert out["dominant_frequency_hz"]["x"] == pytest.approx(math.sqrt(2.0 - 0.3**2 / 4) / (2 * math.pi), abs=0.05)
     assert "stick_fraction" not in out  # no contacts
@@ -94,11 +94,11 @@ def test_lyapunov_exponents_are_the_real_parts_of_the_eigenvalues(duffing, tmp_p
                    "--duration", "200", "--transient", "10")  # fmt: skip
     # eigenvalues at the origin -delta/2 +- i sqrt(alpha - delta^2/4): both exponents -0.2 1/s
     assert out["units"] == "1/s"
-    np.testing.assert_allclose(out["exponents"], [-0.2, -0.2], atol=0.02)
+    np.testing.assert_allclose(out["exponents"], [-0.2, -0.2], atol=0.005)  # measured 5e-4, uncertainty 2e-3
     assert all(abs(lam + 0.2) <= 3 * err + 1e-3 for lam, err in zip(out["exponents"], out["uncertainty"]))
-    assert out["two_trajectory"]["largest"] == pytest.approx(-0.2, abs=0.02)
+    assert out["two_trajectory"]["largest"] == pytest.approx(-0.2, abs=0.005)
     assert out["steady_sliding_max_real_eigenvalue"] == pytest.approx(-0.2, rel=1e-12)
-    assert out["sum_of_computed_exponents"] == pytest.approx(-0.4, abs=0.02)  # the trace -delta
+    assert out["sum_of_computed_exponents"] == pytest.approx(-0.4, abs=1e-6)  # the trace -delta
 
 
 def test_bifurcation_over_the_damping_is_steady_with_exponent_minus_half_delta(duffing, tmp_path):
@@ -108,20 +108,23 @@ def test_bifurcation_over_the_damping_is_steady_with_exponent_minus_half_delta(d
                    "--duration", "100", "--transient", "10", "--workers", "1", "-o", "bif.nc")  # fmt: skip
     assert out["system"] == "duffing" and out["values"] == [0.2, 0.4, 0.6] and out["units"] == "1/s"
     assert out["regime"] == ["steady"] * 3
-    np.testing.assert_allclose(out["largest_lyapunov"], [-0.1, -0.2, -0.3], atol=0.02)
+    np.testing.assert_allclose(out["largest_lyapunov"], [-0.1, -0.2, -0.3], atol=0.005)  # measured <= 2.5e-3
     with xr.open_dataset(tmp_path / "bif.nc") as ds:
         assert ds["largest_lyapunov"].attrs["units"] == "1/s" and ds["sample_time"].attrs["units"] == "s"
 
 
-def test_options_the_system_lacks_are_one_line_errors(duffing, tmp_path):
+def test_options_the_system_lacks_are_one_line_errors(duffing, capsys):
+    from brakevib.cli.main import main
+
     for args, message in ((("--pressure", "10"), "--pressure: duffing has no pressure"),
                           (("--speed", "1"), "--speed: duffing has no sliding speed"),
                           (("--preset", "table1"), "--preset: duffing has none"),
                           (("--friction-model", "tanh"), "--friction-model: duffing has no friction law"),
                           (("--deceleration", "1"), "duffing has none"),
                           (("--set", "gamma=1"), "unknown parameter 'gamma'")):  # fmt: skip
-        result = subprocess.run([str(BRAKEVIB), "simulate", "--system", duffing, *args], cwd=tmp_path,
-                                capture_output=True, text=True, timeout=120)  # fmt: skip
-        assert result.returncode == 2 and result.stdout == ""
-        assert result.stderr.count("\n") == 1 and result.stderr.startswith("brakevib: error:"), result.stderr
-        assert message in result.stderr
+        capsys.readouterr()
+        status = main(["simulate", "--system", duffing, *args])
+        out = capsys.readouterr()
+        assert status == 2 and out.out == ""
+        assert out.err.count("\n") == 1 and out.err.startswith("brakevib: error:"), out.err
+        assert message in out.err
