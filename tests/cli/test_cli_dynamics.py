@@ -1,7 +1,9 @@
 """``brakevib lyapunov`` and ``brakevib bifurcation``: strict JSON, files, one-line errors."""
 
 import json
+import math
 
+import numpy as np
 import pytest
 
 from brakevib.cli.main import main
@@ -116,3 +118,25 @@ def test_bad_input_is_one_line(capsys, argv, message):
     assert out == ""
     assert err.count("\n") == 1 and err.startswith("brakevib: error:")
     assert message in err
+
+
+def test_the_hopf_normal_form_runs_in_the_run_commands(capsys):
+    """The supercritical normal form at mu = 0.25, omega = 2: the cycle r = sqrt(mu) = 0.5 of
+    period 2 pi / omega = pi, exponents 0 and -2 mu on it (Kuznetsov Sec. 3.4)."""
+    hopf = ("--system", "hopf", "--set", "mu=0.25", "--set", "omega=2")
+    status, out, err = _run(capsys, "simulate", *hopf, "--duration", "100", "--json")
+    assert status == 0, err
+    data = _strict(out)
+    assert data["period"] == pytest.approx(math.pi, rel=1e-6) and "period_s" not in data  # dimensionless time
+    assert data["cycle_amplitude"] == pytest.approx(0.5, rel=1e-6)
+    status, out, err = _run(capsys, "lyapunov", *hopf, "--spectrum", "2", "--duration", "100", "--transient", "50",
+                            "--method", "tangent", "--json")  # fmt: skip
+    assert status == 0, err
+    data = _strict(out)
+    assert data["units"] == ""
+    np.testing.assert_allclose(data["exponents"], [0.0, -0.5], atol=1e-3)
+    status, out, err = _run(capsys, "bifurcation", "--system", "hopf", "--vary", "mu=-0.5,0.5", "--duration", "50",
+                            "--transient", "20", "--json")  # fmt: skip
+    assert status == 0, err
+    data = _strict(out)
+    assert data["regime"] == ["steady", "periodic"] and data["period"][1] == pytest.approx(2 * math.pi, rel=1e-6)
