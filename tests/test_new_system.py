@@ -166,7 +166,7 @@ def test_simulate_friction_oscillator_settles_on_closed_form_steady_sliding(caps
     start = steady + np.array([0.0, 0.0, 0.01, 0.0])
     out = tmp_path / "friction.nc"
     duration = 600.0
-    run(capsys, "simulate", "--system", FRICTION, "--initial", ",".join(map(repr, start)), "-t", str(duration),
+    run(capsys, "simulate", "--system", FRICTION, "--initial", ",".join(repr(float(v)) for v in start), "-t", str(duration),
         "--sample-rate", "10", "-o", str(out))  # fmt: skip
     roots = np.roots(_friction_polynomial(p))
     with xr.open_dataset(out) as ds:

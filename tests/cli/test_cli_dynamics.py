@@ -98,7 +98,7 @@ def test_bifurcation_other_system_poincare_up_down(capsys):
 @pytest.mark.parametrize(
     "argv, message",
     [
-        (["bifurcation", "--vary", "warp=1:2:3"], "cannot vary 'warp'"),
+        (["bifurcation", "--vary", "warp=1:2:3"], "unknown parameter 'warp' for system 'brake'"),
         (["bifurcation", "--vary", "speed=1:2"], "expected START:STOP:COUNT"),
         (["bifurcation", "--vary", "speed=1:2:3", "--section", "strobe"], "needs --strobe-period"),
         (["bifurcation", "--vary", "speed=1:2:3", "--coordinate", "x9"], "--coordinate 'x9'"),

@@ -11,7 +11,8 @@ import click
 
 from ..errors import ParameterError
 from ..results import jsonable
-from .dynamics_options import dynamics_options, ensemble_options, parse_run, sweep_engine, system_vary
+from .dynamics_options import (dynamics_options, ensemble_options, orbit_diagram_of, parse_run, sweep_engine,
+                               sweep_json, system_vary)  # fmt: skip
 from .options import brake_options
 from .progress import progress_bar
 
@@ -51,7 +52,6 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
     from ..dynamics.orbit import SWEEPS, OrbitSettings, Section
     from ..sweep.diagram import brake_bifurcation, parse_vary
     from ..units import to_si
-    from .lyapunov import sweep_json
     from .writable import check_writable
 
     check_writable(output=output, plot=plot)
@@ -103,7 +103,7 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
             settings = OrbitSettings(dt=run.dt, duration=run.duration, transient=run.transient, section=sec,
                                      lyapunov=lmethod, d0=d0, align=align_t, seed=seed,
                                      max_samples=max_samples)  # fmt: skip
-            ds = _orbit_diagram(run)(run.p, settings=settings, z0=run.z0, sweep=sweep, **varied,
+            ds = orbit_diagram_of(run)(run.p, settings=settings, z0=run.z0, sweep=sweep, **varied,
                                      workers=workers, progress=progress)  # fmt: skip
     out = sweep_json(ds)
     out["coordinate"] = coordinate
@@ -118,20 +118,6 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
         sys.stdout.write(json.dumps(jsonable(out)) + "\n")
         return
     _print(out, output, plot)
-
-
-def _orbit_diagram(run):
-    """The orbit diagram of a run's system without its own ensemble kernels: fixed-step RK4,
-    or event-driven stick-slip on its contacts for ``--friction-model event``."""
-    from functools import partial
-
-    if run.event_driven:
-        from ..sweep.events import event_orbit_diagram
-
-        return partial(event_orbit_diagram, run.system.contacts)
-    from ..dynamics.orbit import orbit_diagram
-
-    return partial(orbit_diagram, run.system)
 
 
 def _print(out: dict, output, plot) -> None:

@@ -251,6 +251,39 @@ def system_vary(run: Run, text: str) -> dict[str, Any]:
                 long_name=quantity.long_name or quantity.name)  # fmt: skip
 
 
+def orbit_diagram_of(run: Run):
+    """The orbit diagram of a run's system without its own ensemble kernels: fixed-step RK4,
+    or event-driven stick-slip on its contacts for ``--friction-model event``."""
+    from functools import partial
+
+    if run.event_driven:
+        from ..sweep.events import event_orbit_diagram
+
+        return partial(event_orbit_diagram, run.system.contacts)
+    from ..dynamics.orbit import orbit_diagram
+
+    return partial(orbit_diagram, run.system)
+
+
+def sweep_json(ds) -> dict:
+    """The JSON summary of a sweep Dataset (1-D or 2-D)."""
+    name = ds.attrs["parameter"]
+    out = {"system": ds.attrs["system"], "parameter": name, "units": ds[name].attrs.get("units", ""),
+           "values": ds[name].values.tolist()}  # fmt: skip
+    if "second_parameter" in ds.attrs:
+        second = ds.attrs["second_parameter"]
+        out.update(second_parameter=second, second_units=ds[second].attrs.get("units", ""),
+                   second_values=ds[second].values.tolist())  # fmt: skip
+    for var in ("regime", "motion", "largest_lyapunov", "lyapunov_uncertainty", "period", "lyapunov_settled",
+                "lyapunov_transient"):
+        if var in ds:
+            out["uncertainty" if var == "lyapunov_uncertainty" else var] = ds[var].values.tolist()
+    if "direction" in ds.dims:
+        out["direction"] = ds["direction"].values.tolist()
+    out["lyapunov_method"] = ds.attrs.get("lyapunov_method")
+    return out
+
+
 def ensemble_options(command):
     """Options of the sweeps that run on the ensemble engine (after ``dynamics_options``)."""
     options = [

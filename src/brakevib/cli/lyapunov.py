@@ -12,7 +12,8 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..results import jsonable
-from .dynamics_options import Run, dynamics_options, ensemble_options, parse_run, sweep_engine, system_vary
+from .dynamics_options import (Run, dynamics_options, ensemble_options, orbit_diagram_of, parse_run, sweep_engine,
+                               sweep_json, system_vary)  # fmt: skip
 from .options import brake_options
 from .progress import progress_bar
 
@@ -245,7 +246,6 @@ def _title(run: Run) -> str:
 def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, engine, plot, as_json) -> None:
     from ..dynamics.orbit import OrbitSettings, Section
     from ..sweep.diagram import brake_bifurcation, brake_lyapunov_diagram, parse_values, parse_vary
-    from .bifurcation import _orbit_diagram
 
     lmethod = "tangent" if method == "both" else method
     # with the alignment chosen per value the transient is checked per value too, one value
@@ -277,7 +277,7 @@ def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, 
                                  section=Section(run.system.settings.coordinate), lyapunov=lmethod,
                                  d0=d0, align=align, seed=seed, settle=settle)  # fmt: skip
         with progress_bar("Lyapunov sweep", enabled=not as_json) as progress:
-            ds = _orbit_diagram(run)(run.p, settings=settings, z0=run.z0, workers=workers, **varied,
+            ds = orbit_diagram_of(run)(run.p, settings=settings, z0=run.z0, workers=workers, **varied,
                                      progress=progress)  # fmt: skip
     out = sweep_json(ds)
     if "lyapunov_settled" in ds and not bool(ds["lyapunov_settled"].all()):
@@ -295,25 +295,6 @@ def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, 
         sys.stdout.write(json.dumps(jsonable(out)) + "\n")
     else:
         _print_sweep(out, engine.store or engine.netcdf, plot)
-
-
-def sweep_json(ds) -> dict:
-    """The JSON summary of a sweep Dataset (1-D or 2-D)."""
-    name = ds.attrs["parameter"]
-    out = {"system": ds.attrs["system"], "parameter": name, "units": ds[name].attrs.get("units", ""),
-           "values": ds[name].values.tolist()}  # fmt: skip
-    if "second_parameter" in ds.attrs:
-        second = ds.attrs["second_parameter"]
-        out.update(second_parameter=second, second_units=ds[second].attrs.get("units", ""),
-                   second_values=ds[second].values.tolist())  # fmt: skip
-    for var in ("regime", "motion", "largest_lyapunov", "lyapunov_uncertainty", "period", "lyapunov_settled",
-                "lyapunov_transient"):
-        if var in ds:
-            out["uncertainty" if var == "lyapunov_uncertainty" else var] = ds[var].values.tolist()
-    if "direction" in ds.dims:
-        out["direction"] = ds["direction"].values.tolist()
-    out["lyapunov_method"] = ds.attrs.get("lyapunov_method")
-    return out
 
 
 def _print(out: dict, output, plot) -> None:

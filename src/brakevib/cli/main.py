@@ -18,7 +18,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
                                     "parameter."),
     "continuation": (".periodic", "Continue the branch of cycles born at a Hopf point: amplitude, period and "
                                   "stability against one parameter."),
-    "ensemble": (".ensemble", "Sweep the brake over one or two parameters: many runs in one compiled ensemble."),
+    "ensemble": (".ensemble", "Sweep a system (the brake by default) over one or two parameters: many runs in one "
+                              "compiled ensemble."),
     "explore": (".explore", "Interactive explorer of the brake in the browser (a local Bokeh server)."),
     "lyapunov": (".lyapunov", "Lyapunov exponents: the spectrum by tangent dynamics and the largest by two "
                               "trajectories."),

@@ -244,6 +244,13 @@ class FrictionLaw(BaseModel):
         return {"friction_law": self.law, "friction_model": self.treatment, "eps": self.eps, "delta": self.delta}
 
     @classmethod
+    def from_packed(cls, code: float, eps: float, delta: float = 0.0) -> "FrictionLaw":
+        """The law of the entries ``friction_law`` (its kernel code), ``eps`` and ``delta``
+        of a packed parameter vector."""
+        kind = {c: name for name, c in LAW_CODES.items()}[int(code)]
+        return cls.named(kind, float(eps), delta=float(delta))
+
+    @classmethod
     def from_attrs(cls, attrs: dict) -> "FrictionLaw":
         """The law a run's attributes describe (:meth:`describe`, or the legacy kind)."""
         eps = float(attrs.get("eps", 1e-3))

@@ -242,5 +242,11 @@ def BeltProblem(values: Mapping[str, float] | None = None) -> StabilityProblem:
     """The belt oscillator (:data:`~brakevib.model.belt.BELT`) as a
     :class:`StabilityProblem`: parameters by the names of its packed vector (SI)."""
     from ..model.belt import BELT
+    from ..model.friction import FrictionLaw
 
-    return StabilityProblem(BELT, values)
+    values = dict(values or {})
+    friction = None
+    if "friction_law" in values or "eps" in values:  # a packed vector's entries: the law they code
+        friction = FrictionLaw.from_packed(values.pop("friction_law", 0), values.pop("eps", 1e-3),
+                                           values.get("delta", 0.0))  # fmt: skip
+    return StabilityProblem(BELT, values, friction=friction)

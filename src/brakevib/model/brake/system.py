@@ -12,7 +12,7 @@ from typing import Mapping
 import numpy as np
 
 from ...errors import ParameterError
-from ..friction import LAW_CODES, FrictionLaw
+from ..friction import FrictionLaw
 from ..parameters import PARAMETER_GROUPS, PRESETS, BrakeParameters, unit_of
 from ..quantity import Quantity
 from ..system import FastPath, Recorded, RunSettings, System, newton_equilibrium
@@ -94,8 +94,7 @@ def parameters_of(p: np.ndarray) -> BrakeParameters:
 def friction_of(p: np.ndarray) -> FrictionLaw:
     """The friction law inside a packed vector."""
     names = PARAMETER_NAMES
-    kind = {code: name for name, code in LAW_CODES.items()}[int(p[names.index("friction_law")])]
-    return FrictionLaw.named(kind, float(p[names.index("eps")]), delta=float(p[names.index("delta")]))
+    return FrictionLaw.from_packed(p[names.index("friction_law")], p[names.index("eps")], p[names.index("delta")])
 
 
 def steady(p: np.ndarray) -> np.ndarray:
