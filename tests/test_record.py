@@ -178,8 +178,11 @@ def test_an_interrupted_run_keeps_what_it_computed(tmp_path, held):
 
     path = tmp_path / "stop.nc"
     partial = tmp_path / "stop.nc.partial"
+    # a shell's background job ignores SIGINT, and Python keeps an ignored SIGINT ignored:
+    # give the run the default disposition, as a terminal's Ctrl-C finds it
     proc = subprocess.Popen([BRAKEVIB, "simulate", "--deceleration", "2", "-t", "5000", "-o", str(path)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # fmt: skip
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline and not (partial.exists() and partial.stat().st_size > 40_000_000):
         time.sleep(0.2)
