@@ -143,8 +143,6 @@ def test_cli_errors_are_one_line(capsys, tmp_path):
     cases = [
         (["bifurcation", "--vary", "speed=20:80:3", "--resume"], "--resume needs the store"),
         (["bifurcation", "--vary", "speed=20:80:3", "--sweep", "up-down", "--dask", "local:1"], "--sweep fresh"),
-        (["bifurcation", "--system", "lorenz", "--vary", "rho=1:2:3", "-o", str(tmp_path / "l.zarr")],
-         "--dask and Zarr stores apply to sweeps of"),  # until bifurcation runs any system on the engine
         (["lyapunov", "--dask", "local:1"], "apply to sweeps (--vary)"),
         (["bifurcation", "--vary", "speed=20:80:3", "-o", str(tmp_path / "r.zarr"), "--resume"], "cannot resume"),
     ]  # fmt: skip
@@ -152,6 +150,32 @@ def test_cli_errors_are_one_line(capsys, tmp_path):
         assert main(argv) != 0, argv
         err = capsys.readouterr().err.strip()
         assert message in err and len(err.splitlines()) == 1, (argv, err)
+
+
+def test_a_system_without_its_own_kernels_sweeps_into_a_store_as_one_value_per_task(tmp_path, capsys):
+    """bifurcation --system lorenz -o STORE.zarr runs on the generic ensemble kernels and
+    gives the samples and times of the one-value-per-task run (NetCDF) bit for bit, its
+    exponents to rounding (the tangent sums are added in another order); --resume of the
+    finished store computes nothing."""
+    import xarray as xr
+
+    from brakevib.cli.main import main
+
+    argv = ["bifurcation", "--system", "lorenz", "--vary", "rho=20:28:4", "--duration", "20", "--transient", "5",
+            "--lyapunov", "--max-samples", "64", "--workers", "1", "--chunk-size", "2", "--json"]  # fmt: skip
+    assert main(argv + ["-o", str(tmp_path / "l.nc")]) == 0
+    capsys.readouterr()
+    assert main(argv + ["-o", str(tmp_path / "l.zarr")]) == 0
+    report = json.loads(capsys.readouterr().out)["ensemble"]
+    assert (report["computed"], report["skipped"]) == (4, 0)
+    with xr.open_dataset(tmp_path / "l.nc") as one, xr.open_zarr(tmp_path / "l.zarr", group="diagram") as store:
+        for name in ("sample", "sample_time"):
+            np.testing.assert_array_equal(store[name].values, one[name].values, err_msg=name)
+        np.testing.assert_allclose(store["largest_lyapunov"].values, one["largest_lyapunov"].values, rtol=1e-12)
+        assert store.attrs["time_unit"] == "" and store["largest_lyapunov"].attrs["units"] == ""
+    assert main(argv + ["-o", str(tmp_path / "l.zarr"), "--resume"]) == 0
+    report = json.loads(capsys.readouterr().out)["ensemble"]
+    assert (report["computed"], report["skipped"]) == (0, 4)
 
 
 BIFURCATION = ["bifurcation", "--vary", "speed=20:80:48", "--pressure", "6000", "--duration", "0.2", "--transient",
@@ -231,7 +255,7 @@ def test_a_plugin_system_runs_on_the_generic_kernels_into_a_store_and_resumes(tm
     from brakevib.ensemble.orbits import OrbitEnsemble
     from brakevib.model import get_system
 
-    shutil.copy(Path(__file__).with_name("duffing_plugin.py"), tmp_path / "duffing.py")
+    shutil.copy(Path(__file__).parents[1] / "plugins" / "duffing.py", tmp_path / "duffing.py")
     system = get_system(f"{tmp_path / 'duffing.py'}:DUFFING")
     assert system.fast_path is None
     p, deltas, z0 = system.vector({"beta": 0.0}), [0.1, 0.2], np.array([0.1, 0.0])

@@ -11,8 +11,7 @@ import click
 
 from ..errors import ParameterError
 from ..results import jsonable
-from .dynamics_options import (dynamics_options, ensemble_options, orbit_diagram_of, parse_run, sweep_engine,
-                               sweep_json, system_vary)  # fmt: skip
+from .dynamics_options import dynamics_options, ensemble_options, parse_run, sweep_engine, sweep_json, system_sweep
 from .options import brake_options
 from .progress import progress_bar
 
@@ -99,12 +98,10 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
                                    workers=workers, progress=progress, engine=engine.engine,
                                    ensemble=engine.ensemble)  # fmt: skip
         else:
-            varied = system_vary(run, vary)
             settings = OrbitSettings(dt=run.dt, duration=run.duration, transient=run.transient, section=sec,
                                      lyapunov=lmethod, d0=d0, align=align_t, seed=seed,
                                      max_samples=max_samples)  # fmt: skip
-            ds = orbit_diagram_of(run)(run.p, settings=settings, z0=run.z0, sweep=sweep, **varied,
-                                     workers=workers, progress=progress)  # fmt: skip
+            ds = system_sweep(run, vary, settings, sweep=sweep, workers=workers, progress=progress, engine=engine)
     out = sweep_json(ds)
     out["coordinate"] = coordinate
     out["section"] = section

@@ -235,34 +235,21 @@ def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, t
                preset=preset if preset is not None else cfg.get("preset"), **times)  # fmt: skip
 
 
-def system_vary(run: Run, text: str) -> dict[str, Any]:
-    """``--vary NAME=...`` over any of the system's quantities, in its user unit or with a
-    unit: the keyword arguments of :func:`~brakevib.dynamics.orbit.orbit_diagram` (the
-    packed parameters it sets, their SI values, and the axis: the quantity's name, values
-    in its user unit, unit and long name)."""
+def system_sweep(run: Run, vary: str, settings, *, sweep: str = "fresh", workers=None, progress=None,
+                 engine: SweepEngine | None = None):  # fmt: skip
+    """The orbit (and Lyapunov) diagram of a run's system over ``--vary NAME=...`` (any of
+    its quantities, :func:`~brakevib.sweep.diagram.system_bifurcation`): on the ensemble
+    engine where ``engine`` holds one (``--dask``, ``-o STORE.zarr``), else one value per
+    task; fixed-step RK4, or stick-slip on its contacts under ``--friction-model event``."""
+    from ..sweep.diagram import system_bifurcation
     from ..units import split_vary
 
-    name, text = split_vary(text)
+    name, text = split_vary(vary)
     quantity = run.system.quantity(name.strip())
-    shown = quantity.parse_values(text)
-    fields = quantity.fields
-    return dict(parameter=fields[0] if len(fields) == 1 else fields, values=shown * quantity.factor,
-                label=quantity.name, coordinate_values=shown, units=quantity.display_unit,
-                long_name=quantity.long_name or quantity.name)  # fmt: skip
-
-
-def orbit_diagram_of(run: Run):
-    """The orbit diagram of a run's system without its own ensemble kernels: fixed-step RK4,
-    or event-driven stick-slip on its contacts for ``--friction-model event``."""
-    from functools import partial
-
-    if run.event_driven:
-        from ..sweep.events import event_orbit_diagram
-
-        return partial(event_orbit_diagram, run.system.contacts)
-    from ..dynamics.orbit import orbit_diagram
-
-    return partial(orbit_diagram, run.system)
+    return system_bifurcation(run.system, run.p, quantity, quantity.parse_values(text), settings, z0=run.z0,
+                              sweep=sweep, event_driven=run.event_driven, workers=workers, progress=progress,
+                              engine="values" if engine is None else engine.engine,
+                              ensemble=None if engine is None else engine.ensemble)  # fmt: skip
 
 
 def sweep_json(ds) -> dict:
@@ -335,10 +322,11 @@ class SweepEngine:
 
 
 def sweep_engine(run: Run, output, dask, resume, overwrite, chunk_size, workers, metadata: dict) -> SweepEngine:
-    """The :class:`SweepEngine` of a sweep of a system with its own ensemble kernels
-    (:attr:`~brakevib.model.system.System.fast_path`): with ``--dask`` or ``-o STORE.zarr`` the
-    ensemble engine is required (a sweep it cannot run is a one-line error); otherwise it
-    runs where it can, on a local process pool (``--workers``)."""
+    """The :class:`SweepEngine` of a sweep: with ``--dask`` or ``-o STORE.zarr`` the ensemble
+    engine is required, for any system (its own kernels, :attr:`~brakevib.model.system.System.fast_path`,
+    else the generic ones; a sweep the engine cannot run is a one-line error); otherwise a
+    system with its own kernels runs on it where it can, on a local process pool
+    (``--workers``), and any other one value per task."""
     from ..ensemble.executor import make_executor
     from ..ensemble.orbits import OrbitEnsemble
 
@@ -352,12 +340,7 @@ def sweep_engine(run: Run, output, dask, resume, overwrite, chunk_size, workers,
     if chunk_size is not None and chunk_size < 1:
         raise ParameterError(f"--chunk-size {chunk_size}: must be at least 1")
     required = bool(dask) or zarr
-    if run.system.fast_path is None:
-        if required:
-            raise ParameterError(f"--dask and Zarr stores apply to sweeps of systems with their own ensemble kernels; "
-                                 f"{run.system.name} has none")
-        return SweepEngine("values", None, netcdf=output)
-    if run.event_driven and not required:
+    if (run.system.fast_path is None or run.event_driven) and not required:  # one value per task
         return SweepEngine("values", None, netcdf=output)
     if dask is None and workers is not None and workers < 1:
         raise ParameterError(f"--workers {workers}: must be at least 1")

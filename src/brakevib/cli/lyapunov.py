@@ -12,8 +12,8 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..results import jsonable
-from .dynamics_options import (Run, dynamics_options, ensemble_options, orbit_diagram_of, parse_run, sweep_engine,
-                               sweep_json, system_vary)  # fmt: skip
+from .dynamics_options import (Run, dynamics_options, ensemble_options, parse_run, sweep_engine, sweep_json,
+                               system_sweep)  # fmt: skip
 from .options import brake_options
 from .progress import progress_bar
 
@@ -272,13 +272,11 @@ def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, 
         if pressures or speeds:
             raise ParameterError(f"--pressures/--speeds: {run.system.name} has no second sweep parameter; "
                                  "sweep one parameter with --vary")
-        varied = system_vary(run, vary)
         settings = OrbitSettings(dt=run.dt, duration=run.duration, transient=run.transient,
                                  section=Section(run.system.settings.coordinate), lyapunov=lmethod,
                                  d0=d0, align=align, seed=seed, settle=settle)  # fmt: skip
         with progress_bar("Lyapunov sweep", enabled=not as_json) as progress:
-            ds = orbit_diagram_of(run)(run.p, settings=settings, z0=run.z0, workers=workers, **varied,
-                                     progress=progress)  # fmt: skip
+            ds = system_sweep(run, vary, settings, workers=workers, progress=progress, engine=engine)
     out = sweep_json(ds)
     if "lyapunov_settled" in ds and not bool(ds["lyapunov_settled"].all()):
         unsettled = ds[ds.attrs["parameter"]].broadcast_like(ds["lyapunov_settled"]).values[
