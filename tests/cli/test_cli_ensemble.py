@@ -19,7 +19,7 @@ import pytest
 import xarray as xr
 
 BRAKEVIB = Path(sys.executable).with_name("brakevib")
-PLUGIN = Path(__file__).parents[1] / "ensemble" / "duffing_plugin.py"
+PLUGIN = Path(__file__).parents[1] / "plugins" / "duffing.py"
 
 DELTAS = (0.1, 0.2)
 ALPHA = 1.0

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -17,44 +18,14 @@ import pytest
 
 BRAKEVIB = Path(sys.executable).with_name("brakevib")
 
-DUFFING = '''
-import math
-
-import numpy as np
-
-from brakevib.model import Quantity, RunSettings, System
-from brakevib.model.system import jacobian_kernel, rhs_kernel
-
-
-@rhs_kernel
-def rhs(t, z, p, dz):
-    dz[0] = z[1]
-    dz[1] = -p[0] * z[1] - p[1] * z[0] - p[2] * z[0] ** 3
-
-
-@jacobian_kernel
-def jacobian(t, z, p, J):
-    J[0, 0] = 0.0
-    J[0, 1] = 1.0
-    J[1, 0] = -p[1] - 3.0 * p[2] * z[0] ** 2
-    J[1, 1] = -p[0]
-
-
-DUFFING = System(
-    name="duffing", state_names=("x", "v"), state_units=("m", "m/s"), state_long_names=("displacement", "velocity"),
-    parameter_names=("delta", "alpha", "beta"), defaults=(0.2, 1.0, 1.0), rhs=rhs, jacobian=jacobian,
-    parameter_units=("1/s", "1/s**2", "1/(m**2*s**2)"), time_unit="s",
-    run=RunSettings(dt=0.01, duration=40.0, transient=10.0, initial=(1e-3, 0.0), coordinate="x"),
-    quantities=(Quantity("delta", "1/s", "damping rate", bounds=(0.0, math.inf), aliases=("damping",)),),
-    steady=lambda p: np.zeros(2),
-)
-'''
+PLUGIN = Path(__file__).parents[1] / "plugins" / "duffing.py"
 
 
 @pytest.fixture(scope="module")
 def duffing(tmp_path_factory) -> str:
+    """tests/plugins/duffing.py copied outside the package: ``FILE.py:DUFFING``."""
     path = tmp_path_factory.mktemp("plugin") / "duffing.py"
-    path.write_text(DUFFING)
+    shutil.copy(PLUGIN, path)
     return f"{path}:DUFFING"
 
 
@@ -75,7 +46,7 @@ def test_simulate_follows_the_damped_oscillator(duffing, tmp_path):
 
     # amplitude 1e-3 m: the cubic term shifts the frequency by 3/8 beta x0^2 / alpha ~ 4e-7
     out = brakevib(tmp_path, "simulate", "--system", duffing, "--set", "damping=0.3 1/s", "--set", "alpha=2",
-                   "--duration", "20", "--sample-rate", "10", "-o", "run.nc")  # fmt: skip
+                   "--duration", "20", "--initial", "1e-3,0", "--sample-rate", "10", "-o", "run.nc")  # fmt: skip
     with xr.open_dataset(tmp_path / "run.nc") as ds:
         t, x = ds["time"].values, ds["x"].values
         assert ds["time"].attrs["units"] == "s" and ds["x"].attrs["units"] == "m"
@@ -91,7 +62,7 @@ def test_simulate_follows_the_damped_oscillator(duffing, tmp_path):
 
 def test_lyapunov_exponents_are_the_real_parts_of_the_eigenvalues(duffing, tmp_path):
     out = brakevib(tmp_path, "lyapunov", "--system", duffing, "--set", "delta=0.4", "--spectrum", "2",
-                   "--duration", "200", "--transient", "10")  # fmt: skip
+                   "--duration", "200", "--transient", "10", "--initial", "1e-3,0")  # fmt: skip
     # eigenvalues at the origin -delta/2 +- i sqrt(alpha - delta^2/4): both exponents -0.2 1/s
     assert out["units"] == "1/s"
     np.testing.assert_allclose(out["exponents"], [-0.2, -0.2], atol=0.005)  # measured 5e-4, uncertainty 2e-3
@@ -105,7 +76,7 @@ def test_bifurcation_over_the_damping_is_steady_with_exponent_minus_half_delta(d
     import xarray as xr
 
     out = brakevib(tmp_path, "bifurcation", "--system", duffing, "--vary", "damping=0.2:0.6:3", "--lyapunov",
-                   "--duration", "100", "--transient", "10", "--workers", "1", "-o", "bif.nc")  # fmt: skip
+                   "--duration", "100", "--transient", "10", "--initial", "1e-3,0", "--workers", "1", "-o", "bif.nc")  # fmt: skip
     assert out["system"] == "duffing" and out["values"] == [0.2, 0.4, 0.6] and out["units"] == "1/s"
     assert out["regime"] == ["steady"] * 3
     np.testing.assert_allclose(out["largest_lyapunov"], [-0.1, -0.2, -0.3], atol=0.005)  # measured <= 2.5e-3
@@ -121,7 +92,7 @@ def test_options_the_system_lacks_are_one_line_errors(duffing, capsys):
                           (("--preset", "table1"), "--preset: duffing has none"),
                           (("--friction-model", "tanh"), "--friction-model: duffing has no friction law"),
                           (("--deceleration", "1"), "duffing has none"),
-                          (("--set", "gamma=1"), "unknown parameter 'gamma'")):  # fmt: skip
+                          (("--set", "k=1"), "unknown parameter 'k'")):  # fmt: skip
         capsys.readouterr()
         status = main(["simulate", "--system", duffing, *args])
         out = capsys.readouterr()

@@ -6,7 +6,9 @@ file outside the package, loaded with ``--system path/to/duffing.py:DUFFING``.
 State z = (x, v = x'). With gamma = 0 the origin is an equilibrium; its Jacobian
 [[0, 1], [-alpha, -delta]] has the eigenvalues -delta/2 +- sqrt(delta^2/4 - alpha), so
 for alpha > delta^2/4 it is a stable focus whose two Lyapunov exponents both equal
--delta/2 (the tests check every command against these closed forms).
+-delta/2 (the tests check every command against these closed forms). delta may be
+negative (negative damping: an unstable focus), so that a sweep over delta crosses the
+Hopf point delta = 0.
 """
 
 import math
@@ -55,7 +57,7 @@ DUFFING = System(
                           "forcing amplitude", "forcing frequency"),  # fmt: skip
     run=RunSettings(dt=0.01, duration=200.0, transient=100.0, initial=(0.1, 0.0), coordinate="x", window=60.0),
     quantities=(
-        Quantity("delta", "1/s", "damping rate delta", bounds=(0.0, math.inf), span=(0.05, 1.0), aliases=("damping",)),
+        Quantity("delta", "1/s", "damping rate delta", span=(0.05, 1.0), aliases=("damping",)),
         Quantity("alpha", "1/s**2", "linear stiffness alpha", span=(0.5, 2.0), aliases=("stiffness",)),
     ),
     steady=rest,

@@ -240,7 +240,7 @@ def test_a_plugin_systems_orbit_diagram_on_the_ensemble_engine_meets_its_closed_
     from brakevib.sweep.diagram import system_bifurcation
 
     plugin = tmp_path / "duffing.py"
-    shutil.copy(Path(__file__).parents[1] / "ensemble" / "duffing_plugin.py", plugin)
+    shutil.copy(Path(__file__).parents[1] / "plugins" / "duffing.py", plugin)
     system = get_system(f"{plugin}:DUFFING")
     p, deltas = system.vector({"beta": 0.0}), np.array([0.1, 0.2])
     settings = OrbitSettings(dt=0.01, duration=200.0, transient=10.0, section=Section("x"), lyapunov="tangent",
