@@ -349,7 +349,8 @@ def system_bifurcation(
             rates[k] = np.max(np.linalg.eigvals(system.jac(0.0, z, p_k)).real)
         ds["steady_state_rate"] = (q.name, rates, {"units": system.rate_unit, "long_name":
                                    "largest real part of the Jacobian's eigenvalues at the steady state"})  # fmt: skip
-    ds.attrs.update(system=system.spec, time_unit=system.time_unit, rate_unit=system.rate_unit)
+    ds.attrs.update(system=system.name, system_spec=system.spec, time_unit=system.time_unit,
+                    rate_unit=system.rate_unit)  # fmt: skip
     return ds
 
 
