@@ -168,7 +168,7 @@ def test_a_system_without_its_own_kernels_sweeps_into_a_store_as_one_value_per_t
     assert main(argv + ["-o", str(tmp_path / "l.zarr")]) == 0
     report = json.loads(capsys.readouterr().out)["ensemble"]
     assert (report["computed"], report["skipped"]) == (4, 0)
-    with xr.open_dataset(tmp_path / "l.nc") as one, xr.open_zarr(tmp_path / "l.zarr", group="diagram") as store:
+    with xr.open_dataset(tmp_path / "l.nc") as one, xr.open_zarr(tmp_path / "l.zarr", group="diagram", consolidated=False) as store:
         for name in ("sample", "sample_time"):
             np.testing.assert_array_equal(store[name].values, one[name].values, err_msg=name)
         np.testing.assert_allclose(store["largest_lyapunov"].values, one["largest_lyapunov"].values, rtol=1e-12)
