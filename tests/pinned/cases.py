@@ -20,25 +20,35 @@ from __future__ import annotations
 
 import json
 import shutil
-import subprocess
-import sys
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-
-BRAKEVIB = Path(sys.executable).with_name("brakevib")
 
 # a store's bookkeeping: how it was written, not what it holds
 STORE_BOOKKEEPING = ("chunk_checksum", "chunk_done", "chunk_finished_at")
 
 
 def cli(cwd: Path, *args: str) -> str:
-    """Run ``brakevib ARGS`` in ``cwd``; its stdout (it must succeed)."""
-    result = subprocess.run([str(BRAKEVIB), *args], cwd=cwd, capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, f"brakevib {' '.join(args)} failed:\n{result.stderr[-3000:]}"
-    assert "Traceback" not in result.stderr, result.stderr[-3000:]
-    return result.stdout
+    """Run ``brakevib ARGS`` in ``cwd``, in this process (the command's own entry point,
+    :func:`brakevib.cli.main.main`, without a second interpreter's start-up); its stdout
+    (it must succeed)."""
+    import contextlib
+    import io
+    import os
+
+    from brakevib.cli.main import main
+
+    out, err, here = io.StringIO(), io.StringIO(), os.getcwd()
+    try:
+        os.chdir(cwd)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = main(list(args))
+    finally:
+        os.chdir(here)
+    assert code == 0, f"brakevib {' '.join(args)} failed:\n{err.getvalue()[-3000:]}"
+    assert "Traceback" not in err.getvalue(), err.getvalue()[-3000:]
+    return out.getvalue()
 
 
 def _numeric(values: np.ndarray) -> bool:
