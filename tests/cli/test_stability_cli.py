@@ -76,3 +76,24 @@ def test_bad_input_is_one_line_exit_2(capsys, argv, culprit):
     status, out, err = run(capsys, "stability", *argv)
     assert status == 2 and out == ""
     assert err.count("\n") == 1 and culprit in err
+
+
+
+def test_set_delta_is_the_laws_delta_as_in_the_run_commands(capsys):
+    """``--set delta=...`` reads the decaying law's rate as ``--delta`` does (one parsing of
+    the parameters for every command): the same law, the same steady sliding modes."""
+    from brakevib.cli.options import system_values
+    from brakevib.model import BRAKE
+
+    by_set = system_values(BRAKE, sets=("delta=0.05",), friction_law="decaying", config={})
+    by_flag = system_values(BRAKE, delta="0.05", friction_law="decaying", config={})
+    assert by_set.law == by_flag.law and by_set.law.delta == 0.05
+    base = ("stability", "--pressure", "10000", "--speed", "30", "--friction-law", "decaying", "--json")
+    results = []
+    for extra in (("--set", "delta=0.05"), ("--delta", "0.05"), ()):
+        status, out, _ = run(capsys, *base, *extra)
+        assert status == 0
+        results.append(json.loads(out))
+    a, b, c = results
+    assert a["max_real"] == b["max_real"] and a["frequency_hz"] == b["frequency_hz"]
+    assert c["max_real"] != a["max_real"]  # delta matters: the law decays with it

@@ -15,7 +15,7 @@ from ..errors import ParameterError
 from ..model import DEFAULT_SYSTEM, SYSTEM_HELP, get_system
 from ..model.friction import FrictionLaw
 from ..units import to_si
-from .options import friction_choice, friction_options, load_config, parse_assignments, refuse_set_speed
+from .options import friction_options, load_config, parse_assignments, system_values
 
 if TYPE_CHECKING:
     from ..model.system import System
@@ -101,79 +101,12 @@ def _time(value, name: str, default: float, system: System) -> float:
     return to_si(value, name=name, si_unit=system.time_unit)
 
 
-def system_parameters(system: System, *, pressure=None, speed=None, preset=None, sets=(), cfg=None,
-                      friction_law=None, friction_model=None, eps=None, delta=None, formulation=None,
-                      speed_si=None, **options) -> tuple[np.ndarray, FrictionLaw | None, str | None]:  # fmt: skip
-    """The parameter vector the options give ``system`` (:meth:`~brakevib.model.system.System.vector`),
-    its friction law (None for a system without one) and formulation.
-
-    A config's ``[parameters]``, then ``--set NAME=VALUE`` (any of its quantities, SI
-    unless a unit is given), then ``--pressure`` and ``--speed`` (the quantity
-    ``pressure`` and the :attr:`~brakevib.model.system.System.sliding_speed`, in their
-    user units), which win; ``--preset`` and ``--formulation`` where the system has
-    presets and formulations, the friction options where ``friction_law`` is one of its
-    packed parameters (``--set delta=...`` is the law's ``--delta``, and wins over it), and
-    of those only ``--friction-model`` (event or not) for a system with contacts and a
-    friction of its own. An option the system
-    does not take raises :class:`ParameterError` naming it. ``options`` (a braking stop's
-    ``deceleration``, ``speed_profile``) go to the system's builder as given; a speed
-    profile, or ``speed_si``, sets the sliding speed (SI) too."""
-    cfg = cfg or {}
-    assignments = {k: str(v) for k, v in cfg.get("parameters", {}).items()}
-    assignments.update(parse_assignments(sets))
-    refuse_set_speed(system, assignments)
-    with_friction = "friction_law" in system.parameter_names
-    if with_friction and "delta" in assignments:  # the parameter wins over the law's --delta
-        delta = assignments.pop("delta")
-    friction_flags = (("--friction-law", friction_law), ("--friction-model", friction_model), ("--eps", eps),
-                      ("--delta", delta))  # fmt: skip
-    build: dict[str, Any] = {}
-    law = None
-    if with_friction:
-        law = build["friction"] = friction_choice(friction_law, friction_model, eps, delta, cfg)
-    else:
-        if system.contacts is not None and friction_model is not None:
-            # a system with contacts and its own friction: only the treatment is a choice
-            # (the event-driven one, or its smooth right-hand side as written)
-            law = FrictionLaw.of(treatment=friction_model)
-            friction_flags = friction_flags[:1] + friction_flags[2:]
-        for flag, value in friction_flags:
-            if value is not None:
-                raise ParameterError(f"{flag}: {system.name} has no friction law; set its parameters with --set "
-                                     "NAME=VALUE")  # fmt: skip
-    for flag, value, choices in (("--preset", preset if preset is not None else cfg.get("preset"), system.presets),
-                                 ("--formulation", formulation if formulation is not None else cfg.get("formulation"),
-                                  system.formulations)):  # fmt: skip
-        if value is None:
-            continue
-        if not choices:
-            raise ParameterError(f"{flag}: {system.name} has none; set its parameters with --set NAME=VALUE")
-        if value not in choices:
-            raise ParameterError(f"unknown {flag[2:]} {value!r} of {system.name}; known: {', '.join(choices)}")
-        build[flag[2:]] = value
-    values = {}
-    for name, text in assignments.items():
-        quantity = system.quantity(name)
-        values[quantity.name] = quantity.parse(text, what=name)
-    pressure = pressure if pressure is not None else cfg.get("pressure")
-    if pressure is not None:
-        if "pressure" not in system.quantity_names():
-            raise ParameterError(f"--pressure: {system.name} has no pressure; set its parameters with --set NAME=VALUE")
-        values["pressure"] = system.quantity("pressure").parse(pressure)
-    speed = speed if speed is not None else cfg.get("speed")
-    if speed is not None:
-        if not system.sliding_speed:
-            raise ParameterError(f"--speed: {system.name} has no sliding speed; set its parameters with --set "
-                                 "NAME=VALUE")  # fmt: skip
-        values[system.sliding_speed] = system.quantity(system.sliding_speed).parse(speed, what="speed")
-    build.update({k: v for k, v in options.items() if v is not None})
-    if "speed_profile" in build:
-        speed_si = build["speed_profile"].initial_speed
-    if speed_si is not None:
-        values[system.sliding_speed] = float(speed_si)
-    if law is not None and law.event_driven and system.contacts is None:
-        raise ParameterError(f"--friction-model event: {system.name} has no frictional contacts to treat event-driven")
-    return system.vector(values, **build), law, build.get("formulation")
+def system_parameters(system: System, *, cfg=None, **choices) -> tuple[np.ndarray, FrictionLaw | None, str | None]:
+    """The parameter vector the options give ``system`` (:func:`~.options.system_values`,
+    :meth:`~brakevib.model.system.System.vector`), its friction law (None for a system
+    without one) and formulation."""
+    given = system_values(system, config=cfg or {}, **choices)
+    return system.vector(given.values, **given.options), given.law, given.options.get("formulation")
 
 
 def initial_state(system: System, p: np.ndarray, initial: str | None, perturbation: dict | None) -> tuple[np.ndarray, str]:

@@ -214,55 +214,83 @@ class SystemValues:
 
 
 def system_values(system, *, pressure=None, speed=None, preset=None, sets=(), config=None, friction_law=None,
-                  friction_model=None, eps=None, delta=None, formulation=None) -> SystemValues:  # fmt: skip
-    """The parameters of any ``system`` from the shared options, by its descriptor: the
-    config's [parameters] then ``--set NAME=VALUE`` (each read by its quantity, units
-    allowed), ``--pressure`` (the quantity ``pressure``) and ``--speed`` (the system's
-    sliding speed, in its user unit), which win; ``--preset`` and ``--formulation`` where
-    the system has presets and formulations; the friction options where ``friction_law`` is
-    one of its parameters (through the builder when it has one, else as packed values).
-    Anything a system does not have is one :class:`ParameterError` naming it."""
+                  friction_model=None, eps=None, delta=None, formulation=None, speed_si=None,
+                  **extra) -> SystemValues:  # fmt: skip
+    """The parameters of any ``system`` from the shared options, by its descriptor.
+
+    A config's ``[parameters]``, then ``--set NAME=VALUE`` (any of its quantities, SI
+    unless a unit is given), then ``--pressure`` and ``--speed`` (the quantity
+    ``pressure`` and the :attr:`~brakevib.model.system.System.sliding_speed`, in their
+    user units), which win; ``--preset`` and ``--formulation`` where the system has
+    presets and formulations; the friction options where ``friction_law`` is one of its
+    packed parameters (``--set delta=...`` is the law's ``--delta`` and wins over it),
+    through the builder when it has one, else as packed values; of those only
+    ``--friction-model`` (event or not) for a system with contacts and a friction of its
+    own. ``extra`` (a braking stop's ``deceleration``, ``speed_profile``) goes to the
+    builder as given; a speed profile, or ``speed_si``, sets the sliding speed (SI) too.
+    Anything a system does not take is one :class:`ParameterError` naming it."""
     cfg = load_config(config) if not isinstance(config, dict) else config
     assignments = {k: str(v) for k, v in cfg.get("parameters", {}).items()}
     assignments.update(parse_assignments(sets))
     refuse_set_speed(system, assignments)
-    values = {name: system.quantity(name).parse(text) for name, text in assignments.items()}
-    pressure = pressure if pressure is not None else cfg.get("pressure")
-    speed = speed if speed is not None else cfg.get("speed")
-    if pressure is not None:
-        if "pressure" not in system.quantity_names():
-            raise ParameterError(f"--pressure: system {system.name!r} has no pressure; set its parameters with "
-                                 "--set NAME=VALUE")  # fmt: skip
-        values["pressure"] = system.quantity("pressure").parse(pressure, what="pressure")
-    if speed is not None:
-        if not system.sliding_speed:
-            raise ParameterError(f"--speed: system {system.name!r} has no sliding speed; set its parameters with "
-                                 "--set NAME=VALUE")  # fmt: skip
-        q = system.quantity(system.sliding_speed)
-        values[q.name] = q.parse(speed, what="speed")
-    options: dict[str, Any] = {}
-    for flag, value, known in (("--preset", preset or cfg.get("preset"), system.presets),
-                               ("--formulation", formulation or cfg.get("formulation"), system.formulations)):
-        if value is not None:
-            if not known:
-                raise ParameterError(f"{flag} {value}: system {system.name!r} has none; set its parameters with "
-                                     "--set NAME=VALUE")  # fmt: skip
-            options[flag[2:]] = value
+    with_friction = "friction_law" in system.parameter_names
+    if with_friction and "delta" in assignments:  # the parameter wins over the law's --delta
+        delta = assignments.pop("delta")
     flags = (("--friction-law", friction_law), ("--friction-model", friction_model), ("--eps", eps),
              ("--delta", delta))  # fmt: skip
     law = None
-    if "friction_law" not in system.parameter_names:
+    if with_friction:
+        if system.build is not None or any(v is not None for _, v in flags) or \
+                any(k in cfg for k in ("friction_law", "friction_model", "eps", "delta")):  # fmt: skip
+            law = friction_choice(friction_law, friction_model, eps, delta, cfg)
+    else:
+        if system.contacts is not None and friction_model is not None:
+            # a system with contacts and its own friction: only the treatment is a choice
+            # (the event-driven one, or its smooth right-hand side as written)
+            law = FrictionLaw.of(treatment=friction_model)
+            flags = flags[:1] + flags[2:]
         for flag, value in flags:
             if value is not None:
-                raise ParameterError(f"{flag}: system {system.name!r} has no friction law; set its parameters with "
-                                     "--set NAME=VALUE")  # fmt: skip
-    elif system.build is not None:  # the builder takes the law
-        law = options["friction"] = friction_choice(friction_law, friction_model, eps, delta, cfg)
-    elif any(value is not None for _, value in flags) or any(k in cfg for k in ("friction_law", "friction_model")):
-        # the law, treatment, eps and delta as packed values (a --set delta wins)
-        law = friction_choice(friction_law, friction_model, eps, delta, cfg)
-        given = tuple(values)
-        values.setdefault("delta", law.delta)
-        values.update(friction_law=law.code, eps=law.eps)
-        return SystemValues(system, values, options, law, given)
-    return SystemValues(system, values, options, law, tuple(values))
+                raise ParameterError(f"{flag}: {system.name} has no friction law; set its parameters with --set "
+                                     "NAME=VALUE")  # fmt: skip
+    options: dict[str, Any] = {}
+    for flag, value, choices in (("--preset", preset if preset is not None else cfg.get("preset"), system.presets),
+                                 ("--formulation", formulation if formulation is not None else cfg.get("formulation"),
+                                  system.formulations)):  # fmt: skip
+        if value is None:
+            continue
+        if not choices:
+            raise ParameterError(f"{flag}: {system.name} has none; set its parameters with --set NAME=VALUE")
+        if value not in choices:
+            raise ParameterError(f"unknown {flag[2:]} {value!r} of {system.name}; known: {', '.join(choices)}")
+        options[flag[2:]] = value
+    values = {}
+    for name, text in assignments.items():
+        quantity = system.quantity(name)
+        values[quantity.name] = quantity.parse(text, what=name)
+    pressure = pressure if pressure is not None else cfg.get("pressure")
+    if pressure is not None:
+        if "pressure" not in system.quantity_names():
+            raise ParameterError(f"--pressure: {system.name} has no pressure; set its parameters with --set NAME=VALUE")
+        values["pressure"] = system.quantity("pressure").parse(pressure)
+    speed = speed if speed is not None else cfg.get("speed")
+    if speed is not None:
+        if not system.sliding_speed:
+            raise ParameterError(f"--speed: {system.name} has no sliding speed; set its parameters with --set "
+                                 "NAME=VALUE")  # fmt: skip
+        values[system.sliding_speed] = system.quantity(system.sliding_speed).parse(speed, what="speed")
+    options.update({k: v for k, v in extra.items() if v is not None})
+    if "speed_profile" in options:
+        speed_si = options["speed_profile"].initial_speed
+    if speed_si is not None:
+        values[system.sliding_speed] = float(speed_si)
+    if law is not None and law.event_driven and system.contacts is None:
+        raise ParameterError(f"--friction-model event: {system.name} has no frictional contacts to treat event-driven")
+    given = tuple(values)
+    if law is not None and with_friction:
+        if system.build is not None:  # the builder takes the law
+            options["friction"] = law
+        else:  # the law, treatment, eps and delta as packed values (a --set delta wins)
+            values.setdefault("delta", law.delta)
+            values.update(friction_law=law.code, eps=law.eps)
+    return SystemValues(system, values, options, law, given)
