@@ -6,17 +6,18 @@ to the real part -delta/2 of its eigenvalues), and the units it reports are its 
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import math
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-BRAKEVIB = Path(sys.executable).with_name("brakevib")
+from brakevib.cli.main import main
+
 
 PLUGIN = Path(__file__).parents[1] / "plugins" / "duffing.py"
 
@@ -30,9 +31,11 @@ def duffing(tmp_path_factory) -> str:
 
 
 def brakevib(cwd: Path, *args: str) -> dict:
-    result = subprocess.run([str(BRAKEVIB), *args, "--json"], cwd=cwd, capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, result.stderr[-2000:]
-    return json.loads(result.stdout)
+    """``brakevib ARGS --json`` in ``cwd``, in this process (the command's entry point)."""
+    out = io.StringIO()
+    with contextlib.chdir(cwd), contextlib.redirect_stdout(out):
+        assert main([*args, "--json"]) == 0, args
+    return json.loads(out.getvalue())
 
 
 def damped(t: np.ndarray, x0: float, delta: float, alpha: float) -> np.ndarray:

@@ -3,20 +3,22 @@ time unit (the belt's "s", lorenz's "" dimensionless), rates per that unit."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-BRAKEVIB = Path(sys.executable).with_name("brakevib")
+from brakevib.cli.main import main
 
 
 def brakevib(cwd: Path, *args: str) -> dict:
-    result = subprocess.run([str(BRAKEVIB), *args, "--json"], cwd=cwd, capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, result.stderr[-2000:]
-    return json.loads(result.stdout)
+    """``brakevib ARGS --json`` in ``cwd``, in this process (the command's entry point)."""
+    out = io.StringIO()
+    with contextlib.chdir(cwd), contextlib.redirect_stdout(out):
+        assert main([*args, "--json"]) == 0, args
+    return json.loads(out.getvalue())
 
 
 @pytest.mark.parametrize("system, time, rate, vary", [("belt", "s", "1/s", "c=0.1,0.2"),
