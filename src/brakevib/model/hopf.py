@@ -13,8 +13,7 @@ period 2 pi / omega, and its radial Floquet multiplier is exp(T d(r')/dr) (Kuzne
   (unstable) is born at the Hopf point mu = 0 on the side mu < 0 and meets the large one
   (stable) in a fold of cycles at mu = -1/4, r^2 = 1/2.
 
-Not in :data:`brakevib.model.SYSTEMS` (the registry of the run commands); the
-periodic-orbit tools know it as ``hopf``.
+A built-in system (``--system hopf`` in every command, :data:`brakevib.model.BUILTIN`).
 """
 
 from __future__ import annotations
