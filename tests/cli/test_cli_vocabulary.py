@@ -243,7 +243,6 @@ def test_vary_parser_reads_units_into_the_sweep_unit():
     # a treatment a command cannot run
     (["ensemble", "--vary", "pressure=4000", "--friction-model", "event"], "--friction-model event: the ensemble"),
     (["stability", "--critical", "pressure", "--nature", "--friction-model", "event"], "--nature with --friction-model event"),
-    (["continuation", "--from-hopf", "--vary", "pressure", "--friction-model", "event"], "use --friction-model sgn"),
     (["simulate", "--friction-model", "event", "--method", "dop853"], "--method with --friction-model event"),
     (["lyapunov", "--system", "lorenz", "--friction-law", "decaying"], "--friction-law: lorenz has no friction law"),
     # a speed where there is none, or spelt the old way

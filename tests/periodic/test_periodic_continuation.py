@@ -13,8 +13,8 @@ import pytest
 from brakevib.model.belt import BELT, BELT_CONTACTS
 from brakevib.model.friction import FrictionLaw
 from brakevib.model.hopf import HOPF, SUBCRITICAL
-from brakevib.periodic import (ContinuationSettings, EventFlow, SmoothFlow, continue_from_hopf, continue_through_grazing,
-                               family_of, steady_branch)  # fmt: skip
+from brakevib.periodic import (ContinuationSettings, EventFlow, SlidingFlow, continue_from_hopf,
+                               continue_through_grazing, family_of, steady_branch)  # fmt: skip
 from brakevib.simulation import belt_vector
 from brakevib.stability import BeltProblem, BrakeProblem, StabilityProblem, critical_value
 from brakevib.stickslip import integrate_events
@@ -128,8 +128,8 @@ def decaying_belt():
     p = belt_vector({**DECAYING_BELT, "belt_speed": 1.0}, FrictionLaw.of("decaying", "sgn"))
     problem = BeltProblem(dict(zip(problem_names(), p)))
     onset = critical_value(problem, "belt_speed", 0.5, 10.0)
-    # a trial orbit past grazing meets the jump of sgn friction: give it up early
-    family = family_of(problem, "belt_speed", flow=SmoothFlow(problem.system, max_evaluations=30_000))
+    # every contact held sliding: trial orbits past grazing are virtual cycles, not stuck on the jump of sgn
+    family = family_of(problem, "belt_speed", flow=SlidingFlow(problem.system))
     branch = continue_from_hopf(problem, "belt_speed", onset.critical_value, family=family,
                                 settings=ContinuationSettings(max_points=120, parameter_scale=0.3, max_step=0.5))
     return problem, onset, branch
@@ -180,8 +180,7 @@ def test_stick_slip_cycle_disappears_where_the_unstable_branch_grazes(decaying_b
 def decaying_brake():
     problem = BrakeProblem(friction=FrictionLaw.of("decaying", "sgn", delta=0.05))
     onset = critical_value(problem, "pressure", 1000, 100000, fixed={"speed": 30})
-    family = family_of(problem, "pressure", fixed={"speed": 30}, coordinate="x2",
-                       flow=SmoothFlow(problem.system, max_evaluations=60_000))
+    family = family_of(problem, "pressure", fixed={"speed": 30}, coordinate="x2", flow=SlidingFlow(problem.system))
     branch = continue_from_hopf(problem, "pressure", onset.critical_value, fixed={"speed": 30}, family=family,
                                 settings=ContinuationSettings(max_points=60, parameter_scale=0.05 * onset.critical_value,
                                                               max_step=0.5))  # fmt: skip

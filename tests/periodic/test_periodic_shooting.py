@@ -11,7 +11,8 @@ import pytest
 from brakevib.model.belt import BELT_CONTACTS
 from brakevib.model.friction import FrictionLaw
 from brakevib.model.hopf import HOPF
-from brakevib.periodic import ConvergenceError, EventFlow, SmoothFlow, guess_from_simulation, shoot
+from brakevib.errors import DivergenceError
+from brakevib.periodic import ConvergenceError, EventFlow, SlidingFlow, SmoothFlow, guess_from_simulation, shoot
 from brakevib.periodic.shooting import guess_from_mode
 from brakevib.simulation import belt_vector
 from brakevib.stability import BeltProblem, BrakeProblem
@@ -101,6 +102,30 @@ def test_brake_cycle_monodromy_matches_finite_differences(brake_cycle):
     err = np.linalg.inv(S) @ (M - orbit.monodromy) @ S
     assert np.max(np.abs(err)) < 1e-5 * np.max(np.abs(np.linalg.inv(S) @ M @ S))
     assert orbit.stable  # supercritical onset: the small cycle above it attracts
+
+
+def test_sliding_flow_is_the_sgn_flow_while_sliding_and_goes_on_past_grazing(brake_cycle):
+    """Holding the pads in slip changes nothing while they slide: over the brake's cycle
+    at 12600 N the end state and the monodromy are the sgn flow's. From the same cycle
+    blown up fourfold the disc overtakes the pads: the sgn flow's orbit sticks and its
+    step control crawls on the jump (what stopped the cubic law's branch before grazing),
+    the sliding flow goes on, its sliding velocity rising through 0 smoothly."""
+    from brakevib.stability.problem import sliding_margin
+
+    flow, p, orbit = brake_cycle
+    sliding = SlidingFlow(flow.system)
+    a, b = flow(orbit.state, orbit.period, p), sliding(orbit.state, orbit.period, p)
+    scale = np.maximum(orbit.amplitudes, 1e-3 * orbit.amplitudes.max())
+    assert np.max(np.abs(a.end - b.end) / scale) < 1e-9
+    S = np.diag(scale)
+    assert np.max(np.abs(np.linalg.inv(S) @ (a.monodromy - b.monodromy) @ S)) < 1e-7
+    assert np.array_equal(sliding.field(orbit.state, p), flow.field(orbit.state, p))
+    z_eq = BrakeProblem().equilibrium(p)
+    far = z_eq + 4.0 * (orbit.state - z_eq)
+    with pytest.raises(DivergenceError, match="evaluations"):
+        SmoothFlow(flow.system, max_evaluations=60_000)(far, orbit.period, p, False)
+    run = sliding(far, orbit.period, p, False)
+    assert sliding_margin(flow.system, run.states, p) > 0.5  # m/s (0.93): past grazing, no stick
 
 
 @pytest.fixture(scope="module")

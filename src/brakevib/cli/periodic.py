@@ -190,15 +190,16 @@ def periodic_orbit(pressure, speed, preset, sets, config, system_name, friction_
 @click.option("--output", "-o", type=click.Path(path_type=Path), default=None, help="write the branch as NetCDF (.nc)")
 @click.option("--plot", type=click.Path(path_type=Path), default=None, help="write the bifurcation diagram (.png)")
 @click.option("--through-grazing/--stop-at-grazing", "through_grazing", default=True, show_default=True,
-              help="where the smooth cycle grazes (sgn friction), go on along the stick-slip branch with the "
-                   "event-driven flow (saltation monodromy), or stop there")  # fmt: skip
+              help="where the smooth cycle grazes (any friction treatment but tanh), go on along the stick-slip "
+                   "branch with the event-driven flow (saltation monodromy), or stop there")  # fmt: skip
 def continuation(pressure, speed, preset, sets, config, system_name, friction_law, friction_model, eps, delta,
                  formulation, coordinate, as_json, from_hopf, vary, range_, max_points, step, samples, output,
                  plot, through_grazing) -> None:  # fmt: skip
     """Continue the branch of cycles born at a Hopf point: amplitude, period and stability
-    against one parameter, with folds, period doublings and torus points, and (sgn
-    friction) on through grazing along the stick-slip branch."""
-    from ..periodic import ContinuationSettings, continue_from_hopf, family_of, steady_branch
+    against one parameter, with folds, period doublings and torus points, and (friction
+    with its jump at vr = 0: every treatment but tanh) on through grazing along the
+    stick-slip branch."""
+    from ..periodic import ContinuationSettings, SlidingFlow, continue_from_hopf, family_of, steady_branch
     from ..results import save
     from ..stability import critical_value
     from .stability import _parse_bounds, default_range
@@ -212,9 +213,6 @@ def continuation(pressure, speed, preset, sets, config, system_name, friction_la
         output_format(output, (".nc",))
     s = _setup(system_name, pressure, speed, preset, sets, config, friction_law, friction_model, eps, delta,
                formulation, coordinate)  # fmt: skip
-    if s.event:
-        raise ParameterError("continuation from a Hopf point follows smooth cycles: use --friction-model sgn (the "
-                             "branch goes on through grazing along stick-slip cycles) or tanh")  # fmt: skip
     problem = s.problem
     problem.check_name(vary)
     if range_ is None:
@@ -229,11 +227,14 @@ def continuation(pressure, speed, preset, sets, config, system_name, friction_la
     scale = 0.05 * abs(onset.critical_value) or None
     settings = ContinuationSettings(step=step, max_step=max(step, 0.5), max_points=max_points, bounds=(low, high),
                                     parameter_scale=scale)  # fmt: skip
-    family = family_of(problem, vary, flow=s.flow, coordinate=s.coordinate)
+    # a law with a jump at vr = 0 (every treatment but tanh): the smooth cycles with every contact held sliding,
+    # which go on past grazing as virtual cycles, so that the sliding margin's zero can be located
+    jump = problem.system.contacts is not None and s.treatment != "tanh"
+    family = family_of(problem, vary, flow=SlidingFlow(problem.system) if jump else s.flow, coordinate=s.coordinate)
     with progress_bar(f"continuation in {vary}", enabled=not as_json) as progress:
         branch = continue_from_hopf(problem, vary, onset.critical_value, family=family, settings=settings,
                                     progress=progress)  # fmt: skip
-    if through_grazing and branch.stopped == "grazing" and s.treatment == "sgn":
+    if through_grazing and branch.stopped == "grazing" and jump:
         from ..periodic import EventFlow, continue_through_grazing
         from ..sweep.events import contact_system
 

@@ -27,7 +27,11 @@ of the tangent changes sign: a real multiplier passes +1), period doubling (a re
 multiplier passes -1), torus bifurcations (a complex pair leaves the unit circle), and,
 for friction models in a smooth treatment, *grazing*: the cycle's sliding velocity
 reaches zero, where stick-slip begins and the smooth branch ends. Each is located by
-regula falsi (Illinois) on a continuous test function along the arclength.
+regula falsi (Illinois) on a continuous test function along the arclength. For a law
+with its jump at vr = 0 the smooth cycles come from the flow with every contact held
+sliding (:class:`~.shooting.SlidingFlow`): past grazing its cycles are virtual, so the
+sliding margin (refined between samples) changes sign along the branch and its zero is
+found like any other.
 
 *Through grazing* (:func:`continue_through_grazing`): the family switches to the
 event-driven flow, the stick-slip cycle beside the grazing cycle is shot and continued,
@@ -48,7 +52,8 @@ import xarray as xr
 from .._version import __version__
 from ..errors import BrakevibError, DivergenceError, ParameterError
 from . import floquet
-from .shooting import Flow, PeriodicOrbit, SmoothFlow, least_stable_pair, orbit_from, state_scale
+from .shooting import (Flow, PeriodicOrbit, SmoothFlow, least_stable_pair, orbit_from, refined_extreme,
+                       state_scale)  # fmt: skip
 
 SPECIAL_TYPES = ("hopf", "fold", "period-doubling", "torus", "grazing")
 POINT_KINDS = ("smooth", "stick-slip")
@@ -335,9 +340,27 @@ def _correct(family: Family, Y0: np.ndarray, scale: np.ndarray, normal_s: np.nda
 def _point(family: Family, Y, p, res, tangent, scale, iterations, settings) -> BranchPoint:
     n = Y.size - 2
     orbit = orbit_from(family.flow, p, Y[:n], Y[n], res, iterations, 0.0, settings.stability_tolerance)
-    margin = family.margin(orbit.states, p) if family.margin is not None else math.nan
+    margin = _cycle_margin(family, orbit) if family.margin is not None else math.nan
     kind = "stick-slip" if family.flow.kind == "event" and orbit.transitions > 0 else "smooth"
     return BranchPoint(float(Y[n + 1]), orbit, tangent, scale, margin, iterations, kind)
+
+
+def _cycle_margin(family: Family, orbit: PeriodicOrbit) -> float:
+    """``family.margin`` over a cycle, its peak refined by the cubic Hermite interpolant
+    (:func:`~.shooting.refined_extreme`, the margin's rate by a central difference along
+    the flow), so that grazing is located to the integration's accuracy: the largest of
+    the samples alone misses a peak of a sliding velocity of amplitude V by up to
+    V (pi / samples)^2 / 2 (6e-5 m/s on the brake at 30 km/h)."""
+    p = orbit.p
+    z = orbit.states[:-1]
+    values = np.array([family.margin(row[None, :], p) for row in z])
+    step = 1e-6 * orbit.period
+
+    def rate(i: int) -> float:
+        ahead = step * family.flow.field(z[i], p)
+        return (family.margin((z[i] + ahead)[None, :], p) - family.margin((z[i] - ahead)[None, :], p)) / (2 * step)
+
+    return float(refined_extreme(orbit.times, values, rate, 1.0))
 
 
 def _scale(orbit: PeriodicOrbit, reference: np.ndarray, settings, parameter_scale: float) -> np.ndarray:
@@ -662,7 +685,8 @@ def continue_through_grazing(branch: Branch, event_flow: Flow, *, settings: Cont
         if not extreme:
             note = "at grazing, but the stick-slip branch comes back past the grazing value"
         combined.special.append(_special("fold", g, first - 1, branch.family, note))
-    else:
+    else:  # the smooth branch's grazing point, now on the combined branch's grazing cycle
+        combined.special = [sp for sp in combined.special if sp.type != "grazing"]
         combined.special.append(SpecialPoint("grazing", g.value, first - 1, g.orbit.period,
                                              float(g.orbit.amplitudes[branch.family.response]), g.orbit.multipliers,
                                              "the branch passes through grazing onto stick-slip cycles"))  # fmt: skip

@@ -110,9 +110,13 @@ class SmoothFlow:
         p = np.ascontiguousarray(p, dtype=float)
         return self._dop853(z0, T, p, tangent)
 
+    def _kernels(self, p: np.ndarray):
+        """The compiled right-hand side and Jacobian the integration calls, (t, z, p, out)."""
+        return self.system.rhs, self.system.jacobian
+
     def _dop853(self, z0, T, p, tangent):
         n = self.system.dimension
-        rhs, jac = self.system.rhs, self.system.jacobian
+        rhs, jac = self._kernels(p)
         dz = np.empty(n)
         J = np.zeros((n, n))
 
@@ -150,6 +154,44 @@ class SmoothFlow:
         end = sol.y[:n, -1].copy()
         M = sol.y[n:, -1].reshape(n, n).copy() if tangent else None
         return FlowResult(end, M, self.field(end, p), self.field(z0, p), sol.t, sol.y[:n].T.copy())
+
+
+@dataclass(frozen=True)
+class SlidingFlow(SmoothFlow):
+    """Flow of a friction system with every contact held in the slip mode of its steady
+    sliding direction (the contacts' mode kernels, :mod:`brakevib.model.contacts`): the
+    law's sgn replaced by that direction, a smooth vector field equal to the sgn and the
+    event-driven flow while every contact slides, continued analytically past vr = 0.
+    Its cycles are the friction system's smooth cycles while their sliding margin is
+    negative and *virtual* ones past grazing, so that along a branch the margin is a
+    smooth test function whose zero is the grazing cycle, as in the continuation of
+    Filippov systems by SlideCont (Dercole & Kuznetsov, ACM Trans. Math. Softw. 31, 2005).
+    The sgn flow cannot be continued there: a trial orbit that reaches vr = 0 sticks, and
+    its step control crawls on the jump."""
+
+    kind: str = "sliding-dop853"
+
+    def __post_init__(self):
+        if self.system.contacts is None:
+            raise ParameterError(f"system {self.system.name!r} has no friction contacts to hold sliding")
+
+    def modes(self, p: np.ndarray) -> np.ndarray:
+        """The slip mode of every contact: the sign of its sliding velocity at steady
+        sliding (that of :func:`~brakevib.stability.problem.sliding_margin`)."""
+        from ..stability.problem import _sliding_directions
+
+        return _sliding_directions(self.system, np.ascontiguousarray(p, dtype=float)).astype(np.int64)
+
+    def _kernels(self, p: np.ndarray):
+        contacts = self.system.contacts
+        rhs, jac, modes = contacts.rhs, contacts.jacobian, self.modes(p)
+        return (lambda t, z, p, out: rhs(t, z, p, modes, out)), (lambda t, z, p, out: jac(t, z, p, modes, out))
+
+    def field(self, z: np.ndarray, p: np.ndarray) -> np.ndarray:
+        from ..integrate.saltation import mode_field
+
+        p = np.ascontiguousarray(p, dtype=float)
+        return mode_field(self.system.contacts, 0.0, np.asarray(z, dtype=float), p, self.modes(p))
 
 
 @dataclass(frozen=True)
@@ -222,9 +264,8 @@ def extremes(times: np.ndarray, states: np.ndarray, field: Callable[[np.ndarray]
     repeats the first), each refined by the cubic Hermite interpolant (values and
     ``field(z)`` = dz/dt) on the two sample intervals beside the extreme sample, wrapping
     around the period: error O(h^4) in the sample spacing h instead of O(h^2)."""
-    t, z = times[:-1], states[:-1]
+    z = states[:-1]
     m, n = z.shape
-    period = times[-1] - times[0]
     fields: dict[int, np.ndarray] = {}
 
     def f(i):
@@ -235,19 +276,29 @@ def extremes(times: np.ndarray, states: np.ndarray, field: Callable[[np.ndarray]
 
     lo, hi = np.empty(n), np.empty(n)
     for k in range(n):
-        for sign, out in ((-1.0, lo), (1.0, hi)):
-            j = int(np.argmax(sign * z[:, k]))
-            best = z[j, k]
-            if m > 3:
-                for a in (j - 1, j):
-                    b = a + 1
-                    ta = t[a % m] - (period if a < 0 else 0.0)
-                    tb = t[b % m] + (period if b >= m else 0.0)
-                    y = _hermite_extreme(ta, tb, z[a % m, k], z[b % m, k], f(a)[k], f(b)[k], sign)
-                    if y is not None and sign * y > sign * best:
-                        best = y
-            out[k] = best
+        lo[k] = refined_extreme(times, z[:, k], lambda i: f(i)[k], -1.0)
+        hi[k] = refined_extreme(times, z[:, k], lambda i: f(i)[k], 1.0)
     return lo, hi
+
+
+def refined_extreme(times: np.ndarray, values: np.ndarray, rate: Callable[[int], float], sign: float) -> float:
+    """The maximum (``sign`` +1) or minimum (-1) over one period of a signal sampled at
+    ``times`` (one more than ``values``: the last time closes the period), refined by the
+    cubic Hermite interpolant (values and ``rate(i)``, the time derivative at sample i)
+    on the two sample intervals beside the extreme sample, wrapping around the period."""
+    t, m = times[:-1], values.shape[0]
+    period = times[-1] - times[0]
+    j = int(np.argmax(sign * values))
+    best = values[j]
+    if m > 3:
+        for a in (j - 1, j):
+            b = a + 1
+            ta = t[a % m] - (period if a < 0 else 0.0)
+            tb = t[b % m] + (period if b >= m else 0.0)
+            y = _hermite_extreme(ta, tb, values[a % m], values[b % m], rate(a % m), rate(b % m), sign)
+            if y is not None and sign * y > sign * best:
+                best = y
+    return best
 
 
 @dataclass(frozen=True)
