@@ -20,6 +20,9 @@ Measured, on the machine at hand:
    commands (an empty numba cache): ``--only startup`` runs just these.
 9. peak memory (RSS) and wall time of ``brakevib simulate --duration 200 -o run.nc``
    (2e7 RK4 steps, its record streamed to the file); ``--only memory`` runs only this.
+10. a regularised law: ``brakevib lyapunov`` of the tanh brake at 15 kN, which integrates
+    adaptively (the stable RK4 step is 4.3e-8 s), against the fixed-step cost extrapolated
+    from short RK4 runs; ``--only stiff`` runs only this.
 """
 
 from __future__ import annotations
@@ -142,6 +145,64 @@ def bench_bifurcation(count: int = 201):
     out["threads_seconds"] = time.perf_counter() - t
     out["steps"] = count * 1_000_000
     return out
+
+
+# -- 10: a regularised law -------------------------------------------------------------------
+
+STIFF_COMMAND = ["lyapunov", "--pressure", "15000", "--friction-model", "tanh", "--json"]
+
+
+def bench_stiff_lyapunov(probe: float = 2e-3, dt: float = 4e-8) -> dict:
+    """``brakevib lyapunov`` of the tanh brake at 15 kN (eps = 1e-3 m/s) as it runs (auto:
+    the adaptive stiff integrator), from start to exit, against fixed-step RK4 at ``dt``
+    (below the stable 4.3e-8 s): NOT run (hundreds of seconds) but EXTRAPOLATED from
+    ``probe`` s of brake time of each of its compiled pieces (the state, one tangent
+    vector, two trajectories) to the brake time the command integrates: its transient
+    twice (the tangent and the two-trajectory runs settle their own), and for each
+    method two frames over the alignment and the duration (``--align auto``)."""
+    from brakevib.dynamics._kernels import tangent_segment, two_trajectory_segment
+    from brakevib.integrate.choice import stable_step
+
+    brakevib = Path(sys.executable).parent / "brakevib"
+    t = time.perf_counter()
+    done = subprocess.run([str(brakevib), *STIFF_COMMAND], capture_output=True, text=True, check=True)
+    seconds = time.perf_counter() - t
+    info = json.loads(done.stdout)
+    s = info["settings"]
+    p = BRAKE.vector({"pressure": 15000.0}, friction="tanh")
+    z0 = BRAKE.steady_state(p)
+    z0[8] += 0.1  # a kick of the disc: the pads stick and slip
+    n = int(round(probe / dt))
+    weights, W = np.ones(12), np.eye(12)[:, :1].copy()
+    pieces = {
+        "state": lambda z: rk4_segment(BRAKE.rhs, z, p, 0.0, dt, 1, n, np.empty((1, 12)), 1e3),
+        "tangent": lambda z: tangent_segment(BRAKE.rhs, BRAKE.jacobian, z, W.copy(), p, 0.0, dt, n // 10, 10, weights,
+                                             np.zeros((n // 10, 1)), np.zeros(n // 10), 1e3),
+        "two_trajectory": lambda z: two_trajectory_segment(BRAKE.rhs, z, z + 1e-9, p, 0.0, dt, n // 10, 10, 1e-9,
+                                                           weights, np.zeros(n // 10), 1e3),
+    }  # fmt: skip
+    per_second = {}
+    for name, piece in pieces.items():
+        piece(z0.copy())  # compiled, or loaded from the cache, before the clock starts
+        per_second[name] = best_of(lambda: piece(z0.copy()), repeat=2) / probe
+    brake_time = {"state": 2 * s["transient"], "tangent": 2 * (s["align"] + s["duration"]),
+                  "two_trajectory": 2 * (s["align"] + s["duration"])}  # fmt: skip
+    estimate = sum(per_second[k] * brake_time[k] for k in pieces)
+    return {"command": "brakevib " + " ".join(STIFF_COMMAND), "command_seconds": seconds,
+            "integrator": s.get("integrator", "rk4"), "rk4_stable_step": stable_step(BRAKE, p, [z0, BRAKE.steady_state(p)])[0],
+            "largest": info["exponents"][0], "uncertainty": info["uncertainty"][0], "transient": s["transient"],
+            "align": s["align"], "duration": s["duration"], "rk4_dt": dt, "rk4_probe_brake_seconds": probe,
+            "rk4_seconds_per_brake_second": per_second, "brake_seconds": brake_time,
+            "rk4_estimated_seconds": estimate, "speedup_estimated": estimate / seconds}  # fmt: skip
+
+
+def report_stiff(results: dict) -> None:
+    results["stiff_lyapunov"] = r = bench_stiff_lyapunov()
+    print(f"\n10. `{r['command']}` (integrator {r['integrator']}; RK4 stable below {r['rk4_stable_step']:.2g} s): "
+          f"{r['command_seconds']:.1f} s from start to exit, lambda_1 = {r['largest']:.3g} +- {r['uncertainty']:.2g} 1/s "
+          f"(transient {r['transient']:g} s, align {r['align']:g} s, duration {r['duration']:g} s); fixed-step RK4 at "
+          f"dt = {r['rk4_dt']:g} s EXTRAPOLATED from {r['rk4_probe_brake_seconds']:g} s runs: about "
+          f"{r['rk4_estimated_seconds']:.0f} s ({r['speedup_estimated']:.1f}x)")  # fmt: skip
 
 
 # -- 4: flops ------------------------------------------------------------------------------
@@ -526,9 +587,9 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results"))
     parser.add_argument("--quick", action="store_true",
                         help="every item, smaller: fewer sizes, a 21-value diagram, fewer work-precision points")
-    parser.add_argument("--only", choices=["startup", "memory"], default=None,
-                        help="run only this item (startup: 8, memory: 9, the peak memory of a 200 s run); its "
-                             "results replace theirs in an existing bench.json")
+    parser.add_argument("--only", choices=["startup", "memory", "stiff"], default=None,
+                        help="run only this item (startup: 8, memory: 9, the peak memory of a 200 s run, stiff: 10, "
+                             "the tanh brake's exponents); its results replace theirs in an existing bench.json")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     load = os.getloadavg()
@@ -543,6 +604,9 @@ def main() -> None:
             results["startup"], results["cold_compile"] = bench_startup(), bench_cold_compile()
             report_startup(results)
             merged.update(startup=results["startup"], cold_compile=results["cold_compile"])
+        elif args.only == "stiff":
+            report_stiff(results)
+            merged.update(stiff_lyapunov=results["stiff_lyapunov"])
         else:
             report_long_run(results)
             merged.update(long_run_memory=results["long_run_memory"])
@@ -627,6 +691,7 @@ def main() -> None:
     results["startup"], results["cold_compile"] = bench_startup(), bench_cold_compile()
     report_startup(results)
     report_long_run(results)
+    report_stiff(results)
     results["load_average_at_end"] = os.getloadavg()
     path = args.out / "bench.json"
     path.write_text(json.dumps(results, indent=2, default=float))

@@ -120,7 +120,8 @@ def simulate_system(
     states: list[np.ndarray] | None = None,
 ) -> xr.Dataset:
     """One run of any ``system`` from ``z0`` at ``p`` for ``duration`` (its time unit):
-    fixed-step RK4 of ``dt`` (or ``method="dop853"`` at ``rtol``/``atol``), or with
+    fixed-step RK4 of ``dt`` (or ``method="dop853"``, or the stiff ``"adaptive"``, at
+    ``rtol``/``atol``, sampled on the grid of ``dt``), or with
     ``event_driven`` the event-driven stick-slip integrator on the system's contacts
     (adaptive, ``dt`` not used). Output sampled at ``sample_rate`` (per time unit; None:
     every step). The Dataset holds the states, what the system records beside them
@@ -153,7 +154,7 @@ def simulate_system(
         _require_record(system, duration, output_grid(duration, dt, sample_rate)[1] * dt, extra)
         traj = integrate(system, p, z0, duration, dt=dt, sample_rate=sample_rate, method=method, rtol=rtol,
                          atol=atol, bound=bound, progress=progress)  # fmt: skip
-        if method == "dop853":
+        if method in ("dop853", "adaptive"):
             attrs.update(rtol=rtol, atol=atol)
         ds = trajectory_dataset(system, traj, attrs)
     return _with_derived(ds, system, recorded.derived) if recorded.derived else ds

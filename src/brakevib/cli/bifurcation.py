@@ -46,7 +46,7 @@ DIRECTIONS = {"up": 1, "down": -1, "both": 0}
 def bifurcation(pressure, speed, preset, sets, config, system_name, duration, transient, dt, friction_law,
                 friction_model, eps, delta, formulation, initial, perturb, seed, d0, workers, vary, coordinate,
                 section, plane, direction, strobe_period, sweep, with_lyapunov, lyapunov_method, align, max_samples,
-                output, plot, as_json, dask, resume, overwrite, chunk_size) -> None:  # fmt: skip
+                output, plot, as_json, dask, resume, overwrite, chunk_size, integrator) -> None:  # fmt: skip
     """Bifurcation (orbit) diagram: sampled coordinate and regime against one parameter."""
     from ..dynamics.orbit import SWEEPS, OrbitSettings, Section
     from ..sweep.diagram import brake_bifurcation, parse_vary
@@ -58,7 +58,7 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
     run = parse_run(system_name=system_name, pressure=pressure, speed=speed, preset=preset, sets=sets, config=config,
                     duration=duration, transient=transient, dt=dt, eps=eps,
                     formulation=formulation, initial=initial, perturb=perturb, friction_law=friction_law,
-                    friction_model=friction_model, delta=delta)  # fmt: skip
+                    friction_model=friction_model, delta=delta, integrator=integrator)  # fmt: skip
     system = run.system
     unit = system.time_unit
     coordinate = coordinate or system.settings.coordinate
@@ -96,11 +96,11 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
                                    duration=run.duration, transient=run.transient, section=sec, sweep=sweep,
                                    lyapunov=lmethod, d0=d0, align=align_t, seed=seed, max_samples=max_samples,
                                    workers=workers, progress=progress, engine=engine.engine,
-                                   ensemble=engine.ensemble)  # fmt: skip
+                                   ensemble=engine.ensemble, integrator=run.integrator)  # fmt: skip
         else:
             settings = OrbitSettings(dt=run.dt, duration=run.duration, transient=run.transient, section=sec,
                                      lyapunov=lmethod, d0=d0, align=align_t, seed=seed,
-                                     max_samples=max_samples)  # fmt: skip
+                                     max_samples=max_samples, integrator=run.integrator)  # fmt: skip
             ds = system_sweep(run, vary, settings, sweep=sweep, workers=workers, progress=progress, engine=engine)
     out = sweep_json(ds)
     out["coordinate"] = coordinate

@@ -12,6 +12,7 @@ import click
 import numpy as np
 
 from ..errors import ParameterError
+from ..integrate.choice import RK4, Integrator, choose_integrator
 from ..model import DEFAULT_SYSTEM, SYSTEM_HELP, get_system
 from ..model.friction import FrictionLaw
 from ..units import to_si
@@ -45,8 +46,15 @@ def dynamics_options(command):
                      help="two-trajectory distance (the system's scaled norm: m for the brake)"),
         click.option("--workers", default=None, type=int,
                      help="processes for sweeps [default: all CPUs]; 1 runs in this process"),
+        integrator_option,
     ]  # fmt: skip
     return _with_options(friction_options(_with_options(command, after)), before)
+
+
+integrator_option = click.option(
+    "--integrator", default="auto", show_default=True,
+    help="rk4 (fixed step --dt), adaptive (stiff LSODA with the analytic Jacobian, --dt its output grid) or auto: "
+         "adaptive where RK4 would need steps below 1/10 of the system's default --dt (a regularised law at stick)")
 
 
 def _with_options(command, options):
@@ -72,6 +80,7 @@ class Run:
     initial: str = "rest"
     perturbation: dict | None = None
     preset: str | None = None
+    integrator: Integrator = RK4
 
     @property
     def params(self):
@@ -139,9 +148,8 @@ def initial_state(system: System, p: np.ndarray, initial: str | None, perturbati
 
 
 def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, transient, dt, eps, formulation,
-              initial, perturb, friction_law=None, friction_model=None, delta=None) -> Run:  # fmt: skip
+              initial, perturb, friction_law=None, friction_model=None, delta=None, integrator=None) -> Run:  # fmt: skip
     """The :class:`Run` the options describe; every bad value raises :class:`ParameterError`."""
-    from ..integrate import check_step
     from ..simulation import visited_states
 
     system = get_system(system_name)
@@ -160,12 +168,17 @@ def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, t
                                      friction_law=friction_law, friction_model=friction_model, eps=eps, delta=delta,
                                      formulation=formulation)  # fmt: skip
     z0, init = initial_state(system, p, initial if initial is not None else cfg.get("initial"), perturbation)
+    chosen = RK4
     if law is None or not law.event_driven:  # the event-driven integrator chooses its own steps
-        check_step(system, p, visited_states(system, p, z0), times["dt"])
+        chosen = choose_integrator(system, p, visited_states(system, p, z0), times["dt"], integrator)
+        if chosen.note:
+            click.echo(chosen.note, err=True)
+    elif integrator not in (None, "auto"):
+        raise ParameterError(f"--integrator {integrator}: not with --friction-model event (it chooses its own steps)")
     if form is None and system.formulations:
         form = system.formulations[0]
     return Run(system, p, z0, law=law, formulation=form, initial=init, perturbation=perturbation,
-               preset=preset if preset is not None else cfg.get("preset"), **times)  # fmt: skip
+               preset=preset if preset is not None else cfg.get("preset"), integrator=chosen, **times)  # fmt: skip
 
 
 def system_sweep(run: Run, vary: str, settings, *, sweep: str = "fresh", workers=None, progress=None,

@@ -30,7 +30,8 @@ METHOD_CHOICES = ("both", "tangent", "two-trajectory")
 @click.option("--align", default=None,
               help="time the directions evolve uncounted after the transient; s for the brake [default: auto, "
                    "until two seeded frames stretch alike]")
-@click.option("--interval", default=None, help="re-orthonormalisation / renormalisation interval [default: 10 steps]")
+@click.option("--interval", default=None, help="re-orthonormalisation / renormalisation interval [default: 10 steps; "
+              "adaptive, the largest exponent alone: 1/100 of the duration]")
 @click.option("--blocks", default=10, show_default=True, type=int, help="blocks of the uncertainty estimate")
 @click.option("--vary", default=None, metavar="NAME=START:STOP:COUNT",
               help="sweep: largest exponent against a parameter, e.g. speed=0:100:51 (km/h) or "
@@ -46,7 +47,7 @@ METHOD_CHOICES = ("both", "tangent", "two-trajectory")
 def lyapunov(pressure, speed, preset, sets, config, system_name, duration, transient, dt, friction_law,
              friction_model, eps, delta, formulation, initial, perturb, seed, d0, workers, k, method, align, interval,
              blocks, vary, pressures, speeds, output, plot, as_json, dask, resume, overwrite,
-             chunk_size) -> None:  # fmt: skip
+             chunk_size, integrator) -> None:  # fmt: skip
     """Lyapunov exponents: the spectrum by tangent dynamics and the largest by two trajectories."""
     from .writable import check_writable
 
@@ -54,7 +55,7 @@ def lyapunov(pressure, speed, preset, sets, config, system_name, duration, trans
     run = parse_run(system_name=system_name, pressure=pressure, speed=speed, preset=preset, sets=sets, config=config,
                     duration=duration, transient=transient, dt=dt, eps=eps,
                     formulation=formulation, initial=initial, perturb=perturb, friction_law=friction_law,
-                    friction_model=friction_model, delta=delta)  # fmt: skip
+                    friction_model=friction_model, delta=delta, integrator=integrator)  # fmt: skip
     if method not in METHOD_CHOICES:
         raise ParameterError(f"unknown method {method!r}; known: {', '.join(METHOD_CHOICES)}")
     if output is not None:
@@ -119,7 +120,7 @@ def _single(run: Run, k, method, align, interval, blocks, seed, d0, output, plot
 
     scale = _scale(run)
     common = dict(dt=run.dt, duration=run.duration, transient=run.transient, settle=True, align=align, seed=seed,
-                  blocks=blocks, scale=scale)  # fmt: skip
+                  blocks=blocks, scale=scale, integrator=run.integrator)  # fmt: skip
     results = {}
     with progress_bar("Lyapunov exponents", enabled=not as_json) as progress:
         if run.event_driven:
@@ -258,7 +259,7 @@ def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, 
         common = dict(friction=run.law, formulation=run.formulation, initial=run.initial,
                       perturbation=run.perturbation, dt=run.dt, duration=run.duration, transient=run.transient,
                       d0=d0, seed=seed, workers=workers, engine=engine.engine, ensemble=engine.ensemble,
-                      settle=settle)  # fmt: skip
+                      settle=settle, integrator=run.integrator)  # fmt: skip
         with progress_bar("Lyapunov sweep", enabled=not as_json) as progress:
             if pressures or speeds:
                 second = ("pressure", parse_values(pressures, "--pressures", "pressure")) if pressures else \
@@ -274,7 +275,7 @@ def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, 
                                  "sweep one parameter with --vary")
         settings = OrbitSettings(dt=run.dt, duration=run.duration, transient=run.transient,
                                  section=Section(run.system.settings.coordinate), lyapunov=lmethod,
-                                 d0=d0, align=align, seed=seed, settle=settle)  # fmt: skip
+                                 d0=d0, align=align, seed=seed, settle=settle, integrator=run.integrator)  # fmt: skip
         with progress_bar("Lyapunov sweep", enabled=not as_json) as progress:
             ds = system_sweep(run, vary, settings, workers=workers, progress=progress, engine=engine)
     out = sweep_json(ds)

@@ -14,6 +14,7 @@ from ..errors import ParameterError
 from ..model import DEFAULT_SYSTEM, SYSTEM_HELP
 from ..results import jsonable
 from ..units import to_si
+from .dynamics_options import integrator_option
 from .options import brake_options, friction_options, load_config, parse_assignments
 from .progress import progress_bar
 
@@ -50,6 +51,7 @@ def _pick(cli_value, config: dict, key: str, default):
                    "[default: per system: the brake and the belt at rest]")
 @click.option("--perturb", multiple=True, metavar="STATE=VALUE", help="add to the initial state, SI: dx1=0.01")
 @click.option("--method", default=None, help="rk4 (default, fixed step) or dop853 (adaptive reference); sgn/tanh only")
+@integrator_option
 @click.option("--output", "-o", type=click.Path(path_type=Path), default=None,
               help="write the run, streamed as it runs, by suffix: NetCDF (.nc), Zarr store (.zarr) or CSV (.csv)")
 @click.option("--plot", type=click.Path(path_type=Path), default=None,
@@ -59,11 +61,12 @@ def _pick(cli_value, config: dict, key: str, default):
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object with the run's summary on stdout")
 def simulate(pressure, speed, preset, sets, config, system, duration, dt, sample_rate, friction_law, friction_model,
              eps, delta, deceleration, speed_profile, rtol, formulation, initial, perturb, method, output,
-             plot, spectrogram, as_json) -> None:  # fmt: skip
+             plot, spectrogram, as_json, integrator) -> None:  # fmt: skip
     """Simulate a system once (the disc brake by default) and summarise the response."""
     from ..model import get_system
     from ..results import output_format
     from ..simulation import run_attrs, visited_states
+    from ..integrate.choice import choose_integrator
     from .dynamics_options import initial_state, system_parameters
     from .writable import check_writable
 
@@ -107,6 +110,16 @@ def simulate(pressure, speed, preset, sets, config, system, duration, dt, sample
     states = visited_states(system, start, z0)
     files = {"output": output, "spectrogram": spectrogram}
     event = law is not None and law.event_driven
+    if not event and _pick(method, cfg, "method", None) is None:
+        chosen = choose_integrator(system, start, states, common["dt"], integrator,
+                                   rtol=None if _pick(rtol, cfg, "rtol", None) is None else common["rtol"])  # fmt: skip
+        if chosen.adaptive:
+            common.update(method="adaptive", rtol=chosen.rtol)
+            if chosen.note:
+                click.echo(chosen.note, err=True)
+    elif integrator != "auto":
+        raise ParameterError(f"--integrator {integrator}: not with --method or --friction-model event (they choose "
+                             "the integrator)")  # fmt: skip
     with progress_bar("simulating", enabled=not as_json) as progress:
         ds, result = _run(system, p, z0, attrs, states, common, event, progress, files)
     if plot is not None:

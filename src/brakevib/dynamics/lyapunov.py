@@ -58,7 +58,8 @@ import xarray as xr
 
 from ..errors import DivergenceError, ParameterError, UnsettledError
 from ..integrate import DEFAULT_BOUND
-from ..integrate.rk4 import rk4_segment
+from ..integrate import stiff
+from ..integrate.choice import RK4, Integrator
 from ..model.system import System
 from ._kernels import tangent_segment, two_trajectory_segment
 
@@ -265,10 +266,29 @@ def envelope_trend(amplitudes: np.ndarray, window: float, duration: float) -> tu
     return float(slope), False
 
 
+def _tangent_segment(integrator: Integrator, system: System, z, W, p, t0, dt, n_intervals, every, weights, logs,
+                     divergence, bound) -> int:  # fmt: skip
+    """:func:`~._kernels.tangent_segment` (RK4) or :func:`~brakevib.integrate.stiff.tangent_segment`."""
+    if integrator.adaptive:
+        return stiff.tangent_segment(system, z, W, p, t0, dt, n_intervals, every, weights, logs, divergence, bound,
+                                     integrator.rtol, integrator.atol)  # fmt: skip
+    return tangent_segment(system.rhs, system.jacobian, z, W, p, t0, dt, n_intervals, every, weights, logs,
+                           divergence, bound)  # fmt: skip
+
+
+def _two_trajectory_segment(integrator: Integrator, system: System, z, zp, p, t0, dt, n_intervals, every, d0,
+                            weights, logs, bound) -> int:  # fmt: skip
+    """:func:`~._kernels.two_trajectory_segment` (RK4) or its adaptive twin in :mod:`~brakevib.integrate.stiff`."""
+    if integrator.adaptive:
+        return stiff.two_trajectory_segment(system, z, zp, p, t0, dt, n_intervals, every, d0, weights, logs, bound,
+                                            integrator.rtol, integrator.atol)  # fmt: skip
+    return two_trajectory_segment(system.rhs, z, zp, p, t0, dt, n_intervals, every, d0, weights, logs, bound)
+
+
 def _advance(system: System, p: np.ndarray, z: np.ndarray, t0: float, dt: float, n: int, out: np.ndarray,
-             every: int, bound: float) -> None:  # fmt: skip
-    """``n`` RK4 steps of ``z`` in place, in compiled pieces; with ``every`` > 0 the state
-    every ``every`` steps into the rows of ``out``."""
+             every: int, bound: float, integrator: Integrator = RK4) -> None:  # fmt: skip
+    """``n`` steps (RK4, or grid steps of the ``integrator``) of ``z`` in place, in
+    pieces; with ``every`` > 0 the state every ``every`` steps into the rows of ``out``."""
     scratch = np.empty((1, z.size))
     done = 0
     while done < n:
@@ -276,10 +296,10 @@ def _advance(system: System, p: np.ndarray, z: np.ndarray, t0: float, dt: float,
         if every > 0:
             rows = chunk // every
             chunk = rows * every
-            failed = rk4_segment(system.rhs, z, p, t0 + done * dt, dt, rows, every,
-                                 out[done // every:done // every + rows], bound)  # fmt: skip
+            failed = integrator.state_segment(system, z, p, t0 + done * dt, dt, rows, every,
+                                              out[done // every:done // every + rows], bound)  # fmt: skip
         else:
-            failed = rk4_segment(system.rhs, z, p, t0 + done * dt, dt, 1, chunk, scratch, bound)
+            failed = integrator.state_segment(system, z, p, t0 + done * dt, dt, 1, chunk, scratch, bound)
         if failed >= 0:
             t = t0 + (done + failed) * dt
             raise DivergenceError(f"the run diverged during the transient at t = {t:.6g}", time=t)
@@ -287,17 +307,18 @@ def _advance(system: System, p: np.ndarray, z: np.ndarray, t0: float, dt: float,
 
 
 def discard_transient(system: System, p: np.ndarray, z: np.ndarray, dt: float, transient: float,
-                      bound: float = DEFAULT_BOUND) -> tuple[np.ndarray, float]:  # fmt: skip
-    """(state, time) after integrating ``z`` for ``transient`` with RK4 steps of ``dt``."""
+                      bound: float = DEFAULT_BOUND, integrator: Integrator = RK4) -> tuple[np.ndarray, float]:  # fmt: skip
+    """(state, time) after integrating ``z`` for ``transient`` with RK4 steps of ``dt``
+    (or the ``integrator``'s)."""
     n = _steps("transient", transient, dt, allow_zero=True)
     z = np.array(z, dtype=float)
-    _advance(system, p, z, 0.0, dt, n, np.empty((0, z.size)), 0, bound)
+    _advance(system, p, z, 0.0, dt, n, np.empty((0, z.size)), 0, bound, integrator)
     return z, n * dt
 
 
 def settle_transient(system: System, p: np.ndarray, z: np.ndarray, dt: float, transient: float, *,
                      duration: float, scale: np.ndarray | None = None, cap: int = SETTLE_CAP,
-                     bound: float = DEFAULT_BOUND) -> tuple[np.ndarray, Settling]:  # fmt: skip
+                     bound: float = DEFAULT_BOUND, integrator: Integrator = RK4) -> tuple[np.ndarray, Settling]:  # fmt: skip
     """(state, :class:`Settling`) after a transient of at least ``transient`` that has
     settled by :func:`envelope_trend`: the envelope (half the range of every state in the
     ``scale``-weighted norm) over :data:`SETTLE_WINDOWS` windows of the transient's last
@@ -310,10 +331,10 @@ def settle_transient(system: System, p: np.ndarray, z: np.ndarray, dt: float, tr
     z = np.array(z, dtype=float)
     inv = 1.0 / (np.ones(z.size) if scale is None else np.asarray(scale, dtype=float))
     if n0 < 2 * SETTLE_WINDOWS:
-        _advance(system, p, z, 0.0, dt, n0, np.empty((0, z.size)), 0, bound)
+        _advance(system, p, z, 0.0, dt, n0, np.empty((0, z.size)), 0, bound, integrator)
         return z, Settling(n0 * dt, transient)
     done = n0 - n0 // 2
-    _advance(system, p, z, 0.0, dt, done, np.empty((0, z.size)), 0, bound)
+    _advance(system, p, z, 0.0, dt, done, np.empty((0, z.size)), 0, bound, integrator)
     check = n0 // 2
     doublings = 0
     while True:
@@ -321,9 +342,9 @@ def settle_transient(system: System, p: np.ndarray, z: np.ndarray, dt: float, tr
         every = max(1, window // 256)
         window = window // every * every
         lead = check - SETTLE_WINDOWS * window
-        _advance(system, p, z, done * dt, dt, lead, np.empty((0, z.size)), 0, bound)
+        _advance(system, p, z, done * dt, dt, lead, np.empty((0, z.size)), 0, bound, integrator)
         out = np.empty((SETTLE_WINDOWS * window // every, z.size))
-        _advance(system, p, z, (done + lead) * dt, dt, SETTLE_WINDOWS * window, out, every, bound)
+        _advance(system, p, z, (done + lead) * dt, dt, SETTLE_WINDOWS * window, out, every, bound, integrator)
         done += check
         rows = out.reshape(SETTLE_WINDOWS, -1, z.size)
         amplitudes = np.sqrt((((rows.max(axis=1) - rows.min(axis=1)) * 0.5 * inv) ** 2).sum(axis=1))
@@ -334,11 +355,12 @@ def settle_transient(system: System, p: np.ndarray, z: np.ndarray, dt: float, tr
         doublings += 1
 
 
-def _settled(system, p, z, dt, transient, settle, duration, scale, bound) -> tuple[np.ndarray, Settling]:
+def _settled(system, p, z, dt, transient, settle, duration, scale, bound, integrator) -> tuple[np.ndarray, Settling]:
     if not settle:
-        z, t = discard_transient(system, p, z, dt, transient, bound)
+        z, t = discard_transient(system, p, z, dt, transient, bound, integrator)
         return z, Settling(t, transient)
-    z, s = settle_transient(system, p, z, dt, transient, duration=duration, scale=scale, bound=bound)
+    z, s = settle_transient(system, p, z, dt, transient, duration=duration, scale=scale, bound=bound,
+                            integrator=integrator)  # fmt: skip
     if not s.settled:
         raise UnsettledError(f"the transient has not settled after {s.transient:g} (the envelope of the motion "
                              f"still drifts at {s.drift:+.3g} per time unit): exponents would measure that drift; "
@@ -454,6 +476,7 @@ def lyapunov_spectrum(
     blocks: int = 10,
     bound: float = DEFAULT_BOUND,
     progress: Callable[[float], None] | None = None,
+    integrator: Integrator = RK4,
 ) -> LyapunovResult:
     """The first ``k`` Lyapunov exponents (all when None) by the tangent-space method.
 
@@ -462,27 +485,30 @@ def lyapunov_spectrum(
     re-orthonormalising every ``reorthonormalize`` (default 10 steps); the first ``align``
     of the duration's start evolves the directions uncounted (it is extra time, after the
     transient; ``"auto"``: until two seeded frames agree, see the module docstring).
-    ``scale``: per-state scales of the tangent norm.
+    ``scale``: per-state scales of the tangent norm. An adaptive ``integrator``
+    (:mod:`brakevib.integrate.choice`) chooses its own steps, ``dt`` then the interval of
+    its grid, and with k = 1 re-orthonormalises by default every 1/100 of the duration.
     """
     z, p = _check(system, p, z0, dt)
     n = system.dimension
     k = n if k is None else int(k)
     if not 1 <= k <= n:
         raise ParameterError(f"spectrum size {k}: must be between 1 and the dimension {n} of {system.name!r}")
-    every = 10 if reorthonormalize is None else max(1, _steps("reorthonormalisation interval", reorthonormalize, dt))
+    every = integrator.interval(duration, dt, k) if reorthonormalize is None else \
+        max(1, _steps("reorthonormalisation interval", reorthonormalize, dt))  # fmt: skip
     n_intervals = _steps("duration", duration, dt) // every
     if n_intervals < 1:
         raise ParameterError(f"duration = {duration:g} is shorter than one re-orthonormalisation interval")
     scale, weights = _weights(system, scale)
     alignment = _alignment(align, dt, every, n_intervals)
-    z, settling = _settled(system, p, z, dt, transient, settle, duration, scale, bound)
+    z, settling = _settled(system, p, z, dt, transient, settle, duration, scale, bound, integrator)
     t0 = settling.transient
     W = initial_directions(n, k, seed, scale)
     clock = [0]  # intervals done after the transient
 
     def advance(zz, WW, m, logs, div):
-        failed = tangent_segment(system.rhs, system.jacobian, zz, WW, p, t0 + clock[0] * every * dt, dt, m, every,
-                                 weights, logs, div, bound)  # fmt: skip
+        failed = _tangent_segment(integrator, system, zz, WW, p, t0 + clock[0] * every * dt, dt, m, every, weights,
+                                  logs, div, bound)  # fmt: skip
         if failed >= 0:
             t = t0 + (clock[0] * every + failed) * dt
             raise DivergenceError(f"the tangent run diverged at t = {t:.6g} (state or tangent vectors)", time=t)
@@ -523,7 +549,7 @@ def lyapunov_spectrum(
     interval = every * dt
     order = np.argsort(-logs.sum(axis=0), kind="stable")
     logs = logs[:, order]
-    settings = dict(dt=dt, duration=n_intervals * interval, transient=settling.transient,
+    settings = dict(dt=dt, **integrator.describe(), duration=n_intervals * interval, transient=settling.transient,
                     transient_asked=transient, transient_doublings=settling.doublings,
                     transient_drift=settling.drift, align=n_align * interval,
                     align_mismatch=mismatch, reorthonormalization_interval=interval, seed=seed,
@@ -549,6 +575,7 @@ def two_trajectory(
     blocks: int = 10,
     bound: float = DEFAULT_BOUND,
     progress: Callable[[float], None] | None = None,
+    integrator: Integrator = RK4,
 ) -> LyapunovResult:
     """The largest Lyapunov exponent by Benettin's two-trajectory method.
 
@@ -556,18 +583,19 @@ def two_trajectory(
     below the attractor's size and far above round-off) in a seeded random direction and
     is pulled back to ``d0`` every ``renormalize`` (default 10 steps). Distances are
     in the ``scale``-weighted norm; ``settle`` and ``align`` as in :func:`lyapunov_spectrum`
-    (``"auto"``: a second neighbour from another seed).
+    (``"auto"``: a second neighbour from another seed); ``integrator`` as there.
     """
     z, p = _check(system, p, z0, dt)
     if not (math.isfinite(d0) and d0 > 0):
         raise ParameterError(f"d0 = {d0!r}: must be a positive distance")
-    every = 10 if renormalize is None else max(1, _steps("renormalisation interval", renormalize, dt))
+    every = integrator.interval(duration, dt) if renormalize is None else \
+        max(1, _steps("renormalisation interval", renormalize, dt))  # fmt: skip
     n_intervals = _steps("duration", duration, dt) // every
     if n_intervals < 1:
         raise ParameterError(f"duration = {duration:g} is shorter than one renormalisation interval")
     scale, weights = _weights(system, scale)
     alignment = _alignment(align, dt, every, n_intervals)
-    z, settling = _settled(system, p, z, dt, transient, settle, duration, scale, bound)
+    z, settling = _settled(system, p, z, dt, transient, settle, duration, scale, bound, integrator)
     t0 = settling.transient
 
     def neighbour(s):
@@ -577,8 +605,8 @@ def two_trajectory(
     clock = [0]
 
     def advance(zz, zzp, m, logs):
-        failed = two_trajectory_segment(system.rhs, zz, zzp, p, t0 + clock[0] * every * dt, dt, m, every, d0,
-                                        weights, logs, bound)  # fmt: skip
+        failed = _two_trajectory_segment(integrator, system, zz, zzp, p, t0 + clock[0] * every * dt, dt, m, every,
+                                         d0, weights, logs, bound)  # fmt: skip
         if failed >= 0:
             t = t0 + (clock[0] * every + failed) * dt
             raise DivergenceError(f"the two-trajectory run diverged at t = {t:.6g}", time=t)
@@ -615,7 +643,7 @@ def two_trajectory(
             progress((clock[0] - start) / (n_align + n_intervals - start))
     interval = every * dt
     logs = logs[n_align:, None]
-    settings = dict(dt=dt, duration=n_intervals * interval, transient=settling.transient,
+    settings = dict(dt=dt, **integrator.describe(), duration=n_intervals * interval, transient=settling.transient,
                     transient_asked=transient, transient_doublings=settling.doublings,
                     transient_drift=settling.drift, align=n_align * interval,
                     align_mismatch=mismatch, renormalization_interval=interval, d0=d0, seed=seed,

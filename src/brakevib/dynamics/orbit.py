@@ -18,6 +18,7 @@ import os
 import pickle
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field, replace
+from functools import partial
 from typing import Callable, Sequence
 
 import numpy as np
@@ -26,8 +27,9 @@ import xarray as xr
 from .._version import __version__
 from ..errors import DivergenceError, ParameterError, UnsettledError
 from ..integrate import DEFAULT_BOUND
+from ..integrate.choice import RK4, Integrator
 from ..model.system import System
-from ._kernels import MAXIMA, POINCARE, STROBE, orbit_segment
+from ._kernels import MAXIMA, POINCARE, STROBE, _hermite, _hermite_root, orbit_segment
 from .lyapunov import METHODS, discard_transient, largest_lyapunov
 from .regimes import RegimeRule, classify
 
@@ -75,7 +77,8 @@ class OrbitSettings:
     ``"auto"``), ``scale``, ``seed`` as there, and with ``settle`` after a further
     transient from the record's end that must settle (else the value's exponent is NaN,
     ``lyapunov_settled`` False); linear ``observables`` (name -> weights per state) whose
-    range is kept."""
+    range is kept; the ``integrator`` (RK4, or adaptive with ``dt`` its output grid,
+    :func:`~brakevib.integrate.choice.choose_integrator`)."""
 
     dt: float
     duration: float
@@ -92,6 +95,7 @@ class OrbitSettings:
     bound: float = DEFAULT_BOUND
     observables: dict[str, tuple[float, ...]] = field(default_factory=dict)
     rule: RegimeRule = RegimeRule()
+    integrator: Integrator = RK4
 
     def validate(self, system: System) -> None:
         for name in ("dt", "duration"):
@@ -135,6 +139,7 @@ def record_exponent(system: System, p: np.ndarray, z: np.ndarray, s: OrbitSettin
     try:
         res = largest_lyapunov(system, p, z, method=s.lyapunov, dt=s.dt, duration=s.lyapunov_duration or s.duration,
                                d0=s.d0, align=s.align, scale=s.scale, seed=s.seed, bound=s.bound,
+                               integrator=s.integrator,
                                **({"transient": s.transient, "settle": True} if s.settle else {}))  # fmt: skip
     except UnsettledError as exc:
         return math.nan, math.nan, exc.transient, False
@@ -169,7 +174,7 @@ def record_orbit(system: System, p: np.ndarray, z0: np.ndarray, settings: OrbitS
     values = np.full(s.max_samples, math.nan)
     times = np.full(s.max_samples, math.nan)
     try:
-        z, t0 = discard_transient(system, p, z0, s.dt, s.transient, s.bound)
+        z, t0 = discard_transient(system, p, z0, s.dt, s.transient, s.bound, s.integrator)
     except DivergenceError as exc:
         return OrbitRecord(values[:0], times[:0], 0, np.full_like(ranges, math.nan), np.full(n, math.nan), exc.time)
     normal = np.zeros(n)
@@ -184,8 +189,10 @@ def record_orbit(system: System, p: np.ndarray, z0: np.ndarray, settings: OrbitS
     for half, steps in enumerate(halves):
         r = np.empty((obs.shape[0], 2))
         r[:, 0], r[:, 1] = math.inf, -math.inf
-        failed = orbit_segment(system.rhs, z, p, t, s.dt, steps, SECTIONS[sec.kind], idx(sec.coordinate), normal,
-                               sec.level, sec.direction, strobe_every, values, times, obs, r, count, s.bound)  # fmt: skip
+        segment = partial(grid_orbit_segment, system, s.integrator) if s.integrator.adaptive else \
+            partial(orbit_segment, system.rhs)  # fmt: skip
+        failed = segment(z, p, t, s.dt, steps, SECTIONS[sec.kind], idx(sec.coordinate), normal, sec.level,
+                         sec.direction, strobe_every, values, times, obs, r, count, s.bound)  # fmt: skip
         ranges[:, 2 * half : 2 * half + 2] = r
         if failed >= 0:
             t += failed * s.dt
@@ -202,6 +209,69 @@ def record_orbit(system: System, p: np.ndarray, z0: np.ndarray, settings: OrbitS
         except DivergenceError as exc:
             return OrbitRecord(values[:m], times[:m], int(count[0]), ranges, z, exc.time)
     return OrbitRecord(values[:m], times[:m], int(count[0]), ranges, z, math.nan, lam, err, extra, settled)
+
+
+GRID_ROWS = 200_000
+"""Rows of an adaptive run's output grid held at once by :func:`grid_orbit_segment`."""
+
+
+def grid_orbit_segment(system: System, integrator: Integrator, z, p, t0, dt, n_steps, mode, coordinate, normal,
+                       offset, direction, strobe_every, sample_values, sample_times, observables, ranges, count,
+                       bound) -> int:  # fmt: skip
+    """:func:`~._kernels.orbit_segment` for an adaptive ``integrator``: the same samples,
+    by the same rules (maxima by the parabola through three grid points, Poincare
+    crossings on the cubic Hermite interpolant between grid points, every
+    ``strobe_every``-th grid point), from the states it gives on the grid ``t0 + i dt``,
+    ``n_steps`` grid points, :data:`GRID_ROWS` at a time. Returns as the kernel."""
+    capacity = sample_values.size
+    prev = z[None].copy()  # the grid points before this piece: the maxima rule needs two
+    done = 0
+    found_values, found_times = [], []
+    while done < n_steps:
+        rows = min(GRID_ROWS, n_steps - done)
+        out = np.empty((rows, z.size))
+        failed = integrator.state_segment(system, z, p, t0 + done * dt, dt, rows, 1, out, bound)
+        if failed >= 0:
+            return done + failed
+        grid = np.concatenate((prev, out))  # grid[j] at t0 + (done + j - len(prev) + 1) dt
+        first = done + 1 - len(prev)  # grid step of grid[0]
+        v = out @ observables.T
+        ranges[:, 0] = np.minimum(ranges[:, 0], v.min(axis=0))
+        ranges[:, 1] = np.maximum(ranges[:, 1], v.max(axis=0))
+        c = grid[:, coordinate]
+        if mode == MAXIMA:
+            i = np.arange(1, c.size - 1)
+            i = i[(c[i] > c[i - 1]) & (c[i] >= c[i + 1])]
+            curv = c[i - 1] - 2.0 * c[i] + c[i + 1]
+            shift = np.where(curv == 0.0, 0.0, 0.5 * (c[i - 1] - c[i + 1]) / np.where(curv == 0.0, 1.0, curv))
+            found_values.append(c[i] - 0.25 * (c[i - 1] - c[i + 1]) * shift)
+            found_times.append(t0 + (first + i + shift) * dt)
+        elif mode == POINCARE:
+            g = grid @ normal - offset
+            j = np.arange(len(prev), c.size)  # the pairs ending at a new grid point
+            up, down = (g[j - 1] < 0.0) & (g[j] >= 0.0), (g[j - 1] > 0.0) & (g[j] <= 0.0)
+            for j in j[(up & (direction >= 0)) | (down & (direction <= 0))]:
+                t = t0 + (first + j) * dt
+                f0, f1 = system.f(t - dt, grid[j - 1], p), system.f(t, grid[j], p)
+                frac = _hermite_root(grid[j - 1], grid[j], f0, f1, dt, normal, offset, g[j - 1] / (g[j - 1] - g[j]))
+                found_values.append([_hermite(grid[j - 1, coordinate], grid[j, coordinate], f0[coordinate],
+                                              f1[coordinate], dt, frac)])  # fmt: skip
+                found_times.append([t - dt + frac * dt])
+        else:
+            j = np.arange(len(prev), c.size)
+            j = j[(first + j) % strobe_every == 0]
+            found_values.append(c[j])
+            found_times.append(t0 + (first + j) * dt)
+        prev = grid[-2:]
+        done += rows
+    values = np.concatenate(found_values) if found_values else np.empty(0)
+    times = np.concatenate(found_times) if found_times else np.empty(0)
+    start = int(count[0])
+    keep = max(0, min(values.size, capacity - start))
+    sample_values[start:start + keep] = values[:keep]
+    sample_times[start:start + keep] = times[:keep]
+    count[0] += values.size
+    return -1
 
 
 # -- sweeps -----------------------------------------------------------------------------

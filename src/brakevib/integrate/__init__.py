@@ -1,8 +1,9 @@
 """Integrate any :class:`~brakevib.model.system.System` over time.
 
 :func:`integrate` is the one entry point: fixed-step RK4 (compiled, the paper's method,
-the default) or scipy's adaptive DOP853 as an independent reference, both sampled on the
-same output grid. A run that diverges raises :class:`DivergenceError` saying when; a
+the default), scipy's adaptive DOP853 as an independent reference, or the adaptive stiff
+integrator with the analytic Jacobian (``adaptive``, :mod:`.stiff`; which of RK4 and it a
+run uses: :func:`.choice.choose_integrator`), all sampled on the same output grid. A run that diverges raises :class:`DivergenceError` saying when; a
 fixed step too large for RK4's stability region raises :class:`StepSizeError` before any
 work is done (see :func:`check_step`).
 """
@@ -20,7 +21,7 @@ from ..errors import DivergenceError, ParameterError, StepSizeError
 if TYPE_CHECKING:
     from ..model.system import System
 
-METHODS = ("rk4", "dop853")
+METHODS = ("rk4", "dop853", "adaptive")
 DEFAULT_BOUND = 1e3
 """Divergence bound on every state entry, SI (1 km, 1 km/s): far beyond any brake motion."""
 
@@ -105,7 +106,8 @@ def integrate(
     """Integrate ``system`` from ``z0`` at t = 0 for ``duration`` seconds.
 
     The output grid is t = k * every * dt (k = 0 .. n) for both methods (``output_grid``);
-    ``dop853`` uses ``rtol``/``atol`` and evaluates its dense output on that grid.
+    ``dop853`` and ``adaptive`` use ``rtol``/``atol`` and evaluate their dense output on
+    that grid.
     ``progress`` is called with the fraction done. Raises :class:`DivergenceError`.
     """
     if method not in METHODS:
@@ -117,6 +119,8 @@ def integrate(
     p = np.ascontiguousarray(p, dtype=float)
     if method == "rk4":
         states = _rk4(system, p, z0, dt, n_out, every, bound, progress)
+    elif method == "adaptive":
+        states = _stiff(system, p, z0, interval, n_out, rtol, atol, bound)
     else:
         states = _dop853(system, p, z0, times, rtol, atol, bound)
     return Trajectory(times=times, states=states, method=method, dt=dt if method == "rk4" else None,
@@ -189,6 +193,19 @@ def _rk4(system, p, z0, dt, n_out, every, bound, progress) -> np.ndarray:
     for _, block in _rk4_blocks(system, p, z0, dt, n_out, every, bound, progress):
         states[row : row + len(block)] = block
         row += len(block)
+    return states
+
+
+def _stiff(system, p, z0, interval, n_out, rtol, atol, bound) -> np.ndarray:
+    from .stiff import state_segment
+
+    states = np.empty((n_out + 1, z0.size))
+    states[0] = z0
+    failed = state_segment(system, z0.copy(), p, 0.0, interval, n_out, 1, states[1:], bound, rtol, atol)
+    if failed >= 0:
+        t_fail = failed * interval
+        raise DivergenceError(f"the adaptive run diverged at t = {t_fail:.6g} (a state became NaN, inf or exceeded "
+                              f"{bound:g}, or the solver failed)", time=t_fail)  # fmt: skip
     return states
 
 

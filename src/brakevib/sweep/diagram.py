@@ -27,6 +27,7 @@ from ..dynamics.orbit import OrbitSettings, Section, lyapunov_diagram, orbit_dia
 from ..dynamics.regimes import RegimeRule
 from ..errors import ParameterError
 from ..integrate import check_step
+from ..integrate.choice import RK4, Integrator
 from ..model.brake import BRAKE, PHYSICAL_NAMES, STATE_NAMES, pack, steady_sliding
 from ..model.friction import FrictionLaw
 from ..model.parameters import BrakeParameters
@@ -87,12 +88,13 @@ def _start(initial: str, perturbation: Mapping[str, float] | None, params: Brake
     return BrakeStart(initial, tuple((STATE_NAMES.index(k), float(v)) for k, v in (perturbation or {}).items()), law)
 
 
-def _checked(params: BrakeParameters, var: Quantity, values: np.ndarray, law: FrictionLaw, dt: float) -> None:
-    """Every value must give valid parameters and a stable RK4 step (event-driven runs
-    choose their own steps)."""
+def _checked(params: BrakeParameters, var: Quantity, values: np.ndarray, law: FrictionLaw, dt: float,
+             integrator: Integrator = RK4) -> None:  # fmt: skip
+    """Every value must give valid parameters and a stable RK4 step (event-driven and
+    adaptive runs choose their own steps)."""
     for v in values:
         q = params.with_(**{f: var.to_si(float(v)) for f in var.fields})
-        if not law.event_driven:
+        if not (law.event_driven or integrator.adaptive):
             check_step(BRAKE, pack(q, law), representative_states(q, law), dt)
 
 
@@ -146,11 +148,11 @@ def _add_steady_rates(ds: xr.Dataset, params: BrakeParameters, law: FrictionLaw,
 
 
 def _settings(params, dt, duration, transient, section, lyapunov, lyapunov_duration, d0, align, seed, max_samples,
-              rule, settle=False):  # fmt: skip
+              rule, settle=False, integrator=RK4):  # fmt: skip
     return OrbitSettings(dt=dt, duration=duration, transient=transient, section=section, lyapunov=lyapunov,
                          lyapunov_duration=lyapunov_duration, d0=d0, align=align, seed=seed, max_samples=max_samples,
                          scale=tuple(float(x) for x in BRAKE.scale(pack(params))), observables=_observables(), rule=rule,
-                         settle=settle)  # fmt: skip
+                         settle=settle, integrator=integrator)  # fmt: skip
 
 
 def _diagrams(law: FrictionLaw):
@@ -167,16 +169,22 @@ ENGINES = ("auto", "ensemble", "values")
 
 
 def _runner(engine: str, ensemble, event_driven: bool, sweep: str, section: Section, lyapunov: str | None,
-            workers: int | None):  # fmt: skip
+            workers: int | None, adaptive: bool = False):  # fmt: skip
     """The ensemble runner of a sweep (``ensemble``, default an
     :class:`brakevib.ensemble.orbits.OrbitEnsemble` on ``workers`` threads), or None for
     one value per task in worker processes. ``engine``: ``ensemble`` (required: a sweep it
     cannot run is an error), ``values`` (one value per task) or ``auto`` (the ensemble
-    wherever its kernel can run the sweep)."""
+    wherever its kernel can run the sweep). ``adaptive`` (the stiff integrator): one value
+    per task."""
     from ..ensemble.orbits import OrbitEnsemble, unsupported
 
     if engine not in ENGINES:
         raise ParameterError(f"unknown engine {engine!r}; known: {', '.join(ENGINES)}")
+    if adaptive:
+        if engine == "ensemble":
+            raise ParameterError("the adaptive integrator runs one value per task, not on the ensemble engine "
+                                 "(--dask, -o STORE.zarr): write NetCDF (-o FILE.nc), or --integrator rk4")
+        return None
     reason = unsupported(event_driven=event_driven, sweep=sweep, lyapunov=lyapunov)
     if engine == "ensemble" and reason:
         raise ParameterError(reason)
@@ -218,6 +226,7 @@ def brake_bifurcation(
     progress: Callable[[float], None] | None = None,
     engine: str = "auto",
     ensemble=None,
+    integrator: Integrator = RK4,
 ) -> xr.Dataset:
     """Orbit diagram of the brake over ``values`` (user units) of ``vary``.
 
@@ -233,15 +242,17 @@ def brake_bifurcation(
     on the ensemble engine (``workers`` threads) with the same samples; event-driven
     values run there one at a time with ``engine="ensemble"``; ``ensemble``, an
     :class:`~brakevib.ensemble.orbits.OrbitEnsemble`, gives its executor and Zarr store.
+    An adaptive ``integrator`` (:func:`~brakevib.integrate.choice.choose_integrator`) runs
+    one value per task, ``dt`` its output grid.
     """
     var = vary if isinstance(vary, Quantity) else sweep_variable(vary)
     law = friction or FrictionLaw()
     values = np.asarray(values, dtype=float)
-    _checked(params, var, values, law, dt)
+    _checked(params, var, values, law, dt, integrator)
     section = section or Section(coordinate)
     settings = _settings(params, dt, duration, transient, section, lyapunov, lyapunov_duration, d0, align, seed,
-                         max_samples, rule, settle)  # fmt: skip
-    runner = _runner(engine, ensemble, law.event_driven, sweep, section, lyapunov, workers)
+                         max_samples, rule, settle, integrator)  # fmt: skip
+    runner = _runner(engine, ensemble, law.event_driven, sweep, section, lyapunov, workers, integrator.adaptive)
     ds = _diagrams(law)[0](pack(params, law, formulation), var.fields, values * var.factor, settings,
                        z0=_start(initial, perturbation, params, law), sweep=sweep, label=var.name,
                        coordinate_values=values, units=var.display_unit, long_name=var.long_name, workers=workers,
@@ -276,10 +287,11 @@ def brake_lyapunov_diagram(
     progress: Callable[[float], None] | None = None,
     engine: str = "auto",
     ensemble=None,
+    integrator: Integrator = RK4,
 ) -> xr.Dataset:
     """Largest exponent of the brake over ``first`` = (variable, values) for each of
     ``second`` (user units), e.g. against speed for several pressures (Figure 5);
-    ``engine`` and ``ensemble`` as in :func:`brake_bifurcation`."""
+    ``engine``, ``ensemble`` and ``integrator`` as in :func:`brake_bifurcation`."""
     v1, v2 = sweep_variable(first[0]), sweep_variable(second[0])
     if set(v1.fields) & set(v2.fields):
         raise ParameterError(f"cannot sweep {v1.name!r} against {v2.name!r}: they set the same parameter")
@@ -287,10 +299,11 @@ def brake_lyapunov_diagram(
     a, b = np.asarray(first[1], dtype=float), np.asarray(second[1], dtype=float)
     for value in b:
         q = params.with_(**{f: v2.to_si(float(value)) for f in v2.fields})
-        _checked(q, v1, a, law, dt)
+        _checked(q, v1, a, law, dt, integrator)
     settings = _settings(params, dt, duration, transient, Section(coordinate), method, duration, d0, align, seed,
-                         max_samples, rule, settle)  # fmt: skip
-    runner = _runner(engine, ensemble, law.event_driven, "fresh", settings.section, method, workers)
+                         max_samples, rule, settle, integrator)  # fmt: skip
+    runner = _runner(engine, ensemble, law.event_driven, "fresh", settings.section, method, workers,
+                     integrator.adaptive)  # fmt: skip
     ds = _diagrams(law)[1](pack(params, law, formulation), (v1.fields, a * v1.factor), (v2.fields, b * v2.factor),
                           settings, z0=_start(initial, perturbation, params, law), labels=(v1.name, v2.name),
                           coordinate_values=(a, b), units=(v1.display_unit, v2.display_unit), workers=workers,
@@ -329,7 +342,8 @@ def system_bifurcation(
     in the system's rate unit."""
     q = vary if isinstance(vary, Quantity) else system.quantity(vary)
     values = np.asarray(values, dtype=float)
-    runner = _runner(engine, ensemble, event_driven, sweep, settings.section, settings.lyapunov, workers)
+    runner = _runner(engine, ensemble, event_driven, sweep, settings.section, settings.lyapunov, workers,
+                     settings.integrator.adaptive)  # fmt: skip
     if event_driven:
         from .events import contact_system, event_orbit_diagram
 
