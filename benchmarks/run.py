@@ -161,12 +161,16 @@ def bench_stiff_lyapunov(probe: float = 2e-3, dt: float = 4e-8) -> dict:
     twice (the tangent and the two-trajectory runs settle their own), and for each
     method two frames over the alignment and the duration (``--align auto``)."""
     from brakevib.dynamics._kernels import tangent_segment, two_trajectory_segment
-    from brakevib.integrate.choice import stable_step
+
+    import resource
 
     brakevib = Path(sys.executable).parent / "brakevib"
+    cpu = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
     done = subprocess.run([str(brakevib), *STIFF_COMMAND], capture_output=True, text=True, check=True)
     seconds = time.perf_counter() - t
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu_seconds = after.ru_utime + after.ru_stime - cpu.ru_utime - cpu.ru_stime
     info = json.loads(done.stdout)
     s = info["settings"]
     p = BRAKE.vector({"pressure": 15000.0}, friction="tanh")
@@ -188,8 +192,8 @@ def bench_stiff_lyapunov(probe: float = 2e-3, dt: float = 4e-8) -> dict:
     brake_time = {"state": 2 * s["transient"], "tangent": 2 * (s["align"] + s["duration"]),
                   "two_trajectory": 2 * (s["align"] + s["duration"])}  # fmt: skip
     estimate = sum(per_second[k] * brake_time[k] for k in pieces)
-    return {"command": "brakevib " + " ".join(STIFF_COMMAND), "command_seconds": seconds,
-            "integrator": s.get("integrator", "rk4"), "rk4_stable_step": stable_step(BRAKE, p, [z0, BRAKE.steady_state(p)])[0],
+    return {"command": "brakevib " + " ".join(STIFF_COMMAND), "command_seconds": seconds, "command_cpu_seconds": cpu_seconds,
+            "integrator": s.get("integrator", "rk4"), "rk4_stable_step": s.get("rk4_stable_step"),
             "largest": info["exponents"][0], "uncertainty": info["uncertainty"][0], "transient": s["transient"],
             "align": s["align"], "duration": s["duration"], "rk4_dt": dt, "rk4_probe_brake_seconds": probe,
             "rk4_seconds_per_brake_second": per_second, "brake_seconds": brake_time,
@@ -199,7 +203,7 @@ def bench_stiff_lyapunov(probe: float = 2e-3, dt: float = 4e-8) -> dict:
 def report_stiff(results: dict) -> None:
     results["stiff_lyapunov"] = r = bench_stiff_lyapunov()
     print(f"\n10. `{r['command']}` (integrator {r['integrator']}; RK4 stable below {r['rk4_stable_step']:.2g} s): "
-          f"{r['command_seconds']:.1f} s from start to exit, lambda_1 = {r['largest']:.3g} +- {r['uncertainty']:.2g} 1/s "
+          f"{r['command_seconds']:.1f} s from start to exit ({r['command_cpu_seconds']:.1f} s of CPU), lambda_1 = {r['largest']:.3g} +- {r['uncertainty']:.2g} 1/s "
           f"(transient {r['transient']:g} s, align {r['align']:g} s, duration {r['duration']:g} s); fixed-step RK4 at "
           f"dt = {r['rk4_dt']:g} s EXTRAPOLATED from {r['rk4_probe_brake_seconds']:g} s runs: about "
           f"{r['rk4_estimated_seconds']:.0f} s ({r['speedup_estimated']:.1f}x)")  # fmt: skip

@@ -5,15 +5,14 @@ the literature and Liouville's formula, the Hopf normal form's cycle, fixed-step
 a step small enough for the stiff mode; and the automatic choice for the brake with the
 tanh and sgn treatments, said in one line on stderr."""
 
+import json
 import math
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.linalg import expm
 
+from brakevib.cli.main import main
 from brakevib.dynamics import lyapunov_spectrum, two_trajectory
 from brakevib.dynamics.orbit import OrbitSettings, Section, record_orbit
 from brakevib.errors import ParameterError, StepSizeError
@@ -23,7 +22,6 @@ from brakevib.model import BRAKE, LORENZ, get_system
 from brakevib.model.linear import linear_system
 from brakevib.simulation import visited_states
 
-BRAKEVIB = str(Path(sys.executable).with_name("brakevib"))
 ADAPTIVE = Integrator("adaptive")
 
 # a lightly damped oscillator beside a mode 1e5 times faster: stiff for RK4 (dt < 2.8e-5)
@@ -132,20 +130,24 @@ def test_auto_chooses_adaptive_for_tanh_at_15_kN_and_rk4_for_sgn():
         choose_integrator(BRAKE, p, [], dt, "rk5")
 
 
-def brakevib(*args):
-    return subprocess.run([BRAKEVIB, *args], capture_output=True, text=True, timeout=300)
+def brakevib(capsys, *args):
+    status = main(list(args))  # the command line's entry point, in this process
+    out, err = capsys.readouterr()
+    return status, out, err
 
 
-def test_commands_say_the_automatic_choice_in_one_line():
-    run = brakevib("simulate", "--pressure", "15000", "--friction-model", "tanh", "--duration", "0.005", "--json")
-    assert run.returncode == 0, run.stderr
-    lines = run.stderr.splitlines()
+def test_commands_say_the_automatic_choice_in_one_line(capsys):
+    status, _, err = brakevib(capsys, "simulate", "--pressure", "15000", "--friction-model", "tanh", "--duration",
+                              "0.005", "--json")  # fmt: skip
+    assert status == 0, err
+    lines = err.splitlines()
     assert len(lines) == 1 and lines[0].startswith("brakevib: stiff: RK4 would need steps below 4.3e-08 s")
-    run = brakevib("simulate", "--pressure", "15000", "--duration", "0.005", "--json")
-    assert run.returncode == 0 and run.stderr == ""
-    run = brakevib("lyapunov", "--pressure", "15000", "--friction-model", "tanh", "--duration", "0.01",
-                   "--transient", "0", "--method", "tangent", "--align", "0", "--json")  # fmt: skip
-    assert run.returncode == 0, run.stderr
-    assert run.stderr.splitlines()[0].startswith("brakevib: stiff:")
-    run = brakevib("simulate", "--integrator", "rk5", "--duration", "0.005")
-    assert run.returncode == 2 and run.stderr == "brakevib: error: unknown integrator 'rk5'; known: auto, rk4, adaptive\n"
+    status, _, err = brakevib(capsys, "simulate", "--pressure", "15000", "--duration", "0.005", "--json")
+    assert status == 0 and err == ""
+    status, out, err = brakevib(capsys, "lyapunov", "--pressure", "15000", "--friction-model", "tanh", "--duration",
+                                "0.01", "--transient", "0", "--method", "tangent", "--align", "0", "--json")  # fmt: skip
+    assert status == 0, err
+    assert err.splitlines()[0].startswith("brakevib: stiff:")
+    assert json.loads(out)["settings"]["integrator"] == "adaptive"
+    status, _, err = brakevib(capsys, "simulate", "--integrator", "rk5", "--duration", "0.005")
+    assert status == 2 and err == "brakevib: error: unknown integrator 'rk5'; known: auto, rk4, adaptive\n"

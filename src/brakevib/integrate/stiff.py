@@ -103,34 +103,31 @@ def state_segment(system: System, z: np.ndarray, p: np.ndarray, t0: float, dt: f
 
 def _tangent_functions(system: System, p: np.ndarray, k: int):
     """dy/dt and the Jacobian of the extended state y = (z, W column after column, the
-    integral of trace J), in numpy on views of y (the solver calls them back per
-    evaluation, where a call into a kernel taking the system's kernels costs more)."""
+    integral of trace J): the system's kernels, then the compiled rest (:mod:`._stiff_kernels`)."""
+    from ._stiff_kernels import tangent_newton, tangent_tail
+
     n = system.dimension
     m = n + n * k + 1
-    J, Jh = np.zeros((n, n)), np.zeros((n, n))
+    J = np.zeros((n, n))
+    Jh = np.zeros((n, n, n))  # the Jacobian at z + h_c e_c, for each c
 
     def fun(t, y):
         out = np.empty(m)
         system.rhs(t, y[:n], p, out[:n])
         system.jacobian(t, y[:n], p, J)
-        np.dot(y[n:m - 1].reshape(k, n), J.T, out=out[n:m - 1].reshape(k, n))  # (J W) by columns
-        out[m - 1] = J.trace()
+        tangent_tail(J, y, k, out)
         return out
 
     def jac(t, y):
-        A = np.zeros((m, m))
-        system.jacobian(t, y[:n], p, J)
-        for b in range(k + 1):
-            A[b * n:(b + 1) * n, b * n:(b + 1) * n] = J
-        Wt = y[n:m - 1].reshape(k, n)
-        for c in range(n):  # d(J W)/dz_c and d(trace J)/dz_c by forward differences
-            z = y[:n].copy()
-            h = FD_STEP * max(1.0, abs(z[c]))
-            z[c] += h
-            system.jacobian(t, z, p, Jh)
-            D = Jh - J
-            A[n:m - 1, c] = (Wt @ D.T).ravel() / h
-            A[m - 1, c] = D.trace() / h
+        z = y[:n]
+        system.jacobian(t, z, p, J)
+        h = FD_STEP * np.maximum(1.0, np.abs(z))
+        for c in range(n):
+            zc = z.copy()
+            zc[c] += h[c]
+            system.jacobian(t, zc, p, Jh[c])
+        A = np.empty((m, m))
+        tangent_newton(J, Jh, h, y, k, A)
         return A
 
     return fun, jac
