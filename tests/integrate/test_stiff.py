@@ -151,3 +151,18 @@ def test_commands_say_the_automatic_choice_in_one_line(capsys):
     assert json.loads(out)["settings"]["integrator"] == "adaptive"
     status, _, err = brakevib(capsys, "simulate", "--integrator", "rk5", "--duration", "0.005")
     assert status == 2 and err == "brakevib: error: unknown integrator 'rk5'; known: auto, rk4, adaptive\n"
+
+
+def test_bifurcation_under_the_adaptive_integrator(capsys, tmp_path):
+    # the Hopf normal form's cycle: period 2 pi / omega, largest exponent 0 (the flow's direction)
+    status, out, err = brakevib(capsys, "bifurcation", "--system", "hopf", "--vary", "mu=0.1:0.25:2", "--integrator",
+                                "adaptive", "--lyapunov", "--workers", "1", "--json")  # fmt: skip
+    assert status == 0, err
+    result = json.loads(out)
+    assert result["regime"] == ["periodic", "periodic"]
+    assert result["period"] == pytest.approx([2 * math.pi] * 2, rel=1e-7)
+    assert np.all(np.abs(result["largest_lyapunov"]) < 2 * np.array(result["uncertainty"]))
+    status, _, err = brakevib(capsys, "bifurcation", "--system", "hopf", "--vary", "mu=0.1:0.25:2", "--integrator",
+                              "adaptive", "-o", str(tmp_path / "diagram.zarr"))  # fmt: skip
+    assert status == 2 and err.startswith("brakevib: error: the adaptive integrator runs one value per task")
+    assert len(err.splitlines()) == 1
