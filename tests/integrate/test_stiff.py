@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+import xarray as xr
 from scipy.linalg import expm
 
 from brakevib.cli.main import main
@@ -166,3 +167,8 @@ def test_bifurcation_under_the_adaptive_integrator(capsys, tmp_path):
                               "adaptive", "-o", str(tmp_path / "diagram.zarr"))  # fmt: skip
     assert status == 2 and err.startswith("brakevib: error: the adaptive integrator runs one value per task")
     assert len(err.splitlines()) == 1
+    status, _, err = brakevib(capsys, "bifurcation", "--system", "hopf", "--vary", "mu=0.1:0.25:2", "--integrator",
+                              "adaptive", "--workers", "1", "-o", str(tmp_path / "diagram.nc"))  # fmt: skip
+    assert status == 0, err
+    with xr.open_dataset(tmp_path / "diagram.nc") as ds:
+        assert (ds.attrs["integrator"], ds.attrs["integrator_method"]) == ("adaptive", "LSODA")

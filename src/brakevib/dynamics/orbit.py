@@ -509,7 +509,7 @@ def orbit_diagram(
         "section": settings.section.kind, "coordinate": settings.section.coordinate,
         "dt": settings.dt, "duration": settings.duration, "transient": settings.transient,
         "lyapunov_method": settings.lyapunov or "none", "seed": settings.seed, "brakevib_version": __version__,
-        **settings.rule.as_attrs(),
+        **settings.rule.as_attrs(), **settings.integrator.describe(),
     }  # fmt: skip
     if settings.section.kind == "poincare":
         attrs.update(plane_state=settings.section.plane_state, level=settings.section.level,
@@ -582,7 +582,7 @@ def lyapunov_diagram(
         "second_parameter_names": list(names2), "sweep": "fresh", "section": settings.section.kind,
         "coordinate": settings.section.coordinate, "dt": settings.dt, "duration": settings.duration,
         "transient": settings.transient, "lyapunov_method": settings.lyapunov, "seed": settings.seed,
-        "brakevib_version": __version__, **settings.rule.as_attrs(),
+        "brakevib_version": __version__, **settings.rule.as_attrs(), **settings.integrator.describe(),
     }  # fmt: skip
     ds = xr.Dataset(data, coords=coords, attrs=attrs)
     ds["regime"] = ds["regime"].astype(str)
