@@ -21,6 +21,7 @@ KERNEL_MODULES = (
     "brakevib.ensemble.kernel",  # the SIMD ensemble blocks: by far the slowest to compile
     "brakevib.dynamics._kernels",
     "brakevib.integrate._event_kernel",
+    "brakevib.integrate._switching_kernel",
     "brakevib.integrate.rk4",
     "brakevib.model.brake.scalar",
     "brakevib.model.brake.stick",

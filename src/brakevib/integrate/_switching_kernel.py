@@ -1,0 +1,518 @@
+"""The compiled core of the ``auto`` treatment: fixed-step RK4 with contact modes, each
+stick/slip switch located inside the step.
+
+One call of :func:`switching_step` advances a state (and k tangent vectors) by one RK4
+step of ``dt`` in the current contact modes. Where an event function of a contact (s vr
+while sliding in direction s, mu_s N - |F| while sticking: those of
+:mod:`brakevib.integrate.event`) changes sign over the step, the switch is located:
+
+1. a first guess from the cubic Hermite interpolant of the event function over the
+   step, from its values and time derivatives grad g . f at both ends;
+2. refined by the Illinois method on tau -> g(RK4 sub-step of length tau from the step's
+   start), so that the switch lies on the integrator's own solution (the sub-step is of
+   the method's order: a located switch keeps RK4 fourth-order);
+3. the switch is done with the rules of :mod:`brakevib.integrate.event` (compiled here:
+   :func:`_settle`, :func:`_switch`, :func:`_arriving`, :func:`_crossed`; the same
+   constants), the state projected onto vr = 0 for a contact that sticks, the tangent
+   vectors jumped by the saltation matrix (:mod:`brakevib.integrate.saltation`);
+4. the rest of the step is integrated in the new modes from the switch, so the time grid
+   stays that of plain RK4 (a step without a switch is plain RK4, bit for bit).
+
+Every trajectory's arithmetic depends on its own data only, so an ensemble lane and the
+same run alone agree bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+from numba import types
+
+from ..model.contacts import SLIP_NEGATIVE, SLIP_POSITIVE, STICK, ContactType, ModeJacobianType, ModeRhsType
+from ..model.system import compiled_on_first_use
+from .event import HOLD_MARGIN, MAX_CHATTER, SIMULTANEOUS
+
+KIND_STICK, KIND_SLIP, KIND_REVERSAL = 0, 1, 2
+"""Codes of the switch kinds (``Transition.kind`` ``stick``, ``slip``, ``reversal``)."""
+FINISHED, FLUSH, DIVERGED, ZENO, INCONSISTENT, NOT_FINITE = 0, 1, -2, -5, -6, -7
+"""Return codes of :func:`switching_segment` (and, negative, of :func:`switching_step`)."""
+MAX_SWITCHES_PER_STEP = 256
+"""Switch events inside one step beyond which the run is called Zeno."""
+RECORD_WIDTH = 2
+"""Integer columns of a transition record before the modes: contact, kind."""
+
+
+@nb.njit(cache=True)
+def workspace(n, nc, k):
+    """Work arrays of :func:`switching_step` for n states, nc contacts, k tangent vectors."""
+    f = (np.empty((4, n)), np.empty(n), np.empty(n), np.empty((4, n, k)), np.empty((n, k)), np.empty((n, k)),
+         np.zeros((nc, 3)), np.zeros((nc, 3, n)), np.zeros((nc, 3)), np.zeros((nc, 3, n)),
+         np.empty(nc), np.empty(nc), np.empty(n), np.empty(n), np.zeros((n, n)), np.empty(n), np.empty(n))  # fmt: skip
+    m = (np.empty(nc, dtype=np.int64), np.empty(nc, dtype=np.int64), np.empty(nc, dtype=np.int64),
+         np.empty(nc, dtype=np.int64))  # fmt: skip
+    return f, m
+
+
+# -- one RK4 sub-step ----------------------------------------------------------------------
+
+
+@nb.njit(cache=True)
+def _rk4(rhs, jac, t, h, z, W, p, modes, K, tmp, out, KW, tmpW, outW, J, tangent):
+    """``out`` = one RK4 step of length ``h`` from ``z`` at ``t`` in ``modes``
+    (``integrate.rk4.rk4_step``'s arithmetic; ``K[0]`` keeps dz/dt at the start); with
+    ``tangent``, ``outW`` = the columns of ``W`` advanced in the same stages with the
+    Jacobian at each stage's state (``tangent_segment``'s arithmetic)."""
+    n = z.size
+    k = W.shape[1]
+    half = 0.5 * h
+    for i in range(n):
+        tmp[i] = z[i]
+    if tangent:
+        for i in range(n):
+            for c in range(k):
+                tmpW[i, c] = W[i, c]
+    for stage in range(4):
+        ts = t if stage == 0 else (t + half if stage < 3 else t + h)
+        if tangent:
+            jac(ts, tmp, p, modes, J)
+        rhs(ts, tmp, p, modes, K[stage])
+        if tangent:
+            for i in range(n):
+                for c in range(k):
+                    s = 0.0
+                    for m in range(n):
+                        s += J[i, m] * tmpW[m, c]
+                    KW[stage, i, c] = s
+        if stage < 3:
+            a = h if stage == 2 else half
+            for i in range(n):
+                tmp[i] = z[i] + a * K[stage, i]
+            if tangent:
+                for i in range(n):
+                    for c in range(k):
+                        tmpW[i, c] = W[i, c] + a * KW[stage, i, c]
+    sixth = h / 6.0
+    for i in range(n):
+        out[i] = z[i] + sixth * (K[0, i] + 2.0 * (K[1, i] + K[2, i]) + K[3, i])
+    if tangent:
+        for i in range(n):
+            for c in range(k):
+                outW[i, c] = W[i, c] + sixth * (KW[0, i, c] + 2.0 * (KW[1, i, c] + KW[2, i, c]) + KW[3, i, c])
+
+
+# -- event functions and the switch rules of integrate.event ---------------------------------
+
+
+@nb.njit(cache=True)
+def _event_values(contact, t, z, p, modes, cout, cgrad, g):
+    """g_j: s vr while sliding in direction s, mu_s N - |F| while sticking."""
+    contact(t, z, p, modes, cout, cgrad)
+    for j in range(modes.size):
+        if modes[j] == STICK:
+            g[j] = cout[j, 2] - abs(cout[j, 1])
+        else:
+            g[j] = modes[j] * cout[j, 0]
+
+
+@nb.njit(cache=True)
+def _event_rate(cout, cgrad, modes, j, f):
+    """dg_j/dt = grad g_j . f (``saltation.event_normal`` . f)."""
+    s = 0.0
+    if modes[j] == STICK:
+        sign = 1.0 if cout[j, 1] > 0 else (-1.0 if cout[j, 1] < 0 else 0.0)
+        for i in range(f.size):
+            s += (cgrad[j, 2, i] - sign * cgrad[j, 1, i]) * f[i]
+    else:
+        for i in range(f.size):
+            s += modes[j] * cgrad[j, 0, i] * f[i]
+    return s
+
+
+@nb.njit(cache=True)
+def _holds(force, bound):
+    return force == 0.0 or abs(force) < bound * (1 - HOLD_MARGIN)
+
+
+@nb.njit(cache=True)
+def _settle(contact, t, z, p, modes, cout, cgrad):
+    """``event.settle_modes`` in place; False where no consistent modes exist."""
+    nc = modes.size
+    for _ in range(2 * nc + 1):
+        contact(t, z, p, modes, cout, cgrad)
+        worst, excess = -1, 0.0
+        for j in range(nc):
+            if modes[j] == STICK and not _holds(cout[j, 1], cout[j, 2]):
+                e = abs(cout[j, 1]) - cout[j, 2]
+                if worst < 0 or e >= excess:  # Python's max of (excess, j): the last of equals
+                    worst, excess = j, e
+        if worst < 0:
+            return True
+        modes[worst] = SLIP_NEGATIVE if cout[worst, 1] > 0 else SLIP_POSITIVE
+    return False
+
+
+@nb.njit(cache=True)
+def _switch(contact, t, z, p, modes, new, j, cout, cgrad):
+    """``event.switch_modes``: ``new`` = the modes after contact ``j``'s event; returns
+    the kind's code, or -1 where no consistent modes exist."""
+    for i in range(modes.size):
+        new[i] = modes[i]
+    if modes[j] == STICK:
+        contact(t, z, p, modes, cout, cgrad)
+        new[j] = SLIP_NEGATIVE if cout[j, 1] > 0 else SLIP_POSITIVE
+        return KIND_SLIP if _settle(contact, t, z, p, new, cout, cgrad) else -1
+    before = modes[j]
+    new[j] = STICK
+    contact(t, z, p, new, cout, cgrad)
+    if _holds(cout[j, 1], cout[j, 2]):
+        if not _settle(contact, t, z, p, new, cout, cgrad):
+            return -1
+        if new[j] == STICK:
+            return KIND_STICK
+        return KIND_REVERSAL if new[j] != before else KIND_SLIP
+    new[j] = -before
+    return KIND_REVERSAL if _settle(contact, t, z, p, new, cout, cgrad) else -1
+
+
+@nb.njit(cache=True)
+def _kind(before, after):
+    if after == STICK:
+        return KIND_STICK
+    return KIND_SLIP if before == STICK else KIND_REVERSAL
+
+
+@nb.njit(cache=True)
+def _arriving(rhs, contact, t, z, p, modes, j, cout, cgrad, dz, queue):
+    """``event._arriving``: the sliding contacts other than ``j`` that reach vr = 0 within
+    SIMULTANEOUS of ``t``, into ``queue``; returns how many."""
+    contact(t, z, p, modes, cout, cgrad)
+    rhs(t, z, p, modes, dz)
+    tau = SIMULTANEOUS * max(abs(t), 1.0)
+    count = 0
+    for i in range(modes.size):
+        if i == j or modes[i] == STICK:
+            continue
+        gap = modes[i] * cout[i, 0]
+        rate = 0.0
+        for m in range(z.size):
+            rate += cgrad[i, 0, m] * dz[m]
+        rate *= modes[i]
+        if gap <= 0.0 or (rate < 0.0 and gap <= -rate * tau):
+            queue[count] = i
+            count += 1
+    return count
+
+
+@nb.njit(cache=True)
+def _crossed(contact, t, z, p, modes, started, cout, cgrad):
+    """``event._crossed``: a sliding contact not ``started`` at or past vr = 0, or -1."""
+    contact(t, z, p, modes, cout, cgrad)
+    for j in range(modes.size):
+        if started[j] == 0 and modes[j] != STICK and modes[j] * cout[j, 0] <= 0.0:
+            return j
+    return -1
+
+
+@nb.njit(cache=True)
+def _jump(rhs, contact, t, z, W, p, before, after, j, cout, cgrad, fa, fb):
+    """W <- S W, S the saltation matrix of contact ``j``'s event ``before`` -> ``after``
+    at ``z`` (``saltation.saltation_matrix``)."""
+    n, k = W.shape
+    contact(t, z, p, before, cout, cgrad)
+    rhs(t, z, p, before, fa)
+    rhs(t, z, p, after, fb)
+    rate = _event_rate(cout, cgrad, before, j, fa)
+    if rate == 0.0:
+        return
+    sign = 0.0
+    if before[j] == STICK:
+        sign = 1.0 if cout[j, 1] > 0 else (-1.0 if cout[j, 1] < 0 else 0.0)
+    for c in range(k):
+        dot = 0.0
+        for m in range(n):
+            nm = (cgrad[j, 2, m] - sign * cgrad[j, 1, m]) if before[j] == STICK else before[j] * cgrad[j, 0, m]
+            dot += nm * W[m, c]
+        dot /= rate
+        for i in range(n):
+            W[i, c] += (fb[i] - fa[i]) * dot
+
+
+@nb.njit(cache=True)
+def _record(rec, t, j, kind, before, after, z):
+    """Transition ``j`` of ``kind`` at ``t`` into the buffers ``rec`` = (times, ints,
+    states, count) while they have room; the count always goes up."""
+    times, ints, states, count = rec
+    c = count[0]
+    if c < times.size:
+        times[c] = t
+        ints[c, 0] = j
+        ints[c, 1] = kind
+        nc = before.size
+        for i in range(nc):
+            ints[c, RECORD_WIDTH + i] = before[i]
+            ints[c, RECORD_WIDTH + nc + i] = after[i]
+        for i in range(z.size):
+            states[c, i] = z[i]
+    count[0] = c + 1
+
+
+@nb.njit(cache=True)
+def _do_switch(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
+    """The switches at ``t`` starting with contact ``j`` (the loop of
+    ``event.integrate_events``): modes, projection, saltation, records. Returns 0 or a
+    failure code."""
+    f, m = ws
+    cout, cgrad, dz, fa, fb = f[6], f[7], f[12], f[15], f[16]
+    new, queue, started, spare = m
+    nc = modes.size
+    n = z.size
+    if chatter[1] > 0 and t - chatter[2] <= SIMULTANEOUS * max(abs(t), 1.0):
+        chatter[0] += 1
+        if chatter[0] > MAX_CHATTER:
+            return ZENO
+    else:
+        chatter[0] = 0
+    for i in range(nc):
+        started[i] = 0
+    count = _arriving(rhs, contact, t, z, p, modes, j, cout, cgrad, dz, queue)
+    for _ in range(3 * nc + 1):
+        kind = _switch(contact, t, z, p, modes, new, j, cout, cgrad)
+        if kind < 0:
+            return INCONSISTENT
+        if new[j] == STICK:
+            contact(t, z, p, new, cout, cgrad)
+            gg = 0.0
+            for i in range(n):
+                gg += cgrad[j, 0, i] * cgrad[j, 0, i]
+            vr = cout[j, 0]
+            for i in range(n):
+                z[i] = z[i] - vr * cgrad[j, 0, i] / gg
+        if tangent:
+            _jump(rhs, contact, t, z, W, p, modes, new, j, cout, cgrad, fa, fb)
+        _record(rec, t, j, kind, modes, new, z)
+        for i in range(nc):
+            if i != j and new[i] != modes[i]:  # released (or stuck) along with j
+                _record(rec, t, i, _kind(modes[i], new[i]), modes, new, z)
+        for i in range(nc):
+            if new[i] != STICK and new[i] != modes[i]:
+                started[i] = 1
+            modes[i] = new[i]
+        kept = 0
+        for q in range(count):
+            i = queue[q]
+            if modes[i] != STICK and started[i] == 0:
+                queue[kept] = i
+                kept += 1
+        count = kept
+        if count > 0:
+            pending = queue[0]
+            for q in range(1, count):
+                queue[q - 1] = queue[q]
+            count -= 1
+        else:
+            pending = _crossed(contact, t, z, p, modes, started, cout, cgrad)
+        if pending < 0:
+            break
+        j = pending
+    chatter[1] = 1
+    chatter[2] = t
+    return 0
+
+
+@nb.njit(cache=True)
+def _locate(rhs, jac, contact, t, z, W, p, modes, h, j, a, ga, b, gb, guess, ws):
+    """The time after ``t`` at which contact ``j``'s event function, along RK4 sub-steps
+    from ``z``, reaches <= 0 (Illinois between ``a`` (g > 0) and ``b`` (g <= 0), first
+    trial ``guess``); the sub-step's state goes to ``f[2]``."""
+    f, _ = ws
+    K, tmp, zb, cout, cgrad, g, J = f[0], f[1], f[2], f[8], f[9], f[11], f[14]
+    KW, tmpW, outW = f[3], f[4], f[5]
+    m = guess if a < guess < b else (a * gb - b * ga) / (gb - ga)
+    side = 0
+    for _ in range(200):
+        if not (a < m < b):
+            m = 0.5 * (a + b)
+        if b - a <= 4.0 * np.finfo(np.float64).eps * max(abs(t + b), 1e-300):
+            break
+        _rk4(rhs, jac, t, m, z, W, p, modes, K, tmp, zb, KW, tmpW, outW, J, False)
+        _event_values(contact, t + m, zb, p, modes, cout, cgrad, g)
+        gm = g[j]
+        if gm > 0.0:
+            a, ga = m, gm
+            if side == -1:
+                gb *= 0.5
+            side = -1
+        else:
+            b, gb = m, gm
+            if side == 1:
+                ga *= 0.5
+            side = 1
+            if gm == 0.0:
+                break
+        m = (a * gb - b * ga) / (gb - ga)
+    return b
+
+
+@nb.njit(cache=True)
+def _hermite_guess(g0, g1, d0, d1, h):
+    """The first root in (0, h) of the cubic Hermite interpolant with values g0 > 0,
+    g1 <= 0 and derivatives d0, d1 at the ends (bisection on the cubic), as a time."""
+    a, b = 0.0, 1.0
+    for _ in range(60):
+        x = 0.5 * (a + b)
+        x2 = x * x
+        x3 = x2 * x
+        v = (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * h * d0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * h * d1
+        if v > 0.0:
+            a = x
+        else:
+            b = x
+    return b * h
+
+
+@nb.njit(cache=True, inline="always")
+def _accept(z, z1, W, W1, tangent):
+    for i in range(z.size):
+        z[i] = z1[i]
+    if tangent:
+        for i in range(W.shape[0]):
+            for c in range(W.shape[1]):
+                W[i, c] = W1[i, c]
+
+
+@nb.njit(cache=True)
+def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter):
+    """Advance ``z`` (and the columns of ``W``) in place by one RK4 step of ``dt`` from
+    ``t``, switching the contact ``modes`` where their event functions cross zero inside
+    the step (module doc). ``chatter`` (float64[3]): transitions in a row without time
+    advancing, whether one happened, the time of the last. Returns the number of switch
+    events in the step, or ZENO / INCONSISTENT."""
+    f, _ = ws
+    K, tmp, z1, KW, tmpW, W1 = f[0], f[1], f[2], f[3], f[4], f[5]
+    cout0, cgrad0, cout1, cgrad1, g0, g1, f1, J = f[6], f[7], f[8], f[9], f[10], f[11], f[12], f[14]
+    nc = modes.size
+    tangent = W.shape[1] > 0
+    t_end = t + dt
+    ts = t
+    h = dt
+    events = 0
+    while True:
+        _event_values(contact, ts, z, p, modes, cout0, cgrad0, g0)
+        _rk4(rhs, jac, ts, h, z, W, p, modes, K, tmp, z1, KW, tmpW, W1, J, tangent)
+        _event_values(contact, ts + h, z1, p, modes, cout1, cgrad1, g1)
+        first, when = -1, h
+        for j in range(nc):
+            if (g0[j] > 0.0 and g1[j] <= 0.0) or (modes[j] == STICK and g0[j] == 0.0 and g1[j] < 0.0):
+                if first < 0:
+                    rhs(ts + h, z1, p, modes, f1)
+                guess = _hermite_guess(g0[j], g1[j], _event_rate(cout0, cgrad0, modes, j, K[0]),
+                                       _event_rate(cout1, cgrad1, modes, j, f1), h)  # fmt: skip
+                if first < 0 or guess < when:
+                    first, when = j, guess
+        if first < 0:
+            _accept(z, z1, W, W1, tangent)
+            return events
+        # the earliest crossing: refine it, then make sure no other contact crossed before
+        g_end = g1[first]
+        j = first
+        b = _locate(rhs, jac, contact, ts, z, W, p, modes, h, j, 0.0, g0[j], h, g_end, when, ws)
+        for _ in range(nc):
+            _rk4(rhs, jac, ts, b, z, W, p, modes, K, tmp, z1, KW, tmpW, W1, J, False)
+            _event_values(contact, ts + b, z1, p, modes, cout1, cgrad1, g1)
+            other = -1
+            for i in range(nc):
+                if i != j and g0[i] > 0.0 and g1[i] <= 0.0:
+                    other = i
+                    break
+            if other < 0:
+                break
+            j = other
+            b = _locate(rhs, jac, contact, ts, z, W, p, modes, b, j, 0.0, g0[j], b, g1[j], 0.5 * b, ws)
+        _rk4(rhs, jac, ts, b, z, W, p, modes, K, tmp, z1, KW, tmpW, W1, J, tangent)
+        _accept(z, z1, W, W1, tangent)
+        ts = ts + b
+        code = _do_switch(rhs, contact, ts, z, W, p, modes, j, ws, rec, tangent, chatter)
+        if code < 0:
+            return code
+        events += 1
+        if events > MAX_SWITCHES_PER_STEP:
+            return ZENO
+        h = t_end - ts
+        if not (h > 0.0):
+            return events
+
+
+_SEGMENT_SIGNATURE = types.int64(
+    ModeRhsType, ModeJacobianType, ContactType, types.float64[::1], types.float64[:, ::1], types.float64[::1],
+    types.int64[::1], types.float64, types.float64, types.int64, types.int64, types.int64[::1],
+    types.float64[:, ::1], types.int64[:, ::1], types.int64, types.float64[::1],
+    types.float64[::1], types.int64[:, ::1], types.float64[:, ::1], types.int64[::1], types.float64[::1],
+    types.float64,
+)  # fmt: skip
+
+
+@nb.njit(cache=True)
+def orthonormalise(W, logs):
+    """Modified Gram-Schmidt (two passes) on the columns of ``W`` in place, log of each
+    diagonal entry of R added to ``logs``; a zero column (a direction a stick forgot)
+    adds -inf and stays zero. False where a column is not finite."""
+    n, k = W.shape
+    for j in range(k):
+        for _ in range(2):
+            for i in range(j):
+                r = 0.0
+                for m in range(n):
+                    r += W[m, i] * W[m, j]
+                for m in range(n):
+                    W[m, j] -= r * W[m, i]
+        norm = 0.0
+        for m in range(n):
+            norm += W[m, j] * W[m, j]
+        norm = math.sqrt(norm)
+        if not (norm < math.inf):
+            return False
+        if norm == 0.0:
+            logs[j] = -math.inf
+            continue
+        for m in range(n):
+            W[m, j] /= norm
+        logs[j] += math.log(norm)
+    return True
+
+
+@compiled_on_first_use(_SEGMENT_SIGNATURE)
+def switching_segment(rhs, jac, contact, z, W, p, modes, t0, dt, n_steps, every, pos, out_states, out_modes,
+                      qr_every, log_r, rec_times, rec_ints, rec_states, rec_count, chatter, bound):  # fmt: skip
+    """Steps ``pos[0]`` .. ``n_steps`` of :func:`switching_step` from ``t0`` (step i at
+    t0 + i dt), the state and modes after every ``every`` steps into row ``pos[1]`` of
+    ``out_states``/``out_modes``, the tangent vectors orthonormalised every ``qr_every``
+    steps (``log_r`` += log |R_ii|). Returns FINISHED; FLUSH when the transition buffers
+    are half full (empty them, call again); DIVERGED, ZENO, INCONSISTENT or NOT_FINITE
+    (``pos[0]`` is then the failing step)."""
+    n = z.size
+    ws = workspace(n, modes.size, W.shape[1])
+    rec = (rec_times, rec_ints, rec_states, rec_count)
+    while pos[0] < n_steps:
+        step = pos[0]
+        code = switching_step(rhs, jac, contact, t0 + step * dt, dt, z, W, p, modes, ws, rec, chatter)
+        if code < 0:
+            return code
+        for i in range(n):
+            if not (abs(z[i]) <= bound):
+                return DIVERGED
+        pos[0] = step + 1
+        if qr_every > 0 and pos[0] % qr_every == 0:
+            if not orthonormalise(W, log_r):
+                return NOT_FINITE
+        if pos[0] % every == 0:
+            row = pos[1]
+            for i in range(n):
+                out_states[row, i] = z[i]
+            for j in range(modes.size):
+                out_modes[row, j] = modes[j]
+            pos[1] = row + 1
+        if 2 * rec_count[0] >= rec_times.size:
+            return FLUSH
+    return FINISHED
