@@ -43,6 +43,9 @@ which its descriptor names as its :attr:`~brakevib.model.system.System.fast_path
 system may name kernels of its own with the signature of :data:`ARRAYS`). Any other
 :class:`System` runs on the generic path, :func:`generic_ensemble`, which calls its
 compiled right-hand side per trajectory (no SIMD across trajectories, still every core).
+A system with contacts under the ``auto`` treatment runs on :func:`contact_ensemble`: each
+trajectory with its own stick/slip modes, stepped by the switching RK4 step of
+:mod:`brakevib.integrate._switching_kernel` (switches located inside the step).
 """
 
 from __future__ import annotations
@@ -57,7 +60,9 @@ import numpy as np
 from numba import types
 
 from ..dynamics import _kernels
+from ..integrate import _switching_kernel as _switching
 from ..model import brake
+from ..model.contacts import ContactType, ModeJacobianType, ModeRhsType
 from ..model.friction import SGN
 from ..model.system import LANES, JacobianType, RhsType, compiled_on_first_use
 
@@ -772,4 +777,87 @@ def generic_ensemble(rhs, jac, Z, Zp, P, config, fconfig, normal, weights, obs, 
                 break
         _store(Zs, 0, Z, b)
         if with_neighbour:
+            _store(Zn, 0, Zp, b)
+
+
+_CONTACT_SIGNATURE = types.void(ModeRhsType, ModeJacobianType, ContactType, types.int64[:, :, ::1],
+                                *_ENSEMBLE_SIGNATURE.args)  # fmt: skip
+
+
+@compiled_on_first_use(_CONTACT_SIGNATURE, nogil=True)
+def contact_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R,
+                     lyap, status):  # fmt: skip
+    """An ensemble of a system with contacts under the ``auto`` treatment: each trajectory
+    stepped by :func:`brakevib.integrate._switching_kernel.switching_step` (RK4 with its
+    stick/slip switches located inside the step) with its own contact modes, ``M[block,
+    contact, lane]`` (in: the initial modes, out: the final ones), and reduced as
+    :func:`generic_ensemble` reduces (the tangent method's vector jumps by the saltation
+    matrix at each switch; the two-trajectory method is not offered). A lane whose
+    switches accumulate (Zeno) or find no consistent modes stops as a divergence does."""
+    n, n_par, nc = Z.shape[1], P.shape[1], M.shape[1]
+    Zs = np.empty(n * L)
+    Zn = np.empty(n * L)
+    y = np.empty(n)
+    par = np.empty(n_par)
+    modes = np.empty(nc, dtype=np.int64)
+    dt, t_start = fconfig[F_DT], fconfig[F_T0]
+    transient, mode = config[C_TRANSIENT], config[C_MODE]
+    tangent = config[C_LYAPUNOV_EVERY] > 0 and config[C_TANGENT] != 0
+    V = np.empty((n, 1 if tangent else 0))
+    ws = _switching.workspace(n, nc, V.shape[1])
+    rec = (np.empty(0), np.empty((0, 0), dtype=np.int64), np.empty((0, 0)), np.zeros(1, dtype=np.int64))
+    chatter = np.zeros((L, 3))
+    f0 = np.empty(n)
+    obs_unit = _unit_rows(obs)
+    hermite = mode == POINCARE and config[C_HERMITE] != 0
+    H = np.empty(3 * n * L)
+    arrays = (Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status)
+    for b in range(Z.shape[0]):
+        _load(Zs, 0, Z, b)
+        if tangent:
+            _load(Zn, 0, Zp, b)
+        chatter[:, :] = 0.0
+        mem = np.zeros((4, L))
+        for step in range(config[C_STEPS]):
+            if step == transient and mode != NO_SAMPLES:
+                _start_record(Zs, 0, n, mem, normal, fconfig[F_OFFSET], config[C_COORDINATE])
+            t = t_start + step * dt
+            for j in range(L):
+                g = b * L + j
+                if status[g] >= 0:
+                    continue
+                for i in range(n_par):
+                    par[i] = P[b, i, j]
+                for i in range(nc):
+                    modes[i] = M[b, i, j]
+                for i in range(n):
+                    y[i] = Zs[i * L + j]
+                if tangent:
+                    for i in range(n):
+                        V[i, 0] = Zn[i * L + j]
+                if hermite:
+                    rhs(t, y, par, modes, f0)
+                    for i in range(n):
+                        H[i * L + j] = y[i]
+                        H[(n + i) * L + j] = f0[i]
+                code = _switching.switching_step(rhs, jac, contact, t, dt, y, V, par, modes, ws, rec, chatter[j])
+                for i in range(n):
+                    Zs[i * L + j] = y[i]
+                if tangent:
+                    for i in range(n):
+                        Zn[i * L + j] = V[i, 0]
+                for i in range(nc):
+                    M[b, i, j] = modes[i]
+                if code < 0:
+                    status[g] = step + 1
+                    continue
+                if hermite:
+                    rhs(t + dt, y, par, modes, f0)
+                    for i in range(n):
+                        H[(2 * n + i) * L + j] = f0[i]
+            rec[3][0] = 0
+            if _after_step(Zs, 0, Zn, n, b, step, arrays, obs_unit, mem, H) == 0:
+                break
+        _store(Zs, 0, Z, b)
+        if tangent:
             _store(Zn, 0, Zp, b)

@@ -148,6 +148,8 @@ class EnsembleResult:
     lyapunov_error: np.ndarray
     diverged_at: np.ndarray
     steps: int = 0
+    modes: np.ndarray | None = None
+    """(n, contacts) the final contact modes of a switching run (``switching=True``), else None."""
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {k: v for k, v in self.__dict__.items() if isinstance(v, np.ndarray)}
@@ -184,18 +186,19 @@ def available_threads() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _run_blocks(kernel, args, n_blocks: int, threads: int) -> None:
+def _run_blocks(kernel, args, n_blocks: int, threads: int, lead: tuple = ()) -> None:
     """Call ``kernel`` on slices of blocks from ``threads`` threads (it releases the GIL).
 
     A slice of every per-block or per-trajectory array is a view, so each call writes its
     own part of the outputs. Blocks go out one at a time, so threads stay busy to the end.
+    ``lead``: per-block arrays passed before ``args`` (the contact modes of a switching run).
     """
     Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status = args
 
     def piece(lo: int, hi: int) -> None:
         a, c = lo * K.L, hi * K.L
-        kernel(Z[lo:hi], Zp[lo:hi], P[lo:hi], config, fconfig, normal, weights, obs, samples[a:c], times[a:c],
-               counts[a:c], R[lo:hi], lyap[a:c], status[a:c])  # fmt: skip
+        kernel(*(x[lo:hi] for x in lead), Z[lo:hi], Zp[lo:hi], P[lo:hi], config, fconfig, normal, weights, obs,
+               samples[a:c], times[a:c], counts[a:c], R[lo:hi], lyap[a:c], status[a:c])  # fmt: skip
 
     threads = max(1, min(threads, n_blocks))
     if threads == 1:
@@ -228,6 +231,8 @@ def run_ensemble(
     bound: float = DEFAULT_BOUND,
     threads: int | None = None,
     path: str = "auto",
+    switching: bool = False,
+    modes: np.ndarray | None = None,
 ) -> EnsembleResult:
     """Integrate trajectory i from ``Z0[i]`` with parameters ``P[i]`` for ``n_steps`` RK4
     steps of ``dt`` from ``t0``, in one compiled call, and reduce as ``reducer`` says.
@@ -237,6 +242,14 @@ def run_ensemble(
     system's vectorised kernel, :attr:`System.fast_path`, where it has one, else the
     generic kernel on its ``rhs`` and ``jacobian``), ``fast`` or ``generic``.
     The result does not depend on ``threads`` or ``path``.
+
+    ``switching``: the system's contacts switch between stick and slip inside the steps
+    (the ``auto`` treatment, :func:`brakevib.ensemble.kernel.contact_ensemble`, each
+    trajectory as :func:`brakevib.integrate.switching.run_switching` runs it alone, bit for
+    bit), from ``modes`` (n, contacts) or, by default, each trajectory's
+    :func:`~brakevib.integrate.event.initial_modes`; the result's ``modes`` are the final
+    ones. Lyapunov exponents need the tangent method there (its vector jumps by the
+    saltation matrices).
     """
     reducer = reducer or Reducer()
     P = np.atleast_2d(np.asarray(P, dtype=float))
@@ -254,6 +267,8 @@ def run_ensemble(
     reducer.validate(system, n_steps)
     if n == 0:
         raise ParameterError("an ensemble needs at least one trajectory")
+    if switching:
+        M = _initial_modes(system, P, Z0, t0, modes, reducer)
 
     r = reducer
     transient = r.lyapunov_transient
@@ -302,20 +317,29 @@ def run_ensemble(
     status = np.full(n_pad, -1, dtype=np.int64)
     args = (Z, Zp, Pb, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status)
 
-    kernel = None if path == "generic" else fast_kernel(system, tangent)
-    if path == "fast" and kernel is None:
-        raise ParameterError(f"no vectorised kernel for system {system.name!r}")
-    if kernel is not None:
+    lead = ()
+    fast = None if path == "generic" or switching else fast_kernel(system, tangent)
+    if switching:
+        cs = system.contacts
+        lead = (M,)
+
+        def kernel(*a):
+            K.contact_ensemble(cs.rhs, cs.jacobian, cs.contact, *a)
+
+    elif fast is not None:
+        kernel = fast
         laws = np.unique(P[:, system.parameter_names.index(LAW_PARAMETER)]) if LAW_PARAMETER in \
             system.parameter_names else np.empty(0)  # fmt: skip
         config[K.C_LAW] = int(laws[0]) if laws.size == 1 else -1
+    elif path == "fast":
+        raise ParameterError(f"no vectorised kernel for system {system.name!r}")
     else:
         generic = K.generic_ensemble
 
         def kernel(*a):
             generic(system.rhs, system.jacobian, *a)
 
-    _run_blocks(kernel, args, n_blocks, available_threads() if threads is None else int(threads))
+    _run_blocks(kernel, args, n_blocks, available_threads() if threads is None else int(threads), lead)
 
     status = status[:n].copy()
     ranges = from_blocks(R, n).reshape(n, obs.shape[0], 4)
@@ -347,4 +371,26 @@ def run_ensemble(
         lyapunov_error=err,
         diverged_at=np.where(status >= 0, t0 + status * dt, np.nan),
         steps=n_steps,
+        modes=from_blocks(M.astype(float), n).astype(np.int64) if switching else None,
     )
+
+
+def _initial_modes(system: System, P: np.ndarray, Z0: np.ndarray, t0: float, modes, reducer: Reducer) -> np.ndarray:
+    """The blocks of initial contact modes (blocks, contacts, lanes) of a switching run,
+    after the checks that it can run."""
+    from ..integrate.event import initial_modes
+    from ..integrate.switching import contacts_of
+
+    cs = contacts_of(system)
+    if reducer.lyapunov_every > 0 and reducer.lyapunov_method != "tangent":
+        raise ParameterError("Lyapunov exponents across stick/slip switches need the tangent method "
+                             "(the two-trajectory method is not offered there)")  # fmt: skip
+    if cs.check is not None:
+        for row in np.unique(P, axis=0):
+            cs.check(row)
+    if modes is None:
+        modes = np.array([initial_modes(cs, t0, z, np.ascontiguousarray(p)) for z, p in zip(Z0, P)])
+    modes = np.atleast_2d(np.asarray(modes))
+    if modes.shape != (Z0.shape[0], cs.contacts):
+        raise ParameterError(f"modes have shape {modes.shape}, expected ({Z0.shape[0]}, {cs.contacts})")
+    return np.ascontiguousarray(to_blocks(modes.astype(float)).astype(np.int64))
