@@ -1,18 +1,20 @@
 """One run of any system (:func:`simulate_system`; the disc brake's :func:`simulate`, the
 belt's :func:`simulate_belt`): parameters in, a labelled ``xarray.Dataset`` out.
 
-The friction treatment picks the integrator: ``sgn`` and ``tanh`` run fixed-step RK4 (or
-the DOP853 reference), ``event`` the event-driven stick-slip integrator of
-:mod:`brakevib.stickslip`, whose Dataset also holds the transitions (dimension
-``transition``), the located extrema of the observed coordinate (``extremum``) and the
-energy books (``attrs["energy_books"]``, J).
+The friction treatment picks the integrator (:func:`integration_of`): ``auto`` (the
+default) fixed-step RK4 with the contacts' modes and located stick-slip switches
+(:func:`~brakevib.integrate.switching.run_switching`), ``sgn`` and ``tanh`` fixed-step
+RK4 of the right-hand side as written (or the DOP853 reference), ``event`` the
+event-driven stick-slip integrator of :mod:`brakevib.stickslip`, whose Dataset also holds
+the transitions (dimension ``transition``), the located extrema of the observed
+coordinate (``extremum``) and the energy books (``attrs["energy_books"]``, J).
 """
 
 from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable, Iterator, Mapping
 
 import numpy as np
@@ -22,16 +24,14 @@ from .errors import ParameterError
 from .integrate import DEFAULT_BOUND, Trajectory, check_step, integrate, output_grid, rk4_blocks
 from .model.belt import BELT, belt_equilibrium
 from .model.brake import BRAKE, STATE_NAMES, pack, steady_sliding
-from .model.contacts import STICK, ContactSystem
-from .model.friction import FrictionLaw
+from .model.contacts import STICK, ContactSystem, Integration, integration_of
+from .model.friction import DEFAULT_TREATMENT, FrictionLaw
 from .model.parameters import BrakeParameters
 from .model.speed_profile import SpeedProfile
 from .model.system import System
 from .results import require_memory, trajectory_dataset
 
 INITIAL_STATES = ("rest", "steady")
-
-
 def initial_state(
     params: BrakeParameters,
     initial: str = "rest",
@@ -111,6 +111,7 @@ def simulate_system(
     dt: float,
     sample_rate: float | None = None,
     event_driven: bool = False,
+    switching: bool = False,
     method: str = "rk4",
     rtol: float = 1e-10,
     atol: float = 1e-13,
@@ -120,9 +121,10 @@ def simulate_system(
     states: list[np.ndarray] | None = None,
 ) -> xr.Dataset:
     """One run of any ``system`` from ``z0`` at ``p`` for ``duration`` (its time unit):
-    fixed-step RK4 of ``dt`` (or ``method="dop853"`` at ``rtol``/``atol``), or with
-    ``event_driven`` the event-driven stick-slip integrator on the system's contacts
-    (adaptive, ``dt`` not used). Output sampled at ``sample_rate`` (per time unit; None:
+    fixed-step RK4 of ``dt`` (or ``method="dop853"`` at ``rtol``/``atol``), with
+    ``switching`` fixed-step RK4 of ``dt`` with the contacts' modes (switches located in
+    the step), or with ``event_driven`` the event-driven stick-slip integrator on the
+    system's contacts (adaptive, ``dt`` not used). Output sampled at ``sample_rate`` (per time unit; None:
     every step). The Dataset holds the states, what the system records beside them
     (:meth:`~brakevib.model.system.System.record`: sliding velocities...) and ``attrs``.
     RK4's step is checked at ``states`` (:func:`fixed_step_run`).
@@ -146,9 +148,9 @@ def simulate_system(
                                breakpoints=list(recorded.breakpoints), bound=bound, progress=progress)  # fmt: skip
         attrs.update(rtol=rtol, atol=atol)
         ds = event_dataset(cs, run, attrs)
-    elif method == "rk4":
+    elif method == "rk4" or switching:
         return fixed_step_run(system, p, z0, duration=duration, dt=dt, sample_rate=sample_rate, bound=bound,
-                              attrs=attrs, states=states).collect(progress)  # fmt: skip
+                              attrs=attrs, states=states, switching=switching).collect(progress)  # fmt: skip
     else:
         _require_record(system, duration, output_grid(duration, dt, sample_rate)[1] * dt, extra)
         traj = integrate(system, p, z0, duration, dt=dt, sample_rate=sample_rate, method=method, rtol=rtol,
@@ -170,16 +172,23 @@ def fixed_step_run(
     bound: float = DEFAULT_BOUND,
     attrs: Mapping | None = None,
     states: list[np.ndarray] | None = None,
+    switching: bool = False,
 ) -> FixedStepRun:
     """The fixed-step RK4 run :func:`simulate_system` makes, set up and its step checked
     (:func:`~brakevib.integrate.check_step` at ``states``, default those a run visits:
     the start, the steady state and the starts far from it) but not started: stream its
-    record with :meth:`FixedStepRun.blocks`, or collect it with :meth:`FixedStepRun.collect`."""
+    record with :meth:`FixedStepRun.blocks`, or collect it with :meth:`FixedStepRun.collect`.
+    ``switching``: with the system's contact modes, each switch located in its step."""
     output_grid(duration, dt, sample_rate)
+    if switching and system.contacts is None:
+        raise ParameterError(f"switching contact modes needs contacts: {system.name} has none")
     check_step(system, p, visited_states(system, p, z0) if states is None else states, dt)
     recorded = system.record(p)
-    return FixedStepRun(system, p, np.asarray(z0, dtype=float), duration, dt, sample_rate, bound,
-                        {**dict(attrs or {}), **recorded.attrs}, recorded.derived or _nothing)  # fmt: skip
+    attrs = {**dict(attrs or {}), **recorded.attrs}
+    if switching:
+        attrs["integrator"] = "rk4 with located stick-slip switches"
+    return FixedStepRun(system, p, np.asarray(z0, dtype=float), duration, dt, sample_rate, bound, attrs,
+                        recorded.derived or _nothing, switching)  # fmt: skip
 
 
 def _nothing(t, states) -> dict:
@@ -209,7 +218,7 @@ def simulate(
     duration: float = 0.5,
     dt: float = 1e-5,
     sample_rate: float | None = 20_000.0,
-    friction: FrictionLaw | str = "sgn",
+    friction: FrictionLaw | str = DEFAULT_TREATMENT,
     formulation: str = "consistent",
     initial: str = "rest",
     perturbation: Mapping[str, float] | None = None,
@@ -223,7 +232,10 @@ def simulate(
 ) -> xr.Dataset:
     """Simulate the brake for ``duration`` s (:func:`simulate_system` of :data:`BRAKE`).
 
-    ``sgn``/``tanh`` treatments: fixed-step RK4 of ``dt`` s (or ``method="dop853"``);
+    ``auto`` (the default): fixed-step RK4 of ``dt`` s with the pads' stick-slip switches
+    located in the step (:func:`integration_of`: sgn as written for the printed
+    formulation); ``sgn``/``tanh`` treatments: fixed-step RK4 of ``dt`` s (or
+    ``method="dop853"``);
     ``event``: event-driven stick-slip (adaptive DOP853 at ``rtol``/``atol``, ``dt`` is
     not used). Output is sampled at ``sample_rate`` Hz (RK4: rounded to a whole number of
     steps). ``deceleration`` [m/s^2] > 0 makes it a braking stop: the disc speed falls
@@ -235,9 +247,11 @@ def simulate(
     """
     params, law, p, z0, attrs = _brake_setup(params, friction, formulation, initial, perturbation, deceleration,
                                              speed_profile)  # fmt: skip
+    how = _integration(BRAKE, p, law, method)
     return simulate_system(BRAKE, p, z0, duration=duration, dt=dt, sample_rate=sample_rate,
-                           event_driven=law.event_driven, method=method, rtol=rtol, atol=atol, bound=bound,
-                           attrs=attrs, progress=progress, states=representative_states(params, law))  # fmt: skip
+                           event_driven=how.event_driven, switching=how.switching, method=method, rtol=rtol, atol=atol,
+                           bound=bound, attrs=attrs, progress=progress,
+                           states=representative_states(params, law))  # fmt: skip
 
 
 def brake_run(
@@ -246,7 +260,7 @@ def brake_run(
     duration: float = 0.5,
     dt: float = 1e-5,
     sample_rate: float | None = 20_000.0,
-    friction: FrictionLaw | str = "sgn",
+    friction: FrictionLaw | str = DEFAULT_TREATMENT,
     formulation: str = "consistent",
     initial: str = "rest",
     perturbation: Mapping[str, float] | None = None,
@@ -254,15 +268,24 @@ def brake_run(
     speed_profile: SpeedProfile | None = None,
     bound: float = DEFAULT_BOUND,
 ) -> FixedStepRun:
-    """The fixed-step RK4 run :func:`simulate` makes with these settings (a ``sgn`` or
-    ``tanh`` treatment), set up and its step checked but not started
+    """The fixed-step RK4 run :func:`simulate` makes with these settings (an ``auto``,
+    ``sgn`` or ``tanh`` treatment), set up and its step checked but not started
     (:func:`fixed_step_run` of :data:`BRAKE`)."""
     params, law, p, z0, attrs = _brake_setup(params, friction, formulation, initial, perturbation, deceleration,
                                              speed_profile)  # fmt: skip
     if law.event_driven:
         raise ParameterError(f"the {law.treatment} treatment is event-driven, not a fixed-step run")
     return fixed_step_run(BRAKE, p, z0, duration=duration, dt=dt, sample_rate=sample_rate, bound=bound, attrs=attrs,
-                          states=representative_states(params, law))  # fmt: skip
+                          states=representative_states(params, law),
+                          switching=integration_of(BRAKE, p, law).switching)  # fmt: skip
+
+
+def _integration(system: System, p: np.ndarray, law: FrictionLaw, method: str) -> Integration:
+    """:func:`integration_of`, where ``method`` asks for the DOP853 reference of the
+    right-hand side as written: that, for ``auto`` (one integrator per run)."""
+    if law.switching and method != "rk4":
+        return Integration("smooth")
+    return integration_of(system, p, law)
 
 
 def _brake_setup(params, friction, formulation, initial, perturbation, deceleration, speed_profile):
@@ -316,6 +339,10 @@ class FixedStepRun:
     attrs: dict
     derived: Callable
     """(times, states) -> {name: (values, attrs)}: variables computed from the states."""
+    switching: bool = False
+    """With the contacts' modes (:func:`~brakevib.integrate.switching.run_switching`)."""
+    transitions: list = field(default_factory=list, compare=False, repr=False)
+    """The stick-slip transitions of a switching run, filled as it runs."""
 
     @property
     def samples(self) -> int:
@@ -340,7 +367,8 @@ class FixedStepRun:
     def dataset(self, times: np.ndarray, states: np.ndarray) -> xr.Dataset:
         """The Dataset of the record rows ``times`` (n,) [s], ``states`` (n, dimension)."""
         traj = Trajectory(times=times, states=states, method="rk4", dt=self.dt, sample_interval=self.sample_interval)
-        ds = trajectory_dataset(self.system, traj, self.attrs)
+        attrs = self.attrs if not self.switching else {**self.attrs, "transitions": len(self.transitions)}
+        ds = trajectory_dataset(self.system, traj, attrs)
         for name, (values, attrs) in self.derived(times, states).items():
             ds[name] = ("time", values, attrs)
         return ds
@@ -349,14 +377,43 @@ class FixedStepRun:
         """The record as Datasets of consecutive rows (first the row at t = 0, then
         segments of about 2e5 steps). Their arrays are reused for the next block: copy
         what you keep."""
-        for times, states in rk4_blocks(self.system, self.p, self.z0, self.duration, dt=self.dt,
-                                        sample_rate=self.sample_rate, bound=self.bound, progress=progress):  # fmt: skip
+        for times, states in self._rows(progress):
             yield self.dataset(times, states)
+
+    def _rows(self, progress):
+        if not self.switching:
+            return rk4_blocks(self.system, self.p, self.z0, self.duration, dt=self.dt, sample_rate=self.sample_rate,
+                              bound=self.bound, progress=progress)  # fmt: skip
+        return self._switching_rows(progress)
+
+    def _switching_rows(self, progress):
+        """The rows of :meth:`_rows` with contact modes: segments of about 2e5 steps, each
+        continued from the time, state and modes the one before ended in."""
+        from .integrate.switching import run_switching
+
+        n_out, every = output_grid(self.duration, self.dt, self.sample_rate)
+        self.transitions.clear()
+        yield np.zeros(1), self.z0[None].copy()
+        z, modes, row = self.z0, None, 0
+        rows_per_segment = max(1, 200_000 // every)
+        while row < n_out:
+            rows = min(rows_per_segment, n_out - row)
+            run = run_switching(self.system, self.p, z, dt=self.dt, n_steps=rows * every, t0=row * every * self.dt,
+                                every=every, modes0=modes, bound=self.bound)  # fmt: skip
+            start = run.states.shape[0] - rows  # 1 where the samples hold the segment's start
+            self.transitions.extend(run.transitions)
+            z, modes, row = run.final_state, run.final_modes, row + rows
+            if progress:
+                progress(row / n_out)
+            yield np.asarray(run.times[start:]), np.asarray(run.states[start:])
 
     def collect(self, progress: Callable[[float], None] | None = None) -> xr.Dataset:
         """The whole record in memory, refused up front where it would not fit
         (:func:`~brakevib.results.require_memory`)."""
         require_memory(self.samples, self.variables, STREAM_REMEDY)
+        if self.switching:
+            rows = [(t.copy(), z.copy()) for t, z in self._rows(progress)]
+            return self.dataset(np.concatenate([t for t, _ in rows]), np.concatenate([z for _, z in rows]))
         traj = integrate(self.system, self.p, self.z0, self.duration, dt=self.dt, sample_rate=self.sample_rate,
                          bound=self.bound, progress=progress)  # fmt: skip
         return self.dataset(traj.times, traj.states)
@@ -375,7 +432,7 @@ def simulate_belt(
     duration: float = 300.0,
     dt: float = 1e-3,
     sample_rate: float | None = 100.0,
-    friction: FrictionLaw | str = "sgn",
+    friction: FrictionLaw | str = DEFAULT_TREATMENT,
     initial: Mapping[str, float] | None = None,
     method: str = "rk4",
     rtol: float = 1e-10,
@@ -391,9 +448,11 @@ def simulate_belt(
     attrs = {**run_attrs(BELT, p, law), "initial_state": json.dumps(dict(initial or {}))}
     # sliding at steady state, and sticking (vr = 0), where tanh is stiffest
     sticking = np.array([0.0, p[BELT.parameter_names.index("belt_speed")]])
+    how = _integration(BELT, p, law, method)
     return simulate_system(BELT, p, z0, duration=duration, dt=dt, sample_rate=sample_rate,
-                           event_driven=law.event_driven, method=method, rtol=rtol, atol=atol, bound=bound,
-                           attrs=attrs, progress=progress, states=[belt_equilibrium(p), sticking])  # fmt: skip
+                           event_driven=how.event_driven, switching=how.switching, method=method, rtol=rtol, atol=atol,
+                           bound=bound, attrs=attrs, progress=progress,
+                           states=[belt_equilibrium(p), sticking])  # fmt: skip
 
 
 def run_parameters(system: System, p: np.ndarray, law: FrictionLaw | None = None,

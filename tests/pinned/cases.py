@@ -11,6 +11,9 @@ command line (not the Python modules, whose paths move) and returns a flat mappi
 or ``json:<path>``. A key that
 disappears means an output was renamed: change the key here, never the number.
 
+Cases of the brake name ``--friction-model sgn``, the treatment they were pinned with (the
+default is ``auto`` since issue 14).
+
 Left out because they are not results: a store's bookkeeping (chunk checksums, done marks,
 finish times) and every wall-clock figure (``seconds``, ``steps_per_second``). Every other
 number is the same run to run, and with any --workers or --chunk-size (checked once).
@@ -109,7 +112,8 @@ def json_leaves(text: str, paths: tuple[str, ...]) -> dict[str, np.ndarray]:
 
 def simulate_brake(tmp: Path) -> dict:
     """The brake from rest, RK4, 300 steps of 1e-5 s, sgn friction."""
-    text = cli(tmp, "simulate", "--pressure", "4000", "--speed", "40", "--duration", "0.003", "-o", "sim.nc", "--json")
+    text = cli(tmp, "simulate", "--pressure", "4000", "--speed", "40", "--duration", "0.003", "--friction-model", "sgn",
+               "-o", "sim.nc", "--json")  # fmt: skip
     return netcdf(tmp / "sim.nc") | json_leaves(text, (
         "final_state.*", "equilibrium.*", "amplitude.*", "dominant_frequency_hz.*", "frequency_resolution_hz",
         "stick_fraction.*", "settling_time_s", "period_s"))  # fmt: skip
@@ -127,7 +131,8 @@ def simulate_belt_event(tmp: Path) -> dict:
     return out
 
 
-ENSEMBLE = ("ensemble", "--vary", "pressure=1000:6000:3", "--vary", "speed=10:50:2", "--duration", "0.004",
+ENSEMBLE = ("ensemble", "--vary", "pressure=1000:6000:3", "--vary", "speed=10:50:2", "--friction-model", "sgn",
+            "--duration", "0.004",
             "--transient", "0.002", "--dt", "1e-6", "--samples", "8", "--lyapunov-every", "10",
             "--chunk-size", "2", "--workers", "0", "-o", "sweep.zarr", "--json")  # fmt: skip
 ENSEMBLE_JSON = ("dims.*", "diverged", "max_x2_amplitude_m", "min_x2_amplitude_m", "trajectories",
@@ -153,7 +158,8 @@ def ensemble(tmp: Path) -> dict:
 def bifurcation_brake(tmp: Path) -> dict:
     """Brake, 3 speeds, Poincare section dx2 = 0 up, with the tangent largest exponent (the
     ensemble engine in this process)."""
-    text = cli(tmp, "bifurcation", "--vary", "speed=10:60:3", "--pressure", "6000", "--duration", "0.01",
+    text = cli(tmp, "bifurcation", "--vary", "speed=10:60:3", "--pressure", "6000", "--friction-model", "sgn",
+               "--duration", "0.01",
                "--transient", "0.005", "--section", "poincare", "--lyapunov", "--align", "0.002", "--workers", "1",
                "-o", "bif.nc", "--json")  # fmt: skip
     return netcdf(tmp / "bif.nc") | json_leaves(text, ("values", "largest_lyapunov", "uncertainty", "period"))
@@ -181,14 +187,16 @@ def lyapunov_lorenz(tmp: Path) -> dict:
 def lyapunov_brake(tmp: Path) -> dict:
     """The brake at 4000 N, 40 km/h: 3 exponents (tangent) and the two-trajectory largest in
     the brake's scaled norm; the transient is extended until the motion settles."""
-    text = cli(tmp, "lyapunov", "--pressure", "4000", "--speed", "40", "--spectrum", "3", "--duration", "0.02",
+    text = cli(tmp, "lyapunov", "--pressure", "4000", "--speed", "40", "--friction-model", "sgn", "--spectrum", "3",
+               "--duration", "0.02",
                "--transient", "0.01", "--align", "0.005", "-o", "lyap.nc", "--json")  # fmt: skip
     return netcdf(tmp / "lyap.nc") | json_leaves(text, LYAPUNOV_JSON + ("steady_sliding_max_real_eigenvalue",))
 
 
 def stability_modes(tmp: Path) -> dict:
     """The brake's modes of steady sliding at 4000 N, 40 km/h."""
-    text = cli(tmp, "stability", "--pressure", "4000", "--speed", "40", "-o", "modes.nc", "--json")
+    text = cli(tmp, "stability", "--pressure", "4000", "--speed", "40", "--friction-model", "sgn", "-o", "modes.nc",
+               "--json")  # fmt: skip
     return netcdf(tmp / "modes.nc") | json_leaves(text, (
         "max_real", "frequency_hz", "damping_ratio", "unstable_modes", "modes.*.eigenvalue", "modes.*.frequency_hz",
         "modes.*.growth_rate", "modes.*.damping_ratio", "modes.*.participation.*", "steady_state.*"))  # fmt: skip
@@ -196,7 +204,8 @@ def stability_modes(tmp: Path) -> dict:
 
 def stability_critical(tmp: Path) -> dict:
     """The brake's critical pressure at 10 km/h (a Hopf onset near 11.3 kN)."""
-    text = cli(tmp, "stability", "--speed", "10", "--critical", "pressure", "--range", "1000:100000", "--json")
+    text = cli(tmp, "stability", "--speed", "10", "--critical", "pressure", "--range", "1000:100000",
+               "--friction-model", "sgn", "--json")  # fmt: skip
     return json_leaves(text, ("critical_value", "frequency_hz", "range", "crossings.*.value",
                               "crossings.*.frequency_hz"))  # fmt: skip
 
@@ -214,7 +223,8 @@ def periodic_orbit_belt_event(tmp: Path) -> dict:
 
 def continuation_brake(tmp: Path) -> dict:
     """The brake's branch of cycles from its Hopf point in pressure at 30 km/h, 4 points."""
-    text = cli(tmp, "continuation", "--from-hopf", "--vary", "pressure", "--speed", "30", "--max-points", "4",
+    text = cli(tmp, "continuation", "--from-hopf", "--vary", "pressure", "--speed", "30", "--friction-model", "sgn",
+               "--max-points", "4",
                "--samples", "0", "-o", "branch.nc", "--json")  # fmt: skip
     return netcdf(tmp / "branch.nc") | json_leaves(text, (
         "branch.*.value", "branch.*.period_s", "branch.*.amplitude", "branch.*.stable", "branch.*.multipliers",

@@ -30,8 +30,8 @@ def dynamics_options(command):
                      help="recorded time after the transient, in the system's time unit (s for the brake and the "
                           "belt) [default: per system, brake 1 s]"),
         click.option("--transient", default=None, help="time discarded first [default: per system, brake 0.5 s]"),
-        click.option("--dt", default=None, help="RK4 step (--friction-model event: the sampling interval of the "
-                     "adaptive steps) [default: per system, brake 1e-5 s]"),
+        click.option("--dt", default=None, help="RK4 step, also of auto's switching runs (--friction-model event: "
+                     "the sampling interval of the adaptive steps) [default: per system, brake 1e-5 s]"),
     ]
     after = [
         click.option("--formulation", default=None,
@@ -83,9 +83,21 @@ class Run:
         return parameters_of(self.p)
 
     @property
+    def integration(self):
+        """How the run integrates friction (:func:`~brakevib.simulation.integration_of`)."""
+        from ..simulation import integration_of
+
+        return integration_of(self.system, self.p, self.law)
+
+    @property
     def event_driven(self) -> bool:
         """Whether the friction treatment is event-driven stick-slip (:mod:`brakevib.stickslip`)."""
-        return self.law is not None and self.law.event_driven
+        return self.integration.event_driven
+
+    @property
+    def switching(self) -> bool:
+        """Whether the run is fixed-step RK4 with switching contact modes (``auto``)."""
+        return self.integration.switching
 
     def parameters(self) -> dict[str, Any]:
         """The parameters by name (SI), the friction law by name, the formulation and the
@@ -164,8 +176,12 @@ def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, t
         check_step(system, p, visited_states(system, p, z0), times["dt"])
     if form is None and system.formulations:
         form = system.formulations[0]
-    return Run(system, p, z0, law=law, formulation=form, initial=init, perturbation=perturbation,
-               preset=preset if preset is not None else cfg.get("preset"), **times)  # fmt: skip
+    run = Run(system, p, z0, law=law, formulation=form, initial=init, perturbation=perturbation,
+              preset=preset if preset is not None else cfg.get("preset"), **times)  # fmt: skip
+    note = run.integration.note
+    if note:
+        click.echo(f"brakevib: note: {note}", err=True)
+    return run
 
 
 def system_sweep(run: Run, vary: str, settings, *, sweep: str = "fresh", workers=None, progress=None,
@@ -173,14 +189,16 @@ def system_sweep(run: Run, vary: str, settings, *, sweep: str = "fresh", workers
     """The orbit (and Lyapunov) diagram of a run's system over ``--vary NAME=...`` (any of
     its quantities, :func:`~brakevib.sweep.diagram.system_bifurcation`): on the ensemble
     engine where ``engine`` holds one (``--dask``, ``-o STORE.zarr``), else one value per
-    task; fixed-step RK4, or stick-slip on its contacts under ``--friction-model event``."""
+    task; fixed-step RK4, with switching contact modes under ``--friction-model auto``
+    (the default, for a system with contacts), or event-driven stick-slip under ``event``."""
     from ..sweep.diagram import system_bifurcation
     from ..units import split_vary
 
     name, text = split_vary(vary)
     quantity = run.system.quantity(name.strip())
     return system_bifurcation(run.system, run.p, quantity, quantity.parse_values(text), settings, z0=run.z0,
-                              sweep=sweep, event_driven=run.event_driven, workers=workers, progress=progress,
+                              sweep=sweep, event_driven=run.event_driven, switching=run.switching, workers=workers,
+                              progress=progress,
                               engine="values" if engine is None else engine.engine,
                               ensemble=None if engine is None else engine.ensemble)  # fmt: skip
 
@@ -258,8 +276,8 @@ def sweep_engine(run: Run, output, dask, resume, overwrite, chunk_size, workers,
     """The :class:`SweepEngine` of a sweep: with ``--dask`` or ``-o STORE.zarr`` the ensemble
     engine is required, for any system (its own kernels, :attr:`~brakevib.model.system.System.fast_path`,
     else the generic ones; a sweep the engine cannot run is a one-line error); otherwise a
-    system with its own kernels runs on it where it can, on a local process pool
-    (``--workers``), and any other one value per task."""
+    system with its own kernels, or one whose contacts switch modes (``auto``), runs on it
+    where it can, on a local process pool (``--workers``), and any other one value per task."""
     from ..ensemble.executor import make_executor
     from ..ensemble.orbits import OrbitEnsemble
 
@@ -273,11 +291,12 @@ def sweep_engine(run: Run, output, dask, resume, overwrite, chunk_size, workers,
     if chunk_size is not None and chunk_size < 1:
         raise ParameterError(f"--chunk-size {chunk_size}: must be at least 1")
     required = bool(dask) or zarr
-    if (run.system.fast_path is None or run.event_driven) and not required:  # one value per task
+    if ((run.system.fast_path is None and not run.switching) or run.event_driven) and not required:  # one per task
         return SweepEngine("values", None, netcdf=output)
     if dask is None and workers is not None and workers < 1:
         raise ParameterError(f"--workers {workers}: must be at least 1")
     ensemble = OrbitEnsemble(executor=make_executor(dask, workers), store=output if zarr else None, resume=resume,
-                             overwrite=overwrite, chunk_size=chunk_size, metadata=metadata)  # fmt: skip
+                             overwrite=overwrite, chunk_size=chunk_size, metadata=metadata,
+                             switching=run.switching)  # fmt: skip
     return SweepEngine("ensemble" if required else "auto", ensemble, store=output if zarr else None,
                        netcdf=None if zarr else output)

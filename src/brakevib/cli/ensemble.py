@@ -37,7 +37,7 @@ from .progress import progress_bar
                    "[default: per system, brake 0.2 s]")  # fmt: skip
 @click.option("--transient", default=None,
               help="time discarded before samples are kept [default: per system, brake 0.1 s]")
-@click.option("--dt", default=None, help="RK4 step [default: per system, brake 1e-6 s]")
+@click.option("--dt", default=None, help="RK4 step (also of auto's switching runs) [default: per system, brake 1e-6 s]")
 @friction_options
 @click.option("--formulation", default=None, help="equations of the system's formulations (the brake's: consistent "
               "(default) or printed)")  # fmt: skip
@@ -82,8 +82,9 @@ def ensemble(system_name, pressure, speed, preset, sets, config, varies, duratio
     options, law = _options(system, preset or cfg.get("preset"), formulation or cfg.get("formulation"),
                             (friction_law, friction_model, eps, delta), cfg)  # fmt: skip
     if law is not None and law.event_driven:
-        raise ParameterError("--friction-model event: the ensemble engine integrates fixed-step RK4; use sgn or tanh "
-                             "here, or bifurcation/lyapunov --vary ... --friction-model event")
+        raise ParameterError("--friction-model event: the ensemble engine integrates fixed-step RK4; use auto, sgn or "
+                             "tanh here, or bifurcation/lyapunov --vary ... --friction-model event")
+    switching = _switching(system, values, options, law)
     perturbation = {k: to_si(v, name=k, si_unit=system.state_unit(k))
                     for k, v in parse_assignments(perturb, "--perturb").items()}  # fmt: skip
     if resume and output is None:
@@ -109,6 +110,7 @@ def ensemble(system_name, pressure, speed, preset, sets, config, varies, duratio
         coordinate=coordinate,
         capacity=capacity,
         lyapunov_every=lyapunov_every,
+        switching=switching,
     )
     executor = make_executor(dask, workers)
     with executor:
@@ -140,7 +142,8 @@ def ensemble(system_name, pressure, speed, preset, sets, config, varies, duratio
     dims = " x ".join(f"{n} ({len(v)})" for n, v in grid.items())
     state_unit = system.state_unit(coordinate)
     largest, smallest = summary_keys(coordinate, state_unit)
-    console.print(f"{spec.size} runs of {system.name} over {dims}, {spec.n_steps} RK4 steps each")
+    console.print(f"{spec.size} runs of {system.name} over {dims}, {spec.n_steps} RK4 steps each"
+                  + (", with switching contact modes" if spec.switching else ""))
     console.print(f"chunks: {report.chunks} ({report.computed} computed, {report.skipped} already in the store)")
     console.print(f"time: {report.seconds:.2f} s, {report.steps_per_second:.3g} RK4 steps/s")
     console.print(f"{coordinate} half-range after the transient: {info[smallest]:.3e} ... {info[largest]:.3e} "
@@ -150,6 +153,17 @@ def ensemble(system_name, pressure, speed, preset, sets, config, varies, duratio
                       f"{info['max_largest_lyapunov']:.4g} {system.rate_unit}".rstrip())  # fmt: skip
     if output is not None:
         console.print(f"store written to {output}")
+
+
+def _switching(system, values, options, law) -> bool:
+    """Whether the sweep's trajectories switch contact modes (``auto`` on a system with
+    contacts, :func:`~brakevib.simulation.integration_of`); its note, if any, on stderr."""
+    from ..simulation import integration_of
+
+    how = integration_of(system, system.vector(values, **options), law)
+    if how.note:
+        click.echo(f"brakevib: note: {how.note}", err=True)
+    return how.switching
 
 
 def _values(system, pressure, speed, sets, cfg) -> dict[str, float]:

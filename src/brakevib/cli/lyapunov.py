@@ -92,8 +92,9 @@ def _time(value, name: str, default: float, run: Run) -> float:
 
 
 def _event_exponents(run: Run, k, method, align, interval, blocks, seed, d0) -> dict:
-    """The exponents of an event-driven run: tangent vectors with saltation matrices and two
-    event-driven trajectories (:mod:`brakevib.stickslip.lyapunov`); the interval defaults to
+    """The exponents of a run with contact modes: tangent vectors with saltation matrices
+    and two trajectories (:mod:`brakevib.stickslip.lyapunov`), event-driven or, under
+    ``auto``, fixed-step RK4 of ``--dt`` with located switches; the interval defaults to
     1/100 of the duration."""
     from ..stickslip.lyapunov import saltation_lyapunov, two_trajectory_lyapunov
     from ..sweep.events import LYAPUNOV_INTERVALS
@@ -103,7 +104,8 @@ def _event_exponents(run: Run, k, method, align, interval, blocks, seed, d0) -> 
     common = dict(transient=run.transient, duration=run.duration,
                   interval=interval or run.duration / LYAPUNOV_INTERVALS,
                   align=None if align == "auto" else (align or None), seed=seed,
-                  blocks=blocks, scale=None if scale is None else np.asarray(scale))  # fmt: skip
+                  blocks=blocks, scale=None if scale is None else np.asarray(scale),
+                  dt=run.dt if run.switching else None)  # fmt: skip
     results = {}
     if method in ("both", "tangent"):
         results["tangent"] = saltation_lyapunov(cs, run.p, run.z0, k=k, **common)
@@ -122,12 +124,13 @@ def _single(run: Run, k, method, align, interval, blocks, seed, d0, output, plot
                   blocks=blocks, scale=scale)  # fmt: skip
     results = {}
     with progress_bar("Lyapunov exponents", enabled=not as_json) as progress:
-        if run.event_driven:
+        modes = run.event_driven or run.switching
+        if modes:
             results = _event_exponents(run, k, method, align, interval, blocks, seed, d0)
-        if method in ("both", "tangent") and not run.event_driven:
+        if method in ("both", "tangent") and not modes:
             results["tangent"] = lyapunov_spectrum(run.system, run.p, run.z0, k=k, reorthonormalize=interval,
                                                    progress=progress, **common)  # fmt: skip
-        if method in ("both", "two-trajectory") and not run.event_driven:
+        if method in ("both", "two-trajectory") and not modes:
             if method == "two-trajectory" and k != 1:
                 raise ParameterError("the two-trajectory method gives the largest exponent only; use --spectrum 1")
             results["two-trajectory"] = two_trajectory(run.system, run.p, run.z0, renormalize=interval, d0=d0,
@@ -239,7 +242,8 @@ def _title(run: Run) -> str:
     else:
         bits = [f"{k} = {v:g}" for k, v in run.parameters().items() if isinstance(v, float)]
     if run.law is not None:
-        bits.append(f"{run.law.kind} friction")
+        law = run.law
+        bits.append(f"{law.kind} friction" if not law.uses_modes else f"{law.law} friction, {law.treatment}")
     return f"{system.name}: " + ", ".join(bits)
 
 

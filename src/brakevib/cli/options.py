@@ -13,7 +13,7 @@ from typing import Any
 import click
 
 from ..errors import ConfigError, ParameterError
-from ..model.friction import LAWS, TREATMENTS, FrictionLaw
+from ..model.friction import DEFAULT_TREATMENT, LAWS, TREATMENTS, FrictionLaw
 from ..model.parameters import BrakeParameters
 from ..units import to_si
 
@@ -32,12 +32,14 @@ SPEED_HELP = ("sliding speed: the brake's braking speed v, km/h unless a unit is
 SET_HELP = "set a parameter by the paper's symbol, SI unless a unit is given: k2x=1e7, 'v_m=90 km/h' (repeatable)"
 
 FRICTION_LAW_DEFAULT = "cubic"
-FRICTION_MODEL_DEFAULT = "sgn"
+FRICTION_MODEL_DEFAULT = DEFAULT_TREATMENT
 """The friction law and treatment of every command when none is given (one place)."""
 FRICTION_LAW_HELP = (f"friction law mu(vr): {', '.join(LAWS)} (cubic: the paper's Eq. 8) "
                      f"[default: {FRICTION_LAW_DEFAULT}; brake and belt]")  # fmt: skip
-FRICTION_MODEL_HELP = (f"treatment of the jump of mu at vr = 0: {', '.join(TREATMENTS)} (sgn as printed, tanh "
-                       f"regularised by --eps, event-driven stick-slip) [default: {FRICTION_MODEL_DEFAULT}]")  # fmt: skip
+FRICTION_MODEL_HELP = (f"treatment of the jump of mu at vr = 0: {', '.join(TREATMENTS)} (auto: fixed-step RK4 "
+                       "whose contacts stick and slip, each switch located inside the step; sgn as printed, tanh "
+                       "regularised by --eps, event: adaptive event-driven stick-slip, the reference) "
+                       f"[default: {FRICTION_MODEL_DEFAULT}]")  # fmt: skip
 
 
 def friction_options(command):
@@ -225,9 +227,10 @@ def system_values(system, *, pressure=None, speed=None, preset=None, sets=(), co
     presets and formulations; the friction options where ``friction_law`` is one of its
     packed parameters (``--set delta=...`` is the law's ``--delta`` and wins over it),
     through the builder when it has one, else as packed values; of those only
-    ``--friction-model`` (event or not) for a system with contacts and a friction of its
-    own. ``extra`` (a braking stop's ``deceleration``, ``speed_profile``) goes to the
-    builder as given; a speed profile, or ``speed_si``, sets the sliding speed (SI) too.
+    ``--friction-model`` for a system with contacts and a friction of its own, and
+    ``--friction-model auto`` (the default: its smooth flow) for any other system.
+    ``extra`` (a braking stop's ``deceleration``, ``speed_profile``) goes to the builder
+    as given; a speed profile, or ``speed_si``, sets the sliding speed (SI) too.
     Anything a system does not take is one :class:`ParameterError` naming it."""
     cfg = load_config(config) if not isinstance(config, dict) else config
     assignments = {k: str(v) for k, v in cfg.get("parameters", {}).items()}
@@ -246,8 +249,10 @@ def system_values(system, *, pressure=None, speed=None, preset=None, sets=(), co
     else:
         if system.contacts is not None and friction_model is not None:
             # a system with contacts and its own friction: only the treatment is a choice
-            # (the event-driven one, or its smooth right-hand side as written)
+            # (switching or event-driven contact modes, or its smooth right-hand side as written)
             law = FrictionLaw.of(treatment=friction_model)
+            flags = flags[:1] + flags[2:]
+        elif friction_model == DEFAULT_TREATMENT:  # the default: a system without contacts runs its smooth flow
             flags = flags[:1] + flags[2:]
         for flag, value in flags:
             if value is not None:
@@ -286,6 +291,7 @@ def system_values(system, *, pressure=None, speed=None, preset=None, sets=(), co
         values[system.sliding_speed] = float(speed_si)
     if law is not None and law.event_driven and system.contacts is None:
         raise ParameterError(f"--friction-model event: {system.name} has no frictional contacts to treat event-driven")
+    # auto on a system without contacts is its smooth flow: nothing to switch
     given = tuple(values)
     if law is not None and with_friction:
         if system.build is not None:  # the builder takes the law

@@ -54,9 +54,10 @@ class Setup:
 def _setup(system_name, pressure, speed, preset, sets, config, friction_law, friction_model, eps, delta,
            formulation, coordinate) -> Setup:  # fmt: skip
     """Any system by its descriptor: parameters from the shared options, the flow (event-driven
-    for the event treatment of a system with contacts), a start off steady sliding (its last
-    far start: the brake's disc kicked to stick; else its default initial state)."""
+    for the auto and event treatments of a system with contacts), a start off steady sliding
+    (its last far start: the brake's disc kicked to stick; else its default initial state)."""
     from ..model import get_system
+    from ..simulation import integration_of
     from ..periodic import EventFlow, SmoothFlow
     from ..stability import StabilityProblem
     from .stability import _headline
@@ -66,10 +67,13 @@ def _setup(system_name, pressure, speed, preset, sets, config, friction_law, fri
                           friction_law=friction_law, friction_model=friction_model, eps=eps, delta=delta,
                           formulation=formulation)  # fmt: skip
     problem = StabilityProblem(system, given.values, **given.options)
-    event = given.event_driven
+    if given.event_driven and system.contacts is None:
+        raise ParameterError(f"--friction-model event: system {system.name!r} has no friction contacts")
+    how = integration_of(system, problem.vector(), given.law)
+    if how.note:
+        click.echo(f"brakevib: note: {how.note}", err=True)
+    event = how.event_driven or how.switching  # auto shoots its cycles event-driven, as event does
     if event:
-        if system.contacts is None:
-            raise ParameterError(f"--friction-model event: system {system.name!r} has no friction contacts")
         flow = EventFlow(system.contacts, rtol=1e-10, atol=1e-13)
     elif system.contacts is not None:  # a trial orbit past grazing meets the jump of sgn friction: give it up early
         flow = SmoothFlow(system, max_evaluations=60_000)
@@ -84,7 +88,9 @@ def _setup(system_name, pressure, speed, preset, sets, config, friction_law, fri
     if coordinate not in system.state_names:
         raise ParameterError(f"unknown coordinate {coordinate!r} of {system.name!r}; states: "
                              f"{', '.join(system.state_names)}")  # fmt: skip
-    treatment = given.law.treatment if given.law is not None else ("sgn" if system.contacts is not None else "")
+    treatment = given.law.treatment if given.law is not None else ("auto" if system.contacts is not None else "")
+    if system.contacts is not None and not event and treatment == "auto":  # the note above: sgn as written
+        treatment = "sgn"
     return Setup(problem, flow, z0, coordinate, event, _headline(problem, given), treatment, given)
 
 

@@ -41,7 +41,8 @@ def _pick(cli_value, config: dict, key: str, default):
               help="braking stop along a given disc speed (as --deceleration): CSV with a header 't [s], v [km/h]' "
                    "(or v [m/s]) and one knot per row, piecewise linear between them; its speed at t = 0 is the "
                    "run's (not with --speed or --deceleration)")
-@click.option("--rtol", default=None, help="relative tolerance of the adaptive integrators (event, dop853) [default: 1e-10]")
+@click.option("--rtol", default=None, help="relative tolerance of the adaptive integrators (event, dop853) "
+              "[default: 1e-10]")
 @click.option("--formulation", default=None,
               help="equations of a system that has several (the brake: consistent (default) or printed, Eq. 2 as "
                    "printed)")
@@ -49,7 +50,8 @@ def _pick(cli_value, config: dict, key: str, default):
               help="initial state: rest (the zero state), steady (the steady state) or a comma list of states "
                    "[default: per system: the brake and the belt at rest]")
 @click.option("--perturb", multiple=True, metavar="STATE=VALUE", help="add to the initial state, SI: dx1=0.01")
-@click.option("--method", default=None, help="rk4 (default, fixed step) or dop853 (adaptive reference); sgn/tanh only")
+@click.option("--method", default=None, help="rk4 (default, fixed step) or dop853 (adaptive reference of the "
+              "right-hand side as written: sgn for auto); not with event")
 @click.option("--output", "-o", type=click.Path(path_type=Path), default=None,
               help="write the run, streamed as it runs, by suffix: NetCDF (.nc), Zarr store (.zarr) or CSV (.csv)")
 @click.option("--plot", type=click.Path(path_type=Path), default=None,
@@ -106,9 +108,9 @@ def simulate(pressure, speed, preset, sets, config, system, duration, dt, sample
         attrs["deceleration"] = stop["deceleration"]
     states = visited_states(system, start, z0)
     files = {"output": output, "spectrogram": spectrogram}
-    event = law is not None and law.event_driven
+    how = _integration(system, p, law, common["method"])
     with progress_bar("simulating", enabled=not as_json) as progress:
-        ds, result = _run(system, p, z0, attrs, states, common, event, progress, files)
+        ds, result = _run(system, p, z0, attrs, states, common, how, progress, files)
     if plot is not None:
         from ..plots.run import run_figure
 
@@ -186,30 +188,47 @@ def _record(run, files: dict, progress, summarised: tuple[str, ...], sliding: tu
     return record_run(run, files["output"], Recorder(run, summarised, sliding), progress=progress)
 
 
-def _run(system, p, z0, attrs, states, common, event, progress, files):
-    """Run ``system`` (streamed where it is fixed-step RK4, else held in memory) and
-    summarise it: :func:`~brakevib.record.run_summary`, the final cycle of its sampled
-    coordinate, the transitions and energy books of an event-driven run."""
+def _integration(system, p, law, method):
+    """The run's integration (:func:`~brakevib.simulation.integration_of`); its note, if
+    any, on stderr. ``--method dop853`` integrates the right-hand side as written."""
+    from ..simulation import Integration, integration_of
+
+    if method != "rk4" and (law is None or law.switching):
+        return Integration("smooth")
+    how = integration_of(system, p, law)
+    if how.note:
+        click.echo(f"brakevib: note: {how.note}", err=True)
+    return how
+
+
+def _run(system, p, z0, attrs, states, common, how, progress, files):
+    """Run ``system`` (streamed where it is fixed-step RK4, with or without switching
+    contact modes, else held in memory) and summarise it:
+    :func:`~brakevib.record.run_summary`, the final cycle of its sampled coordinate, the
+    transitions (and energy books of an event-driven run)."""
     from ..analysis.signal import summary, unit_key
     from ..stickslip.cycle import cycle_of
 
     coordinate = system.settings.coordinate
-    if common["method"] == "rk4" and not event:
+    if common["method"] == "rk4" and not how.event_driven:
         from ..record import run_summary
         from ..simulation import fixed_step_run
 
         run = fixed_step_run(system, p, z0, duration=common["duration"], dt=common["dt"],
-                             sample_rate=common["sample_rate"], attrs=attrs, states=states)  # fmt: skip
+                             sample_rate=common["sample_rate"], attrs=attrs, states=states,
+                             switching=how.switching)  # fmt: skip
         summarised = tuple(system.settings.summarised or system.state_names)
         recorder = _record(run, files, progress, summarised, system.record(p).sliding)
         ds = recorder.dataset()
         result = {"system": system.name, **run_summary(recorder)}
+        if how.switching:
+            result["transitions"] = len(run.transitions)
     else:
         from ..results import write_record
         from ..simulation import simulate_system
 
         ds = simulate_system(system, p, z0, duration=common["duration"], dt=common["dt"],
-                             sample_rate=common["sample_rate"], event_driven=event, method=common["method"],
+                             sample_rate=common["sample_rate"], event_driven=how.event_driven, method=common["method"],
                              rtol=common["rtol"], atol=system.settings.atol, attrs=attrs, progress=progress,
                              states=states)  # fmt: skip
         if files["output"] is not None:

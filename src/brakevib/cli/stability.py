@@ -109,7 +109,8 @@ def stability(pressure, speed, preset, sets, config, system_name, friction_law, 
                           delta=delta, formulation=formulation)  # fmt: skip
     if nature and given.event_driven:
         raise ParameterError("--nature with --friction-model event: its simulations run fixed-step RK4; use "
-                             "--friction-model sgn (steady sliding and its modes are the same as with event)")
+                             "--friction-model auto (fixed-step RK4 with stick-slip switches) or sgn (steady sliding "
+                             "and its modes are the same as with event)")
     problem = StabilityProblem(given.system, given.values, **given.options)
     if critical is not None and vary:
         raise ParameterError("--critical and --vary: choose one (a critical value, a locus or a map)")

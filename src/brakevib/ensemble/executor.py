@@ -56,6 +56,11 @@ class EnsembleSpec:
     reducer: Reducer = field(default_factory=Reducer)
     bound: float = DEFAULT_BOUND
     t0: float = 0.0
+    switching: bool = False
+    """Whether the trajectories switch their contacts' modes (the ``auto`` treatment)."""
+    M0: np.ndarray | None = None
+    """Initial contact modes (trajectories x contacts) of a switching ensemble; None: as
+    each initial state suggests (:func:`~brakevib.integrate.event.initial_modes`)."""
 
     @property
     def size(self) -> int:
@@ -63,15 +68,22 @@ class EnsembleSpec:
 
     def part(self, lo: int, hi: int) -> "EnsembleSpec":
         """Trajectories ``lo:hi`` as an ensemble of their own (what goes to a worker)."""
-        return replace(self, P=np.ascontiguousarray(self.P[lo:hi]), Z0=np.ascontiguousarray(self.Z0[lo:hi]))
+        return replace(self, P=np.ascontiguousarray(self.P[lo:hi]), Z0=np.ascontiguousarray(self.Z0[lo:hi]),
+                       M0=None if self.M0 is None else np.ascontiguousarray(self.M0[lo:hi]))  # fmt: skip
 
     def describe(self) -> str:
-        """What else determines the results, for the store's fingerprint (here: nothing)."""
-        return ""
+        """What else determines the results, for the store's fingerprint: nothing for a
+        smooth ensemble (the fingerprints of older stores), the switching and the initial
+        modes for a switching one."""
+        if not self.switching:
+            return ""
+        modes = "" if self.M0 is None else np.asarray(self.M0, dtype=np.int64).tobytes().hex()
+        return f"switching contact modes {modes}"
 
     def run(self, threads: int | None = None) -> EnsembleResult:
+        extra = {"switching": True, "modes": self.M0} if self.switching else {}
         return run_ensemble(get_system(self.system), self.P, self.Z0, self.dt, self.n_steps, self.reducer,
-                            t0=self.t0, bound=self.bound, threads=threads)  # fmt: skip
+                            t0=self.t0, bound=self.bound, threads=threads, **extra)  # fmt: skip
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,13 @@ The work is what ``record_orbit`` does, in two ensembles:
    sums pairwise) and of the duration it is divided by (a few ulps), its uncertainty
    also by where the blocks' edges fall when the intervals do not divide evenly.
 
+With ``switching`` (the ``auto`` friction treatment of a system with contacts) both
+ensembles switch each trajectory's contact modes inside the RK4 steps
+(:func:`~.run.run_ensemble` with ``switching=True``); the Lyapunov phase starts in the
+modes the record ended in, its tangent vector jumps by the saltation matrices. A value
+of an up-down sweep, which carries its state from value to value, is one lane of the
+same engine (:class:`SwitchingRecord`), its modes re-derived from the carried state.
+
 A diagram whose values are recorded by another function (``record``, e.g. the
 event-driven stick-slip recorder of :mod:`brakevib.sweep.events`, which no
 fixed-step kernel can run) goes through the same chunks, executors and stores one value
@@ -60,19 +67,32 @@ RENORMALISE_EVERY = 10
 LYAPUNOV_BLOCKS = 10
 """Blocks of the uncertainty estimate (the default of ``two_trajectory``)."""
 ENSEMBLE_OPTIONS = "--dask and Zarr stores (-o STORE.zarr)"
+SWITCHING_LYAPUNOV_METHODS = ("tangent",)
+"""The Lyapunov methods of a switching ensemble: tangent vectors with saltation jumps."""
 
 
-def unsupported(*, event_driven: bool = False, sweep: str = "fresh", lyapunov: str | None = None) -> str | None:
+def unsupported(*, event_driven: bool = False, sweep: str = "fresh", lyapunov: str | None = None,
+                switching: bool = False) -> str | None:  # fmt: skip
     """Why a sweep cannot run on the ensemble engine (a one-line message), or None; an
-    ``event_driven`` one runs there one value at a time, whatever its section and method.
+    ``event_driven`` one runs there one value at a time, whatever its section and method;
+    a ``switching`` one (``auto`` on a system with contacts) in its compiled blocks.
     Both Lyapunov methods run on the kernel."""
     if sweep != "fresh":
         return f"an {sweep} sweep carries the state from value to value; {ENSEMBLE_OPTIONS} need --sweep fresh"
     if event_driven:
         return None
+    if switching and lyapunov is not None and lyapunov not in SWITCHING_LYAPUNOV_METHODS:
+        return switching_refusal(lyapunov)
     if lyapunov is not None and lyapunov not in LYAPUNOV_METHODS:
         return f"unknown Lyapunov method {lyapunov!r}; {ENSEMBLE_OPTIONS} know: {', '.join(LYAPUNOV_METHODS)}"
     return None
+
+
+def switching_refusal(lyapunov: str) -> str:
+    """Why a sweep with switching contact modes cannot give the exponent by ``lyapunov``."""
+    return (f"--lyapunov-method {lyapunov} with --friction-model auto: across stick-slip switches the exponent "
+            f"comes from {', '.join(SWITCHING_LYAPUNOV_METHODS)} vectors with saltation jumps; use --lyapunov-method "
+            "tangent, or --friction-model event")  # fmt: skip
 
 
 @dataclass
@@ -91,6 +111,8 @@ class OrbitEnsemble:
     threads: int | None = None
     metadata: dict[str, Any] = field(default_factory=dict)
     reports: list[SweepReport] = field(default_factory=list)
+    switching: bool = False
+    """Switch the trajectories' contact modes (module doc)."""
 
     def __call__(self, system: System, P: np.ndarray, Z0: np.ndarray, settings,
                  progress: Callable[[float], None] | None = None, record: Callable | None = None) -> list:  # fmt: skip
@@ -105,16 +127,16 @@ class OrbitEnsemble:
             result = self._run(RecordSpec(**{f.name: getattr(spec, f.name) for f in fields(spec)}, record=record,
                                           settings=s), "", progress)  # fmt: skip
             return [_stored_record(result, i) for i in range(spec.size)]
-        reason = unsupported(lyapunov=s.lyapunov)
+        reason = unsupported(lyapunov=s.lyapunov, switching=self.switching)
         if reason:
             raise ParameterError(reason)
-        record_spec = orbit_spec(system, P, Z0, s)
+        record_spec = orbit_spec(system, P, Z0, s, switching=self.switching)
         lyapunov = s.lyapunov is not None
         phase = _phases(progress, 2 if lyapunov else 1)
         # the tangent method's kernel compiles beside the record's, on another core
         fast = system.fast_path
         ahead = compile_elsewhere(fast.module, fast.tangent) if (
-            s.lyapunov == "tangent" and fast is not None and fast.tangent) else None  # fmt: skip
+            s.lyapunov == "tangent" and fast is not None and fast.tangent and not self.switching) else None  # fmt: skip
         first = self._run(record_spec, "", next(phase))
         if ahead is not None:
             ahead.wait()
@@ -128,7 +150,8 @@ class OrbitEnsemble:
         checked = s.settle or isinstance(s.align, str)
         spec = lyapunov_spec(system, P[ok], first.final_state[ok],
                              replace(s, align=FIRST_ALIGN * (s.lyapunov_duration or s.duration))
-                             if isinstance(s.align, str) else s)  # fmt: skip
+                             if isinstance(s.align, str) else s, switching=self.switching,
+                             modes=first.modes[ok] if self.switching else None)  # fmt: skip
         second = self._run(spec, "lyapunov", next(phase))
         redo = []
         for k, i in enumerate(ok):
@@ -144,7 +167,7 @@ class OrbitEnsemble:
             records[i] = OrbitRecord(r.samples, r.times, r.found, r.ranges, r.final_state, math.nan, lam, err)
         if redo:
             workers = self.executor.workers if self.executor is not None else self.threads
-            records = _checked_exponents(system, P, records, np.array(redo), s, workers, None)
+            records = _checked_exponents(system, P, records, np.array(redo), s, workers, None, self.switching)
         return records
 
     def _run(self, spec: EnsembleSpec, part: str, progress) -> EnsembleResult:
@@ -229,6 +252,43 @@ def _event_recorder(spec: str, rtol: float, atol: float):
     return EventRecorder(contact_system(get_system(spec)), rtol, atol)
 
 
+@dataclass(frozen=True)
+class SwitchingRecord:
+    """``record(system, p, z0, settings)`` of one value with switching contact modes: the
+    value alone as one lane of the switching ensemble, on the calling thread, so that a
+    value of an up-down sweep (its state carried, its modes re-derived from that state by
+    :func:`~brakevib.integrate.event.initial_modes`) records what it would in a fresh one."""
+
+    def __call__(self, system: System, p: np.ndarray, z0: np.ndarray, settings):
+        ensemble = OrbitEnsemble(threads=1, switching=True)
+        return ensemble(system, np.asarray(p, dtype=float)[None], np.asarray(z0, dtype=float)[None], settings)[0]
+
+
+def switching_exponent_record(system: System, p: np.ndarray, z: np.ndarray, s):
+    """:func:`~brakevib.dynamics.orbit.exponent_record` with switching contact modes: the
+    largest exponent from ``z`` by a tangent vector with saltation jumps on the fixed
+    step ``s.dt`` (:func:`~brakevib.stickslip.lyapunov.saltation_lyapunov`), after a
+    transient of ``s.transient`` where ``s.settle`` asks for one, re-orthonormalised
+    :data:`~brakevib.sweep.events.LYAPUNOV_INTERVALS` times."""
+    from ..dynamics.orbit import OrbitRecord
+    from ..errors import DivergenceError
+    from ..stickslip.lyapunov import saltation_lyapunov
+    from ..sweep.events import LYAPUNOV_BLOCKS as BLOCKS, LYAPUNOV_INTERVALS
+
+    empty = np.empty(0)
+    length = s.lyapunov_duration or s.duration
+    transient = s.transient if s.settle else 0.0
+    try:
+        res = saltation_lyapunov(system.contacts, p, z, k=1, transient=transient, duration=length,
+                                 interval=length / LYAPUNOV_INTERVALS, dt=s.dt, seed=s.seed, blocks=BLOCKS,
+                                 scale=np.ones(system.dimension) if s.scale is None else np.asarray(s.scale, dtype=float),
+                                 align=None if isinstance(s.align, str) else (s.align or None))  # fmt: skip
+    except DivergenceError as exc:
+        return OrbitRecord(empty, empty, 0, np.empty((0, 4)), z, exc.time)
+    return OrbitRecord(empty, empty, 0, np.empty((0, 4)), z, math.nan, res.largest, float(res.uncertainty[0]),
+                       transient, True)  # fmt: skip
+
+
 def portable(record: Callable) -> Callable:
     """``record`` as it travels to workers: the event recorder of a system's own contacts
     by the system's spec (:class:`EventRecording`), anything else as it is."""
@@ -256,8 +316,9 @@ def _stored_record(result: EnsembleResult, i: int):
                        float(result.largest_lyapunov[i]), float(result.lyapunov_error[i]))  # fmt: skip
 
 
-def orbit_spec(system: System, P: np.ndarray, Z0: np.ndarray, s) -> EnsembleSpec:
-    """The record ensemble of :func:`~brakevib.dynamics.orbit.record_orbit` with settings ``s``."""
+def orbit_spec(system: System, P: np.ndarray, Z0: np.ndarray, s, switching: bool = False) -> EnsembleSpec:
+    """The record ensemble of :func:`~brakevib.dynamics.orbit.record_orbit` with settings
+    ``s`` (``switching``: with the contacts' modes)."""
     idx = system.state_names.index
     sec = s.section
     n = system.dimension
@@ -280,14 +341,16 @@ def orbit_spec(system: System, P: np.ndarray, Z0: np.ndarray, s) -> EnsembleSpec
         interpolation="hermite",  # Poincare crossings on the cubic Hermite interpolant, as record_orbit
     )
     return EnsembleSpec(system.spec, np.ascontiguousarray(P), np.ascontiguousarray(Z0), s.dt, n_transient + n_record,
-                        reducer, bound=s.bound)  # fmt: skip
+                        reducer, bound=s.bound, switching=switching)  # fmt: skip
 
 
-def lyapunov_spec(system: System, P: np.ndarray, Z0: np.ndarray, s) -> EnsembleSpec:
+def lyapunov_spec(system: System, P: np.ndarray, Z0: np.ndarray, s, switching: bool = False,
+                  modes: np.ndarray | None = None) -> EnsembleSpec:  # fmt: skip
     """The Lyapunov ensemble of ``s.lyapunov`` from the record's final states ``Z0``:
     :func:`~brakevib.dynamics.lyapunov.two_trajectory` or, ``tangent``,
     :func:`~brakevib.dynamics.lyapunov.lyapunov_spectrum` with ``k=1`` (their defaults:
-    renormalised every 10 steps, 10 blocks, the seeded direction)."""
+    renormalised every 10 steps, 10 blocks, the seeded direction); ``switching`` from the
+    record's final contact ``modes``."""
     from ..dynamics.lyapunov import initial_directions
 
     every = RENORMALISE_EVERY
@@ -308,7 +371,8 @@ def lyapunov_spec(system: System, P: np.ndarray, Z0: np.ndarray, s) -> EnsembleS
         lyapunov_method=s.lyapunov,
     )
     return EnsembleSpec(system.spec, np.ascontiguousarray(P), np.ascontiguousarray(Z0), s.dt,
-                        (n_align + n_intervals) * every, reducer, bound=s.bound)  # fmt: skip
+                        (n_align + n_intervals) * every, reducer, bound=s.bound, switching=switching,
+                        M0=None if modes is None else np.ascontiguousarray(modes, dtype=np.int64))  # fmt: skip
 
 
 FIRST_ALIGN = 0.5
@@ -352,15 +416,16 @@ def _trusted(sums: np.ndarray, spec: EnsembleSpec, largest: float, error: float,
 
 
 def _checked_exponents(system: System, P: np.ndarray, records: list, ok: np.ndarray, s, workers: int | None,
-                       progress) -> list:  # fmt: skip
+                       progress, switching: bool = False) -> list:  # fmt: skip
     """The records with the exponent of each value in ``ok`` from its final state, by the
     one-value rule of :func:`~brakevib.dynamics.orbit.record_exponent` in worker processes:
     a transient that must settle and an alignment chosen from the data
     (``settings.settle``, ``align="auto"``) differ from value to value, which one compiled
-    ensemble call cannot do."""
+    ensemble call cannot do. ``switching``: by :func:`switching_exponent_record` instead."""
     from ..dynamics.orbit import OrbitRecord, _Task, exponent_record, run_tasks
 
-    tasks = [_Task(system, P[i], (), (0.0,), records[i].final_state, s, False, exponent_record) for i in ok]
+    rule = switching_exponent_record if switching else exponent_record
+    tasks = [_Task(system, P[i], (), (0.0,), records[i].final_state, s, False, rule) for i in ok]
     for i, (e,) in zip(ok, run_tasks(tasks, workers, progress)):
         r = records[i]
         records[i] = OrbitRecord(r.samples, r.times, r.found, r.ranges, r.final_state, e.diverged_at,

@@ -45,6 +45,7 @@ import numpy as np
 from .._version import __version__
 from ..errors import BrakevibError
 from .executor import Chunk, EnsembleSpec, plan_chunks
+from ..model.contacts import SMOOTH
 from .run import EnsembleResult
 
 FORMAT = "brakevib-sweep/1"
@@ -53,6 +54,13 @@ LAYOUT = 2
 of layout 1 (older), only decoding checks a chunk."""
 _RESULT_ARRAYS = ("final_state", "status", "sample_count", "samples", "sample_times", "ranges", "lyapunov_sums",
                   "largest_lyapunov", "lyapunov_error", "diverged_at")  # fmt: skip
+MODES = "modes"
+"""The result array of a switching ensemble's final contact modes (``attrs["results"]``
+lists the result arrays of a store that has it)."""
+
+
+def _result_names(spec: EnsembleSpec) -> tuple[str, ...]:
+    return _RESULT_ARRAYS + ((MODES,) if spec.switching else ())
 
 
 def _zarr():
@@ -106,7 +114,12 @@ def _shapes(spec: EnsembleSpec) -> dict[str, tuple[tuple[int, ...], str]]:
     n, dim = spec.Z0.shape
     r = spec.reducer
     blocks = r.lyapunov_blocks if r.lyapunov_every > 0 else 0
-    return {
+    modes = {}
+    if spec.switching:
+        from ..model import get_system
+
+        modes[MODES] = ((n, get_system(spec.system).contacts.contacts), "int64")
+    return {**modes,
         "final_state": ((n, dim), "float64"),
         "status": ((n,), "int64"),
         "sample_count": ((n,), "int64"),
@@ -131,6 +144,7 @@ _DIMS = {
     "largest_lyapunov": ("trajectory",),
     "lyapunov_error": ("trajectory",),
     "diverged_at": ("trajectory",),
+    MODES: ("trajectory", "contact"),
 }
 
 
@@ -197,6 +211,7 @@ class SweepStore:
                 "n_trajectories": spec.size,
                 "grid": list((grid or {}).keys()),
                 "metadata": metadata or {},
+                **({"results": list(_result_names(spec))} if spec.switching else {}),
             }
         )
         return cls(path, group)
@@ -205,6 +220,7 @@ class SweepStore:
     def _create_arrays(group, spec: EnsembleSpec, chunks: list[Chunk], size: int, grid) -> None:
         for name, (shape, dtype) in _shapes(spec).items():
             fill = -1 if dtype == "int64" and name == "status" else (0 if dtype == "int64" else np.nan)
+            fill = SMOOTH if name == MODES else fill
             group.create_array(name, shape=shape, dtype=dtype, chunks=(size,) + shape[1:] if shape[1:] else (size,),
                                fill_value=fill, dimension_names=_DIMS[name])  # fmt: skip
         group.create_array("chunk_done", shape=(len(chunks),), dtype="int8", chunks=(1,), fill_value=0,
@@ -215,8 +231,9 @@ class SweepStore:
                            dimension_names=("trajectory", "parameter"))[...] = spec.P  # fmt: skip
         group.create_array("initial_state", shape=spec.Z0.shape, dtype="float64", chunks=spec.Z0.shape,
                            dimension_names=("trajectory", "state"))[...] = spec.Z0  # fmt: skip
-        group.create_array("chunk_checksum", shape=(len(chunks), len(_RESULT_ARRAYS)), dtype="uint64",
-                           chunks=(1, len(_RESULT_ARRAYS)), fill_value=0, dimension_names=("chunk", "result"))  # fmt: skip
+        names = _result_names(spec)
+        group.create_array("chunk_checksum", shape=(len(chunks), len(names)), dtype="uint64",
+                           chunks=(1, len(names)), fill_value=0, dimension_names=("chunk", "result"))  # fmt: skip
         for name, values in (grid or {}).items():
             values = np.asarray(values, dtype=float)
             group.create_array(f"grid_{name}", shape=values.shape, dtype="float64", chunks=values.shape,
@@ -263,7 +280,7 @@ class SweepStore:
             raise BrakevibError(f"{path} holds a different sweep (other parameters, step or samples); "
                                 "run without --resume into a new store")  # fmt: skip
         bookkeeping = ("chunk_done", "chunk_finished_at") + (("chunk_checksum",) if self.layout >= 2 else ())
-        rows = {**{name: n for name in _RESULT_ARRAYS + ("parameters", "initial_state")},
+        rows = {**{name: n for name in self.names + ("parameters", "initial_state")},
                 **{name: n_chunks for name in bookkeeping}, **{f"grid_{g}": None for g in attrs["grid"]}}  # fmt: skip
         for name, length in rows.items():
             try:
@@ -276,7 +293,7 @@ class SweepStore:
                 refuse(f"its {name} is not an array")
             if length is not None and (array.ndim == 0 or array.shape[0] != length):
                 refuse(f"its array {name} has shape {array.shape}, where {length} rows are due")
-            if name in _RESULT_ARRAYS and array.chunks[0] != size:
+            if name in self.names and array.chunks[0] != size:
                 refuse(f"its array {name} is in chunks of {array.chunks[0]} rows, where the store's are {size}")
         expected = {} if spec is None else {"parameters": spec.P, "initial_state": spec.Z0}
         for name in ("parameters", "initial_state") + tuple(f"grid_{g}" for g in attrs["grid"]):
@@ -290,6 +307,15 @@ class SweepStore:
     @property
     def layout(self) -> int:
         return int(self.attrs.get("layout", 1))
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The result arrays of the store (those of :data:`_RESULT_ARRAYS`, and the final
+        contact modes of a switching ensemble)."""
+        names = self.attrs.get("results", _RESULT_ARRAYS)
+        if not (isinstance(names, (list, tuple)) and all(isinstance(n, str) for n in names)):
+            raise BrakevibError(f"store {self.path}: its attribute 'results' is damaged; it is not a usable sweep store")
+        return tuple(names)
 
     # -- chunks ---------------------------------------------------------------------------
 
@@ -324,7 +350,7 @@ class SweepStore:
         zarr = _zarr()
         sums = []
         with _every_chunk(zarr):
-            for name in _RESULT_ARRAYS:
+            for name in self.names:
                 array = self.group[name]
                 values = np.asarray(arrays[name], dtype=array.dtype)
                 array[chunk.lo : chunk.hi] = values
@@ -351,7 +377,7 @@ class SweepStore:
         checked = self.layout >= 2
         self._read("chunk_finished_at", marked, damage, exist=checked)
         sums = self._read("chunk_checksum", marked, damage, exist=True) if checked else None
-        for k, name in enumerate(_RESULT_ARRAYS):
+        for k, name in enumerate(self.names):
             values = self._values[name] = self._read(name, marked, damage, exist=checked)
             for i in marked if sums is not None else ():
                 bad = damage.get(i, {})
@@ -401,7 +427,7 @@ class SweepStore:
         if self.damage:
             raise BrakevibError(f"{self._damage_line()}; resume the sweep (--resume) to recompute it")
         arrays = {}
-        for name in _RESULT_ARRAYS:  # as checked by done_chunks, and since written
+        for name in self.names:  # as checked by done_chunks, and since written
             values = self._values[name].copy()
             fill = self.group[name].fill_value
             for c in self.chunks():

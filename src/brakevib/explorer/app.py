@@ -137,8 +137,8 @@ _T1 = BrakeParameters()
 _LAW = FrictionLaw()
 _LAW_LABELS = {"cubic": "cubic (the paper's Stribeck law, Eq. 8)", "decaying": "decaying (mu_s / (1 + delta |vr|))",
                "coulomb": "coulomb (constant mu_m)"}  # fmt: skip
-_TREATMENT_LABELS = {"sgn": "sgn (the paper's)", "tanh": "tanh (regularised by eps)",
-                     "event": "event-driven stick-slip"}  # fmt: skip
+_TREATMENT_LABELS = {"auto": "auto (RK4, located stick-slip switches)", "sgn": "sgn (the paper's)",
+                     "tanh": "tanh (regularised by eps)", "event": "event-driven stick-slip"}  # fmt: skip
 
 CHOICES: tuple[Choice, ...] = (
     Choice("friction_law", "friction law", tuple((n, _LAW_LABELS[n]) for n in LAWS), _LAW.law),
@@ -334,7 +334,7 @@ def pressure_speed_map(fixed: tuple[tuple[str, float | str], ...]) -> xr.Dataset
 
 def map_key(values: dict[str, float | str]) -> tuple[tuple[str, float | str], ...]:
     """The inputs the map depends on: steady sliding does not see eps unless the treatment
-    is tanh, nor delta unless the law decays, and the event treatment's is that of sgn."""
+    is tanh, nor delta unless the law decays, and the auto and event treatments' is that of sgn."""
     friction = friction_from(values)
     unused = {"eps": friction.treatment != "tanh", "delta": friction.law != "decaying"}
     key = tuple((name, float(values[name])) for name in MAP_FIXED if not unused.get(name, False))

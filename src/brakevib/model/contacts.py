@@ -23,7 +23,9 @@ zero crossings mark extrema of ``observed``. The sliding surfaces are the zeros 
 ``contact`` kernel's vr (the model's own speed of the sliding counterpart is inside it).
 
 A system names its contacts with ``System(..., contacts=ContactSystem(...))``; the
-contacts then know their system (:attr:`ContactSystem.system`).
+contacts then know their system (:attr:`ContactSystem.system`). :func:`integration_of`
+says how a run of a system integrates under a friction treatment: with switching or
+event-driven contact modes, or its smooth right-hand side.
 """
 
 from __future__ import annotations
@@ -31,8 +33,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable
 
+import numpy as np
 from numba import types
 
+from ..errors import ParameterError
+from .friction import DEFAULT_TREATMENT
 from .system import System, compiled_on_first_use
 
 SLIP_NEGATIVE, STICK, SLIP_POSITIVE, SMOOTH = -1, 0, 1, 2
@@ -92,3 +97,52 @@ class ContactSystem:
     @property
     def dimension(self) -> int:
         return self.system.dimension
+
+
+INTEGRATIONS = ("switching", "event", "smooth")
+
+
+@dataclass(frozen=True)
+class Integration:
+    """How a run of a system integrates its friction (:func:`integration_of`): ``kind``
+    ``switching`` (fixed-step RK4 with the contacts' modes, switches located in the
+    step), ``event`` (adaptive event-driven) or ``smooth`` (fixed-step RK4 of the
+    right-hand side as written); ``note``: why a treatment asked for was not the one
+    run (one line for stderr), else None."""
+
+    kind: str
+    note: str | None = None
+
+    @property
+    def switching(self) -> bool:
+        return self.kind == "switching"
+
+    @property
+    def event_driven(self) -> bool:
+        return self.kind == "event"
+
+
+def integration_of(system: System, p, law=None) -> Integration:
+    """The integration of ``system`` at the packed parameters ``p`` under ``law`` (None:
+    the default treatment, ``auto``). ``auto`` switches contact modes where the system has
+    contacts that can run at ``p``; a system without contacts has nothing to switch and
+    runs its smooth flow; where its contacts refuse ``p`` (the brake's printed
+    formulation, whose pad and disc feel different friction forces, has no stick mode)
+    it runs the right-hand side as written, sgn as printed, with a note saying so. The
+    ``event`` treatment there is an error (:class:`ParameterError`), as before."""
+    treatment = law.treatment if law is not None else DEFAULT_TREATMENT
+    if treatment not in ("auto", "event"):
+        return Integration("smooth")
+    cs = system.contacts
+    if cs is None:
+        if treatment == "event":
+            raise ParameterError(f"the event-driven treatment needs contacts: {system.name} has none")
+        return Integration("smooth")
+    if cs.check is not None:
+        try:
+            cs.check(np.asarray(p, dtype=float))
+        except ParameterError as exc:
+            if treatment == "event":
+                raise
+            return Integration("smooth", f"{exc}; this run treats friction sgn, as written")
+    return Integration("switching" if treatment == "auto" else "event")

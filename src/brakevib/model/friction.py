@@ -13,11 +13,16 @@ The **law** (sign convention of MODEL.md: vr < 0 while the disc drags the pad, m
 
 The **treatment** of the switching function s(vr):
 
+* ``auto``   (the default) fixed-step RK4 with the contacts' modes: while a contact slides s
+  is its sliding direction, at vr = 0 it sticks while the force that holds it stays
+  within mu_s N, each switch located inside the step (:mod:`brakevib.integrate.switching`);
+  a system without contacts runs its smooth right-hand side as written;
 * ``sgn``    s = sgn(vr), the paper's form (sgn(0) = 0), discontinuous;
 * ``tanh``   s = tanh(vr / eps), regularised, smooth, stiff as eps -> 0;
 * ``event``  event-driven stick-slip (:mod:`brakevib.stickslip`): while sliding s is the
   known sliding direction, at vr = 0 the contact sticks while the force that holds it
-  stays within mu_s N. The right-hand side kernels see the ``sgn`` code.
+  stays within mu_s N, adaptive DOP853 (the reference). The right-hand side kernels see
+  the ``sgn`` code under ``auto`` and ``event``.
 
 Compiled kernels take an integer code (law and smooth treatment together) so that one
 compiled right-hand side serves every law; :class:`FrictionLaw` is the user-facing
@@ -45,7 +50,9 @@ LAW_CODES = {"sgn": SGN, "tanh": TANH, "coulomb": COULOMB, "coulomb-tanh": COULO
 """Kernel codes by legacy kind name (one name per code)."""
 
 LAWS = ("cubic", "decaying", "coulomb")
-TREATMENTS = ("sgn", "tanh", "event")
+TREATMENTS = ("auto", "sgn", "tanh", "event")
+DEFAULT_TREATMENT = "auto"
+"""The treatment of every command and of the library when none is given."""
 _BASE = {"cubic": SGN, "coulomb": COULOMB, "decaying": DECAYING_SGN}
 _TANH_OF = {SGN: TANH, COULOMB: COULOMB_TANH, DECAYING_SGN: DECAYING_TANH}
 _KIND = {v: k for k, v in LAW_CODES.items()}
@@ -149,7 +156,8 @@ def sliding_friction_slope(code, vr, direction, mu_s, mu_m, alpha, beta, delta):
 def _parse_kind(kind: str) -> tuple[str, str]:
     """(law, treatment) of a kind name: legacy ``sgn``/``tanh``/``coulomb``, a law name
     (``cubic``, treatment sgn), or ``LAW-TREATMENT`` such as ``decaying-event``."""
-    legacy = {"sgn": ("cubic", "sgn"), "tanh": ("cubic", "tanh"), "coulomb": ("coulomb", "sgn"), "event": ("cubic", "event")}
+    legacy = {"sgn": ("cubic", "sgn"), "tanh": ("cubic", "tanh"), "coulomb": ("coulomb", "sgn"),
+              "event": ("cubic", "event"), "auto": ("cubic", "auto")}  # fmt: skip
     if kind in legacy:
         return legacy[kind]
     if kind in LAWS:
@@ -166,8 +174,9 @@ def _parse_kind(kind: str) -> tuple[str, str]:
 class FrictionLaw(BaseModel):
     """A friction law and its treatment of the jump at vr = 0.
 
-    ``law``: cubic (the paper's Eq. 8), decaying, coulomb; ``treatment``: sgn, tanh (with
-    ``eps``), event (event-driven stick-slip); ``delta`` [s/m] is the decaying law's rate.
+    ``law``: cubic (the paper's Eq. 8), decaying, coulomb; ``treatment``: auto (fixed-step
+    RK4 with located stick-slip switches, the default), sgn, tanh (with ``eps``), event
+    (adaptive event-driven stick-slip); ``delta`` [s/m] is the decaying law's rate.
     The legacy ``kind`` (``sgn``, ``tanh``, ``coulomb``, ...) is accepted on construction
     and read back by :attr:`kind`.
     """
@@ -175,7 +184,7 @@ class FrictionLaw(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     law: Literal["cubic", "decaying", "coulomb"] = "cubic"
-    treatment: Literal["sgn", "tanh", "event"] = "sgn"
+    treatment: Literal["auto", "sgn", "tanh", "event"] = DEFAULT_TREATMENT
     eps: float = Field(1e-3, gt=0, description="regularisation velocity of the tanh treatment [m/s]")
     delta: float = Field(0.0, ge=0, description="decay rate of the decaying law [s/m]")
 
@@ -197,7 +206,7 @@ class FrictionLaw(BaseModel):
         return cls.of(law, treatment, eps, delta)
 
     @classmethod
-    def of(cls, law: str = "cubic", treatment: str = "sgn", eps: float | None = None,
+    def of(cls, law: str = "cubic", treatment: str = DEFAULT_TREATMENT, eps: float | None = None,
            delta: float | None = None) -> "FrictionLaw":  # fmt: skip
         """Validated law and treatment; a bad one raises :class:`ParameterError`."""
         if law not in LAWS:
@@ -217,8 +226,8 @@ class FrictionLaw(BaseModel):
 
     @property
     def code(self) -> int:
-        """Kernel code: the law with the smooth treatment the right-hand side uses (``event``
-        runs the sgn code; its integrator handles stick itself)."""
+        """Kernel code: the law with the smooth treatment the right-hand side uses (``auto``
+        and ``event`` run the sgn code; their integrators handle stick themselves)."""
         base = _BASE[self.law]
         return _TANH_OF[base] if self.treatment == "tanh" else base
 
@@ -229,7 +238,18 @@ class FrictionLaw(BaseModel):
 
     @property
     def event_driven(self) -> bool:
+        """Whether runs are adaptive event-driven (DOP853 between located transitions)."""
         return self.treatment == "event"
+
+    @property
+    def switching(self) -> bool:
+        """Whether runs are fixed-step RK4 with located stick-slip switches (``auto``)."""
+        return self.treatment == "auto"
+
+    @property
+    def uses_modes(self) -> bool:
+        """Whether runs carry contact modes (stick, slip either way): ``auto`` and ``event``."""
+        return self.treatment in ("auto", "event")
 
     def __call__(self, vr, mu_s: float, mu_m: float, v_m: float):
         """mu at ``vr`` (array or float, m/s) for the given friction parameters."""

@@ -20,6 +20,7 @@ from scipy.optimize import brentq
 
 from ..errors import DivergenceError, ParameterError
 from ..integrate import integrate
+from ..model.contacts import integration_of
 from .problem import StabilityProblem
 
 
@@ -194,6 +195,18 @@ def _amplitude(states: np.ndarray, index: int, z_eq: np.ndarray, part: slice) ->
     return 0.5 * float(np.max(window) - np.min(window))
 
 
+def _states(system, p, z0, duration, dt, sample_rate, switching) -> np.ndarray:
+    """The samples of a run for :func:`onset_nature`: fixed-step RK4, with switching
+    contact modes or of the right-hand side as written."""
+    if not switching:
+        return integrate(system, p, z0, duration, dt=dt, sample_rate=sample_rate).states
+    from ..integrate import output_grid
+    from ..integrate.switching import run_switching
+
+    n_out, every = output_grid(duration, dt, sample_rate)
+    return run_switching(system, p, z0, dt=dt, n_steps=n_out * every, every=every).states
+
+
 def onset_nature(
     problem: StabilityProblem,
     onset: Onset,
@@ -205,6 +218,7 @@ def onset_nature(
     min_periods: float = 50.0,
     max_duration: float | None = None,
     dt: float | None = None,
+    switching: bool | None = None,
 ) -> Nature:
     """Supercritical or subcritical: simulations near and far from steady sliding at
     ``onset.critical_value * (1 -+ offset)`` on its stable and its unstable side (or
@@ -216,8 +230,10 @@ def onset_nature(
     Each run lasts long enough for ``efolds`` e-folds of the linear rate on its side
     (plus the growth from ``near`` to the far size above the onset), at least
     ``min_periods`` periods, at most ``max_duration`` s (no cap when None); fixed-step
-    RK4 of ``dt`` (default :meth:`StabilityProblem.step`). Amplitudes are half the
-    peak-to-peak swing of the response about steady sliding over a tenth of a run.
+    RK4 of ``dt`` (default :meth:`StabilityProblem.step`), with switching contact modes
+    where ``switching`` (None: where the problem's friction treatment, ``auto`` by
+    default, switches them, :func:`~brakevib.model.contacts.integration_of`). Amplitudes
+    are half the peak-to-peak swing of the response about steady sliding over a tenth of a run.
 
     Verdict: *subcritical* if some far start on the stable side keeps oscillating
     (coexistence with stable sliding); *supercritical* if every start there dies out and
@@ -244,6 +260,8 @@ def onset_nature(
     # the critical mode's shape, turned so that the response state is real and one
     shape = np.real(vectors[:, k] / vectors[index, k])
 
+    if switching is None:
+        switching = integration_of(problem.system, problem.vector(), problem.options.get("friction")).switching
     runs = []
     for side, value in values.items():
         J, z_eq, p = problem.linearise({**onset.fixed, name: value})
@@ -266,17 +284,17 @@ def onset_nature(
         for start, z0 in [("near", near_start)] + [("far", z) for z in fars]:
             # 25 samples a period of the critical mode measure its amplitude to about 1 %
             try:
-                traj = integrate(problem.system, p, z0, duration, dt=step, sample_rate=min(25.0 / period, 1.0 / step))
+                states = _states(problem.system, p, z0, duration, step, min(25.0 / period, 1.0 / step), switching)
             except DivergenceError:
                 runs.append(Run(side, start, float(value), float(duration), math.inf, math.inf, math.inf, None, True))
                 continue
-            n = traj.states.shape[0]
+            n = states.shape[0]
             tenth = max(n // 10, 2)
             runs.append(Run(side, start, float(value), float(duration),
-                            _amplitude(traj.states, index, z_eq, slice(0, tenth)),
-                            _amplitude(traj.states, index, z_eq, slice(n - 2 * tenth, n - tenth)),
-                            _amplitude(traj.states, index, z_eq, slice(n - tenth, None)),
-                            problem.sticking(traj.states[n - tenth :], p)))  # fmt: skip
+                            _amplitude(states, index, z_eq, slice(0, tenth)),
+                            _amplitude(states, index, z_eq, slice(n - 2 * tenth, n - tenth)),
+                            _amplitude(states, index, z_eq, slice(n - tenth, None)),
+                            problem.sticking(states[n - tenth :], p)))  # fmt: skip
 
     below = [r for r in runs if r.side == "stable"]
     above_near = next(r for r in runs if r.side == "unstable" and r.start == "near")

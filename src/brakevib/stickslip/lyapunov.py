@@ -12,6 +12,11 @@
   transitions), renormalised every ``interval`` (Benettin, Galgani & Strelcyn, Phys. Rev.
   A 14, 1976); it needs no Jacobian and no saltation matrix: the cross-check.
 
+Both integrate event-driven (adaptive DOP853 at ``rtol``/``atol``), or, given a step
+``dt``, by fixed-step RK4 with each switch located inside its step
+(:func:`~brakevib.integrate.switching.run_switching`, the ``auto`` treatment); every
+interval is then a whole number of steps.
+
 Distances use the norm |dz / scale| (``scale``: typical sizes of the states, by default
 the displacement and velocity amplitudes of the transient). The uncertainty is the
 standard error of the mean over ``blocks`` equal blocks of the run.
@@ -49,21 +54,37 @@ def _history(logs: np.ndarray, interval: float) -> tuple[np.ndarray, np.ndarray]
     return times[pick], cum[pick] / times[pick, None]
 
 
-def _transient(cs, p, z0, transient, rtol, atol, t0=0.0, modes=None):
+def _advance(cs, p, z, span, t, modes, rtol, atol, dt=None, tangent=None, samples=0):
+    """The run over ``span`` from time ``t``, state ``z`` and ``modes`` (tangent vectors
+    ``tangent`` carried): event-driven, or with ``dt`` fixed-step RK4 with located switches
+    (a whole number of steps); ``samples`` > 0 asks for about that many samples. Returns
+    (final state, final modes, final time, final tangent vectors or None, sampled states)."""
+    if dt is None:
+        run = integrate_events(cs, p, z, span, t0=t, tangent=tangent, modes=modes, rtol=rtol, atol=atol,
+                               **({"sample_interval": span / samples} if samples else {}))  # fmt: skip
+        return run.final_state, run.final_modes, run.final_time, run.tangent, run.states
+    from ..integrate.switching import run_switching
+
+    n = max(1, int(round(span / dt)))
+    run = run_switching(cs.system, p, z, dt=dt, n_steps=n, t0=t, every=max(1, n // samples) if samples else n,
+                        modes0=modes, tangent=tangent)  # fmt: skip
+    return run.final_state, run.final_modes, run.final_time, run.tangent, run.states
+
+
+def _transient(cs, p, z0, transient, rtol, atol, t0=0.0, modes=None, dt=None):
     """(state, modes, time, scale) after the transient; scale from its second half (ones
     without a transient: the start is already on the attractor, e.g. in a sweep)."""
     if transient == 0:
         start = initial_modes(cs, t0, z0, p) if modes is None else np.array(modes, dtype=np.int64)
         return np.array(z0, dtype=float), start, t0, np.ones(cs.dimension)
-    run = integrate_events(cs, p, z0, transient, sample_interval=transient / 2000, rtol=rtol, atol=atol, t0=t0,
-                           modes=modes)  # fmt: skip
-    tail = run.states[run.states.shape[0] // 2:]
+    z, modes, t, _, states = _advance(cs, p, z0, transient, t0, modes, rtol, atol, dt, samples=2000)
+    tail = states[states.shape[0] // 2:]
     half = cs.dimension // 2
     scale = np.empty(cs.dimension)
     for block in (slice(0, half), slice(half, None)):
         size = np.max(np.abs(tail[:, block] - tail[:, block].mean(axis=0)))
         scale[block] = size if size > 0 else 1.0
-    return run.final_state, run.final_modes, run.final_time, scale
+    return z, modes, t, scale
 
 
 def _check(transient: float, duration: float, interval: float) -> int:
@@ -95,16 +116,19 @@ def saltation_lyapunov(
     align: float | None = None,
     t0: float = 0.0,
     modes: np.ndarray | None = None,
+    dt: float | None = None,
 ) -> LyapunovResult:
     """The first ``k`` exponents [1/time] of the stick-slip system by tangent vectors with
     saltation matrices (module doc), after ``transient``, over ``duration``; the tangent
     vectors first align for ``align`` (default two intervals), not counted. The run starts
-    at time ``t0`` in contact ``modes`` (default: as ``z0`` suggests)."""
+    at time ``t0`` in contact ``modes`` (default: as ``z0`` suggests); ``dt``: fixed-step
+    RK4 with located switches instead of the event-driven integrator (module doc)."""
+    interval = _on_grid(interval, dt)
     count = _check(transient, duration, interval)
     n = cs.dimension
     if not 1 <= k <= n:
         raise ParameterError(f"k = {k}: must lie between 1 and the dimension {n}")
-    z, modes, t, auto_scale = _transient(cs, p, z0, transient, rtol, atol, t0, modes)
+    z, modes, t, auto_scale = _transient(cs, p, z0, transient, rtol, atol, t0, modes, dt)
     scale = auto_scale if scale is None else np.asarray(scale, dtype=float)
     rng = np.random.default_rng(seed)
     Q, _ = np.linalg.qr(rng.standard_normal((n, k)))
@@ -112,17 +136,22 @@ def saltation_lyapunov(
     n_align = int(round((2 * interval if align is None else align) / interval))
     logs = np.empty((count + n_align, k))
     for i in range(count + n_align):
-        run = integrate_events(cs, p, z, interval, t0=t, tangent=W, modes=modes, rtol=rtol, atol=atol)
-        z, modes, t = run.final_state, run.final_modes, run.final_time
-        Q, R = np.linalg.qr(run.tangent / scale[:, None])
+        z, modes, t, W, _ = _advance(cs, p, z, interval, t, modes, rtol, atol, dt, tangent=W)
+        Q, R = np.linalg.qr(W / scale[:, None])
         d = np.abs(np.diag(R))
         with np.errstate(divide="ignore"):
             logs[i] = np.log(d)
         signs = np.where(np.diag(R) < 0, -1.0, 1.0)
         W = (Q * signs) * scale[:, None]
     logs = logs[n_align:]
+    step = {"rtol": rtol} if dt is None else {"dt": dt}
     return _result(logs, interval, blocks, "saltation",
-                   dict(transient=transient, duration=count * interval, interval=interval, rtol=rtol, k=k, seed=seed))
+                   dict(transient=transient, duration=count * interval, interval=interval, **step, k=k, seed=seed))
+
+
+def _on_grid(interval: float, dt: float | None) -> float:
+    """``interval`` as a whole number (at least one) of steps ``dt`` (as it is, without)."""
+    return interval if dt is None else max(1, int(round(interval / dt))) * dt
 
 
 def _project(cs, t, z, p, modes):
@@ -154,14 +183,17 @@ def two_trajectory_lyapunov(
     align: float | None = None,
     t0: float = 0.0,
     modes: np.ndarray | None = None,
+    dt: float | None = None,
 ) -> LyapunovResult:
     """The largest exponent [1/time] from two event-driven trajectories at scaled distance
     ``d0``, renormalised every ``interval`` (or a little later, once both are in the same
     stick/slip modes, so that the rescaled neighbour starts in consistent modes); the
-    separation first aligns for ``align`` (default two intervals), not counted."""
+    separation first aligns for ``align`` (default two intervals), not counted; ``dt`` as
+    in :func:`saltation_lyapunov`."""
+    interval = _on_grid(interval, dt)
     count = _check(transient, duration, interval)
     n = cs.dimension
-    z, modes, t, auto_scale = _transient(cs, p, z0, transient, rtol, atol, t0, modes)
+    z, modes, t, auto_scale = _transient(cs, p, z0, transient, rtol, atol, t0, modes, dt)
     scale = auto_scale if scale is None else np.asarray(scale, dtype=float)
     rng = np.random.default_rng(seed)
     u = rng.standard_normal(n)
@@ -175,13 +207,13 @@ def two_trajectory_lyapunov(
         step = interval
         total = 0.0
         for _ in range(1000):
-            a = integrate_events(cs, p, z, step, t0=t, modes=modes, rtol=rtol, atol=atol)
-            b = integrate_events(cs, p, zp, step, t0=t, modes=modes_p, rtol=rtol, atol=atol)
-            z, modes, zp, modes_p, t = a.final_state, a.final_modes, b.final_state, b.final_modes, a.final_time
+            z_a, m_a, t_a, _, _ = _advance(cs, p, z, step, t, modes, rtol, atol, dt)
+            zp, modes_p, _, _, _ = _advance(cs, p, zp, step, t, modes_p, rtol, atol, dt)
+            z, modes, t = z_a, m_a, t_a
             total += step
             if np.array_equal(modes, modes_p):
                 break
-            step = interval / 50
+            step = _on_grid(interval / 50, dt)
         d = np.linalg.norm((zp - z) / scale)
         logs[i] = math.log(d / d0)
         zp = _project(cs, t, z + (zp - z) * (d0 / d), p, modes)
@@ -191,7 +223,8 @@ def two_trajectory_lyapunov(
     logs = logs[n_align:]
     # intervals may have been stretched: weight by the time they took
     result = _result(logs, elapsed / count, blocks, "two-trajectory",
-                     dict(transient=transient, duration=elapsed, interval=interval, d0=d0, rtol=rtol, seed=seed))
+                     dict(transient=transient, duration=elapsed, interval=interval, d0=d0,
+                          **({"rtol": rtol} if dt is None else {"dt": dt}), seed=seed))  # fmt: skip
     return result
 
 

@@ -23,12 +23,16 @@ import numpy as np
 import xarray as xr
 
 from ..analysis.signal import dominant_frequency, peak_excursion, settling_time, spectrum, stick_fraction
+from ..model.friction import FrictionLaw
 from ..model.parameters import STIFFNESS_STUDIES, BrakeParameters
 from ..plots.run import family_figure, paper_figure
 from ..results import jsonable, save
 from ..simulation import simulate
 from ..units import KMH
 from .claims import Check, Claim
+
+PAPER_FRICTION = FrictionLaw.of("cubic", "sgn")
+"""The paper's law and its fixed-step sgn, which the study's figures keep (the default is auto)."""
 
 SAMPLE_RATE = 50_000.0
 """Output rate of the study's runs [Hz]: some 20 samples a period of the pads' 2.2 kHz motion."""
@@ -98,7 +102,8 @@ class RunMeasures:
 
 def single_run(study: Study, case: SingleRun) -> RunMeasures:
     """Simulate one operating point from rest; write its three figures and their data."""
-    ds = simulate(_params(case.pressure, case.speed_kmh), duration=study.duration, sample_rate=SAMPLE_RATE)
+    ds = simulate(_params(case.pressure, case.speed_kmh), duration=study.duration, sample_rate=SAMPLE_RATE,
+                  friction=PAPER_FRICTION)  # fmt: skip
     shown = ds[["x1", "x2", "dx1", "dx2", "vr1", "vr3"]]
     spec = spectrum(ds, ["x1", "x2"])
     title = f"p = {case.pressure:g} N, v = {case.speed_kmh:g} km/h (model, from rest)"
@@ -198,7 +203,8 @@ def stiffness_study(study: Study, spec_: StiffnessStudy) -> dict:
     values = STIFFNESS_VALUES if not study.quick else (1e7, 3.5e7, 6e7)
     runs, spectra = [], []
     for k in values:
-        ds = simulate(base.with_(**{f: k for f in fields}), duration=study.duration, sample_rate=SAMPLE_RATE)
+        ds = simulate(base.with_(**{f: k for f in fields}), duration=study.duration, sample_rate=SAMPLE_RATE,
+                      friction=PAPER_FRICTION)  # fmt: skip
         runs.append(ds[["x1", "x2", "dx1", "dx2"]])
         spectra.append(spectrum(ds, ["x1", "x2"]))
     case = xr.Variable("case", np.array(values), {"units": "N/m", "long_name": f"{spec_.body} support stiffness"})

@@ -18,6 +18,7 @@ from ..model.parameters import BrakeParameters
 from ..simulation import simulate
 from ..units import KMH
 from .claims import Check
+from .paper import PAPER_FRICTION
 
 
 @dataclass(frozen=True)
@@ -41,9 +42,11 @@ def measure(reading: Reading, duration: float) -> dict[str, float]:
     from ..stability import BrakeProblem, stability_map
 
     base = BrakeParameters.preset("table1").with_(**reading.changes)
-    run = simulate(base.with_(pressure=1000.0, speed=60 * KMH), duration=duration, formulation=reading.formulation)
+    run = simulate(base.with_(pressure=1000.0, speed=60 * KMH), duration=duration, formulation=reading.formulation,
+                   friction=PAPER_FRICTION)  # fmt: skip
     freq = dominant_frequency(spectrum(run, ["x1", "x2"]))
-    hard = simulate(base.with_(pressure=6000.0, speed=60 * KMH), duration=duration, formulation=reading.formulation)
+    hard = simulate(base.with_(pressure=6000.0, speed=60 * KMH), duration=duration, formulation=reading.formulation,
+                    friction=PAPER_FRICTION)  # fmt: skip
     problem = BrakeProblem(base, formulation=reading.formulation)
     grid = stability_map(problem, ("pressure", np.linspace(1000.0, 6000.0, 11)), ("speed", np.linspace(0, 100, 11)),
                          trace=False)  # fmt: skip

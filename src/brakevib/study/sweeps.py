@@ -20,6 +20,7 @@ from ..plots.run import save_figure
 from ..sweep.diagram import brake_bifurcation, brake_lyapunov_diagram
 from ..units import KMH
 from .claims import Check, Claim
+from .paper import PAPER_FRICTION
 
 LOWEST_SPEED_KMH = 1.0
 """Speed sweeps start here, not at 0: with the sgn law, sgn(0) = 0 removes friction."""
@@ -54,7 +55,8 @@ DIAGRAMS = (
 
 
 def _settings(quick: bool) -> dict:
-    return dict(duration=0.4, transient=0.3, align=0.2) if quick else dict(duration=1.0, transient=0.5, align=0.5)
+    times = dict(duration=0.4, transient=0.3, align=0.2) if quick else dict(duration=1.0, transient=0.5, align=0.5)
+    return {**times, "friction": PAPER_FRICTION}
 
 
 def bifurcation(study, d: Diagram) -> dict:
@@ -64,7 +66,7 @@ def bifurcation(study, d: Diagram) -> dict:
     kw = _settings(study.quick)
     disc = brake_bifurcation(params, d.vary, values, coordinate="x2", lyapunov="tangent", **kw)
     pad = brake_bifurcation(params, d.vary, values, coordinate="x1", duration=kw["duration"],
-                            transient=kw["transient"])  # fmt: skip
+                            transient=kw["transient"], friction=PAPER_FRICTION)  # fmt: skip
     data = disc.copy()
     data["pad_samples"] = pad["samples"].rename(sample="pad_sample")
     data["pad_regime"] = pad["regime"]

@@ -16,7 +16,7 @@ sticking, else ``slip``.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import partial
 from typing import Callable, Mapping
 
@@ -32,7 +32,7 @@ from ..model.friction import FrictionLaw
 from ..model.parameters import BrakeParameters
 from ..model.quantity import Quantity
 from ..model.system import System
-from ..simulation import initial_state, representative_states
+from ..simulation import Integration, initial_state, integration_of, representative_states
 from ..units import parse_grid, reader, split_vary
 
 STICK_THRESHOLD = 1e-3
@@ -153,36 +153,62 @@ def _settings(params, dt, duration, transient, section, lyapunov, lyapunov_durat
                          settle=settle)  # fmt: skip
 
 
-def _diagrams(law: FrictionLaw):
-    """(orbit diagram, Lyapunov diagram) of the brake for the law's treatment: fixed-step
-    RK4 for sgn/tanh, event-driven stick-slip (:mod:`brakevib.sweep.events`) for event."""
-    if law.event_driven:
-        from .events import event_lyapunov_diagram, event_orbit_diagram
+def _diagrams(system: System, how: Integration, runner):
+    """(orbit diagram, Lyapunov diagram) of ``system`` for its integration ``how``
+    (:func:`~brakevib.simulation.integration_of`), on the ensemble ``runner`` where there
+    is one: fixed-step RK4, with switching contact modes (without a runner one value at a
+    time as one lane of the ensemble, :class:`~brakevib.ensemble.orbits.SwitchingRecord`),
+    or event-driven stick-slip (:mod:`brakevib.sweep.events`)."""
+    extra = {"runner": runner} if runner is not None else {}
+    if how.event_driven:
+        from .events import contact_system, event_lyapunov_diagram, event_orbit_diagram
 
-        return partial(event_orbit_diagram, BRAKE.contacts), partial(event_lyapunov_diagram, BRAKE.contacts)
-    return partial(orbit_diagram, BRAKE), partial(lyapunov_diagram, BRAKE)
+        cs = contact_system(system)
+        return partial(event_orbit_diagram, cs, **extra), partial(event_lyapunov_diagram, cs, **extra)
+    if not how.switching:
+        return partial(orbit_diagram, system, **extra), partial(lyapunov_diagram, system, **extra)
+    from ..ensemble.orbits import SwitchingRecord
+
+    extra = extra or {"record": SwitchingRecord()}
+    return partial(_switching(orbit_diagram), system, **extra), partial(_switching(lyapunov_diagram), system, **extra)
+
+
+def _switching(diagram: Callable) -> Callable:
+    """``diagram`` whose Dataset says that its values switched contact modes."""
+
+    def marked(*args, **kwargs):
+        ds = diagram(*args, **kwargs)
+        ds.attrs.update(friction_model="auto", integrator="rk4 with located stick-slip switches")
+        return ds
+
+    return marked
 
 
 ENGINES = ("auto", "ensemble", "values")
 
 
 def _runner(engine: str, ensemble, event_driven: bool, sweep: str, section: Section, lyapunov: str | None,
-            workers: int | None):  # fmt: skip
+            workers: int | None, switching: bool = False):  # fmt: skip
     """The ensemble runner of a sweep (``ensemble``, default an
-    :class:`brakevib.ensemble.orbits.OrbitEnsemble` on ``workers`` threads), or None for
-    one value per task in worker processes. ``engine``: ``ensemble`` (required: a sweep it
-    cannot run is an error), ``values`` (one value per task) or ``auto`` (the ensemble
-    wherever its kernel can run the sweep)."""
-    from ..ensemble.orbits import OrbitEnsemble, unsupported
+    :class:`brakevib.ensemble.orbits.OrbitEnsemble` on ``workers`` threads; ``switching``
+    contact modes in its blocks), or None for one value per task in worker processes.
+    ``engine``: ``ensemble`` (required: a sweep it cannot run is an error), ``values``
+    (one value per task) or ``auto`` (the ensemble wherever its kernel can run the sweep)."""
+    from ..ensemble.orbits import SWITCHING_LYAPUNOV_METHODS, OrbitEnsemble, switching_refusal, unsupported
 
     if engine not in ENGINES:
         raise ParameterError(f"unknown engine {engine!r}; known: {', '.join(ENGINES)}")
-    reason = unsupported(event_driven=event_driven, sweep=sweep, lyapunov=lyapunov)
+    if switching and lyapunov not in (None, *SWITCHING_LYAPUNOV_METHODS):
+        raise ParameterError(switching_refusal(lyapunov))  # no other way to run it either
+    reason = unsupported(event_driven=event_driven, sweep=sweep, lyapunov=lyapunov, switching=switching)
     if engine == "ensemble" and reason:
         raise ParameterError(reason)
     if engine == "values" or reason or (engine == "auto" and event_driven):
         return None  # event-driven values run in worker processes unless a store or Dask asks for chunks
-    return ensemble or OrbitEnsemble(threads=workers)
+    runner = ensemble or OrbitEnsemble(threads=workers)
+    if runner.switching != switching:  # the same executor, store and reports
+        runner = replace(runner, switching=switching)
+    return runner
 
 
 def _attrs(params: BrakeParameters, law: FrictionLaw, formulation: str, initial: str, perturbation) -> dict:
@@ -241,11 +267,13 @@ def brake_bifurcation(
     section = section or Section(coordinate)
     settings = _settings(params, dt, duration, transient, section, lyapunov, lyapunov_duration, d0, align, seed,
                          max_samples, rule, settle)  # fmt: skip
-    runner = _runner(engine, ensemble, law.event_driven, sweep, section, lyapunov, workers)
-    ds = _diagrams(law)[0](pack(params, law, formulation), var.fields, values * var.factor, settings,
-                       z0=_start(initial, perturbation, params, law), sweep=sweep, label=var.name,
-                       coordinate_values=values, units=var.display_unit, long_name=var.long_name, workers=workers,
-                       progress=progress, **({"runner": runner} if runner else {}))  # fmt: skip
+    p = pack(params, law, formulation)
+    how = integration_of(BRAKE, p, law)
+    runner = _runner(engine, ensemble, how.event_driven, sweep, section, lyapunov, workers, how.switching)
+    ds = _diagrams(BRAKE, how, runner)[0](p, var.fields, values * var.factor, settings,
+                                          z0=_start(initial, perturbation, params, law), sweep=sweep, label=var.name,
+                                          coordinate_values=values, units=var.display_unit, long_name=var.long_name,
+                                          workers=workers, progress=progress)  # fmt: skip
     ds = _add_sliding(ds, "speed" if var.name == "speed" else None, params.speed, STICK_THRESHOLD)
     ds = _add_steady_rates(ds, params, law, formulation, {var.name: var})
     ds.attrs.update(_attrs(params, law, formulation, initial, perturbation))
@@ -290,11 +318,13 @@ def brake_lyapunov_diagram(
         _checked(q, v1, a, law, dt)
     settings = _settings(params, dt, duration, transient, Section(coordinate), method, duration, d0, align, seed,
                          max_samples, rule, settle)  # fmt: skip
-    runner = _runner(engine, ensemble, law.event_driven, "fresh", settings.section, method, workers)
-    ds = _diagrams(law)[1](pack(params, law, formulation), (v1.fields, a * v1.factor), (v2.fields, b * v2.factor),
-                          settings, z0=_start(initial, perturbation, params, law), labels=(v1.name, v2.name),
-                          coordinate_values=(a, b), units=(v1.display_unit, v2.display_unit), workers=workers,
-                          progress=progress, **({"runner": runner} if runner else {}))  # fmt: skip
+    p = pack(params, law, formulation)
+    how = integration_of(BRAKE, p, law)
+    runner = _runner(engine, ensemble, how.event_driven, "fresh", settings.section, method, workers, how.switching)
+    ds = _diagrams(BRAKE, how, runner)[1](p, (v1.fields, a * v1.factor), (v2.fields, b * v2.factor), settings,
+                                          z0=_start(initial, perturbation, params, law), labels=(v1.name, v2.name),
+                                          coordinate_values=(a, b), units=(v1.display_unit, v2.display_unit),
+                                          workers=workers, progress=progress)  # fmt: skip
     ds[v1.name].attrs["long_name"] = v1.long_name
     ds[v2.name].attrs["long_name"] = v2.long_name
     ds = _add_sliding(ds, "speed" if "speed" in (v1.name, v2.name) else None, params.speed, STICK_THRESHOLD)
@@ -317,28 +347,28 @@ def system_bifurcation(
     progress: Callable[[float], None] | None = None,
     engine: str = "auto",
     ensemble=None,
+    switching: bool = False,
 ) -> xr.Dataset:
     """Orbit diagram of any system over ``values`` (user units) of its quantity ``vary``
     from the packed parameters ``p``: on the ensemble engine (the system's own kernel, else
     the generic one; ``engine`` and ``ensemble`` as in :func:`brake_bifurcation`, with its
     executor and Zarr store) wherever it can run the sweep, else one value per task;
-    ``event_driven``: stick-slip on the system's contacts. The coordinate is named after
+    ``event_driven``: stick-slip on the system's contacts, event-driven; ``switching``:
+    on the fixed step with switching contact modes. The coordinate is named after
     the quantity, in its user unit; a system with a steady state in closed form
     (``system.steady``) gets ``steady_state_rate``, the largest real part of the
     Jacobian's eigenvalues there at every value (the largest exponent where it attracts),
     in the system's rate unit."""
     q = vary if isinstance(vary, Quantity) else system.quantity(vary)
     values = np.asarray(values, dtype=float)
-    runner = _runner(engine, ensemble, event_driven, sweep, settings.section, settings.lyapunov, workers)
-    if event_driven:
-        from .events import contact_system, event_orbit_diagram
-
-        diagram = partial(event_orbit_diagram, contact_system(system))
-    else:
-        diagram = partial(orbit_diagram, system)
+    if event_driven and switching:
+        raise ParameterError("a sweep is event-driven or switching on the fixed step, not both")
+    how = Integration("event" if event_driven else "switching" if switching else "smooth")
+    runner = _runner(engine, ensemble, event_driven, sweep, settings.section, settings.lyapunov, workers, switching)
+    diagram = _diagrams(system, how, runner)[0]
     ds = diagram(p, q.fields, values * q.factor, settings, z0=z0, sweep=sweep, label=q.name, coordinate_values=values,
-                 units=q.display_unit, long_name=q.long_name or q.name, workers=workers, progress=progress,
-                 **({"runner": runner} if runner else {}))  # fmt: skip
+                 units=q.display_unit, long_name=q.long_name or q.name, workers=workers,
+                 progress=progress)  # fmt: skip
     if system.steady is not None:
         index = [system.parameter_names.index(f) for f in q.fields]
         rates = np.empty(values.size)

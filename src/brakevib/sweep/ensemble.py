@@ -77,6 +77,7 @@ def ensemble_sweep(
     coordinate: str | None = None,
     capacity: int = 64,
     lyapunov_every: int = 0,
+    switching: bool = False,
 ) -> tuple[EnsembleSpec, dict[str, np.ndarray]]:
     """The ensemble of a sweep of ``system`` and its grid ``{quantity: values in user units}``.
 
@@ -88,7 +89,8 @@ def ensemble_sweep(
     (default: the system's sampled coordinate): ``maxima``, ``poincare`` (its velocity
     state ``d<coordinate>`` crossing zero downwards: the maxima on the section) or
     ``none``, kept after ``transient``, and the range of every state over the two halves
-    of the record.
+    of the record. ``switching``: the trajectories switch their contacts' modes (the
+    ``auto`` treatment, :func:`~brakevib.simulation.integration_of`).
     """
     if not 1 <= len(varies) <= 2:
         raise ParameterError("an ensemble sweep varies one or two parameters (--vary NAME=...)")
@@ -136,7 +138,7 @@ def ensemble_sweep(
         lyapunov_every=lyapunov_every,
         lyapunov_blocks=4 if lyapunov_every else 1,
     )
-    spec = EnsembleSpec(system.spec, P, Z0, dt, n_steps, reducer)
+    spec = EnsembleSpec(system.spec, P, Z0, dt, n_steps, reducer, switching=switching)
     return spec, {q.name: v for q, v in varies}
 
 

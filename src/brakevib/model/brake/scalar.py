@@ -254,8 +254,9 @@ def brake_jacobian(t, z, p, J):
 
 def _check_event_formulation(p: np.ndarray) -> None:
     if int(p[FORM]) != CONSISTENT:
-        raise ParameterError("the event-driven friction treatment needs the consistent formulation, "
-                             "not the printed one (its pad and disc feel different friction forces)")  # fmt: skip
+        raise ParameterError("contact modes (the auto and event friction treatments) need the consistent "
+                             "formulation, not the printed one (its pad and disc feel different friction "
+                             "forces)")  # fmt: skip
 
 
 DEFAULTS = tuple(BrakeParameters().model_dump().values()) + (0.0, 1e-3, 0.0, 0.0, 0.0)
