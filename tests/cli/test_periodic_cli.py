@@ -130,7 +130,7 @@ def test_periodic_orbit_near_the_hopf_point_follows_the_normal_form(capsys):
 
 @pytest.mark.parametrize("args, option", [
     (["--pressure", "12600", "--speed", "30", "--guess", "simulation"], "--guess mode --amplitude"),
-    (["--pressure", "16000", "--speed", "30"], "--friction-model event"),
+    (["--pressure", "16000", "--speed", "30", "--friction-model", "sgn"], "--friction-model event"),
 ])  # fmt: skip
 def test_a_failing_periodic_orbit_names_the_option_that_finds_it(capsys, args, option):
     assert main(["periodic-orbit", *args, "--json"]) == 2

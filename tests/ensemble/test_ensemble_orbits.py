@@ -17,6 +17,7 @@ import pytest
 from brakevib import BrakeParameters
 from brakevib.dynamics.orbit import Section
 from brakevib.errors import ParameterError
+from brakevib.model.friction import FrictionLaw
 from brakevib.sweep.diagram import brake_bifurcation, brake_lyapunov_diagram
 from ensemble_helpers import kill_after_chunks
 
@@ -24,7 +25,8 @@ import zarr  # noqa: E402,F401  (a test dependency: missing is a failure, not a 
 
 PARAMS = BrakeParameters.preset("table1").with_(pressure=6000.0)
 SPEEDS = np.linspace(20.0, 80.0, 5)
-TIMES = dict(duration=0.05, transient=0.05, dt=1e-5)
+TIMES = dict(duration=0.05, transient=0.05, dt=1e-5, friction=FrictionLaw.of(treatment="sgn"))
+"""The smooth sgn runs these checks compare (the default, auto, is checked beside them)."""
 
 
 def _assert_same(a, b):
@@ -69,7 +71,7 @@ def test_tangent_exponents_equal_one_value_per_task_to_the_summation_order(law):
     from brakevib import FrictionLaw
 
     friction = FrictionLaw.named(law, eps=0.5 if law == "tanh" else None)  # tanh: eps large enough for dt = 1e-5
-    common = dict(lyapunov="tangent", align=0.01, workers=1, friction=friction, **TIMES)
+    common = dict(lyapunov="tangent", align=0.01, workers=1, **{**TIMES, "friction": friction})
     one_by_one = brake_bifurcation(PARAMS, "speed", SPEEDS, engine="values", **common)
     ensemble = brake_bifurcation(PARAMS, "speed", SPEEDS, engine="ensemble", **common)
     assert ensemble.attrs["lyapunov_method"] == "tangent"
@@ -178,8 +180,9 @@ def test_a_system_without_its_own_kernels_sweeps_into_a_store_as_one_value_per_t
     assert (report["computed"], report["skipped"]) == (0, 4)
 
 
-BIFURCATION = ["bifurcation", "--vary", "speed=20:80:48", "--pressure", "6000", "--duration", "0.2", "--transient",
-               "0.2", "--dt", "1e-6", "--max-samples", "64", "--workers", "1", "--chunk-size", "8", "--json"]  # fmt: skip
+BIFURCATION = ["bifurcation", "--friction-model", "sgn", "--vary", "speed=20:80:48", "--pressure", "6000",
+               "--duration", "0.2", "--transient", "0.2", "--dt", "1e-6", "--max-samples", "64", "--workers", "1",
+               "--chunk-size", "8", "--json"]  # fmt: skip
 
 
 def test_a_bifurcation_killed_midway_and_resumed_equals_an_uninterrupted_one(tmp_path, capsys):
@@ -229,7 +232,7 @@ def test_tangent_lyapunov_diagram_through_the_cli_into_a_zarr_store(tmp_path, ca
 
     path = tmp_path / "lyap.zarr"
     argv = ["lyapunov", "--vary", "speed=20:80:3", "--pressures", "2000,6000", "--duration", "0.05", "--transient",
-            "0.05", "--dt", "1e-5", "--align", "0.01", "--workers", "1", "--json"]  # fmt: skip
+            "0.05", "--dt", "1e-5", "--align", "0.01", "--workers", "1", "--friction-model", "sgn", "--json"]  # fmt: skip
     assert main(argv + ["-o", str(path)]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["ensemble"]["computed"] >= 2 and out["store"] == str(path)

@@ -18,6 +18,7 @@ from brakevib.model import BRAKE  # noqa: E402
 from brakevib.sweep.ensemble import ensemble_sweep, parse_vary, sweep_dataset  # noqa: E402
 from brakevib.ensemble.executor import ProcessExecutor, ThreadExecutor, run_sweep  # noqa: E402
 from brakevib.ensemble.store import SweepStore  # noqa: E402
+from brakevib.model.friction import FrictionLaw  # noqa: E402
 from brakevib.errors import BrakevibError, ParameterError  # noqa: E402
 from ensemble_helpers import kill_after_chunks  # noqa: E402
 
@@ -28,7 +29,8 @@ RESULTS = ("final_state", "status", "sample_count", "samples", "sample_times", "
 
 def _spec(n=21, duration=0.02):
     varies = [parse_vary(BRAKE, f"pressure=1000:6000:{n}"), parse_vary(BRAKE, "speed=10,80")]
-    return ensemble_sweep(BRAKE, varies, duration=duration, dt=1e-6, transient=duration / 2, capacity=16)
+    return ensemble_sweep(BRAKE, varies, duration=duration, dt=1e-6, transient=duration / 2, capacity=16,
+                          options={"friction": FrictionLaw.of(treatment="sgn")})  # fmt: skip
 
 
 def _same(a: dict, b: dict, names=RESULTS):
@@ -90,8 +92,8 @@ def _cli(args, **kw):
     return subprocess.Popen(BREVIB + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, **kw)
 
 
-SWEEP = ["ensemble", "--vary", "pressure=2000:6000:8", "--vary", "speed=20,60,100", "-t", "0.4", "--transient",
-         "0.2", "--dt", "1e-6", "--chunk-size", "4", "--workers", "0", "--json"]  # fmt: skip
+SWEEP = ["ensemble", "--friction-model", "sgn", "--vary", "pressure=2000:6000:8", "--vary", "speed=20,60,100", "-t",
+         "0.4", "--transient", "0.2", "--dt", "1e-6", "--chunk-size", "4", "--workers", "0", "--json"]  # fmt: skip
 
 
 def test_a_sweep_killed_midway_and_resumed_equals_an_uninterrupted_one(tmp_path):

@@ -52,10 +52,12 @@ class Setup:
 
 
 def _setup(system_name, pressure, speed, preset, sets, config, friction_law, friction_model, eps, delta,
-           formulation, coordinate) -> Setup:  # fmt: skip
+           formulation, coordinate, smooth_first: bool = False) -> Setup:  # fmt: skip
     """Any system by its descriptor: parameters from the shared options, the flow (event-driven
-    for the auto and event treatments of a system with contacts), a start off steady sliding
-    (its last far start: the brake's disc kicked to stick; else its default initial state)."""
+    for the auto and event treatments of a system with contacts; ``smooth_first``, for a
+    branch from a Hopf point, the smooth flow under auto, whose cycles slide until they
+    graze), a start off steady sliding (its last far start: the brake's disc kicked to
+    stick; else its default initial state)."""
     from ..model import get_system
     from ..simulation import integration_of
     from ..periodic import EventFlow, SmoothFlow
@@ -72,7 +74,7 @@ def _setup(system_name, pressure, speed, preset, sets, config, friction_law, fri
     how = integration_of(system, problem.vector(), given.law)
     if how.note:
         click.echo(f"brakevib: note: {how.note}", err=True)
-    event = how.event_driven or how.switching  # auto shoots its cycles event-driven, as event does
+    event = how.event_driven or (how.switching and not smooth_first)  # auto shoots stick-slip cycles event-driven
     if event:
         flow = EventFlow(system.contacts, rtol=1e-10, atol=1e-13)
     elif system.contacts is not None:  # a trial orbit past grazing meets the jump of sgn friction: give it up early
@@ -89,7 +91,7 @@ def _setup(system_name, pressure, speed, preset, sets, config, friction_law, fri
         raise ParameterError(f"unknown coordinate {coordinate!r} of {system.name!r}; states: "
                              f"{', '.join(system.state_names)}")  # fmt: skip
     treatment = given.law.treatment if given.law is not None else ("auto" if system.contacts is not None else "")
-    if system.contacts is not None and not event and treatment == "auto":  # the note above: sgn as written
+    if system.contacts is not None and treatment == "auto" and how.note:  # the note above: sgn as written
         treatment = "sgn"
     return Setup(problem, flow, z0, coordinate, event, _headline(problem, given), treatment, given)
 
@@ -196,13 +198,13 @@ def periodic_orbit(pressure, speed, preset, sets, config, system_name, friction_
 @click.option("--output", "-o", type=click.Path(path_type=Path), default=None, help="write the branch as NetCDF (.nc)")
 @click.option("--plot", type=click.Path(path_type=Path), default=None, help="write the bifurcation diagram (.png)")
 @click.option("--through-grazing/--stop-at-grazing", "through_grazing", default=True, show_default=True,
-              help="where the smooth cycle grazes (sgn friction), go on along the stick-slip branch with the "
+              help="where the smooth cycle grazes (auto or sgn friction), go on along the stick-slip branch with the "
                    "event-driven flow (saltation monodromy), or stop there")  # fmt: skip
 def continuation(pressure, speed, preset, sets, config, system_name, friction_law, friction_model, eps, delta,
                  formulation, coordinate, as_json, from_hopf, vary, range_, max_points, step, samples, output,
                  plot, through_grazing) -> None:  # fmt: skip
     """Continue the branch of cycles born at a Hopf point: amplitude, period and stability
-    against one parameter, with folds, period doublings and torus points, and (sgn
+    against one parameter, with folds, period doublings and torus points, and (auto or sgn
     friction) on through grazing along the stick-slip branch."""
     from ..periodic import ContinuationSettings, continue_from_hopf, family_of, steady_branch
     from ..results import save
@@ -217,10 +219,10 @@ def continuation(pressure, speed, preset, sets, config, system_name, friction_la
 
         output_format(output, (".nc",))
     s = _setup(system_name, pressure, speed, preset, sets, config, friction_law, friction_model, eps, delta,
-               formulation, coordinate)  # fmt: skip
+               formulation, coordinate, smooth_first=True)  # fmt: skip
     if s.event:
-        raise ParameterError("continuation from a Hopf point follows smooth cycles: use --friction-model sgn (the "
-                             "branch goes on through grazing along stick-slip cycles) or tanh")  # fmt: skip
+        raise ParameterError("continuation from a Hopf point follows smooth cycles: use --friction-model auto or sgn "
+                             "(the branch goes on through grazing along stick-slip cycles) or tanh")  # fmt: skip
     problem = s.problem
     problem.check_name(vary)
     if range_ is None:
@@ -239,7 +241,7 @@ def continuation(pressure, speed, preset, sets, config, system_name, friction_la
     with progress_bar(f"continuation in {vary}", enabled=not as_json) as progress:
         branch = continue_from_hopf(problem, vary, onset.critical_value, family=family, settings=settings,
                                     progress=progress)  # fmt: skip
-    if through_grazing and branch.stopped == "grazing" and s.treatment == "sgn":
+    if through_grazing and branch.stopped == "grazing" and s.treatment in ("auto", "sgn"):
         from ..periodic import EventFlow, continue_through_grazing
         from ..sweep.events import contact_system
 
@@ -294,8 +296,13 @@ def _brute_force(s: Setup, problem, vary: str, values: np.ndarray, branch, progr
     if system.contacts is not None and stick(p) is not None:
         settings = OrbitSettings(dt=system.settings.dt, duration=60 * period, transient=400 * period,
                                  section=Section(s.coordinate))  # fmt: skip
+        record = {}
+        if s.treatment == "auto":  # stick-slip on the fixed step, each value one lane of the switching engine
+            from ..ensemble.orbits import SwitchingRecord
+
+            record = {"record": SwitchingRecord()}
         return orbit_diagram(system, p, q.fields, si, settings, z0=stick, sweep="fresh", workers=1, progress=progress,
-                             **coords)  # fmt: skip
+                             **coords, **record)  # fmt: skip
     settings = OrbitSettings(dt=period / 200, duration=20 * period, transient=300 * period, section=Section(s.coordinate))
     z0 = problem.equilibrium(p) + 1e-2 * np.eye(system.dimension)[1 % system.dimension]
     return orbit_diagram(system, p, q.fields, si, settings, z0=z0, sweep="up-down", progress=progress, **coords)

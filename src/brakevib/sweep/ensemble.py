@@ -23,6 +23,8 @@ from .._version import __version__
 from ..ensemble.executor import EnsembleSpec
 from ..ensemble.run import EnsembleResult, Reducer
 from ..errors import ParameterError
+from ..model.contacts import integration_of
+from ..model.friction import FrictionLaw
 from ..model.quantity import Quantity
 from ..model.system import System
 from ..units import split_vary
@@ -77,7 +79,7 @@ def ensemble_sweep(
     coordinate: str | None = None,
     capacity: int = 64,
     lyapunov_every: int = 0,
-    switching: bool = False,
+    switching: bool | None = None,
 ) -> tuple[EnsembleSpec, dict[str, np.ndarray]]:
     """The ensemble of a sweep of ``system`` and its grid ``{quantity: values in user units}``.
 
@@ -89,8 +91,9 @@ def ensemble_sweep(
     (default: the system's sampled coordinate): ``maxima``, ``poincare`` (its velocity
     state ``d<coordinate>`` crossing zero downwards: the maxima on the section) or
     ``none``, kept after ``transient``, and the range of every state over the two halves
-    of the record. ``switching``: the trajectories switch their contacts' modes (the
-    ``auto`` treatment, :func:`~brakevib.simulation.integration_of`).
+    of the record. ``switching``: the trajectories switch their contacts' modes (None:
+    where the friction treatment, ``auto`` by default, does,
+    :func:`~brakevib.model.contacts.integration_of`).
     """
     if not 1 <= len(varies) <= 2:
         raise ParameterError("an ensemble sweep varies one or two parameters (--vary NAME=...)")
@@ -138,6 +141,10 @@ def ensemble_sweep(
         lyapunov_every=lyapunov_every,
         lyapunov_blocks=4 if lyapunov_every else 1,
     )
+    if switching is None:
+        law = dict(options or {}).get("friction")
+        law = FrictionLaw.named(law) if isinstance(law, str) else law
+        switching = integration_of(system, P[0], law).switching
     spec = EnsembleSpec(system.spec, P, Z0, dt, n_steps, reducer, switching=switching)
     return spec, {q.name: v for q, v in varies}
 
