@@ -110,7 +110,7 @@ def test_long_run_summary_from_running_summaries():
     from brakevib.record import brake_summary
 
     params = BrakeParameters().with_(pressure=15000.0, speed=5 / 3.6)
-    settings = dict(duration=6.0, sample_rate=50_000.0)
+    settings = dict(duration=6.0, sample_rate=50_000.0, friction="sgn")  # the recorder's check, at sgn's speed
     whole = summary(simulate(params, **settings))
     run = brake_run(params, **settings)
     rec = record_run(run, recorder=Recorder(run, COORDINATES, ("vr1", "vr3")))
@@ -157,8 +157,8 @@ def test_memory_stays_bounded_on_a_long_run(tmp_path):
     wrapper = ("import resource, subprocess, sys; r = subprocess.run(sys.argv[1:]); "
                "print(r.returncode, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")  # fmt: skip
     path = tmp_path / "long.nc"
-    lines = subprocess.run([sys.executable, "-c", wrapper, BRAKEVIB, "simulate", "--duration", "50",
-                            "--sample-rate", "1e5", "-o", str(path), "--json"], capture_output=True, text=True,
+    lines = subprocess.run([sys.executable, "-c", wrapper, BRAKEVIB, "simulate", "--friction-model", "sgn", "--duration",
+                            "50", "--sample-rate", "1e5", "-o", str(path), "--json"], capture_output=True, text=True,
                            timeout=300).stdout.splitlines()  # fmt: skip
     rc, peak_kib = (int(v) for v in lines[-1].split())
     assert rc == 0

@@ -134,7 +134,7 @@ def test_divergence_is_reported_with_its_time():
 
 def test_divergence_bound_stops_a_brake_run(table1):
     with pytest.raises(DivergenceError, match="smaller step") as err:
-        simulate(table1, duration=0.5, bound=1e-5)
+        simulate(table1, duration=0.5, bound=1e-5, friction="sgn")  # the RK4 path's message and time
     assert 0 < err.value.time < 0.5
 
 

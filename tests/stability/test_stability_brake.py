@@ -63,7 +63,7 @@ def test_simulation_decays_or_grows_at_the_predicted_rate(pressure):
 
 
 def test_onset_at_40_kmh_is_supercritical():
-    problem = BrakeProblem()
+    problem = BrakeProblem(friction="sgn")  # its runs slide throughout: sgn's plain RK4 is the faster
     onset = critical_value(problem, "pressure", 1000, 100000, fixed={"speed": 40.0})
     nature = onset_nature(problem, onset, offset=0.05, max_duration=30.0)
     assert nature.nature == "supercritical" and nature.response == "dx2"

@@ -116,6 +116,15 @@ def _event_exponents(run: Run, k, method, align, interval, blocks, seed, d0) -> 
     return results
 
 
+def _slides(run: Run) -> bool:
+    """Whether a run under auto slides throughout its record (after the transient): then
+    its exponents are those of the smooth flow, by the fixed-step rules
+    (:func:`~brakevib.stickslip.lyapunov.slides_after`)."""
+    from ..stickslip.lyapunov import slides_after
+
+    return slides_after(run.system.contacts, run.p, run.z0, run.transient, run.duration, run.dt)
+
+
 def _single(run: Run, k, method, align, interval, blocks, seed, d0, output, plot, as_json) -> None:
     from ..dynamics.lyapunov import lyapunov_spectrum, two_trajectory
 
@@ -124,7 +133,7 @@ def _single(run: Run, k, method, align, interval, blocks, seed, d0, output, plot
                   blocks=blocks, scale=scale)  # fmt: skip
     results = {}
     with progress_bar("Lyapunov exponents", enabled=not as_json) as progress:
-        modes = run.event_driven or run.switching
+        modes = run.event_driven or (run.switching and not _slides(run))
         if modes:
             results = _event_exponents(run, k, method, align, interval, blocks, seed, d0)
         if method in ("both", "tangent") and not modes:

@@ -265,19 +265,26 @@ class SwitchingRecord:
 
 
 def switching_exponent_record(system: System, p: np.ndarray, z: np.ndarray, s):
-    """:func:`~brakevib.dynamics.orbit.exponent_record` with switching contact modes: the
-    largest exponent from ``z`` by a tangent vector with saltation jumps on the fixed
-    step ``s.dt`` (:func:`~brakevib.stickslip.lyapunov.saltation_lyapunov`), after a
-    transient of ``s.transient`` where ``s.settle`` asks for one, re-orthonormalised
+    """:func:`~brakevib.dynamics.orbit.exponent_record` with switching contact modes: where
+    every contact slides throughout (:func:`~brakevib.stickslip.lyapunov.slides_after`),
+    that of the smooth flow itself; else the largest exponent from ``z`` by a tangent
+    vector with saltation jumps on the fixed step ``s.dt``
+    (:func:`~brakevib.stickslip.lyapunov.saltation_lyapunov`), after a transient of
+    ``s.transient`` where ``s.settle`` asks for one, re-orthonormalised
     :data:`~brakevib.sweep.events.LYAPUNOV_INTERVALS` times."""
-    from ..dynamics.orbit import OrbitRecord
+    from ..dynamics.orbit import OrbitRecord, exponent_record
     from ..errors import DivergenceError
-    from ..stickslip.lyapunov import saltation_lyapunov
+    from ..stickslip.lyapunov import saltation_lyapunov, slides_after
     from ..sweep.events import LYAPUNOV_BLOCKS as BLOCKS, LYAPUNOV_INTERVALS
 
     empty = np.empty(0)
     length = s.lyapunov_duration or s.duration
     transient = s.transient if s.settle else 0.0
+    try:
+        if slides_after(system.contacts, p, z, 0.0, transient + length, s.dt):
+            return exponent_record(system, p, z, s)  # nothing switches: the smooth flow's rules
+    except DivergenceError as exc:
+        return OrbitRecord(empty, empty, 0, np.empty((0, 4)), z, exc.time)
     try:
         res = saltation_lyapunov(system.contacts, p, z, k=1, transient=transient, duration=length,
                                  interval=length / LYAPUNOV_INTERVALS, dt=s.dt, seed=s.seed, blocks=BLOCKS,

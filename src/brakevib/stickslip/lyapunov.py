@@ -71,6 +71,22 @@ def _advance(cs, p, z, span, t, modes, rtol, atol, dt=None, tangent=None, sample
     return run.final_state, run.final_modes, run.final_time, run.tangent, run.states
 
 
+def slides_after(cs: ContactSystem, p: np.ndarray, z0: np.ndarray, transient: float, duration: float,
+                 dt: float) -> bool:  # fmt: skip
+    """Whether every contact slides, without a switch, from ``transient`` on over
+    ``duration`` from ``z0`` on the fixed step ``dt``
+    (:func:`~brakevib.integrate.switching.run_switching`; a stick in the transient, e.g.
+    the load step from rest, does not count): then the motion there is the smooth
+    right-hand side's (sgn) and its exponents are those of the fixed-step rules of
+    :mod:`brakevib.dynamics.lyapunov` (tangent QR every few steps, a transient that must
+    settle, an alignment from the data)."""
+    from ..integrate.switching import run_switching
+
+    n = max(1, int(round((transient + duration) / dt)))
+    run = run_switching(cs.system, p, z0, dt=dt, n_steps=n, every=n)
+    return not any(t.time > transient for t in run.transitions) and not np.any(run.final_modes == STICK)
+
+
 def _transient(cs, p, z0, transient, rtol, atol, t0=0.0, modes=None, dt=None):
     """(state, modes, time, scale) after the transient; scale from its second half (ones
     without a transient: the start is already on the attractor, e.g. in a sweep)."""
