@@ -48,16 +48,21 @@ def test_auto_on_a_system_without_contacts_is_its_smooth_flow(capsys):
 def test_lyapunov_of_the_stick_slip_cycle_under_auto(capsys):
     """15 kN, 10 km/h: on the periodic stick-slip cycle the largest exponent is 0 (the
     direction along the flow), within its uncertainty (event-driven: -5 +- 3 1/s)."""
-    status, out, _ = _run(capsys, "lyapunov", "--pressure", "15000", "--speed", "10", "--duration", "0.5",
-                          "--transient", "0.3", "--method", "tangent", "--json")  # fmt: skip
+    status, out, err = _run(capsys, "lyapunov", "--pressure", "15000", "--speed", "10", "--duration", "0.5",
+                            "--transient", "0.3", "--json")  # fmt: skip
     assert status == 0
+    assert err.count("brakevib: note:") == 1 and "two-trajectory" in err  # not across switches on the step
     data = json.loads(out)
+    assert "two_trajectory" not in data
     assert data["method"] == "saltation" and data["settings"]["dt"] == 1e-5
     assert abs(data["exponents"][0]) < 3 * data["uncertainty"][0] + 1.0
     assert data["parameters"]["friction_model"] == "auto"
 
 
-def test_two_trajectory_sweeps_under_auto_are_one_line_errors(capsys):
+def test_two_trajectory_under_auto_is_a_one_line_error(capsys):
     status, _, err = _run(capsys, "bifurcation", "--vary", "speed=5:15:2", "--pressure", "15000", "--duration", "0.01",
                           "--transient", "0.01", "--lyapunov", "--lyapunov-method", "two-trajectory")  # fmt: skip
     assert status == 2 and len(err.strip().splitlines()) == 1 and "--lyapunov-method tangent" in err
+    status, _, err = _run(capsys, "lyapunov", "--pressure", "15000", "--speed", "10", "--duration", "0.05",
+                          "--transient", "0.3", "--method", "two-trajectory")  # fmt: skip
+    assert status == 2 and len(err.strip().splitlines()) == 1 and "--method tangent" in err

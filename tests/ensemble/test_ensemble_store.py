@@ -222,3 +222,35 @@ def test_reading_a_damaged_store_names_the_chunk(tmp_path):
     (path / "samples" / "c" / "1" / "0").unlink()
     with pytest.raises(BrakevibError, match=r"chunk 1 of samples is missing; resume the sweep \(--resume\)"):
         open_sweep(path)
+
+
+def test_a_switching_sweep_keeps_its_final_modes_and_resumes_a_lost_chunk(tmp_path):
+    """The belt's stick-slip (auto, the default) over a grid into a store: the final contact
+    modes are a result array, each trajectory's those of the engine run alone; a chunk whose
+    modes file is lost is named and recomputed, and the store equals the intact one; the
+    fingerprint tells it from the same grid without switching."""
+    from brakevib.integrate.switching import run_switching
+    from brakevib.model import BELT
+
+    law = FrictionLaw.of("decaying", delta=3.0)
+    varies = [parse_vary(BELT, "belt_speed=0.1:0.5:6")]
+    common = dict(duration=30.0, dt=1e-3, transient=10.0, capacity=8, options={"friction": law},
+                  values={"m": 1.0, "k": 1.0, "c": 0.0, "N": 1.0, "mu_s": 1.0})  # fmt: skip
+    spec, grid = ensemble_sweep(BELT, varies, **common)
+    smooth, _ = ensemble_sweep(BELT, varies, **common, switching=False)
+    assert spec.switching and not smooth.switching
+    store = SweepStore.create(tmp_path / "s.zarr", spec, chunk_size=2, grid=grid)
+    result, _ = run_sweep(spec, ThreadExecutor(threads=1), store=store)
+    assert store.attrs["fingerprint"] != SweepStore.create(tmp_path / "o.zarr", smooth, grid=grid).attrs["fingerprint"]
+    for i in range(spec.size):
+        alone = run_switching(BELT, spec.P[i], spec.Z0[i], dt=spec.dt, n_steps=spec.n_steps, every=spec.n_steps)
+        assert np.array_equal(result.modes[i], alone.final_modes) and np.array_equal(result.final_state[i],
+                                                                                      alone.final_state)
+    assert set(result.modes[:, 0]) <= {-1, 0, 1} and 0 in set(result.modes[:, 0])  # some end in a stick
+    clean = SweepStore.open(tmp_path / "s.zarr").arrays()
+    (tmp_path / "s.zarr" / "modes" / "c" / "1" / "0").unlink()
+    again = SweepStore.open(tmp_path / "s.zarr", spec)
+    assert again.done_chunks() == {0, 2} and again.damage == {1: {"modes": "missing"}}
+    _, report = run_sweep(spec, ThreadExecutor(threads=1), store=again)
+    assert (report.computed, report.skipped) == (1, 2)
+    _same(SweepStore.open(tmp_path / "s.zarr").arrays(), clean, tuple(n for n in clean if n != "chunk_finished_at"))

@@ -94,8 +94,8 @@ def _time(value, name: str, default: float, run: Run) -> float:
 def _event_exponents(run: Run, k, method, align, interval, blocks, seed, d0) -> dict:
     """The exponents of a run with contact modes: tangent vectors with saltation matrices
     and two trajectories (:mod:`brakevib.stickslip.lyapunov`), event-driven or, under
-    ``auto``, fixed-step RK4 of ``--dt`` with located switches; the interval defaults to
-    1/100 of the duration."""
+    ``auto``, tangent vectors only, on the fixed step ``--dt`` with located switches; the
+    interval defaults to 1/100 of the duration."""
     from ..stickslip.lyapunov import saltation_lyapunov, two_trajectory_lyapunov
     from ..sweep.events import LYAPUNOV_INTERVALS
 
@@ -107,12 +107,21 @@ def _event_exponents(run: Run, k, method, align, interval, blocks, seed, d0) -> 
                   blocks=blocks, scale=None if scale is None else np.asarray(scale),
                   dt=run.dt if run.switching else None)  # fmt: skip
     results = {}
+    if run.switching and method != "tangent":  # as the sweeps: not across switches on the fixed step
+        from ..ensemble.orbits import switching_refusal
+
+        if method == "two-trajectory":
+            raise ParameterError(switching_refusal(method).replace("--lyapunov-method", "--method"))
+        click.echo("brakevib: note: the two-trajectory exponent is not offered across stick-slip switches on the "
+                   "fixed step (--friction-model event gives it); the tangent method's only", err=True)  # fmt: skip
+        method = "tangent"
     if method in ("both", "tangent"):
         results["tangent"] = saltation_lyapunov(cs, run.p, run.z0, k=k, **common)
     if method in ("both", "two-trajectory"):
         if method == "two-trajectory" and k != 1:
             raise ParameterError("the two-trajectory method gives the largest exponent only; use --spectrum 1")
-        results["two-trajectory"] = two_trajectory_lyapunov(cs, run.p, run.z0, d0=d0, **common)
+        results["two-trajectory"] = two_trajectory_lyapunov(cs, run.p, run.z0, d0=d0,
+                                                            **{k_: v for k_, v in common.items() if k_ != "dt"})
     return results
 
 
@@ -144,6 +153,8 @@ def _single(run: Run, k, method, align, interval, blocks, seed, d0, output, plot
                 raise ParameterError("the two-trajectory method gives the largest exponent only; use --spectrum 1")
             results["two-trajectory"] = two_trajectory(run.system, run.p, run.z0, renormalize=interval, d0=d0,
                                                        progress=progress, **common)  # fmt: skip
+    if method == "both" and "two-trajectory" not in results:  # not across switches (the note said so)
+        method = "tangent"
     main = results.get("tangent") or results["two-trajectory"]
     _say_extended(results.values())
     _say_drifting(results.values())

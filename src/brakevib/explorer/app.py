@@ -249,6 +249,8 @@ class Evaluation:
         """How the run was integrated, for the status line."""
         if self.dt is None:
             return f"event-driven, {self.run.attrs['transitions']} stick-slip transitions"
+        if "transitions" in self.run.attrs:  # auto: switching on the fixed step
+            return f"dt = {self.dt:.3g} s, {self.run.attrs['transitions']} stick-slip transitions located in the steps"
         return f"dt = {self.dt:.3g} s"
 
     @property

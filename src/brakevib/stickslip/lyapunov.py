@@ -12,10 +12,10 @@
   transitions), renormalised every ``interval`` (Benettin, Galgani & Strelcyn, Phys. Rev.
   A 14, 1976); it needs no Jacobian and no saltation matrix: the cross-check.
 
-Both integrate event-driven (adaptive DOP853 at ``rtol``/``atol``), or, given a step
-``dt``, by fixed-step RK4 with each switch located inside its step
-(:func:`~brakevib.integrate.switching.run_switching`, the ``auto`` treatment); every
-interval is then a whole number of steps.
+Both integrate event-driven (adaptive DOP853 at ``rtol``/``atol``); the tangent method,
+given a step ``dt``, by fixed-step RK4 with each switch located inside its step
+(:func:`~brakevib.integrate.switching.run_switching`, the ``auto`` treatment), every
+interval then a whole number of steps.
 
 Distances use the norm |dz / scale| (``scale``: typical sizes of the states, by default
 the displacement and velocity amplitudes of the transient). The uncertainty is the
@@ -199,17 +199,14 @@ def two_trajectory_lyapunov(
     align: float | None = None,
     t0: float = 0.0,
     modes: np.ndarray | None = None,
-    dt: float | None = None,
 ) -> LyapunovResult:
     """The largest exponent [1/time] from two event-driven trajectories at scaled distance
     ``d0``, renormalised every ``interval`` (or a little later, once both are in the same
     stick/slip modes, so that the rescaled neighbour starts in consistent modes); the
-    separation first aligns for ``align`` (default two intervals), not counted; ``dt`` as
-    in :func:`saltation_lyapunov`."""
-    interval = _on_grid(interval, dt)
+    separation first aligns for ``align`` (default two intervals), not counted."""
     count = _check(transient, duration, interval)
     n = cs.dimension
-    z, modes, t, auto_scale = _transient(cs, p, z0, transient, rtol, atol, t0, modes, dt)
+    z, modes, t, auto_scale = _transient(cs, p, z0, transient, rtol, atol, t0, modes)
     scale = auto_scale if scale is None else np.asarray(scale, dtype=float)
     rng = np.random.default_rng(seed)
     u = rng.standard_normal(n)
@@ -223,13 +220,13 @@ def two_trajectory_lyapunov(
         step = interval
         total = 0.0
         for _ in range(1000):
-            z_a, m_a, t_a, _, _ = _advance(cs, p, z, step, t, modes, rtol, atol, dt)
-            zp, modes_p, _, _, _ = _advance(cs, p, zp, step, t, modes_p, rtol, atol, dt)
+            z_a, m_a, t_a, _, _ = _advance(cs, p, z, step, t, modes, rtol, atol)
+            zp, modes_p, _, _, _ = _advance(cs, p, zp, step, t, modes_p, rtol, atol)
             z, modes, t = z_a, m_a, t_a
             total += step
             if np.array_equal(modes, modes_p):
                 break
-            step = _on_grid(interval / 50, dt)
+            step = interval / 50
         d = np.linalg.norm((zp - z) / scale)
         logs[i] = math.log(d / d0)
         zp = _project(cs, t, z + (zp - z) * (d0 / d), p, modes)
@@ -239,8 +236,7 @@ def two_trajectory_lyapunov(
     logs = logs[n_align:]
     # intervals may have been stretched: weight by the time they took
     result = _result(logs, elapsed / count, blocks, "two-trajectory",
-                     dict(transient=transient, duration=elapsed, interval=interval, d0=d0,
-                          **({"rtol": rtol} if dt is None else {"dt": dt}), seed=seed))  # fmt: skip
+                     dict(transient=transient, duration=elapsed, interval=interval, d0=d0, rtol=rtol, seed=seed))
     return result
 
 
