@@ -59,6 +59,7 @@ def _setup(system_name, pressure, speed, preset, sets, config, friction_law, fri
     graze), a start off steady sliding (its last far start: the brake's disc kicked to
     stick; else its default initial state)."""
     from ..model import get_system
+    from ..model.friction import DEFAULT_TREATMENT
     from ..simulation import integration_of
     from ..periodic import EventFlow, SmoothFlow
     from ..stability import StabilityProblem
@@ -90,7 +91,8 @@ def _setup(system_name, pressure, speed, preset, sets, config, friction_law, fri
     if coordinate not in system.state_names:
         raise ParameterError(f"unknown coordinate {coordinate!r} of {system.name!r}; states: "
                              f"{', '.join(system.state_names)}")  # fmt: skip
-    treatment = given.law.treatment if given.law is not None else ("auto" if system.contacts is not None else "")
+    treatment = given.law.treatment if given.law is not None else (DEFAULT_TREATMENT if system.contacts is not None
+                                                                   else "")  # fmt: skip
     if system.contacts is not None and treatment == "auto" and how.note:  # the note above: sgn as written
         treatment = "sgn"
     return Setup(problem, flow, z0, coordinate, event, _headline(problem, given), treatment, given)
@@ -221,7 +223,7 @@ def continuation(pressure, speed, preset, sets, config, system_name, friction_la
     s = _setup(system_name, pressure, speed, preset, sets, config, friction_law, friction_model, eps, delta,
                formulation, coordinate, smooth_first=True)  # fmt: skip
     if s.event:
-        raise ParameterError("continuation from a Hopf point follows smooth cycles: use --friction-model auto or sgn "
+        raise ParameterError("continuation from a Hopf point follows smooth cycles: use --friction-model sgn or auto "
                              "(the branch goes on through grazing along stick-slip cycles) or tanh")  # fmt: skip
     problem = s.problem
     problem.check_name(vary)
