@@ -22,6 +22,7 @@ KERNEL_MODULES = (
     "brakevib.dynamics._kernels",
     "brakevib.integrate._event_kernel",
     "brakevib.integrate._stiff_kernels",
+    "brakevib.integrate._switching_kernel",
     "brakevib.integrate.rk4",
     "brakevib.model.brake.scalar",
     "brakevib.model.brake.stick",

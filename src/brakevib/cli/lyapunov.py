@@ -93,9 +93,10 @@ def _time(value, name: str, default: float, run: Run) -> float:
 
 
 def _event_exponents(run: Run, k, method, align, interval, blocks, seed, d0) -> dict:
-    """The exponents of an event-driven run: tangent vectors with saltation matrices and two
-    event-driven trajectories (:mod:`brakevib.stickslip.lyapunov`); the interval defaults to
-    1/100 of the duration."""
+    """The exponents of a run with contact modes: tangent vectors with saltation matrices
+    and two trajectories (:mod:`brakevib.stickslip.lyapunov`), event-driven or, under
+    ``auto``, tangent vectors only, on the fixed step ``--dt`` with located switches; the
+    interval defaults to 1/100 of the duration."""
     from ..stickslip.lyapunov import saltation_lyapunov, two_trajectory_lyapunov
     from ..sweep.events import LYAPUNOV_INTERVALS
 
@@ -104,15 +105,34 @@ def _event_exponents(run: Run, k, method, align, interval, blocks, seed, d0) -> 
     common = dict(transient=run.transient, duration=run.duration,
                   interval=interval or run.duration / LYAPUNOV_INTERVALS,
                   align=None if align == "auto" else (align or None), seed=seed,
-                  blocks=blocks, scale=None if scale is None else np.asarray(scale))  # fmt: skip
+                  blocks=blocks, scale=None if scale is None else np.asarray(scale),
+                  dt=run.dt if run.switching else None)  # fmt: skip
     results = {}
+    if run.switching and method != "tangent":  # as the sweeps: not across switches on the fixed step
+        from ..ensemble.orbits import switching_refusal
+
+        if method == "two-trajectory":
+            raise ParameterError(switching_refusal(method).replace("--lyapunov-method", "--method"))
+        click.echo("brakevib: note: the two-trajectory exponent is not offered across stick-slip switches on the "
+                   "fixed step (--friction-model event gives it); the tangent method's only", err=True)  # fmt: skip
+        method = "tangent"
     if method in ("both", "tangent"):
         results["tangent"] = saltation_lyapunov(cs, run.p, run.z0, k=k, **common)
     if method in ("both", "two-trajectory"):
         if method == "two-trajectory" and k != 1:
             raise ParameterError("the two-trajectory method gives the largest exponent only; use --spectrum 1")
-        results["two-trajectory"] = two_trajectory_lyapunov(cs, run.p, run.z0, d0=d0, **common)
+        results["two-trajectory"] = two_trajectory_lyapunov(cs, run.p, run.z0, d0=d0,
+                                                            **{k_: v for k_, v in common.items() if k_ != "dt"})
     return results
+
+
+def _slides(run: Run) -> bool:
+    """Whether a run under auto slides throughout its record (after the transient): then
+    its exponents are those of the smooth flow, by the fixed-step rules
+    (:func:`~brakevib.stickslip.lyapunov.slides_after`)."""
+    from ..stickslip.lyapunov import slides_after
+
+    return slides_after(run.system.contacts, run.p, run.z0, run.transient, run.duration, run.dt)
 
 
 def _single(run: Run, k, method, align, interval, blocks, seed, d0, output, plot, as_json) -> None:
@@ -123,16 +143,19 @@ def _single(run: Run, k, method, align, interval, blocks, seed, d0, output, plot
                   blocks=blocks, scale=scale, integrator=run.integrator)  # fmt: skip
     results = {}
     with progress_bar("Lyapunov exponents", enabled=not as_json) as progress:
-        if run.event_driven:
+        modes = run.event_driven or (run.switching and not _slides(run))
+        if modes:
             results = _event_exponents(run, k, method, align, interval, blocks, seed, d0)
-        if method in ("both", "tangent") and not run.event_driven:
+        if method in ("both", "tangent") and not modes:
             results["tangent"] = lyapunov_spectrum(run.system, run.p, run.z0, k=k, reorthonormalize=interval,
                                                    progress=progress, **common)  # fmt: skip
-        if method in ("both", "two-trajectory") and not run.event_driven:
+        if method in ("both", "two-trajectory") and not modes:
             if method == "two-trajectory" and k != 1:
                 raise ParameterError("the two-trajectory method gives the largest exponent only; use --spectrum 1")
             results["two-trajectory"] = two_trajectory(run.system, run.p, run.z0, renormalize=interval, d0=d0,
                                                        progress=progress, **common)  # fmt: skip
+    if method == "both" and "two-trajectory" not in results:  # not across switches (the note said so)
+        method = "tangent"
     main = results.get("tangent") or results["two-trajectory"]
     _say_extended(results.values())
     _say_drifting(results.values())
@@ -240,7 +263,8 @@ def _title(run: Run) -> str:
     else:
         bits = [f"{k} = {v:g}" for k, v in run.parameters().items() if isinstance(v, float)]
     if run.law is not None:
-        bits.append(f"{run.law.kind} friction")
+        law = run.law
+        bits.append(f"{law.kind} friction" if not law.uses_modes else f"{law.law} friction, {law.treatment}")
     return f"{system.name}: " + ", ".join(bits)
 
 

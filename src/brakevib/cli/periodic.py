@@ -54,9 +54,12 @@ class Setup:
 def _setup(system_name, pressure, speed, preset, sets, config, friction_law, friction_model, eps, delta,
            formulation, coordinate) -> Setup:  # fmt: skip
     """Any system by its descriptor: parameters from the shared options, the flow (event-driven
-    for the event treatment of a system with contacts), a start off steady sliding (its last
-    far start: the brake's disc kicked to stick; else its default initial state)."""
+    for the auto and event treatments of a system with contacts; a branch from a Hopf
+    point takes the sliding flow itself), a start off steady sliding (its last far start: the brake's disc kicked to
+    stick; else its default initial state)."""
     from ..model import get_system
+    from ..model.friction import DEFAULT_TREATMENT
+    from ..simulation import integration_of
     from ..periodic import EventFlow, SmoothFlow
     from ..stability import StabilityProblem
     from .stability import _headline
@@ -66,10 +69,13 @@ def _setup(system_name, pressure, speed, preset, sets, config, friction_law, fri
                           friction_law=friction_law, friction_model=friction_model, eps=eps, delta=delta,
                           formulation=formulation)  # fmt: skip
     problem = StabilityProblem(system, given.values, **given.options)
-    event = given.event_driven
+    if given.event_driven and system.contacts is None:
+        raise ParameterError(f"--friction-model event: system {system.name!r} has no friction contacts")
+    how = integration_of(system, problem.vector(), given.law)
+    if how.note:
+        click.echo(f"brakevib: note: {how.note}", err=True)
+    event = how.event_driven or how.switching  # auto shoots stick-slip cycles event-driven
     if event:
-        if system.contacts is None:
-            raise ParameterError(f"--friction-model event: system {system.name!r} has no friction contacts")
         flow = EventFlow(system.contacts, rtol=1e-10, atol=1e-13)
     elif system.contacts is not None:  # a trial orbit past grazing meets the jump of sgn friction: give it up early
         flow = SmoothFlow(system, max_evaluations=60_000)
@@ -84,7 +90,10 @@ def _setup(system_name, pressure, speed, preset, sets, config, friction_law, fri
     if coordinate not in system.state_names:
         raise ParameterError(f"unknown coordinate {coordinate!r} of {system.name!r}; states: "
                              f"{', '.join(system.state_names)}")  # fmt: skip
-    treatment = given.law.treatment if given.law is not None else ("sgn" if system.contacts is not None else "")
+    treatment = given.law.treatment if given.law is not None else (DEFAULT_TREATMENT if system.contacts is not None
+                                                                   else "")  # fmt: skip
+    if system.contacts is not None and treatment == "auto" and how.note:  # the note above: sgn as written
+        treatment = "sgn"
     return Setup(problem, flow, z0, coordinate, event, _headline(problem, given), treatment, given)
 
 
@@ -289,8 +298,13 @@ def _brute_force(s: Setup, problem, vary: str, values: np.ndarray, branch, progr
     if system.contacts is not None and stick(p) is not None:
         settings = OrbitSettings(dt=system.settings.dt, duration=60 * period, transient=400 * period,
                                  section=Section(s.coordinate))  # fmt: skip
+        record = {}
+        if s.treatment == "auto":  # stick-slip on the fixed step, each value one lane of the switching engine
+            from ..ensemble.orbits import SwitchingRecord
+
+            record = {"record": SwitchingRecord()}
         return orbit_diagram(system, p, q.fields, si, settings, z0=stick, sweep="fresh", workers=1, progress=progress,
-                             **coords)  # fmt: skip
+                             **coords, **record)  # fmt: skip
     settings = OrbitSettings(dt=period / 200, duration=20 * period, transient=300 * period, section=Section(s.coordinate))
     z0 = problem.equilibrium(p) + 1e-2 * np.eye(system.dimension)[1 % system.dimension]
     return orbit_diagram(system, p, q.fields, si, settings, z0=z0, sweep="up-down", progress=progress, **coords)
