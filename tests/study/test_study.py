@@ -12,7 +12,9 @@ import xarray as xr
 
 from brakevib.analysis import dominant_frequency, peak_excursion, spectrum
 from brakevib.study.claims import NOT_REPRODUCED, PARTLY, REPRODUCED, Check
+from brakevib.study.auto import BEYOND_PRESSURES
 from brakevib.study.paper import SINGLE_RUNS, STIFFNESS_RUNS
+from brakevib.study.sweeps import DIAGRAMS
 
 BRAKEVIB = str(Path(sys.executable).with_name("brakevib"))
 
@@ -139,3 +141,75 @@ def test_stability_rows_read_the_map_and_onset_files(study):
     measured = [c["measured"] for c in claims["pressure_drives_instability"]["checks"][:3]]
     assert measured == [float(x) for x in onset.critical_pressure.values]
     assert (study / "stability_map_pressure_speed.png").stat().st_size > 10_000
+
+
+AUTO_FILES = [f"fig{d.number:02d}_{d.name}" for d in DIAGRAMS] + ["fig05_lyapunov_vs_speed", "fig14_lyapunov_vs_pressure"]
+
+
+def _row(md: str, name: str) -> str:
+    return next(line for line in md.splitlines() if line.startswith("| ") and f"`{name}`" in line)
+
+
+def test_auto_verdict_beside_every_sweep_figure(study):
+    md = (study / "report.md").read_text()
+    assert "id='auto'" in (study / "report.html").read_text()
+    for stem in AUTO_FILES:
+        auto = xr.load_dataset(study / f"{stem}_auto.nc", engine="h5netcdf")
+        figure = xr.load_dataset(study / f"{stem}.nc", engine="h5netcdf")
+        # the sgn verdicts beside auto's are the figure's own, at the same values
+        at = figure.sel({d: auto[d].values for d in auto["regime"].dims})
+        assert np.array_equal(auto["regime_sgn"].values, at["regime"].values)
+        assert np.array_equal(auto["largest_lyapunov_sgn"].values, at["largest_lyapunov"].values)
+        row = _row(md, f"{stem}_auto.nc")
+        regimes, counts = np.unique(auto["regime"].values, return_counts=True)
+        assert "| " + ", ".join(f"{r} {n}" for r, n in zip(regimes, counts)) + " |" in row
+        # no pad comes near sticking in the paper's ranges, so auto integrates the same slip flow
+        # as sgn (the slip modes' field is the sgn law's) on another kernel: the same regime and
+        # exponent to round-off (measured: at most 1.5e-9 1/s)
+        slowest = np.minimum(auto["min_sliding_speed_pad1"], auto["min_sliding_speed_pad3"])
+        assert float(slowest.min()) > 0.1
+        assert np.array_equal(auto["regime"].values, auto["regime_sgn"].values) and row.endswith(f"| nowhere | `{stem}_auto.nc` |")
+        assert np.max(np.abs(auto["largest_lyapunov"] - auto["largest_lyapunov_sgn"]).values) < 1e-6
+
+
+def test_auto_beyond_the_paper_finds_the_event_driven_cycles(study):
+    """Above the Hopf onset at 10 km/h the pads stick: auto's period is that of the cycle the
+    adaptive event-driven integrator finds, its exponent zero within its uncertainty (a limit
+    cycle's), where the fixed-step sgn runs are not periodic and have positive exponents."""
+    from brakevib import BrakeParameters, steady_sliding
+    from brakevib.model.brake import BRAKE_CONTACTS, pack
+    from brakevib.model.friction import FrictionLaw
+    from brakevib.stickslip import integrate_events
+    from brakevib.stickslip.cycle import final_cycle
+
+    ds = xr.load_dataset(study / "beyond_paper_v10_auto.nc", engine="h5netcdf")
+    assert list(ds["pressure"].values) == list(BEYOND_PRESSURES[1::2])
+    row = _row((study / "report.md").read_text(), "beyond_paper_v10_auto.nc")
+    for i, pressure in enumerate(ds["pressure"].values):
+        params = BrakeParameters().with_(pressure=float(pressure), speed=10.0 / 3.6)
+        z0 = steady_sliding(params)
+        z0[8] -= params.speed
+        run = integrate_events(BRAKE_CONTACTS, pack(params, FrictionLaw.of("cubic", "event")), z0, 0.5, rtol=1e-10,
+                               atol=1e-14)  # fmt: skip
+        reference = final_cycle(run, observed=2)["period_s"]
+        at = ds.isel(pressure=i)
+        assert str(at["regime"].values) == "periodic" and str(at["motion"].values) == "stick-slip"
+        assert float(at["period"]) == pytest.approx(reference, rel=1e-5)  # measured 2.6e-7, 7e-8
+        assert abs(float(at["largest_lyapunov"])) < 3 * float(at["lyapunov_uncertainty"])
+        assert str(at["regime_sgn"].values) != "periodic" and float(at["largest_lyapunov_sgn"]) > 0
+        assert f"pressure = {pressure:.4g}: {at['regime_sgn'].values} (sgn) vs periodic (auto)" in row
+
+
+def test_auto_stick_fractions_of_the_single_runs(study):
+    claims = {c["key"]: c for c in json.loads((study / "claims.json").read_text())}
+    runs = xr.load_dataset(study / "single_runs_auto.nc", engine="h5netcdf")
+    for case, key, stem in (("p6000", "stick_slip_at_6000", "fig07_time_p6000"),
+                            ("v10", "stick_slip_at_10kmh", "fig15_time_v10")):  # fmt: skip
+        # the sgn run beside auto is the figure's run
+        (check,) = claims[key]["checks"]
+        assert float(runs["stick_sgn"].sel(case=case)) == check["measured"]
+        figure = xr.load_dataset(study / f"{stem}.nc", engine="h5netcdf")
+        assert float(runs["min_vr1_sgn"].sel(case=case)) == float(np.abs(figure["vr1"]).min())
+        # the pads slide throughout, so auto takes the sgn law's RK4 steps bit for bit
+        assert float(runs["min_vr1_auto"].sel(case=case)) == float(runs["min_vr1_sgn"].sel(case=case))
+        assert float(runs["stick_auto"].sel(case=case)) == 0.0

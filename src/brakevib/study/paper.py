@@ -8,7 +8,8 @@ numbers are measured from those data files (the check names its file); ``report.
 Sections: the single runs (Figures 6-11 at v = 60 km/h, p = 1000 and 6000 N; Figures
 15-20 at p = 4000 N, v = 10 and 60 km/h), the support stiffness studies (Figures 22-24,
 pad, Table 2; Figures 26-28, disc, Table 3), the stability map of steady sliding (what
-the paper lacks), and the sweeps of :mod:`.sweeps` (Figures 3-5, 12-14, 21, 25).
+the paper lacks), the sweeps of :mod:`.sweeps` (Figures 3-5, 12-14, 21, 25), and the
+verdict of the package's default treatment ``auto`` beside the figures' ``sgn`` (:mod:`.auto`).
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ class Study:
     files: list[Path] = field(default_factory=list)
     claims: list[Claim] = field(default_factory=list)
     readings: dict | None = None
+    auto: dict | None = None
 
     @property
     def duration(self) -> float:
@@ -326,12 +328,13 @@ def stability_section(study: Study) -> list[Claim]:
 def run_study(out: str | Path, *, quick: bool = False, progress: Callable[[float], None] | None = None) -> list[Path]:
     """Write every figure, its data, ``claims.json``, ``report.md`` and ``report.html``."""
     from .report import write_report
+    from .auto import auto_section
     from .readings import alternative_readings
     from .sweeps import STEPS, run_sweeps
 
     study = Study(Path(out), quick)
     study.out.mkdir(parents=True, exist_ok=True)
-    steps = len(SINGLE_RUNS) + len(STIFFNESS_RUNS) + 2 + STEPS
+    steps = len(SINGLE_RUNS) + len(STIFFNESS_RUNS) + 3 + STEPS
     done = 0
 
     def tick():
@@ -354,6 +357,8 @@ def run_study(out: str | Path, *, quick: bool = False, progress: Callable[[float
     tick()
     study.claims += run_sweeps(study, tick)
     study.readings = alternative_readings(study)
+    tick()
+    study.auto = auto_section(study)
     tick()
 
     claims_path = study.out / "claims.json"

@@ -69,13 +69,102 @@ def _readings_markdown(study) -> list[str]:
     return lines + [""]
 
 
+def _counted(counts: dict[str, int]) -> str:
+    return ", ".join(f"{k} {n}" for k, n in counts.items())
+
+
+AUTO_HEAD = ("figure", "values", "sgn (the figure)", "auto", "motion under auto", "period under auto",
+             "largest exponent, sgn", "largest exponent, auto", "where they differ", "file")  # fmt: skip
+
+
+def _auto_rows(study) -> list[tuple[str, ...]]:
+    """One row per comparison of :mod:`.auto`: the regimes under both treatments at the same values."""
+    if not study.auto:
+        return []
+    rows = []
+    for c in study.auto["diagrams"] + [study.auto["beyond"]]:
+        period = "none" if c.period_ms is None else f"{c.period_ms[0]:.4f} ... {c.period_ms[1]:.4f} ms"
+        rows.append((c.figure, str(c.points), _counted(c.sgn), _counted(c.auto), _counted(c.motion), period,
+                     *(f"{lo:.3g} ... {hi:.3g} 1/s" for lo, hi in (c.lyapunov_sgn, c.lyapunov)),
+                     "; ".join(c.differ) or "nowhere", c.file))
+    return rows
+
+
+def _auto_single_rows(study) -> list[tuple[str, ...]]:
+    if not study.auto:
+        return []
+    return [(f"Figs. {', '.join(map(str, r['figures']))} ({r['case']})", f"{r['stick_sgn']:.4g}", f"{r['stick_auto']:.4g}",
+             f"{r['min_vr1_sgn']:.4g} m/s", f"{r['min_vr1_auto']:.4g} m/s") for r in study.auto["single"]]  # fmt: skip
+
+
+AUTO_SINGLE_HEAD = ("run", "pad 1 sticks, sgn", "pad 1 sticks, auto", "smallest vr1, sgn", "smallest vr1, auto")
+
+AUTO_TEXT = (
+    "The figures keep the paper's fixed-step `sgn`; the package's default treatment `auto` (RK4 whose pads "
+    "stick and slip, each switch located inside the step, exponents with saltation jumps) runs the same "
+    "values on a coarser grid ({grid}). Where no pad reaches zero sliding speed the two take the same steps. "
+    "Where a pad sticks, the fixed-step `sgn` law chatters through the stick phase (a velocity jump of about "
+    "N mu_s dt / m1 a step) and `auto` holds the pad; the last row, above the paper's pressures at 10 km/h, "
+    "is such a place."
+)
+
+
+def _auto_summary(study) -> str:
+    comparisons = study.auto["diagrams"] + [study.auto["beyond"]]
+    differ = sum(len(c.differ) for c in comparisons)
+    inside = sum(len(c.differ) for c in study.auto["diagrams"])
+    points = sum(c.points for c in comparisons)
+    return (f"The regime differs at {differ} of the {points} values compared, {inside} of them inside the paper's "
+            "ranges.")
+
+
+def _auto_grid(study) -> str:
+    from .auto import AUTO_POINTS
+
+    n = AUTO_POINTS // (2 if study.quick else 1)
+    return f"{n} values of each bifurcation diagram, {n} x {max(2, n // 2)} of each Lyapunov diagram"
+
+
+def _auto_markdown(study) -> list[str]:
+    rows = _auto_rows(study)
+    if not rows:
+        return []
+    lines = ["## The `auto` treatment beside the paper's `sgn`", "", AUTO_TEXT.format(grid=_auto_grid(study)), "",
+             _auto_summary(study), ""]
+    lines += ["| " + " | ".join(AUTO_HEAD) + " |", "|" + "---|" * len(AUTO_HEAD)]
+    lines += ["| " + " | ".join(r[:-1]) + f" | `{r[-1]}` |" for r in rows]
+    lines += ["", f"Stick claims of the single runs (fraction of the run with |vr1| < 1 mm/s, from "
+              f"`{study.auto['single_file']}`):", "", "| " + " | ".join(AUTO_SINGLE_HEAD) + " |",
+              "|" + "---|" * len(AUTO_SINGLE_HEAD)]  # fmt: skip
+    lines += ["| " + " | ".join(r) + " |" for r in _auto_single_rows(study)]
+    return lines + [""]
+
+
+def _auto_html(study) -> str:
+    rows = _auto_rows(study)
+    if not rows:
+        return ""
+    e = html.escape
+
+    def table(head, body):
+        return ("<table><tr>" + "".join(f"<th>{e(h)}</th>" for h in head) + "</tr>"
+                + "".join("<tr>" + "".join(f"<td>{e(x)}</td>" for x in r) + "</tr>" for r in body) + "</table>")
+
+    text = AUTO_TEXT.format(grid=_auto_grid(study))
+    return (f"<h2 id='auto'>The auto treatment beside the paper's sgn</h2><p>{e(text)}</p><p>{e(_auto_summary(study))}</p>"
+            f"{table(AUTO_HEAD, rows)}"
+            f"<p>Stick claims of the single runs (from <code>{e(study.auto['single_file'])}</code>):</p>"
+            f"{table(AUTO_SINGLE_HEAD, _auto_single_rows(study))}")  # fmt: skip
+
+
 def _markdown(study) -> str:
     counts = {v: sum(c.verdict == v for c in study.claims) for v in (REPRODUCED, PARTLY, NOT_REPRODUCED)}
     lines = [
         "# The paper, reproduced: what the model really does",
         "",
         "Model: the consistent 6-DOF equations of docs/model.md, Table 1 as read there, `sgn` friction law, "
-        f"RK4 with dt = 1e-5 s, runs of {study.duration:g} s from rest{' (quick mode)' if study.quick else ''}.",
+        f"RK4 with dt = 1e-5 s, runs of {study.duration:g} s from rest{' (quick mode)' if study.quick else ''}; "
+        "the verdict of the package's default treatment `auto` beside them at the end.",
         "Each verdict follows from the checks beside it: `reproduced` when all pass, `partly` when some do, "
         "`not reproduced` when none does. Every number is read from the data file the row names.",
         "",
@@ -103,6 +192,7 @@ def _markdown(study) -> str:
             lines.append(f"\n![{fig.stem}]({fig.name})")
         lines.append("")
     lines += _readings_markdown(study)
+    lines += _auto_markdown(study)
     lines += ["## Errata of the printed equations and tables", ""] + [f"{i}. {e}" for i, e in enumerate(ERRATA, 1)]
     lines += ["", "## Files", ""] + [f"- `{p.name}`" for p in study.files]
     return "\n".join(lines) + "\n"
@@ -151,7 +241,7 @@ def _html(study) -> str:
         "docs/model.md. Verdicts follow from the checks: all pass = reproduced, some = partly, none = not "
         "reproduced.</p><table><tr><th>claim</th><th>figure</th><th>the paper says</th><th>measured</th>"
         f"<th>criterion</th><th>verdict</th></tr>{''.join(rows)}</table><h2>Claim by claim</h2>{''.join(sections)}"
-        f"{readings}<h2>Errata of the printed equations and tables</h2><ol>{errata}</ol></body></html>\n"
+        f"{readings}{_auto_html(study)}<h2>Errata of the printed equations and tables</h2><ol>{errata}</ol></body></html>\n"
     )
 
 

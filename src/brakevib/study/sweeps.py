@@ -157,16 +157,21 @@ def bifurcation_claims(m: dict[int, dict]) -> list[Claim]:
 # -- Lyapunov diagrams (Figures 5 and 14) ---------------------------------------------------
 
 
+def lyapunov_grids(quick: bool) -> list[tuple[int, str, tuple[str, np.ndarray], tuple[str, np.ndarray]]]:
+    """(figure, stem, first, second) of Figures 5 and 14: exponent against ``first`` for each of ``second``."""
+    pressures = np.array([1000.0, 6000.0]) if quick else np.linspace(1000.0, 6000.0, 6)
+    speeds = np.linspace(LOWEST_SPEED_KMH, 100.0, 6 if quick else 21)
+    speeds14 = np.array([10.0, 60.0]) if quick else np.array([10.0, 20.0, 40.0, 60.0, 80.0, 100.0])
+    return [(5, "fig05_lyapunov_vs_speed", ("speed", speeds), ("pressure", pressures)),
+            (14, "fig14_lyapunov_vs_pressure", ("pressure", np.linspace(1000.0, 6000.0, 6 if quick else 11)),
+             ("speed", speeds14))]  # fmt: skip
+
+
 def lyapunov_diagrams(study) -> list[Claim]:
     params = BrakeParameters.preset("table1")
     kw = _settings(study.quick)
-    quick = study.quick
-    pressures = np.array([1000.0, 6000.0]) if quick else np.linspace(1000.0, 6000.0, 6)
-    speeds = np.linspace(LOWEST_SPEED_KMH, 100.0, 6 if quick else 21)
-    fig5 = brake_lyapunov_diagram(params, ("speed", speeds), ("pressure", pressures), **kw)
-    speeds14 = np.array([10.0, 60.0]) if quick else np.array([10.0, 20.0, 40.0, 60.0, 80.0, 100.0])
-    fig14 = brake_lyapunov_diagram(params, ("pressure", np.linspace(1000.0, 6000.0, 6 if quick else 11)),
-                                   ("speed", speeds14), **kw)  # fmt: skip
+    fig5, fig14 = (brake_lyapunov_diagram(params, first, second, **kw)
+                   for _, _, first, second in lyapunov_grids(study.quick))  # fmt: skip
     claims = []
     for number, stem, ds, text in (
         (5, "fig05_lyapunov_vs_speed", fig5, "Under different braking pressures the largest Lyapunov exponent is "
