@@ -143,7 +143,8 @@ def test_stability_rows_read_the_map_and_onset_files(study):
     assert (study / "stability_map_pressure_speed.png").stat().st_size > 10_000
 
 
-AUTO_FILES = [f"fig{d.number:02d}_{d.name}" for d in DIAGRAMS] + ["fig05_lyapunov_vs_speed", "fig14_lyapunov_vs_pressure"]
+AUTO_FILES = [f"fig{d.number:02d}_{d.name}" for d in DIAGRAMS] + ["fig05_lyapunov_vs_speed",
+                                                                    "fig14_lyapunov_vs_pressure"]
 
 
 def _row(md: str, name: str) -> str:
@@ -168,7 +169,8 @@ def test_auto_verdict_beside_every_sweep_figure(study):
         # exponent to round-off (measured: at most 1.5e-9 1/s)
         slowest = np.minimum(auto["min_sliding_speed_pad1"], auto["min_sliding_speed_pad3"])
         assert float(slowest.min()) > 0.1
-        assert np.array_equal(auto["regime"].values, auto["regime_sgn"].values) and row.endswith(f"| nowhere | `{stem}_auto.nc` |")
+        assert np.array_equal(auto["regime"].values, auto["regime_sgn"].values)
+        assert row.endswith(f"| nowhere | `{stem}_auto.nc` |")
         assert np.max(np.abs(auto["largest_lyapunov"] - auto["largest_lyapunov_sgn"]).values) < 1e-6
 
 

@@ -93,8 +93,9 @@ def _auto_rows(study) -> list[tuple[str, ...]]:
 def _auto_single_rows(study) -> list[tuple[str, ...]]:
     if not study.auto:
         return []
-    return [(f"Figs. {', '.join(map(str, r['figures']))} ({r['case']})", f"{r['stick_sgn']:.4g}", f"{r['stick_auto']:.4g}",
-             f"{r['min_vr1_sgn']:.4g} m/s", f"{r['min_vr1_auto']:.4g} m/s") for r in study.auto["single"]]  # fmt: skip
+    return [(f"Figs. {', '.join(map(str, r['figures']))} ({r['case']})", f"{r['stick_sgn']:.4g}",
+             f"{r['stick_auto']:.4g}", f"{r['min_vr1_sgn']:.4g} m/s", f"{r['min_vr1_auto']:.4g} m/s")
+            for r in study.auto["single"]]  # fmt: skip
 
 
 AUTO_SINGLE_HEAD = ("run", "pad 1 sticks, sgn", "pad 1 sticks, auto", "smallest vr1, sgn", "smallest vr1, auto")
@@ -151,8 +152,8 @@ def _auto_html(study) -> str:
                 + "".join("<tr>" + "".join(f"<td>{e(x)}</td>" for x in r) + "</tr>" for r in body) + "</table>")
 
     text = AUTO_TEXT.format(grid=_auto_grid(study))
-    return (f"<h2 id='auto'>The auto treatment beside the paper's sgn</h2><p>{e(text)}</p><p>{e(_auto_summary(study))}</p>"
-            f"{table(AUTO_HEAD, rows)}"
+    return (f"<h2 id='auto'>The auto treatment beside the paper's sgn</h2><p>{e(text)}</p>"
+            f"<p>{e(_auto_summary(study))}</p>{table(AUTO_HEAD, rows)}"
             f"<p>Stick claims of the single runs (from <code>{e(study.auto['single_file'])}</code>):</p>"
             f"{table(AUTO_SINGLE_HEAD, _auto_single_rows(study))}")  # fmt: skip
 
@@ -241,7 +242,8 @@ def _html(study) -> str:
         "docs/model.md. Verdicts follow from the checks: all pass = reproduced, some = partly, none = not "
         "reproduced.</p><table><tr><th>claim</th><th>figure</th><th>the paper says</th><th>measured</th>"
         f"<th>criterion</th><th>verdict</th></tr>{''.join(rows)}</table><h2>Claim by claim</h2>{''.join(sections)}"
-        f"{readings}{_auto_html(study)}<h2>Errata of the printed equations and tables</h2><ol>{errata}</ol></body></html>\n"
+        f"{readings}{_auto_html(study)}<h2>Errata of the printed equations and tables</h2><ol>{errata}</ol>"
+        "</body></html>\n"
     )
 
 
