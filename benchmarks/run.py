@@ -20,6 +20,10 @@ Measured, on the machine at hand:
    commands (an empty numba cache): ``--only startup`` runs just these.
 9. peak memory (RSS) and wall time of ``brakevib simulate --duration 200 -o run.nc``
    (2e7 RK4 steps, its record streamed to the file); ``--only memory`` runs only this.
+10. the ``auto`` treatment on the ensemble engine (``run_ensemble(..., switching=True)``):
+    lane-steps per second of a sliding sweep (6 kN) and of a stick-slip sweep (15 kN) of
+    the same size and step, against today's ``sgn`` sliding sweep, and their ratios;
+    ``--only switching`` runs only this.
 """
 
 from __future__ import annotations
@@ -112,6 +116,55 @@ def bench_ensemble(sizes=(8, 32, 128, 512), threads=(1, 2)):
             rows.append({"trajectories": n, "threads": th, "steps": n * n_steps, "seconds": seconds,
                          "steps_per_second": n * n_steps / seconds})  # fmt: skip
     return rows
+
+
+def _speed_sweep(pressure: float, n: int, friction) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` brakes at ``pressure``, 1 ... 30 km/h, from steady sliding with the disc set back
+    by v (both pads at vr = 0: stick-slip where steady sliding is unstable) or kicked by
+    5 mm/s (6 kN: they slide back to steady sliding)."""
+    P, Z = [], []
+    for kmh in np.linspace(1.0, 30.0, n):
+        params = BrakeParameters().with_(pressure=pressure, speed=kmh / 3.6)
+        z0 = steady_sliding(params)
+        z0[8] += -params.speed if pressure > 10_000 else 0.005
+        P.append(pack(params, friction))
+        Z.append(z0)
+    return np.array(P), np.array(Z)
+
+
+def bench_switching(n: int = 64, n_steps: int = 50_000, dt: float = 1e-6, threads: int = 1) -> dict:
+    """Lane-steps per second of the ``auto`` treatment (stick/slip switches located in the
+    step) on the engine: a 6 kN sliding sweep and a 15 kN stick-slip sweep (after 0.2 s,
+    untimed, on their cycles), against the sgn sliding sweep of the same size and step."""
+    from brakevib.model.friction import FrictionLaw as Law
+
+    reducer = Reducer(samples="maxima", coordinate=STATE_NAMES.index("x2"), capacity=64, transient=n_steps // 2)
+    out = {"trajectories": n, "steps": n_steps, "dt": dt, "threads": threads}
+    P, Z = _speed_sweep(6000.0, n, SGN)
+    run_ensemble(BRAKE, P[:8], Z[:8], dt, 100, threads=threads)
+    out["sgn_sliding_seconds"] = best_of(lambda: run_ensemble(BRAKE, P, Z, dt, n_steps, reducer, threads=threads), 2)
+    for label, pressure in (("sliding", 6000.0), ("stick_slip", 15000.0)):
+        P, Z = _speed_sweep(pressure, n, Law.of("cubic", "event"))
+        settled = run_ensemble(BRAKE, P, Z, dt, 200_000, switching=True, threads=threads)
+        Z, modes = settled.final_state, settled.modes
+        out[f"auto_{label}_seconds"] = best_of(lambda: run_ensemble(BRAKE, P, Z, dt, n_steps, reducer, switching=True,
+                                                                     modes=modes, threads=threads), 2)  # fmt: skip
+    for key in ("sgn_sliding", "auto_sliding", "auto_stick_slip"):
+        out[f"{key}_steps_per_second"] = n * n_steps / out[f"{key}_seconds"]
+    out["auto_sliding_over_sgn_sliding"] = out["auto_sliding_seconds"] / out["sgn_sliding_seconds"]
+    out["auto_stick_slip_over_sgn_sliding"] = out["auto_stick_slip_seconds"] / out["sgn_sliding_seconds"]
+    out["auto_stick_slip_over_auto_sliding"] = out["auto_stick_slip_seconds"] / out["auto_sliding_seconds"]
+    return out
+
+
+def report_switching(results: dict) -> None:
+    sw = results["switching"] = bench_switching()
+    print(f"\n10. auto treatment on the engine ({sw['trajectories']} trajectories x {sw['steps']} steps, dt = "
+          f"{sw['dt']:g} s, {sw['threads']} thread): lane-steps/s sgn sliding (6 kN) "
+          f"{sw['sgn_sliding_steps_per_second']:.3g}, auto sliding {sw['auto_sliding_steps_per_second']:.3g} "
+          f"({sw['auto_sliding_over_sgn_sliding']:.2f}x the time), auto stick-slip (15 kN) "
+          f"{sw['auto_stick_slip_steps_per_second']:.3g} ({sw['auto_stick_slip_over_sgn_sliding']:.2f}x the sgn "
+          f"sliding sweep's time, {sw['auto_stick_slip_over_auto_sliding']:.2f}x the auto sliding one's)")  # fmt: skip
 
 
 def bifurcation_command(count: int = 201) -> list[str]:
@@ -526,9 +579,10 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results"))
     parser.add_argument("--quick", action="store_true",
                         help="every item, smaller: fewer sizes, a 21-value diagram, fewer work-precision points")
-    parser.add_argument("--only", choices=["startup", "memory"], default=None,
-                        help="run only this item (startup: 8, memory: 9, the peak memory of a 200 s run); its "
-                             "results replace theirs in an existing bench.json")
+    parser.add_argument("--only", choices=["startup", "memory", "switching"], default=None,
+                        help="run only this item (startup: 8, memory: 9, the peak memory of a 200 s run, "
+                             "switching: 10, the auto treatment's speed); its results replace theirs in an "
+                             "existing bench.json")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     load = os.getloadavg()
@@ -543,6 +597,9 @@ def main() -> None:
             results["startup"], results["cold_compile"] = bench_startup(), bench_cold_compile()
             report_startup(results)
             merged.update(startup=results["startup"], cold_compile=results["cold_compile"])
+        elif args.only == "switching":
+            report_switching(results)
+            merged.update(switching=results["switching"])
         else:
             report_long_run(results)
             merged.update(long_run_memory=results["long_run_memory"])
@@ -627,6 +684,7 @@ def main() -> None:
     results["startup"], results["cold_compile"] = bench_startup(), bench_cold_compile()
     report_startup(results)
     report_long_run(results)
+    report_switching(results)
     results["load_average_at_end"] = os.getloadavg()
     path = args.out / "bench.json"
     path.write_text(json.dumps(results, indent=2, default=float))

@@ -55,6 +55,31 @@ def test_every_lane_is_the_trajectory_run_alone_bit_for_bit(brakes):
     assert np.array_equal(again.final_state, res.final_state)
 
 
+def test_brake_simd_path_equals_the_per_lane_path_bit_for_bit(brakes):
+    """The brake's own kernel (SIMD sgn steps, kept where they are the slip modes' steps,
+    the other lanes redone with the switching step) gives every lane's run alone."""
+    P, Z = brakes
+    n_steps, every = 12_000, 40
+    reducer = Reducer(samples="strobe", coordinate=2, capacity=n_steps // every, strobe_every=every,
+                      observables=((0.0,) * 8 + (1.0,) + (0.0,) * 3,))  # fmt: skip
+    fast = run_ensemble(BRAKE, P, Z, DT, n_steps, reducer, switching=True, threads=1)
+    generic = run_ensemble(BRAKE, P, Z, DT, n_steps, reducer, switching=True, threads=1, path="generic")
+    for key in ("final_state", "samples", "ranges", "modes", "status"):
+        assert np.array_equal(getattr(fast, key), getattr(generic, key)), key
+    for i in (0, 4, 8):
+        alone = run_switching(BRAKE, P[i], Z[i], dt=DT, n_steps=n_steps, every=every)
+        assert np.array_equal(fast.samples[i], alone.states[1:, 2])
+        assert np.array_equal(fast.final_state[i], alone.final_state)
+    for other in (Reducer(samples="maxima", coordinate=2, capacity=200, transient=n_steps // 2),
+                  Reducer(samples="poincare", coordinate=2, plane=(0.0,) * 8 + (1.0,) + (0.0,) * 3, direction=1,
+                          capacity=200, interpolation="hermite")):  # fmt: skip
+        a = run_ensemble(BRAKE, P, Z, DT, n_steps, other, switching=True)
+        b = run_ensemble(BRAKE, P, Z, DT, n_steps, other, switching=True, path="generic")
+        assert a.sample_count.min() > 0
+        assert np.array_equal(a.samples, b.samples, equal_nan=True)
+        assert np.array_equal(a.sample_times, b.sample_times, equal_nan=True)
+
+
 def test_belt_benchmark_cycle_on_the_ensemble_engine():
     """Period and amplitude of the benchmark cycle from Hermite-located Poincare crossings of
     q' = 0 (the extremes of q) against the piecewise solution: 12.0010312948 s, 0.844688683 m."""

@@ -62,7 +62,7 @@ from numba import types
 from ..dynamics import _kernels
 from ..integrate import _switching_kernel as _switching
 from ..model import brake
-from ..model.contacts import ContactType, ModeJacobianType, ModeRhsType
+from ..model.contacts import STICK, ContactType, ModeJacobianType, ModeRhsType
 from ..model.friction import SGN
 from ..model.system import LANES, JacobianType, RhsType, compiled_on_first_use
 
@@ -780,6 +780,36 @@ def generic_ensemble(rhs, jac, Z, Zp, P, config, fconfig, normal, weights, obs, 
             _store(Zn, 0, Zp, b)
 
 
+@nb.njit(inline="always")
+def _lane_switching_step(rhs, jac, contact, src, dst, row, P, M, b, j, t, dt, V, ws, rec, chatter, hermite, H, lane):
+    """Lane ``j``'s switching step (:func:`brakevib.integrate._switching_kernel.switching_step`)
+    from its state in the rows of ``src`` into rows ``row ...`` of ``dst``, its modes in
+    ``M``, its tangent vector ``V``; with ``hermite``, dz/dt at both ends into ``H``.
+    ``lane``: work arrays (parameters, modes, state, dz/dt). Returns the step's code."""
+    par, modes, y, f = lane
+    n = y.size
+    for i in range(par.size):
+        par[i] = P[b, i, j]
+    for i in range(modes.size):
+        modes[i] = M[b, i, j]
+    for i in range(n):
+        y[i] = src[i * L + j]
+    if hermite:
+        rhs(t, y, par, modes, f)
+        for i in range(n):
+            H[(n + i) * L + j] = f[i]
+    code = _switching.switching_step(rhs, jac, contact, t, dt, y, V, par, modes, ws, rec, chatter)
+    for i in range(n):
+        dst[(row + i) * L + j] = y[i]
+    for i in range(modes.size):
+        M[b, i, j] = modes[i]
+    if hermite and code >= 0:
+        rhs(t + dt, y, par, modes, f)
+        for i in range(n):
+            H[(2 * n + i) * L + j] = f[i]
+    return code
+
+
 _CONTACT_SIGNATURE = types.void(ModeRhsType, ModeJacobianType, ContactType, types.int64[:, :, ::1],
                                 *_ENSEMBLE_SIGNATURE.args)  # fmt: skip
 
@@ -826,38 +856,123 @@ def contact_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, normal, we
                 g = b * L + j
                 if status[g] >= 0:
                     continue
-                for i in range(n_par):
-                    par[i] = P[b, i, j]
-                for i in range(nc):
-                    modes[i] = M[b, i, j]
-                for i in range(n):
-                    y[i] = Zs[i * L + j]
                 if tangent:
                     for i in range(n):
                         V[i, 0] = Zn[i * L + j]
                 if hermite:
-                    rhs(t, y, par, modes, f0)
                     for i in range(n):
-                        H[i * L + j] = y[i]
-                        H[(n + i) * L + j] = f0[i]
-                code = _switching.switching_step(rhs, jac, contact, t, dt, y, V, par, modes, ws, rec, chatter[j])
-                for i in range(n):
-                    Zs[i * L + j] = y[i]
+                        H[i * L + j] = Zs[i * L + j]
+                code = _lane_switching_step(rhs, jac, contact, Zs, Zs, 0, P, M, b, j, t, dt, V, ws, rec, chatter[j],
+                                            hermite, H, (par, modes, y, f0))  # fmt: skip
                 if tangent:
                     for i in range(n):
                         Zn[i * L + j] = V[i, 0]
-                for i in range(nc):
-                    M[b, i, j] = modes[i]
                 if code < 0:
                     status[g] = step + 1
-                    continue
-                if hermite:
-                    rhs(t + dt, y, par, modes, f0)
-                    for i in range(n):
-                        H[(2 * n + i) * L + j] = f0[i]
             rec[3][0] = 0
             if _after_step(Zs, 0, Zn, n, b, step, arrays, obs_unit, mem, H) == 0:
                 break
         _store(Zs, 0, Z, b)
         if tangent:
             _store(Zn, 0, Zp, b)
+
+
+@nb.njit(inline="always")
+def _slid_with_sgn(W, S, M, b, j, t, dt):
+    """Whether the block's sgn step of lane ``j`` is its switching step: both pads in a
+    slip mode, their vr of the mode's sign at every stage state (rebuilt from the start
+    ``S`` and the stages in W, with the stages' arithmetic) and at the end, so that the
+    sgn law is the slip modes' field all along and no event function crossed zero."""
+    m1, m3 = M[b, 0, j], M[b, 1, j]
+    if m1 == STICK or m3 == STICK:
+        return False
+    speed, deceleration = W[brake.SPEED * L + j], W[brake.DECELERATION * L + j]
+    half = 0.5 * dt
+    for s in range(5):
+        ts = t if s == 0 else (t + half if s < 3 else t + dt)
+        v = speed
+        if deceleration > 0.0:  # disc_speed
+            v = v - deceleration * ts
+            if not v > 0.0:
+                v = 0.0
+        if s == 0:
+            dx1, dx2, dx3 = S[6 * L + j], S[8 * L + j], S[10 * L + j]
+        elif s == 4:
+            dx1, dx2, dx3 = W[(R_Z + 6) * L + j], W[(R_Z + 8) * L + j], W[(R_Z + 10) * L + j]
+        else:
+            a = dt if s == 3 else half
+            k = R_K1 + (s - 1) * _BN
+            dx1 = S[6 * L + j] + a * W[(k + 6) * L + j]
+            dx2 = S[8 * L + j] + a * W[(k + 8) * L + j]
+            dx3 = S[10 * L + j] + a * W[(k + 10) * L + j]
+        if not (m1 * (dx1 - v - dx2) > 0.0 and m3 * (dx3 - v - dx2) > 0.0):
+            return False
+    return True
+
+
+@compiled_on_first_use(_CONTACT_SIGNATURE, nogil=True, error_model="numpy")
+def brake_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times,
+                             counts, R, lyap, status):  # fmt: skip
+    """:func:`contact_ensemble` for the brake (its mode kernels ``rhs``, ``jac``,
+    ``contact``), bit for bit, faster: each step runs the block's SIMD sgn step
+    (:func:`_brake_step`, every lane's law of the sgn kind), keeps it for the lanes where
+    it is the switching step (:func:`_slid_with_sgn`: sliding throughout, no sign change of
+    vr), and redoes the others from their start with the switching step. Not for
+    Lyapunov exponents (:func:`contact_ensemble` carries the tangent vector)."""
+    n, n_par, nc = _BN, P.shape[1], M.shape[1]
+    W = np.empty(R_ROWS * L)
+    S = np.empty(n * L)
+    Zn = np.empty(0)
+    y = np.empty(n)
+    par = np.empty(n_par)
+    modes = np.empty(nc, dtype=np.int64)
+    kept = np.empty(L, dtype=np.bool_)
+    dt, t_start = fconfig[F_DT], fconfig[F_T0]
+    transient, mode, law = config[C_TRANSIENT], config[C_MODE], config[C_LAW]
+    V = np.empty((n, 0))
+    ws = _switching.workspace(n, nc, 0)
+    rec = (np.empty(0), np.empty((0, 0), dtype=np.int64), np.empty((0, 0)), np.zeros(1, dtype=np.int64))
+    chatter = np.zeros((L, 3))
+    f0 = np.empty(n)
+    obs_unit = _unit_rows(obs)
+    hermite = mode == POINCARE and config[C_HERMITE] != 0
+    H = np.empty(3 * n * L)
+    arrays = (Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status)
+    for b in range(Z.shape[0]):
+        _load(W, 0, P, b)
+        _load(W, R_Z, Z, b)
+        chatter[:, :] = 0.0
+        mem = np.zeros((4, L))
+        for step in range(config[C_STEPS]):
+            if step == transient and mode != NO_SAMPLES:
+                _start_record(W, R_Z, n, mem, normal, fconfig[F_OFFSET], config[C_COORDINATE])
+            t = t_start + step * dt
+            for q in range(n * L):
+                S[q] = W[R_Z * L + q]
+            _brake_step(W, t, dt, law)
+            if hermite:
+                for q in range(n * L):
+                    H[q] = S[q]
+                    H[n * L + q] = W[R_K1 * L + q]
+            redo = 0
+            for j in range(L):
+                kept[j] = status[b * L + j] >= 0 or _slid_with_sgn(W, S, M, b, j, t, dt)
+                redo += 0 if kept[j] else 1
+            if hermite:  # dz/dt at the end for the lanes kept (the others' below)
+                for q in range(n * L):
+                    W[R_T * L + q] = W[R_Z * L + q]
+                _brake_stage(W, t + dt, law)
+                for q in range(n * L):
+                    H[2 * n * L + q] = W[R_KS * L + q]
+            if redo > 0:
+                for j in range(L):
+                    if kept[j]:
+                        continue
+                    code = _lane_switching_step(rhs, jac, contact, S, W, R_Z, P, M, b, j, t, dt, V, ws, rec, chatter[j],
+                                                hermite, H, (par, modes, y, f0))  # fmt: skip
+                    if code < 0:
+                        status[b * L + j] = step + 1
+                rec[3][0] = 0
+            if _after_step(W, R_Z, Zn, n, b, step, arrays, obs_unit, mem, H) == 0:
+                break
+        _store(W, R_Z, Z, b)

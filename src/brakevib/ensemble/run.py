@@ -20,11 +20,13 @@ import numpy as np
 from ..dynamics.lyapunov import unit_direction
 from ..errors import ParameterError
 from ..integrate import DEFAULT_BOUND
+from ..model.friction import COULOMB_TANH, DECAYING_TANH, TANH
 from ..model.system import System
 from . import kernel as K
 
 LYAPUNOV_METHODS = {"two-trajectory": 0, "tangent": 1}
 SAMPLE_KINDS = {"none": K.NO_SAMPLES, "maxima": K.MAXIMA, "poincare": K.POINCARE, "strobe": K.STROBE}
+TANH_CODES = (TANH, COULOMB_TANH, DECAYING_TANH)
 LAW_PARAMETER = "friction_law"
 """The packed parameter holding a friction law's code: where all trajectories share one, a
 fast path compiles it in (``config[C_LAW]``, -1: read per lane)."""
@@ -322,9 +324,16 @@ def run_ensemble(
     if switching:
         cs = system.contacts
         lead = (M,)
+        own = None if path == "generic" or tangent or system.fast_path is None else system.fast_path.switching_kernel()
+        codes = np.unique(P[:, system.parameter_names.index(LAW_PARAMETER)]) if LAW_PARAMETER in \
+            system.parameter_names else np.empty(0)  # fmt: skip
+        if np.isin(codes, TANH_CODES).any():  # its SIMD step is the sgn one: the slip modes' field under sgn laws only
+            own = None
+        config[K.C_LAW] = int(codes[0]) if codes.size == 1 else -1
+        switching_kernel = K.contact_ensemble if own is None else own
 
         def kernel(*a):
-            K.contact_ensemble(cs.rhs, cs.jacobian, cs.contact, *a)
+            switching_kernel(cs.rhs, cs.jacobian, cs.contact, *a)
 
     elif fast is not None:
         kernel = fast

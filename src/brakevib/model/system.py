@@ -193,12 +193,21 @@ class FastPath:
     module: str
     plain: str
     tangent: str = ""
+    switching: str = ""
+    """Its kernel for stick/slip switching runs (the signature of
+    :func:`brakevib.ensemble.kernel.contact_ensemble`, without Lyapunov exponents); empty:
+    they run on ``contact_ensemble``."""
 
     def kernel(self, tangent: bool = False) -> Callable | None:
         import importlib
 
         name = self.tangent if tangent else self.plain
         return getattr(importlib.import_module(self.module), name) if name else None
+
+    def switching_kernel(self) -> Callable | None:
+        import importlib
+
+        return getattr(importlib.import_module(self.module), self.switching) if self.switching else None
 
 
 def pack_parameters(system_name: str, names: tuple[str, ...], defaults: tuple[float, ...],

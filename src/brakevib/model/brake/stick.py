@@ -22,12 +22,11 @@ def _mode_forces(t, z, p, modes, F, G, out):
     v, dv = disc_speed(t, p)
     law, eps, delta = int(p[LAW]), p[EPS], p[DELTA]
     G[:, :] = 0.0
-    normal = np.empty(2)
+    normal = (p[K12] * (z[1] - z[3]) + p[C12] * (z[7] - z[9]), p[K23] * (z[3] - z[5]) + p[C23] * (z[9] - z[11]))
     for j in range(2):
         ia = 1 if j == 0 else 3
         k = p[K12] if j == 0 else p[K23]
         c = p[C12] if j == 0 else p[C23]
-        normal[j] = k * (z[ia] - z[ia + 2]) + c * (z[ia + 6] - z[ia + 8])
         vr = z[_PAD_DX[j]] - v - z[8]
         out[j, 0] = vr
         out[j, 2] = mu_s * normal[j]
@@ -82,16 +81,51 @@ def _mode_forces(t, z, p, modes, F, G, out):
     return normal[0], normal[1]
 
 
+@nb.njit(cache=True)
+def _mode_force_values(t, z, p, modes):
+    """(F1, F3, N1, N3) [N] of :func:`_mode_forces`, the same arithmetic, without the
+    gradients and without allocating: what the right-hand side needs, at every stage."""
+    mu_s, mu_m, alpha, beta = _friction_coefficients(p)
+    v, dv = disc_speed(t, p)
+    law, eps, delta = int(p[LAW]), p[EPS], p[DELTA]
+    n1 = p[K12] * (z[1] - z[3]) + p[C12] * (z[7] - z[9])
+    n3 = p[K23] * (z[3] - z[5]) + p[C23] * (z[9] - z[11])
+    f1 = _sliding_force(law, modes[0], z[6] - v - z[8], n1, mu_s, mu_m, alpha, beta, eps, delta)
+    f3 = _sliding_force(law, modes[1], z[10] - v - z[8], n3, mu_s, mu_m, alpha, beta, eps, delta)
+    stick1, stick3 = modes[0] == STICK, modes[1] == STICK
+    if stick1 or stick3:
+        inv2 = 1.0 / p[M2]
+        b2 = p[C2X] * z[8] + p[K2X] * z[2]
+        r1 = dv + (p[C1] * z[6] + p[K1] * z[0]) / p[M1] - b2 * inv2
+        r3 = dv + (p[C3] * z[10] + p[K3] * z[4]) / p[M3] - b2 * inv2
+        if stick1 and stick3:
+            a, b, d = 1.0 / p[M1] + inv2, inv2, 1.0 / p[M3] + inv2
+            det = a * d - b * b
+            f1, f3 = (d * r1 - b * r3) / det, (a * r3 - b * r1) / det
+        elif stick1:
+            f1 = (r1 - f3 * inv2) / (1.0 / p[M1] + inv2)
+        else:
+            f3 = (r3 - f1 * inv2) / (1.0 / p[M3] + inv2)
+    return f1, f3, n1, n3
+
+
+@nb.njit(cache=True, inline="always")
+def _sliding_force(law, mode, vr, normal, mu_s, mu_m, alpha, beta, eps, delta):
+    """mu N of a contact in ``mode`` (0.0 sticking: the stick force is solved for after)."""
+    if mode == STICK:
+        return 0.0
+    if mode == SMOOTH:
+        return friction_coefficient(law, vr, mu_s, mu_m, alpha, beta, eps, delta) * normal
+    return sliding_friction(law, vr, float(mode), mu_s, mu_m, alpha, beta, delta) * normal
+
+
 @mode_rhs_kernel
 def brake_mode_rhs(t, z, p, modes, dz):
     if modes[0] == SMOOTH and modes[1] == SMOOTH:
         _smooth_rhs(t, z, p, dz)
         return
-    F = np.zeros(2)
-    G = np.empty((2, 12))
-    out = np.empty((2, 3))
-    n1, n3 = _mode_forces(t, z, p, modes, F, G, out)
-    _equations(z, p, F[0], F[0], F[1], F[1], n1, n3, n3, dz)
+    f1, f3, n1, n3 = _mode_force_values(t, z, p, modes)
+    _equations(z, p, f1, f1, f3, f3, n1, n3, n3, dz)
 
 
 @mode_jacobian_kernel
@@ -113,17 +147,14 @@ def brake_mode_jacobian(t, z, p, modes, J):
 @contact_kernel
 def brake_contact(t, z, p, modes, out, grad):
     F = np.zeros(2)
-    G = np.empty((2, 12))
-    _mode_forces(t, z, p, modes, F, G, out)
     grad[:, :, :] = 0.0
+    _mode_forces(t, z, p, modes, F, grad[:, 1, :], out)  # the force gradients straight into their place
     for j in range(2):
         ia = 1 if j == 0 else 3
         k = p[K12] if j == 0 else p[K23]
         c = p[C12] if j == 0 else p[C23]
         grad[j, 0, _PAD_DX[j]] = 1.0
         grad[j, 0, 8] = -1.0
-        for i in range(12):
-            grad[j, 1, i] = G[j, i]
         grad[j, 2, ia] = p[MU_S] * k
         grad[j, 2, ia + 2] = -p[MU_S] * k
         grad[j, 2, ia + 6] = p[MU_S] * c
