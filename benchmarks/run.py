@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import re
@@ -138,17 +139,25 @@ def bench_switching(n: int = 64, n_steps: int = 50_000, dt: float = 1e-6, thread
     untimed, on their cycles), against the sgn sliding sweep of the same size and step."""
     from brakevib.model.friction import FrictionLaw as Law
 
+    def cpu_seconds(run, repeat=3):  # CPU time of this process: steadier than wall time on shared CPUs
+        best = math.inf
+        for _ in range(repeat):
+            t = time.process_time()
+            run()
+            best = min(best, time.process_time() - t)
+        return best
+
     reducer = Reducer(samples="maxima", coordinate=STATE_NAMES.index("x2"), capacity=64, transient=n_steps // 2)
-    out = {"trajectories": n, "steps": n_steps, "dt": dt, "threads": threads}
+    out = {"trajectories": n, "steps": n_steps, "dt": dt, "threads": threads, "clock": "process CPU time"}
     P, Z = _speed_sweep(6000.0, n, SGN)
     run_ensemble(BRAKE, P[:8], Z[:8], dt, 100, threads=threads)
-    out["sgn_sliding_seconds"] = best_of(lambda: run_ensemble(BRAKE, P, Z, dt, n_steps, reducer, threads=threads), 2)
+    out["sgn_sliding_seconds"] = cpu_seconds(lambda: run_ensemble(BRAKE, P, Z, dt, n_steps, reducer, threads=threads))
     for label, pressure in (("sliding", 6000.0), ("stick_slip", 15000.0)):
         P, Z = _speed_sweep(pressure, n, Law.of("cubic", "event"))
         settled = run_ensemble(BRAKE, P, Z, dt, 200_000, switching=True, threads=threads)
         Z, modes = settled.final_state, settled.modes
-        out[f"auto_{label}_seconds"] = best_of(lambda: run_ensemble(BRAKE, P, Z, dt, n_steps, reducer, switching=True,
-                                                                     modes=modes, threads=threads), 2)  # fmt: skip
+        out[f"auto_{label}_seconds"] = cpu_seconds(lambda: run_ensemble(BRAKE, P, Z, dt, n_steps, reducer, switching=True,
+                                                                         modes=modes, threads=threads))  # fmt: skip
     for key in ("sgn_sliding", "auto_sliding", "auto_stick_slip"):
         out[f"{key}_steps_per_second"] = n * n_steps / out[f"{key}_seconds"]
     out["auto_sliding_over_sgn_sliding"] = out["auto_sliding_seconds"] / out["sgn_sliding_seconds"]

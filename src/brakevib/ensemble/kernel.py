@@ -781,10 +781,13 @@ def generic_ensemble(rhs, jac, Z, Zp, P, config, fconfig, normal, weights, obs, 
 
 
 @nb.njit(inline="always")
-def _lane_switching_step(rhs, jac, contact, src, dst, row, P, M, b, j, t, dt, V, ws, rec, chatter, hermite, H, lane):
+def _lane_switching_step(rhs, jac, contact, src, dst, row, P, M, b, j, t, dt, V, ws, rec, chatter, start, hermite, H,
+                         lane):  # fmt: skip
     """Lane ``j``'s switching step (:func:`brakevib.integrate._switching_kernel.switching_step`)
     from its state in the rows of ``src`` into rows ``row ...`` of ``dst``, its modes in
-    ``M``, its tangent vector ``V``; with ``hermite``, dz/dt at both ends into ``H``.
+    ``M``, its tangent vector ``V``, its ``chatter`` and ``start`` records
+    (:func:`~brakevib.integrate._switching_kernel.start_values`, as tuples of rows for the
+    lanes); with ``hermite``, dz/dt at both ends into ``H``.
     ``lane``: work arrays (parameters, modes, state, dz/dt). Returns the step's code."""
     par, modes, y, f = lane
     n = y.size
@@ -798,7 +801,8 @@ def _lane_switching_step(rhs, jac, contact, src, dst, row, P, M, b, j, t, dt, V,
         rhs(t, y, par, modes, f)
         for i in range(n):
             H[(n + i) * L + j] = f[i]
-    code = _switching.switching_step(rhs, jac, contact, t, dt, y, V, par, modes, ws, rec, chatter)
+    code = _switching.switching_step(rhs, jac, contact, t, dt, y, V, par, modes, ws, rec, chatter[j],
+                                     (start[0][j], start[1][j], start[2][j], start[3][j]))  # fmt: skip
     for i in range(n):
         dst[(row + i) * L + j] = y[i]
     for i in range(modes.size):
@@ -837,6 +841,7 @@ def contact_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, normal, we
     ws = _switching.workspace(n, nc, V.shape[1])
     rec = (np.empty(0), np.empty((0, 0), dtype=np.int64), np.empty((0, 0)), np.zeros(1, dtype=np.int64))
     chatter = np.zeros((L, 3))
+    start = (np.zeros((L, nc, 3)), np.zeros((L, nc, 3, n)), np.zeros((L, nc)), np.zeros((L, 2)))
     f0 = np.empty(n)
     obs_unit = _unit_rows(obs)
     hermite = mode == POINCARE and config[C_HERMITE] != 0
@@ -847,6 +852,7 @@ def contact_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, normal, we
         if tangent:
             _load(Zn, 0, Zp, b)
         chatter[:, :] = 0.0
+        start[3][:, :] = 0.0
         mem = np.zeros((4, L))
         for step in range(config[C_STEPS]):
             if step == transient and mode != NO_SAMPLES:
@@ -862,7 +868,7 @@ def contact_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, normal, we
                 if hermite:
                     for i in range(n):
                         H[i * L + j] = Zs[i * L + j]
-                code = _lane_switching_step(rhs, jac, contact, Zs, Zs, 0, P, M, b, j, t, dt, V, ws, rec, chatter[j],
+                code = _lane_switching_step(rhs, jac, contact, Zs, Zs, 0, P, M, b, j, t, dt, V, ws, rec, chatter, start,
                                             hermite, H, (par, modes, y, f0))  # fmt: skip
                 if tangent:
                     for i in range(n):
@@ -878,36 +884,43 @@ def contact_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, normal, we
 
 
 @nb.njit(inline="always")
-def _slid_with_sgn(W, S, M, b, j, t, dt):
-    """Whether the block's sgn step of lane ``j`` is its switching step: both pads in a
-    slip mode, their vr of the mode's sign at every stage state (rebuilt from the start
-    ``S`` and the stages in W, with the stages' arithmetic) and at the end, so that the
-    sgn law is the slip modes' field all along and no event function crossed zero."""
-    m1, m3 = M[b, 0, j], M[b, 1, j]
-    if m1 == STICK or m3 == STICK:
-        return False
-    speed, deceleration = W[brake.SPEED * L + j], W[brake.DECELERATION * L + j]
-    half = 0.5 * dt
-    for s in range(5):
-        ts = t if s == 0 else (t + half if s < 3 else t + dt)
-        v = speed
-        if deceleration > 0.0:  # disc_speed
+def _vr_signs_kept(W, S, M, b, ok, ts, dxr, a, kr):
+    """ok[j] &= both pads' vr of their mode's sign at the stage state S + a K (rows ``dxr``
+    of S, ``kr`` of W; ``kr`` < 0: the state rows of W at the step's end) at time ``ts``,
+    with the stage's arithmetic and :func:`disc_speed`'s; a loop over the lanes that
+    vectorises."""
+    for j in range(L):
+        v = W[brake.SPEED * L + j]
+        deceleration = W[brake.DECELERATION * L + j]
+        if deceleration > 0.0:
             v = v - deceleration * ts
             if not v > 0.0:
                 v = 0.0
-        if s == 0:
-            dx1, dx2, dx3 = S[6 * L + j], S[8 * L + j], S[10 * L + j]
-        elif s == 4:
+        if kr < 0:
             dx1, dx2, dx3 = W[(R_Z + 6) * L + j], W[(R_Z + 8) * L + j], W[(R_Z + 10) * L + j]
+        elif a == 0.0:
+            dx1, dx2, dx3 = S[(dxr + 6) * L + j], S[(dxr + 8) * L + j], S[(dxr + 10) * L + j]
         else:
-            a = dt if s == 3 else half
-            k = R_K1 + (s - 1) * _BN
-            dx1 = S[6 * L + j] + a * W[(k + 6) * L + j]
-            dx2 = S[8 * L + j] + a * W[(k + 8) * L + j]
-            dx3 = S[10 * L + j] + a * W[(k + 10) * L + j]
-        if not (m1 * (dx1 - v - dx2) > 0.0 and m3 * (dx3 - v - dx2) > 0.0):
-            return False
-    return True
+            dx1 = S[(dxr + 6) * L + j] + a * W[(kr + 6) * L + j]
+            dx2 = S[(dxr + 8) * L + j] + a * W[(kr + 8) * L + j]
+            dx3 = S[(dxr + 10) * L + j] + a * W[(kr + 10) * L + j]
+        ok[j] = ok[j] & (M[b, 0, j] * (dx1 - v - dx2) > 0.0) & (M[b, 1, j] * (dx3 - v - dx2) > 0.0)
+
+
+@nb.njit(inline="always")
+def _slid_with_sgn(W, S, M, b, t, dt, ok):
+    """ok[j]: whether the block's sgn step of lane ``j`` is its switching step: both pads
+    in a slip mode, their vr of the mode's sign at every stage state (rebuilt from the start
+    ``S`` and the stages in W) and at the end, so that the sgn law is the slip modes' field
+    all along and no event function crossed zero."""
+    for j in range(L):
+        ok[j] = (M[b, 0, j] != STICK) & (M[b, 1, j] != STICK)
+    half = 0.5 * dt
+    _vr_signs_kept(W, S, M, b, ok, t, 0, 0.0, 0)
+    _vr_signs_kept(W, S, M, b, ok, t + half, 0, half, R_K1)
+    _vr_signs_kept(W, S, M, b, ok, t + half, 0, half, R_K2)
+    _vr_signs_kept(W, S, M, b, ok, t + dt, 0, dt, R_K3)
+    _vr_signs_kept(W, S, M, b, ok, t + dt, 0, 0.0, -1)
 
 
 @compiled_on_first_use(_CONTACT_SIGNATURE, nogil=True, error_model="numpy")
@@ -926,13 +939,14 @@ def brake_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, no
     y = np.empty(n)
     par = np.empty(n_par)
     modes = np.empty(nc, dtype=np.int64)
-    kept = np.empty(L, dtype=np.bool_)
+    kept = np.empty(L, dtype=np.bool_)  # lanes whose sgn step is their switching step
     dt, t_start = fconfig[F_DT], fconfig[F_T0]
     transient, mode, law = config[C_TRANSIENT], config[C_MODE], config[C_LAW]
     V = np.empty((n, 0))
     ws = _switching.workspace(n, nc, 0)
     rec = (np.empty(0), np.empty((0, 0), dtype=np.int64), np.empty((0, 0)), np.zeros(1, dtype=np.int64))
     chatter = np.zeros((L, 3))
+    start = (np.zeros((L, nc, 3)), np.zeros((L, nc, 3, n)), np.zeros((L, nc)), np.zeros((L, 2)))
     f0 = np.empty(n)
     obs_unit = _unit_rows(obs)
     hermite = mode == POINCARE and config[C_HERMITE] != 0
@@ -942,6 +956,7 @@ def brake_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, no
         _load(W, 0, P, b)
         _load(W, R_Z, Z, b)
         chatter[:, :] = 0.0
+        start[3][:, :] = 0.0
         mem = np.zeros((4, L))
         for step in range(config[C_STEPS]):
             if step == transient and mode != NO_SAMPLES:
@@ -954,10 +969,13 @@ def brake_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, no
                 for q in range(n * L):
                     H[q] = S[q]
                     H[n * L + q] = W[R_K1 * L + q]
+            _slid_with_sgn(W, S, M, b, t, dt, kept)
             redo = 0
             for j in range(L):
-                kept[j] = status[b * L + j] >= 0 or _slid_with_sgn(W, S, M, b, j, t, dt)
+                kept[j] = kept[j] or status[b * L + j] >= 0
                 redo += 0 if kept[j] else 1
+                if kept[j]:
+                    start[3][j, 0] = 0.0
             if hermite:  # dz/dt at the end for the lanes kept (the others' below)
                 for q in range(n * L):
                     W[R_T * L + q] = W[R_Z * L + q]
@@ -968,8 +986,8 @@ def brake_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, no
                 for j in range(L):
                     if kept[j]:
                         continue
-                    code = _lane_switching_step(rhs, jac, contact, S, W, R_Z, P, M, b, j, t, dt, V, ws, rec, chatter[j],
-                                                hermite, H, (par, modes, y, f0))  # fmt: skip
+                    code = _lane_switching_step(rhs, jac, contact, S, W, R_Z, P, M, b, j, t, dt, V, ws, rec, chatter,
+                                                start, hermite, H, (par, modes, y, f0))  # fmt: skip
                     if code < 0:
                         status[b * L + j] = step + 1
                 rec[3][0] = 0

@@ -55,6 +55,14 @@ def workspace(n, nc, k):
     return f, m
 
 
+@nb.njit(cache=True)
+def start_values(n, nc):
+    """What :func:`switching_step` keeps of a step's end for the next one's start: the
+    contact values and gradients, the event functions, and (known, time): the end of an
+    accepted step is the next start where the next step starts at that very time."""
+    return np.zeros((nc, 3)), np.zeros((nc, 3, n)), np.zeros(nc), np.zeros(2)
+
+
 # -- one RK4 sub-step ----------------------------------------------------------------------
 
 
@@ -383,23 +391,30 @@ def _accept(z, z1, W, W1, tangent):
 
 
 @nb.njit(cache=True)
-def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter):
+def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, start):
     """Advance ``z`` (and the columns of ``W``) in place by one RK4 step of ``dt`` from
     ``t``, switching the contact ``modes`` where their event functions cross zero inside
     the step (module doc). ``chatter`` (float64[3]): transitions in a row without time
-    advancing, whether one happened, the time of the last. Returns the number of switch
-    events in the step, or ZENO / INCONSISTENT."""
+    advancing, whether one happened, the time of the last. ``start``
+    (:func:`start_values`): the event values at the start, if known (set ``start[3][0]``
+    to 0 when ``z`` or ``modes`` changed in between). Returns the number of switch events
+    in the step, or ZENO / INCONSISTENT."""
     f, _ = ws
     K, tmp, z1, KW, tmpW, W1 = f[0], f[1], f[2], f[3], f[4], f[5]
-    cout0, cgrad0, cout1, cgrad1, g0, g1, f1, J = f[6], f[7], f[8], f[9], f[10], f[11], f[12], f[14]
+    cout1, cgrad1, g1, f1, J = f[8], f[9], f[11], f[12], f[14]
+    cout0, cgrad0, g0, known = start
     nc = modes.size
     tangent = W.shape[1] > 0
     t_end = t + dt
     ts = t
     h = dt
     events = 0
-    while True:
+    if not (known[0] != 0.0 and known[1] == t):
         _event_values(contact, ts, z, p, modes, cout0, cgrad0, g0)
+    known[0] = 0.0
+    while True:
+        if events > 0:
+            _event_values(contact, ts, z, p, modes, cout0, cgrad0, g0)
         _rk4(rhs, jac, ts, h, z, W, p, modes, K, tmp, z1, KW, tmpW, W1, J, tangent)
         _event_values(contact, ts + h, z1, p, modes, cout1, cgrad1, g1)
         first, when = -1, h
@@ -413,6 +428,11 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter):
                     first, when = j, guess
         if first < 0:
             _accept(z, z1, W, W1, tangent)
+            cout0[:, :] = cout1
+            cgrad0[:, :, :] = cgrad1
+            g0[:] = g1
+            known[0] = 1.0
+            known[1] = ts + h
             return events
         # the earliest crossing: refine it, then make sure no other contact crossed before
         g_end = g1[first]
@@ -493,10 +513,11 @@ def switching_segment(rhs, jac, contact, z, W, p, modes, t0, dt, n_steps, every,
     (``pos[0]`` is then the failing step)."""
     n = z.size
     ws = workspace(n, modes.size, W.shape[1])
+    start = start_values(n, modes.size)
     rec = (rec_times, rec_ints, rec_states, rec_count)
     while pos[0] < n_steps:
         step = pos[0]
-        code = switching_step(rhs, jac, contact, t0 + step * dt, dt, z, W, p, modes, ws, rec, chatter)
+        code = switching_step(rhs, jac, contact, t0 + step * dt, dt, z, W, p, modes, ws, rec, chatter, start)
         if code < 0:
             return code
         for i in range(n):

@@ -81,7 +81,7 @@ def _mode_forces(t, z, p, modes, F, G, out):
     return normal[0], normal[1]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _mode_force_values(t, z, p, modes):
     """(F1, F3, N1, N3) [N] of :func:`_mode_forces`, the same arithmetic, without the
     gradients and without allocating: what the right-hand side needs, at every stage."""
