@@ -102,6 +102,18 @@ def test_belt_benchmark_cycle_on_the_ensemble_engine():
     assert period == pytest.approx(ref.period, rel=1e-6) and amplitude == pytest.approx(ref.amplitude, rel=1e-6)
 
 
+def test_a_lane_leaving_the_box_stops_alone(brakes):
+    P, Z = brakes
+    Z = Z.copy()
+    Z[3, 8] = 80.0  # beyond the box |z| <= 50 from the first step
+    for path in ("auto", "generic"):
+        res = run_ensemble(BRAKE, P, Z, DT, 2000, switching=True, bound=50.0, path=path)
+        assert res.status[3] == 1 and res.diverged_at[3] == pytest.approx(DT)
+        assert (np.delete(res.status, 3) == -1).all()
+        alone = run_switching(BRAKE, P[4], Z[4], dt=DT, n_steps=2000, bound=50.0)
+        assert np.array_equal(res.final_state[4], alone.final_state)
+
+
 def test_what_switching_ensembles_refuse(brakes):
     P, Z = brakes
     with pytest.raises(ParameterError, match="tangent method"):
