@@ -62,7 +62,7 @@ from numba import types
 from ..dynamics import _kernels
 from ..integrate import _switching_kernel as _switching
 from ..model import brake
-from ..model.contacts import ContactType, ModeJacobianType, ModeRhsType
+from ..model.contacts import STICK, ContactType, ModeJacobianType, ModeRhsType
 from ..model.friction import SGN
 from ..model.system import LANES, JacobianType, RhsType, compiled_on_first_use
 
@@ -780,6 +780,40 @@ def generic_ensemble(rhs, jac, Z, Zp, P, config, fconfig, normal, weights, obs, 
             _store(Zn, 0, Zp, b)
 
 
+@nb.njit(inline="always")
+def _lane_switching_step(rhs, jac, contact, src, dst, row, P, M, b, j, t, dt, V, ws, rec, chatter, start, hermite, H,
+                         lane):  # fmt: skip
+    """Lane ``j``'s switching step (:func:`brakevib.integrate._switching_kernel.switching_step`)
+    from its state in the rows of ``src`` into rows ``row ...`` of ``dst``, its modes in
+    ``M``, its tangent vector ``V``, its ``chatter`` and ``start`` records
+    (:func:`~brakevib.integrate._switching_kernel.start_values`, as tuples of rows for the
+    lanes); with ``hermite``, dz/dt at both ends into ``H``.
+    ``lane``: work arrays (parameters, modes, state, dz/dt). Returns the step's code."""
+    par, modes, y, f = lane
+    n = y.size
+    for i in range(par.size):
+        par[i] = P[b, i, j]
+    for i in range(modes.size):
+        modes[i] = M[b, i, j]
+    for i in range(n):
+        y[i] = src[i * L + j]
+    if hermite:
+        rhs(t, y, par, modes, f)
+        for i in range(n):
+            H[(n + i) * L + j] = f[i]
+    code = _switching.switching_step(rhs, jac, contact, t, dt, y, V, par, modes, ws, rec, chatter[j],
+                                     (start[0][j], start[1][j], start[2][j], start[3][j]))  # fmt: skip
+    for i in range(n):
+        dst[(row + i) * L + j] = y[i]
+    for i in range(modes.size):
+        M[b, i, j] = modes[i]
+    if hermite and code >= 0:
+        rhs(t + dt, y, par, modes, f)
+        for i in range(n):
+            H[(2 * n + i) * L + j] = f[i]
+    return code
+
+
 _CONTACT_SIGNATURE = types.void(ModeRhsType, ModeJacobianType, ContactType, types.int64[:, :, ::1],
                                 *_ENSEMBLE_SIGNATURE.args)  # fmt: skip
 
@@ -807,6 +841,7 @@ def contact_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, normal, we
     ws = _switching.workspace(n, nc, V.shape[1])
     rec = (np.empty(0), np.empty((0, 0), dtype=np.int64), np.empty((0, 0)), np.zeros(1, dtype=np.int64))
     chatter = np.zeros((L, 3))
+    start = (np.zeros((L, nc, 3)), np.zeros((L, nc, 3, n)), np.zeros((L, nc)), np.zeros((L, 2)))
     f0 = np.empty(n)
     obs_unit = _unit_rows(obs)
     hermite = mode == POINCARE and config[C_HERMITE] != 0
@@ -817,6 +852,7 @@ def contact_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, normal, we
         if tangent:
             _load(Zn, 0, Zp, b)
         chatter[:, :] = 0.0
+        start[3][:, :] = 0.0
         mem = np.zeros((4, L))
         for step in range(config[C_STEPS]):
             if step == transient and mode != NO_SAMPLES:
@@ -826,38 +862,135 @@ def contact_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, normal, we
                 g = b * L + j
                 if status[g] >= 0:
                     continue
-                for i in range(n_par):
-                    par[i] = P[b, i, j]
-                for i in range(nc):
-                    modes[i] = M[b, i, j]
-                for i in range(n):
-                    y[i] = Zs[i * L + j]
                 if tangent:
                     for i in range(n):
                         V[i, 0] = Zn[i * L + j]
                 if hermite:
-                    rhs(t, y, par, modes, f0)
                     for i in range(n):
-                        H[i * L + j] = y[i]
-                        H[(n + i) * L + j] = f0[i]
-                code = _switching.switching_step(rhs, jac, contact, t, dt, y, V, par, modes, ws, rec, chatter[j])
-                for i in range(n):
-                    Zs[i * L + j] = y[i]
+                        H[i * L + j] = Zs[i * L + j]
+                code = _lane_switching_step(rhs, jac, contact, Zs, Zs, 0, P, M, b, j, t, dt, V, ws, rec, chatter, start,
+                                            hermite, H, (par, modes, y, f0))  # fmt: skip
                 if tangent:
                     for i in range(n):
                         Zn[i * L + j] = V[i, 0]
-                for i in range(nc):
-                    M[b, i, j] = modes[i]
                 if code < 0:
                     status[g] = step + 1
-                    continue
-                if hermite:
-                    rhs(t + dt, y, par, modes, f0)
-                    for i in range(n):
-                        H[(2 * n + i) * L + j] = f0[i]
             rec[3][0] = 0
             if _after_step(Zs, 0, Zn, n, b, step, arrays, obs_unit, mem, H) == 0:
                 break
         _store(Zs, 0, Z, b)
         if tangent:
             _store(Zn, 0, Zp, b)
+
+
+@nb.njit(inline="always")
+def _vr_signs_kept(W, S, M, b, ok, ts, dxr, a, kr):
+    """ok[j] &= both pads' vr of their mode's sign at the stage state S + a K (rows ``dxr``
+    of S, ``kr`` of W; ``kr`` < 0: the state rows of W at the step's end) at time ``ts``,
+    with the stage's arithmetic and :func:`disc_speed`'s; a loop over the lanes that
+    vectorises."""
+    for j in range(L):
+        v = W[brake.SPEED * L + j]
+        deceleration = W[brake.DECELERATION * L + j]
+        if deceleration > 0.0:
+            v = v - deceleration * ts
+            if not v > 0.0:
+                v = 0.0
+        if kr < 0:
+            dx1, dx2, dx3 = W[(R_Z + 6) * L + j], W[(R_Z + 8) * L + j], W[(R_Z + 10) * L + j]
+        elif a == 0.0:
+            dx1, dx2, dx3 = S[(dxr + 6) * L + j], S[(dxr + 8) * L + j], S[(dxr + 10) * L + j]
+        else:
+            dx1 = S[(dxr + 6) * L + j] + a * W[(kr + 6) * L + j]
+            dx2 = S[(dxr + 8) * L + j] + a * W[(kr + 8) * L + j]
+            dx3 = S[(dxr + 10) * L + j] + a * W[(kr + 10) * L + j]
+        ok[j] = ok[j] & (M[b, 0, j] * (dx1 - v - dx2) > 0.0) & (M[b, 1, j] * (dx3 - v - dx2) > 0.0)
+
+
+@nb.njit(inline="always")
+def _slid_with_sgn(W, S, M, b, t, dt, ok):
+    """ok[j]: whether the block's sgn step of lane ``j`` is its switching step: both pads
+    in a slip mode, their vr of the mode's sign at every stage state (rebuilt from the start
+    ``S`` and the stages in W) and at the end, so that the sgn law is the slip modes' field
+    all along and no event function crossed zero."""
+    for j in range(L):
+        ok[j] = (M[b, 0, j] != STICK) & (M[b, 1, j] != STICK)
+    half = 0.5 * dt
+    _vr_signs_kept(W, S, M, b, ok, t, 0, 0.0, 0)
+    _vr_signs_kept(W, S, M, b, ok, t + half, 0, half, R_K1)
+    _vr_signs_kept(W, S, M, b, ok, t + half, 0, half, R_K2)
+    _vr_signs_kept(W, S, M, b, ok, t + dt, 0, dt, R_K3)
+    _vr_signs_kept(W, S, M, b, ok, t + dt, 0, 0.0, -1)
+
+
+@compiled_on_first_use(_CONTACT_SIGNATURE, nogil=True, error_model="numpy")
+def brake_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times,
+                             counts, R, lyap, status):  # fmt: skip
+    """:func:`contact_ensemble` for the brake (its mode kernels ``rhs``, ``jac``,
+    ``contact``), bit for bit, faster: each step runs the block's SIMD sgn step
+    (:func:`_brake_step`, every lane's law of the sgn kind), keeps it for the lanes where
+    it is the switching step (:func:`_slid_with_sgn`: sliding throughout, no sign change of
+    vr), and redoes the others from their start with the switching step. Not for
+    Lyapunov exponents (:func:`contact_ensemble` carries the tangent vector)."""
+    n, n_par, nc = _BN, P.shape[1], M.shape[1]
+    W = np.empty(R_ROWS * L)
+    S = np.empty(n * L)
+    Zn = np.empty(0)
+    y = np.empty(n)
+    par = np.empty(n_par)
+    modes = np.empty(nc, dtype=np.int64)
+    kept = np.empty(L, dtype=np.bool_)  # lanes whose sgn step is their switching step
+    dt, t_start = fconfig[F_DT], fconfig[F_T0]
+    transient, mode, law = config[C_TRANSIENT], config[C_MODE], config[C_LAW]
+    V = np.empty((n, 0))
+    ws = _switching.workspace(n, nc, 0)
+    rec = (np.empty(0), np.empty((0, 0), dtype=np.int64), np.empty((0, 0)), np.zeros(1, dtype=np.int64))
+    chatter = np.zeros((L, 3))
+    start = (np.zeros((L, nc, 3)), np.zeros((L, nc, 3, n)), np.zeros((L, nc)), np.zeros((L, 2)))
+    f0 = np.empty(n)
+    obs_unit = _unit_rows(obs)
+    hermite = mode == POINCARE and config[C_HERMITE] != 0
+    H = np.empty(3 * n * L)
+    arrays = (Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status)
+    for b in range(Z.shape[0]):
+        _load(W, 0, P, b)
+        _load(W, R_Z, Z, b)
+        chatter[:, :] = 0.0
+        start[3][:, :] = 0.0
+        mem = np.zeros((4, L))
+        for step in range(config[C_STEPS]):
+            if step == transient and mode != NO_SAMPLES:
+                _start_record(W, R_Z, n, mem, normal, fconfig[F_OFFSET], config[C_COORDINATE])
+            t = t_start + step * dt
+            for q in range(n * L):
+                S[q] = W[R_Z * L + q]
+            _brake_step(W, t, dt, law)
+            if hermite:
+                for q in range(n * L):
+                    H[q] = S[q]
+                    H[n * L + q] = W[R_K1 * L + q]
+            _slid_with_sgn(W, S, M, b, t, dt, kept)
+            redo = 0
+            for j in range(L):
+                kept[j] = kept[j] or status[b * L + j] >= 0
+                redo += 0 if kept[j] else 1
+                if kept[j]:
+                    start[3][j, 0] = 0.0
+            if hermite:  # dz/dt at the end for the lanes kept (the others' below)
+                for q in range(n * L):
+                    W[R_T * L + q] = W[R_Z * L + q]
+                _brake_stage(W, t + dt, law)
+                for q in range(n * L):
+                    H[2 * n * L + q] = W[R_KS * L + q]
+            if redo > 0:
+                for j in range(L):
+                    if kept[j]:
+                        continue
+                    code = _lane_switching_step(rhs, jac, contact, S, W, R_Z, P, M, b, j, t, dt, V, ws, rec, chatter,
+                                                start, hermite, H, (par, modes, y, f0))  # fmt: skip
+                    if code < 0:
+                        status[b * L + j] = step + 1
+                rec[3][0] = 0
+            if _after_step(W, R_Z, Zn, n, b, step, arrays, obs_unit, mem, H) == 0:
+                break
+        _store(W, R_Z, Z, b)
