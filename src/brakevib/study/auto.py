@@ -35,7 +35,8 @@ AUTO_FRICTION = FrictionLaw.of("cubic", "auto")
 
 AUTO_POINTS = 6
 """Values of each swept axis that run under ``auto``, evenly among the figure's (6 of a bifurcation
-diagram's 101, of Figure 5's 21 speeds; half as many, at least 2, on a second axis and in quick mode)."""
+diagram's 101, of Figure 5's 21 speeds; half as many in quick mode), and the two ends of a Lyapunov
+diagram's second axis: the exponents under auto cost some 0.7 s of CPU a value."""
 
 BEYOND_PRESSURES = (11000.0, 14000.0, 17000.0, 20000.0)
 """Above the Hopf onset at 10 km/h (11.3 kN), where the pads stick: the two treatments part."""
@@ -122,7 +123,7 @@ def auto_lyapunov_diagrams(study) -> list[Comparison]:
     for number, stem, first, second in lyapunov_grids(study.quick):
         sgn = xr.load_dataset(study.out / f"{stem}.nc", engine="h5netcdf")
         points = AUTO_POINTS // (2 if study.quick else 1)
-        grid = [(first[0], coarse(first[1], points)), (second[0], coarse(second[1], max(2, points // 2)))]
+        grid = [(first[0], coarse(first[1], points)), (second[0], coarse(second[1], 2))]
         auto = brake_lyapunov_diagram(params, grid[0], grid[1], **kw)
         name = study.write(_with_sgn(auto, sgn), f"{stem}_auto")
         out.append(compare(study.out / name, f"Fig. {number}"))

@@ -123,7 +123,7 @@ def _auto_grid(study) -> str:
     from .auto import AUTO_POINTS
 
     n = AUTO_POINTS // (2 if study.quick else 1)
-    return f"{n} values of each bifurcation diagram, {n} x {max(2, n // 2)} of each Lyapunov diagram"
+    return f"{n} values of each bifurcation diagram, {n} x 2 of each Lyapunov diagram"
 
 
 def _auto_markdown(study) -> list[str]:
