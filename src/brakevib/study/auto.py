@@ -9,8 +9,8 @@ figure's grid, the Lyapunov diagrams on a coarser grid of the same values, and t
 claims of the single runs. Each comparison is written as ``<stem>_auto.nc`` beside the
 figure's file. Where the paper's range is all steady sliding the pads never reach zero
 sliding speed and the two treatments take the same steps; they part where the pads stick,
-so the section ends with the pressures above the Hopf onset at 10 km/h (11 - 20 kN),
-where the fixed-step ``sgn`` chatters through its stick phases.
+so the section ends with pressures across the Hopf onset at 10 km/h (11 - 20 kN), where
+above it the fixed-step ``sgn`` chatters through its stick phases.
 """
 
 from __future__ import annotations
@@ -39,7 +39,8 @@ diagram's 101, of Figure 5's 21 speeds; half as many in quick mode), and the two
 diagram's second axis: the exponents under auto cost some 0.7 s of CPU a value."""
 
 BEYOND_PRESSURES = (11000.0, 14000.0, 17000.0, 20000.0)
-"""Above the Hopf onset at 10 km/h (11.3 kN), where the pads stick: the two treatments part."""
+"""Across the Hopf onset at 10 km/h (11.3 kN): 11 kN decays onto steady sliding, above it the pads
+stick and the two treatments part."""
 
 
 @dataclass
@@ -152,7 +153,7 @@ def auto_single_runs(study) -> tuple[str, list[dict]]:
 
 
 def beyond_paper(study) -> Comparison:
-    """Both treatments at 10 km/h and 11 - 20 kN (above the Hopf onset), with exponents."""
+    """Both treatments at 10 km/h and 11 - 20 kN (across the Hopf onset), with exponents."""
     params = BrakeParameters.preset("table1").with_(speed=10.0 * KMH)
     values = np.array(BEYOND_PRESSURES if not study.quick else BEYOND_PRESSURES[1::2])
     kw = _settings(study.quick)
