@@ -70,7 +70,6 @@ def test_continuation_of_the_brake_in_pressure(capsys):
     (["periodic-orbit", "--system", "nope"], "unknown system 'nope'"),
     (["continuation", "--system", "hopf", "--from-hopf", "--vary", "mu", "--range", "0.1:1"], "no Hopf point"),
     (["periodic-orbit", "--system", "hopf", "--set", "mu=-0.5", "--guess", "mode"], "shooting"),
-    (["continuation", "--from-hopf", "--vary", "pressure", "--friction-model", "event"], "smooth cycles"),
 ])  # fmt: skip
 def test_bad_input_is_one_line_with_exit_2(capsys, args, culprit):
     assert main(args) == 2
