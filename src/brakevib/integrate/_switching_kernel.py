@@ -428,9 +428,12 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
                     first, when = j, guess
         if first < 0:
             _accept(z, z1, W, W1, tangent)
-            cout0[:, :] = cout1
-            cgrad0[:, :, :] = cgrad1
-            g0[:] = g1
+            for j in range(nc):
+                g0[j] = g1[j]
+                for c in range(3):
+                    cout0[j, c] = cout1[j, c]
+                    for i in range(z.size):
+                        cgrad0[j, c, i] = cgrad1[j, c, i]
             known[0] = 1.0
             known[1] = ts + h
             return events
