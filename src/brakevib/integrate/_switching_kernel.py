@@ -31,7 +31,7 @@ import numpy as np
 from numba import types
 
 from ..model.contacts import SLIP_NEGATIVE, SLIP_POSITIVE, STICK, ContactType, ModeJacobianType, ModeRhsType
-from ..model.system import compiled_on_first_use
+from ..model.system import RhsType, compiled_on_first_use
 from .event import HOLD_MARGIN, MAX_CHATTER, SIMULTANEOUS
 
 KIND_STICK, KIND_SLIP, KIND_REVERSAL = 0, 1, 2
@@ -468,7 +468,7 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
 
 
 _SEGMENT_SIGNATURE = types.int64(
-    ModeRhsType, ModeJacobianType, ContactType, types.float64[::1], types.float64[:, ::1], types.float64[::1],
+    ModeRhsType, ModeJacobianType, ContactType, RhsType, types.int64, types.float64[::1], types.float64[:, ::1], types.float64[::1],
     types.int64[::1], types.float64, types.float64, types.int64, types.int64, types.int64[::1],
     types.float64[:, ::1], types.int64[:, ::1], types.int64, types.float64[::1],
     types.float64[::1], types.int64[:, ::1], types.float64[:, ::1], types.int64[::1], types.float64[::1],
@@ -505,24 +505,77 @@ def orthonormalise(W, logs):
     return True
 
 
+@nb.njit(cache=True)
+def _slid(velocities, t, z, p, modes, vr):
+    """Whether every contact's vr at ``z`` has its slip mode's sign (g_j > 0 for all j;
+    the contacts slide)."""
+    velocities(t, z, p, vr)
+    good = True
+    for j in range(modes.size):
+        good &= modes[j] * vr[j] > 0.0
+    return good
+
+
+@nb.njit(cache=True)
+def slid_through(rhs, velocities, t, h, z, p, modes, K, tmp, out, vr):
+    """Whether the step of ``h`` from ``t`` is one in which every contact slides and no
+    vr reaches zero at its end: then its RK4 step in the slip modes (``_rk4``'s
+    arithmetic, the first trial of :func:`switching_step`) is the switching step, and
+    ``z`` is advanced in place; otherwise ``z`` is left as it was (redo the step with
+    :func:`switching_step`). The end's vr from the contacts' cheap ``velocities`` kernel,
+    not the contact values and their gradients: a sliding run then costs little more
+    than plain RK4. No tangent vectors."""
+    for j in range(modes.size):
+        if modes[j] == STICK:
+            return False
+    n = z.size
+    half = 0.5 * h
+    rhs(t, z, p, modes, K[0])
+    for i in range(n):
+        tmp[i] = z[i] + half * K[0, i]
+    rhs(t + half, tmp, p, modes, K[1])
+    for i in range(n):
+        tmp[i] = z[i] + half * K[1, i]
+    rhs(t + half, tmp, p, modes, K[2])
+    for i in range(n):
+        tmp[i] = z[i] + h * K[2, i]
+    rhs(t + h, tmp, p, modes, K[3])
+    sixth = h / 6.0
+    for i in range(n):
+        out[i] = z[i] + sixth * (K[0, i] + 2.0 * (K[1, i] + K[2, i]) + K[3, i])
+    if not _slid(velocities, t + h, out, p, modes, vr):
+        return False
+    for i in range(n):
+        z[i] = out[i]
+    return True
+
+
 @compiled_on_first_use(_SEGMENT_SIGNATURE)
-def switching_segment(rhs, jac, contact, z, W, p, modes, t0, dt, n_steps, every, pos, out_states, out_modes,
-                      qr_every, log_r, rec_times, rec_ints, rec_states, rec_count, chatter, bound):  # fmt: skip
+def switching_segment(rhs, jac, contact, velocities, slide, z, W, p, modes, t0, dt, n_steps, every, pos, out_states,
+                      out_modes, qr_every, log_r, rec_times, rec_ints, rec_states, rec_count, chatter, bound):  # fmt: skip
     """Steps ``pos[0]`` .. ``n_steps`` of :func:`switching_step` from ``t0`` (step i at
     t0 + i dt), the state and modes after every ``every`` steps into row ``pos[1]`` of
     ``out_states``/``out_modes``, the tangent vectors orthonormalised every ``qr_every``
-    steps (``log_r`` += log |R_ii|). Returns FINISHED; FLUSH when the transition buffers
-    are half full (empty them, call again); DIVERGED, ZENO, INCONSISTENT or NOT_FINITE
-    (``pos[0]`` is then the failing step)."""
+    steps (``log_r`` += log |R_ii|); with ``slide`` != 0 and no tangent vectors, a step
+    is first tried by :func:`slid_through` (the contacts' ``velocities`` kernel). Returns
+    FINISHED; FLUSH when the transition buffers are half full (empty them, call again);
+    DIVERGED, ZENO, INCONSISTENT or NOT_FINITE (``pos[0]`` is then the failing step)."""
     n = z.size
     ws = workspace(n, modes.size, W.shape[1])
     start = start_values(n, modes.size)
+    vr = np.empty(modes.size)
+    K, tmp, z1 = np.empty((4, n)), np.empty(n), np.empty(n)
+    slide = slide != 0 and W.shape[1] == 0
     rec = (rec_times, rec_ints, rec_states, rec_count)
     while pos[0] < n_steps:
         step = pos[0]
-        code = switching_step(rhs, jac, contact, t0 + step * dt, dt, z, W, p, modes, ws, rec, chatter, start)
-        if code < 0:
-            return code
+        t = t0 + step * dt
+        if slide and slid_through(rhs, velocities, t, dt, z, p, modes, K, tmp, z1, vr):
+            start[3][0] = 0.0  # the start values kept are no longer this step's
+        else:
+            code = switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, start)
+            if code < 0:
+                return code
         for i in range(n):
             if not (abs(z[i]) <= bound):
                 return DIVERGED

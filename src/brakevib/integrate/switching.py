@@ -26,6 +26,7 @@ import numpy as np
 
 from ..errors import DivergenceError, ParameterError
 from ..model.contacts import ContactSystem
+from ..model.system import rhs_kernel
 from . import DEFAULT_BOUND
 from . import _switching_kernel as _kernel
 from .event import Transition, initial_modes
@@ -132,9 +133,11 @@ def run_switching(
     rec_count = np.zeros(1, dtype=np.int64)
     chatter = np.zeros(3)
     transitions: list[Transition] = []
+    slide = int(cs.velocities is not None)
+    velocities = cs.velocities or _unused
     while True:
         code = _kernel.switching_segment(
-            cs.rhs, cs.jacobian, cs.contact, z, W, p, modes, float(t0), float(dt), n_steps, every, pos, states,
+            cs.rhs, cs.jacobian, cs.contact, velocities, slide, z, W, p, modes, float(t0), float(dt), n_steps, every, pos, states,
             out_modes, qr_every, log_r, rec_times, rec_ints, rec_states, rec_count, chatter, float(bound),
         )  # fmt: skip
         transitions += _transitions(rec_times, rec_ints, rec_states, int(rec_count[0]), cs.contacts)
@@ -148,6 +151,11 @@ def run_switching(
         times=times, states=states, modes=out_modes, transitions=transitions, final_time=float(t0 + n_steps * dt),
         final_state=z, final_modes=modes, tangent=W if vectors else None, log_r=log_r, dt=float(dt),
     )  # fmt: skip
+
+
+@rhs_kernel
+def _unused(t, z, p, out):  # the kernel passed for an optional one the contacts lack
+    pass
 
 
 def _transitions(times, ints, states, count, nc) -> list[Transition]:

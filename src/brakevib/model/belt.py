@@ -109,6 +109,10 @@ def belt_contact(t, z, p, modes, out, grad):
     grad[0, 1, 0], grad[0, 1, 1] = dq, ddq
     grad[0, 2, 0], grad[0, 2, 1] = 0.0, 0.0
 
+@rhs_kernel
+def belt_velocities(t, z, p, vr):
+    vr[0] = z[1] - p[V]
+
 
 @mode_rhs_kernel
 def belt_power(t, z, p, modes, out):
@@ -152,6 +156,7 @@ BELT_CONTACTS = ContactSystem(
     power_names=("friction_power", "damping_power", "friction_heat", "drive_power"),
     observed=0,
     velocity_index=1,
+    velocities=belt_velocities,
 )
 """The belt as a contact system for :mod:`brakevib.stickslip`."""
 

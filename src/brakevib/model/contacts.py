@@ -77,6 +77,10 @@ class ContactSystem:
     velocity_index: int
     check: Callable | None = field(default=None, repr=False)
     """``check(p)`` raises ParameterError where the model cannot run event-driven."""
+    velocities: Callable | None = field(default=None, repr=False)
+    """Optional ``velocities(t, z, p, vr)`` (compiled with ``system.RHS_SIGNATURE``): vr of
+    every contact, the ``contact`` kernel's ``out[:, 0]`` with the same arithmetic, without
+    the forces and gradients: lets a step in which every contact slides be checked cheaply."""
     system: System | None = field(default=None, repr=False, compare=False)
     """The system these contacts belong to: set when the :class:`System` is made with
     ``contacts=`` this."""

@@ -9,6 +9,7 @@ import numpy as np
 from ..contacts import SMOOTH, STICK, ContactSystem, contact_kernel, mode_jacobian_kernel, mode_rhs_kernel
 from ..friction import friction_coefficient, friction_coefficient_slope, sliding_friction, sliding_friction_slope
 from .scalar import C1, C12, C23, C2X, C3, DELTA, EPS, K1, K12, K23, K2X, K3, LAW, M1, M2, M3, MU_S, _PAD_DX, _PAD_X, _check_event_formulation, _equations, _friction_coefficients, _frictionless_jacobian, _smooth_jacobian, _smooth_rhs, disc_speed
+from ..system import rhs_kernel
 from .scalar import C2Y, PRESSURE
 
 @nb.njit(cache=True)
@@ -161,6 +162,13 @@ def brake_contact(t, z, p, modes, out, grad):
         grad[j, 2, ia + 8] = -p[MU_S] * c
 
 
+@rhs_kernel
+def brake_velocities(t, z, p, vr):
+    """vr of both pads [m/s], :func:`_mode_forces`'s arithmetic."""
+    v, _ = disc_speed(t, p)
+    for j in range(2):
+        vr[j] = z[_PAD_DX[j]] - v - z[8]
+
 
 @mode_rhs_kernel
 def brake_power(t, z, p, modes, out):
@@ -193,6 +201,7 @@ BRAKE_CONTACTS = ContactSystem(
     observed=2,
     velocity_index=8,
     check=_check_event_formulation,
+    velocities=brake_velocities,
 )
 """The brake as a contact system (pad 1 and pad 3 on the disc) for :mod:`brakevib.stickslip`;
 extrema are recorded for the disc's tangential displacement x2."""
