@@ -5,6 +5,7 @@ where nothing switches, fourth-order convergence, and the cycle's Floquet multip
 the event-driven monodromy matrix."""
 
 import math
+from collections import Counter
 
 import numpy as np
 import pytest
@@ -21,6 +22,7 @@ from brakevib.simulation import belt_vector
 from brakevib.stickslip import integrate_events
 from brakevib.stickslip.convergence import fitted_order
 from brakevib.stickslip.cycle import _peaks, cycle_from_transitions, final_cycle
+from brakevib.stickslip.lyapunov import _project
 from brakevib.stickslip.reference import belt_cycle
 
 BELT_P = belt_vector(dict(m=1.0, k=1.0, c=0.0, N=1.0, mu_s=1.0, belt_speed=0.2, delta=3.0),
@@ -91,6 +93,80 @@ def test_brake_final_state_converges_at_fourth_order_to_the_event_driven_run():
     errors = [np.max(np.abs(run_switching(BRAKE, p, z0, dt=dt, n_steps=int(round(0.06 / dt))).final_state
                             - ref.final_state) / scale) for dt in dts]  # fmt: skip
     assert 3.7 < fitted_order(dts, errors) < 4.3  # measured 4.0x
+
+
+def assert_no_chain(transitions, instant=1e-9):
+    """At no instant (transitions less than ``instant`` s apart) more transitions than the
+    brake's two pads, nor one pad twice."""
+    times = np.array([x.time for x in transitions])
+    group = np.cumsum(np.diff(times, prepend=-np.inf) >= instant)
+    assert max(Counter(group).values(), default=0) <= 2
+    assert max(Counter(zip(group, (x.contact for x in transitions))).values(), default=0) <= 1
+
+
+def test_decaying_law_joint_releases_follow_the_event_driven_run_at_fourth_order():
+    """14 kN, 5 km/h, decaying law (delta = 0.5 s/m) from rest (docs/tutorials/explorer.md):
+    the pads stick and release together, one a hair after the other. A pad released an
+    instant earlier sits at vr = 0 to rounding and must keep sliding the way its force
+    pushes it (not reverse into the wrong direction, where this law's friction grows without
+    bound: dt = 1e-5 left the box at t = 0.0124). Against the event-driven DOP853 run, the
+    state on a 1 ms grid converges at fourth order, with the same switches."""
+    params = BrakeParameters().with_(pressure=14000.0, speed=5 / 3.6)
+    p = pack(params, FrictionLaw.of("decaying", "event", delta=0.5))
+    z0 = np.zeros(12)
+    ref = integrate_events(BRAKE_CONTACTS, p, z0, 0.05, sample_interval=1e-3, rtol=1e-12, atol=1e-16)
+    assert_no_chain(ref.transitions)
+    scale = np.r_[np.full(6, 3e-4), np.full(6, 1.0)]
+    dts = (1e-5, 5e-6, 2.5e-6)
+    errors = []
+    for dt in dts:
+        run = run_switching(BRAKE, p, z0, dt=dt, n_steps=round(0.05 / dt))
+        every = round(1e-3 / dt)
+        errors.append(np.max(np.abs(run.states[::every] - ref.states) / scale))
+        assert np.array_equal(run.modes[::every], ref.modes)
+        # a sliding pad never moves against its mode's direction (beyond rounding)
+        vr = np.c_[run.states[:, 6], run.states[:, 10]] - params.speed - run.states[:, 8:9]
+        assert np.all((run.modes * vr)[run.modes != STICK] > -1e-12)
+        assert_no_chain(run.transitions)
+        for j in range(2):
+            mine = [x for x in run.transitions if x.contact == j]
+            theirs = [x for x in ref.transitions if x.contact == j]
+            assert [x.kind for x in mine] == [x.kind for x in theirs]
+            assert max(abs(a.time - b.time) for a, b in zip(mine, theirs)) < 0.2 * dt  # measured 0.084 dt at 1e-5
+    # measured: 3.7e-2, 1.6e-3, 8.5e-5 (the reference itself moves by 1.8e-5 from rtol 1e-12 to 1e-13)
+    assert errors[-1] < 2e-4
+    assert 3.7 < fitted_order(dts, errors) < 4.7  # measured 4.38
+
+
+def test_a_neighbour_of_the_15_kn_cycle_stays_on_it():
+    """Two-trajectory exponent of the 15 kN, 10 km/h cycle at dt = 1e-5: a neighbour 1e-9
+    off it (the pads' symmetry broken by a hair, so they release an instant apart) is
+    renormalised every 5 ms. Both keep the same modes, no pad switches twice at an instant,
+    and the largest exponent is the cycle's zero within its uncertainty, which is small
+    against the leading transversal Floquet exponent (-17.15 1/s). Measured before the
+    release direction was fixed: 318 +- 169 1/s, with reversal chains at every release."""
+    p = pack(BrakeParameters().with_(pressure=15000.0, speed=10 / 3.6), FrictionLaw.of("cubic", "event"))
+    dt, steps, d0 = 1e-5, 500, 1e-9
+    run = run_switching(BRAKE, p, np.zeros(12), dt=dt, n_steps=30_000)
+    z, modes, t = run.final_state, run.final_modes, run.final_time
+    scale = BRAKE.scale(p)
+    u = np.random.default_rng(0).standard_normal(12)
+    zp = _project(BRAKE_CONTACTS, t, z + d0 * scale * u / np.linalg.norm(u), p, modes.copy())
+    rates = []
+    for _ in range(160):
+        a = run_switching(BRAKE, p, z, dt=dt, n_steps=steps, t0=t, modes0=modes)
+        b = run_switching(BRAKE, p, zp, dt=dt, n_steps=steps, t0=t, modes0=modes)
+        assert np.array_equal(a.final_modes, b.final_modes)
+        assert_no_chain(a.transitions)
+        assert_no_chain(b.transitions)
+        d = np.linalg.norm((b.final_state - a.final_state) / scale)
+        rates.append(math.log(d / d0) / (steps * dt))
+        z, modes, t = a.final_state, a.final_modes, a.final_time
+        zp = _project(BRAKE_CONTACTS, t, z + (b.final_state - z) * (d0 / d), p, modes.copy())
+    rates = rates[60:]  # 0.3 s to align with the cycle's direction
+    largest, sigma = np.mean(rates), np.std(rates, ddof=1) / math.sqrt(len(rates))
+    assert abs(largest) <= 3 * sigma  # measured 0.24 +- 3.2 1/s
+    assert 3 * sigma < 17.15
 
 
 def test_where_nothing_switches_the_run_is_plain_rk4_of_the_sgn_law():

@@ -34,8 +34,9 @@ from ..model.contacts import SLIP_NEGATIVE, SLIP_POSITIVE, STICK, ContactType, M
 from ..model.system import RhsType, compiled_on_first_use
 from .event import HOLD_MARGIN, MAX_CHATTER, SIMULTANEOUS
 
-KIND_STICK, KIND_SLIP, KIND_REVERSAL = 0, 1, 2
-"""Codes of the switch kinds (``Transition.kind`` ``stick``, ``slip``, ``reversal``)."""
+KIND_STICK, KIND_SLIP, KIND_REVERSAL, KIND_NONE = 0, 1, 2, 3
+"""Codes of the switch kinds (``Transition.kind`` ``stick``, ``slip``, ``reversal``;
+``KIND_NONE``: the contact keeps its mode, no switch)."""
 FINISHED, FLUSH, DIVERGED, ZENO, INCONSISTENT, NOT_FINITE = 0, 1, -2, -5, -6, -7
 """Return codes of :func:`switching_segment` (and, negative, of :func:`switching_step`)."""
 MAX_SWITCHES_PER_STEP = 256
@@ -164,7 +165,7 @@ def _settle(contact, t, z, p, modes, cout, cgrad):
 @nb.njit(cache=True)
 def _switch(contact, t, z, p, modes, new, j, cout, cgrad):
     """``event.switch_modes``: ``new`` = the modes after contact ``j``'s event; returns
-    the kind's code, or -1 where no consistent modes exist."""
+    the kind's code (KIND_NONE: ``new`` = ``modes``), or -1 where no consistent modes exist."""
     for i in range(modes.size):
         new[i] = modes[i]
     if modes[j] == STICK:
@@ -180,7 +181,9 @@ def _switch(contact, t, z, p, modes, new, j, cout, cgrad):
         if new[j] == STICK:
             return KIND_STICK
         return KIND_REVERSAL if new[j] != before else KIND_SLIP
-    new[j] = -before
+    new[j] = SLIP_NEGATIVE if cout[j, 1] > 0 else SLIP_POSITIVE  # against the force, as a release
+    if new[j] == before:  # pushed on its own way: it keeps sliding (vr = 0 only to rounding)
+        return KIND_NONE
     return KIND_REVERSAL if _settle(contact, t, z, p, new, cout, cgrad) else -1
 
 
@@ -289,7 +292,9 @@ def _do_switch(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
         kind = _switch(contact, t, z, p, modes, new, j, cout, cgrad)
         if kind < 0:
             return INCONSISTENT
-        if new[j] == STICK:
+        if kind == KIND_NONE:
+            started[j] = 1  # decided at this instant (new = modes): not picked again by _crossed
+        elif new[j] == STICK:
             contact(t, z, p, new, cout, cgrad)
             gg = 0.0
             for i in range(n):
@@ -297,9 +302,10 @@ def _do_switch(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
             vr = cout[j, 0]
             for i in range(n):
                 z[i] = z[i] - vr * cgrad[j, 0, i] / gg
-        if tangent:
+        if tangent and kind != KIND_NONE:
             _jump(rhs, contact, t, z, W, p, modes, new, j, cout, cgrad, fa, fb)
-        _record(rec, t, j, kind, modes, new, z)
+        if kind != KIND_NONE:
+            _record(rec, t, j, kind, modes, new, z)
         for i in range(nc):
             if i != j and new[i] != modes[i]:  # released (or stuck) along with j
                 _record(rec, t, i, _kind(modes[i], new[i]), modes, new, z)

@@ -5,7 +5,9 @@ DOP853 core (:mod:`._kernel`) integrates them and stops where an event function 
 zero, located by root finding on the step's interpolant:
 
 * a sliding contact (direction s) reaches vr = 0 (s vr crosses zero): it sticks if the
-  force that holds vr = 0 stays within mu_s N, else its sliding reverses;
+  force that holds vr = 0 stays within mu_s N, else it slides opposite to that force (its
+  sliding reverses; a contact that reached vr = 0 only to rounding, just released, keeps
+  its direction);
 * a sticking contact needs a force beyond mu_s N (mu_s N - |F| crosses zero): it slides,
   in the direction opposite to that force (friction then pulls the way the force pushed).
 
@@ -119,7 +121,9 @@ def initial_modes(cs: ContactSystem, t: float, z: np.ndarray, p: np.ndarray) -> 
 
 
 def switch_modes(cs: ContactSystem, t: float, z: np.ndarray, p: np.ndarray, modes: np.ndarray, j: int):
-    """The modes after contact ``j``'s event function crossed zero, and the kind of switch."""
+    """The modes after contact ``j``'s event function crossed zero, and the kind of switch
+    (``none``: a sliding contact at vr = 0 that cannot hold and is pushed on in its own
+    direction keeps sliding; vr reached zero only to rounding, as just after a release)."""
     modes = np.array(modes, dtype=np.int64)
     if modes[j] == STICK:
         out, _ = _contact_values(cs, t, z, p, modes)
@@ -132,7 +136,9 @@ def switch_modes(cs: ContactSystem, t: float, z: np.ndarray, p: np.ndarray, mode
     if _holds(out[j, 1], out[j, 2]):
         new = settle_modes(cs, t, z, p, trial)
         return new, ("stick" if new[j] == STICK else ("reversal" if new[j] != before else "slip"))
-    trial[j] = -before
+    trial[j] = SLIP_NEGATIVE if out[j, 1] > 0 else SLIP_POSITIVE  # against the force, as a release
+    if trial[j] == before:
+        return modes, "none"
     return settle_modes(cs, t, z, p, trial), "reversal"
 
 
@@ -289,13 +295,16 @@ def integrate_events(
             for _ in range(3 * nc + 1):
                 z = y[:n].copy()
                 new, kind = switch_modes(cs, t, z, p, current, j)
-                if new[j] == STICK:
+                if kind == "none":
+                    started.add(j)  # decided at this instant (new = current): not picked again by _crossed
+                elif new[j] == STICK:
                     z = _project_on_stick(cs, t, z, p, new, j)
-                if k:
+                if k and kind != "none":
                     S = saltation_matrix(cs, t, z, p, current, new, j)
                     y[n:] = (S @ y[n:].reshape(n, k)).ravel()
                 y[:n] = z
-                transitions.append(Transition(t, j, kind, tuple(current), tuple(new), z.copy()))
+                if kind != "none":
+                    transitions.append(Transition(t, j, kind, tuple(current), tuple(new), z.copy()))
                 for i in np.nonzero(new != current)[0]:
                     if i != j:  # released (or stuck) along with j: on record under its own index too
                         transitions.append(Transition(t, int(i), _kind(current[i], new[i]), tuple(current),
