@@ -138,6 +138,36 @@ def test_decaying_law_joint_releases_follow_the_event_driven_run_at_fourth_order
     assert 3.7 < fitted_order(dts, errors) < 4.7  # measured 4.38
 
 
+def test_pads_that_turn_back_to_vr_0_just_after_a_reversal_stick_as_in_the_event_driven_run():
+    """12 kN, 2 km/h, decaying law (delta = 3 s/m): both pads reverse at t = 0.0128915 and,
+    4 us later, inside the same RK4 step, come back to vr = 0 and stick. That return starts
+    from s vr = 0, not s vr > 0: unless the step is split it went unseen and the pads slid
+    on against their modes (s vr = -1.1 m/s in 30 us, beyond the law's pole at -1/delta).
+    From the state before, against the event-driven run over 2 ms."""
+    params = BrakeParameters().with_(pressure=12000.0, speed=2 / 3.6)
+    p = pack(params, FrictionLaw.of("decaying", "event", delta=3.0))
+    start = run_switching(BRAKE, p, np.zeros(12), dt=1e-5, n_steps=1280)
+    z, modes, t = start.final_state, start.final_modes, start.final_time
+    ref = integrate_events(BRAKE_CONTACTS, p, z, 2e-3, t0=t, modes=modes, sample_interval=1e-4, rtol=1e-12,
+                           atol=1e-16)  # fmt: skip
+    assert [x.kind for x in ref.transitions[:4]] == ["reversal", "reversal", "stick", "stick"]
+    scale = np.r_[np.full(6, 3e-4), np.full(6, 1.0)]
+    dts = (1e-5, 5e-6, 2.5e-6)
+    errors = []
+    for dt in dts:
+        run = run_switching(BRAKE, p, z, dt=dt, n_steps=round(2e-3 / dt), t0=t, modes0=modes, every=round(1e-4 / dt))
+        assert np.array_equal(run.modes, ref.modes)
+        for j in range(2):
+            mine = [x for x in run.transitions if x.contact == j]
+            theirs = [x for x in ref.transitions if x.contact == j]
+            assert [x.kind for x in mine] == [x.kind for x in theirs]
+            assert max(abs(a.time - b.time) for a, b in zip(mine, theirs)) < 0.02 * dt  # measured 0.003 dt
+        errors.append(np.max(np.abs(run.states - ref.states) / scale))
+    # measured: 8.0e-3, 9.1e-4, 8.6e-5 (h times the pads' growth rate 1.5e5 1/s is 1.5 at 1e-5: not yet fourth order)
+    assert errors[-1] < 2e-4
+    assert fitted_order(dts, errors) > 3.0  # measured 3.3
+
+
 def test_a_neighbour_of_the_15_kn_cycle_stays_on_it():
     """Two-trajectory exponent of the 15 kN, 10 km/h cycle at dt = 1e-5: a neighbour 1e-9
     off it (the pads' symmetry broken by a hair, so they release an instant apart) is

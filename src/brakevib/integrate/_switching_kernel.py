@@ -41,6 +41,9 @@ FINISHED, FLUSH, DIVERGED, ZENO, INCONSISTENT, NOT_FINITE = 0, 1, -2, -5, -6, -7
 """Return codes of :func:`switching_segment` (and, negative, of :func:`switching_step`)."""
 MAX_SWITCHES_PER_STEP = 256
 """Switch events inside one step beyond which the run is called Zeno."""
+MAX_HALVINGS = 60
+"""Halvings of a sub-step in which a contact that just started sliding turns back to
+vr = 0 (beyond them the sub-step is taken whole)."""
 RECORD_WIDTH = 2
 """Integer columns of a transition record before the modes: contact, kind."""
 
@@ -415,11 +418,13 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
     ts = t
     h = dt
     events = 0
+    halved = 0
+    part = False
     if not (known[0] != 0.0 and known[1] == t):
         _event_values(contact, ts, z, p, modes, cout0, cgrad0, g0)
     known[0] = 0.0
     while True:
-        if events > 0:
+        if events > 0 or part:
             _event_values(contact, ts, z, p, modes, cout0, cgrad0, g0)
         _rk4(rhs, jac, ts, h, z, W, p, modes, K, tmp, z1, KW, tmpW, W1, J, tangent)
         _event_values(contact, ts + h, z1, p, modes, cout1, cgrad1, g1)
@@ -433,7 +438,24 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
                 if first < 0 or guess < when:
                     first, when = j, guess
         if first < 0:
+            # a contact that started this sub-step sliding its own way from vr = 0 (just
+            # switched) and ends it back past vr = 0 turned inside: take the sub-step in
+            # parts, so that its return is a crossing from s vr > 0
+            back = False
+            for j in range(nc):
+                if modes[j] != STICK and g0[j] <= 0.0 and g1[j] < 0.0:
+                    back |= _event_rate(cout0, cgrad0, modes, j, K[0]) > 0.0
+            if back and halved < MAX_HALVINGS:
+                h *= 0.5
+                halved += 1
+                continue
             _accept(z, z1, W, W1, tangent)
+            if halved > 0:  # a part: go on from its end to the step's
+                ts = ts + h
+                h = t_end - ts
+                halved = 0
+                part = True
+                continue
             for j in range(nc):
                 g0[j] = g1[j]
                 for c in range(3):
@@ -468,6 +490,7 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
         events += 1
         if events > MAX_SWITCHES_PER_STEP:
             return ZENO
+        halved = 0
         h = t_end - ts
         if not (h > 0.0):
             return events
