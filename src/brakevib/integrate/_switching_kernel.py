@@ -31,15 +31,19 @@ import numpy as np
 from numba import types
 
 from ..model.contacts import SLIP_NEGATIVE, SLIP_POSITIVE, STICK, ContactType, ModeJacobianType, ModeRhsType
-from ..model.system import compiled_on_first_use
+from ..model.system import RhsType, compiled_on_first_use
 from .event import HOLD_MARGIN, MAX_CHATTER, SIMULTANEOUS
 
-KIND_STICK, KIND_SLIP, KIND_REVERSAL = 0, 1, 2
-"""Codes of the switch kinds (``Transition.kind`` ``stick``, ``slip``, ``reversal``)."""
+KIND_STICK, KIND_SLIP, KIND_REVERSAL, KIND_NONE = 0, 1, 2, 3
+"""Codes of the switch kinds (``Transition.kind`` ``stick``, ``slip``, ``reversal``;
+``KIND_NONE``: the contact keeps its mode, no switch)."""
 FINISHED, FLUSH, DIVERGED, ZENO, INCONSISTENT, NOT_FINITE = 0, 1, -2, -5, -6, -7
 """Return codes of :func:`switching_segment` (and, negative, of :func:`switching_step`)."""
 MAX_SWITCHES_PER_STEP = 256
 """Switch events inside one step beyond which the run is called Zeno."""
+MAX_HALVINGS = 60
+"""Halvings of a sub-step in which a contact that just started sliding turns back to
+vr = 0 (beyond them the sub-step is taken whole)."""
 RECORD_WIDTH = 2
 """Integer columns of a transition record before the modes: contact, kind."""
 
@@ -164,7 +168,7 @@ def _settle(contact, t, z, p, modes, cout, cgrad):
 @nb.njit(cache=True)
 def _switch(contact, t, z, p, modes, new, j, cout, cgrad):
     """``event.switch_modes``: ``new`` = the modes after contact ``j``'s event; returns
-    the kind's code, or -1 where no consistent modes exist."""
+    the kind's code (KIND_NONE: ``new`` = ``modes``), or -1 where no consistent modes exist."""
     for i in range(modes.size):
         new[i] = modes[i]
     if modes[j] == STICK:
@@ -180,7 +184,9 @@ def _switch(contact, t, z, p, modes, new, j, cout, cgrad):
         if new[j] == STICK:
             return KIND_STICK
         return KIND_REVERSAL if new[j] != before else KIND_SLIP
-    new[j] = -before
+    new[j] = SLIP_NEGATIVE if cout[j, 1] > 0 else SLIP_POSITIVE  # against the force, as a release
+    if new[j] == before:  # pushed on its own way: it keeps sliding (vr = 0 only to rounding)
+        return KIND_NONE
     return KIND_REVERSAL if _settle(contact, t, z, p, new, cout, cgrad) else -1
 
 
@@ -289,7 +295,9 @@ def _do_switch(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
         kind = _switch(contact, t, z, p, modes, new, j, cout, cgrad)
         if kind < 0:
             return INCONSISTENT
-        if new[j] == STICK:
+        if kind == KIND_NONE:
+            started[j] = 1  # decided at this instant (new = modes): not picked again by _crossed
+        elif new[j] == STICK:
             contact(t, z, p, new, cout, cgrad)
             gg = 0.0
             for i in range(n):
@@ -297,9 +305,10 @@ def _do_switch(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
             vr = cout[j, 0]
             for i in range(n):
                 z[i] = z[i] - vr * cgrad[j, 0, i] / gg
-        if tangent:
+        if tangent and kind != KIND_NONE:
             _jump(rhs, contact, t, z, W, p, modes, new, j, cout, cgrad, fa, fb)
-        _record(rec, t, j, kind, modes, new, z)
+        if kind != KIND_NONE:
+            _record(rec, t, j, kind, modes, new, z)
         for i in range(nc):
             if i != j and new[i] != modes[i]:  # released (or stuck) along with j
                 _record(rec, t, i, _kind(modes[i], new[i]), modes, new, z)
@@ -409,11 +418,13 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
     ts = t
     h = dt
     events = 0
+    halved = 0
+    part = False
     if not (known[0] != 0.0 and known[1] == t):
         _event_values(contact, ts, z, p, modes, cout0, cgrad0, g0)
     known[0] = 0.0
     while True:
-        if events > 0:
+        if events > 0 or part:
             _event_values(contact, ts, z, p, modes, cout0, cgrad0, g0)
         _rk4(rhs, jac, ts, h, z, W, p, modes, K, tmp, z1, KW, tmpW, W1, J, tangent)
         _event_values(contact, ts + h, z1, p, modes, cout1, cgrad1, g1)
@@ -427,10 +438,30 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
                 if first < 0 or guess < when:
                     first, when = j, guess
         if first < 0:
+            # a contact that started this sub-step sliding its own way from vr = 0 (just
+            # switched) and ends it back past vr = 0 turned inside: take the sub-step in
+            # parts, so that its return is a crossing from s vr > 0
+            back = False
+            for j in range(nc):
+                if modes[j] != STICK and g0[j] <= 0.0 and g1[j] < 0.0:
+                    back |= _event_rate(cout0, cgrad0, modes, j, K[0]) > 0.0
+            if back and halved < MAX_HALVINGS:
+                h *= 0.5
+                halved += 1
+                continue
             _accept(z, z1, W, W1, tangent)
-            cout0[:, :] = cout1
-            cgrad0[:, :, :] = cgrad1
-            g0[:] = g1
+            if halved > 0:  # a part: go on from its end to the step's
+                ts = ts + h
+                h = t_end - ts
+                halved = 0
+                part = True
+                continue
+            for j in range(nc):
+                g0[j] = g1[j]
+                for c in range(3):
+                    cout0[j, c] = cout1[j, c]
+                    for i in range(z.size):
+                        cgrad0[j, c, i] = cgrad1[j, c, i]
             known[0] = 1.0
             known[1] = ts + h
             return events
@@ -459,13 +490,14 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
         events += 1
         if events > MAX_SWITCHES_PER_STEP:
             return ZENO
+        halved = 0
         h = t_end - ts
         if not (h > 0.0):
             return events
 
 
 _SEGMENT_SIGNATURE = types.int64(
-    ModeRhsType, ModeJacobianType, ContactType, types.float64[::1], types.float64[:, ::1], types.float64[::1],
+    ModeRhsType, ModeJacobianType, ContactType, RhsType, types.int64, types.float64[::1], types.float64[:, ::1], types.float64[::1],
     types.int64[::1], types.float64, types.float64, types.int64, types.int64, types.int64[::1],
     types.float64[:, ::1], types.int64[:, ::1], types.int64, types.float64[::1],
     types.float64[::1], types.int64[:, ::1], types.float64[:, ::1], types.int64[::1], types.float64[::1],
@@ -502,24 +534,77 @@ def orthonormalise(W, logs):
     return True
 
 
+@nb.njit(cache=True)
+def _slid(velocities, t, z, p, modes, vr):
+    """Whether every contact's vr at ``z`` has its slip mode's sign (g_j > 0 for all j;
+    the contacts slide)."""
+    velocities(t, z, p, vr)
+    good = True
+    for j in range(modes.size):
+        good &= modes[j] * vr[j] > 0.0
+    return good
+
+
+@nb.njit(cache=True)
+def slid_through(rhs, velocities, t, h, z, p, modes, K, tmp, out, vr):
+    """Whether the step of ``h`` from ``t`` is one in which every contact slides and no
+    vr reaches zero at its end: then its RK4 step in the slip modes (``_rk4``'s
+    arithmetic, the first trial of :func:`switching_step`) is the switching step, and
+    ``z`` is advanced in place; otherwise ``z`` is left as it was (redo the step with
+    :func:`switching_step`). The end's vr from the contacts' cheap ``velocities`` kernel,
+    not the contact values and their gradients: a sliding run then costs little more
+    than plain RK4. No tangent vectors."""
+    for j in range(modes.size):
+        if modes[j] == STICK:
+            return False
+    n = z.size
+    half = 0.5 * h
+    rhs(t, z, p, modes, K[0])
+    for i in range(n):
+        tmp[i] = z[i] + half * K[0, i]
+    rhs(t + half, tmp, p, modes, K[1])
+    for i in range(n):
+        tmp[i] = z[i] + half * K[1, i]
+    rhs(t + half, tmp, p, modes, K[2])
+    for i in range(n):
+        tmp[i] = z[i] + h * K[2, i]
+    rhs(t + h, tmp, p, modes, K[3])
+    sixth = h / 6.0
+    for i in range(n):
+        out[i] = z[i] + sixth * (K[0, i] + 2.0 * (K[1, i] + K[2, i]) + K[3, i])
+    if not _slid(velocities, t + h, out, p, modes, vr):
+        return False
+    for i in range(n):
+        z[i] = out[i]
+    return True
+
+
 @compiled_on_first_use(_SEGMENT_SIGNATURE)
-def switching_segment(rhs, jac, contact, z, W, p, modes, t0, dt, n_steps, every, pos, out_states, out_modes,
-                      qr_every, log_r, rec_times, rec_ints, rec_states, rec_count, chatter, bound):  # fmt: skip
+def switching_segment(rhs, jac, contact, velocities, slide, z, W, p, modes, t0, dt, n_steps, every, pos, out_states,
+                      out_modes, qr_every, log_r, rec_times, rec_ints, rec_states, rec_count, chatter, bound):  # fmt: skip
     """Steps ``pos[0]`` .. ``n_steps`` of :func:`switching_step` from ``t0`` (step i at
     t0 + i dt), the state and modes after every ``every`` steps into row ``pos[1]`` of
     ``out_states``/``out_modes``, the tangent vectors orthonormalised every ``qr_every``
-    steps (``log_r`` += log |R_ii|). Returns FINISHED; FLUSH when the transition buffers
-    are half full (empty them, call again); DIVERGED, ZENO, INCONSISTENT or NOT_FINITE
-    (``pos[0]`` is then the failing step)."""
+    steps (``log_r`` += log |R_ii|); with ``slide`` != 0 and no tangent vectors, a step
+    is first tried by :func:`slid_through` (the contacts' ``velocities`` kernel). Returns
+    FINISHED; FLUSH when the transition buffers are half full (empty them, call again);
+    DIVERGED, ZENO, INCONSISTENT or NOT_FINITE (``pos[0]`` is then the failing step)."""
     n = z.size
     ws = workspace(n, modes.size, W.shape[1])
     start = start_values(n, modes.size)
+    vr = np.empty(modes.size)
+    K, tmp, z1 = np.empty((4, n)), np.empty(n), np.empty(n)
+    slide = slide != 0 and W.shape[1] == 0
     rec = (rec_times, rec_ints, rec_states, rec_count)
     while pos[0] < n_steps:
         step = pos[0]
-        code = switching_step(rhs, jac, contact, t0 + step * dt, dt, z, W, p, modes, ws, rec, chatter, start)
-        if code < 0:
-            return code
+        t = t0 + step * dt
+        if slide and slid_through(rhs, velocities, t, dt, z, p, modes, K, tmp, z1, vr):
+            start[3][0] = 0.0  # the start values kept are no longer this step's
+        else:
+            code = switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, start)
+            if code < 0:
+                return code
         for i in range(n):
             if not (abs(z[i]) <= bound):
                 return DIVERGED
