@@ -62,6 +62,8 @@ from numba import types
 from ..dynamics import _kernels
 from ..integrate import _switching_kernel as _switching
 from ..model import brake
+from ..model.brake.stick import mode_rhs as _brake_mode_rhs
+from ..model.brake.stick import modes_hold as _brake_modes_hold
 from ..model.contacts import STICK, ContactType, ModeJacobianType, ModeRhsType
 from ..model.friction import SGN
 from ..model.system import LANES, JacobianType, RhsType, compiled_on_first_use
@@ -923,6 +925,55 @@ def _slid_with_sgn(W, S, M, b, t, dt, ok):
     _vr_signs_kept(W, S, M, b, ok, t + dt, 0, 0.0, -1)
 
 
+@nb.njit(inline="always")
+def _held_step(t, h, z, p, modes, K, tmp, out):
+    """``out`` = the RK4 step of ``h`` from ``z`` in ``modes`` (the arithmetic of
+    :func:`brakevib.integrate._switching_kernel._rk4` with the brake's mode right-hand
+    side inlined); whether every event function is positive at its end
+    (:func:`brakevib.model.brake.stick.modes_hold`), i.e. whether it is the switching step."""
+    n = z.size
+    half = 0.5 * h
+    _brake_mode_rhs(t, z, p, modes, K[0])
+    for i in range(n):
+        tmp[i] = z[i] + half * K[0, i]
+    _brake_mode_rhs(t + half, tmp, p, modes, K[1])
+    for i in range(n):
+        tmp[i] = z[i] + half * K[1, i]
+    _brake_mode_rhs(t + half, tmp, p, modes, K[2])
+    for i in range(n):
+        tmp[i] = z[i] + h * K[2, i]
+    _brake_mode_rhs(t + h, tmp, p, modes, K[3])
+    sixth = h / 6.0
+    for i in range(n):
+        out[i] = z[i] + sixth * (K[0, i] + 2.0 * (K[1, i] + K[2, i]) + K[3, i])
+    return _brake_modes_hold(t + h, out, p, modes)
+
+
+@nb.njit(inline="always")
+def _lane_held_step(S, W, Pl, M, b, j, t, dt, hermite, H, work):
+    """Lane ``j``'s step when a pad sticks: :func:`_held_step` from its start in ``S``
+    (parameters ``Pl[j]``, modes ``M[b, :, j]``), into rows R_Z of ``W`` where no event
+    function crossed zero (with ``hermite``, dz/dt at both ends into ``H``); False, and
+    nothing written, where one did (the switching step's to do)."""
+    K, tmp, y, out, modes = work
+    n = y.size
+    for i in range(modes.size):
+        modes[i] = M[b, i, j]
+    for i in range(n):
+        y[i] = S[i * L + j]
+    p = Pl[j]
+    if not _held_step(t, dt, y, p, modes, K, tmp, out):
+        return False
+    for i in range(n):
+        W[(R_Z + i) * L + j] = out[i]
+    if hermite:
+        _brake_mode_rhs(t + dt, out, p, modes, tmp)
+        for i in range(n):
+            H[(n + i) * L + j] = K[0, i]
+            H[(2 * n + i) * L + j] = tmp[i]
+    return True
+
+
 @compiled_on_first_use(_CONTACT_SIGNATURE, nogil=True, error_model="numpy")
 def brake_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times,
                              counts, R, lyap, status):  # fmt: skip
@@ -930,7 +981,9 @@ def brake_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, no
     ``contact``), bit for bit, faster: each step runs the block's SIMD sgn step
     (:func:`_brake_step`, every lane's law of the sgn kind), keeps it for the lanes where
     it is the switching step (:func:`_slid_with_sgn`: sliding throughout, no sign change of
-    vr), and redoes the others from their start with the switching step. Not for
+    vr), steps the lanes with a sticking pad by :func:`_lane_held_step` (the mode step,
+    inlined, kept where no event function crossed zero) and redoes the others from their
+    start with the switching step. Not for
     Lyapunov exponents (:func:`contact_ensemble` carries the tangent vector)."""
     n, n_par, nc = _BN, P.shape[1], M.shape[1]
     W = np.empty(R_ROWS * L)
@@ -951,10 +1004,15 @@ def brake_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, no
     obs_unit = _unit_rows(obs)
     hermite = mode == POINCARE and config[C_HERMITE] != 0
     H = np.empty(3 * n * L)
+    Pl = np.empty((L, n_par))  # the block's parameters by lane
+    held = (np.empty((4, n)), np.empty(n), np.empty(n), np.empty(n), np.empty(nc, dtype=np.int64))
     arrays = (Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status)
     for b in range(Z.shape[0]):
         _load(W, 0, P, b)
         _load(W, R_Z, Z, b)
+        for j in range(L):
+            for i in range(n_par):
+                Pl[j, i] = P[b, i, j]
         chatter[:, :] = 0.0
         start[3][:, :] = 0.0
         mem = np.zeros((4, L))
@@ -985,6 +1043,10 @@ def brake_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, no
             if redo > 0:
                 for j in range(L):
                     if kept[j]:
+                        continue
+                    if (M[b, 0, j] == STICK or M[b, 1, j] == STICK) and _lane_held_step(S, W, Pl, M, b, j, t, dt,
+                                                                                          hermite, H, held):
+                        start[3][j, 0] = 0.0
                         continue
                     code = _lane_switching_step(rhs, jac, contact, S, W, R_Z, P, M, b, j, t, dt, V, ws, rec, chatter,
                                                 start, hermite, H, (par, modes, y, f0))  # fmt: skip

@@ -120,13 +120,32 @@ def _sliding_force(law, mode, vr, normal, mu_s, mu_m, alpha, beta, eps, delta):
     return sliding_friction(law, vr, float(mode), mu_s, mu_m, alpha, beta, delta) * normal
 
 
-@mode_rhs_kernel
-def brake_mode_rhs(t, z, p, modes, dz):
+@nb.njit(cache=True, inline="always")
+def mode_rhs(t, z, p, modes, dz):
+    """dz/dt in ``modes`` (:func:`brake_mode_rhs`, inlined where it is called directly)."""
     if modes[0] == SMOOTH and modes[1] == SMOOTH:
         _smooth_rhs(t, z, p, dz)
         return
     f1, f3, n1, n3 = _mode_force_values(t, z, p, modes)
     _equations(z, p, f1, f1, f3, f3, n1, n3, n3, dz)
+
+
+@nb.njit(cache=True, inline="always")
+def modes_hold(t, z, p, modes):
+    """Whether every event function of :func:`brake_contact` in ``modes`` is positive at
+    ``z`` (same arithmetic, no gradients): each sticking pad's force strictly inside the
+    cone mu_s N - |F| > 0, each sliding one's vr of its mode's sign."""
+    f1, f3, n1, n3 = _mode_force_values(t, z, p, modes)
+    v, _ = disc_speed(t, p)
+    mu_s = p[MU_S]
+    g1 = mu_s * n1 - abs(f1) if modes[0] == STICK else modes[0] * (z[6] - v - z[8])
+    g3 = mu_s * n3 - abs(f3) if modes[1] == STICK else modes[1] * (z[10] - v - z[8])
+    return g1 > 0.0 and g3 > 0.0
+
+
+@mode_rhs_kernel
+def brake_mode_rhs(t, z, p, modes, dz):
+    mode_rhs(t, z, p, modes, dz)
 
 
 @mode_jacobian_kernel
