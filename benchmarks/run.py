@@ -22,7 +22,8 @@ Measured, on the machine at hand:
    (2e7 RK4 steps, its record streamed to the file); ``--only memory`` runs only this.
 10. the ``auto`` treatment on the ensemble engine (``run_ensemble(..., switching=True)``):
     lane-steps per second of a sliding sweep (6 kN) and of a stick-slip sweep (15 kN) of
-    the same size and step, against today's ``sgn`` sliding sweep, and their ratios;
+    the same size and step, against today's ``sgn`` sliding sweep, and their ratios; one
+    sliding trajectory by ``run_switching`` against plain ``sgn`` RK4 (process CPU time);
     ``--only switching`` runs only this.
 """
 
@@ -136,7 +137,9 @@ def _speed_sweep(pressure: float, n: int, friction) -> tuple[np.ndarray, np.ndar
 def bench_switching(n: int = 64, n_steps: int = 50_000, dt: float = 1e-6, threads: int = 1) -> dict:
     """Lane-steps per second of the ``auto`` treatment (stick/slip switches located in the
     step) on the engine: a 6 kN sliding sweep and a 15 kN stick-slip sweep (after 0.2 s,
-    untimed, on their cycles), against the sgn sliding sweep of the same size and step."""
+    untimed, on their cycles), against the sgn sliding sweep of the same size and step;
+    and one sliding trajectory by ``run_switching`` against plain sgn RK4."""
+    from brakevib.integrate.switching import run_switching
     from brakevib.model.friction import FrictionLaw as Law
 
     def cpu_seconds(run, repeat=3):  # CPU time of this process: steadier than wall time on shared CPUs
@@ -160,6 +163,15 @@ def bench_switching(n: int = 64, n_steps: int = 50_000, dt: float = 1e-6, thread
                                                                          modes=modes, threads=threads))  # fmt: skip
     for key in ("sgn_sliding", "auto_sliding", "auto_stick_slip"):
         out[f"{key}_steps_per_second"] = n * n_steps / out[f"{key}_seconds"]
+    # one trajectory, all sliding (4 kN, 40 km/h, 1 s): run_switching against plain sgn RK4
+    p_auto, p_sgn, z0 = pack(SLIDING, Law.of("cubic", "event")), pack(SLIDING, SGN), sliding_state()
+    single, rows = 1_000_000, np.empty((1000, 12))
+    run_switching(BRAKE, p_auto, z0, dt=dt, n_steps=10)
+    out["single_sgn_seconds"] = cpu_seconds(lambda: rk4_segment(BRAKE.rhs, z0.copy(), p_sgn, 0.0, dt, 1000, 1000, rows,
+                                                                1e3))  # fmt: skip
+    out["single_auto_seconds"] = cpu_seconds(lambda: run_switching(BRAKE, p_auto, z0, dt=dt, n_steps=single, every=1000))
+    out["single_steps"] = single
+    out["single_auto_over_sgn"] = out["single_auto_seconds"] / out["single_sgn_seconds"]
     out["auto_sliding_over_sgn_sliding"] = out["auto_sliding_seconds"] / out["sgn_sliding_seconds"]
     out["auto_stick_slip_over_sgn_sliding"] = out["auto_stick_slip_seconds"] / out["sgn_sliding_seconds"]
     out["auto_stick_slip_over_auto_sliding"] = out["auto_stick_slip_seconds"] / out["auto_sliding_seconds"]
@@ -173,7 +185,10 @@ def report_switching(results: dict) -> None:
           f"{sw['sgn_sliding_steps_per_second']:.3g}, auto sliding {sw['auto_sliding_steps_per_second']:.3g} "
           f"({sw['auto_sliding_over_sgn_sliding']:.2f}x the time), auto stick-slip (15 kN) "
           f"{sw['auto_stick_slip_steps_per_second']:.3g} ({sw['auto_stick_slip_over_sgn_sliding']:.2f}x the sgn "
-          f"sliding sweep's time, {sw['auto_stick_slip_over_auto_sliding']:.2f}x the auto sliding one's)")  # fmt: skip
+          f"sliding sweep's time, {sw['auto_stick_slip_over_auto_sliding']:.2f}x the auto sliding one's); one "
+          f"trajectory sliding (4 kN, 40 km/h, {sw['single_steps']} steps): run_switching "
+          f"{sw['single_steps'] / sw['single_auto_seconds']:.3g} steps/s, plain sgn RK4 "
+          f"{sw['single_steps'] / sw['single_sgn_seconds']:.3g} ({sw['single_auto_over_sgn']:.2f}x the time)")  # fmt: skip
 
 
 def bifurcation_command(count: int = 201) -> list[str]:

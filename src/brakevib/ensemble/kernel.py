@@ -931,21 +931,7 @@ def _held_step(t, h, z, p, modes, K, tmp, out):
     :func:`brakevib.integrate._switching_kernel._rk4` with the brake's mode right-hand
     side inlined); whether every event function is positive at its end
     (:func:`brakevib.model.brake.stick.modes_hold`), i.e. whether it is the switching step."""
-    n = z.size
-    half = 0.5 * h
-    _brake_mode_rhs(t, z, p, modes, K[0])
-    for i in range(n):
-        tmp[i] = z[i] + half * K[0, i]
-    _brake_mode_rhs(t + half, tmp, p, modes, K[1])
-    for i in range(n):
-        tmp[i] = z[i] + half * K[1, i]
-    _brake_mode_rhs(t + half, tmp, p, modes, K[2])
-    for i in range(n):
-        tmp[i] = z[i] + h * K[2, i]
-    _brake_mode_rhs(t + h, tmp, p, modes, K[3])
-    sixth = h / 6.0
-    for i in range(n):
-        out[i] = z[i] + sixth * (K[0, i] + 2.0 * (K[1, i] + K[2, i]) + K[3, i])
+    _switching.rk4_modes(_brake_mode_rhs, t, h, z, p, modes, K, tmp, out)
     return _brake_modes_hold(t + h, out, p, modes)
 
 

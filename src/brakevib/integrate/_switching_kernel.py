@@ -505,6 +505,28 @@ def orthonormalise(W, logs):
     return True
 
 
+@nb.njit(cache=True, inline="always")
+def rk4_modes(rhs, t, h, z, p, modes, K, tmp, out):
+    """``out`` = one RK4 step of ``h`` from ``z`` in ``modes``, no tangent vectors:
+    :func:`_rk4`'s arithmetic, unrolled and inlined (``rhs`` a first-class mode kernel,
+    or a compiled mode right-hand side named directly, which is then inlined too)."""
+    n = z.size
+    half = 0.5 * h
+    rhs(t, z, p, modes, K[0])
+    for i in range(n):
+        tmp[i] = z[i] + half * K[0, i]
+    rhs(t + half, tmp, p, modes, K[1])
+    for i in range(n):
+        tmp[i] = z[i] + half * K[1, i]
+    rhs(t + half, tmp, p, modes, K[2])
+    for i in range(n):
+        tmp[i] = z[i] + h * K[2, i]
+    rhs(t + h, tmp, p, modes, K[3])
+    sixth = h / 6.0
+    for i in range(n):
+        out[i] = z[i] + sixth * (K[0, i] + 2.0 * (K[1, i] + K[2, i]) + K[3, i])
+
+
 @nb.njit(cache=True)
 def _slid(velocities, t, z, p, modes, vr):
     """Whether every contact's vr at ``z`` has its slip mode's sign (g_j > 0 for all j;
@@ -528,24 +550,10 @@ def slid_through(rhs, velocities, t, h, z, p, modes, K, tmp, out, vr):
     for j in range(modes.size):
         if modes[j] == STICK:
             return False
-    n = z.size
-    half = 0.5 * h
-    rhs(t, z, p, modes, K[0])
-    for i in range(n):
-        tmp[i] = z[i] + half * K[0, i]
-    rhs(t + half, tmp, p, modes, K[1])
-    for i in range(n):
-        tmp[i] = z[i] + half * K[1, i]
-    rhs(t + half, tmp, p, modes, K[2])
-    for i in range(n):
-        tmp[i] = z[i] + h * K[2, i]
-    rhs(t + h, tmp, p, modes, K[3])
-    sixth = h / 6.0
-    for i in range(n):
-        out[i] = z[i] + sixth * (K[0, i] + 2.0 * (K[1, i] + K[2, i]) + K[3, i])
+    rk4_modes(rhs, t, h, z, p, modes, K, tmp, out)
     if not _slid(velocities, t + h, out, p, modes, vr):
         return False
-    for i in range(n):
+    for i in range(z.size):
         z[i] = out[i]
     return True
 
