@@ -121,8 +121,7 @@ def _sliding_force(law, mode, vr, normal, mu_s, mu_m, alpha, beta, eps, delta):
 
 
 @nb.njit(cache=True, inline="always")
-def mode_rhs(t, z, p, modes, dz):
-    """dz/dt in ``modes`` (:func:`brake_mode_rhs`, inlined where it is called directly)."""
+def _mode_rhs(t, z, p, modes, dz):
     if modes[0] == SMOOTH and modes[1] == SMOOTH:
         _smooth_rhs(t, z, p, dz)
         return
@@ -130,7 +129,14 @@ def mode_rhs(t, z, p, modes, dz):
     _equations(z, p, f1, f1, f3, f3, n1, n3, n3, dz)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
+def mode_rhs(t, z, p, modes, dz):
+    """dz/dt in ``modes`` (:func:`brake_mode_rhs`), for kernels that call it directly; not
+    inlined by numba (its copies at every call site cost minutes of compile time)."""
+    _mode_rhs(t, z, p, modes, dz)
+
+
+@nb.njit(cache=True)
 def modes_hold(t, z, p, modes):
     """Whether every event function of :func:`brake_contact` in ``modes`` is positive at
     ``z`` (same arithmetic, no gradients): each sticking pad's force strictly inside the
@@ -145,7 +151,7 @@ def modes_hold(t, z, p, modes):
 
 @mode_rhs_kernel
 def brake_mode_rhs(t, z, p, modes, dz):
-    mode_rhs(t, z, p, modes, dz)
+    _mode_rhs(t, z, p, modes, dz)
 
 
 @mode_jacobian_kernel
