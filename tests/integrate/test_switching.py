@@ -166,3 +166,35 @@ def test_bad_input_and_divergence():
         run_switching(BRAKE, p, z0, dt=-1.0, n_steps=10)
     with pytest.raises(DivergenceError, match="left the box"):
         run_switching(BRAKE, p, z0, dt=1e-6, n_steps=10, bound=1e-9)
+
+
+def test_the_cheap_contact_checks_are_the_contact_kernels_event_functions():
+    """The shortcuts of the sliding and sticking steps (the contacts' ``velocities`` kernel,
+    the brake's ``modes_hold``) decide as the event functions of the contact kernel do, on
+    states around the 15 kN cycle in every mode pair, both outcomes occurring."""
+    from brakevib.model.belt import BELT_CONTACTS
+    from brakevib.model.brake.stick import modes_hold
+
+    p, z0 = brake_start(10.0)
+    rng = np.random.default_rng(7)
+    outcomes = set()
+    for _ in range(40):
+        z = z0 + rng.normal(size=12) * np.r_[np.full(6, 1e-6), np.full(6, 0.05)]
+        t = rng.uniform(0.0, 0.1)
+        vr = np.empty(2)
+        BRAKE_CONTACTS.velocities(t, z, p, vr)
+        for m in (-1, 0, 1):
+            for n in (-1, 0, 1):
+                modes = np.array([m, n], dtype=np.int64)
+                out, grad = np.zeros((2, 3)), np.zeros((2, 3, 12))
+                BRAKE_CONTACTS.contact(t, z, p, modes, out, grad)
+                assert np.array_equal(vr, out[:, 0])
+                g = [out[j, 2] - abs(out[j, 1]) if modes[j] == STICK else modes[j] * out[j, 0] for j in range(2)]
+                holds = modes_hold(t, z, p, modes)
+                assert holds == (min(g) > 0.0)
+                outcomes.add((STICK in modes, holds))
+    assert outcomes == {(True, True), (True, False), (False, True), (False, False)}
+    vb, out = np.empty(1), np.zeros((1, 3))
+    BELT_CONTACTS.velocities(0.0, np.array([0.3, -0.1]), BELT_P, vb)
+    BELT_CONTACTS.contact(0.0, np.array([0.3, -0.1]), BELT_P, np.array([-1]), out, np.zeros((1, 3, 2)))
+    assert vb[0] == out[0, 0]
