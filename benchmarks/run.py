@@ -22,7 +22,8 @@ Measured, on the machine at hand:
    (2e7 RK4 steps, its record streamed to the file); ``--only memory`` runs only this.
 10. the ``auto`` treatment on the ensemble engine (``run_ensemble(..., switching=True)``):
     lane-steps per second of a sliding sweep (6 kN) and of a stick-slip sweep (15 kN) of
-    the same size and step, against today's ``sgn`` sliding sweep, and their ratios;
+    the same size and step, against today's ``sgn`` sliding sweep, and their ratios; the
+    same with tangent Lyapunov exponents (``tangent_...``);
     ``--only switching`` runs only this.
 """
 
@@ -148,21 +149,29 @@ def bench_switching(n: int = 64, n_steps: int = 50_000, dt: float = 1e-6, thread
         return best
 
     reducer = Reducer(samples="maxima", coordinate=STATE_NAMES.index("x2"), capacity=64, transient=n_steps // 2)
+    tangent = Reducer(samples="maxima", coordinate=STATE_NAMES.index("x2"), capacity=64, transient=n_steps // 2,
+                      lyapunov_every=100, lyapunov_method="tangent")  # fmt: skip
     out = {"trajectories": n, "steps": n_steps, "dt": dt, "threads": threads, "clock": "process CPU time"}
     P, Z = _speed_sweep(6000.0, n, SGN)
     run_ensemble(BRAKE, P[:8], Z[:8], dt, 100, threads=threads)
-    out["sgn_sliding_seconds"] = cpu_seconds(lambda: run_ensemble(BRAKE, P, Z, dt, n_steps, reducer, threads=threads))
+    run_ensemble(BRAKE, P[:8], Z[:8], dt, 100, Reducer(lyapunov_every=10, lyapunov_method="tangent"), threads=threads)
+    for prefix, red in (("", reducer), ("tangent_", tangent)):
+        out[f"{prefix}sgn_sliding_seconds"] = cpu_seconds(lambda: run_ensemble(BRAKE, P, Z, dt, n_steps, red,
+                                                                               threads=threads))  # fmt: skip
     for label, pressure in (("sliding", 6000.0), ("stick_slip", 15000.0)):
-        P, Z = _speed_sweep(pressure, n, Law.of("cubic", "event"))
-        settled = run_ensemble(BRAKE, P, Z, dt, 200_000, switching=True, threads=threads)
-        Z, modes = settled.final_state, settled.modes
-        out[f"auto_{label}_seconds"] = cpu_seconds(lambda: run_ensemble(BRAKE, P, Z, dt, n_steps, reducer, switching=True,
-                                                                         modes=modes, threads=threads))  # fmt: skip
-    for key in ("sgn_sliding", "auto_sliding", "auto_stick_slip"):
-        out[f"{key}_steps_per_second"] = n * n_steps / out[f"{key}_seconds"]
-    out["auto_sliding_over_sgn_sliding"] = out["auto_sliding_seconds"] / out["sgn_sliding_seconds"]
-    out["auto_stick_slip_over_sgn_sliding"] = out["auto_stick_slip_seconds"] / out["sgn_sliding_seconds"]
-    out["auto_stick_slip_over_auto_sliding"] = out["auto_stick_slip_seconds"] / out["auto_sliding_seconds"]
+        Pa, Za = _speed_sweep(pressure, n, Law.of("cubic", "event"))
+        settled = run_ensemble(BRAKE, Pa, Za, dt, 200_000, switching=True, threads=threads)
+        Za, modes = settled.final_state, settled.modes
+        for prefix, red in (("", reducer), ("tangent_", tangent)):
+            out[f"{prefix}auto_{label}_seconds"] = cpu_seconds(lambda: run_ensemble(
+                BRAKE, Pa, Za, dt, n_steps, red, switching=True, modes=modes, threads=threads))  # fmt: skip
+    for prefix in ("", "tangent_"):
+        for key in ("sgn_sliding", "auto_sliding", "auto_stick_slip"):
+            out[f"{prefix}{key}_steps_per_second"] = n * n_steps / out[f"{prefix}{key}_seconds"]
+        sgn, sliding, sticking = (out[f"{prefix}{key}_seconds"] for key in ("sgn_sliding", "auto_sliding", "auto_stick_slip"))
+        out[f"{prefix}auto_sliding_over_sgn_sliding"] = sliding / sgn
+        out[f"{prefix}auto_stick_slip_over_sgn_sliding"] = sticking / sgn
+        out[f"{prefix}auto_stick_slip_over_auto_sliding"] = sticking / sliding
     return out
 
 
@@ -174,6 +183,10 @@ def report_switching(results: dict) -> None:
           f"({sw['auto_sliding_over_sgn_sliding']:.2f}x the time), auto stick-slip (15 kN) "
           f"{sw['auto_stick_slip_steps_per_second']:.3g} ({sw['auto_stick_slip_over_sgn_sliding']:.2f}x the sgn "
           f"sliding sweep's time, {sw['auto_stick_slip_over_auto_sliding']:.2f}x the auto sliding one's)")  # fmt: skip
+    print(f"    with tangent Lyapunov exponents: sgn sliding {sw['tangent_sgn_sliding_steps_per_second']:.3g}, auto sliding "
+          f"{sw['tangent_auto_sliding_steps_per_second']:.3g} ({sw['tangent_auto_sliding_over_sgn_sliding']:.2f}x the "
+          f"time), auto stick-slip {sw['tangent_auto_stick_slip_steps_per_second']:.3g} "
+          f"({sw['tangent_auto_stick_slip_over_sgn_sliding']:.2f}x the sgn sliding time)")  # fmt: skip
 
 
 def bifurcation_command(count: int = 201) -> list[str]:

@@ -80,6 +80,44 @@ def test_brake_simd_path_equals_the_per_lane_path_bit_for_bit(brakes):
         assert np.array_equal(a.sample_times, b.sample_times, equal_nan=True)
 
 
+def test_brake_simd_tangent_path_equals_the_per_lane_path_bit_for_bit(brakes):
+    """The tangent method on the brake's own kernel (SIMD sgn steps of the state and its
+    tangent vector, kept where they are the slip modes' steps; the mode step or the
+    switching step, saltation jumps included, elsewhere) gives the per-lane kernel's
+    numbers and every lane's run alone, for each law of the sgn kind, sliding (6 kN) or
+    sticking (15 kN)."""
+    P, Z = brakes
+    rng = np.random.default_rng(1)
+    for law in (FrictionLaw.of("cubic", "event"), FrictionLaw.of("decaying", "event", delta=0.5),
+                FrictionLaw.of("coulomb", "event")):  # fmt: skip
+        for kmh in (10.0, 50.0):
+            params = BrakeParameters().with_(pressure=6000.0, speed=kmh / 3.6)
+            z0 = steady_sliding(params, law)
+            z0[6:] += rng.normal(size=6) * 1e-3
+            P = np.vstack([P, pack(params, law)])
+            Z = np.vstack([Z, z0])
+    n_steps, every = 12_000, 40
+    direction = tuple(np.full(12, 12**-0.5))
+    for reducer in (Reducer(samples="strobe", coordinate=2, capacity=n_steps // every, strobe_every=every,
+                            lyapunov_every=every, lyapunov_method="tangent", lyapunov_direction=direction,
+                            observables=((0.0,) * 8 + (1.0,) + (0.0,) * 3,)),
+                    Reducer(samples="poincare", coordinate=2, plane=(0.0,) * 8 + (1.0,) + (0.0,) * 3, direction=1,
+                            capacity=200, interpolation="hermite", lyapunov_every=every, lyapunov_method="tangent",
+                            lyapunov_blocks=4)):  # fmt: skip
+        fast = run_ensemble(BRAKE, P, Z, DT, n_steps, reducer, switching=True, threads=1)
+        generic = run_ensemble(BRAKE, P, Z, DT, n_steps, reducer, switching=True, threads=1, path="generic")
+        assert (fast.status == -1).all() and fast.sample_count.min() > 0
+        for key in ("final_state", "samples", "sample_times", "ranges", "modes", "lyapunov_sums"):
+            assert np.array_equal(getattr(fast, key), getattr(generic, key), equal_nan=True), key
+        strobed = fast if reducer.samples == "strobe" else strobed
+    for i in (0, 8, 9, 12, 14):  # stick-slip, then sliding under each law
+        alone = run_switching(BRAKE, P[i], Z[i], dt=DT, n_steps=n_steps, every=every,
+                              tangent=np.array(direction)[:, None], qr_every=every)  # fmt: skip
+        assert np.array_equal(strobed.final_state[i], alone.final_state)
+        assert np.array_equal(strobed.samples[i], alone.states[1:, 2])
+        assert strobed.lyapunov_sums[i, 0] == alone.log_r[0]
+
+
 def test_belt_benchmark_cycle_on_the_ensemble_engine():
     """Period and amplitude of the benchmark cycle from Hermite-located Poincare crossings of
     q' = 0 (the extremes of q) against the piecewise solution: 12.0010312948 s, 0.844688683 m."""

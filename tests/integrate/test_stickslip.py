@@ -163,6 +163,9 @@ def test_brake_mode_kernels_agree_with_the_smooth_model_and_finite_differences(b
     sliding = [SLIP_NEGATIVE if vr1 < 0 else SLIP_POSITIVE, SLIP_NEGATIVE if vr3 < 0 else SLIP_POSITIVE]
     assert np.array_equal(rhs(z, sliding), BRAKE.f(0.0, z, p))  # sliding phases are the sgn law
     assert np.array_equal(rhs(z, [SMOOTH, SMOOTH]), BRAKE.f(0.0, z, p))
+    J = np.zeros((12, 12))
+    BRAKE_CONTACTS.jacobian(0.0, z, p, np.array(sliding, dtype=np.int64), J)
+    assert np.array_equal(J, BRAKE.jac(0.0, z, p))  # and so is their Jacobian (the SIMD sgn tangent step is theirs)
     for modes in (sliding, [STICK, sliding[1]], [sliding[0], STICK], [STICK, STICK]):
         m = np.array(modes, dtype=np.int64)
         J = np.zeros((12, 12))

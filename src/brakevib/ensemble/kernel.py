@@ -1056,3 +1056,130 @@ def brake_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, no
             if _after_step(W, R_Z, Zn, n, b, step, arrays, obs_unit, mem, H) == 0:
                 break
         _store(W, R_Z, Z, b)
+
+
+@nb.njit(inline="always")
+def _lane_held_tangent_step(rhs, jac, S, SV, W, Pl, M, b, j, t, dt, hermite, H, work):
+    """:func:`_lane_held_step` with the lane's tangent vector (its start in ``SV``, into
+    rows R_V of ``W``): the first trial of the switching step
+    (:func:`brakevib.integrate._switching_kernel._rk4`, the mode kernels ``rhs``/``jac``),
+    kept where no event function crossed zero; False, and nothing written, where one did."""
+    K, tmp, y, out, modes, V, KW, tmpW, Vout, J = work
+    n = y.size
+    for i in range(modes.size):
+        modes[i] = M[b, i, j]
+    for i in range(n):
+        y[i] = S[i * L + j]
+        V[i, 0] = SV[i * L + j]
+    p = Pl[j]
+    _switching._rk4(rhs, jac, t, dt, y, V, p, modes, K, tmp, out, KW, tmpW, Vout, J, True)
+    if not _brake_modes_hold(t + dt, out, p, modes):
+        return False
+    for i in range(n):
+        W[(R_Z + i) * L + j] = out[i]
+        W[(R_V + i) * L + j] = Vout[i, 0]
+    if hermite:
+        rhs(t + dt, out, p, modes, tmp)
+        for i in range(n):
+            H[(n + i) * L + j] = K[0, i]
+            H[(2 * n + i) * L + j] = tmp[i]
+    return True
+
+
+@compiled_on_first_use(_CONTACT_SIGNATURE, nogil=True, error_model="numpy")
+def brake_switching_tangent_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, normal, weights, obs, samples,
+                                     times, counts, R, lyap, status):  # fmt: skip
+    """:func:`brake_switching_ensemble` for the tangent method, bit for bit
+    :func:`contact_ensemble`: each step runs the block's SIMD sgn step of the state and
+    its tangent vector (:func:`_brake_tangent_step`) and keeps it for the lanes that slid
+    throughout with no sign change of vr (:func:`_slid_with_sgn`; there the sgn
+    Jacobian is the slip modes' one, :func:`brakevib.model.brake.scalar._directed_jacobian`);
+    lanes with a sticking pad take the mode step with the tangent vector
+    (:func:`_lane_held_tangent_step`) where no event function crossed zero; the others
+    are redone from their start, state and vector, by the switching step (saltation
+    jumps included). A stopped lane stays where it stopped."""
+    n, n_par, nc = _BN, P.shape[1], M.shape[1]
+    W = np.empty(R_ROWS * L)
+    S = np.empty(n * L)  # the block's state and tangent vector at the step's start
+    SV = np.empty(n * L)
+    y = np.empty(n)
+    par = np.empty(n_par)
+    modes = np.empty(nc, dtype=np.int64)
+    kept = np.empty(L, dtype=np.bool_)
+    dt, t_start = fconfig[F_DT], fconfig[F_T0]
+    transient, mode, law = config[C_TRANSIENT], config[C_MODE], config[C_LAW]
+    V = np.empty((n, 1))
+    ws = _switching.workspace(n, nc, 1)
+    rec = (np.empty(0), np.empty((0, 0), dtype=np.int64), np.empty((0, 0)), np.zeros(1, dtype=np.int64))
+    chatter = np.zeros((L, 3))
+    start = (np.zeros((L, nc, 3)), np.zeros((L, nc, 3, n)), np.zeros((L, nc)), np.zeros((L, 2)))
+    f0 = np.empty(n)
+    obs_unit = _unit_rows(obs)
+    hermite = mode == POINCARE and config[C_HERMITE] != 0
+    H = np.empty(3 * n * L)
+    Pl = np.empty((L, n_par))
+    held = (np.empty((4, n)), np.empty(n), np.empty(n), np.empty(n), np.empty(nc, dtype=np.int64), np.empty((n, 1)),
+            np.empty((4, n, 1)), np.empty((n, 1)), np.empty((n, 1)), np.zeros((n, n)))  # fmt: skip
+    arrays = (Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status)
+    Zn = W[R_V * L : (R_V + n) * L]  # the tangent vector's rows, as _after_step reads them
+    for b in range(Z.shape[0]):
+        _load(W, 0, P, b)
+        _load(W, R_Z, Z, b)
+        _load(W, R_V, Zp, b)
+        for j in range(L):
+            for i in range(n_par):
+                Pl[j, i] = P[b, i, j]
+        chatter[:, :] = 0.0
+        start[3][:, :] = 0.0
+        mem = np.zeros((4, L))
+        for step in range(config[C_STEPS]):
+            if step == transient and mode != NO_SAMPLES:
+                _start_record(W, R_Z, n, mem, normal, fconfig[F_OFFSET], config[C_COORDINATE])
+            t = t_start + step * dt
+            for q in range(n * L):
+                S[q] = W[R_Z * L + q]
+                SV[q] = W[R_V * L + q]
+            _brake_tangent_step(W, t, dt, law)
+            if hermite:
+                for q in range(n * L):
+                    H[q] = S[q]
+                    H[n * L + q] = W[R_K1 * L + q]
+            _slid_with_sgn(W, S, M, b, t, dt, kept)
+            redo = 0
+            for j in range(L):
+                kept[j] = kept[j] and status[b * L + j] < 0
+                redo += 0 if kept[j] else 1
+                if kept[j]:
+                    start[3][j, 0] = 0.0
+            if hermite:
+                for q in range(n * L):
+                    W[R_T * L + q] = W[R_Z * L + q]
+                _brake_stage(W, t + dt, law)
+                for q in range(n * L):
+                    H[2 * n * L + q] = W[R_KS * L + q]
+            if redo > 0:
+                for j in range(L):
+                    if kept[j]:
+                        continue
+                    if status[b * L + j] >= 0:  # stopped: back to where it was
+                        for i in range(n):
+                            W[(R_Z + i) * L + j] = S[i * L + j]
+                            W[(R_V + i) * L + j] = SV[i * L + j]
+                        continue
+                    if (M[b, 0, j] == STICK or M[b, 1, j] == STICK) and _lane_held_tangent_step(
+                            rhs, jac, S, SV, W, Pl, M, b, j, t, dt, hermite, H, held):  # fmt: skip
+                        start[3][j, 0] = 0.0
+                        continue
+                    for i in range(n):
+                        V[i, 0] = SV[i * L + j]
+                    code = _lane_switching_step(rhs, jac, contact, S, W, R_Z, P, M, b, j, t, dt, V, ws, rec, chatter,
+                                                start, hermite, H, (par, modes, y, f0))  # fmt: skip
+                    for i in range(n):
+                        W[(R_V + i) * L + j] = V[i, 0]
+                    if code < 0:
+                        status[b * L + j] = step + 1
+                rec[3][0] = 0
+            if _after_step(W, R_Z, Zn, n, b, step, arrays, obs_unit, mem, H) == 0:
+                break
+        _store(W, R_Z, Z, b)
+        _store(W, R_V, Zp, b)

@@ -324,7 +324,7 @@ def run_ensemble(
     if switching:
         cs = system.contacts
         lead = (M,)
-        own = None if path == "generic" or tangent or system.fast_path is None else system.fast_path.switching_kernel()
+        own = None if path == "generic" or system.fast_path is None else system.fast_path.switching_kernel(tangent)
         codes = np.unique(P[:, system.parameter_names.index(LAW_PARAMETER)]) if LAW_PARAMETER in \
             system.parameter_names else np.empty(0)  # fmt: skip
         if np.isin(codes, TANH_CODES).any():  # its SIMD step is the sgn one: the slip modes' field under sgn laws only

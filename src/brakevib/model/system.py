@@ -197,6 +197,9 @@ class FastPath:
     """Its kernel for stick/slip switching runs (the signature of
     :func:`brakevib.ensemble.kernel.contact_ensemble`, without Lyapunov exponents); empty:
     they run on ``contact_ensemble``."""
+    switching_tangent: str = ""
+    """Its kernel for stick/slip switching runs with the tangent method (same signature);
+    empty: they run on ``contact_ensemble``."""
 
     def kernel(self, tangent: bool = False) -> Callable | None:
         import importlib
@@ -204,10 +207,11 @@ class FastPath:
         name = self.tangent if tangent else self.plain
         return getattr(importlib.import_module(self.module), name) if name else None
 
-    def switching_kernel(self) -> Callable | None:
+    def switching_kernel(self, tangent: bool = False) -> Callable | None:
         import importlib
 
-        return getattr(importlib.import_module(self.module), self.switching) if self.switching else None
+        name = self.switching_tangent if tangent else self.switching
+        return getattr(importlib.import_module(self.module), name) if name else None
 
 
 def pack_parameters(system_name: str, names: tuple[str, ...], defaults: tuple[float, ...],

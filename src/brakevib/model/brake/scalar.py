@@ -9,7 +9,7 @@ import numba as nb
 import numpy as np
 
 from ...errors import ParameterError
-from ..friction import FrictionLaw, friction_coefficient, friction_coefficient_slope
+from ..friction import FrictionLaw, friction_coefficient, friction_coefficient_slope, sliding_friction, sliding_friction_slope
 from ..parameters import BrakeParameters
 from ..speed_profile import SpeedProfile
 from ..system import jacobian_kernel, pack_parameters, rhs_kernel
@@ -161,22 +161,31 @@ def brake_rhs(t, z, p, dz):
 
 
 @nb.njit(cache=True, inline="always")
+def _pad_friction(law, vr, direction, mu_s, mu_m, alpha, beta, eps, delta):
+    """mu and d mu / d vr of one pad: the law's own sgn/tanh treatment (``direction`` 0.0)
+    or sliding in ``direction`` (+-1.0, :func:`sliding_friction`: a slip mode)."""
+    if direction == 0.0:
+        return (friction_coefficient(law, vr, mu_s, mu_m, alpha, beta, eps, delta),
+                friction_coefficient_slope(law, vr, mu_s, mu_m, alpha, beta, eps, delta))  # fmt: skip
+    return (sliding_friction(law, vr, direction, mu_s, mu_m, alpha, beta, delta),
+            sliding_friction_slope(law, vr, direction, mu_s, mu_m, alpha, beta, delta))  # fmt: skip
+
+
+@nb.njit(cache=True, inline="always")
 def _friction_slopes(law, y1, y2, y3, dx1, dy1, dx2, dy2, dx3, dy3, v, mu_s, mu_m, alpha, beta, eps, delta, k12, c12,
-                     k23, c23, sd1, sk3, c23_disc):  # fmt: skip
+                     k23, c23, sd1, sk3, c23_disc, d1, d3):  # fmt: skip
     """What the Jacobian's friction rows need (:func:`_smooth_jacobian` and its lane form
-    :func:`brake_lane_tangent`): mu and d mu / d vr at both contacts, the normal forces
-    inside F1 and F3 (a1, a3) and the ones the disc feels (n1, n3_disc)."""
+    :func:`brake_lane_tangent`): mu and d mu / d vr at both contacts (pad directions
+    ``d1``, ``d3`` as :func:`_pad_friction` takes them), the normal forces inside F1 and
+    F3 (a1, a3) and the ones the disc feels (n1, n3_disc)."""
     vr1, vr3 = dx1 - v - dx2, dx3 - v - dx2
-    mu1 = friction_coefficient(law, vr1, mu_s, mu_m, alpha, beta, eps, delta)
-    mu3 = friction_coefficient(law, vr3, mu_s, mu_m, alpha, beta, eps, delta)
-    s1 = friction_coefficient_slope(law, vr1, mu_s, mu_m, alpha, beta, eps, delta)
-    s3 = friction_coefficient_slope(law, vr3, mu_s, mu_m, alpha, beta, eps, delta)
+    mu1, s1 = _pad_friction(law, vr1, d1, mu_s, mu_m, alpha, beta, eps, delta)
+    mu3, s3 = _pad_friction(law, vr3, d3, mu_s, mu_m, alpha, beta, eps, delta)
     a1 = _contact(k12, c12, 1.0, sd1, y1, y2, dy1, dy2)
     a3 = _contact(k23, c23, sk3, -1.0, y2, y3, dy2, dy3)
     n1 = _contact(k12, c12, 1.0, -1.0, y1, y2, dy1, dy2)
     n3_disc = _contact(k23, c23_disc, 1.0, -1.0, y2, y3, dy2, dy3)
     return mu1, mu3, s1, s3, a1, a3, n1, n3_disc
-
 
 
 @nb.njit(cache=True, inline="always")
@@ -222,6 +231,15 @@ def _frictionless_jacobian(p, c23_disc, J):
 
 @nb.njit(cache=True, inline="always")
 def _smooth_jacobian(t, z, p, J):
+    _directed_jacobian(t, z, p, 0.0, 0.0, J)
+
+
+@nb.njit(cache=True, inline="always")
+def _directed_jacobian(t, z, p, d1, d3, J):
+    """The Jacobian with each pad's friction as :func:`_pad_friction` takes its direction
+    (0.0: the law's own treatment, :func:`brake_jacobian`; +-1.0: sliding that way, the
+    slip modes' Jacobian): one arithmetic for both, so that where each vr has its slip
+    mode's sign the slip modes' Jacobian is the sgn one bit for bit."""
     y1, y2, y3 = z[1], z[3], z[5]
     dx1, dy1, dx2, dy2, dx3, dy3 = z[6], z[7], z[8], z[9], z[10], z[11]
     mu_s, mu_m, alpha, beta = _friction_coefficients(p)
@@ -233,7 +251,7 @@ def _smooth_jacobian(t, z, p, J):
 
     mu1, mu3, s1, s3, a1, a3, n1, n3_disc = _friction_slopes(
         law, y1, y2, y3, dx1, dy1, dx2, dy2, dx3, dy3, v, mu_s, mu_m, alpha, beta, eps, delta, k12, c12, k23, c23, sd1,
-        sk3, c23_disc,
+        sk3, c23_disc, d1, d3,
     )  # fmt: skip
 
     _frictionless_jacobian(p, c23_disc, J)

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..contacts import SMOOTH, STICK, ContactSystem, contact_kernel, mode_jacobian_kernel, mode_rhs_kernel
 from ..friction import friction_coefficient, friction_coefficient_slope, sliding_friction, sliding_friction_slope
-from .scalar import C1, C12, C23, C2X, C3, DELTA, EPS, K1, K12, K23, K2X, K3, LAW, M1, M2, M3, MU_S, _PAD_DX, _PAD_X, _check_event_formulation, _equations, _friction_coefficients, _frictionless_jacobian, _smooth_jacobian, _smooth_rhs, disc_speed
+from .scalar import C1, C12, C23, C2X, C3, DELTA, EPS, K1, K12, K23, K2X, K3, LAW, M1, M2, M3, MU_S, _PAD_DX, _PAD_X, _check_event_formulation, _directed_jacobian, _equations, _friction_coefficients, _frictionless_jacobian, _smooth_rhs, disc_speed
 from ..system import rhs_kernel
 from .scalar import C2Y, PRESSURE
 
@@ -150,8 +150,9 @@ def brake_mode_rhs(t, z, p, modes, dz):
 
 @mode_jacobian_kernel
 def brake_mode_jacobian(t, z, p, modes, J):
-    if modes[0] == SMOOTH and modes[1] == SMOOTH:
-        _smooth_jacobian(t, z, p, J)
+    if modes[0] != STICK and modes[1] != STICK:  # sliding (or smooth): brake_jacobian's arithmetic, the modes' directions
+        _directed_jacobian(t, z, p, 0.0 if modes[0] == SMOOTH else float(modes[0]),
+                           0.0 if modes[1] == SMOOTH else float(modes[1]), J)  # fmt: skip
         return
     F = np.zeros(2)
     G = np.empty((2, 12))
