@@ -25,8 +25,9 @@ Measured, on the machine at hand:
     from short RK4 runs; ``--only stiff`` runs only this.
 11. the ``auto`` treatment on the ensemble engine (``run_ensemble(..., switching=True)``):
     lane-steps per second of a sliding sweep (6 kN) and of a stick-slip sweep (15 kN) of
-    the same size and step, against today's ``sgn`` sliding sweep, and their ratios; one
-    sliding trajectory by ``run_switching`` against plain ``sgn`` RK4 (process CPU time);
+    the same size and step, against today's ``sgn`` sliding sweep, and their ratios; the
+    same with tangent Lyapunov exponents (``tangent_...``); one sliding trajectory by
+    ``run_switching`` against plain ``sgn`` RK4 (process CPU time);
     ``--only switching`` runs only this.
 """
 
@@ -154,18 +155,29 @@ def bench_switching(n: int = 64, n_steps: int = 50_000, dt: float = 1e-6, thread
         return best
 
     reducer = Reducer(samples="maxima", coordinate=STATE_NAMES.index("x2"), capacity=64, transient=n_steps // 2)
+    tangent = Reducer(samples="maxima", coordinate=STATE_NAMES.index("x2"), capacity=64, transient=n_steps // 2,
+                      lyapunov_every=100, lyapunov_method="tangent")  # fmt: skip
     out = {"trajectories": n, "steps": n_steps, "dt": dt, "threads": threads, "clock": "process CPU time"}
     P, Z = _speed_sweep(6000.0, n, SGN)
     run_ensemble(BRAKE, P[:8], Z[:8], dt, 100, threads=threads)
-    out["sgn_sliding_seconds"] = cpu_seconds(lambda: run_ensemble(BRAKE, P, Z, dt, n_steps, reducer, threads=threads))
+    run_ensemble(BRAKE, P[:8], Z[:8], dt, 100, Reducer(lyapunov_every=10, lyapunov_method="tangent"), threads=threads)
+    for prefix, red in (("", reducer), ("tangent_", tangent)):
+        out[f"{prefix}sgn_sliding_seconds"] = cpu_seconds(lambda: run_ensemble(BRAKE, P, Z, dt, n_steps, red,
+                                                                               threads=threads))  # fmt: skip
     for label, pressure in (("sliding", 6000.0), ("stick_slip", 15000.0)):
-        P, Z = _speed_sweep(pressure, n, Law.of("cubic", "event"))
-        settled = run_ensemble(BRAKE, P, Z, dt, 200_000, switching=True, threads=threads)
-        Z, modes = settled.final_state, settled.modes
-        out[f"auto_{label}_seconds"] = cpu_seconds(lambda: run_ensemble(BRAKE, P, Z, dt, n_steps, reducer, switching=True,
-                                                                         modes=modes, threads=threads))  # fmt: skip
-    for key in ("sgn_sliding", "auto_sliding", "auto_stick_slip"):
-        out[f"{key}_steps_per_second"] = n * n_steps / out[f"{key}_seconds"]
+        Pa, Za = _speed_sweep(pressure, n, Law.of("cubic", "event"))
+        settled = run_ensemble(BRAKE, Pa, Za, dt, 200_000, switching=True, threads=threads)
+        Za, modes = settled.final_state, settled.modes
+        for prefix, red in (("", reducer), ("tangent_", tangent)):
+            out[f"{prefix}auto_{label}_seconds"] = cpu_seconds(lambda: run_ensemble(
+                BRAKE, Pa, Za, dt, n_steps, red, switching=True, modes=modes, threads=threads))  # fmt: skip
+    for prefix in ("", "tangent_"):
+        for key in ("sgn_sliding", "auto_sliding", "auto_stick_slip"):
+            out[f"{prefix}{key}_steps_per_second"] = n * n_steps / out[f"{prefix}{key}_seconds"]
+        sgn, sliding, sticking = (out[f"{prefix}{key}_seconds"] for key in ("sgn_sliding", "auto_sliding", "auto_stick_slip"))
+        out[f"{prefix}auto_sliding_over_sgn_sliding"] = sliding / sgn
+        out[f"{prefix}auto_stick_slip_over_sgn_sliding"] = sticking / sgn
+        out[f"{prefix}auto_stick_slip_over_auto_sliding"] = sticking / sliding
     # one trajectory, all sliding (4 kN, 40 km/h, 1 s): run_switching against plain sgn RK4
     p_auto, p_sgn, z0 = pack(SLIDING, Law.of("cubic", "event")), pack(SLIDING, SGN), sliding_state()
     single, rows = 1_000_000, np.empty((1000, 12))
@@ -175,9 +187,6 @@ def bench_switching(n: int = 64, n_steps: int = 50_000, dt: float = 1e-6, thread
     out["single_auto_seconds"] = cpu_seconds(lambda: run_switching(BRAKE, p_auto, z0, dt=dt, n_steps=single, every=1000))
     out["single_steps"] = single
     out["single_auto_over_sgn"] = out["single_auto_seconds"] / out["single_sgn_seconds"]
-    out["auto_sliding_over_sgn_sliding"] = out["auto_sliding_seconds"] / out["sgn_sliding_seconds"]
-    out["auto_stick_slip_over_sgn_sliding"] = out["auto_stick_slip_seconds"] / out["sgn_sliding_seconds"]
-    out["auto_stick_slip_over_auto_sliding"] = out["auto_stick_slip_seconds"] / out["auto_sliding_seconds"]
     return out
 
 
@@ -192,6 +201,10 @@ def report_switching(results: dict) -> None:
           f"trajectory sliding (4 kN, 40 km/h, {sw['single_steps']} steps): run_switching "
           f"{sw['single_steps'] / sw['single_auto_seconds']:.3g} steps/s, plain sgn RK4 "
           f"{sw['single_steps'] / sw['single_sgn_seconds']:.3g} ({sw['single_auto_over_sgn']:.2f}x the time)")  # fmt: skip
+    print(f"    with tangent Lyapunov exponents: sgn sliding {sw['tangent_sgn_sliding_steps_per_second']:.3g}, auto sliding "
+          f"{sw['tangent_auto_sliding_steps_per_second']:.3g} ({sw['tangent_auto_sliding_over_sgn_sliding']:.2f}x the "
+          f"time), auto stick-slip {sw['tangent_auto_stick_slip_steps_per_second']:.3g} "
+          f"({sw['tangent_auto_stick_slip_over_sgn_sliding']:.2f}x the sgn sliding time)")  # fmt: skip
 
 
 def bifurcation_command(count: int = 201) -> list[str]:
