@@ -24,6 +24,7 @@ KERNEL_MODULES = (
     "brakevib.integrate._stiff_kernels",
     "brakevib.integrate._switching_kernel",
     "brakevib.integrate.rk4",
+    "brakevib.integrate.switching",  # the empty stand-in for a kernel the contacts lack
     "brakevib.model.brake.scalar",
     "brakevib.model.brake.stick",
     "brakevib.model.belt",
