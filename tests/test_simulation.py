@@ -44,29 +44,27 @@ def test_the_generic_run_is_the_brakes_and_the_belts():
 
 def test_auto_switches_where_the_contacts_can_and_runs_the_smooth_flow_elsewhere():
     consistent, printed = BRAKE.vector({}), BRAKE.vector({}, formulation="printed")
-    auto = FrictionLaw.of(treatment="auto")
-    assert auto.code == FrictionLaw.of(treatment="sgn").code and FrictionLaw.named("auto") == auto
-    assert integration_of(BRAKE, consistent, auto).kind == "switching"
+    assert FrictionLaw().treatment == "auto" and FrictionLaw().code == FrictionLaw.of(treatment="sgn").code
+    assert integration_of(BRAKE, consistent, FrictionLaw()).kind == "switching"
     assert integration_of(BRAKE, consistent, FrictionLaw.of(treatment="event")).kind == "event"
     assert integration_of(BRAKE, consistent, FrictionLaw.of(treatment="sgn")).kind == "smooth"
     # the printed equations have no stick mode: sgn as written, and a note that says so
-    how = integration_of(BRAKE, printed, auto)
+    how = integration_of(BRAKE, printed, FrictionLaw())
     assert how.kind == "smooth" and "printed" in how.note and "sgn" in how.note
     with pytest.raises(ParameterError, match="printed"):
         integration_of(BRAKE, printed, FrictionLaw.of(treatment="event"))
     lorenz = get_system("lorenz")
-    assert integration_of(lorenz, lorenz.vector({}), auto).kind == "smooth"
-    with pytest.raises(ParameterError, match="lorenz has none"):
-        integration_of(lorenz, lorenz.vector({}), FrictionLaw.of(treatment="event"))
+    assert integration_of(lorenz, lorenz.vector({}), None) == integration_of(lorenz, lorenz.vector({}), FrictionLaw())
+    assert integration_of(lorenz, lorenz.vector({}), None).kind == "smooth"
 
 
-def test_an_auto_brake_run_finds_the_event_driven_stick_slip_cycle():
-    """15 kN, 10 km/h: the auto run's last cycle against the adaptive event-driven
-    reference (DOP853 at 1e-10), the one sgn's chattering misses."""
+def test_the_default_brake_run_finds_the_event_driven_stick_slip_cycle():
+    """15 kN, 10 km/h: the default (auto) run's last cycle against the adaptive
+    event-driven reference (DOP853 at 1e-10), the one sgn's chattering misses."""
     from brakevib.stickslip.cycle import cycle_of
 
     params = BrakeParameters(pressure=15000.0, speed=10 / 3.6)
-    auto = simulate(params, duration=0.3, friction="auto")
+    auto = simulate(params, duration=0.3)
     event = simulate(params, duration=0.3, friction="event")
     a, e = cycle_of(auto, "x2"), cycle_of(event, "x2")
     assert auto.attrs["friction_model"] == "auto" and auto.attrs["transitions"] > 100

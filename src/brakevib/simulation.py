@@ -233,7 +233,7 @@ def simulate(
 ) -> xr.Dataset:
     """Simulate the brake for ``duration`` s (:func:`simulate_system` of :data:`BRAKE`).
 
-    ``auto``: fixed-step RK4 of ``dt`` s with the pads' stick-slip switches
+    ``auto`` (the default): fixed-step RK4 of ``dt`` s with the pads' stick-slip switches
     located in the step (:func:`integration_of`: sgn as written for the printed
     formulation); ``sgn``/``tanh`` treatments: fixed-step RK4 of ``dt`` s (or
     ``method="dop853"``);

@@ -184,7 +184,7 @@ def test_every_command_has_the_same_friction_options():
                                                                                       "--delta "))}  # fmt: skip
     reference = tables["simulate"]
     assert set(reference) == {"--friction-law", "--friction-model", "--eps", "--delta"}  # --friction is hidden
-    assert "[default: cubic" in reference["--friction-law"] and "[default: sgn]" in reference["--friction-model"]
+    assert "[default: cubic" in reference["--friction-law"] and "[default: auto]" in reference["--friction-model"]
     assert all(table == reference for table in tables.values())
 
 

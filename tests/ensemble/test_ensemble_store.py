@@ -225,14 +225,14 @@ def test_reading_a_damaged_store_names_the_chunk(tmp_path):
 
 
 def test_a_switching_sweep_keeps_its_final_modes_and_resumes_a_lost_chunk(tmp_path):
-    """The belt's stick-slip (auto) over a grid into a store: the final contact
+    """The belt's stick-slip (auto, the default) over a grid into a store: the final contact
     modes are a result array, each trajectory's those of the engine run alone; a chunk whose
     modes file is lost is named and recomputed, and the store equals the intact one; the
     fingerprint tells it from the same grid without switching."""
     from brakevib.integrate.switching import run_switching
     from brakevib.model import BELT
 
-    law = FrictionLaw.of("decaying", "auto", delta=3.0)
+    law = FrictionLaw.of("decaying", delta=3.0)
     varies = [parse_vary(BELT, "belt_speed=0.1:0.5:6")]
     common = dict(duration=30.0, dt=1e-3, transient=10.0, capacity=8, options={"friction": law},
                   values={"m": 1.0, "k": 1.0, "c": 0.0, "N": 1.0, "mu_s": 1.0})  # fmt: skip

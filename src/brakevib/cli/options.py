@@ -228,7 +228,7 @@ def system_values(system, *, pressure=None, speed=None, preset=None, sets=(), co
     packed parameters (``--set delta=...`` is the law's ``--delta`` and wins over it),
     through the builder when it has one, else as packed values; of those only
     ``--friction-model`` for a system with contacts and a friction of its own, and
-    ``--friction-model auto`` (its smooth flow: nothing to switch) for any other system.
+    ``--friction-model auto`` (the default: its smooth flow) for any other system.
     ``extra`` (a braking stop's ``deceleration``, ``speed_profile``) goes to the builder
     as given; a speed profile, or ``speed_si``, sets the sliding speed (SI) too.
     Anything a system does not take is one :class:`ParameterError` naming it."""
@@ -252,7 +252,7 @@ def system_values(system, *, pressure=None, speed=None, preset=None, sets=(), co
             # (switching or event-driven contact modes, or its smooth right-hand side as written)
             law = FrictionLaw.of(treatment=friction_model)
             flags = flags[:1] + flags[2:]
-        elif friction_model == "auto":  # nothing to switch: a system without contacts runs its smooth flow
+        elif friction_model == DEFAULT_TREATMENT:  # the default: a system without contacts runs its smooth flow
             flags = flags[:1] + flags[2:]
         for flag, value in flags:
             if value is not None:

@@ -128,9 +128,9 @@ class Integration:
 
 def integration_of(system: System, p, law=None) -> Integration:
     """The integration of ``system`` at the packed parameters ``p`` under ``law`` (None:
-    the default treatment, :data:`~brakevib.model.friction.DEFAULT_TREATMENT`). ``auto``
-    switches contact modes where the system has contacts that can run at ``p``; a system
-    without contacts has nothing to switch and runs its smooth flow; where its contacts refuse ``p`` (the brake's printed
+    the default treatment, ``auto``). ``auto`` switches contact modes where the system has
+    contacts that can run at ``p``; a system without contacts has nothing to switch and
+    runs its smooth flow; where its contacts refuse ``p`` (the brake's printed
     formulation, whose pad and disc feel different friction forces, has no stick mode)
     it runs the right-hand side as written, sgn as printed, with a note saying so. The
     ``event`` treatment there is an error (:class:`ParameterError`), as before."""

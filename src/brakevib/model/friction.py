@@ -13,11 +13,10 @@ The **law** (sign convention of MODEL.md: vr < 0 while the disc drags the pad, m
 
 The **treatment** of the switching function s(vr):
 
-* ``auto``   fixed-step RK4 with the contacts' modes (to be the default, issue 14): while a
-  contact slides s is its sliding direction, at vr = 0 it sticks while the force that
-  holds it stays within mu_s N, each switch located inside the step
-  (:mod:`brakevib.integrate.switching`); a system without contacts runs its smooth
-  right-hand side as written;
+* ``auto``   (the default) fixed-step RK4 with the contacts' modes: while a contact slides s
+  is its sliding direction, at vr = 0 it sticks while the force that holds it stays
+  within mu_s N, each switch located inside the step (:mod:`brakevib.integrate.switching`);
+  a system without contacts runs its smooth right-hand side as written;
 * ``sgn``    s = sgn(vr), the paper's form (sgn(0) = 0), discontinuous;
 * ``tanh``   s = tanh(vr / eps), regularised, smooth, stiff as eps -> 0;
 * ``event``  event-driven stick-slip (:mod:`brakevib.stickslip`): while sliding s is the
@@ -52,9 +51,8 @@ LAW_CODES = {"sgn": SGN, "tanh": TANH, "coulomb": COULOMB, "coulomb-tanh": COULO
 
 LAWS = ("cubic", "decaying", "coulomb")
 TREATMENTS = ("auto", "sgn", "tanh", "event")
-DEFAULT_TREATMENT = "sgn"
-"""The treatment of every command and of the library when none is given (``auto`` once its
-engine is as fast as sgn's where nothing sticks: issue 14)."""
+DEFAULT_TREATMENT = "auto"
+"""The treatment of every command and of the library when none is given."""
 _BASE = {"cubic": SGN, "coulomb": COULOMB, "decaying": DECAYING_SGN}
 _TANH_OF = {SGN: TANH, COULOMB: COULOMB_TANH, DECAYING_SGN: DECAYING_TANH}
 _KIND = {v: k for k, v in LAW_CODES.items()}
@@ -177,7 +175,7 @@ class FrictionLaw(BaseModel):
     """A friction law and its treatment of the jump at vr = 0.
 
     ``law``: cubic (the paper's Eq. 8), decaying, coulomb; ``treatment``: auto (fixed-step
-    RK4 with located stick-slip switches), sgn (the default), tanh (with ``eps``), event
+    RK4 with located stick-slip switches, the default), sgn, tanh (with ``eps``), event
     (adaptive event-driven stick-slip); ``delta`` [s/m] is the decaying law's rate.
     The legacy ``kind`` (``sgn``, ``tanh``, ``coulomb``, ...) is accepted on construction
     and read back by :attr:`kind`.

@@ -231,8 +231,8 @@ def onset_nature(
     (plus the growth from ``near`` to the far size above the onset), at least
     ``min_periods`` periods, at most ``max_duration`` s (no cap when None); fixed-step
     RK4 of ``dt`` (default :meth:`StabilityProblem.step`), with switching contact modes
-    where ``switching`` (None: where the problem's friction treatment, ``auto``,
-    switches them, :func:`~brakevib.model.contacts.integration_of`). Amplitudes
+    where ``switching`` (None: where the problem's friction treatment, ``auto`` by
+    default, switches them, :func:`~brakevib.model.contacts.integration_of`). Amplitudes
     are half the peak-to-peak swing of the response about steady sliding over a tenth of a run.
 
     Verdict: *subcritical* if some far start on the stable side keeps oscillating

@@ -33,7 +33,7 @@ from ..units import KMH
 from .claims import Check, Claim
 
 PAPER_FRICTION = FrictionLaw.of("cubic", "sgn")
-"""The paper's law and its fixed-step sgn, which the study's figures keep whatever the default."""
+"""The paper's law and its fixed-step sgn, which the study's figures keep (the default is auto)."""
 
 SAMPLE_RATE = 50_000.0
 """Output rate of the study's runs [Hz]: some 20 samples a period of the pads' 2.2 kHz motion."""

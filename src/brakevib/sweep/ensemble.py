@@ -92,7 +92,7 @@ def ensemble_sweep(
     state ``d<coordinate>`` crossing zero downwards: the maxima on the section) or
     ``none``, kept after ``transient``, and the range of every state over the two halves
     of the record. ``switching``: the trajectories switch their contacts' modes (None:
-    where the friction treatment (``auto``) does,
+    where the friction treatment, ``auto`` by default, does,
     :func:`~brakevib.model.contacts.integration_of`).
     """
     if not 1 <= len(varies) <= 2:
