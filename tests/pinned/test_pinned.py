@@ -6,11 +6,11 @@ refactor keeps results identical, NaN where there was NaN, the sign of a zero in
 A failure names the case and the output. A missing key means an output (variable, JSON
 key) was renamed: change its key in cases.py, never a pinned number.
 
-One deliberate change since: issue 14 re-pinned ``continuation_brake`` alone, when the
-branch's cycles came from the flow with every contact held sliding and their peaks were
-refined on the step's cubic (periodic/shooting.py): its amplitudes then agree with an
-independent dense DOP853 integration of each cycle (rtol 1e-13) to 2e-12, where the old
-numbers were 1.9e-5 off (the peak of 800 samples)."""
+One deliberate change since: issue 14 re-pinned ``continuation_brake``'s sliding margins
+alone, when the margin of a cycle became its refined peak (the step's cubic, as the
+amplitudes) instead of the largest of its samples: they then agree with an independent
+dense DOP853 integration of each cycle (rtol 1e-13) to 3e-12 m/s, where the pinned ones
+were up to 1.3e-6 m/s off. Every other number of the case is unchanged."""
 
 from __future__ import annotations
 
