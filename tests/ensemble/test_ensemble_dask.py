@@ -80,15 +80,22 @@ def test_dask_sweep_equals_the_local_run(cluster, tmp_path):
     _same(local, remote)
 
 
-def test_bifurcation_through_dask_equals_the_local_run(cluster, tmp_path, capsys):
+@pytest.mark.parametrize("argv", [
+    # sliding, sgn, the two-trajectory method
+    ["--vary", "speed=20:80:6", "--pressure", "6000", "--friction-model", "sgn", "--lyapunov-method", "two-trajectory"],
+    # stick-slip under auto (the default), the disc kicked so that the pads stick: switching lanes, tangent
+    # exponents with saltation jumps
+    ["--vary", "speed=5:15:6", "--pressure", "15000", "--initial", "steady", "--perturb", "dx2=-3"],
+], ids=["sgn-sliding", "auto-stick-slip"])  # fmt: skip
+def test_bifurcation_through_dask_equals_the_local_run(cluster, tmp_path, capsys, argv):
     """``brakevib bifurcation --dask tcp://...`` into a store equals the run in this process."""
     import xarray as xr
 
     from brakevib.cli.main import main
 
     address, _ = cluster
-    argv = ["bifurcation", "--vary", "speed=20:80:6", "--pressure", "6000", "--duration", "0.02", "--transient",
-            "0.02", "--lyapunov", "--lyapunov-method", "two-trajectory", "--align", "0.005", "--json"]  # fmt: skip
+    argv = ["bifurcation", *argv, "--duration", "0.02", "--transient", "0.02", "--lyapunov", "--align", "0.005",
+            "--json"]  # fmt: skip
     store = tmp_path / "b.zarr"
     outs = []
     for extra in (["--workers", "1", "-o", str(tmp_path / "b.nc")], ["--dask", address, "-o", str(store),
@@ -96,6 +103,8 @@ def test_bifurcation_through_dask_equals_the_local_run(cluster, tmp_path, capsys
         assert main(argv + extra) == 0
         outs.append(json.loads(capsys.readouterr().out))
     local, remote = outs
+    if "15000" in argv:
+        assert "stick-slip" in local["motion"]
     assert remote["ensemble"]["computed"] == remote["ensemble"]["chunks"] == 3 + 3  # record, then Lyapunov
     for key in ("values", "regime", "motion", "largest_lyapunov", "uncertainty", "period"):
         assert remote[key] == local[key], key

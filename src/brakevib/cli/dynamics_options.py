@@ -12,7 +12,7 @@ import click
 import numpy as np
 
 from ..errors import ParameterError
-from ..integrate.choice import RK4, Integrator, choose_integrator
+from ..integrate.choice import INTEGRATORS, RK4, Integrator, choose_integrator
 from ..model import DEFAULT_SYSTEM, SYSTEM_HELP, get_system
 from ..model.friction import FrictionLaw
 from ..units import to_si
@@ -189,6 +189,8 @@ def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, t
         click.echo(f"brakevib: note: {how.note}", err=True)
     if how.event_driven or how.switching:  # event: own steps; auto: contact modes on the fixed step
         allowed = (None, "auto", "rk4") if how.switching else (None, "auto")
+        if integrator not in (None, *INTEGRATORS):
+            raise ParameterError(f"unknown integrator {integrator!r}; known: {', '.join(INTEGRATORS)}")
         if integrator not in allowed:
             why = "it switches contact modes on the fixed RK4 step" if how.switching else "it chooses its own steps"
             raise ParameterError(f"--integrator {integrator}: not with --friction-model "
