@@ -78,6 +78,24 @@ def _interpolate(t_old, h, y_old, F, tq, count, out):
         out[i] = acc + y_old[i]
 
 
+@nb.njit(inline="always")
+def illinois(a, ga, b, gb, side, m, gm):
+    """One Illinois update of the bracket [a, b] (g(a) > 0 >= g(b)) by the trial ``m``
+    with g(m) = ``gm``: the side that stays twice in a row has its value halved. Returns
+    ``(a, ga, b, gb, side)``."""
+    if gm > 0.0:
+        a, ga = m, gm
+        if side == -1:
+            gb *= 0.5
+        side = -1
+    else:
+        b, gb = m, gm
+        if side == 1:
+            ga *= 0.5
+        side = 1
+    return a, ga, b, gb, side
+
+
 @nb.njit(cache=True)
 def _event_values(contact, t, z, p, modes, cout, cgrad, g):
     """g_j: s vr while sliding in direction s, mu_s N - |F| while sticking, +1 for SMOOTH."""
@@ -259,17 +277,7 @@ def event_segment(rhs, jac, contact, power, y, n, k, p, modes, tcur, t_end, hcur
                         m = 0.5 * (a + b)
                     _interpolate(t, h, y, Fd, m, n, zi)
                     _event_values(contact, m, zi, p, modes, cout, cgrad, g_mid)
-                    gm = g_mid[j]
-                    if gm > 0.0:
-                        a, ga = m, gm
-                        if side == -1:
-                            gb *= 0.5
-                        side = -1
-                    else:
-                        b, gb = m, gm
-                        if side == 1:
-                            ga *= 0.5
-                        side = 1
+                    a, ga, b, gb, side = illinois(a, ga, b, gb, side, m, g_mid[j])
                 if b < t_stop:
                     t_stop = b
                     which = j

@@ -32,6 +32,7 @@ from numba import types
 
 from ..model.contacts import SLIP_NEGATIVE, SLIP_POSITIVE, STICK, ContactType, ModeJacobianType, ModeRhsType
 from ..model.system import RhsType, compiled_on_first_use
+from ._event_kernel import illinois
 from .event import HOLD_MARGIN, MAX_CHATTER, SIMULTANEOUS
 
 KIND_STICK, KIND_SLIP, KIND_REVERSAL, KIND_NONE = 0, 1, 2, 3
@@ -356,18 +357,9 @@ def _locate(rhs, jac, contact, t, z, W, p, modes, h, j, a, ga, b, gb, guess, ws)
         _rk4(rhs, jac, t, m, z, W, p, modes, K, tmp, zb, KW, tmpW, outW, J, False)
         _event_values(contact, t + m, zb, p, modes, cout, cgrad, g)
         gm = g[j]
-        if gm > 0.0:
-            a, ga = m, gm
-            if side == -1:
-                gb *= 0.5
-            side = -1
-        else:
-            b, gb = m, gm
-            if side == 1:
-                ga *= 0.5
-            side = 1
-            if gm == 0.0:
-                break
+        a, ga, b, gb, side = illinois(a, ga, b, gb, side, m, gm)
+        if gm == 0.0:
+            break
         m = (a * gb - b * ga) / (gb - ga)
     return b
 
