@@ -304,3 +304,27 @@ def test_the_cheap_contact_checks_are_the_contact_kernels_event_functions():
     BELT_CONTACTS.velocities(0.0, np.array([0.3, -0.1]), BELT_P, vb)
     BELT_CONTACTS.contact(0.0, np.array([0.3, -0.1]), BELT_P, np.array([-1]), out, np.zeros((1, 3, 2)))
     assert vb[0] == out[0, 0]
+
+
+def test_a_run_that_starts_sticking_carries_its_tangent_vectors_on_the_stick_constraints():
+    """At v = 0 from rest both pads stick throughout. A tangent vector off the stick
+    constraints (d vr != 0) is no perturbation of that motion and drifted without bound
+    (largest exponent +3.9 1/s before the vectors were put on them); on them, the frozen
+    pad-disc offset is a neutral direction and the rest is damped: largest exponent 0, and
+    d vr stays 0 along the run (the constraint, checked on the final vectors)."""
+    from brakevib.integrate.switching import onto_sticking
+
+    p = pack(BrakeParameters().with_(pressure=1000.0, speed=0.0), FrictionLaw.of("cubic", "auto"))
+    settle = run_switching(BRAKE, p, np.zeros(12), dt=1e-5, n_steps=100_000, vectors=1, qr_every=10)
+    run = run_switching(BRAKE, p, settle.final_state, dt=1e-5, n_steps=100_000, t0=settle.final_time, vectors=1,
+                        qr_every=10, modes0=settle.final_modes, tangent=settle.tangent)  # fmt: skip
+    assert not settle.transitions and not run.transitions and list(run.final_modes) == [STICK, STICK]
+    assert abs(run.log_r[0] / 1.0) < 1e-3  # 1 s after 1 s: the damped parts are down by e^-8
+    out, grad = np.zeros((2, 3)), np.zeros((2, 3, 12))
+    BRAKE_CONTACTS.contact(run.final_time, run.final_state, p, run.final_modes, out, grad)
+    # d vr has no restoring force in stick: rounding (~1e-13 a step against the stiff rows) adds up over 2e5
+    # steps to ~1e-9; a vector left off the constraints keeps a d vr of the order of its norm
+    assert np.abs(grad[:, 0, :] @ run.tangent).max() < 1e-7 * np.abs(run.tangent).max()
+    W = np.random.default_rng(1).standard_normal((12, 3))
+    on = onto_sticking(BRAKE_CONTACTS, 0.0, np.zeros(12), p, np.array([STICK, STICK]), W)
+    assert np.abs(grad[:, 0, :] @ on).max() < 1e-12 and np.allclose(np.linalg.norm(on, axis=0), np.linalg.norm(W, axis=0))

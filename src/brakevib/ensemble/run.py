@@ -283,7 +283,14 @@ def run_ensemble(
     if tangent:
         direction = np.asarray(r.lyapunov_direction, dtype=float) if r.lyapunov_direction is not None else \
             unit_direction(default_direction(dim), weights)  # fmt: skip
-        Zp = to_blocks(np.broadcast_to(direction, Z0.shape))
+        D = np.array(np.broadcast_to(direction, Z0.shape))
+        if switching:  # a trajectory that starts sticking: its vector on the stick constraints (as run alone)
+            from ..integrate.switching import contacts_of, onto_sticking
+
+            cs, start = contacts_of(system), from_blocks(M.astype(float), n).astype(np.int64)
+            for i in range(n):
+                D[i] = onto_sticking(cs, t0, Z0[i], np.ascontiguousarray(P[i]), start[i], D[i][:, None])[:, 0]
+        Zp = to_blocks(D)
     elif r.lyapunov_every > 0:
         direction = unit_direction(r.lyapunov_direction or default_direction(dim), weights)
         Zp = to_blocks(Z0 + r.d0 * direction)

@@ -25,11 +25,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import DivergenceError, ParameterError
-from ..model.contacts import ContactSystem
+from ..model.contacts import STICK, ContactSystem
 from ..model.system import rhs_kernel
 from . import DEFAULT_BOUND
 from . import _switching_kernel as _kernel
-from .event import Transition, initial_modes
+from .event import Transition, _contact_values, initial_modes
 
 KIND_NAMES = {_kernel.KIND_STICK: "stick", _kernel.KIND_SLIP: "slip", _kernel.KIND_REVERSAL: "reversal"}
 
@@ -67,6 +67,24 @@ def record_capacity(contacts: int) -> int:
     """Transition records the compiled core may write between flushes: twice what one
     step may produce before it is called Zeno."""
     return 2 * _kernel.MAX_SWITCHES_PER_STEP * (3 * contacts + 1) * contacts + 1024
+
+
+def onto_sticking(cs: ContactSystem, t: float, z: np.ndarray, p: np.ndarray, modes: np.ndarray,
+                  W: np.ndarray) -> np.ndarray:
+    """Tangent vectors ``W`` (dim, k) of a run that starts with sticking contacts, each put
+    on the stick constraints' tangent space (d vr_j = 0 for every sticking j: the
+    Euclidean projection along the gradients of their vr) and brought back to its norm;
+    ``W`` itself where nothing sticks. A vector off that space is no perturbation of a
+    sticking state (the stick mode holds d vr at whatever it is, so such a vector drifts
+    without bound: a spurious positive exponent)."""
+    stuck = [j for j in range(cs.contacts) if modes[j] == STICK]
+    if not stuck:
+        return W
+    _, grad = _contact_values(cs, t, z, p, np.asarray(modes, dtype=np.int64))
+    A = grad[stuck, 0, :]
+    out = W - A.T @ np.linalg.solve(A @ A.T, A @ W)
+    norms, kept = np.linalg.norm(W, axis=0), np.linalg.norm(out, axis=0)
+    return np.ascontiguousarray(out * np.where(kept > 0, norms / np.where(kept > 0, kept, 1.0), 0.0))
 
 
 def run_switching(
@@ -119,7 +137,7 @@ def run_switching(
         W = np.linalg.qr(np.random.default_rng(0).standard_normal((n, vectors)))[0]
     else:
         W = np.empty((n, 0))
-    W = np.ascontiguousarray(W)
+    W = np.ascontiguousarray(onto_sticking(cs, t0, z, p, modes, W) if vectors else W)
     rows = n_steps // every
     states = np.empty((rows + 1, n))
     out_modes = np.empty((rows + 1, cs.contacts), dtype=np.int64)
