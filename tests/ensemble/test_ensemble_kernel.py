@@ -317,4 +317,4 @@ def test_the_kernels_cache_is_dropped_for_every_module_whose_compiled_functions_
     names = {(p.parent.name, p.name) for p in K._inlined_sources(vars(K))}
     assert names == {("brake", "lanes.py"), ("brake", "scalar.py"), ("brake", "stick.py"), ("model", "friction.py"),
                      ("model", "system.py"), ("dynamics", "_kernels.py"), ("integrate", "rk4.py"),
-                     ("integrate", "_switching_kernel.py")}  # fmt: skip
+                     ("integrate", "_switching_kernel.py"), ("integrate", "_event_kernel.py")}  # fmt: skip
