@@ -1,11 +1,12 @@
 """The README runs as printed: its Python examples and every command of its CLI tour (in a
 scratch folder)."""
 
+import contextlib
+import io
 import os
 import re
 import runpy
-import subprocess
-import sys
+import shlex
 from pathlib import Path
 
 import pytest
@@ -49,9 +50,19 @@ def test_readme_tour_is_read():
 
 @pytest.mark.parametrize("command", [c for c in COMMANDS if not any(k in c for k in NOT_HERE)])
 def test_readme_command_runs(command, tmp_path):
+    """Each command as the shell splits it, through the console script's own entry point
+    (:func:`brakevib.cli.main.main`) in this process: the same parsing and exit code
+    without an interpreter's start-up per command (tests/test_startup.py runs the
+    installed script itself)."""
+    from brakevib.cli.main import main
+
     (tmp_path / "run.toml").write_text(CONFIG)
-    brakevib = Path(sys.executable).with_name("brakevib")
-    result = subprocess.run(f"{brakevib}{command[len('brakevib'):]}", shell=True, cwd=tmp_path, capture_output=True,
-                            text=True, timeout=600)  # fmt: skip
-    assert result.returncode == 0, result.stderr[-2000:]
-    assert "Traceback" not in result.stderr
+    out, err, here = io.StringIO(), io.StringIO(), os.getcwd()
+    try:
+        os.chdir(tmp_path)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = main(shlex.split(command)[1:])
+    finally:
+        os.chdir(here)
+    assert code == 0, err.getvalue()[-2000:]
+    assert "Traceback" not in err.getvalue()
