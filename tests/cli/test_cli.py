@@ -1,4 +1,5 @@
-"""The ``brakevib`` command as a user runs it: a real process, real files."""
+"""The ``brakevib`` command as a user runs it: a real process, real files (the bad-input tables through its
+entry point in this process, one case of them as a real process)."""
 
 import json
 import math
@@ -15,6 +16,21 @@ KEYS = ("x1", "y1", "x2", "y2", "x3", "y3")
 
 def brakevib(*args, cwd=None):
     return subprocess.run([BRAKEVIB, *args], capture_output=True, text=True, cwd=cwd, timeout=300)
+
+
+def in_process(*args):
+    """``brakevib ARGS`` through :func:`brakevib.cli.main.main` in this process: its exit
+    code and what it wrote, as :func:`brakevib` gives them."""
+    import contextlib
+    import io
+    from types import SimpleNamespace
+
+    from brakevib.cli.main import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(list(args))
+    return SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
 
 
 def test_simulate_json_has_the_promised_fields():
@@ -86,7 +102,9 @@ def test_config_file(tmp_path):
     ],
 )
 def test_bad_input_gives_one_line_naming_the_culprit(args, culprit):
-    r = brakevib("simulate", "-t", "0.01", *args)
+    # the first case through the installed script, a real process; the others through its
+    # entry point in this process (the same code from main() on, without a start-up each)
+    r = (brakevib if args == ["--pressure", "-5"] else in_process)("simulate", "-t", "0.01", *args)
     assert r.returncode != 0
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1, r.stderr
@@ -99,7 +117,7 @@ def test_bad_input_gives_one_line_naming_the_culprit(args, culprit):
 def test_malformed_config(tmp_path, content, culprit):
     cfg = tmp_path / "bad.toml"
     cfg.write_text(content)
-    r = brakevib("simulate", "--config", str(cfg))
+    r = in_process("simulate", "--config", str(cfg))
     assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1 and culprit in r.stderr
 
 
