@@ -1,8 +1,6 @@
 """The README runs as printed: its Python examples and every command of its CLI tour (in a
 scratch folder)."""
 
-import contextlib
-import io
 import os
 import re
 import runpy
@@ -49,20 +47,11 @@ def test_readme_tour_is_read():
 
 
 @pytest.mark.parametrize("command", [c for c in COMMANDS if not any(k in c for k in NOT_HERE)])
-def test_readme_command_runs(command, tmp_path):
+def test_readme_command_runs(command, tmp_path, in_process):
     """Each command as the shell splits it, through the console script's own entry point
-    (:func:`brakevib.cli.main.main`) in this process: the same parsing and exit code
-    without an interpreter's start-up per command (tests/test_startup.py runs the
-    installed script itself)."""
-    from brakevib.cli.main import main
-
+    in this process: the same parsing and exit code without an interpreter's start-up per
+    command (tests/test_startup.py runs the installed script itself)."""
     (tmp_path / "run.toml").write_text(CONFIG)
-    out, err, here = io.StringIO(), io.StringIO(), os.getcwd()
-    try:
-        os.chdir(tmp_path)
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            code = main(shlex.split(command)[1:])
-    finally:
-        os.chdir(here)
-    assert code == 0, err.getvalue()[-2000:]
-    assert "Traceback" not in err.getvalue()
+    r = in_process(*shlex.split(command)[1:], cwd=tmp_path)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "Traceback" not in r.stderr

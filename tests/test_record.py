@@ -128,24 +128,24 @@ def test_long_run_summary_from_running_summaries():
         assert abs(out["dominant_frequency_hz"][c] - whole["dominant_frequency_hz"][c]) <= out["frequency_resolution_hz"]
 
 
-def test_unknown_suffix_is_refused_in_one_line(tmp_path):
+def test_unknown_suffix_is_refused_in_one_line(tmp_path, in_process):
     for args, accepted in ((["simulate", "-t", "0.01"], ".nc (NetCDF), .zarr (Zarr store), .csv (CSV)"),
                            (["stability"], ".nc (NetCDF)"),
                            (["bifurcation", "--vary", "pressure=1000:2000:2"], ".nc (NetCDF), .zarr (Zarr store)")):  # fmt: skip
-        r = brakevib(*args, "-o", str(tmp_path / "run.xyz"))
+        r = in_process(*args, "-o", str(tmp_path / "run.xyz"))
         assert r.returncode == 2, (args, r.stderr)
         assert r.stderr.count("\n") == 1 and "unknown suffix '.xyz'" in r.stderr and accepted in r.stderr, r.stderr
     assert not list(tmp_path.iterdir())
 
 
-def test_a_record_that_cannot_fit_is_refused_before_it_runs(tmp_path):
+def test_a_record_that_cannot_fit_is_refused_before_it_runs(tmp_path, in_process):
     """1e6 s at 20 kHz (2e10 samples of 16 float64) is 2.3 TiB on disk; 1e4 s held in
     memory by DOP853 is 48 GiB. Both end in one line naming the size and the option."""
-    r = brakevib("simulate", "--duration", "1e6", "-o", str(tmp_path / "run.nc"))
+    r = in_process("simulate", "--duration", "1e6", "-o", str(tmp_path / "run.nc"))
     assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
     assert "2.33 TiB on disk" in r.stderr and "--sample-rate" in r.stderr and "--duration" in r.stderr
     assert not list(tmp_path.iterdir())
-    r = brakevib("simulate", "--duration", "1e4", "--method", "dop853")
+    r = in_process("simulate", "--duration", "1e4", "--method", "dop853")
     assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
     assert "47.7 GiB of memory" in r.stderr and "--sample-rate" in r.stderr
 

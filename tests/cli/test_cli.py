@@ -18,21 +18,6 @@ def brakevib(*args, cwd=None):
     return subprocess.run([BRAKEVIB, *args], capture_output=True, text=True, cwd=cwd, timeout=300)
 
 
-def in_process(*args):
-    """``brakevib ARGS`` through :func:`brakevib.cli.main.main` in this process: its exit
-    code and what it wrote, as :func:`brakevib` gives them."""
-    import contextlib
-    import io
-    from types import SimpleNamespace
-
-    from brakevib.cli.main import main
-
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main(list(args))
-    return SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
-
-
 def test_simulate_json_has_the_promised_fields():
     r = brakevib("simulate", "--pressure", "4000", "--speed", "40", "--duration", "0.3", "--json")
     assert r.returncode == 0, r.stderr
@@ -101,7 +86,7 @@ def test_config_file(tmp_path):
         (["--no-such-option"], "no-such-option"),
     ],
 )
-def test_bad_input_gives_one_line_naming_the_culprit(args, culprit):
+def test_bad_input_gives_one_line_naming_the_culprit(args, culprit, in_process):
     # the first case through the installed script, a real process; the others through its
     # entry point in this process (the same code from main() on, without a start-up each)
     r = (brakevib if args == ["--pressure", "-5"] else in_process)("simulate", "-t", "0.01", *args)
@@ -114,7 +99,7 @@ def test_bad_input_gives_one_line_naming_the_culprit(args, culprit):
 
 @pytest.mark.parametrize("content, culprit", [("pressure = [", "TOML"), ("colour = 3", "colour"),
                                               ("[parameters]\nk9 = 1", "k9")])  # fmt: skip
-def test_malformed_config(tmp_path, content, culprit):
+def test_malformed_config(tmp_path, content, culprit, in_process):
     cfg = tmp_path / "bad.toml"
     cfg.write_text(content)
     r = in_process("simulate", "--config", str(cfg))
