@@ -159,6 +159,21 @@ def initial_state(system: System, p: np.ndarray, initial: str | None, perturbati
     return z0, kind
 
 
+def check_integrator_choice(integrator: str | None, how, law, why: str | None = None) -> None:
+    """Refuse, in one line, an ``--integrator`` that is unknown or that the run's
+    integration ``how`` (:func:`~brakevib.simulation.integration_of`) chooses itself:
+    auto switches contact modes on the fixed RK4 step (``rk4`` allowed), event and an
+    explicit ``--method`` choose their own steps (``why`` says which)."""
+    if integrator not in (None, *INTEGRATORS):
+        raise ParameterError(f"unknown integrator {integrator!r}; known: {', '.join(INTEGRATORS)}")
+    if integrator in (None, "auto") or (integrator == "rk4" and how.switching and why is None):
+        return
+    treatment = f"--friction-model {law.treatment if law else 'auto'}"
+    why = why or (f"{treatment} switches contact modes on the fixed RK4 step" if how.switching else
+                  f"{treatment} chooses its own steps")  # fmt: skip
+    raise ParameterError(f"--integrator {integrator}: {why} (the adaptive integrator is for sgn and tanh)")
+
+
 def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, transient, dt, eps, formulation,
               initial, perturb, friction_law=None, friction_model=None, delta=None, integrator=None) -> Run:  # fmt: skip
     """The :class:`Run` the options describe; every bad value raises :class:`ParameterError`."""
@@ -188,13 +203,7 @@ def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, t
     if how.note:
         click.echo(f"brakevib: note: {how.note}", err=True)
     if how.event_driven or how.switching:  # event: own steps; auto: contact modes on the fixed step
-        allowed = (None, "auto", "rk4") if how.switching else (None, "auto")
-        if integrator not in (None, *INTEGRATORS):
-            raise ParameterError(f"unknown integrator {integrator!r}; known: {', '.join(INTEGRATORS)}")
-        if integrator not in allowed:
-            why = "it switches contact modes on the fixed RK4 step" if how.switching else "it chooses its own steps"
-            raise ParameterError(f"--integrator {integrator}: not with --friction-model "
-                                 f"{law.treatment if law else 'auto'} ({why}; the adaptive integrator is for sgn and tanh)")  # fmt: skip
+        check_integrator_choice(integrator, how, law)
         if how.switching:
             choose_integrator(system, p, visited_states(system, p, z0), times["dt"], "rk4")  # checks the step
         return run

@@ -68,8 +68,8 @@ def simulate(pressure, speed, preset, sets, config, system, duration, dt, sample
     from ..model import get_system
     from ..results import output_format
     from ..simulation import run_attrs, visited_states
-    from ..integrate.choice import INTEGRATORS, choose_integrator
-    from .dynamics_options import initial_state, system_parameters
+    from ..integrate.choice import choose_integrator
+    from .dynamics_options import check_integrator_choice, initial_state, system_parameters
     from .writable import check_writable
 
     if output is not None:
@@ -119,12 +119,9 @@ def simulate(pressure, speed, preset, sets, config, system, duration, dt, sample
             common.update(method="adaptive", rtol=chosen.rtol)
             if chosen.note:
                 click.echo(chosen.note, err=True)
-    elif integrator not in INTEGRATORS:
-        raise ParameterError(f"unknown integrator {integrator!r}; known: {', '.join(INTEGRATORS)}")
-    elif integrator not in ("auto", "rk4" if how.switching else "auto"):
-        raise ParameterError(f"--integrator {integrator}: not with --method or --friction-model "
-                             f"{law.treatment if law else 'auto'} (they choose the integrator; the adaptive one is "
-                             "for sgn and tanh)")  # fmt: skip
+    else:
+        check_integrator_choice(integrator, how, law, None if how.event_driven or how.switching else
+                                f"--method {common['method']} chooses its own steps")  # fmt: skip
     with progress_bar("simulating", enabled=not as_json) as progress:
         ds, result = _run(system, p, z0, attrs, states, common, how, progress, files)
     if plot is not None:
