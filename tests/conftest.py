@@ -3,9 +3,31 @@ solutions, a second integrator, conservation laws), never against the code's own
 
 from __future__ import annotations
 
-import pytest
+import os
 
-from brakevib import BrakeParameters
+
+def _one_blas_kernel_set() -> None:
+    """OpenBLAS picks its kernels by CPU (DYNAMIC_ARCH) unless OPENBLAS_CORETYPE names
+    them: on an AMD EPYC its Zen kernels, on an Intel Xeon its SkylakeX ones, and LAPACK's
+    eigenvalues then differ in the last digits (up to 9e-14 relative; a continuation's
+    amplitude by 7e-6, through its step control), so tests/pinned's numbers would hold on
+    one kind of machine only. The tests run on OpenBLAS's Haswell kernels wherever the CPU
+    has their AVX2 (every x86-64 server CPU since 2013), whatever the machine's own
+    setting: the pinned numbers are theirs. Set before numpy is first imported."""
+    try:
+        with open("/proc/cpuinfo") as cpu:
+            flags = next((line.split() for line in cpu if line.startswith("flags")), [])
+    except OSError:
+        return
+    if {"avx2", "fma"} <= set(flags):
+        os.environ["OPENBLAS_CORETYPE"] = "Haswell"
+
+
+_one_blas_kernel_set()
+
+import pytest  # noqa: E402
+
+from brakevib import BrakeParameters  # noqa: E402
 
 
 @pytest.fixture

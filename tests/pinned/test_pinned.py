@@ -10,7 +10,15 @@ One deliberate change since: issue 14 re-pinned ``continuation_brake``'s sliding
 alone, when the margin of a cycle became its refined peak (the step's cubic, as the
 amplitudes) instead of the largest of its samples: they then agree with an independent
 dense DOP853 integration of each cycle (rtol 1e-13) to 3e-12 m/s, where the pinned ones
-were up to 1.3e-6 m/s off. Every other number of the case is unchanged."""
+were up to 1.3e-6 m/s off. Every other number of the case is unchanged.
+
+And one re-pin for the machine, not the code: the numbers were made where OpenBLAS chose
+its SkylakeX kernels; on a machine whose environment names Haswell (OPENBLAS_CORETYPE), or
+an AMD EPYC (Zen kernels), LAPACK's eigenvalues differ in the last digits (up to 1.4e-13
+relative) and six cases with them (a continuation's step control carries it to 7e-6 in
+its amplitudes). The code reproduced every pinned number under SkylakeX; the six cases
+were re-pinned under Haswell, which tests/conftest.py now imposes wherever the CPU has
+AVX2, so the pins hold on every such machine whatever its own setting."""
 
 from __future__ import annotations
 
