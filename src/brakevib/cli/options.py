@@ -166,12 +166,14 @@ def _config_pick(cli_value, config: dict, key: str, default):
 def friction_choice(friction_law, friction_model, eps, delta, cfg: dict) -> FrictionLaw:
     """The law from ``--friction-law``/``--friction-model``/``--eps``/``--delta`` (of
     :func:`friction_options`), else the config's ``friction_law``/``friction_model``/
-    ``eps``/``delta``, else the defaults."""
+    ``eps``/``delta``, else the defaults (a law or delta left at its default is not
+    :attr:`~brakevib.model.friction.FrictionLaw.law_given`: a model with laws of its own
+    keeps them)."""
     eps_value = _config_pick(eps, cfg, "eps", None)
     eps_si = None if eps_value is None else to_si(eps_value, name="eps", si_unit="m/s")
     delta_value = _config_pick(delta, cfg, "delta", None)
     delta_si = None if delta_value is None else to_si(delta_value, name="delta", si_unit="s/m")
-    law_name = _config_pick(friction_law, cfg, "friction_law", FRICTION_LAW_DEFAULT)
+    law_name = _config_pick(friction_law, cfg, "friction_law", None)  # None: FRICTION_LAW_DEFAULT, not chosen
     model_name = _config_pick(friction_model, cfg, "friction_model", FRICTION_MODEL_DEFAULT)
     return FrictionLaw.of(law_name, model_name, eps_si, delta_si)
 

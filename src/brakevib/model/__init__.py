@@ -8,6 +8,8 @@ turns what a user types after ``--system`` into one:
 * a built-in name (:data:`BUILTIN`: brake, belt, lorenz, rossler, hopf, coupled);
 * ``path/to/file.py:NAME``: the ``System`` called NAME in a Python file of yours;
 * ``package.module:NAME``: the ``System`` NAME in an importable module;
+* ``path/to/model.toml``: a matrix model file (:mod:`brakevib.model.matrix`: data, never
+  code; :func:`load_model`);
 * a name an installed package registers in the ``brakevib.systems`` entry-point group
   (``[project.entry-points."brakevib.systems"] duffing = "mypkg.duffing:DUFFING"``).
 
@@ -45,8 +47,8 @@ DEFAULT_SYSTEM = "brake"
 ENTRY_POINTS = "brakevib.systems"
 """The entry-point group where installed packages register systems."""
 
-SYSTEM_HELP = ("system: " + ", ".join(BUILTIN) + ", or your own as FILE.py:NAME or package.module:NAME "
-               "(Python that brakevib imports and runs: trust it)")  # fmt: skip
+SYSTEM_HELP = ("system: " + ", ".join(BUILTIN) + ", a matrix model file MODEL.toml, or your own as FILE.py:NAME "
+               "or package.module:NAME (Python that brakevib imports and runs: trust it)")  # fmt: skip
 """The help of every command's ``--system``."""
 
 _LOADED: dict[str, object] = {}
@@ -154,6 +156,11 @@ def get_system(spec: str):
     if spec in BUILTIN:
         module, _, name = BUILTIN[spec].partition(":")
         system = getattr(importlib.import_module(module), name)
+    elif spec.lower().endswith(".toml"):
+        system = load_model(spec)
+        if system.origin in _LOADED:  # the same file by another path: one system
+            system = _LOADED[system.origin]
+        _LOADED[system.origin] = system
     elif ":" in spec:
         where, _, name = spec.rpartition(":")
         if not name.isidentifier():
@@ -185,6 +192,15 @@ def get_system(spec: str):
     return system
 
 
+def load_model(path) -> "System":
+    """The :class:`~brakevib.model.system.System` of the matrix model file ``path``
+    (:mod:`brakevib.model.matrix`); its :attr:`~brakevib.model.system.System.origin` is
+    the file's absolute path. A bad file raises one :class:`ParameterError` line."""
+    from .matrix import load_model as load
+
+    return load(path)
+
+
 def _is_builtin(system) -> bool:
     """Whether ``system`` is a built-in one (a plug-in may re-export it): its spec stays
     its name."""
@@ -200,4 +216,4 @@ def system_names() -> list[str]:
 
 
 __all__ = ["BELT", "BRAKE", "BUILTIN", "COUPLED", "DEFAULT_SYSTEM", "ENTRY_POINTS", "FastPath", "HOPF", "LORENZ", "Quantity",
-           "ROSSLER", "RunSettings", "SYSTEMS", "SYSTEM_HELP", "System", "get_system", "system_names"]  # fmt: skip
+           "ROSSLER", "RunSettings", "SYSTEMS", "SYSTEM_HELP", "System", "get_system", "load_model", "system_names"]  # fmt: skip

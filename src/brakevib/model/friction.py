@@ -206,10 +206,12 @@ class FrictionLaw(BaseModel):
         return cls.of(law, treatment, eps, delta)
 
     @classmethod
-    def of(cls, law: str = "cubic", treatment: str = DEFAULT_TREATMENT, eps: float | None = None,
+    def of(cls, law: str | None = None, treatment: str = DEFAULT_TREATMENT, eps: float | None = None,
            delta: float | None = None) -> "FrictionLaw":  # fmt: skip
-        """Validated law and treatment; a bad one raises :class:`ParameterError`."""
-        if law not in LAWS:
+        """Validated law and treatment; a bad one raises :class:`ParameterError`. A law
+        left None is the default ``cubic``, not chosen (:attr:`law_given`): a model with
+        friction laws of its own keeps them."""
+        if law is not None and law not in LAWS:
             raise ParameterError(f"unknown friction law {law!r}; known: {', '.join(LAWS)}")
         if treatment not in TREATMENTS:
             raise ParameterError(f"unknown friction model {treatment!r}; known: {', '.join(TREATMENTS)}")
@@ -217,7 +219,9 @@ class FrictionLaw(BaseModel):
             raise ParameterError(f"eps = {eps!r}: must be a positive regularisation velocity in m/s")
         if delta is not None and not (math.isfinite(delta) and delta >= 0):
             raise ParameterError(f"delta = {delta!r}: must be a non-negative decay rate in s/m")
-        values: dict[str, Any] = {"law": law, "treatment": treatment}
+        values: dict[str, Any] = {"treatment": treatment}
+        if law is not None:
+            values["law"] = law
         if eps is not None:
             values["eps"] = float(eps)
         if delta is not None:
@@ -230,6 +234,17 @@ class FrictionLaw(BaseModel):
         and ``event`` run the sgn code; their integrators handle stick themselves)."""
         base = _BASE[self.law]
         return _TANH_OF[base] if self.treatment == "tanh" else base
+
+    @property
+    def law_given(self) -> bool:
+        """Whether the law was chosen, not left at its default: a model whose contacts
+        have laws of their own (a matrix model) keeps them unless one was chosen."""
+        return "law" in self.model_fields_set
+
+    @property
+    def delta_given(self) -> bool:
+        """Whether ``delta`` was chosen, not left at its default (as :attr:`law_given`)."""
+        return "delta" in self.model_fields_set
 
     @property
     def kind(self) -> str:

@@ -236,7 +236,8 @@ class System:
     1. ``state_names`` / ``state_units`` / ``state_long_names``: the state z;
     2. ``parameter_names`` / ``defaults`` (SI) / ``parameter_units`` (pint's spelling,
        empty: dimensionless) / ``parameter_long_names``: the packed vector p
-       (:meth:`pack`);
+       (:meth:`pack`), which may carry a ``tail`` of data after the named parameters
+       (:attr:`parameter_size` entries in all);
     3. ``rhs`` / ``jacobian``: the compiled kernels (module docstring);
     4. ``time_unit``: "s" for a physical system, "" for a dimensionless one; rates are
        per that unit (:attr:`rate_unit`);
@@ -290,6 +291,10 @@ class System:
     recorded: Callable | None = field(default=None, repr=False)
     """``p -> Recorded``: what a run records beside the states (:class:`Recorded`,
     :meth:`record`); None: the states only."""
+    tail: np.ndarray | None = field(default=None, repr=False, compare=False)
+    """Data the packed vector carries after its named parameters, which :meth:`pack`
+    appends (a matrix model's matrices, :mod:`brakevib.model.matrix.layout`); None: the
+    vector is the named parameters (:attr:`parameter_size`)."""
 
     def __post_init__(self):
         if self.contacts is not None:  # the contacts describe this system
@@ -300,6 +305,12 @@ class System:
         return len(self.state_names)
 
     @property
+    def parameter_size(self) -> int:
+        """The length of the packed vectors :meth:`pack` and :meth:`vector` give: the named
+        parameters and the :attr:`tail` after them."""
+        return len(self.parameter_names) + (0 if self.tail is None else len(self.tail))
+
+    @property
     def spec(self) -> str:
         """What :func:`brakevib.model.get_system` takes to give this system back."""
         return self.origin or self.name
@@ -307,8 +318,10 @@ class System:
     # -- 1, 2, 4: names and units ---------------------------------------------------------
 
     def pack(self, values: Mapping[str, float] | None = None) -> np.ndarray:
-        """Parameter vector with ``values`` (by name) over the defaults."""
-        return pack_parameters(self.name, self.parameter_names, self.defaults, values)
+        """Parameter vector with ``values`` (by name) over the defaults, the :attr:`tail`
+        after them."""
+        p = pack_parameters(self.name, self.parameter_names, self.defaults, values)
+        return p if self.tail is None else np.concatenate([p, self.tail])
 
     def parameter_unit(self, name: str) -> str:
         """The SI unit of parameter ``name`` ("" when dimensionless or not stated)."""

@@ -1,0 +1,160 @@
+"""The packed parameter vector of a matrix model: what the compiled kernels read.
+
+All float64; integers stored as floats::
+
+    p = head (H = len(parameter_names) named entries) + tail + [H]     # p[-1] = H (footer)
+
+    head: speed [m/s], pressure [N], friction_law (kernel code of contact 0, for records),
+          eps [m/s], then per contact j (name s): k_s [N/m], c_s [N s/m], mu_s_s, mu_m_s,
+          v_m_s [m/s], delta_s [s/m]            (contact j's block starts at 4 + 6 j)
+    tail, from T = H:
+      T+0: n (dofs), T+1: nc (contacts)
+      T+2+2j: friction kernel code of contact j (:mod:`brakevib.model.friction`: its law
+              with the run's sgn/tanh treatment), T+3+2j: unilateral (1.0 / 0.0)
+      V = T+2+2nc: vectors of length n, in turn: Ml = M^-1 l; then per contact j:
+              n_j, t_j, Mn_j = M^-1 n_j, Mt_j = M^-1 t_j
+      S = V + n (1 + 4 nc): three CSR matrices in turn: A_K = M^-1 K, A_C = M^-1 C, C;
+              each [nnz, indptr (n+1), indices (nnz), data (nnz)], exact zeros not stored.
+
+The named head is what users set and vary (a sweep writes a head entry, never the tail);
+the tail is the model's data, fixed but for the friction codes a run's treatment picks.
+:func:`offsets` gives the kernels every offset at once (inlined, numba).
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+SPEED, PRESSURE, LAW, EPS = 0, 1, 2, 3
+CONTACT0, CONTACT_BLOCK = 4, 6
+K, C, MU_S, MU_M, V_M, DELTA = range(CONTACT_BLOCK)
+"""Offsets inside a contact's block of the head (``CONTACT0 + CONTACT_BLOCK * j + K``)."""
+CONTACT_FIELDS = ("k", "c", "mu_s", "mu_m", "v_m", "delta")
+"""The names of a contact's head entries: ``FIELD_NAME`` for contact ``NAME``."""
+
+
+def head_names(contact_names) -> tuple[str, ...]:
+    """The named head of a model with these contacts (module docstring)."""
+    return ("speed", "pressure", "friction_law", "eps") + tuple(
+        f"{field}_{name}" for name in contact_names for field in CONTACT_FIELDS
+    )
+
+
+def _csr(matrix: np.ndarray) -> np.ndarray:
+    """[nnz, indptr, indices, data] of ``matrix``, row by row, exact zeros left out."""
+    n = matrix.shape[0]
+    indptr = [0]
+    indices: list[int] = []
+    data: list[float] = []
+    for i in range(n):
+        (cols,) = np.nonzero(matrix[i])
+        indices.extend(cols.tolist())
+        data.extend(matrix[i, cols].tolist())
+        indptr.append(len(indices))
+    return np.concatenate([[float(len(indices))], np.array(indptr, float), np.array(indices, float), np.array(data, float)])
+
+
+def tail(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray, load: np.ndarray, normals, tangentials,
+         codes, unilateral) -> np.ndarray:  # fmt: skip
+    """The tail of the packed vector (module docstring) of a model, without the footer."""
+    n, nc = mass.shape[0], len(normals)
+    ints = np.empty(2 + 2 * nc)
+    ints[0], ints[1] = n, nc
+    ints[2::2] = codes
+    ints[3::2] = [1.0 if u else 0.0 for u in unilateral]
+    vectors = [np.linalg.solve(mass, load)]
+    for nj, tj in zip(normals, tangentials):
+        vectors += [nj, tj, np.linalg.solve(mass, nj), np.linalg.solve(mass, tj)]
+    parts = [ints, *[np.asarray(v, dtype=float) for v in vectors]]
+    parts += [_csr(np.linalg.solve(mass, stiffness)), _csr(np.linalg.solve(mass, damping)), _csr(damping)]
+    return np.concatenate(parts)
+
+
+def assemble(head: np.ndarray, data: np.ndarray) -> np.ndarray:
+    """The packed vector: ``head`` + tail ``data`` + the footer H."""
+    return np.concatenate([np.asarray(head, dtype=float), data, [float(len(head))]])
+
+
+def code_index(p: np.ndarray, j: int) -> int:
+    """Index of contact ``j``'s friction code in the packed vector ``p``."""
+    return int(p[-1]) + 2 + 2 * j
+
+
+def unpack(p: np.ndarray) -> dict:
+    """The tail of ``p`` as arrays (for Python callers and tests): n, nc, codes,
+    unilateral, Ml, per-contact n, t, Mn, Mt (arrays nc x n), and the dense A_K, A_C, C."""
+    T = int(p[-1])
+    n, nc = int(p[T]), int(p[T + 1])
+    V = T + 2 + 2 * nc
+    vec = p[V:V + n * (1 + 4 * nc)].reshape(1 + 4 * nc, n)
+    out = dict(n=n, nc=nc, codes=p[T + 2:V:2].astype(int), unilateral=p[T + 3:V:2] != 0.0, Ml=vec[0],
+               normal=vec[1::4], tangential=vec[2::4], Mn=vec[3::4], Mt=vec[4::4])  # fmt: skip
+    s = V + n * (1 + 4 * nc)
+    for name in ("A_K", "A_C", "C"):
+        nnz = int(p[s])
+        indptr = p[s + 1:s + 2 + n].astype(int)
+        indices = p[s + 2 + n:s + 2 + n + nnz].astype(int)
+        data = p[s + 2 + n + nnz:s + 2 + n + 2 * nnz]
+        dense = np.zeros((n, n))
+        for i in range(n):
+            dense[i, indices[indptr[i]:indptr[i + 1]]] = data[indptr[i]:indptr[i + 1]]
+        out[name] = dense
+        s += 2 + n + 2 * nnz
+    return out
+
+
+# -- compiled accessors (inlined into the kernels of this package) --------------------------
+
+
+@nb.njit(cache=True, inline="always")
+def offsets(p):
+    """(n, nc, T, V, SK, SC, SD): dofs, contacts, where the tail, the vectors and the CSR
+    matrices A_K, A_C, C start (module docstring)."""
+    T = int(p[p.size - 1])
+    n = int(p[T])
+    nc = int(p[T + 1])
+    V = T + 2 + 2 * nc
+    SK = V + n * (1 + 4 * nc)
+    SC = SK + 2 + n + 2 * int(p[SK])
+    SD = SC + 2 + n + 2 * int(p[SC])
+    return n, nc, T, V, SK, SC, SD
+
+
+@nb.njit(cache=True, inline="always")
+def contact_vectors(n, V, j):
+    """Where contact ``j``'s n_j, t_j, Mn_j, Mt_j start (``V`` from :func:`offsets`)."""
+    base = V + n * (1 + 4 * j)
+    return base, base + n, base + 2 * n, base + 3 * n
+
+
+@nb.njit(cache=True, inline="always")
+def csr_row_product(p, S, n, i, x, offset):
+    """Row ``i`` of the CSR matrix at ``S`` times ``x[offset:offset + n]``, summed in
+    stored order."""
+    ip = S + 1
+    idx = S + 2 + n
+    dat = idx + int(p[S])
+    a = 0.0
+    for k in range(int(p[ip + i]), int(p[ip + i + 1])):
+        a += p[dat + k] * x[offset + int(p[idx + k])]
+    return a
+
+
+@nb.njit(cache=True, inline="always")
+def dot(p, start, n, x, offset):
+    """sum_i p[start + i] x[offset + i], summed in order from i = 0."""
+    s = 0.0
+    for i in range(n):
+        s += p[start + i] * x[offset + i]
+    return s
+
+
+@nb.njit(cache=True, inline="always")
+def friction_parameters(p, j):
+    """(k, c, mu_s, mu_m, alpha, beta, delta) of contact ``j``: alpha = 1.5 (mu_s - mu_m)
+    / v_m, beta = 0.5 (mu_s - mu_m) / v_m^3 (the cubic law's, as the brake's)."""
+    b = CONTACT0 + CONTACT_BLOCK * j
+    mu_s, mu_m, v_m = p[b + MU_S], p[b + MU_M], p[b + V_M]
+    return (p[b + K], p[b + C], mu_s, mu_m, 1.5 * (mu_s - mu_m) / v_m, 0.5 * (mu_s - mu_m) / (v_m * v_m * v_m),
+            p[b + DELTA])  # fmt: skip

@@ -1,0 +1,294 @@
+"""The :class:`~brakevib.model.system.System` of a matrix model (:mod:`.file`): what every
+algorithm asks of it, from the model's matrices.
+
+Quantities: ``speed`` (m/s, typed in km/h as the built-in brake's), ``pressure`` [N],
+per contact s ``k_s``, ``c_s``, ``mu_s_s``, ``mu_m_s``, ``v_m_s``, ``delta_s``, and the
+shared ``contact_stiffness``, ``contact_damping``, ``mu_s``, ``mu_m``, ``v_m``, ``delta``
+that set every contact at once. Each contact keeps the friction law of its file unless
+the run's :class:`~brakevib.model.friction.FrictionLaw` chose one
+(:attr:`~brakevib.model.friction.FrictionLaw.law_given`); the law's treatment (sgn or
+tanh; sgn under auto and event) and ``eps`` are the run's.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from ...errors import ParameterError
+from ..friction import FrictionLaw
+from ..quantity import Quantity
+from ..system import Recorded, RunSettings, System
+from . import layout
+from .file import MatrixModel, read_model
+from .kernels import matrix_jacobian, matrix_rhs
+
+DEFAULT_EPS = 1e-3
+"""The tanh treatment's eps [m/s] of a model's default vector (:class:`FrictionLaw`'s)."""
+
+_CONTACT_QUANTITIES = (
+    ("k", "contact_stiffness", "N/m", "contact stiffness", (0.0, math.inf)),
+    ("c", "contact_damping", "N*s/m", "contact damping", (0.0, math.inf)),
+    ("mu_s", "mu_s", "", "static friction coefficient", (0.0, math.inf)),
+    ("mu_m", "mu_m", "", "minimum kinetic friction coefficient", (0.0, math.inf)),
+    ("v_m", "v_m", "m/s", "sliding speed of the friction minimum", (1e-300, math.inf)),
+    ("delta", "delta", "s/m", "decay rate of the decaying law", (0.0, math.inf)),
+)
+"""Per contact field: (field, shared quantity, SI unit, long name, bounds)."""
+
+
+def _round_down(x: float) -> float:
+    """The largest 1, 2 or 5 times a power of ten not above ``x``."""
+    decade = 10.0 ** math.floor(math.log10(x))
+    return max(m for m in (1.0, 2.0, 5.0, 10.0) if m * decade <= x * (1 + 1e-12)) * decade
+
+
+def _friction_code(law: str, treatment: str) -> int:
+    return FrictionLaw(law=law, treatment=treatment).code
+
+
+class _Matrix:
+    """The answers of one model (closures of its System)."""
+
+    def __init__(self, model: MatrixModel):
+        self.model = model
+        names = tuple(c.name for c in model.contacts)
+        self.names = layout.head_names(names)
+        nc = len(model.contacts)
+        codes = [_friction_code(c.law, "auto") for c in model.contacts]
+        self.tail = layout.assemble(np.zeros(len(self.names)), layout.tail(
+            model.mass, model.damping, model.stiffness, model.load, [c.normal for c in model.contacts],
+            [c.tangential for c in model.contacts], codes, [c.unilateral for c in model.contacts],
+        ))[len(self.names):]  # fmt: skip
+        head = [model.speed, model.pressure, float(codes[0]) if nc else 0.0, DEFAULT_EPS]
+        for c in model.contacts:
+            head += [c.k, c.c, c.mu_s, c.mu_m, c.v_m, c.delta]
+        self.defaults = tuple(float(x) for x in head)
+        self._scales: dict = {}
+
+    def index(self, name: str) -> int:
+        return self.names.index(name)
+
+    # -- 7: the parameter vector ----------------------------------------------------------
+
+    def build(self, values: Mapping[str, float], *, friction: FrictionLaw | str | None = None, **options) -> np.ndarray:
+        """The packed vector for ``values`` (SI, by quantity name) over the file's, under
+        the run's ``friction`` (module docstring)."""
+        system = self.system
+        given = sorted(k for k, v in options.items() if v is not None)
+        if given:
+            raise ParameterError(f"{given[0]}: not a choice of model {system.name!r}")
+        law = FrictionLaw.named(friction) if isinstance(friction, str) else (friction or FrictionLaw())
+        p = system.pack()
+        p[layout.EPS] = law.eps
+        contacts = self.model.contacts
+        for j, contact in enumerate(contacts):
+            p[layout.code_index(p, j)] = _friction_code(law.law if law.law_given else contact.law, law.treatment)
+            if law.delta_given:
+                p[layout.CONTACT0 + layout.CONTACT_BLOCK * j + layout.DELTA] = law.delta
+        if contacts:
+            p[layout.LAW] = p[layout.code_index(p, 0)]
+        for name, value in values.items():
+            quantity = system.quantity(name)
+            for target in quantity.fields:
+                if target in ("friction_law", "eps"):
+                    raise ParameterError(f"{name} is set by the friction options, not as a value")
+                p[self.index(target)] = quantity.check(float(value))
+        for j, contact in enumerate(contacts):
+            b = layout.CONTACT0 + layout.CONTACT_BLOCK * j
+            cubic = FrictionLaw.from_packed(p[layout.code_index(p, j)], law.eps).law == "cubic"
+            if cubic and p[b + layout.MU_M] > p[b + layout.MU_S]:
+                raise ParameterError(f"mu_m_{contact.name} = {p[b + layout.MU_M]!r} must not exceed "
+                                     f"mu_s_{contact.name} = {p[b + layout.MU_S]!r} (friction falls with speed)")  # fmt: skip
+        return p
+
+    # -- 8: steady sliding ----------------------------------------------------------------
+
+    def sliding_coefficients(self, p: np.ndarray) -> np.ndarray:
+        """mu(-v) of every contact at ``p``: the kernels' law and arithmetic."""
+        from ..friction import _compiled
+
+        mu = _compiled("friction_coefficient").py_func
+        v, eps = float(p[layout.SPEED]), float(p[layout.EPS])
+        out = np.empty(len(self.model.contacts))
+        for j in range(out.size):
+            k, c, mu_s, mu_m, alpha, beta, delta = layout.friction_parameters.py_func(p, j)
+            out[j] = mu(int(p[layout.code_index(p, j)]), -v, mu_s, mu_m, alpha, beta, eps, delta)
+        return out
+
+    def steady(self, p: np.ndarray) -> np.ndarray:
+        """Steady sliding at ``p``: dq = 0, vr_j = -v, so mu_j = mu(-v) and
+        (K + sum_j k_j (n_j - mu_j t_j) n_j^T) q = p l, a linear solve; a unilateral contact
+        that would pull (N_j < 0) is open, its terms dropped, and the solve repeated
+        (active set) until every closed contact presses and every open one is apart."""
+        model = self.model
+        p = np.asarray(p, dtype=float)
+        mu0 = self.sliding_coefficients(p)
+        k = np.array([p[layout.CONTACT0 + layout.CONTACT_BLOCK * j + layout.K] for j in range(mu0.size)])
+        active = np.ones(mu0.size, dtype=bool)
+        seen = set()
+        while True:
+            A = model.stiffness.copy()
+            for j, contact in enumerate(model.contacts):
+                if active[j]:
+                    A += k[j] * np.outer(contact.normal - mu0[j] * contact.tangential, contact.normal)
+            try:
+                q = np.linalg.solve(A, p[layout.PRESSURE] * model.load)
+            except np.linalg.LinAlgError:
+                raise ParameterError(f"steady sliding of {model.name!r}: the static stiffness with the contacts "
+                                     "is singular (a free rigid-body motion?)") from None  # fmt: skip
+            gaps = np.array([c.normal @ q for c in model.contacts])
+            unilateral = np.array([c.unilateral for c in model.contacts], dtype=bool)
+            wanted = ~unilateral | (gaps > 0) | (active & (gaps == 0))
+            if np.array_equal(wanted, active):
+                return np.concatenate([q, np.zeros(model.n)])
+            seen.add(active.tobytes())
+            active = wanted
+            if active.tobytes() in seen:
+                raise ParameterError(f"steady sliding of {model.name!r}: the unilateral contacts find no "
+                                     "consistent set of closed ones")  # fmt: skip
+
+    def far_states(self, p: np.ndarray, z_eq: np.ndarray) -> list[np.ndarray]:
+        """Starts far from steady sliding: from rest (the load step), and steady sliding
+        with the velocities that bring every contact to stick (t_j . dq = v, least norm)."""
+        model = self.model
+        kicked = np.array(z_eq, dtype=float)
+        if model.contacts:
+            T = np.array([c.tangential for c in model.contacts])
+            v = np.full(len(model.contacts), float(p[layout.SPEED]))
+            kicked[model.n:] = np.linalg.lstsq(T, v, rcond=None)[0]
+        return [np.zeros(2 * model.n), kicked]
+
+    # -- 9: norm scale --------------------------------------------------------------------
+
+    def frequencies(self, p: np.ndarray) -> np.ndarray:
+        """The undamped angular frequencies [rad/s] of the structure with its contact
+        springs (no friction): sqrt of the eigenvalues of (K + sum_j k_j n_j n_j^T, M),
+        symmetric parts; those of rigid motions (near zero) left out."""
+        import scipy.linalg
+
+        model = self.model
+        k = tuple(float(p[layout.CONTACT0 + layout.CONTACT_BLOCK * j + layout.K]) for j in range(len(model.contacts)))
+        if k not in self._scales:
+            A = model.stiffness.copy()
+            for kj, contact in zip(k, model.contacts):
+                A += kj * np.outer(contact.normal, contact.normal)
+            w2 = scipy.linalg.eigh(0.5 * (A + A.T), 0.5 * (model.mass + model.mass.T), eigvals_only=True)
+            w2 = w2[w2 > 1e-9 * max(float(np.max(np.abs(w2))), 1e-300)]
+            self._scales[k] = np.sqrt(w2) if w2.size else np.ones(1)
+        return self._scales[k]
+
+    def state_scale(self, p: np.ndarray) -> tuple[float, ...]:
+        """Displacements 1 (dof unit), velocities omega (the slowest structural frequency,
+        :meth:`frequencies`): an oscillating tangent vector keeps its length over a period
+        (as the brake's)."""
+        omega = float(np.min(self.frequencies(p)))
+        return (1.0,) * self.model.n + (omega,) * self.model.n
+
+    # -- 5, 13: run settings, records --------------------------------------------------------
+
+    def run_settings(self, system: System) -> RunSettings:
+        """Defaults from the steady-sliding Jacobian at the file's values: ``dt`` 0.2 over
+        the largest |eigenvalue| (RK4's stability limit is about 2.8; the brake's 1e-5 s
+        is 0.17 of its fastest mode), rounded down to 1, 2, 5 x 10^k; transient 100 and
+        duration 200 periods of the slowest structural mode; a plain run its transient,
+        sampled every 5th step. A file's ``[run]`` wins."""
+        model = self.model
+        p = system.pack()
+        z = self.steady(p)
+        lam = np.linalg.eigvals(system.jac(0.0, z, p))
+        dt = model.run.get("dt") or _round_down(0.2 / max(float(np.max(np.abs(lam))), 1e-300))
+        period = 2 * math.pi / float(np.min(self.frequencies(p)))
+        transient = model.run.get("transient", _round_down(100 * period))
+        duration = model.run.get("duration", _round_down(200 * period))
+        scale = float(np.max(np.abs(z[:model.n]))) or 1e-4
+        return RunSettings(dt=dt, duration=duration, transient=transient, initial=(0.0,) * (2 * model.n),
+                           coordinate=model.observed, span=transient, sample_rate=1.0 / (5 * dt),
+                           window=_round_down(10 * period), amplitude=10 * scale, align=transient,
+                           summarised=model.dofs, atol=1e-9 * scale)  # fmt: skip
+
+    def recorded(self, p: np.ndarray) -> Recorded:
+        """The sliding velocities vr_NAME = t . dq - v of the contacts."""
+        model = self.model
+        v = float(p[layout.SPEED])
+
+        def derived(t, states):
+            return {f"vr_{c.name}": (states[:, model.n:] @ c.tangential - v,
+                                     {"units": "m/s", "long_name": f"sliding velocity of contact {c.name}"})
+                    for c in model.contacts}  # fmt: skip
+
+        return Recorded(derived, tuple(f"vr_{c.name}" for c in model.contacts))
+
+    # -- 6: quantities --------------------------------------------------------------------
+
+    def quantities(self) -> tuple[Quantity, ...]:
+        model = self.model
+        p0 = model.pressure
+        out = [Quantity("pressure", "N", "brake force p", bounds=(0.0, math.inf),
+                        span=(p0 / 4, 25 * p0) if p0 > 0 else None),
+               Quantity("speed", "m/s", "sliding speed v", user_unit="km/h", bounds=(0.0, math.inf),
+                        span=(1.0, 100.0))]  # fmt: skip
+        for field, shared, unit, long_name, bounds in _CONTACT_QUANTITIES:
+            targets = tuple(f"{field}_{c.name}" for c in model.contacts)
+            if targets:
+                out.append(Quantity(shared, unit, f"{long_name}, every contact", targets=targets, bounds=bounds))
+            out += [Quantity(f"{field}_{c.name}", unit, f"{long_name} of contact {c.name}", bounds=bounds)
+                    for c in model.contacts]  # fmt: skip
+        return tuple(out)
+
+    def units(self) -> tuple[str, ...]:
+        units = ["m/s", "N", "", "m/s"]
+        for _ in self.model.contacts:
+            units += [u for _, _, u, _, _ in _CONTACT_QUANTITIES]
+        return tuple(units)
+
+
+def model_system(model: MatrixModel, origin: str = "") -> System:
+    """The :class:`~brakevib.model.system.System` of ``model`` (module docstring);
+    ``origin``: what :func:`brakevib.model.get_system` takes to give it back (the file's
+    absolute path)."""
+    import dataclasses
+
+    m = _Matrix(model)
+    dofs, unit = model.dofs, model.dof_units
+    quantities = m.quantities()
+    long = {q.name: q.long_name for q in quantities}
+    system = System(
+        name=model.name,
+        state_names=dofs + tuple("d" + d for d in dofs),
+        state_units=(unit,) * model.n + (f"{unit}/s",) * model.n,
+        state_long_names=tuple(f"coordinate {d}" for d in dofs) + tuple(f"velocity of {d}" for d in dofs),
+        parameter_names=m.names,
+        defaults=m.defaults,
+        rhs=matrix_rhs,
+        jacobian=matrix_jacobian,
+        description=model.description or f"matrix model of {model.n} dofs and {len(model.contacts)} friction contacts "
+                                          f"({model.path.name})",
+        parameter_units=m.units(),
+        sliding_speed="speed",
+        time_unit="s",
+        parameter_long_names=tuple(long.get(n, n) for n in m.names),
+        quantities=quantities,
+        build=m.build,
+        steady=m.steady,
+        far_states=m.far_states,
+        state_scale=m.state_scale,
+        contacts=None,  # the contact modes (stick-slip) of the auto and event treatments come with .modes
+        origin=origin,
+        recorded=m.recorded,
+        tail=m.tail,
+    )
+    m.system = system
+    system = dataclasses.replace(system, run=m.run_settings(system))
+    m.system = system
+    return system
+
+
+def load_model(path: str | Path) -> System:
+    """The :class:`~brakevib.model.system.System` of the model file ``path``
+    (:mod:`.file`); a bad file raises one :class:`ParameterError` line."""
+    model = read_model(path)
+    return model_system(model, origin=str(model.path))
