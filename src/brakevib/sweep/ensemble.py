@@ -122,7 +122,7 @@ def ensemble_sweep(
                              "or more")  # fmt: skip
     grids = [v for _, v in varies]
     points = np.stack(np.meshgrid(*grids, indexing="ij"), axis=-1).reshape(-1, len(varies))
-    P = np.empty((points.shape[0], len(system.parameter_names)))
+    P = np.empty((points.shape[0], system.parameter_size))
     Z0 = np.empty((points.shape[0], system.dimension))
     base = dict(values or {})
     for i, point in enumerate(points):

@@ -142,6 +142,11 @@ class _Reader:
         if not file.is_file():
             self.fail(key, f"no file {str(file)!r}")
         suffix = file.suffix.lower()
+        magic = {".npy": b"\x93NUMPY", ".npz": b"PK"}.get(suffix)
+        if magic is not None:  # numpy would take any other file for a pickle, and refuse it as one
+            with open(file, "rb") as handle:
+                if handle.read(len(magic)) != magic:
+                    self.fail(key, f"cannot read {where}: not a {suffix} file")
         try:
             if suffix == ".npy":
                 return np.load(file, allow_pickle=False)
@@ -180,7 +185,7 @@ class _Reader:
         array = np.asarray(array, dtype=float)
         bad = np.argwhere(~np.isfinite(array))
         if bad.size:
-            self.fail(key, f"{what} has a non-finite entry {array[tuple(bad[0])]!r} at {tuple(int(i) for i in bad[0])}")
+            self.fail(key, f"{what} has a non-finite entry {float(array[tuple(bad[0])])!r} at {tuple(int(i) for i in bad[0])}")
         return array
 
     def matrix(self, key: str, value, n: int) -> np.ndarray:
