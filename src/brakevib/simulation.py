@@ -456,6 +456,16 @@ def simulate_belt(
                            states=[belt_equilibrium(p), sticking])  # fmt: skip
 
 
+def packed_law(system: System, p: np.ndarray, law: FrictionLaw) -> FrictionLaw:
+    """``law`` with the law family ``p`` packs (its ``friction_law`` code): a model whose
+    contacts keep laws of their own (a matrix model's file) runs them, not the default
+    law the options left unchosen."""
+    from .model.friction import law_name_of_code
+
+    name = law_name_of_code(int(p[system.parameter_names.index("friction_law")]))
+    return law if name == law.law else law.model_copy(update={"law": name})
+
+
 def run_parameters(system: System, p: np.ndarray, law: FrictionLaw | None = None,
                    formulation: str | None = None) -> dict:  # fmt: skip
     """What a command reports of a parameter vector: every packed parameter by name
@@ -471,6 +481,7 @@ def run_parameters(system: System, p: np.ndarray, law: FrictionLaw | None = None
         if q.user_unit not in (None, q.unit) and q.name in out:
             out[f"{q.name}_{q.user_unit.replace('/', '')}"] = q.from_si(out[q.name])
     if law is not None and "friction_law" in system.parameter_names:
+        law = packed_law(system, p, law)
         out.update(friction_law=law.kind, friction_model=law.treatment, eps=law.eps)
     elif law is not None:  # a friction of the system's own: only its treatment was chosen
         out["friction_model"] = law.treatment
@@ -487,7 +498,7 @@ def run_attrs(system: System, p: np.ndarray, law: FrictionLaw | None = None, for
     parameter's unit as ``NAME_unit``."""
     attrs = run_parameters(system, p, law, formulation)
     if law is not None and "friction_law" in system.parameter_names:
-        attrs.update(law.describe())
+        attrs.update(packed_law(system, p, law).describe())
     for name in list(attrs):
         unit = system.parameter_unit(name)
         if unit:

@@ -70,8 +70,8 @@ DISTINCT = BrakeParameters(m1=0.11, m2=7.3, m3=0.16, k1=2.1e7, k3=2.9e7, k2x=2.3
                            v_m=21.0, pressure=5200.0, speed=13.0)  # fmt: skip
 """Values distinct everywhere, so that a swapped symbol or contact cannot hide."""
 
-LAWS = [FrictionLaw.of("cubic", "sgn"), FrictionLaw.of("cubic", "tanh", eps=0.05),
-        FrictionLaw.of("decaying", "sgn", delta=0.08), FrictionLaw.of("decaying", "tanh", eps=0.05, delta=0.08)]  # fmt: skip
+LAWS = [FrictionLaw.of("cubic", "sgn"), FrictionLaw.of("cubic", "tanh", eps=0.05), FrictionLaw.of("decaying", "sgn",
+        delta=0.08), FrictionLaw.of("decaying", "tanh", eps=0.05, delta=0.08)]  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -208,6 +208,10 @@ def test_each_contact_keeps_its_law_unless_one_is_chosen():
 
     assert not friction_choice(None, "tanh", None, None, {}).law_given
     assert friction_choice("cubic", None, None, None, {}).law_given
+    from brakevib.simulation import run_attrs
+
+    attrs = run_attrs(system, system.vector({}), FrictionLaw.of(treatment="sgn"))  # what a run records
+    assert (attrs["friction_law"], attrs["friction_model"]) == ("coulomb", "sgn")
     p = system.vector({"mu_m": 0.4, "contact_stiffness": 6e5})
     assert (p[system.parameter_names.index("mu_m_belt")], p[system.parameter_names.index("k_belt")]) == (0.4, 6e5)
 
@@ -305,7 +309,8 @@ def test_every_matrix_and_vector_form_reads_the_same_model(forms):
     mu = -0.5 * np.sign(vr) + 1.5 * 0.2 / 4.0 * vr - 0.5 * 0.2 / 4.0**3 * vr**3
     force = 700.0 * inline.load - N * c.normal + mu * N * c.tangential - inline.damping @ dq - inline.stiffness @ q
     np.testing.assert_allclose(ours.f(0.0, z, p)[3:], np.linalg.solve(inline.mass, force), rtol=1e-12)
-    assert np.max(np.abs(ours.jac(0.0, z, p) - _numerical_jacobian(ours, z, p))) < 1e-5 * np.max(np.abs(ours.jac(0, z, p)))
+    J = ours.jac(0.0, z, p)
+    assert np.max(np.abs(J - _numerical_jacobian(ours, z, p))) < 1e-5 * np.max(np.abs(J))
 
 
 def _numerical_jacobian(system, z, p, h=1e-7):
@@ -315,7 +320,8 @@ def _numerical_jacobian(system, z, p, h=1e-7):
 def test_a_pickled_npy_is_refused(forms):
     directory, _ = forms
     np.save(directory / "evil.npy", np.array([{"a": 1}], dtype=object), allow_pickle=True)
-    with pytest.raises(ParameterError, match=r"^model file .*m\.toml: mass: 'evil\.npy' holds pickled objects: refused"):
+    refused = r"^model file \S*m\.toml: mass: 'evil\.npy' holds pickled objects: refused"
+    with pytest.raises(ParameterError, match=refused):
         read_model(_write(directory, INLINE.replace("mass = [[2.0, 0.5, 0.0], [0.5, 3.0, 0.25], [0.0, 0.25, 1.5]]",
                                                     'mass = "evil.npy"')))  # fmt: skip
 
@@ -338,8 +344,10 @@ BAD = [
     ("speed = 2.0", "sped = 2.0", r"sped: unknown key; known: name, description"),
     ("speed = 2.0", "", r"speed: missing"),
     ("stiffness = 1e4", "stiffness = 1e4\nstifness = 3.0", r"contact\[0\].stifness: unknown key"),
-    ('mu_m = 0.3, v_m = 4.0 }', 'mu_m = 0.3 }', r"contact 'c1'.friction.v_m: missing \(the cubic law needs mu_s, mu_m, v_m\)"),
-    ('law = "cubic"', 'law = "stribeck"', r"contact 'c1'.friction.law: 'stribeck': expected one of cubic, decaying, coulomb"),
+    ('mu_m = 0.3, v_m = 4.0 }', 'mu_m = 0.3 }',
+     r"contact 'c1'.friction.v_m: missing \(the cubic law needs mu_s, mu_m, v_m\)"),
+    ('law = "cubic"', 'law = "stribeck"',
+     r"contact 'c1'.friction.law: 'stribeck': expected one of cubic, decaying, coulomb"),
     ('stiffness = 1e4', 'stiffness = -1e4', r"contact 'c1'.stiffness: -10000.0 must be > 0"),
 ]  # fmt: skip
 
@@ -359,3 +367,19 @@ def test_an_unreadable_or_missing_model_file_is_one_line(tmp_path):
         get_system(str(tmp_path / "nothing.toml"))
     with pytest.raises(ParameterError, match=r"^model file \S*m\.toml: not valid TOML"):
         read_model(_write(tmp_path, "dofs = [\n"))
+
+
+def test_an_ensemble_runs_the_longer_parameter_vectors(paper):
+    """The ensemble engine takes a matrix model's vectors (System.parameter_size long) and
+    runs each trajectory as one run alone does."""
+    from brakevib.ensemble.run import run_ensemble
+    from brakevib.integrate import integrate
+
+    P = np.stack([paper.vector({"pressure": f}) for f in (4000.0, 20_000.0)])
+    Z0 = np.zeros((2, 12))
+    result = run_ensemble(paper, P, Z0, 1e-5, 2000, threads=1)
+    for p, final in zip(P, result.final_state):
+        alone = integrate(paper, p, np.zeros(12), 0.02, dt=1e-5).states[-1]
+        np.testing.assert_allclose(final, alone, rtol=1e-12, atol=1e-12 * np.max(np.abs(alone)))
+    with pytest.raises(ParameterError, match=r"expected \(2, 125\)"):
+        run_ensemble(paper, P[:, :16], Z0, 1e-5, 10, threads=1)

@@ -185,7 +185,8 @@ class _Reader:
         array = np.asarray(array, dtype=float)
         bad = np.argwhere(~np.isfinite(array))
         if bad.size:
-            self.fail(key, f"{what} has a non-finite entry {float(array[tuple(bad[0])])!r} at {tuple(int(i) for i in bad[0])}")
+            where = tuple(int(i) for i in bad[0])
+            self.fail(key, f"{what} has a non-finite entry {float(array[where])!r} at {where}")
         return array
 
     def matrix(self, key: str, value, n: int) -> np.ndarray:

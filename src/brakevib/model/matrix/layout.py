@@ -52,7 +52,8 @@ def _csr(matrix: np.ndarray) -> np.ndarray:
         indices.extend(cols.tolist())
         data.extend(matrix[i, cols].tolist())
         indptr.append(len(indices))
-    return np.concatenate([[float(len(indices))], np.array(indptr, float), np.array(indices, float), np.array(data, float)])
+    return np.concatenate([[float(len(indices))], np.array(indptr, float), np.array(indices, float),
+                           np.array(data, float)])  # fmt: skip
 
 
 def tail(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray, load: np.ndarray, normals, tangentials,

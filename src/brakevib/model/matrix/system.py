@@ -19,14 +19,14 @@ from typing import Mapping
 import numpy as np
 
 from ...errors import ParameterError
-from ..friction import FrictionLaw
+from ..friction import FrictionLaw, law_name_of_code
 from ..quantity import Quantity
 from ..system import Recorded, RunSettings, System
 from . import layout
 from .file import MatrixModel, read_model
 from .kernels import matrix_jacobian, matrix_rhs
 
-DEFAULT_EPS = 1e-3
+DEFAULT_EPS = FrictionLaw().eps
 """The tanh treatment's eps [m/s] of a model's default vector (:class:`FrictionLaw`'s)."""
 
 _CONTACT_QUANTITIES = (
@@ -99,10 +99,10 @@ class _Matrix:
                 p[self.index(target)] = quantity.check(float(value))
         for j, contact in enumerate(contacts):
             b = layout.CONTACT0 + layout.CONTACT_BLOCK * j
-            cubic = FrictionLaw.from_packed(p[layout.code_index(p, j)], law.eps).law == "cubic"
-            if cubic and p[b + layout.MU_M] > p[b + layout.MU_S]:
-                raise ParameterError(f"mu_m_{contact.name} = {p[b + layout.MU_M]!r} must not exceed "
-                                     f"mu_s_{contact.name} = {p[b + layout.MU_S]!r} (friction falls with speed)")  # fmt: skip
+            mu_s, mu_m = p[b + layout.MU_S], p[b + layout.MU_M]
+            if law_name_of_code(int(p[layout.code_index(p, j)])) == "cubic" and mu_m > mu_s:
+                raise ParameterError(f"mu_m_{contact.name} = {mu_m!r} must not exceed mu_s_{contact.name} = "
+                                     f"{mu_s!r} (friction falls with speed)")  # fmt: skip
         return p
 
     # -- 8: steady sliding ----------------------------------------------------------------
