@@ -39,6 +39,15 @@ def six_dof_toml(P: BrakeParameters) -> str:
     C = np.diag([P.c1, 0.0, P.c2x, P.c2y, P.c3, 0.0])
     K = np.diag([P.k1, 0.0, P.k2x, P.k2y, P.k3, 0.0])
     friction = f'{{ law = "cubic", mu_s = {P.mu_s!r}, mu_m = {P.mu_m!r}, v_m = {P.v_m!r} }}'
+    contacts = "".join(f"""
+[[contact]]
+name = "{name}"
+normal = {{ {a} = 1.0, {b} = -1.0 }}
+tangential = {{ {pad} = 1.0, x2 = -1.0 }}
+stiffness = {k!r}
+damping = {c!r}
+friction = {friction}
+""" for name, a, b, pad, k, c in (("12", "y1", "y2", "x1", P.k12, P.c12), ("23", "y2", "y3", "x3", P.k23, P.c23)))
     return f"""
 name = "six"
 dofs = ["x1", "y1", "x2", "y2", "x3", "y3"]
@@ -48,21 +57,7 @@ stiffness = {_rows(K)}
 load = {{ y1 = 1.0, y3 = -1.0 }}
 speed = {P.speed!r}
 pressure = {P.pressure!r}
-[[contact]]
-name = "12"
-normal = {{ y1 = 1.0, y2 = -1.0 }}
-tangential = {{ x1 = 1.0, x2 = -1.0 }}
-stiffness = {P.k12!r}
-damping = {P.c12!r}
-friction = {friction}
-[[contact]]
-name = "23"
-normal = {{ y2 = 1.0, y3 = -1.0 }}
-tangential = {{ x3 = 1.0, x2 = -1.0 }}
-stiffness = {P.k23!r}
-damping = {P.c23!r}
-friction = {friction}
-"""
+""" + contacts
 
 
 DISTINCT = BrakeParameters(m1=0.11, m2=7.3, m3=0.16, k1=2.1e7, k3=2.9e7, k2x=2.3e7, k2y=3.1e7, k12=3.7e7, k23=4.3e7,
@@ -195,6 +190,19 @@ def test_a_model_file_is_a_system_by_its_absolute_path(paper):
     assert paper.parameter_size == len(paper.pack()) == len(paper.vector({})) > len(paper.parameter_names)
     assert paper.state_names[:3] == ("x1", "y1", "x2") and paper.state_names[6] == "dx1"
     assert paper.quantity("speed").display_unit == "km/h" and paper.settings.coordinate == "x2"
+
+
+@pytest.mark.parametrize("path", [PAPER, HOFFMANN], ids=["paper", "hoffmann"])
+def test_the_default_step_is_stable_for_rk4_where_a_run_goes(path):
+    from brakevib.integrate import check_step
+    from brakevib.simulation import visited_states
+
+    system = get_system(str(path))
+    p = system.vector({})
+    dt = system.settings.dt
+    check_step(system, p, visited_states(system, p, np.zeros(system.dimension)), dt)  # raises StepSizeError if not
+    lam = np.linalg.eigvals(system.jac(0.0, system.steady_state(p), p))
+    assert 0.08 < dt * np.max(np.abs(lam)) <= 0.2  # 0.2 / |fastest eigenvalue| rounded down to 1, 2, 5 x 10^k
 
 
 def test_each_contact_keeps_its_law_unless_one_is_chosen():
@@ -341,6 +349,8 @@ BAD = [
     ('load = [0.0, 1.0, 0.0]', 'load = "model.npz:l"', r"load: 'model\.npz:l': no array 'l' in it; it holds C, other"),
     ('load = [0.0, 1.0, 0.0]', 'load = "junk.npy"', r"load: cannot read 'junk\.npy'"),
     ('load = [0.0, 1.0, 0.0]', 'load = "K.mtx"', r"load: 'K\.mtx' has shape \(3, 3\), expected \(3,\)"),
+    ('dofs = ["a", "b", "c"]', 'dofs = ["a", "b", "da"]', r"dofs: 'da' is also the name of the velocity of 'a'"),
+    ('dofs = ["a", "b", "c"]', 'dofs = ["a", "b", "a"]', r"dofs: 'a' is named twice"),
     ("speed = 2.0", "sped = 2.0", r"sped: unknown key; known: name, description"),
     ("speed = 2.0", "", r"speed: missing"),
     ("stiffness = 1e4", "stiffness = 1e4\nstifness = 3.0", r"contact\[0\].stifness: unknown key"),

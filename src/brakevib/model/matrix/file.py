@@ -321,6 +321,10 @@ def read_model(path: str | Path) -> MatrixModel:
     twice = sorted({d for d in dofs if dofs.count(d) > 1})
     if twice:
         reader.fail("dofs", f"{twice[0]!r} is named twice")
+    clash = sorted(set(dofs) & {"d" + d for d in dofs})
+    if clash:
+        reader.fail("dofs", f"{clash[0]!r} is also the name of the velocity of {clash[0][1:]!r} (the states are the "
+                            "dofs and d + each dof)")  # fmt: skip
     n = len(dofs)
     mass = reader.matrix("mass", data["mass"], n)
     if not np.allclose(mass, mass.T, rtol=1e-12, atol=1e-12 * np.max(np.abs(mass))):
