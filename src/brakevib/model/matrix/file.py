@@ -137,7 +137,7 @@ class _Reader:
 
     def _file(self, key: str, spec: str) -> np.ndarray:
         name, _, member = spec.rpartition(":") if ".npz:" in spec else (spec, "", "")
-        file = (self.base / name).expanduser()
+        file = self.base / Path(name).expanduser()  # relative to the model file; an absolute path stays
         where = f"{spec!r}"
         if not file.is_file():
             self.fail(key, f"no file {str(file)!r}")
