@@ -391,5 +391,5 @@ def test_an_ensemble_runs_the_longer_parameter_vectors(paper):
     for p, final in zip(P, result.final_state):
         alone = integrate(paper, p, np.zeros(12), 0.02, dt=1e-5).states[-1]
         np.testing.assert_allclose(final, alone, rtol=1e-12, atol=1e-12 * np.max(np.abs(alone)))
-    with pytest.raises(ParameterError, match=r"expected \(2, 125\)"):
+    with pytest.raises(ParameterError, match=rf"expected \(2, {paper.parameter_size}\)"):
         run_ensemble(paper, P[:, :16], Z0, 1e-5, 10, threads=1)

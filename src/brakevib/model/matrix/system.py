@@ -26,7 +26,7 @@ from . import layout
 from .file import MatrixModel, read_model
 from .kernels import matrix_jacobian, matrix_rhs
 
-DEFAULT_EPS = FrictionLaw().eps
+DEFAULT_EPS = 1e-3
 """The tanh treatment's eps [m/s] of a model's default vector (:class:`FrictionLaw`'s)."""
 
 _CONTACT_QUANTITIES = (
