@@ -108,13 +108,15 @@ class _Matrix:
     # -- 8: steady sliding ----------------------------------------------------------------
 
     def sliding_coefficients(self, p: np.ndarray) -> np.ndarray:
-        """mu(-v) of every contact at ``p``: its packed law and coefficients."""
+        """mu(-v) of every contact at ``p``: the kernels' law and arithmetic."""
+        from ..friction import _compiled
+
+        mu = _compiled("friction_coefficient").py_func
         v, eps = float(p[layout.SPEED]), float(p[layout.EPS])
         out = np.empty(len(self.model.contacts))
         for j in range(out.size):
-            b = layout.CONTACT0 + layout.CONTACT_BLOCK * j
-            law = FrictionLaw.from_packed(p[layout.code_index(p, j)], eps, p[b + layout.DELTA])
-            out[j] = law(-v, p[b + layout.MU_S], p[b + layout.MU_M], p[b + layout.V_M])
+            k, c, mu_s, mu_m, alpha, beta, delta = layout.friction_parameters.py_func(p, j)
+            out[j] = mu(int(p[layout.code_index(p, j)]), -v, mu_s, mu_m, alpha, beta, eps, delta)
         return out
 
     def steady(self, p: np.ndarray) -> np.ndarray:
