@@ -109,9 +109,9 @@ class _Matrix:
 
     def sliding_coefficients(self, p: np.ndarray) -> np.ndarray:
         """mu(-v) of every contact at ``p``: the kernels' law and arithmetic."""
-        from ..friction import _compiled
+        from ..friction import friction_coefficient
 
-        mu = _compiled("friction_coefficient").py_func
+        mu = friction_coefficient.py_func
         v, eps = float(p[layout.SPEED]), float(p[layout.EPS])
         out = np.empty(len(self.model.contacts))
         for j in range(out.size):
