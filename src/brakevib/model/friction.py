@@ -309,7 +309,7 @@ def _compiled(name: str) -> Callable:
 
     namespace = globals()
     for kernel, func in _KERNELS.items():  # all at once: they call each other by these names
-        if kernel not in namespace:  # made once: a dispatcher costs 0.1 ms to make
+        if kernel not in namespace:  # a dispatcher once (making one costs a millisecond)
             namespace[kernel] = nb.njit(cache=True, inline="always")(func)
     return namespace[name]
 
