@@ -253,6 +253,10 @@ friction = { law = "coulomb", mu_m = 0.5 }
     y = 30.0 / 3000.0  # contact b would pull: open, so (k + k_a) y = p
     np.testing.assert_allclose(z, [y, 0.5 * 2000.0 * y / 500.0, 0.0, 0.0], rtol=1e-14)
     assert np.max(np.abs(system.f(0.0, z, p))) < 1e-12
+    moving = z + np.array([1e-4, 2e-4, 0.3, -0.2])  # b still open (N_b < 0), a pressed
+    J = system.jac(0.0, moving, p)
+    assert J[2, 0] == -(1000.0 + 2000.0) / 2.0  # the open contact adds no stiffness
+    np.testing.assert_allclose(J, _numerical_jacobian(system, moving, p), rtol=1e-6, atol=1e-6 * np.max(np.abs(J)))
 
 
 # -- the file's forms and faults ------------------------------------------------------------
