@@ -134,7 +134,12 @@ def test_critical_pressures_equal_the_built_in_brake(brake, paper, speed_kmh):
 def test_eigenvalues_at_4_kn_and_40_kmh_equal_the_built_in_brake(brake, paper):
     ours, theirs = (np.sort_complex(StabilityProblem(s).modes().eigenvalues) for s in (paper, brake))
     assert np.max(np.abs(ours - theirs)) <= 1e-9 * np.max(np.abs(theirs))
-    assert paper.settings.dt == brake.settings.dt == 1e-5  # the default step: 0.2 / |fastest eigenvalue|, rounded
+
+
+def test_the_run_defaults_from_the_modes_are_the_built_in_brakes(brake, paper):
+    ours, theirs = paper.settings, brake.settings  # from the slowest and the fastest mode (system.run_settings)
+    for name in ("dt", "transient", "duration", "span", "sample_rate", "window", "amplitude", "align", "atol"):
+        assert getattr(ours, name) == pytest.approx(getattr(theirs, name), rel=1e-12), name
 
 
 @pytest.mark.parametrize("treatment", ["sgn", "tanh"])

@@ -46,6 +46,12 @@ def _round_down(x: float) -> float:
     return max(m for m in (1.0, 2.0, 5.0, 10.0) if m * decade <= x * (1 + 1e-12)) * decade
 
 
+def _round_up(x: float) -> float:
+    """The smallest 1, 2 or 5 times a power of ten not below ``x``."""
+    decade = 10.0 ** math.floor(math.log10(x))
+    return min(m for m in (1.0, 2.0, 5.0, 10.0) if m * decade >= x * (1 - 1e-12)) * decade
+
+
 def _friction_code(law: str, treatment: str) -> int:
     return FrictionLaw(law=law, treatment=treatment).code
 
@@ -193,22 +199,25 @@ class _Matrix:
     def run_settings(self, system: System) -> RunSettings:
         """Defaults from the steady-sliding Jacobian at the file's values: ``dt`` 0.2 over
         the largest |eigenvalue| (RK4's stability limit is about 2.8; the brake's 1e-5 s
-        is 0.17 of its fastest mode), rounded down to 1, 2, 5 x 10^k; transient 100 and
-        duration 200 periods of the slowest structural mode; a plain run its transient,
-        sampled every 5th step. A file's ``[run]`` wins."""
+        is 0.17 of its fastest mode), rounded down to 1, 2, 5 x 10^k; transient 100,
+        duration 200 and a periodic-orbit window 10 periods of the slowest structural
+        mode, rounded up so; a plain run its transient, sampled every 5th step; a Hopf
+        guess 10 and the adaptive integrators' atol 1e-9 times the steady displacement,
+        rounded down. For the paper's brake these are the built-in brake's. A file's
+        ``[run]`` wins."""
         model = self.model
         p = system.pack()
         z = self.steady(p)
         lam = np.linalg.eigvals(system.jac(0.0, z, p))
         dt = model.run.get("dt") or _round_down(0.2 / max(float(np.max(np.abs(lam))), 1e-300))
         period = 2 * math.pi / float(np.min(self.frequencies(p)))
-        transient = model.run.get("transient", _round_down(100 * period))
-        duration = model.run.get("duration", _round_down(200 * period))
-        scale = float(np.max(np.abs(z[:model.n]))) or 1e-4
+        transient = model.run.get("transient", _round_up(100 * period))
+        duration = model.run.get("duration", _round_up(200 * period))
+        scale = float(np.max(np.abs(z[:model.n]))) or 1e-4  # a model without load: 0.1 mm
         return RunSettings(dt=dt, duration=duration, transient=transient, initial=(0.0,) * (2 * model.n),
                            coordinate=model.observed, span=transient, sample_rate=1.0 / (5 * dt),
-                           window=_round_down(10 * period), amplitude=10 * scale, align=transient,
-                           summarised=model.dofs, atol=1e-9 * scale)  # fmt: skip
+                           window=_round_up(10 * period), amplitude=_round_down(10 * scale), align=transient,
+                           summarised=model.dofs, atol=_round_down(1e-9 * scale))  # fmt: skip
 
     def recorded(self, p: np.ndarray) -> Recorded:
         """The sliding velocities vr_NAME = t . dq - v of the contacts."""
