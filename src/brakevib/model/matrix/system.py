@@ -74,6 +74,7 @@ class _Matrix:
             head += [c.k, c.c, c.mu_s, c.mu_m, c.v_m, c.delta]
         self.defaults = tuple(float(x) for x in head)
         self._scales: dict = {}
+        self.system: System | None = None  # the System these answers belong to (model_system sets it)
 
     def index(self, name: str) -> int:
         return self.names.index(name)
