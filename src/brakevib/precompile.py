@@ -34,6 +34,7 @@ KERNEL_MODULES = (
     "brakevib.model.coupled",
     "brakevib.model.linear",
     "brakevib.model.matrix.kernels",
+    "brakevib.model.matrix.modes",
 )
 """Modules whose kernels are compiled, in order of their compile time (largest first)."""
 

@@ -15,6 +15,8 @@ All float64; integers stored as floats::
               n_j, t_j, Mn_j = M^-1 n_j, Mt_j = M^-1 t_j
       S = V + n (1 + 4 nc): three CSR matrices in turn: A_K = M^-1 K, A_C = M^-1 C, C;
               each [nnz, indptr (n+1), indices (nnz), data (nnz)], exact zeros not stored.
+      L (after C, :func:`load_start`): the load vector l (n), for the pressure power p l . dq
+              of the energy books (:mod:`.modes`).
 
 The named head is what users set and vary (a sweep writes a head entry, never the tail);
 the tail is the model's data, fixed but for the friction codes a run's treatment picks.
@@ -68,6 +70,7 @@ def tail(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray, load: np.
         vectors += [nj, tj, np.linalg.solve(mass, nj), np.linalg.solve(mass, tj)]
     parts = [ints, *[np.asarray(v, dtype=float) for v in vectors]]
     parts += [_csr(np.linalg.solve(mass, stiffness)), _csr(np.linalg.solve(mass, damping)), _csr(damping)]
+    parts.append(np.asarray(load, dtype=float))
     return np.concatenate(parts)
 
 
@@ -83,7 +86,8 @@ def code_index(p: np.ndarray, j: int) -> int:
 
 def unpack(p: np.ndarray) -> dict:
     """The tail of ``p`` as arrays (for Python callers and tests): n, nc, codes,
-    unilateral, Ml, per-contact n, t, Mn, Mt (arrays nc x n), and the dense A_K, A_C, C."""
+    unilateral, Ml, per-contact n, t, Mn, Mt (arrays nc x n), the dense A_K, A_C, C, and
+    the load l."""
     T = int(p[-1])
     n, nc = int(p[T]), int(p[T + 1])
     V = T + 2 + 2 * nc
@@ -101,6 +105,7 @@ def unpack(p: np.ndarray) -> dict:
             dense[i, indices[indptr[i]:indptr[i + 1]]] = data[indptr[i]:indptr[i + 1]]
         out[name] = dense
         s += 2 + n + 2 * nnz
+    out["load"] = p[s:s + n]
     return out
 
 
@@ -119,6 +124,12 @@ def offsets(p):
     SC = SK + 2 + n + 2 * int(p[SK])
     SD = SC + 2 + n + 2 * int(p[SC])
     return n, nc, T, V, SK, SC, SD
+
+
+@nb.njit(cache=True, inline="always")
+def load_start(p, n, SD):
+    """Where the load vector l starts (after the CSR matrix C at ``SD``, :func:`offsets`)."""
+    return SD + 2 + n + 2 * int(p[SD])
 
 
 @nb.njit(cache=True, inline="always")

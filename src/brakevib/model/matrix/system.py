@@ -25,6 +25,7 @@ from ..system import Recorded, RunSettings, System
 from . import layout
 from .file import MatrixModel, read_model
 from .kernels import matrix_jacobian, matrix_rhs
+from .modes import matrix_contacts
 
 DEFAULT_EPS = 1e-3
 """The tanh treatment's eps [m/s] of a model's default vector (:class:`FrictionLaw`'s)."""
@@ -276,7 +277,7 @@ def model_system(model: MatrixModel, origin: str = "") -> System:
         steady=m.steady,
         far_states=m.far_states,
         state_scale=m.state_scale,
-        contacts=None,  # the contact modes (stick-slip) of the auto and event treatments come with .modes
+        contacts=matrix_contacts(model),
         origin=origin,
         recorded=m.recorded,
         tail=m.tail,
