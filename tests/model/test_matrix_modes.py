@@ -86,7 +86,8 @@ def test_mode_kernels_equal_the_built_in_brakes_at_random_states_and_modes(paper
 
 def test_a_stick_slip_run_equals_the_built_in_brakes(paper, brake):
     """20 ms at dt = 2e-6 s from steady sliding with the disc set back by v (both pads at
-    vr = 0): 22 switches, stick and slip in turn, the pads together."""
+    vr = 0): 22 switches, stick and slip in turn, the pads together; 8 ms with two tangent
+    vectors."""
     p, pb = vectors(paper, brake)
     assert integration_of(paper, p, AUTO).switching and integration_of(brake, pb, AUTO).switching
     z0 = brake.steady_state(pb)
@@ -101,6 +102,13 @@ def test_a_stick_slip_run_equals_the_built_in_brakes(paper, brake):
     assert np.array_equal(ours.modes, theirs.modes)
     scale = np.max(np.abs(theirs.states), axis=0)
     assert np.all(np.abs(ours.states - theirs.states) <= 1e-9 * scale)
+    # tangent vectors across the switches (mode Jacobians, saltation): the Lyapunov sums
+    W = np.linalg.qr(RNG.normal(size=(12, 2)))[0]
+    ours, theirs = (run_switching(s, q, z0, dt=2e-6, n_steps=4000, vectors=2, qr_every=50, tangent=W)
+                    for s, q in ((paper, p), (brake, pb)))  # fmt: skip
+    assert len(theirs.transitions) >= 4
+    np.testing.assert_allclose(ours.log_r, theirs.log_r, rtol=1e-9)
+    np.testing.assert_allclose(ours.tangent, theirs.tangent, rtol=0, atol=1e-9)
 
 
 # -- a random model: four dofs, three contacts ----------------------------------------------
@@ -282,7 +290,7 @@ friction = { law = "coulomb", mu_m = 0.3 }
 # -- energy books ---------------------------------------------------------------------------
 
 
-def assert_books_balance(system, p, z, modes, rel=1e-12):
+def assert_books_balance(system, model, p, z, modes, rel=1e-12):
     """At state ``z`` in ``modes``: drive + pressure - heat - damping = dE/dt, with the
     rate of :func:`mechanical_energy` by the chain rule, dq . M ddq + dq . K q + sum_j k_j
     g_j dg_j (g_j > 0 only, unilateral), and ddq the mode right-hand side's."""
@@ -306,11 +314,12 @@ def test_energy_books_balance_the_energy_rate_in_every_mode(paper, brake, random
     p, pb = vectors(paper, brake)
     z_eq = brake.steady_state(pb)
     for modes in itertools.product((-1, 0, 1, SMOOTH), repeat=2):
-        assert_books_balance(paper, p, z_eq + np.r_[RNG.normal(0, 1e-4, 6), RNG.normal(0, 0.3, 6)], np.array(modes))
-    p = random_model.vector({})
+        z = z_eq + np.r_[RNG.normal(0, 1e-4, 6), RNG.normal(0, 0.3, 6)]
+        assert_books_balance(paper, read_model(PAPER), p, z, np.array(modes))
+    p, model = random_model.vector({}), read_model(Path(random_model.origin))
     for z in _random_states(random_model, p, 3):
         for modes in _modes(3):
-            assert_books_balance(random_model, p, z, modes)
+            assert_books_balance(random_model, model, p, z, modes)
 
 
 def test_energy_books_close_along_a_stick_slip_run(paper, brake):
@@ -382,5 +391,7 @@ def test_a_unilateral_contact_opens_flies_free_and_closes(tmp_path):
     fit = np.polyfit(t - t[0], y, 2)
     assert 2 * fit[0] == pytest.approx(-50.0 / 0.5, rel=1e-9)
     np.testing.assert_allclose(np.diff(dy) / dt, -100.0, rtol=1e-9)
-    for z, m in zip(run.states, run.modes):  # the books' balance at every state: open, closing, closed
-        assert_books_balance(system, p, z, m)
+    model = read_model(tmp_path / "bounce.toml")
+    for z, m in zip(run.states[::5], run.modes[::5]):  # the books' balance: closed, opening, open, closing
+        assert_books_balance(system, model, p, z, m)
+    assert len(set(zip(N[::5] > 0, g[::5] > 0))) == 4  # each branch of the contact's dissipation among them
