@@ -33,8 +33,8 @@ KERNEL_MODULES = (
     "brakevib.model.hopf",
     "brakevib.model.coupled",
     "brakevib.model.linear",
-    "brakevib.model.matrix.kernels",
     "brakevib.model.matrix.modes",
+    "brakevib.model.matrix.kernels",
 )
 """Modules whose kernels are compiled, in order of their compile time (largest first)."""
 

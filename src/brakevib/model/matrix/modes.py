@@ -62,7 +62,7 @@ def _loaded(p, T, j, N):
     return p[T + 3 + 2 * j] == 0.0 or N > 0.0
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def mode_contact(p, z, n, T, V, j, v, eps, mode):
     """(N, mu, vr) of contact ``j`` in ``mode``: N and vr of :func:`~.kernels.contact_state`,
     mu its law (SMOOTH), the law sliding in the mode's direction (slip), 0.0 sticking (the
@@ -76,7 +76,7 @@ def mode_contact(p, z, n, T, V, j, v, eps, mode):
     return N, mu, vr
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def mode_slope(p, T, j, mode, vr, eps):
     """d mu / d vr of :func:`mode_contact`'s mu (0.0 sticking)."""
     if mode == STICK:
@@ -88,7 +88,7 @@ def mode_slope(p, T, j, mode, vr, eps):
     return sliding_friction_slope(code, vr, float(mode), mu_s, mu_m, alpha, beta, delta)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _free_accelerations(p, z, modes, n, nc, T, V, SK, SC, dz):
     """dz/dt in ``modes`` without the stick forces (matrix_rhs's operations, the mode's mu);
     returns how many contacts stick."""
