@@ -73,10 +73,9 @@ def matrix_rhs(t, z, p, dz):
             dz[n + i] += F * p[mt + i] - N * p[mn + i]
 
 
-@jacobian_kernel
-def matrix_jacobian(t, z, p, J):
-    n, nc, T, V, SK, SC, SD = offsets(p)
-    v, eps = p[SPEED], p[EPS]
+@nb.njit(cache=True, inline="always")
+def structure_jacobian(p, n, SK, SC, J):
+    """J = [[0, I], [-A_K, -A_C]]: the Jacobian without the contacts."""
     J[:, :] = 0.0
     for i in range(n):
         J[i, n + i] = 1.0
@@ -86,21 +85,35 @@ def matrix_jacobian(t, z, p, J):
         for i in range(n):
             for k in range(int(p[S + 1 + i]), int(p[S + 2 + i])):
                 J[n + i, col + int(p[idx + k])] = -p[dat + k]
+
+
+@nb.njit(cache=True, inline="always")
+def add_contact_jacobian(p, n, V, j, N, mu, slope, k, c, J):
+    """J[n:, :] += contact ``j``'s terms at normal force N, friction coefficient mu and
+    its slope: (mu Mt_j - Mn_j) (k n_j^T, c n_j^T) + N slope Mt_j (0, t_j^T)."""
+    ni, ti, mn, mt = contact_vectors(n, V, j)
+    for i in range(n):
+        w = mu * p[mt + i] - p[mn + i]
+        s = N * slope * p[mt + i]
+        for m in range(n):
+            nm = p[ni + m]
+            if nm != 0.0:
+                J[n + i, m] += w * k * nm
+                J[n + i, n + m] += w * c * nm
+            tm = p[ti + m]
+            if tm != 0.0:
+                J[n + i, n + m] += s * tm
+
+
+@jacobian_kernel
+def matrix_jacobian(t, z, p, J):
+    n, nc, T, V, SK, SC, SD = offsets(p)
+    v, eps = p[SPEED], p[EPS]
+    structure_jacobian(p, n, SK, SC, J)
     for j in range(nc):
         N, mu, vr = contact_state(p, z, n, T, V, j, v, eps)
         if p[T + 3 + 2 * j] != 0.0 and not N > 0.0:
             continue  # open: no force, no slope
         k, c, mu_s, mu_m, alpha, beta, delta = friction_parameters(p, j)
         slope = friction_coefficient_slope(int(p[T + 2 + 2 * j]), vr, mu_s, mu_m, alpha, beta, eps, delta)
-        ni, ti, mn, mt = contact_vectors(n, V, j)
-        for i in range(n):
-            w = mu * p[mt + i] - p[mn + i]
-            s = N * slope * p[mt + i]
-            for m in range(n):
-                nm = p[ni + m]
-                if nm != 0.0:
-                    J[n + i, m] += w * k * nm
-                    J[n + i, n + m] += w * c * nm
-                tm = p[ti + m]
-                if tm != 0.0:
-                    J[n + i, n + m] += s * tm
+        add_contact_jacobian(p, n, V, j, N, mu, slope, k, c, J)

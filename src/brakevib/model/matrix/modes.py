@@ -47,7 +47,7 @@ from ...errors import ParameterError
 from ..contacts import SMOOTH, STICK, ContactSystem, contact_kernel, mode_jacobian_kernel, mode_rhs_kernel
 from ..friction import friction_coefficient_slope, sliding_friction, sliding_friction_slope
 from ..system import rhs_kernel
-from .kernels import contact_state, structure_accelerations
+from .kernels import add_contact_jacobian, contact_state, structure_accelerations, structure_jacobian
 from .layout import (
     EPS, PRESSURE, SPEED, contact_vectors, csr_row_product, dot, friction_parameters, load_start, offsets, unpack,
 )  # fmt: skip
@@ -249,15 +249,7 @@ def matrix_mode_jacobian(t, z, p, modes, J):
     plus Mt_b dF_b/dz for the sticking contacts b."""
     n, nc, T, V, SK, SC, SD = offsets(p)
     v, eps = p[SPEED], p[EPS]
-    J[:, :] = 0.0
-    for i in range(n):
-        J[i, n + i] = 1.0
-    for S, col in ((SK, 0), (SC, n)):
-        idx = S + 2 + n
-        dat = idx + int(p[S])
-        for i in range(n):
-            for k in range(int(p[S + 1 + i]), int(p[S + 2 + i])):
-                J[n + i, col + int(p[idx + k])] = -p[dat + k]
+    structure_jacobian(p, n, SK, SC, J)
     stuck = 0
     for j in range(nc):
         if modes[j] == STICK:
@@ -266,19 +258,7 @@ def matrix_mode_jacobian(t, z, p, modes, J):
         if not _loaded(p, T, j, N):
             continue  # open: no force, no slope
         k, c, _, _, _, _, _ = friction_parameters(p, j)
-        slope = mode_slope(p, T, j, modes[j], vr, eps)
-        ni, ti, mn, mt = contact_vectors(n, V, j)
-        for i in range(n):
-            w = mu * p[mt + i] - p[mn + i]
-            s = N * slope * p[mt + i]
-            for m in range(n):
-                nm = p[ni + m]
-                if nm != 0.0:
-                    J[n + i, m] += w * k * nm
-                    J[n + i, n + m] += w * c * nm
-                tm = p[ti + m]
-                if tm != 0.0:
-                    J[n + i, n + m] += s * tm
+        add_contact_jacobian(p, n, V, j, N, mu, mode_slope(p, T, j, modes[j], vr, eps), k, c, J)
     if stuck:
         held, G = _stuck(p, n, V, modes, stuck)
         dF = _stick_gradients(p, z, modes, n, nc, T, V, SK, SC, held, G)
