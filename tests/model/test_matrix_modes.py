@@ -199,8 +199,10 @@ def test_jacobian_and_contact_gradients_equal_finite_differences(random_model):
                 J[:, i] = (a["rhs"] - b["rhs"]) / (2 * h)
                 G[:, :, i] = (a["contact"] - b["contact"]) / (2 * h)
             for exact, fd in ((got["jacobian"], J), (got["gradient"], G)):
-                size = np.abs(exact) * scale  # each entry as the change it makes over a state's scale
-                assert np.max(np.abs(exact - fd) * scale) <= 1e-6 * np.max(size), modes
+                # per output, each entry as the change it makes over its state's scale
+                size = np.max(np.abs(exact) * scale, axis=-1)
+                error = np.max(np.abs(exact - fd) * scale, axis=-1)
+                assert np.all(error <= 1e-6 * size), modes  # measured: 4.4e-8 at most
 
 
 def test_stick_forces_hold_the_sticking_contacts_and_slip_ones_follow_the_law(random_model):
