@@ -218,10 +218,12 @@ def test_stick_forces_hold_the_sticking_contacts_and_slip_ones_follow_the_law(ra
             got = kernels(cs, 0.0, z, p, modes)
             ddq = got["rhs"][n:]
             rates = T @ ddq
+            normal = []
             for j, c in enumerate(model.contacts):
                 N = c.k * (c.normal @ z[:n]) + c.c * (c.normal @ z[n:])
                 if c.unilateral:
                     N = max(N, 0.0)
+                normal.append(N)
                 vr = c.tangential @ z[n:] - model.speed
                 assert got["contact"][j, 0] == pytest.approx(vr, rel=1e-13)
                 assert got["contact"][j, 2] == pytest.approx(c.mu_s * N, rel=1e-13, abs=0.0)
@@ -233,9 +235,9 @@ def test_stick_forces_hold_the_sticking_contacts_and_slip_ones_follow_the_law(ra
                       "decaying": -c.mu_s * s / (1 + c.delta * s * vr), "coulomb": -c.mu_m * s}[c.law]  # fmt: skip
                 assert got["contact"][j, 1] == pytest.approx(mu * N, rel=1e-12, abs=1e-12 * c.mu_s * abs(N))
             # the equations of motion with these forces: M ddq + C dq + K q = p l + sum(-N n + F t)
-            forces = p[1] * model.load - model.damping @ z[n:] - model.stiffness @ z[:n]
+            forces = model.pressure * model.load - model.damping @ z[n:] - model.stiffness @ z[:n]
             for j, c in enumerate(model.contacts):
-                forces += -(got["contact"][j, 2] / c.mu_s) * c.normal + got["contact"][j, 1] * c.tangential
+                forces += -normal[j] * c.normal + got["contact"][j, 1] * c.tangential
             np.testing.assert_allclose(model.mass @ ddq, forces, rtol=0, atol=1e-11 * np.max(np.abs(forces)))
 
 
@@ -246,7 +248,7 @@ def test_smooth_and_directed_slip_modes_are_the_smooth_kernels_bit_for_bit(paper
     law = FrictionLaw.of("cubic" if treatment == "sgn" else "decaying", treatment, eps=0.05, delta=0.3)
     for system in (paper, random_model):
         cs, n = system.contacts, system.dimension
-        for p in (system.vector({}, friction=law), system.vector({})):
+        for p, sgn in ((system.vector({}, friction=law), treatment == "sgn"), (system.vector({}), True)):
             for z in _random_states(system, p, 2) if system is random_model else [
                     system.steady_state(p) + np.r_[RNG.normal(0, 1e-4, 6), RNG.normal(0, 0.3, 6)]]:  # fmt: skip
                 f, J = system.f(0.0, z, p), system.jac(0.0, z, p)
@@ -255,7 +257,7 @@ def test_smooth_and_directed_slip_modes_are_the_smooth_kernels_bit_for_bit(paper
                 vr = np.empty(cs.contacts)
                 cs.velocities(0.0, z, p, vr)
                 assert np.array_equal(vr, smooth["contact"][:, 0])
-                if treatment == "sgn":
+                if sgn:  # the auto treatment's kernels see sgn
                     slip = kernels(cs, 0.0, z, p, np.sign(vr).astype(np.int64))
                     assert np.array_equal(slip["rhs"], f) and np.array_equal(slip["jacobian"], J)
                     assert np.array_equal(slip["contact"], smooth["contact"])
