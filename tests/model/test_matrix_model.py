@@ -134,7 +134,12 @@ def test_critical_pressures_equal_the_built_in_brake(brake, paper, speed_kmh):
 def test_eigenvalues_at_4_kn_and_40_kmh_equal_the_built_in_brake(brake, paper):
     ours, theirs = (np.sort_complex(StabilityProblem(s).modes().eigenvalues) for s in (paper, brake))
     assert np.max(np.abs(ours - theirs)) <= 1e-9 * np.max(np.abs(theirs))
-    assert paper.settings.dt == brake.settings.dt == 1e-5  # the default step: 0.2 / |fastest eigenvalue|, rounded
+
+
+def test_the_run_defaults_from_the_modes_are_the_built_in_brakes(brake, paper):
+    ours, theirs = paper.settings, brake.settings  # from the slowest and the fastest mode (system.run_settings)
+    for name in ("dt", "transient", "duration", "span", "sample_rate", "window", "amplitude", "align", "atol"):
+        assert getattr(ours, name) == pytest.approx(getattr(theirs, name), rel=1e-12), name
 
 
 @pytest.mark.parametrize("treatment", ["sgn", "tanh"])
@@ -253,6 +258,10 @@ friction = { law = "coulomb", mu_m = 0.5 }
     y = 30.0 / 3000.0  # contact b would pull: open, so (k + k_a) y = p
     np.testing.assert_allclose(z, [y, 0.5 * 2000.0 * y / 500.0, 0.0, 0.0], rtol=1e-14)
     assert np.max(np.abs(system.f(0.0, z, p))) < 1e-12
+    moving = z + np.array([1e-4, 2e-4, 0.3, -0.2])  # b still open (N_b < 0), a pressed
+    J = system.jac(0.0, moving, p)
+    assert J[2, 0] == -(1000.0 + 2000.0) / 2.0  # the open contact adds no stiffness
+    np.testing.assert_allclose(J, _numerical_jacobian(system, moving, p), rtol=1e-6, atol=1e-6 * np.max(np.abs(J)))
 
 
 # -- the file's forms and faults ------------------------------------------------------------
