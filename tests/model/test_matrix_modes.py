@@ -231,7 +231,8 @@ def test_stick_forces_hold_the_sticking_contacts_and_slip_ones_follow_the_law(ra
                     assert abs(rates[j]) <= 1e-12 * np.abs(T[j]) @ np.abs(ddq)
                     continue
                 s = np.sign(vr) if modes[j] == SMOOTH else modes[j]
-                mu = {"cubic": -c.mu_s * s + 1.5 * (c.mu_s - c.mu_m) / c.v_m * vr - 0.5 * (c.mu_s - c.mu_m) / c.v_m**3 * vr**3,
+                fall = c.mu_s - c.mu_m
+                mu = {"cubic": -c.mu_s * s + 1.5 * fall / c.v_m * vr - 0.5 * fall / c.v_m**3 * vr**3,
                       "decaying": -c.mu_s * s / (1 + c.delta * s * vr), "coulomb": -c.mu_m * s}[c.law]  # fmt: skip
                 assert got["contact"][j, 1] == pytest.approx(mu * N, rel=1e-12, abs=1e-12 * c.mu_s * abs(N))
             # the equations of motion with these forces: M ddq + C dq + K q = p l + sum(-N n + F t)
@@ -338,7 +339,8 @@ def test_energy_books_close_along_a_stick_slip_run(paper, brake):
     books = run.books
     energy = mechanical_energy(read_model(PAPER), p, np.stack([z0, run.final_state]))
     drive = books["drive_power"]
-    residual = drive + books["pressure_power"] - books["friction_heat"] - books["damping_power"] - (energy[1] - energy[0])
+    residual = (drive + books["pressure_power"] - books["friction_heat"] - books["damping_power"]
+                - (energy[1] - energy[0]))  # fmt: skip
     assert books["friction_heat"] > 0 and books["damping_power"] > 0 and drive > 0
     assert abs(residual) < 1e-9 * drive
     assert books["friction_power"] == pytest.approx(drive - books["friction_heat"], rel=1e-9)
