@@ -16,7 +16,7 @@ from ..integrate.choice import INTEGRATORS, RK4, Integrator, choose_integrator
 from ..model import DEFAULT_SYSTEM, SYSTEM_HELP, get_system
 from ..model.friction import FrictionLaw
 from ..units import to_si
-from .options import friction_options, load_config, parse_assignments, system_values
+from .options import friction_options, load_config, parse_assignments, system_options, system_values
 
 if TYPE_CHECKING:
     from ..model.system import System
@@ -25,8 +25,6 @@ if TYPE_CHECKING:
 def dynamics_options(command):
     """Options shared by the nonlinear-dynamics commands (after ``brake_options``)."""
     before = [
-        click.option("--system", "system_name", default=DEFAULT_SYSTEM, show_default=True,
-                     help=SYSTEM_HELP + "; --set NAME=VALUE sets its parameters"),
         click.option("--duration", "-t", default=None,
                      help="recorded time after the transient, in the system's time unit (s for the brake and the "
                           "belt) [default: per system, brake 1 s]"),
@@ -48,7 +46,8 @@ def dynamics_options(command):
                      help="processes for sweeps [default: all CPUs]; 1 runs in this process"),
         integrator_option,
     ]  # fmt: skip
-    return _with_options(friction_options(_with_options(command, after)), before)
+    command = _with_options(friction_options(_with_options(command, after)), before)
+    return system_options(help=SYSTEM_HELP + "; --set NAME=VALUE sets its parameters")(command)
 
 
 integrator_option = click.option(
@@ -214,18 +213,20 @@ def parse_run(*, system_name, pressure, speed, preset, sets, config, duration, t
 
 
 def system_sweep(run: Run, vary: str, settings, *, sweep: str = "fresh", workers=None, progress=None,
-                 engine: SweepEngine | None = None):  # fmt: skip
+                 engine: SweepEngine | None = None, second=None):  # fmt: skip
     """The orbit (and Lyapunov) diagram of a run's system over ``--vary NAME=...`` (any of
     its quantities, :func:`~brakevib.sweep.diagram.system_bifurcation`): on the ensemble
     engine where ``engine`` holds one (``--dask``, ``-o STORE.zarr``), else one value per
     task; fixed-step RK4, with switching contact modes under ``--friction-model auto``
-    (the default, for a system with contacts), or event-driven stick-slip under ``event``."""
+    (the default, for a system with contacts), or event-driven stick-slip under ``event``;
+    ``second`` = (quantity, values in its user unit): the largest exponent over both."""
     from ..sweep.diagram import system_bifurcation
     from ..units import split_vary
 
     name, text = split_vary(vary)
     quantity = run.system.quantity(name.strip())
     return system_bifurcation(run.system, run.p, quantity, quantity.parse_values(text), settings, z0=run.z0,
+                              second=second,
                               sweep=sweep, event_driven=run.event_driven, switching=run.switching, workers=workers,
                               progress=progress,
                               engine="values" if engine is None else engine.engine,

@@ -14,12 +14,12 @@ from ..model import DEFAULT_SYSTEM, SYSTEM_HELP
 from ..results import jsonable
 from ..units import to_si
 from .options import (SET_HELP, friction_choice, friction_options, load_config, parse_assignments,
-                      refuse_set_speed)  # fmt: skip
+                      refuse_set_speed, system_options)  # fmt: skip
 from .progress import progress_bar
 
 
 @click.command()
-@click.option("--system", "system_name", default=DEFAULT_SYSTEM, show_default=True, help=SYSTEM_HELP)
+@system_options()
 @click.option("--pressure", "-p", default=None,
               help="the system's quantity pressure (the brake's force p on each pad; N unless a unit is given)")
 @click.option("--speed", "-v", default=None,

@@ -294,14 +294,19 @@ def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, 
                 ds = brake_bifurcation(run.params, var, values, lyapunov=lmethod, progress=progress, align=align,
                                        **common)  # fmt: skip
     else:
+        second = None
         if pressures or speeds:
-            raise ParameterError(f"--pressures/--speeds: {run.system.name} has no second sweep parameter; "
-                                 "sweep one parameter with --vary")
+            flag, name = ("--pressures", "pressure") if pressures else ("--speeds", run.system.sliding_speed)
+            if name is None or name not in run.system.quantity_names():
+                raise ParameterError(f"{flag}: {run.system.name} has no {name or 'sliding speed'}; sweep one "
+                                     "parameter with --vary")  # fmt: skip
+            quantity = run.system.quantity(name)
+            second = (quantity, quantity.parse_values(pressures or speeds, what=flag))
         settings = OrbitSettings(dt=run.dt, duration=run.duration, transient=run.transient,
                                  section=Section(run.system.settings.coordinate), lyapunov=lmethod,
                                  d0=d0, align=align, seed=seed, settle=settle, integrator=run.integrator)  # fmt: skip
         with progress_bar("Lyapunov sweep", enabled=not as_json) as progress:
-            ds = system_sweep(run, vary, settings, workers=workers, progress=progress, engine=engine)
+            ds = system_sweep(run, vary, settings, workers=workers, progress=progress, engine=engine, second=second)
     out = sweep_json(ds)
     if "lyapunov_settled" in ds and not bool(ds["lyapunov_settled"].all()):
         unsettled = ds[ds.attrs["parameter"]].broadcast_like(ds["lyapunov_settled"]).values[

@@ -5,6 +5,7 @@ with units at this boundary only."""
 
 from __future__ import annotations
 
+import functools
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,6 +14,7 @@ from typing import Any
 import click
 
 from ..errors import ConfigError, ParameterError
+from ..model import DEFAULT_SYSTEM, SYSTEM_HELP
 from ..model.friction import DEFAULT_TREATMENT, LAWS, TREATMENTS, FrictionLaw
 from ..model.parameters import BrakeParameters
 from ..units import to_si
@@ -40,6 +42,37 @@ FRICTION_MODEL_HELP = (f"treatment of the jump of mu at vr = 0: {', '.join(TREAT
                        "whose contacts stick and slip, each switch located inside the step; sgn as printed, tanh "
                        "regularised by --eps, event: adaptive event-driven stick-slip, the reference) "
                        f"[default: {FRICTION_MODEL_DEFAULT}]")  # fmt: skip
+
+
+MODEL_HELP = ("your own model as a file: FILE.toml, SI units, naming its mass, damping and stiffness matrices "
+              "(.npy, .npz:KEY, .mtx or inline rows), the load vector and its friction contacts (docs/model-files.md); "
+              "data, never code; the same as --system FILE.toml")  # fmt: skip
+
+
+def system_options(name: str = "system_name", default: str | None = DEFAULT_SYSTEM, help: str = SYSTEM_HELP):
+    """Decorate a click command with the options that choose its system: ``--system``
+    (argument ``name``, ``default``) and ``--model FILE.toml``, which means ``--system
+    FILE.toml`` (the command's argument ``name`` receives it); both given is one error."""
+
+    def decorate(command):
+        @functools.wraps(command)
+        def run(*args, model=None, **kwargs):
+            if model is not None:
+                source = click.get_current_context().get_parameter_source(name)
+                if source not in (None, click.core.ParameterSource.DEFAULT):
+                    raise ParameterError(f"--model {model} and --system {kwargs[name]}: give one (--model FILE.toml "
+                                         "is --system FILE.toml)")  # fmt: skip
+                if not model.strip().lower().endswith(".toml"):
+                    raise ParameterError(f"--model {model}: a model file is FILE.toml (docs/model-files.md); a "
+                                         "system in Python is --system FILE.py:NAME")  # fmt: skip
+                kwargs[name] = model
+            return command(*args, **kwargs)
+
+        shown = {"show_default": True} if default is not None else {}
+        run = click.option("--model", default=None, metavar="FILE.toml", help=MODEL_HELP)(run)
+        return click.option("--system", name, default=default, help=help, **shown)(run)
+
+    return decorate
 
 
 def friction_options(command):

@@ -16,14 +16,13 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..results import jsonable
-from ..model import DEFAULT_SYSTEM, SYSTEM_HELP
-from .options import brake_options, friction_options, system_values
+from ..model import SYSTEM_HELP
+from .options import brake_options, friction_options, system_options, system_values
 from .progress import progress_bar
 
 def periodic_options(command):
     """The system and its parameters, shared by both commands (after ``brake_options``)."""
-    system = click.option("--system", "system_name", default=DEFAULT_SYSTEM, show_default=True,
-                          help=SYSTEM_HELP + "; --set NAME=VALUE sets its parameters")
+    system = system_options(help=SYSTEM_HELP + "; --set NAME=VALUE sets its parameters")
     options = [
         click.option("--formulation", default=None, help="the system's formulation (the brake: consistent, the "
                      "default, or printed)"),

@@ -15,7 +15,7 @@ from ..model import DEFAULT_SYSTEM, SYSTEM_HELP
 from ..results import jsonable
 from ..units import to_si
 from .dynamics_options import integrator_option
-from .options import brake_options, friction_options, load_config, parse_assignments
+from .options import brake_options, friction_options, load_config, parse_assignments, system_options
 from .progress import progress_bar
 
 def _pick(cli_value, config: dict, key: str, default):
@@ -24,7 +24,7 @@ def _pick(cli_value, config: dict, key: str, default):
 
 @click.command()
 @brake_options
-@click.option("--system", default=None, help=SYSTEM_HELP + f" [default: {DEFAULT_SYSTEM}]")
+@system_options("system", default=None, help=SYSTEM_HELP + f" [default: {DEFAULT_SYSTEM}]")
 @click.option("--duration", "-t", default=None,
               help="simulated time, in the system's time unit (s for the brake and the belt) unless a unit is given "
                    "[default: per system: brake 0.5 s, belt 300 s]")

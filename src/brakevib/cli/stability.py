@@ -13,10 +13,10 @@ import click
 import numpy as np
 
 from ..errors import ParameterError
-from ..model import DEFAULT_SYSTEM, SYSTEM_HELP
+from ..model import SYSTEM_HELP
 from ..results import jsonable
 from ..units import split_vary
-from .options import brake_options, friction_options, system_values
+from .options import brake_options, friction_options, system_options, system_values
 
 
 def default_range(problem, name: str) -> str:
@@ -61,7 +61,7 @@ def _parse_vary(problem, text: str) -> tuple[str, np.ndarray]:
 
 @click.command()
 @brake_options
-@click.option("--system", "system_name", default=DEFAULT_SYSTEM, show_default=True, help=SYSTEM_HELP)
+@system_options()
 @friction_options
 @click.option("--formulation", default=None, help="the system's formulation (the brake: consistent, the default, or "
               "printed, Eq. 2 as printed)")  # fmt: skip

@@ -362,6 +362,7 @@ def system_bifurcation(
     engine: str = "auto",
     ensemble=None,
     switching: bool = False,
+    second: tuple[str | Quantity, np.ndarray] | None = None,
 ) -> xr.Dataset:
     """Orbit diagram of any system over ``values`` (user units) of its quantity ``vary``
     from the packed parameters ``p``: on the ensemble engine (the system's own kernel, else
@@ -372,28 +373,49 @@ def system_bifurcation(
     the quantity, in its user unit; a system with a steady state in closed form
     (``system.steady``) gets ``steady_state_rate``, the largest real part of the
     Jacobian's eigenvalues there at every value (the largest exponent where it attracts),
-    in the system's rate unit."""
+    in the system's rate unit. ``second`` = (quantity, values): the largest Lyapunov
+    exponent over both, dims (second, first), one fresh run per point (as
+    :func:`brake_lyapunov_diagram`)."""
     q = vary if isinstance(vary, Quantity) else system.quantity(vary)
     values = np.asarray(values, dtype=float)
+    axes = [(q, values)]
+    if second is not None:
+        q2 = second[0] if isinstance(second[0], Quantity) else system.quantity(second[0])
+        if set(q.fields) & set(q2.fields):
+            raise ParameterError(f"cannot sweep {q.name!r} against {q2.name!r}: they set the same parameter")
+        axes.insert(0, (q2, np.asarray(second[1], dtype=float)))
     if event_driven and switching:
         raise ParameterError("a sweep is event-driven or switching on the fixed step, not both")
     how = Integration("event" if event_driven else "switching" if switching else "smooth")
     runner = _runner(engine, ensemble, event_driven, sweep, settings.section, settings.lyapunov, workers, switching,
                      settings.integrator.adaptive)  # fmt: skip
-    diagram = _diagrams(system, how, runner)[0]
-    ds = diagram(p, q.fields, values * q.factor, settings, z0=z0, sweep=sweep, label=q.name, coordinate_values=values,
-                 units=q.display_unit, long_name=q.long_name or q.name, workers=workers,
-                 progress=progress)  # fmt: skip
+    if second is None:
+        ds = _diagrams(system, how, runner)[0](p, q.fields, values * q.factor, settings, z0=z0, sweep=sweep,
+                                               label=q.name, coordinate_values=values, units=q.display_unit,
+                                               long_name=q.long_name or q.name, workers=workers,
+                                               progress=progress)  # fmt: skip
+    else:
+        if sweep != "fresh":
+            raise ParameterError("a sweep over two parameters starts every point afresh (sweep 'fresh')")
+        (q2, values2), _ = axes
+        ds = _diagrams(system, how, runner)[1](p, (q.fields, values * q.factor), (q2.fields, values2 * q2.factor),
+                                               settings, z0=z0, labels=(q.name, q2.name),
+                                               coordinate_values=(values, values2),
+                                               units=(q.display_unit, q2.display_unit), workers=workers,
+                                               progress=progress)  # fmt: skip
+        for quantity in (q, q2):
+            ds[quantity.name].attrs["long_name"] = quantity.long_name or quantity.name
     if system.steady is not None:
-        index = [system.parameter_names.index(f) for f in q.fields]
-        rates = np.empty(values.size)
-        for k, v in enumerate(values * q.factor):
+        rates = np.empty(tuple(v.size for _, v in axes))
+        for k in np.ndindex(rates.shape):
             p_k = np.array(p, dtype=float)
-            p_k[index] = v
+            for (quantity, v), i in zip(axes, k):
+                p_k[[system.parameter_names.index(f) for f in quantity.fields]] = v[i] * quantity.factor
             z = system.steady_state(p_k)
             rates[k] = np.max(np.linalg.eigvals(system.jac(0.0, z, p_k)).real)
-        ds["steady_state_rate"] = (q.name, rates, {"units": system.rate_unit, "long_name":
-                                   "largest real part of the Jacobian's eigenvalues at the steady state"})  # fmt: skip
+        ds["steady_state_rate"] = (tuple(quantity.name for quantity, _ in axes), rates, {"units": system.rate_unit,
+                                   "long_name": "largest real part of the Jacobian's eigenvalues at the steady "
+                                   "state"})  # fmt: skip
     ds.attrs.update(system=system.name, system_spec=system.spec, time_unit=system.time_unit,
                     rate_unit=system.rate_unit)  # fmt: skip
     return ds
