@@ -21,6 +21,7 @@ nav:
       - The interactive explorer: tutorials/explorer.md
   - In depth:
       - Systems, the one interface: systems.md
+      - "Your own model: model files": model-files.md
       - Stability analysis: stability.md
       - Nonlinear dynamics: dynamics.md
       - "Nonlinear dynamics: what the brake does": dynamics_findings.md

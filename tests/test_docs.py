@@ -33,7 +33,7 @@ def test_docs_build_strict(site):
                  "tutorials/simulate/index.html", "tutorials/spectrum-phase-plane/index.html",
                  "tutorials/stability/index.html", "tutorials/bifurcation/index.html", "tutorials/lyapunov/index.html",
                  "tutorials/stickslip/index.html", "tutorials/cluster/index.html", "tutorials/explorer/index.html",
-                 "stickslip/index.html", "dynamics_findings/index.html", "performance/index.html",
+                 "stickslip/index.html", "dynamics_findings/index.html", "performance/index.html", "model-files/index.html",
                  "reference/cli/index.html", "reference/api/index.html"):  # fmt: skip
         assert (site / page).stat().st_size > 1000, page
 
