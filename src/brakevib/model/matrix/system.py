@@ -19,7 +19,7 @@ from typing import Mapping
 import numpy as np
 
 from ...errors import ParameterError
-from ..friction import FrictionLaw
+from ..friction import FrictionLaw, law_name_of_code
 from ..quantity import Quantity
 from ..system import Recorded, RunSettings, System
 from . import layout
@@ -99,19 +99,19 @@ class _Matrix:
                 p[self.index(target)] = quantity.check(float(value))
         for j, contact in enumerate(contacts):
             b = layout.CONTACT0 + layout.CONTACT_BLOCK * j
-            cubic = FrictionLaw.from_packed(p[layout.code_index(p, j)], law.eps).law == "cubic"
-            if cubic and p[b + layout.MU_M] > p[b + layout.MU_S]:
-                raise ParameterError(f"mu_m_{contact.name} = {p[b + layout.MU_M]!r} must not exceed "
-                                     f"mu_s_{contact.name} = {p[b + layout.MU_S]!r} (friction falls with speed)")  # fmt: skip
+            mu_s, mu_m = p[b + layout.MU_S], p[b + layout.MU_M]
+            if law_name_of_code(int(p[layout.code_index(p, j)])) == "cubic" and mu_m > mu_s:
+                raise ParameterError(f"mu_m_{contact.name} = {mu_m!r} must not exceed mu_s_{contact.name} = "
+                                     f"{mu_s!r} (friction falls with speed)")  # fmt: skip
         return p
 
     # -- 8: steady sliding ----------------------------------------------------------------
 
     def sliding_coefficients(self, p: np.ndarray) -> np.ndarray:
         """mu(-v) of every contact at ``p``: the kernels' law and arithmetic."""
-        from ..friction import _compiled
+        from ..friction import friction_coefficient
 
-        mu = _compiled("friction_coefficient").py_func
+        mu = friction_coefficient.py_func
         v, eps = float(p[layout.SPEED]), float(p[layout.EPS])
         out = np.empty(len(self.model.contacts))
         for j in range(out.size):
