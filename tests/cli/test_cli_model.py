@@ -35,7 +35,8 @@ def close(a, b, rel=REL):
     """``a`` and ``b`` (numbers or nested lists) equal to ``rel`` of the largest |value|."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     assert a.shape == b.shape
-    scale = np.nanmax(np.abs(a))
+    assert np.array_equal(np.isnan(a), np.isnan(b))  # NaN where the same thing is undefined on both
+    scale = np.max(np.abs(a[~np.isnan(a)]), initial=0.0)
     np.testing.assert_allclose(b, a, rtol=0, atol=rel * scale)
     return True
 
@@ -211,7 +212,7 @@ def test_bifurcation(in_process, tmp_path):
     _run(in_process, *args, "--model", MODEL, "-o", "model.nc", cwd=tmp_path)
     _run(in_process, *args, "--model", MODEL, "-o", "model.zarr", cwd=tmp_path)
     a, b = xr.open_dataset(tmp_path / "brake.nc"), xr.open_dataset(tmp_path / "model.nc")
-    c = xr.open_zarr(tmp_path / "model.zarr")
+    c = xr.open_zarr(tmp_path / "model.zarr", consolidated=False)
     close(a["samples"].values, b["samples"].values)
     counted = b.sizes["sample"]
     close(b["samples"].values, c["samples"].values[:, :counted], rel=1e-12)  # the ensemble engine's lanes
