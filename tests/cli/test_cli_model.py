@@ -5,6 +5,7 @@ end in one line naming the culprit, exit 2. Small sizes throughout: short runs, 
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import re
@@ -191,13 +192,23 @@ def test_lyapunov_spectrum(in_process):
 
 def test_lyapunov_against_two_parameters(in_process, tmp_path):
     """``--vary`` with ``--pressures`` on a model (the generic sweeps): one curve per
-    pressure, each the one-parameter sweep at that pressure, in memory and in a Zarr store."""
+    pressure, each the one-parameter sweep at that pressure, in memory and in a Zarr store;
+    steady sliding's rate at every point of the grid, the CEA's."""
+    import xarray as xr
+
     args = ["lyapunov", "--model", MODEL, "--vary", "speed=20:40:2", "--duration", "0.01", "--transient", "0.01",
             "--align", "0.005", "--workers", "1", "--json"]  # fmt: skip
     grid = json.loads(_run(in_process, *args, "--pressures", "1000,6000").stdout)
     assert grid["second_parameter"] == "pressure" and grid["second_values"] == [1000.0, 6000.0]
     store = json.loads(_run(in_process, *args, "--pressures", "1000,6000", "-o", "lyap.zarr", cwd=tmp_path).stdout)
     close(grid["largest_lyapunov"], store["largest_lyapunov"], rel=1e-12)  # other lanes of the compiled ensemble
+    _run(in_process, *args, "--pressures", "1000,6000", "-o", "lyap.nc", cwd=tmp_path)
+    with xr.open_dataset(tmp_path / "lyap.nc") as ds:  # steady sliding's rate at each point: the CEA's
+        rates = ds["steady_state_rate"].transpose("pressure", "speed").values
+    for (i, pressure), (j, speed) in itertools.product(enumerate(("1000", "6000")), enumerate(("20", "40"))):
+        modes = json.loads(_run(in_process, "stability", "--model", MODEL, "--pressure", pressure, "--speed", speed,
+                                "--json").stdout)  # fmt: skip
+        close(modes["max_real"], rates[i, j], rel=1e-12)
     for row, pressure in zip(grid["largest_lyapunov"], ("1000", "6000")):
         line = json.loads(_run(in_process, *args, "--pressure", pressure).stdout)
         close(row, line["largest_lyapunov"], rel=1e-12)
