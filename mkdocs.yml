@@ -14,6 +14,7 @@ nav:
       - Simulate a brake application: tutorials/simulate.md
       - Spectrum and phase plane: tutorials/spectrum-phase-plane.md
       - Stability of steady sliding: tutorials/stability.md
+      - "A disc brake from finite elements: mode-coupling squeal": tutorials/fe-disc-brake.md
       - Bifurcation diagrams: tutorials/bifurcation.md
       - Lyapunov exponents: tutorials/lyapunov.md
       - Stick-slip and braking stops: tutorials/stickslip.md

@@ -15,7 +15,7 @@ on a polar mesh (``--mesh coarse``: 6 x 48 cells of two triangles, ``fine``: 12 
 The mesh is invariant under rotations by one cell, so the modes with n nodal diameters
 (n below half the cells around) come in *doublets*, pairs of equal frequency, cos(n
 theta) and sin(n theta) alike, to round-off. Damping is Rayleigh's, C = alpha M + beta K
-(0.1 % of critical near 5 kHz).
+(0.5 % of critical at 1.7 kHz, 0.25 % at 5 kHz: a disc on its hub joint).
 
 **The pads** (one each side, centred at theta = 0 on the friction radius r_c = 125 mm)
 are rigid blocks with three degrees of freedom each: the normal translation u_i, the tilt
@@ -89,8 +89,9 @@ class DiscBrake:
     young: float = 210e9
     poisson: float = 0.3
     density: float = 7850.0
-    rayleigh: tuple[float, float] = (0.0, 2 * 0.001 / (2 * math.pi * 5000.0))
-    """(alpha [1/s], beta [s]) of the disc's damping C = alpha M + beta K."""
+    rayleigh: tuple[float, float] = (100.0, 2 * 0.001 / (2 * math.pi * 5000.0))
+    """(alpha [1/s], beta [s]) of the disc's damping C = alpha M + beta K: damping ratios
+    alpha / (2 omega) + beta omega / 2, 0.5 % at 1.7 kHz, 0.4 % at 2.8 kHz, 0.25 % at 5 kHz."""
     contact_radius: float = 0.125
     pad_half_angle: float = math.radians(29.0)
     pad_mass: float = 0.35
@@ -108,7 +109,7 @@ class DiscBrake:
     contact_stiffness: float = 5e8
     """Per contact point [N/m] (two per pad)."""
     contact_damping: float = 20.0
-    friction: float = 0.4
+    friction: float = 0.42
     speed: float = 3.3
     """Sliding speed at the friction radius [m/s] (about 30 km/h on a 0.3 m wheel)."""
     brake_force: float = 2000.0

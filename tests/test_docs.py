@@ -31,7 +31,8 @@ def site(tmp_path_factory):
 def test_docs_build_strict(site):
     for page in ("index.html", "getting-started/index.html", "model/index.html", "validation/index.html",
                  "tutorials/simulate/index.html", "tutorials/spectrum-phase-plane/index.html",
-                 "tutorials/stability/index.html", "tutorials/bifurcation/index.html", "tutorials/lyapunov/index.html",
+                 "tutorials/stability/index.html", "tutorials/fe-disc-brake/index.html",
+                 "tutorials/bifurcation/index.html", "tutorials/lyapunov/index.html",
                  "tutorials/stickslip/index.html", "tutorials/cluster/index.html", "tutorials/explorer/index.html",
                  "stickslip/index.html", "dynamics_findings/index.html", "performance/index.html",
                  "reference/cli/index.html", "reference/api/index.html"):  # fmt: skip
@@ -51,6 +52,8 @@ def test_examples_ran(site):
     # outputs that exist only if the examples were executed during the build
     assert "steady sliding is UNSTABLE" in (site / "tutorials/explorer/index.html").read_text()
     assert "critical pressure" in (site / "tutorials/stability/index.html").read_text()
+    fe = (site / "tutorials/fe-disc-brake/index.html").read_text()  # lock-in near mu = 0.4, then a limit cycle
+    assert "stable->unstable at mu = 0.39" in fe and "of the amplitude: a limit cycle" in fe
     validation = (site / "validation/index.html").read_text()
     assert "test_rk4_converges_at_fourth_order" in validation and "Traceback" not in validation
     assert "data:image/png;base64," in (site / "tutorials/simulate/index.html").read_text()
