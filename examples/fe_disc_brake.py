@@ -17,15 +17,20 @@ The mesh is invariant under rotations by one cell, so the modes with n nodal dia
 theta) and sin(n theta) alike, to round-off. Damping is Rayleigh's, C = alpha M + beta K
 (0.5 % of critical at 1.7 kHz, 0.25 % at 5 kHz: a disc on its hub joint).
 
-**The pads** (one each side, centred at theta = 0 on the friction radius r_c = 125 mm)
-are rigid blocks with three degrees of freedom each: the normal translation u_i, the tilt
-phi_i about the radial axis and the circumferential translation x_i, held by the piston
-/ caliper springs (normal k_s, as two springs k_s/2 at the pad's ends) and the abutment
-(circumferential k_t). The brake force p pushes each pad onto the disc.
+**The pads** (0.35 kg, one each side, centred at theta = 0 on the friction radius r_c =
+125 mm) are rigid blocks with three degrees of freedom each: the normal translation u_i,
+the tilt phi_i about the radial axis and the circumferential translation x_i (on the
+abutment springs k_t of the anchor bracket). A floating caliper (3 kg, normal translation
+zc, on its guide pins k_g) holds the top pad with its fingers (k_s, as two springs k_s/2
+at the pad's ends); the bottom pad sits on the piston. The brake force p is the
+hydraulic force between piston and caliper: it pushes the bottom pad up and pulls the
+caliper, and with it the top pad, down, so that each pad presses the disc with p (but
+for the guide pins' share, k_g zc, 0.3 %).
 
 **The contacts**: each pad touches the disc at its leading and trailing ends, theta =
 -/+ delta (delta = 29 degrees, contact points at s = r_c theta along the pad), four
-contacts in all, each a spring k_c (unilateral: it lifts off) with Coulomb friction mu.
+contacts in all, each a spring k_c = 5e8 N/m (unilateral: it lifts off) with Coulomb
+friction mu = 0.42 (the lock-in is near 0.40).
 For the top pad (on the +z face) at theta_j,
 
     g_j  = w(r_c, theta_j) - u_1 - s_j phi_1                       (compression positive)
@@ -50,7 +55,7 @@ static deflections under the contact loads (w and dw/dtheta at the four points:
 residual flexibility, so that the stiff contact springs see the disc's local compliance;
 the modal truncation augmentation of Dickens, Nakagawa & Wittbrodt 1997), orthonormalised
 and re-diagonalised (Rayleigh-Ritz in that basis): the disc coordinates of the model file
-are modal (M = I, K diagonal, C diagonal), the pads' six stay physical.
+are modal (M = I, K diagonal, C diagonal), the pads' and the caliper's seven stay physical.
 
 In the model file, the equations are brakevib's (``brakevib.model.matrix``):
 M q'' + C q' + K q = p l + sum_j (-N_j n_j + mu N_j t_j), N_j = max(0, k_c g_j + c_c g_j').
