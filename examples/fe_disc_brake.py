@@ -66,7 +66,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -177,7 +177,9 @@ class Disc:
     def point_rows(self, angles) -> tuple[np.ndarray, np.ndarray]:
         """Rows (len(angles), size) mapping the free dofs to w and to dw/dtheta at the
         friction radius and ``angles`` [rad]: the Morley field's value and gradient in the
-        triangle that holds each point."""
+        triangle that holds each point (the field is continuous only at the vertices, so
+        a point is read in one triangle; on both meshes r_c = 125 mm is a ring of
+        vertices, whose chords the points on the arc lie just outside of)."""
         r = self.brake.contact_radius
         angles = np.asarray(angles, dtype=float)
         x = np.array([r * np.cos(angles), r * np.sin(angles)])
@@ -314,8 +316,9 @@ def _caliper(brake: DiscBrake) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     M = np.diag([m, J, m, m, J, m, brake.caliper_mass])
     K = np.zeros((7, 7))
     C = np.zeros((7, 7))
-    for matrix, normal, guide, abutment in ((K, brake.support_stiffness, brake.guide_stiffness, brake.abutment_stiffness),
-                                            (C, brake.support_damping, brake.guide_damping, brake.abutment_damping)):
+    springs = ((K, brake.support_stiffness, brake.guide_stiffness, brake.abutment_stiffness),
+               (C, brake.support_damping, brake.guide_damping, brake.abutment_damping))
+    for matrix, normal, guide, abutment in springs:
         # fingers between the top pad's translation and the caliper; tilt on the fingers
         for i, j, value in ((0, 0, normal), (6, 6, normal), (0, 6, -normal), (6, 0, -normal)):
             matrix[i, j] += value
@@ -409,7 +412,7 @@ def _modes_below(disc: Disc, frequency: float) -> int:
 # -- complex eigenvalue analysis (numpy, independent of brakevib) -------------------------
 
 
-def _sliding_matrices(model: BrakeModel, mu: float):
+def sliding_matrices(model: BrakeModel, mu: float):
     """Stiffness and damping of the linearisation about steady sliding with every contact
     closed and Coulomb friction mu: K + sum_j k_c (n_j - mu t_j) n_j^T (and C likewise)."""
     brake = model.brake
@@ -425,16 +428,23 @@ def _sliding_matrices(model: BrakeModel, mu: float):
     return (K, C) if dense else (K.tocsc(), C.tocsc())
 
 
+def state_matrix(model: BrakeModel, mu: float) -> np.ndarray:
+    """The dense matrix A of z' = A z, z = [q, q'], linearised about steady sliding at
+    ``mu`` (a reduced model)."""
+    K, C = sliding_matrices(model, mu)
+    n = model.size
+    return np.block([[np.zeros((n, n)), np.eye(n)], [-la.solve(model.M, K), -la.solve(model.M, C)]])
+
+
 def eigenvalues(model: BrakeModel, mu: float, count: int | None = None) -> np.ndarray:
     """Eigenvalues of steady sliding at friction coefficient ``mu`` (all contacts closed),
     upper half-plane (frequency >= 0), by increasing frequency: dense for a reduced model;
     for a full-order one the ``count`` of smallest magnitude, by shift-invert Arnoldi."""
-    K, C = _sliding_matrices(model, mu)
-    n = model.size
     if isinstance(model.K, np.ndarray):
-        A = np.block([[np.zeros((n, n)), np.eye(n)], [-la.solve(model.M, K), -la.solve(model.M, C)]])
-        lam = la.eigvals(A)
+        lam = la.eigvals(state_matrix(model, mu))
     else:
+        K, C = sliding_matrices(model, mu)
+        n = model.size
         eye = sp.identity(n, format="csc")
         A = sp.bmat([[None, eye], [-K, -C]], format="csc")
         B = sp.bmat([[eye, None], [None, model.M]], format="csc")

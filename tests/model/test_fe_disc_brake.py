@@ -166,10 +166,7 @@ def _squeal(model):
     states [q, q'] (numpy, from the example's matrices)."""
     import scipy.linalg as la
 
-    K, C = fe._sliding_matrices(model, MU)
-    n = model.size
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-la.solve(model.M, K), -la.solve(model.M, C)]])
-    lam, left = la.eig(A, left=True, right=False)
+    lam, left = la.eig(fe.state_matrix(model, MU), left=True, right=False)
     i = int(np.argmax(lam.real + 1e-9 * np.abs(lam.imag)))  # the conjugate with omega > 0
     if lam[i].imag < 0:
         i = int(np.argmin(np.abs(lam - np.conj(lam[i]))))
