@@ -372,19 +372,22 @@ def full_model(disc: Disc) -> BrakeModel:
     return BrakeModel(brake, dofs, M, C, K, _load(disc.size), _contact_vectors(brake, value, slope))
 
 
-def reduced_model(disc: Disc, count: int | None = None) -> BrakeModel:
+def reduced_model(disc: Disc, count: int | None = None, static_correction: bool = True) -> BrakeModel:
     """The reduced model (module docstring): the disc's modes below ``brake.keep`` (or the
-    ``count`` lowest), augmented with the static deflections under the contacts' loads,
-    re-diagonalised; the pads as they are. Dense matrices."""
+    ``count`` lowest), augmented with the static deflections under the contacts' loads
+    (unless not ``static_correction``: plain modal truncation), re-diagonalised; the pads
+    and the caliper as they are. Dense matrices."""
     brake = disc.brake
     if count is None:
         count = _modes_below(disc, brake.keep)
     _, modes = disc_modes(disc, count)
     value, slope = disc.point_rows(brake.contact_angles)
-    loads = np.vstack([value, slope]).T  # the contact points' unit forces and moments
-    static = sla.splu(disc.K.tocsc()).solve(loads)
-    static -= modes @ (modes.T @ (disc.M @ static))  # what the modes miss of them
-    basis = np.hstack([modes, static])
+    basis = modes
+    if static_correction:
+        loads = np.vstack([value, slope]).T  # the contact points' unit forces and moments
+        static = sla.splu(disc.K.tocsc()).solve(loads)
+        static -= modes @ (modes.T @ (disc.M @ static))  # what the modes miss of them
+        basis = np.hstack([modes, static])
     k_r = basis.T @ (disc.K @ basis)
     m_r = basis.T @ (disc.M @ basis)
     lam, Y = la.eigh(0.5 * (k_r + k_r.T), 0.5 * (m_r + m_r.T))  # Rayleigh-Ritz: M-orthonormal

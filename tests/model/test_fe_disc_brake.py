@@ -50,6 +50,14 @@ def reduced(disc):
 
 
 @pytest.fixture(scope="module")
+def full_order(disc):
+    """The CEA of the full-order model at MU: its 40 eigenvalues of smallest magnitude."""
+    full = fe.full_model(disc)
+    assert full.size > 1000
+    return fe.eigenvalues(full, MU, count=40)
+
+
+@pytest.fixture(scope="module")
 def system(reduced, tmp_path_factory):
     from brakevib.model import load_model
 
@@ -94,19 +102,31 @@ def _below(lam, hz):
     return lam[lam.imag < 2 * np.pi * hz]
 
 
-def test_reduced_model_keeps_the_full_order_cea_below_10_khz(disc, reduced):
-    full = fe.full_model(disc)
-    assert reduced.size < 100 and full.size > 1000
+def _matched(mine, reference):
+    """The eigenvalue of ``reference`` matched to each of ``mine`` (one to one, nearest)."""
+    rows, cols = linear_sum_assignment(np.abs(mine[:, None] - reference[None, :]))
+    return reference[cols[np.argsort(rows)]]
+
+
+def test_reduced_model_keeps_the_full_order_cea_below_10_khz(reduced, full_order):
+    assert reduced.size < 100
+    assert full_order.imag.max() > 2 * np.pi * 12e3  # the reference spans the band
     mine = _below(fe.eigenvalues(reduced, MU), 10e3)
-    reference = fe.eigenvalues(full, MU, count=40)
-    assert reference.imag.max() > 2 * np.pi * 12e3  # the reference spans the band
-    rows, cols = linear_sum_assignment(np.abs(mine[:, None] - reference[None, :]))  # one to one
-    nearest = reference[cols[np.argsort(rows)]]
+    nearest = _matched(mine, full_order)
     np.testing.assert_allclose(mine.imag, nearest.imag, rtol=0.01)
     # and the squeal's growth rate too
     i = np.argmax(mine.real)
     assert mine[i].real > 0
     assert nearest[i].real == pytest.approx(mine[i].real, rel=0.01)
+
+
+def test_plain_modal_truncation_misses_the_squeal(disc, full_order):
+    # the same modes without the static corrections: the stiff contacts see too stiff a
+    # disc, frequencies off by over 1 % and the squeal's growth rate several times too large
+    plain = _below(fe.eigenvalues(fe.reduced_model(disc, static_correction=False), MU), 10e3)
+    nearest = _matched(plain, full_order)
+    assert np.max(np.abs(plain.imag / nearest.imag - 1)) > 0.01
+    assert plain.real.max() > 3 * full_order.real.max() > 0
 
 
 def test_model_file_cea_equals_the_example_matrices(system, reduced):
