@@ -39,6 +39,15 @@ def six_dof_toml(P: BrakeParameters) -> str:
     C = np.diag([P.c1, 0.0, P.c2x, P.c2y, P.c3, 0.0])
     K = np.diag([P.k1, 0.0, P.k2x, P.k2y, P.k3, 0.0])
     friction = f'{{ law = "cubic", mu_s = {P.mu_s!r}, mu_m = {P.mu_m!r}, v_m = {P.v_m!r} }}'
+    contacts = "".join(f"""
+[[contact]]
+name = "{name}"
+normal = {{ {a} = 1.0, {b} = -1.0 }}
+tangential = {{ {pad} = 1.0, x2 = -1.0 }}
+stiffness = {k!r}
+damping = {c!r}
+friction = {friction}
+""" for name, a, b, pad, k, c in (("12", "y1", "y2", "x1", P.k12, P.c12), ("23", "y2", "y3", "x3", P.k23, P.c23)))
     return f"""
 name = "six"
 dofs = ["x1", "y1", "x2", "y2", "x3", "y3"]
@@ -48,21 +57,7 @@ stiffness = {_rows(K)}
 load = {{ y1 = 1.0, y3 = -1.0 }}
 speed = {P.speed!r}
 pressure = {P.pressure!r}
-[[contact]]
-name = "12"
-normal = {{ y1 = 1.0, y2 = -1.0 }}
-tangential = {{ x1 = 1.0, x2 = -1.0 }}
-stiffness = {P.k12!r}
-damping = {P.c12!r}
-friction = {friction}
-[[contact]]
-name = "23"
-normal = {{ y2 = 1.0, y3 = -1.0 }}
-tangential = {{ x3 = 1.0, x2 = -1.0 }}
-stiffness = {P.k23!r}
-damping = {P.c23!r}
-friction = {friction}
-"""
+""" + contacts
 
 
 DISTINCT = BrakeParameters(m1=0.11, m2=7.3, m3=0.16, k1=2.1e7, k3=2.9e7, k2x=2.3e7, k2y=3.1e7, k12=3.7e7, k23=4.3e7,
@@ -70,8 +65,8 @@ DISTINCT = BrakeParameters(m1=0.11, m2=7.3, m3=0.16, k1=2.1e7, k3=2.9e7, k2x=2.3
                            v_m=21.0, pressure=5200.0, speed=13.0)  # fmt: skip
 """Values distinct everywhere, so that a swapped symbol or contact cannot hide."""
 
-LAWS = [FrictionLaw.of("cubic", "sgn"), FrictionLaw.of("cubic", "tanh", eps=0.05),
-        FrictionLaw.of("decaying", "sgn", delta=0.08), FrictionLaw.of("decaying", "tanh", eps=0.05, delta=0.08)]  # fmt: skip
+LAWS = [FrictionLaw.of("cubic", "sgn"), FrictionLaw.of("cubic", "tanh", eps=0.05), FrictionLaw.of("decaying", "sgn",
+        delta=0.08), FrictionLaw.of("decaying", "tanh", eps=0.05, delta=0.08)]  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -139,7 +134,12 @@ def test_critical_pressures_equal_the_built_in_brake(brake, paper, speed_kmh):
 def test_eigenvalues_at_4_kn_and_40_kmh_equal_the_built_in_brake(brake, paper):
     ours, theirs = (np.sort_complex(StabilityProblem(s).modes().eigenvalues) for s in (paper, brake))
     assert np.max(np.abs(ours - theirs)) <= 1e-9 * np.max(np.abs(theirs))
-    assert paper.settings.dt == brake.settings.dt == 1e-5  # the default step: 0.2 / |fastest eigenvalue|, rounded
+
+
+def test_the_run_defaults_from_the_modes_are_the_built_in_brakes(brake, paper):
+    ours, theirs = paper.settings, brake.settings  # from the slowest and the fastest mode (system.run_settings)
+    for name in ("dt", "transient", "duration", "span", "sample_rate", "window", "amplitude", "align", "atol"):
+        assert getattr(ours, name) == pytest.approx(getattr(theirs, name), rel=1e-12), name
 
 
 @pytest.mark.parametrize("treatment", ["sgn", "tanh"])
@@ -197,6 +197,19 @@ def test_a_model_file_is_a_system_by_its_absolute_path(paper):
     assert paper.quantity("speed").display_unit == "km/h" and paper.settings.coordinate == "x2"
 
 
+@pytest.mark.parametrize("path", [PAPER, HOFFMANN], ids=["paper", "hoffmann"])
+def test_the_default_step_is_stable_for_rk4_where_a_run_goes(path):
+    from brakevib.integrate import check_step
+    from brakevib.simulation import visited_states
+
+    system = get_system(str(path))
+    p = system.vector({})
+    dt = system.settings.dt
+    check_step(system, p, visited_states(system, p, np.zeros(system.dimension)), dt)  # raises StepSizeError if not
+    lam = np.linalg.eigvals(system.jac(0.0, system.steady_state(p), p))
+    assert 0.08 < dt * np.max(np.abs(lam)) <= 0.2  # 0.2 / |fastest eigenvalue| rounded down to 1, 2, 5 x 10^k
+
+
 def test_each_contact_keeps_its_law_unless_one_is_chosen():
     system = get_system(str(HOFFMANN))
     codes = lambda law: unpack(system.vector({}, friction=law))["codes"].tolist()  # noqa: E731
@@ -208,6 +221,10 @@ def test_each_contact_keeps_its_law_unless_one_is_chosen():
 
     assert not friction_choice(None, "tanh", None, None, {}).law_given
     assert friction_choice("cubic", None, None, None, {}).law_given
+    from brakevib.simulation import run_attrs
+
+    attrs = run_attrs(system, system.vector({}), FrictionLaw.of(treatment="sgn"))  # what a run records
+    assert (attrs["friction_law"], attrs["friction_model"]) == ("coulomb", "sgn")
     p = system.vector({"mu_m": 0.4, "contact_stiffness": 6e5})
     assert (p[system.parameter_names.index("mu_m_belt")], p[system.parameter_names.index("k_belt")]) == (0.4, 6e5)
 
@@ -241,6 +258,10 @@ friction = { law = "coulomb", mu_m = 0.5 }
     y = 30.0 / 3000.0  # contact b would pull: open, so (k + k_a) y = p
     np.testing.assert_allclose(z, [y, 0.5 * 2000.0 * y / 500.0, 0.0, 0.0], rtol=1e-14)
     assert np.max(np.abs(system.f(0.0, z, p))) < 1e-12
+    moving = z + np.array([1e-4, 2e-4, 0.3, -0.2])  # b still open (N_b < 0), a pressed
+    J = system.jac(0.0, moving, p)
+    assert J[2, 0] == -(1000.0 + 2000.0) / 2.0  # the open contact adds no stiffness
+    np.testing.assert_allclose(J, _numerical_jacobian(system, moving, p), rtol=1e-6, atol=1e-6 * np.max(np.abs(J)))
 
 
 # -- the file's forms and faults ------------------------------------------------------------
@@ -305,7 +326,8 @@ def test_every_matrix_and_vector_form_reads_the_same_model(forms):
     mu = -0.5 * np.sign(vr) + 1.5 * 0.2 / 4.0 * vr - 0.5 * 0.2 / 4.0**3 * vr**3
     force = 700.0 * inline.load - N * c.normal + mu * N * c.tangential - inline.damping @ dq - inline.stiffness @ q
     np.testing.assert_allclose(ours.f(0.0, z, p)[3:], np.linalg.solve(inline.mass, force), rtol=1e-12)
-    assert np.max(np.abs(ours.jac(0.0, z, p) - _numerical_jacobian(ours, z, p))) < 1e-5 * np.max(np.abs(ours.jac(0, z, p)))
+    J = ours.jac(0.0, z, p)
+    assert np.max(np.abs(J - _numerical_jacobian(ours, z, p))) < 1e-5 * np.max(np.abs(J))
 
 
 def _numerical_jacobian(system, z, p, h=1e-7):
@@ -315,7 +337,8 @@ def _numerical_jacobian(system, z, p, h=1e-7):
 def test_a_pickled_npy_is_refused(forms):
     directory, _ = forms
     np.save(directory / "evil.npy", np.array([{"a": 1}], dtype=object), allow_pickle=True)
-    with pytest.raises(ParameterError, match=r"^model file .*m\.toml: mass: 'evil\.npy' holds pickled objects: refused"):
+    refused = r"^model file \S*m\.toml: mass: 'evil\.npy' holds pickled objects: refused"
+    with pytest.raises(ParameterError, match=refused):
         read_model(_write(directory, INLINE.replace("mass = [[2.0, 0.5, 0.0], [0.5, 3.0, 0.25], [0.0, 0.25, 1.5]]",
                                                     'mass = "evil.npy"')))  # fmt: skip
 
@@ -335,11 +358,15 @@ BAD = [
     ('load = [0.0, 1.0, 0.0]', 'load = "model.npz:l"', r"load: 'model\.npz:l': no array 'l' in it; it holds C, other"),
     ('load = [0.0, 1.0, 0.0]', 'load = "junk.npy"', r"load: cannot read 'junk\.npy'"),
     ('load = [0.0, 1.0, 0.0]', 'load = "K.mtx"', r"load: 'K\.mtx' has shape \(3, 3\), expected \(3,\)"),
+    ('dofs = ["a", "b", "c"]', 'dofs = ["a", "b", "da"]', r"dofs: 'da' is also the name of the velocity of 'a'"),
+    ('dofs = ["a", "b", "c"]', 'dofs = ["a", "b", "a"]', r"dofs: 'a' is named twice"),
     ("speed = 2.0", "sped = 2.0", r"sped: unknown key; known: name, description"),
     ("speed = 2.0", "", r"speed: missing"),
     ("stiffness = 1e4", "stiffness = 1e4\nstifness = 3.0", r"contact\[0\].stifness: unknown key"),
-    ('mu_m = 0.3, v_m = 4.0 }', 'mu_m = 0.3 }', r"contact 'c1'.friction.v_m: missing \(the cubic law needs mu_s, mu_m, v_m\)"),
-    ('law = "cubic"', 'law = "stribeck"', r"contact 'c1'.friction.law: 'stribeck': expected one of cubic, decaying, coulomb"),
+    ('mu_m = 0.3, v_m = 4.0 }', 'mu_m = 0.3 }',
+     r"contact 'c1'.friction.v_m: missing \(the cubic law needs mu_s, mu_m, v_m\)"),
+    ('law = "cubic"', 'law = "stribeck"',
+     r"contact 'c1'.friction.law: 'stribeck': expected one of cubic, decaying, coulomb"),
     ('stiffness = 1e4', 'stiffness = -1e4', r"contact 'c1'.stiffness: -10000.0 must be > 0"),
 ]  # fmt: skip
 
@@ -359,3 +386,19 @@ def test_an_unreadable_or_missing_model_file_is_one_line(tmp_path):
         get_system(str(tmp_path / "nothing.toml"))
     with pytest.raises(ParameterError, match=r"^model file \S*m\.toml: not valid TOML"):
         read_model(_write(tmp_path, "dofs = [\n"))
+
+
+def test_an_ensemble_runs_the_longer_parameter_vectors(paper):
+    """The ensemble engine takes a matrix model's vectors (System.parameter_size long) and
+    runs each trajectory as one run alone does."""
+    from brakevib.ensemble.run import run_ensemble
+    from brakevib.integrate import integrate
+
+    P = np.stack([paper.vector({"pressure": f}) for f in (4000.0, 20_000.0)])
+    Z0 = np.zeros((2, 12))
+    result = run_ensemble(paper, P, Z0, 1e-5, 2000, threads=1)
+    for p, final in zip(P, result.final_state):
+        alone = integrate(paper, p, np.zeros(12), 0.02, dt=1e-5).states[-1]
+        np.testing.assert_allclose(final, alone, rtol=1e-12, atol=1e-12 * np.max(np.abs(alone)))
+    with pytest.raises(ParameterError, match=rf"expected \(2, {paper.parameter_size}\)"):
+        run_ensemble(paper, P[:, :16], Z0, 1e-5, 10, threads=1)

@@ -137,7 +137,7 @@ class _Reader:
 
     def _file(self, key: str, spec: str) -> np.ndarray:
         name, _, member = spec.rpartition(":") if ".npz:" in spec else (spec, "", "")
-        file = (self.base / name).expanduser()
+        file = self.base / Path(name).expanduser()  # relative to the model file; an absolute path stays
         where = f"{spec!r}"
         if not file.is_file():
             self.fail(key, f"no file {str(file)!r}")
@@ -185,7 +185,8 @@ class _Reader:
         array = np.asarray(array, dtype=float)
         bad = np.argwhere(~np.isfinite(array))
         if bad.size:
-            self.fail(key, f"{what} has a non-finite entry {float(array[tuple(bad[0])])!r} at {tuple(int(i) for i in bad[0])}")
+            where = tuple(int(i) for i in bad[0])
+            self.fail(key, f"{what} has a non-finite entry {float(array[where])!r} at {where}")
         return array
 
     def matrix(self, key: str, value, n: int) -> np.ndarray:
@@ -320,6 +321,10 @@ def read_model(path: str | Path) -> MatrixModel:
     twice = sorted({d for d in dofs if dofs.count(d) > 1})
     if twice:
         reader.fail("dofs", f"{twice[0]!r} is named twice")
+    clash = sorted(set(dofs) & {"d" + d for d in dofs})
+    if clash:
+        reader.fail("dofs", f"{clash[0]!r} is also the name of the velocity of {clash[0][1:]!r} (the states are the "
+                            "dofs and d + each dof)")  # fmt: skip
     n = len(dofs)
     mass = reader.matrix("mass", data["mass"], n)
     if not np.allclose(mass, mass.T, rtol=1e-12, atol=1e-12 * np.max(np.abs(mass))):
