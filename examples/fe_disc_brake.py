@@ -40,14 +40,16 @@ since the face z = +h/2 of a Kirchhoff plate moves circumferentially by -(h/2) d
 for the bottom pad (on the -z face) both signs flip: g_j = u_2 + s_j phi_2 - w,
 vr_j = x_2' - (h/2) (1/r_c) dw'/dtheta - v. So the normal vector n_j of a contact holds
 w, the tangential one t_j the slope of w, at the contact. Friction acting on the disc's
-faces, off its mid-plane, bends it: this follower moment couples the two members of a
-doublet (the cos member, felt by the normal springs, drives the sin member through the
-friction moment and, with the contact spread over the pad's two ends, back), and as mu
-grows the pair, split a little by the contact springs, merges in frequency and one of
-them grows: split-doublet mode-coupling squeal (North 1972; Mottershead & Chan 1995;
-Kinkaid, O'Reilly & Papadopoulos 2003, section 6). The disc's rotation enters only as the
-sliding speed v: its gyroscopic and convective terms, of the order of the rotation speed
-(25 rad/s) over the frequencies (10^4 rad/s), are left out.
+faces, off its mid-plane, bends it: this follower moment couples modes that the normal
+springs alone leave apart, the cos and sin members of a doublet and, the contacts being
+points, doublets of different n (North 1972; Mottershead & Chan 1995; Kinkaid, O'Reilly &
+Papadopoulos 2003, section 6). Here two modes near 2.85 kHz, in which the disc holds most
+of the kinetic energy (the stiff pads mix its doublets of 0 to 4 nodal diameters into
+them), 30 Hz apart without friction, merge as mu grows and one of them grows:
+mode-coupling squeal. Without the offset (no slope in t) friction changes no eigenvalue:
+the pads' circumferential motion does not feed back. The disc's rotation enters only as
+the sliding speed v: its gyroscopic and convective terms, of the order of the rotation
+speed (25 rad/s) over the frequencies (10^4 rad/s), are left out.
 
 **The reduction**: the disc's finite-element coordinates are replaced by its normal modes
 up to ``keep`` (20 kHz, twice the band of interest below 10 kHz), augmented with the

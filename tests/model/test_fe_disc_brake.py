@@ -138,7 +138,7 @@ def test_model_file_cea_equals_the_example_matrices(system, reduced):
     np.testing.assert_allclose(lam, mine, rtol=1e-9)
 
 
-def test_friction_locks_a_doublet_into_squeal(system, reduced):
+def test_friction_locks_two_disc_modes_into_squeal(system, reduced):
     from brakevib.stability import locus_crossings, root_locus
     from brakevib.stability.problem import StabilityProblem
 
@@ -160,6 +160,18 @@ def test_friction_locks_a_doublet_into_squeal(system, reduced):
     past = locus.mu_m.values > crossing["value"] + 0.02
     assert np.all(gap[past, partner] < 1e-3 * frequency[past, unstable])
     assert np.all(growth[past, unstable] > 0) and np.all(growth[past, partner] < 0)
+
+
+def test_the_squeal_needs_the_friction_offset(reduced):
+    # friction acts h/2 off the mid-plane: without the slope of w in the tangential
+    # vectors it only drags the pads along, which feeds nothing back: no eigenvalue
+    # moves with mu (the frictionless ones), none grows
+    disc = reduced.size - len(fe.CALIPER_DOFS)
+    flat = tuple(fe.Contact(c.name, c.normal, np.concatenate([np.zeros(disc), c.tangential[disc:]]))
+                 for c in reduced.contacts)  # fmt: skip
+    without, frictionless = fe.eigenvalues(replace(reduced, contacts=flat), 1.0), fe.eigenvalues(reduced, 0.0)
+    np.testing.assert_allclose(np.sort_complex(without), np.sort_complex(frictionless), rtol=1e-9)
+    assert frictionless.real.max() < 0 < fe.eigenvalues(reduced, MU).real.max()
 
 
 def test_a_perturbation_grows_at_the_cea_rate(system, reduced):
