@@ -23,6 +23,11 @@ def _one_blas_kernel_set() -> None:
         os.environ["OPENBLAS_CORETYPE"] = "Haswell"
 
 
+# the test workers fill the cores already: BLAS threads of their own would only contend
+# (a 102 x 102 eigvals took 138 ms with them on a loaded 2-core machine, 4 ms without)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+
 _one_blas_kernel_set()
 
 import pytest  # noqa: E402
