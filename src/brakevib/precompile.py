@@ -19,6 +19,7 @@ import time
 
 KERNEL_MODULES = (
     "brakevib.ensemble.kernel",  # the SIMD ensemble blocks: by far the slowest to compile
+    "brakevib.ensemble.matrix",
     "brakevib.dynamics._kernels",
     "brakevib.integrate._event_kernel",
     "brakevib.integrate._stiff_kernels",

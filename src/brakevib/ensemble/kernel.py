@@ -99,15 +99,16 @@ def _inlined_sources(namespace: dict) -> list[Path]:
                         isinstance(v, Dispatcher) and v.py_func.__module__ == module.__name__
                         for v in vars(module).values()):  # fmt: skip
                     files.add(Path(module.__file__))
-    return sorted(files - {Path(__file__)})
+    return sorted(files)
 
 
-def _drop_stale_cache() -> None:
+def _drop_stale_cache(file: str = __file__, namespace: dict | None = None) -> None:
     """Numba's disk cache of a kernel knows only the kernel's own source file, but these
-    kernels inline the functions of the modules they import: drop the cache when this
-    file or any of those (:func:`_inlined_sources`) changed."""
-    here = Path(__file__)
-    sources = [here, *_inlined_sources(globals())]
+    kernels inline the functions of the modules they import: drop the cache of the
+    module ``file`` (default this one; ``namespace``: its globals) when it or any of
+    those (:func:`_inlined_sources`) changed."""
+    here = Path(file)
+    sources = [here, *(p for p in _inlined_sources(globals() if namespace is None else namespace) if p != here)]
     stamp = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
     cache = here.parent / "__pycache__"
     record = cache / f"{here.stem}.sources"

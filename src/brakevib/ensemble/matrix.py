@@ -1,0 +1,161 @@
+"""The ensemble kernel of matrix models (:mod:`brakevib.model.matrix`): the trajectories
+of a block stepped together, SIMD across them, by the lane equations of
+:mod:`brakevib.model.matrix.lanes` (sparse or dense products per block, the lanes
+innermost), with the layout, the reductions and the bookkeeping of
+:mod:`brakevib.ensemble.kernel` (:data:`~brakevib.ensemble.kernel.ARRAYS`).
+
+Every lane's arithmetic is the scalar kernels' (:func:`brakevib.integrate.rk4.rk4_step`
+with the model's right-hand side; for the tangent method
+:func:`brakevib.ensemble.kernel.generic_ensemble`'s step with the dense Jacobian), so
+results are bit for bit those of one-at-a-time runs. A lane that stopped (it left the
+box) stays where it stopped, as on the generic kernel. One compiled kernel serves the
+plain runs, the two-trajectory and the tangent method (``config[C_TANGENT]``).
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from ..model.matrix import lanes as _lanes
+from ..model.system import compiled_on_first_use
+from . import kernel as K
+
+K._drop_stale_cache(__file__, globals())
+
+L = K.L
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _derivative(T, D, TW, DW, p, lay, head, fr, w, structure, tangent):
+    """dz/dt of the block at ``T`` into ``D`` and, with ``tangent``, J(T) TW into ``DW``;
+    compiled once, called from every stage (inlined, the equations would be compiled once
+    per call site)."""
+    if tangent:
+        _lanes.lanes_tangent(T, TW, D, DW, p, lay, head, fr, w, structure)
+    else:
+        _lanes.lanes_rhs(T, D, p, lay, head, fr, w, False)
+
+
+@nb.njit(inline="always")
+def _rk4(X, V, T, TW, Ks, KW, dt, model, tangent):
+    """One RK4 step of the block's states ``X`` (and, with ``tangent``, of their tangent
+    vectors ``V`` in the same stages, the Jacobian at each stage's state), in place: the
+    stages of :func:`brakevib.integrate.rk4.rk4_step` and of ``generic_ensemble``'s
+    tangent step. ``model``: (p, layout, head, constants, work, structure)."""
+    p, lay, head, fr, w, structure = model
+    dim = X.shape[0]
+    half = 0.5 * dt
+    for i in range(dim):
+        for j in range(L):
+            T[i, j] = X[i, j]
+            if tangent:
+                TW[i, j] = V[i, j]
+    for stage in range(4):
+        _derivative(T, Ks[stage], TW, KW[stage], p, lay, head, fr, w, structure, tangent)
+        if stage < 3:
+            h = dt if stage == 2 else half
+            for i in range(dim):
+                for j in range(L):
+                    T[i, j] = X[i, j] + h * Ks[stage, i, j]
+                    if tangent:
+                        TW[i, j] = V[i, j] + h * KW[stage, i, j]
+    sixth = dt / 6.0
+    for i in range(dim):
+        for j in range(L):
+            X[i, j] += sixth * (Ks[0, i, j] + 2.0 * (Ks[1, i, j] + Ks[2, i, j]) + Ks[3, i, j])
+            if tangent:
+                V[i, j] += sixth * (KW[0, i, j] + 2.0 * (KW[1, i, j] + KW[2, i, j]) + KW[3, i, j])
+
+
+@nb.njit(inline="always")
+def _shared_tail(P, b, p):
+    """The block's packed vector of its first lane into ``p``; whether every lane has the
+    same tail (the model's matrices), which the block's products share."""
+    n_par = P.shape[1]
+    for i in range(n_par):
+        p[i] = P[b, i, 0]
+    same = True
+    for i in range(int(p[n_par - 1]), n_par):
+        for j in range(1, L):
+            same = same and P[b, i, j] == p[i]
+    return same
+
+
+@compiled_on_first_use(K._ENSEMBLE_SIGNATURE, nogil=True, error_model="numpy")
+def matrix_ensemble(Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status):
+    """The ensemble of a matrix model on the calling thread, block after block, SIMD
+    across each block's trajectories (module doc), for the plain runs and both Lyapunov
+    methods; the threads of :func:`brakevib.ensemble.run.run_ensemble` take slices of
+    blocks (it releases the GIL)."""
+    dim, n_par = Z.shape[1], P.shape[1]
+    arrays = (Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status)
+    dt, t_start = fconfig[K.F_DT], fconfig[K.F_T0]
+    transient, mode = config[K.C_TRANSIENT], config[K.C_MODE]
+    lyapunov = config[K.C_LYAPUNOV_EVERY] > 0
+    tangent = lyapunov and config[K.C_TANGENT] != 0
+    neighbour = lyapunov and not tangent
+    hermite = mode == K.POINCARE and config[K.C_HERMITE] != 0
+    obs_unit = K._unit_rows(obs)
+    Zs, Zn = np.empty(dim * L), np.empty(dim * L)  # the flat rows the bookkeeping reads
+    X, V = Zs.reshape((dim, L)), Zn.reshape((dim, L))
+    S, SV = np.empty((dim, L)), np.empty((dim, L))  # the step's start, for lanes that stopped
+    T, TW = np.empty((dim, L)), np.empty((dim, L))
+    Ks, KW = np.empty((4, dim, L)), np.empty((4, dim, L))
+    H = np.empty(3 * dim * L)
+    p = np.empty(n_par)
+    for b in range(Z.shape[0]):
+        if not _shared_tail(P, b, p):
+            raise ValueError("the trajectories of an ensemble block must share the model's matrices")
+        lay = _lanes.block_layout(p)
+        nc = lay[1]
+        head = np.empty((int(p[n_par - 1]), L))
+        for i in range(head.shape[0]):
+            for j in range(L):
+                head[i, j] = P[b, i, j]
+        fr = np.empty((nc, _lanes.FRICTION_ROWS, L))
+        _lanes.lane_constants(head, nc, fr)
+        structure = _lanes.tangent_structure(p, lay) if tangent else \
+            (np.zeros(1, dtype=np.int64), np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64))  # fmt: skip
+        model = (p, lay, head, fr, _lanes.lane_work(nc), structure)
+        K._load(Zs, 0, Z, b)
+        if lyapunov:
+            K._load(Zn, 0, Zp, b)
+        mem = np.zeros((4, L))
+        for step in range(config[K.C_STEPS]):
+            if step == transient and mode != K.NO_SAMPLES:
+                K._start_record(Zs, 0, dim, mem, normal, fconfig[K.F_OFFSET], config[K.C_COORDINATE])
+            t = t_start + step * dt
+            stopped = 0
+            for j in range(L):
+                stopped += 1 if status[b * L + j] >= 0 else 0
+            if stopped > 0:
+                for i in range(dim):
+                    for j in range(L):
+                        S[i, j] = X[i, j]
+                        SV[i, j] = V[i, j]
+            if hermite:
+                for q in range(dim * L):
+                    H[q] = Zs[q]
+            _rk4(X, V, T, TW, Ks, KW, dt, model, tangent)
+            if hermite:  # k1 is dz/dt at the step's start; one more right-hand side at its end
+                for i in range(dim):
+                    for j in range(L):
+                        H[(dim + i) * L + j] = Ks[0, i, j]
+                _derivative(X, T, TW, TW, p, lay, head, fr, model[4], structure, False)
+                for i in range(dim):
+                    for j in range(L):
+                        H[(2 * dim + i) * L + j] = T[i, j]
+            if neighbour:
+                _rk4(V, V, T, TW, Ks, KW, dt, model, False)
+            if stopped > 0:
+                for j in range(L):
+                    if status[b * L + j] >= 0:
+                        for i in range(dim):
+                            X[i, j] = S[i, j]
+                            V[i, j] = SV[i, j]
+            if K._after_step(Zs, 0, Zn, dim, b, step, arrays, obs_unit, mem, H) == 0:
+                break
+        K._store(Zs, 0, Z, b)
+        if lyapunov:
+            K._store(Zn, 0, Zp, b)

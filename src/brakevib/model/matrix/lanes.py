@@ -1,0 +1,256 @@
+"""A matrix model's equations for the ensemble lanes: dz/dt and the tangent map J(z) w of
+the :data:`~brakevib.model.system.LANES` trajectories of a block at once, written so that
+the compiled blocks vectorise across trajectories (:mod:`brakevib.ensemble.matrix`).
+
+A block's trajectories share the model's matrices (the tail of the packed vector, read
+from the first lane) and each has its own head (speed, pressure, the contacts' constants),
+``head[parameter, lane]``. States are ``X[state, lane]``. Every product runs the rows and
+the stored entries in the order of the scalar kernels with the lanes innermost, so each
+lane's arithmetic is operation for operation the scalar right-hand side's (the contract of
+the packed vector and of the arithmetic: :mod:`brakevib.model.matrix.kernels`):
+
+* sparse rows (CSR, :func:`block_layout`): ``for k in row i: acc[lane] += data[k] *
+  X[index[k], lane]``;
+* the Jacobian-vector product: each row's sum starts at 0.0 and adds the dense
+  Jacobian's entries column by column, over a superset of its structural non-zeros
+  (:func:`tangent_structure`): adding 0.0 * w_m = +-0 to such a sum changes nothing for
+  finite w, so the product is bit for bit the dense one of
+  :func:`brakevib.dynamics._kernels.tangent_segment`.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from ..friction import friction_coefficient, friction_coefficient_slope
+from ..system import LANES
+
+L = LANES
+SPEED, PRESSURE, EPS = 0, 1, 3
+CONTACT0, PER_CONTACT = 4, 6
+"""The head: speed, pressure, friction_law, eps, then per contact k, c, mu_s, mu_m, v_m, delta."""
+FRICTION_ROWS = 7
+"""Per contact and lane in :func:`lane_constants`: k, c, mu_s, mu_m, alpha, beta, delta."""
+
+
+@nb.njit(inline="always")
+def _csr(p, at, n):
+    """(indptr, indices, data offset, next offset) of the CSR matrix stored at ``p[at]``."""
+    nnz = int(p[at])
+    ptr = np.empty(n + 1, dtype=np.int64)
+    for i in range(n + 1):
+        ptr[i] = int(p[at + 1 + i])
+    idx = np.empty(nnz, dtype=np.int64)
+    for k in range(nnz):
+        idx[k] = int(p[at + 2 + n + k])
+    return ptr, idx, at + 2 + n + nnz, at + 2 + n + 2 * nnz
+
+
+@nb.njit(inline="always")
+def block_layout(p):
+    """The model's structure from one packed vector ``p`` (the layout of
+    :mod:`brakevib.model.matrix.layout`): (n, nc, codes, unilateral, V, (K's indptr,
+    indices, data offset), (C's ...)), with V the offset of the vectors (M^-1 l, then per
+    contact n, t, M^-1 n, M^-1 t) and the CSR matrices M^-1 K and M^-1 C."""
+    T = int(p[p.size - 1])
+    n, nc = int(p[T]), int(p[T + 1])
+    codes = np.empty(nc, dtype=np.int64)
+    unilateral = np.empty(nc, dtype=np.bool_)
+    for c in range(nc):
+        codes[c] = int(p[T + 2 + 2 * c])
+        unilateral[c] = p[T + 3 + 2 * c] != 0.0
+    V = T + 2 + 2 * nc
+    kptr, kidx, kdat, after = _csr(p, V + n * (1 + 4 * nc), n)
+    cptr, cidx, cdat, _ = _csr(p, after, n)
+    return n, nc, codes, unilateral, V, (kptr, kidx, kdat), (cptr, cidx, cdat)
+
+
+@nb.njit(inline="always")
+def lane_constants(head, nc, fr):
+    """Per contact and lane the friction law's constants into ``fr[contact, row, lane]``
+    (:data:`FRICTION_ROWS`), alpha and beta as the scalar kernels make them."""
+    for c in range(nc):
+        r = CONTACT0 + PER_CONTACT * c
+        for j in range(L):
+            mu_s, mu_m, v_m = head[r + 2, j], head[r + 3, j], head[r + 4, j]
+            fr[c, 0, j] = head[r, j]
+            fr[c, 1, j] = head[r + 1, j]
+            fr[c, 2, j] = mu_s
+            fr[c, 3, j] = mu_m
+            fr[c, 4, j] = 1.5 * (mu_s - mu_m) / v_m
+            fr[c, 5, j] = 0.5 * (mu_s - mu_m) / (v_m * v_m * v_m)
+            fr[c, 6, j] = head[r + 5, j]
+
+
+@nb.njit(inline="always")
+def _contact_lanes(X, p, lay, head, fr, w, slopes):
+    """Per contact and lane: N (``w[0]``), the friction force mu N (``w[1]``) and, with
+    ``slopes``, whether the contact acts (``w[2]``: 1.0/0.0) and N mu'(vr) (``w[3]``)."""
+    n, nc, codes, unilateral, V = lay[:5]
+    g, dg, vt = w[4], w[5], w[6]
+    for c in range(nc):
+        on = V + n * (1 + 4 * c)
+        ot = on + n
+        for j in range(L):
+            g[j] = 0.0
+            dg[j] = 0.0
+            vt[j] = 0.0
+        for i in range(n):
+            ni, ti = p[on + i], p[ot + i]
+            for j in range(L):
+                g[j] += ni * X[i, j]
+                dg[j] += ni * X[n + i, j]
+                vt[j] += ti * X[n + i, j]
+        code, one_sided = codes[c], unilateral[c]
+        for j in range(L):
+            N = fr[c, 0, j] * g[j] + fr[c, 1, j] * dg[j]
+            if one_sided and N < 0.0:
+                N = 0.0
+            vr = vt[j] - head[SPEED, j]
+            mu = friction_coefficient(code, vr, fr[c, 2, j], fr[c, 3, j], fr[c, 4, j], fr[c, 5, j], head[EPS, j],
+                                      fr[c, 6, j])  # fmt: skip
+            w[0][c, j] = N
+            w[1][c, j] = mu * N
+            if slopes:
+                w[2][c, j] = 1.0 if (not one_sided or N > 0.0) else 0.0
+                w[3][c, j] = N * friction_coefficient_slope(code, vr, fr[c, 2, j], fr[c, 3, j], fr[c, 4, j],
+                                                            fr[c, 5, j], head[EPS, j], fr[c, 6, j])  # fmt: skip
+                w[7][c, j] = mu
+
+
+@nb.njit(inline="always")
+def lanes_rhs(X, D, p, lay, head, fr, w, slopes):
+    """dz/dt of the block's lanes at states ``X`` into ``D`` (both ``[state, lane]``);
+    ``p``: the model's packed vector (its tail is read), ``lay``: :func:`block_layout`,
+    ``head``/``fr``: the lanes' head and :func:`lane_constants`, ``w``: :func:`lane_work`;
+    with ``slopes``, the contacts' terms of the Jacobian too (for :func:`lanes_tangent`)."""
+    n, nc, V = lay[0], lay[1], lay[4]
+    (kptr, kidx, kdat), (cptr, cidx, cdat) = lay[5], lay[6]
+    _contact_lanes(X, p, lay, head, fr, w, slopes)
+    N, F, a, b = w[0], w[1], w[8], w[9]
+    for i in range(n):
+        for j in range(L):
+            D[i, j] = X[n + i, j]
+    for i in range(n):
+        for j in range(L):
+            a[j] = 0.0
+            b[j] = 0.0
+        for k in range(kptr[i], kptr[i + 1]):
+            d, m = p[kdat + k], kidx[k]
+            for j in range(L):
+                a[j] += d * X[m, j]
+        for k in range(cptr[i], cptr[i + 1]):
+            d, m = p[cdat + k], cidx[k]
+            for j in range(L):
+                b[j] += d * X[n + m, j]
+        ml = p[V + i]
+        for j in range(L):
+            a[j] = head[PRESSURE, j] * ml - a[j] - b[j]
+        for c in range(nc):
+            on = V + n * (1 + 4 * c)
+            mn, mt = p[on + 2 * n + i], p[on + 3 * n + i]
+            for j in range(L):
+                a[j] += F[c, j] * mt - N[c, j] * mn
+        for j in range(L):
+            D[n + i, j] = a[j]
+
+
+@nb.njit(inline="always")
+def lane_work(nc):
+    """Work arrays of :func:`lanes_rhs` and :func:`lanes_tangent` (allocate once per kernel)."""
+    return (np.empty((nc, L)), np.empty((nc, L)), np.empty((nc, L)), np.empty((nc, L)), np.empty(L), np.empty(L),
+            np.empty(L), np.empty((nc, L)), np.empty(L), np.empty(L), np.empty((nc, L)), np.empty((nc, L)))  # fmt: skip
+
+
+@nb.njit(inline="always")
+def tangent_structure(p, lay):
+    """Per row i of the acceleration block of the Jacobian, the columns of a superset of
+    its structural non-zeros, ascending: the stored entries of row i of M^-1 K (columns
+    m < n) and of M^-1 C (columns n + m), and every column where a contact's n (q and dq
+    columns) or t (dq columns) is non-zero. Returns (indptr, columns, position of the
+    entry in the stored matrix or -1)."""
+    n, nc, V = lay[0], lay[1], lay[4]
+    (kptr, kidx, _), (cptr, cidx, _) = lay[5], lay[6]
+    touched_n = np.zeros(n, dtype=np.bool_)
+    touched_t = np.zeros(n, dtype=np.bool_)
+    for c in range(nc):
+        on = V + n * (1 + 4 * c)
+        for m in range(n):
+            touched_n[m] = touched_n[m] or p[on + m] != 0.0
+            touched_t[m] = touched_t[m] or p[on + n + m] != 0.0
+    pos = np.full(2 * n, -1, dtype=np.int64)
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    cols = np.empty(0, dtype=np.int64)
+    where = np.empty(0, dtype=np.int64)
+    for sweep in range(2):  # count, then fill
+        count = 0
+        for i in range(n):
+            for k in range(kptr[i], kptr[i + 1]):
+                pos[kidx[k]] = k
+            for k in range(cptr[i], cptr[i + 1]):
+                pos[n + cidx[k]] = k
+            for m in range(2 * n):
+                if pos[m] >= 0 or touched_n[m % n] or (m >= n and touched_t[m - n]):
+                    if sweep == 1:
+                        cols[count] = m
+                        where[count] = pos[m]
+                    count += 1
+                pos[m] = -1
+            ptr[i + 1] = count
+        if sweep == 0:
+            cols = np.empty(count, dtype=np.int64)
+            where = np.empty(count, dtype=np.int64)
+    return ptr, cols, where
+
+
+@nb.njit(inline="always")
+def lanes_tangent(X, W, D, DW, p, lay, head, fr, w, tangent):
+    """dz/dt into ``D`` (as :func:`lanes_rhs`) and J(X) W into ``DW``, each lane's
+    Jacobian the scalar kernel's (PLAN: J = [[0, I], [Jq, Jdq]], Jq = -M^-1 K + sum_c
+    (mu_c M^-1 t_c - M^-1 n_c) k_c n_c^T, Jdq = -M^-1 C + sum_c [(mu_c M^-1 t_c - M^-1
+    n_c) c_c n_c^T + N_c mu'_c M^-1 t_c t_c^T], the contact terms where the contact
+    acts), its rows summed over ``tangent`` (:func:`tangent_structure`)."""
+    lanes_rhs(X, D, p, lay, head, fr, w, True)
+    n, nc, V = lay[0], lay[1], lay[4]
+    kdat, cdat = lay[5][2], lay[6][2]
+    act, slope, mu, s, e, ck, cc = w[2], w[3], w[7], w[8], w[9], w[10], w[11]
+    tptr, tcol, tpos = tangent
+    for i in range(n):
+        for j in range(L):
+            DW[i, j] = 0.0 + W[n + i, j]
+    for i in range(n):
+        for c in range(nc):
+            on = V + n * (1 + 4 * c)
+            mn, mt = p[on + 2 * n + i], p[on + 3 * n + i]
+            for j in range(L):
+                coef = mu[c, j] * mt - mn
+                ck[c, j] = coef * fr[c, 0, j]
+                cc[c, j] = coef * fr[c, 1, j]
+        for j in range(L):
+            s[j] = 0.0
+        for q in range(tptr[i], tptr[i + 1]):
+            m, k = tcol[q], tpos[q]
+            if m < n:
+                base = 0.0 if k < 0 else -p[kdat + k]
+                for j in range(L):
+                    e[j] = base
+                for c in range(nc):
+                    nm = p[V + n * (1 + 4 * c) + m]
+                    for j in range(L):
+                        e[j] += ck[c, j] * nm if act[c, j] != 0.0 else 0.0
+            else:
+                base = 0.0 if k < 0 else -p[cdat + k]
+                for j in range(L):
+                    e[j] = base
+                for c in range(nc):
+                    on = V + n * (1 + 4 * c)
+                    nm, tm, mt = p[on + m - n], p[on + m], p[on + 3 * n + i]
+                    for j in range(L):
+                        if act[c, j] != 0.0:
+                            e[j] += cc[c, j] * nm
+                            e[j] += slope[c, j] * mt * tm
+            for j in range(L):
+                s[j] += e[j] * W[m, j]
+        for j in range(L):
+            DW[n + i, j] = s[j]
