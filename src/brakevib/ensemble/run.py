@@ -257,8 +257,8 @@ def run_ensemble(
     P = np.atleast_2d(np.asarray(P, dtype=float))
     Z0 = np.atleast_2d(np.asarray(Z0, dtype=float))
     n, dim = Z0.shape
-    if P.shape != (n, len(system.parameter_names)):
-        raise ParameterError(f"parameter matrix has shape {P.shape}, expected ({n}, {len(system.parameter_names)})")
+    if P.shape != (n, system.parameter_size):
+        raise ParameterError(f"parameter matrix has shape {P.shape}, expected ({n}, {system.parameter_size})")
     if dim != system.dimension:
         raise ParameterError(f"initial states have {dim} columns, {system.name!r} has {system.dimension} states")
     if not (math.isfinite(dt) and dt > 0):
