@@ -38,34 +38,43 @@ def _derivative(T, D, TW, DW, p, lay, head, fr, w, structure, tangent):
 
 
 @nb.njit(inline="always")
-def _rk4(X, V, T, TW, Ks, KW, dt, model, tangent):
-    """One RK4 step of the block's states ``X`` (and, with ``tangent``, of their tangent
-    vectors ``V`` in the same stages, the Jacobian at each stage's state), in place: the
+def _axpy(out, x, h, y):
+    """out = x + h y over flat rows (long loops: vectorised)."""
+    for q in range(out.size):
+        out[q] = x[q] + h * y[q]
+
+
+@nb.njit(inline="always")
+def _combine(x, sixth, k):
+    for q in range(x.size):
+        x[q] += sixth * (k[0, q] + 2.0 * (k[1, q] + k[2, q]) + k[3, q])
+
+
+@nb.njit(inline="always")
+def _rk4(x, v, t, tw, ks, kw, dt, model, tangent):
+    """One RK4 step of the block's states ``x`` (and, with ``tangent``, of their tangent
+    vectors ``v`` in the same stages, the Jacobian at each stage's state), in place: the
     stages of :func:`brakevib.integrate.rk4.rk4_step` and of ``generic_ensemble``'s
-    tangent step. ``model``: (p, layout, head, constants, work, structure)."""
+    tangent step. Flat rows of the states and of the stages ``ks``/``kw`` (4 rows);
+    ``model``: (p, layout, head, constants, work, structure)."""
     p, lay, head, fr, w, structure = model
-    dim = X.shape[0]
+    dim = x.size // L
     half = 0.5 * dt
-    for i in range(dim):
-        for j in range(L):
-            T[i, j] = X[i, j]
-            if tangent:
-                TW[i, j] = V[i, j]
+    t[:] = x
+    if tangent:
+        tw[:] = v
     for stage in range(4):
-        _derivative(T, Ks[stage], TW, KW[stage], p, lay, head, fr, w, structure, tangent)
+        _derivative(t.reshape((dim, L)), ks[stage].reshape((dim, L)), tw.reshape((dim, L)),
+                    kw[stage].reshape((dim, L)), p, lay, head, fr, w, structure, tangent)  # fmt: skip
         if stage < 3:
             h = dt if stage == 2 else half
-            for i in range(dim):
-                for j in range(L):
-                    T[i, j] = X[i, j] + h * Ks[stage, i, j]
-                    if tangent:
-                        TW[i, j] = V[i, j] + h * KW[stage, i, j]
-    sixth = dt / 6.0
-    for i in range(dim):
-        for j in range(L):
-            X[i, j] += sixth * (Ks[0, i, j] + 2.0 * (Ks[1, i, j] + Ks[2, i, j]) + Ks[3, i, j])
+            _axpy(t, x, h, ks[stage])
             if tangent:
-                V[i, j] += sixth * (KW[0, i, j] + 2.0 * (KW[1, i, j] + KW[2, i, j]) + KW[3, i, j])
+                _axpy(tw, v, h, kw[stage])
+    sixth = dt / 6.0
+    _combine(x, sixth, ks)
+    if tangent:
+        _combine(v, sixth, kw)
 
 
 @nb.njit(inline="always")
@@ -97,11 +106,11 @@ def matrix_ensemble(Z, Zp, P, config, fconfig, normal, weights, obs, samples, ti
     neighbour = lyapunov and not tangent
     hermite = mode == K.POINCARE and config[K.C_HERMITE] != 0
     obs_unit = K._unit_rows(obs)
-    Zs, Zn = np.empty(dim * L), np.empty(dim * L)  # the flat rows the bookkeeping reads
+    Zs, Zn = np.empty(dim * L), np.empty(dim * L)  # flat rows of LANES values, as the bookkeeping reads them
     X, V = Zs.reshape((dim, L)), Zn.reshape((dim, L))
     S, SV = np.empty((dim, L)), np.empty((dim, L))  # the step's start, for lanes that stopped
-    T, TW = np.empty((dim, L)), np.empty((dim, L))
-    Ks, KW = np.empty((4, dim, L)), np.empty((4, dim, L))
+    T, TW = np.empty(dim * L), np.empty(dim * L)
+    Ks, KW = np.empty((4, dim * L)), np.empty((4, dim * L))
     H = np.empty(3 * dim * L)
     p = np.empty(n_par)
     for b in range(Z.shape[0]):
@@ -117,7 +126,7 @@ def matrix_ensemble(Z, Zp, P, config, fconfig, normal, weights, obs, samples, ti
         _lanes.lane_constants(head, nc, fr)
         structure = _lanes.tangent_structure(p, lay) if tangent else \
             (np.zeros(1, dtype=np.int64), np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64))  # fmt: skip
-        model = (p, lay, head, fr, _lanes.lane_work(nc), structure)
+        model = (p, lay, head, fr, _lanes.lane_work(lay[0], nc), structure)
         K._load(Zs, 0, Z, b)
         if lyapunov:
             K._load(Zn, 0, Zp, b)
@@ -137,17 +146,14 @@ def matrix_ensemble(Z, Zp, P, config, fconfig, normal, weights, obs, samples, ti
             if hermite:
                 for q in range(dim * L):
                     H[q] = Zs[q]
-            _rk4(X, V, T, TW, Ks, KW, dt, model, tangent)
+            _rk4(Zs, Zn, T, TW, Ks, KW, dt, model, tangent)
             if hermite:  # k1 is dz/dt at the step's start; one more right-hand side at its end
-                for i in range(dim):
-                    for j in range(L):
-                        H[(dim + i) * L + j] = Ks[0, i, j]
-                _derivative(X, T, TW, TW, p, lay, head, fr, model[4], structure, False)
-                for i in range(dim):
-                    for j in range(L):
-                        H[(2 * dim + i) * L + j] = T[i, j]
+                H[dim * L : 2 * dim * L] = Ks[0]
+                T2 = T.reshape((dim, L))
+                _derivative(X, T2, T2, T2, p, lay, head, fr, model[4], structure, False)
+                H[2 * dim * L :] = T
             if neighbour:
-                _rk4(V, V, T, TW, Ks, KW, dt, model, False)
+                _rk4(Zn, Zn, T, TW, Ks, KW, dt, model, False)
             if stopped > 0:
                 for j in range(L):
                     if status[b * L + j] >= 0:

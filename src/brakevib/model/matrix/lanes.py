@@ -10,7 +10,7 @@ lane's arithmetic is operation for operation the scalar right-hand side's (the c
 the packed vector and of the arithmetic: :mod:`brakevib.model.matrix.kernels`):
 
 * sparse rows (CSR, :func:`block_layout`): ``for k in row i: acc[lane] += data[k] *
-  X[index[k], lane]``;
+  X[index[k], lane]``, the lanes one vector operation (:func:`lanes_axpy`);
 * the Jacobian-vector product: each row's sum starts at 0.0 and adds the dense
   Jacobian's entries column by column, over a superset of its structural non-zeros
   (:func:`tangent_structure`): adding 0.0 * w_m = +-0 to such a sum changes nothing for
@@ -22,6 +22,10 @@ from __future__ import annotations
 
 import numba as nb
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from ..friction import friction_coefficient, friction_coefficient_slope
 from ..system import LANES
@@ -32,6 +36,31 @@ CONTACT0, PER_CONTACT = 4, 6
 """The head: speed, pressure, friction_law, eps, then per contact k, c, mu_s, mu_m, v_m, delta."""
 FRICTION_ROWS = 7
 """Per contact and lane in :func:`lane_constants`: k, c, mu_s, mu_m, alpha, beta, delta."""
+
+
+@intrinsic
+def lanes_axpy(typingctx, out, i, d, X, m):
+    """``out[i, :L] += d * X[m, :L]`` (2-D C arrays of rows of L float64) as one vector
+    multiplication and one vector addition of L doubles: per lane the scalar ``a += d * x``
+    (IEEE operations round alike in a vector; no contraction). The compiler cannot prove
+    that ``out`` and ``X`` do not overlap, and leaves a loop over 8 lanes unvectorised."""
+    vector = ir.VectorType(ir.DoubleType(), L)
+
+    def codegen(context, builder, signature, args):
+        zero = context.get_constant(types.intp, 0)
+
+        def row(aryty, ary, k):
+            a = context.make_array(aryty)(context, builder, ary)
+            return builder.bitcast(cgutils.get_item_pointer(context, builder, aryty, a, [k, zero]), vector.as_pointer())
+
+        po, px = row(signature.args[0], args[0], args[1]), row(signature.args[3], args[3], args[4])
+        dv = builder.insert_element(ir.Constant(vector, ir.Undefined), args[2], ir.Constant(ir.IntType(32), 0))
+        dv = builder.shuffle_vector(dv, ir.Constant(vector, ir.Undefined), ir.Constant(ir.VectorType(ir.IntType(32), L),
+                                                                                         [0] * L))  # fmt: skip
+        builder.store(builder.fadd(builder.load(po, align=8), builder.fmul(dv, builder.load(px, align=8))), po, align=8)
+        return context.get_dummy_value()
+
+    return types.void(out, i, d, X, m), codegen
 
 
 @nb.njit(inline="always")
@@ -93,21 +122,19 @@ def _contact_lanes(X, p, lay, head, fr, w, slopes):
         on = V + n * (1 + 4 * c)
         ot = on + n
         for j in range(L):
-            g[j] = 0.0
-            dg[j] = 0.0
-            vt[j] = 0.0
+            g[c, j] = 0.0
+            dg[c, j] = 0.0
+            vt[c, j] = 0.0
         for i in range(n):
-            ni, ti = p[on + i], p[ot + i]
-            for j in range(L):
-                g[j] += ni * X[i, j]
-                dg[j] += ni * X[n + i, j]
-                vt[j] += ti * X[n + i, j]
+            lanes_axpy(g, c, p[on + i], X, i)
+            lanes_axpy(dg, c, p[on + i], X, n + i)
+            lanes_axpy(vt, c, p[ot + i], X, n + i)
         code, one_sided = codes[c], unilateral[c]
         for j in range(L):
-            N = fr[c, 0, j] * g[j] + fr[c, 1, j] * dg[j]
+            N = fr[c, 0, j] * g[c, j] + fr[c, 1, j] * dg[c, j]
             if one_sided and N < 0.0:
                 N = 0.0
-            vr = vt[j] - head[SPEED, j]
+            vr = vt[c, j] - head[SPEED, j]
             mu = friction_coefficient(code, vr, fr[c, 2, j], fr[c, 3, j], fr[c, 4, j], fr[c, 5, j], head[EPS, j],
                                       fr[c, 6, j])  # fmt: skip
             w[0][c, j] = N
@@ -128,39 +155,34 @@ def lanes_rhs(X, D, p, lay, head, fr, w, slopes):
     n, nc, V = lay[0], lay[1], lay[4]
     (kptr, kidx, kdat), (cptr, cidx, cdat) = lay[5], lay[6]
     _contact_lanes(X, p, lay, head, fr, w, slopes)
-    N, F, a, b = w[0], w[1], w[8], w[9]
+    N, F, a, b = w[0], w[1], w[12], w[13]
     for i in range(n):
         for j in range(L):
             D[i, j] = X[n + i, j]
-    for i in range(n):
-        for j in range(L):
-            a[j] = 0.0
-            b[j] = 0.0
+            a[i, j] = 0.0
+            b[i, j] = 0.0
         for k in range(kptr[i], kptr[i + 1]):
-            d, m = p[kdat + k], kidx[k]
-            for j in range(L):
-                a[j] += d * X[m, j]
+            lanes_axpy(a, i, p[kdat + k], X, kidx[k])
         for k in range(cptr[i], cptr[i + 1]):
-            d, m = p[cdat + k], cidx[k]
-            for j in range(L):
-                b[j] += d * X[n + m, j]
+            lanes_axpy(b, i, p[cdat + k], X, n + cidx[k])
         ml = p[V + i]
         for j in range(L):
-            a[j] = head[PRESSURE, j] * ml - a[j] - b[j]
+            a[i, j] = head[PRESSURE, j] * ml - a[i, j] - b[i, j]
         for c in range(nc):
             on = V + n * (1 + 4 * c)
             mn, mt = p[on + 2 * n + i], p[on + 3 * n + i]
             for j in range(L):
-                a[j] += F[c, j] * mt - N[c, j] * mn
+                a[i, j] += F[c, j] * mt - N[c, j] * mn
         for j in range(L):
-            D[n + i, j] = a[j]
+            D[n + i, j] = a[i, j]
 
 
 @nb.njit(inline="always")
-def lane_work(nc):
-    """Work arrays of :func:`lanes_rhs` and :func:`lanes_tangent` (allocate once per kernel)."""
-    return (np.empty((nc, L)), np.empty((nc, L)), np.empty((nc, L)), np.empty((nc, L)), np.empty(L), np.empty(L),
-            np.empty(L), np.empty((nc, L)), np.empty(L), np.empty(L), np.empty((nc, L)), np.empty((nc, L)))  # fmt: skip
+def lane_work(n, nc):
+    """Work arrays of :func:`lanes_rhs` and :func:`lanes_tangent` (allocate once per block)."""
+    return (np.empty((nc, L)), np.empty((nc, L)), np.empty((nc, L)), np.empty((nc, L)), np.empty((nc, L)),
+            np.empty((nc, L)), np.empty((nc, L)), np.empty((nc, L)), np.empty(L), np.empty(L), np.empty((nc, L)),
+            np.empty((nc, L)), np.empty((n, L)), np.empty((n, L)))  # fmt: skip
 
 
 @nb.njit(inline="always")
