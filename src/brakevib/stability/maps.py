@@ -5,6 +5,10 @@ On a grid of two parameters the largest real part of the eigenvalues of steady s
 the parameters as coordinates in user units. The stability boundary is not read off the
 grid: along the first parameter, for every value of the second, each sign change of the
 largest real part is refined by Brent's method (:func:`~brakevib.stability.onset.refine_crossings`).
+
+A large system's points (and the rows of its boundary) are spread over threads (the
+eigenvalue solver releases the GIL); every point is computed alone as before, with the
+linear algebra on one thread per point, so the map does not depend on the split.
 """
 
 from __future__ import annotations
@@ -19,6 +23,38 @@ from .._version import __version__
 from ..errors import ParameterError
 from .onset import refine_crossings
 from .problem import StabilityProblem
+
+THREADED_DIMENSION = 64
+"""From this many states on, a map's points are computed on every core (below, the
+Python around a small eigenvalue problem costs more than it gains)."""
+
+
+def _map(function, items, dimension: int) -> list:
+    """``[function(x) for x in items]``, on a thread per core for a system of
+    ``dimension`` states from :data:`THREADED_DIMENSION` on; BLAS and LAPACK on one
+    thread per call either way (their own threads would fight the pool's, and one point's
+    arithmetic must not depend on how many run at once)."""
+    from threadpoolctl import threadpool_limits
+
+    from ..ensemble.run import available_threads
+
+    items = list(items)
+    threads = min(available_threads(), len(items)) if dimension >= THREADED_DIMENSION else 1
+    with threadpool_limits(limits=1, user_api="blas"):
+        if threads <= 1:
+            return [function(x) for x in items]
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            return list(pool.map(function, items))
+
+
+def _least_stable(J: np.ndarray) -> tuple[float, float, float]:
+    """(largest real part, frequency [Hz] and damping ratio of that eigenvalue) of the
+    Jacobian ``J`` (eigenvalues only, no vectors)."""
+    lam = np.linalg.eigvals(J)
+    k = int(np.argmax(lam.real))
+    return lam[k].real, abs(lam[k].imag) / (2 * math.pi), -lam[k].real / abs(lam[k]) if abs(lam[k]) > 0 else 0.0
 
 
 def stability_map(
@@ -51,15 +87,13 @@ def stability_map(
         problem.vector({name: float(values.max())})
 
     shape = (values2.size, values1.size)
-    max_real, frequency, damping = np.empty(shape), np.empty(shape), np.empty(shape)
-    for j, b in enumerate(values2):
-        for i, a in enumerate(values1):
-            J, _, _ = problem.linearise({name1: a, name2: b})
-            lam = np.linalg.eigvals(J)
-            k = int(np.argmax(lam.real))
-            max_real[j, i] = lam[k].real
-            frequency[j, i] = abs(lam[k].imag) / (2 * math.pi)
-            damping[j, i] = -lam[k].real / abs(lam[k]) if abs(lam[k]) > 0 else 0.0
+    dimension = problem.system.dimension
+
+    def point(ba):
+        return _least_stable(problem.linearise({name1: ba[1], name2: ba[0]})[0])
+
+    modes = np.array(_map(point, ((b, a) for b in values2 for a in values1), dimension), dtype=float)
+    max_real, frequency, damping = (modes[:, c].reshape(shape) for c in range(3))
 
     def coord(name, values):
         return xr.Variable(name, values, {"units": problem.unit(name), "long_name": problem.long_name(name)})
@@ -82,8 +116,8 @@ def stability_map(
     }
     ds = xr.Dataset(data, coords=coords, attrs=attrs)
     if trace:
-        rows = [refine_crossings(problem, name1, values1, max_real[j], {name2: b}, rtol=rtol)
-                for j, b in enumerate(values2)]  # fmt: skip
+        rows = _map(lambda jb: refine_crossings(problem, name1, values1, max_real[jb[0]], {name2: jb[1]}, rtol=rtol),
+                    enumerate(values2), dimension)  # fmt: skip
         count = max([len(r) for r in rows] + [1])
         boundary = np.full((values2.size, count), np.nan)
         boundary_frequency = np.full((values2.size, count), np.nan)
