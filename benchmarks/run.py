@@ -29,6 +29,14 @@ Measured, on the machine at hand:
     same with tangent Lyapunov exponents (``tangent_...``); one sliding trajectory by
     ``run_switching`` against plain ``sgn`` RK4 (process CPU time);
     ``--only switching`` runs only this.
+12. a matrix model on the ensemble engine (``--model`` files, issue 15): a 50-dof model,
+    64 trajectories x 1e5 RK4 steps, the SIMD kernel (``brakevib.ensemble.matrix``)
+    against the same trajectories one at a time through the scalar kernel
+    (``rk4_segment``), both in this run, process CPU time, as a ratio (target >= 5x);
+    ``--only matrix-ensemble`` runs only this.
+13. complex eigenvalue analysis of a matrix model over a map: the 60 x 51 pressure-speed
+    stability map of a 200-dof model with its boundary traced (``stability_map``), wall
+    and process CPU time (target < 30 s); ``--only matrix-cea`` runs only this.
 """
 
 from __future__ import annotations
@@ -205,6 +213,128 @@ def report_switching(results: dict) -> None:
           f"{sw['tangent_auto_sliding_steps_per_second']:.3g} ({sw['tangent_auto_sliding_over_sgn_sliding']:.2f}x the "
           f"time), auto stick-slip {sw['tangent_auto_stick_slip_steps_per_second']:.3g} "
           f"({sw['tangent_auto_stick_slip_over_sgn_sliding']:.2f}x the sgn sliding time)")  # fmt: skip
+
+
+def _chains_brake(n: int, rotate: bool, seed: int = 0) -> dict:
+    """The paper's 6-dof brake (Table 1, as ``examples/paper-6dof.toml``) with two chains
+    of masses hung on the disc (its x and y), n dofs in all; ``rotate``: in coordinates
+    turned by a random orthogonal matrix, so that every matrix and vector is dense (as a
+    reduced finite-element model's), the same dynamics."""
+    extra = n - 6
+    m = np.concatenate([[0.135, 0.135, 8.33, 8.33, 0.135, 0.135], np.full(extra, 0.05)])
+    M, K, C = np.diag(m), np.zeros((n, n)), np.diag(np.concatenate([np.zeros(6), np.full(extra, 5.0)]))
+    for i in (0, 2, 3, 4):  # k1, k2x, k2y, k3 and their dampers
+        K[i, i] += 2.5e7
+        C[i, i] += 295.0
+    half = extra // 2
+    for first, count, anchor in ((6, half, 2), (6 + half, extra - half, 3)):
+        for a, b in zip([anchor] + list(range(first, first + count - 1)), range(first, first + count)):
+            for A, k in ((K, 2e6), (C, 20.0)):
+                A[[a, b], [a, b]] += k
+                A[a, b] -= k
+                A[b, a] -= k
+    e = np.eye(n)
+    vectors = {"load": e[1] - e[5], "n1": e[1] - e[3], "t1": e[0] - e[2], "n2": e[3] - e[5], "t2": e[4] - e[2]}
+    if rotate:
+        R = np.linalg.qr(np.random.default_rng(seed).standard_normal((n, n)))[0]
+        M, K, C = R.T @ M @ R, R.T @ K @ R, R.T @ C @ R
+        M = 0.5 * (M + M.T)
+        vectors = {k: R.T @ v for k, v in vectors.items()}
+    return {"M": M, "K": K, "C": C, **vectors}
+
+
+def write_matrix_model(folder: Path, n: int, rotate: bool) -> Path:
+    """:func:`_chains_brake` as a model file (TOML and .npy files) in ``folder``."""
+    arrays = _chains_brake(n, rotate)
+    for key, a in arrays.items():
+        np.save(folder / f"{key}.npy", a)
+    dofs = ", ".join(f'"q{i}"' for i in range(n))
+    contacts = "".join(f"""
+[[contact]]
+name = "{j}"
+normal = "n{j}.npy"
+tangential = "t{j}.npy"
+stiffness = 3.9e7
+damping = 495.0
+friction = {{ law = "cubic", mu_s = 0.57, mu_m = 0.35, v_m = 25.0 }}
+""" for j in (1, 2))  # fmt: skip
+    path = folder / f"chains-{n}.toml"
+    path.write_text(f"""name = "chains-{n}"
+dofs = [{dofs}]
+mass = "M.npy"
+damping = "C.npy"
+stiffness = "K.npy"
+load = "load.npy"
+speed = 11.11111111111111
+pressure = 4000.0
+""" + contacts)  # fmt: skip
+    return path
+
+
+def bench_matrix_ensemble(n_dofs: int = 50, n: int = 64, n_steps: int = 100_000) -> dict:
+    """The SIMD ensemble of a dense ``n_dofs`` matrix model against the scalar loop over the
+    same trajectories (steady sliding at 1-8 kN, 20-80 km/h, kicked), process CPU time."""
+    from brakevib.model import load_model
+
+    with tempfile.TemporaryDirectory() as tmp:
+        system = load_model(write_matrix_model(Path(tmp), n_dofs, rotate=True))
+    dt = system.settings.dt
+    rng = np.random.default_rng(1)
+    P = np.array([system.vector({"pressure": float(pr), "speed": float(v)})
+                  for pr, v in zip(rng.uniform(1000, 8000, n), rng.uniform(20 / 3.6, 80 / 3.6, n))])  # fmt: skip
+    Z = np.array([system.steady_state(p) for p in P])
+    Z[:, n_dofs:] += 1e-3 * rng.standard_normal((n, n_dofs))
+    run_ensemble(system, P[:8], Z[:8], dt, 10, threads=1)
+    out_row = np.empty((1, 2 * n_dofs))
+    rk4_segment(system.rhs, Z[0].copy(), np.ascontiguousarray(P[0]), 0.0, dt, 1, 10, out_row, 1e3)
+    t = time.process_time()
+    res = run_ensemble(system, P, Z, dt, n_steps, threads=1)
+    simd = time.process_time() - t
+    finals = np.empty_like(Z)
+    t = time.process_time()
+    for i in range(n):
+        z = Z[i].copy()
+        rk4_segment(system.rhs, z, np.ascontiguousarray(P[i]), 0.0, dt, 1, n_steps, out_row, 1e3)
+        finals[i] = z
+    scalar = time.process_time() - t
+    return {"dofs": n_dofs, "trajectories": n, "steps": n_steps, "dt": dt, "threads": 1, "clock": "process CPU time",
+            "fast_path": system.fast_path is not None, "simd_seconds": simd, "scalar_seconds": scalar,
+            "ratio": scalar / simd, "bit_for_bit": bool(np.array_equal(res.final_state, finals)),
+            "stayed_in_box": int(np.sum(res.status < 0))}  # fmt: skip
+
+
+def report_matrix_ensemble(results: dict) -> None:
+    me = results["matrix_ensemble"] = bench_matrix_ensemble()
+    print(f"\n12. matrix model on the ensemble engine ({me['dofs']} dofs, dense, {me['trajectories']} trajectories x "
+          f"{me['steps']:.0e} RK4 steps, 1 thread, CPU time): SIMD {me['simd_seconds']:.2f} s, scalar rk4_segment "
+          f"loop {me['scalar_seconds']:.2f} s: {me['ratio']:.2f}x (target >= 5x; bit for bit: {me['bit_for_bit']}, "
+          f"{me['stayed_in_box']} in the box; own fast path: {me['fast_path']})")  # fmt: skip
+
+
+def bench_matrix_cea(n_dofs: int = 200, pressures: int = 60, speeds: int = 51) -> dict:
+    """The pressure-speed stability map (0.5-40 kN x 5-100 km/h) of an ``n_dofs`` matrix
+    model with its boundary traced, on every core."""
+    from brakevib.model import load_model
+    from brakevib.stability.maps import stability_map
+    from brakevib.stability.problem import StabilityProblem
+
+    with tempfile.TemporaryDirectory() as tmp:
+        problem = StabilityProblem(load_model(write_matrix_model(Path(tmp), n_dofs, rotate=False)))
+    t, w = time.process_time(), time.perf_counter()
+    ds = stability_map(problem, ("pressure", np.linspace(500.0, 40000.0, pressures)),
+                       ("speed", np.linspace(5.0, 100.0, speeds)))  # fmt: skip
+    cpu, wall = time.process_time() - t, time.perf_counter() - w
+    return {"dofs": n_dofs, "points": pressures * speeds, "grid": [pressures, speeds], "threads": available_threads(),
+            "wall_seconds": wall, "cpu_seconds": cpu, "cpu_seconds_per_point": cpu / (pressures * speeds),
+            "unstable_points": int(ds.unstable.sum()), "boundary_points": int(np.isfinite(ds.boundary.values).sum())}
+
+
+def report_matrix_cea(results: dict) -> None:
+    mc = results["matrix_cea"] = bench_matrix_cea()
+    print(f"\n13. stability map of a {mc['dofs']}-dof matrix model ({mc['grid'][0]} x {mc['grid'][1]} pressure-speed, "
+          f"boundary traced, {mc['threads']} threads): {mc['wall_seconds']:.1f} s wall, {mc['cpu_seconds']:.1f} s CPU "
+          f"({1e3 * mc['cpu_seconds_per_point']:.1f} ms CPU a point; target < 30 s); {mc['unstable_points']} unstable "
+          f"points, {mc['boundary_points']} boundary crossings")  # fmt: skip
 
 
 def bifurcation_command(count: int = 201) -> list[str]:
@@ -681,10 +811,12 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results"))
     parser.add_argument("--quick", action="store_true",
                         help="every item, smaller: fewer sizes, a 21-value diagram, fewer work-precision points")
-    parser.add_argument("--only", choices=["startup", "memory", "stiff", "switching"], default=None,
+    parser.add_argument("--only", choices=["startup", "memory", "stiff", "switching", "matrix-ensemble", "matrix-cea"],
+                        default=None,
                         help="run only this item (startup: 8, memory: 9, the peak memory of a 200 s run, stiff: 10, "
-                             "the tanh brake's exponents, switching: 11, the auto treatment's speed); its results "
-                             "replace theirs in an existing bench.json")
+                             "the tanh brake's exponents, switching: 11, the auto treatment's speed, matrix-ensemble: "
+                             "12, a matrix model's SIMD ensemble, matrix-cea: 13, a matrix model's stability map); its "
+                             "results replace theirs in an existing bench.json")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     load = os.getloadavg()
@@ -705,6 +837,12 @@ def main() -> None:
         elif args.only == "switching":
             report_switching(results)
             merged.update(switching=results["switching"])
+        elif args.only == "matrix-ensemble":
+            report_matrix_ensemble(results)
+            merged.update(matrix_ensemble=results["matrix_ensemble"])
+        elif args.only == "matrix-cea":
+            report_matrix_cea(results)
+            merged.update(matrix_cea=results["matrix_cea"])
         else:
             report_long_run(results)
             merged.update(long_run_memory=results["long_run_memory"])
@@ -791,6 +929,8 @@ def main() -> None:
     report_long_run(results)
     report_stiff(results)
     report_switching(results)
+    report_matrix_ensemble(results)
+    report_matrix_cea(results)
     results["load_average_at_end"] = os.getloadavg()
     path = args.out / "bench.json"
     path.write_text(json.dumps(results, indent=2, default=float))
