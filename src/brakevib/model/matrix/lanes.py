@@ -38,29 +38,59 @@ FRICTION_ROWS = 7
 """Per contact and lane in :func:`lane_constants`: k, c, mu_s, mu_m, alpha, beta, delta."""
 
 
-@intrinsic
-def lanes_axpy(typingctx, out, i, d, X, m):
-    """``out[i, :L] += d * X[m, :L]`` (2-D C arrays of rows of L float64) as one vector
-    multiplication and one vector addition of L doubles: per lane the scalar ``a += d * x``
-    (IEEE operations round alike in a vector; no contraction). The compiler cannot prove
-    that ``out`` and ``X`` do not overlap, and leaves a loop over 8 lanes unvectorised."""
-    vector = ir.VectorType(ir.DoubleType(), L)
+_VECTOR = ir.VectorType(ir.DoubleType(), L)
+
+
+def _row_operation(scalar: bool, rows: int, combine, doc: str):
+    """A compiled operation on rows of L float64 of 2-D C arrays, one vector instruction
+    per arithmetic operation: ``f(out, i, [d,] X, m, ...)`` sets ``out[i, :L]`` to
+    ``combine(builder, out[i], d, X[m], ...)`` (d broadcast). Per lane it is the scalar
+    arithmetic (IEEE operations round alike in a vector; no contraction to FMA). The
+    compiler cannot prove such rows apart, and leaves a loop over 8 lanes scalar."""
 
     def codegen(context, builder, signature, args):
         zero = context.get_constant(types.intp, 0)
 
-        def row(aryty, ary, k):
-            a = context.make_array(aryty)(context, builder, ary)
-            return builder.bitcast(cgutils.get_item_pointer(context, builder, aryty, a, [k, zero]), vector.as_pointer())
+        def row(k):
+            aryty = signature.args[k]
+            a = context.make_array(aryty)(context, builder, args[k])
+            p = cgutils.get_item_pointer(context, builder, aryty, a, [args[k + 1], zero])
+            return builder.bitcast(p, _VECTOR.as_pointer())
 
-        po, px = row(signature.args[0], args[0], args[1]), row(signature.args[3], args[3], args[4])
-        dv = builder.insert_element(ir.Constant(vector, ir.Undefined), args[2], ir.Constant(ir.IntType(32), 0))
-        dv = builder.shuffle_vector(dv, ir.Constant(vector, ir.Undefined), ir.Constant(ir.VectorType(ir.IntType(32), L),
-                                                                                         [0] * L))  # fmt: skip
-        builder.store(builder.fadd(builder.load(po, align=8), builder.fmul(dv, builder.load(px, align=8))), po, align=8)
+        out = row(0)
+        first = 3 if scalar else 2
+        d = None
+        if scalar:
+            d = builder.insert_element(ir.Constant(_VECTOR, ir.Undefined), args[2], ir.Constant(ir.IntType(32), 0))
+            d = builder.shuffle_vector(d, ir.Constant(_VECTOR, ir.Undefined),
+                                       ir.Constant(ir.VectorType(ir.IntType(32), L), [0] * L))  # fmt: skip
+        operands = [builder.load(row(first + 2 * r), align=8) for r in range(rows)]
+        builder.store(combine(builder, lambda: builder.load(out, align=8), d, *operands), out, align=8)
         return context.get_dummy_value()
 
-    return types.void(out, i, d, X, m), codegen
+    def typed(*args):
+        return types.void(*args), codegen
+
+    arity = 2 + (1 if scalar else 0) + 2 * rows  # numba's intrinsics take no *args
+    define = {3: lambda typingctx, a, b, c: typed(a, b, c), 4: lambda typingctx, a, b, c, d: typed(a, b, c, d),
+              5: lambda typingctx, a, b, c, d, e: typed(a, b, c, d, e),
+              6: lambda typingctx, a, b, c, d, e, f: typed(a, b, c, d, e, f)}[arity]  # fmt: skip
+    define.__name__ = define.__qualname__ = doc.split()[0]
+    define.__doc__ = doc
+    return intrinsic(define)
+
+
+lanes_fill = _row_operation(True, 0, lambda b, o, d: d, "lanes_fill(out, i, d): out[i] = d")
+lanes_copy = _row_operation(False, 1, lambda b, o, d, x: x, "lanes_copy(out, i, X, m): out[i] = X[m]")
+lanes_scale = _row_operation(True, 1, lambda b, o, d, x: b.fmul(d, x), "lanes_scale(out, i, d, X, m): out[i] = d X[m]")
+lanes_axpy = _row_operation(True, 1, lambda b, o, d, x: b.fadd(o(), b.fmul(d, x)),
+                            "lanes_axpy(out, i, d, X, m): out[i] += d X[m]")
+lanes_axmy = _row_operation(True, 1, lambda b, o, d, x: b.fsub(o(), b.fmul(d, x)),
+                            "lanes_axmy(out, i, d, X, m): out[i] -= d X[m]")
+lanes_add = _row_operation(False, 1, lambda b, o, d, x: b.fadd(o(), x), "lanes_add(out, i, X, m): out[i] += X[m]")
+lanes_sub = _row_operation(False, 1, lambda b, o, d, x: b.fsub(o(), x), "lanes_sub(out, i, X, m): out[i] -= X[m]")
+lanes_xmy = _row_operation(False, 2, lambda b, o, d, x, y: b.fadd(o(), b.fmul(x, y)),
+                           "lanes_xmy(out, i, X, m, Y, r): out[i] += X[m] Y[r]")
 
 
 @nb.njit(inline="always")
@@ -155,34 +185,32 @@ def lanes_rhs(X, D, p, lay, head, fr, w, slopes):
     n, nc, V = lay[0], lay[1], lay[4]
     (kptr, kidx, kdat), (cptr, cidx, cdat) = lay[5], lay[6]
     _contact_lanes(X, p, lay, head, fr, w, slopes)
-    N, F, a, b = w[0], w[1], w[12], w[13]
+    N, F, a, b, tmp = w[0], w[1], w[12], w[13], w[15]
     for i in range(n):
-        for j in range(L):
-            D[i, j] = X[n + i, j]
-            a[i, j] = 0.0
-            b[i, j] = 0.0
+        lanes_copy(D, i, X, n + i)
+        lanes_fill(a, i, 0.0)
+        lanes_fill(b, i, 0.0)
         for k in range(kptr[i], kptr[i + 1]):
             lanes_axpy(a, i, p[kdat + k], X, kidx[k])
         for k in range(cptr[i], cptr[i + 1]):
             lanes_axpy(b, i, p[cdat + k], X, n + cidx[k])
-        ml = p[V + i]
-        for j in range(L):
-            a[i, j] = head[PRESSURE, j] * ml - a[i, j] - b[i, j]
+        r = n + i  # pressure Ml[i] - a - b, then the contacts' F Mt[i] - N Mn[i] one after the other
+        lanes_scale(D, r, p[V + i], head, PRESSURE)
+        lanes_sub(D, r, a, i)
+        lanes_sub(D, r, b, i)
         for c in range(nc):
             on = V + n * (1 + 4 * c)
-            mn, mt = p[on + 2 * n + i], p[on + 3 * n + i]
-            for j in range(L):
-                a[i, j] += F[c, j] * mt - N[c, j] * mn
-        for j in range(L):
-            D[n + i, j] = a[i, j]
+            lanes_scale(tmp, 0, p[on + 3 * n + i], F, c)
+            lanes_axmy(tmp, 0, p[on + 2 * n + i], N, c)
+            lanes_add(D, r, tmp, 0)
 
 
 @nb.njit(inline="always")
 def lane_work(n, nc):
     """Work arrays of :func:`lanes_rhs` and :func:`lanes_tangent` (allocate once per block)."""
-    return (np.empty((nc, L)), np.empty((nc, L)), np.empty((nc, L)), np.empty((nc, L)), np.empty((nc, L)),
-            np.empty((nc, L)), np.empty((nc, L)), np.empty((nc, L)), np.empty(L), np.empty(L), np.empty((nc, L)),
-            np.empty((nc, L)), np.empty((n, L)), np.empty((n, L)))  # fmt: skip
+    rows = np.empty((12, nc, L))  # per contact and lane: N, F, acts, N mu', g, dg, t.dq, mu, the tangent's terms
+    return (rows[0], rows[1], rows[2], rows[3], rows[4], rows[5], rows[6], rows[7], np.empty((1, L)), np.empty((1, L)),
+            rows[8], rows[9], np.empty((n, L)), np.empty((n, L)), rows[10], np.empty((1, L)))  # fmt: skip
 
 
 @nb.njit(inline="always")
@@ -236,43 +264,33 @@ def lanes_tangent(X, W, D, DW, p, lay, head, fr, w, tangent):
     lanes_rhs(X, D, p, lay, head, fr, w, True)
     n, nc, V = lay[0], lay[1], lay[4]
     kdat, cdat = lay[5][2], lay[6][2]
-    act, slope, mu, s, e, ck, cc = w[2], w[3], w[7], w[8], w[9], w[10], w[11]
+    act, slope, mu, s, e, ck, cc, slm = w[2], w[3], w[7], w[8], w[9], w[10], w[11], w[14]
     tptr, tcol, tpos = tangent
+    for i in range(n):  # the dense row sum of 0 * w_m and 1 * w_{n+i}
+        lanes_fill(DW, i, 0.0)
+        lanes_add(DW, i, W, n + i)
     for i in range(n):
-        for j in range(L):
-            DW[i, j] = 0.0 + W[n + i, j]
-    for i in range(n):
-        for c in range(nc):
+        for c in range(nc):  # the row's factors, zero where the contact is open (adding +-0 changes no sum)
             on = V + n * (1 + 4 * c)
             mn, mt = p[on + 2 * n + i], p[on + 3 * n + i]
             for j in range(L):
                 coef = mu[c, j] * mt - mn
-                ck[c, j] = coef * fr[c, 0, j]
-                cc[c, j] = coef * fr[c, 1, j]
-        for j in range(L):
-            s[j] = 0.0
+                on_ = act[c, j] != 0.0
+                ck[c, j] = coef * fr[c, 0, j] if on_ else 0.0
+                cc[c, j] = coef * fr[c, 1, j] if on_ else 0.0
+                slm[c, j] = slope[c, j] * mt if on_ else 0.0
+        lanes_fill(s, 0, 0.0)
         for q in range(tptr[i], tptr[i + 1]):
             m, k = tcol[q], tpos[q]
             if m < n:
-                base = 0.0 if k < 0 else -p[kdat + k]
-                for j in range(L):
-                    e[j] = base
+                lanes_fill(e, 0, 0.0 if k < 0 else -p[kdat + k])
                 for c in range(nc):
-                    nm = p[V + n * (1 + 4 * c) + m]
-                    for j in range(L):
-                        e[j] += ck[c, j] * nm if act[c, j] != 0.0 else 0.0
+                    lanes_axpy(e, 0, p[V + n * (1 + 4 * c) + m], ck, c)
             else:
-                base = 0.0 if k < 0 else -p[cdat + k]
-                for j in range(L):
-                    e[j] = base
+                lanes_fill(e, 0, 0.0 if k < 0 else -p[cdat + k])
                 for c in range(nc):
                     on = V + n * (1 + 4 * c)
-                    nm, tm, mt = p[on + m - n], p[on + m], p[on + 3 * n + i]
-                    for j in range(L):
-                        if act[c, j] != 0.0:
-                            e[j] += cc[c, j] * nm
-                            e[j] += slope[c, j] * mt * tm
-            for j in range(L):
-                s[j] += e[j] * W[m, j]
-        for j in range(L):
-            DW[n + i, j] = s[j]
+                    lanes_axpy(e, 0, p[on + m - n], cc, c)
+                    lanes_axpy(e, 0, p[on + m], slm, c)
+            lanes_xmy(s, 0, e, 0, W, m)
+        lanes_copy(DW, n + i, s, 0)
