@@ -19,12 +19,13 @@ from typing import Mapping
 import numpy as np
 
 from ...errors import ParameterError
-from ..friction import FrictionLaw
+from ..friction import FrictionLaw, law_name_of_code
 from ..quantity import Quantity
 from ..system import Recorded, RunSettings, System
 from . import layout
 from .file import MatrixModel, read_model
 from .kernels import matrix_jacobian, matrix_rhs
+from .modes import matrix_contacts
 
 DEFAULT_EPS = 1e-3
 """The tanh treatment's eps [m/s] of a model's default vector (:class:`FrictionLaw`'s)."""
@@ -44,6 +45,12 @@ def _round_down(x: float) -> float:
     """The largest 1, 2 or 5 times a power of ten not above ``x``."""
     decade = 10.0 ** math.floor(math.log10(x))
     return max(m for m in (1.0, 2.0, 5.0, 10.0) if m * decade <= x * (1 + 1e-12)) * decade
+
+
+def _round_up(x: float) -> float:
+    """The smallest 1, 2 or 5 times a power of ten not below ``x``."""
+    decade = 10.0 ** math.floor(math.log10(x))
+    return min(m for m in (1.0, 2.0, 5.0, 10.0) if m * decade >= x * (1 - 1e-12)) * decade
 
 
 def _friction_code(law: str, treatment: str) -> int:
@@ -68,6 +75,7 @@ class _Matrix:
             head += [c.k, c.c, c.mu_s, c.mu_m, c.v_m, c.delta]
         self.defaults = tuple(float(x) for x in head)
         self._scales: dict = {}
+        self.system: System | None = None  # the System these answers belong to (model_system sets it)
 
     def index(self, name: str) -> int:
         return self.names.index(name)
@@ -99,19 +107,19 @@ class _Matrix:
                 p[self.index(target)] = quantity.check(float(value))
         for j, contact in enumerate(contacts):
             b = layout.CONTACT0 + layout.CONTACT_BLOCK * j
-            cubic = FrictionLaw.from_packed(p[layout.code_index(p, j)], law.eps).law == "cubic"
-            if cubic and p[b + layout.MU_M] > p[b + layout.MU_S]:
-                raise ParameterError(f"mu_m_{contact.name} = {p[b + layout.MU_M]!r} must not exceed "
-                                     f"mu_s_{contact.name} = {p[b + layout.MU_S]!r} (friction falls with speed)")  # fmt: skip
+            mu_s, mu_m = p[b + layout.MU_S], p[b + layout.MU_M]
+            if law_name_of_code(int(p[layout.code_index(p, j)])) == "cubic" and mu_m > mu_s:
+                raise ParameterError(f"mu_m_{contact.name} = {mu_m!r} must not exceed mu_s_{contact.name} = "
+                                     f"{mu_s!r} (friction falls with speed)")  # fmt: skip
         return p
 
     # -- 8: steady sliding ----------------------------------------------------------------
 
     def sliding_coefficients(self, p: np.ndarray) -> np.ndarray:
         """mu(-v) of every contact at ``p``: the kernels' law and arithmetic."""
-        from ..friction import _compiled
+        from ..friction import friction_coefficient
 
-        mu = _compiled("friction_coefficient").py_func
+        mu = friction_coefficient.py_func
         v, eps = float(p[layout.SPEED]), float(p[layout.EPS])
         out = np.empty(len(self.model.contacts))
         for j in range(out.size):
@@ -193,22 +201,25 @@ class _Matrix:
     def run_settings(self, system: System) -> RunSettings:
         """Defaults from the steady-sliding Jacobian at the file's values: ``dt`` 0.2 over
         the largest |eigenvalue| (RK4's stability limit is about 2.8; the brake's 1e-5 s
-        is 0.17 of its fastest mode), rounded down to 1, 2, 5 x 10^k; transient 100 and
-        duration 200 periods of the slowest structural mode; a plain run its transient,
-        sampled every 5th step. A file's ``[run]`` wins."""
+        is 0.17 of its fastest mode), rounded down to 1, 2, 5 x 10^k; transient 100,
+        duration 200 and a periodic-orbit window 10 periods of the slowest structural
+        mode, rounded up so; a plain run its transient, sampled every 5th step; a Hopf
+        guess 10 and the adaptive integrators' atol 1e-9 times the steady displacement,
+        rounded down. For the paper's brake these are the built-in brake's. A file's
+        ``[run]`` wins."""
         model = self.model
         p = system.pack()
         z = self.steady(p)
         lam = np.linalg.eigvals(system.jac(0.0, z, p))
         dt = model.run.get("dt") or _round_down(0.2 / max(float(np.max(np.abs(lam))), 1e-300))
         period = 2 * math.pi / float(np.min(self.frequencies(p)))
-        transient = model.run.get("transient", _round_down(100 * period))
-        duration = model.run.get("duration", _round_down(200 * period))
-        scale = float(np.max(np.abs(z[:model.n]))) or 1e-4
+        transient = model.run.get("transient", _round_up(100 * period))
+        duration = model.run.get("duration", _round_up(200 * period))
+        scale = float(np.max(np.abs(z[:model.n]))) or 1e-4  # a model without load: 0.1 mm
         return RunSettings(dt=dt, duration=duration, transient=transient, initial=(0.0,) * (2 * model.n),
                            coordinate=model.observed, span=transient, sample_rate=1.0 / (5 * dt),
-                           window=_round_down(10 * period), amplitude=10 * scale, align=transient,
-                           summarised=model.dofs, atol=1e-9 * scale)  # fmt: skip
+                           window=_round_up(10 * period), amplitude=_round_down(10 * scale), align=transient,
+                           summarised=model.dofs, atol=_round_down(1e-9 * scale))  # fmt: skip
 
     def recorded(self, p: np.ndarray) -> Recorded:
         """The sliding velocities vr_NAME = t . dq - v of the contacts."""
@@ -276,7 +287,7 @@ def model_system(model: MatrixModel, origin: str = "") -> System:
         steady=m.steady,
         far_states=m.far_states,
         state_scale=m.state_scale,
-        contacts=None,  # the contact modes (stick-slip) of the auto and event treatments come with .modes
+        contacts=matrix_contacts(model),
         origin=origin,
         recorded=m.recorded,
         tail=m.tail,
