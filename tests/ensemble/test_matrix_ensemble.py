@@ -15,7 +15,7 @@ import pytest
 
 from brakevib.ensemble import Reducer, run_ensemble
 from brakevib.integrate.rk4 import rk4_segment
-from brakevib.model.friction import COULOMB_TANH
+from brakevib.model.friction import COULOMB, COULOMB_TANH
 from brakevib.model.matrix import MatrixContact, MatrixModel, model_system
 from brakevib.model.matrix.layout import code_index, unpack
 from brakevib.model.system import FastPath
@@ -49,7 +49,8 @@ def _model(kind):
     model = MatrixModel(Path(f"{kind}.toml"), f"matrix-{kind}", "", dofs, "m", M, C, K, load, 1.0, 50.0, contacts,
                         "q0", {"dt": DT, "transient": 0.05, "duration": 0.1})  # fmt: skip
     system = dataclasses.replace(model_system(model),
-                                 fast_path=FastPath("brakevib.ensemble.matrix", "matrix_ensemble", "matrix_ensemble"))
+                                 fast_path=FastPath("brakevib.ensemble.matrix", "matrix_ensemble", "matrix_ensemble",
+                                                           "matrix_switching_ensemble"))  # fmt: skip
     speeds = np.linspace(0.8, 3.0, 11)
     pressures = np.linspace(-100.0, 400.0, 11)  # some pull the unilateral contact open
     stiffness = np.linspace(1e4, 3e4, 11)
@@ -122,3 +123,19 @@ def test_a_stopped_lane_stays_where_it_stopped(model):
     generic = run_ensemble(system, P, Z0, DT, 300, path="generic", threads=1, bound=50.0)
     assert fast.status[3] > 0 and np.all(np.delete(fast.status, 3) == -1)
     _same(fast, generic)
+
+
+def test_auto_treatment_lanes_equal_the_switching_kernel_bit_for_bit(model):
+    """Stick-slip at low speeds (the unilateral contact under Coulomb's law): the SIMD sgn
+    step kept where every contact slid throughout, the switching step elsewhere, is
+    ``contact_ensemble``'s run of each trajectory (samples, final states and modes)."""
+    system, P, Z0 = model
+    P = P.copy()
+    P[:, 0] = np.linspace(0.02, 0.5, 11)
+    P[:, 1] = np.abs(P[:, 1]) + 50.0
+    P[:, code_index(P[0], 1)] = COULOMB  # the auto treatment's sgn kind
+    reducer = Reducer(samples="maxima", coordinate=0, capacity=20, transient=500)
+    fast = run_ensemble(system, P, Z0, DT, 3000, reducer, switching=True, path="fast", threads=1)
+    alone = run_ensemble(system, P, Z0, DT, 3000, reducer, switching=True, path="generic", threads=1)
+    assert np.all(fast.status == -1) and np.any(fast.modes == 0)  # some contacts stick at the end
+    _same(fast, alone)

@@ -9,7 +9,8 @@ with the model's right-hand side; for the tangent method
 :func:`brakevib.ensemble.kernel.generic_ensemble`'s step with the dense Jacobian), so
 results are bit for bit those of one-at-a-time runs. A lane that stopped (it left the
 box) stays where it stopped, as on the generic kernel. One compiled kernel serves the
-plain runs, the two-trajectory and the tangent method (``config[C_TANGENT]``).
+plain runs, the two-trajectory and the tangent method (``config[C_TANGENT]``); another
+the ``auto`` treatment's stick/slip switching (:func:`matrix_switching_ensemble`).
 """
 
 from __future__ import annotations
@@ -17,6 +18,9 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from ..integrate import _switching_kernel as _switching
+from ..model.contacts import STICK
+from ..model.friction import COULOMB_TANH, DECAYING_TANH, TANH
 from ..model.matrix import lanes as _lanes
 from ..model.system import compiled_on_first_use
 from . import kernel as K
@@ -51,12 +55,22 @@ def _combine(x, sixth, k):
 
 
 @nb.njit(inline="always")
-def _rk4(x, v, t, tw, ks, kw, dt, model, tangent):
+def _signs_kept(vt, head, M, b, ok):
+    """ok[j] &= every contact of lane ``j`` has vr = t . dq - v (``vt`` = t . dq, the
+    kernels' arithmetic) of its mode's sign."""
+    for c in range(M.shape[1]):
+        for j in range(L):
+            ok[j] = ok[j] & (M[b, c, j] * (vt[c, j] - head[_lanes.SPEED, j]) > 0.0)
+
+
+@nb.njit(inline="always")
+def _rk4(x, v, t, tw, ks, kw, dt, model, tangent, signs=None):
     """One RK4 step of the block's states ``x`` (and, with ``tangent``, of their tangent
     vectors ``v`` in the same stages, the Jacobian at each stage's state), in place: the
     stages of :func:`brakevib.integrate.rk4.rk4_step` and of ``generic_ensemble``'s
     tangent step. Flat rows of the states and of the stages ``ks``/``kw`` (4 rows);
-    ``model``: (p, layout, head, constants, work, structure)."""
+    ``model``: (p, layout, head, constants, work, structure); ``signs`` (M, block, ok):
+    ``ok[j]`` &= each stage state's vr of its contact's mode's sign (:func:`_signs_kept`)."""
     p, lay, head, fr, w, structure = model
     dim = x.size // L
     half = 0.5 * dt
@@ -66,6 +80,8 @@ def _rk4(x, v, t, tw, ks, kw, dt, model, tangent):
     for stage in range(4):
         _derivative(t.reshape((dim, L)), ks[stage].reshape((dim, L)), tw.reshape((dim, L)),
                     kw[stage].reshape((dim, L)), p, lay, head, fr, w, structure, tangent)  # fmt: skip
+        if signs is not None:  # each stage's sliding velocities, as its right-hand side computed them
+            _signs_kept(w[6], head, signs[0], signs[1], signs[2])
         if stage < 3:
             h = dt if stage == 2 else half
             _axpy(t, x, h, ks[stage])
@@ -165,3 +181,103 @@ def matrix_ensemble(Z, Zp, P, config, fconfig, normal, weights, obs, samples, ti
         K._store(Zs, 0, Z, b)
         if lyapunov:
             K._store(Zn, 0, Zp, b)
+
+
+@compiled_on_first_use(K._CONTACT_SIGNATURE, nogil=True, error_model="numpy")
+def matrix_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times,
+                              counts, R, lyap, status):  # fmt: skip
+    """:func:`brakevib.ensemble.kernel.contact_ensemble` for matrix models (their mode
+    kernels ``rhs``, ``jac``, ``contact``), bit for bit, faster: each step runs the block's
+    SIMD step with the sgn law (:func:`_rk4`, the treatment's law under ``auto``) and keeps
+    it for the lanes where it is the switching step: every contact in a slip mode with vr
+    of the mode's sign at every stage state and at the end (there the sgn law is the slip
+    modes' field, a slip mode's right-hand side the sgn one bit for bit, and no event
+    function crossed zero); the other lanes are redone from their start by the switching
+    step (:func:`brakevib.integrate._switching_kernel.switching_step`). A lane that
+    stopped stays where it stopped. Not for Lyapunov exponents (``contact_ensemble``
+    carries the tangent vector)."""
+    dim, n_par, nc = Z.shape[1], P.shape[1], M.shape[1]
+    arrays = (Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status)
+    dt, t_start = fconfig[K.F_DT], fconfig[K.F_T0]
+    transient, mode = config[K.C_TRANSIENT], config[K.C_MODE]
+    hermite = mode == K.POINCARE and config[K.C_HERMITE] != 0
+    obs_unit = K._unit_rows(obs)
+    Zs, Zn, S = np.empty(dim * L), np.empty(0), np.empty(dim * L)
+    X = Zs.reshape((dim, L))
+    T, TW = np.empty(dim * L), np.empty(dim * L)
+    Ks, KW = np.empty((4, dim * L)), np.empty((4, dim * L))
+    H = np.empty(3 * dim * L)
+    p = np.empty(n_par)
+    kept = np.empty(L, dtype=np.bool_)
+    V = np.empty((dim, 0))
+    ws = _switching.workspace(dim, nc, 0)
+    rec = (np.empty(0), np.empty((0, 0), dtype=np.int64), np.empty((0, 0)), np.zeros(1, dtype=np.int64))
+    chatter = np.zeros((L, 3))
+    start = (np.zeros((L, nc, 3)), np.zeros((L, nc, 3, dim)), np.zeros((L, nc)), np.zeros((L, 2)))
+    lane = (np.empty(n_par), np.empty(nc, dtype=np.int64), np.empty(dim), np.empty(dim))
+    structure = (np.zeros(1, dtype=np.int64), np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64))
+    for b in range(Z.shape[0]):
+        if not _shared_tail(P, b, p):
+            raise ValueError("the trajectories of an ensemble block must share the model's matrices")
+        lay = _lanes.block_layout(p)
+        head = np.empty((int(p[n_par - 1]), L))
+        for i in range(head.shape[0]):
+            for j in range(L):
+                head[i, j] = P[b, i, j]
+        fr = np.empty((nc, _lanes.FRICTION_ROWS, L))
+        _lanes.lane_constants(head, nc, fr)
+        w = _lanes.lane_work(lay[0], nc)
+        model = (p, lay, head, fr, w, structure)
+        sgn = True  # the block's SIMD step is the slip modes' field only under sgn laws
+        for c in range(nc):
+            code = lay[2][c]
+            sgn = sgn and code != TANH and code != COULOMB_TANH and code != DECAYING_TANH
+        K._load(Zs, 0, Z, b)
+        chatter[:, :] = 0.0
+        start[3][:, :] = 0.0
+        mem = np.zeros((4, L))
+        for step in range(config[K.C_STEPS]):
+            if step == transient and mode != K.NO_SAMPLES:
+                K._start_record(Zs, 0, dim, mem, normal, fconfig[K.F_OFFSET], config[K.C_COORDINATE])
+            t = t_start + step * dt
+            S[:] = Zs
+            for j in range(L):
+                kept[j] = sgn
+                for c in range(nc):
+                    kept[j] = kept[j] and M[b, c, j] != STICK
+            _rk4(Zs, Zn, T, TW, Ks, KW, dt, model, False, (M, b, kept))
+            _lanes._contact_lanes(X, p, lay, head, fr, w, False)  # vr at the step's end
+            _signs_kept(w[6], head, M, b, kept)
+            if hermite:  # k1 is dz/dt at the step's start; one more right-hand side at its end
+                H[: dim * L] = S
+                H[dim * L : 2 * dim * L] = Ks[0]
+                T2 = T.reshape((dim, L))
+                _derivative(X, T2, T2, T2, p, lay, head, fr, w, structure, False)
+                H[2 * dim * L :] = T
+            redo = False
+            for j in range(L):
+                if status[b * L + j] >= 0:  # stopped: back to where it was
+                    for i in range(dim):
+                        Zs[i * L + j] = S[i * L + j]
+                elif kept[j]:
+                    start[3][j, 0] = 0.0
+                else:
+                    _lane_switch(rhs, jac, contact, S, Zs, P, M, b, j, t, dt, V, ws, rec, chatter, start, hermite, H,
+                                 lane, status, step)  # fmt: skip
+                    redo = True
+            if redo:
+                rec[3][0] = 0
+            if K._after_step(Zs, 0, Zn, dim, b, step, arrays, obs_unit, mem, H) == 0:
+                break
+        K._store(Zs, 0, Z, b)
+
+
+@nb.njit(inline="always")
+def _lane_switch(rhs, jac, contact, S, Zs, P, M, b, j, t, dt, V, ws, rec, chatter, start, hermite, H, lane, status,
+                 step):  # fmt: skip
+    """Lane ``j``'s switching step from its start in ``S`` into ``Zs`` (a stop is noted in
+    ``status``)."""
+    code = K._lane_switching_step(rhs, jac, contact, S, Zs, 0, P, M, b, j, t, dt, V, ws, rec, chatter, start, hermite,
+                                  H, lane)  # fmt: skip
+    if code < 0:
+        status[b * L + j] = step + 1
