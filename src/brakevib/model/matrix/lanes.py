@@ -29,11 +29,9 @@ from numba.extending import intrinsic
 
 from ..friction import friction_coefficient, friction_coefficient_slope
 from ..system import LANES
+from .layout import EPS, PRESSURE, SPEED, friction_parameters, offsets
 
 L = LANES
-SPEED, PRESSURE, EPS = 0, 1, 3
-CONTACT0, PER_CONTACT = 4, 6
-"""The head: speed, pressure, friction_law, eps, then per contact k, c, mu_s, mu_m, v_m, delta."""
 FRICTION_ROWS = 7
 """Per contact and lane in :func:`lane_constants`: k, c, mu_s, mu_m, alpha, beta, delta."""
 
@@ -95,7 +93,7 @@ lanes_xmy = _row_operation(False, 2, lambda b, o, d, x, y: b.fadd(o(), b.fmul(x,
 
 @nb.njit(inline="always")
 def _csr(p, at, n):
-    """(indptr, indices, data offset, next offset) of the CSR matrix stored at ``p[at]``."""
+    """(indptr, indices, data offset) of the CSR matrix stored at ``p[at]``."""
     nnz = int(p[at])
     ptr = np.empty(n + 1, dtype=np.int64)
     for i in range(n + 1):
@@ -103,7 +101,7 @@ def _csr(p, at, n):
     idx = np.empty(nnz, dtype=np.int64)
     for k in range(nnz):
         idx[k] = int(p[at + 2 + n + k])
-    return ptr, idx, at + 2 + n + nnz, at + 2 + n + 2 * nnz
+    return ptr, idx, at + 2 + n + nnz
 
 
 @nb.njit(inline="always")
@@ -112,34 +110,25 @@ def block_layout(p):
     :mod:`brakevib.model.matrix.layout`): (n, nc, codes, unilateral, V, (K's indptr,
     indices, data offset), (C's ...)), with V the offset of the vectors (M^-1 l, then per
     contact n, t, M^-1 n, M^-1 t) and the CSR matrices M^-1 K and M^-1 C."""
-    T = int(p[p.size - 1])
-    n, nc = int(p[T]), int(p[T + 1])
+    n, nc, T, V, SK, SC, _ = offsets(p)
     codes = np.empty(nc, dtype=np.int64)
     unilateral = np.empty(nc, dtype=np.bool_)
     for c in range(nc):
         codes[c] = int(p[T + 2 + 2 * c])
         unilateral[c] = p[T + 3 + 2 * c] != 0.0
-    V = T + 2 + 2 * nc
-    kptr, kidx, kdat, after = _csr(p, V + n * (1 + 4 * nc), n)
-    cptr, cidx, cdat, _ = _csr(p, after, n)
-    return n, nc, codes, unilateral, V, (kptr, kidx, kdat), (cptr, cidx, cdat)
+    return n, nc, codes, unilateral, V, _csr(p, SK, n), _csr(p, SC, n)
 
 
 @nb.njit(inline="always")
 def lane_constants(head, nc, fr):
     """Per contact and lane the friction law's constants into ``fr[contact, row, lane]``
-    (:data:`FRICTION_ROWS`), alpha and beta as the scalar kernels make them."""
+    (:data:`FRICTION_ROWS`): the scalar kernels' :func:`~.layout.friction_parameters` of
+    the lane's head."""
     for c in range(nc):
-        r = CONTACT0 + PER_CONTACT * c
         for j in range(L):
-            mu_s, mu_m, v_m = head[r + 2, j], head[r + 3, j], head[r + 4, j]
-            fr[c, 0, j] = head[r, j]
-            fr[c, 1, j] = head[r + 1, j]
-            fr[c, 2, j] = mu_s
-            fr[c, 3, j] = mu_m
-            fr[c, 4, j] = 1.5 * (mu_s - mu_m) / v_m
-            fr[c, 5, j] = 0.5 * (mu_s - mu_m) / (v_m * v_m * v_m)
-            fr[c, 6, j] = head[r + 5, j]
+            constants = friction_parameters(head[:, j], c)
+            for r in range(FRICTION_ROWS):
+                fr[c, r, j] = constants[r]
 
 
 @nb.njit(inline="always")
