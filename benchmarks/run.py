@@ -303,8 +303,8 @@ def bench_matrix_ensemble(n_dofs: int = 50, n: int = 64, n_steps: int = 100_000)
             "stayed_in_box": int(np.sum(res.status < 0))}  # fmt: skip
 
 
-def report_matrix_ensemble(results: dict) -> None:
-    me = results["matrix_ensemble"] = bench_matrix_ensemble()
+def report_matrix_ensemble(results: dict, quick: bool = False) -> None:
+    me = results["matrix_ensemble"] = bench_matrix_ensemble(n_steps=10_000 if quick else 100_000)
     print(f"\n12. matrix model on the ensemble engine ({me['dofs']} dofs, dense, {me['trajectories']} trajectories x "
           f"{me['steps']:.0e} RK4 steps, 1 thread, CPU time): SIMD {me['simd_seconds']:.2f} s, scalar rk4_segment "
           f"loop {me['scalar_seconds']:.2f} s: {me['ratio']:.2f}x (target >= 5x; bit for bit: {me['bit_for_bit']}, "
@@ -329,8 +329,8 @@ def bench_matrix_cea(n_dofs: int = 200, pressures: int = 60, speeds: int = 51) -
             "unstable_points": int(ds.unstable.sum()), "boundary_points": int(np.isfinite(ds.boundary.values).sum())}
 
 
-def report_matrix_cea(results: dict) -> None:
-    mc = results["matrix_cea"] = bench_matrix_cea()
+def report_matrix_cea(results: dict, quick: bool = False) -> None:
+    mc = results["matrix_cea"] = bench_matrix_cea(**({"pressures": 12, "speeds": 11} if quick else {}))
     print(f"\n13. stability map of a {mc['dofs']}-dof matrix model ({mc['grid'][0]} x {mc['grid'][1]} pressure-speed, "
           f"boundary traced, {mc['threads']} threads): {mc['wall_seconds']:.1f} s wall, {mc['cpu_seconds']:.1f} s CPU "
           f"({1e3 * mc['cpu_seconds_per_point']:.1f} ms CPU a point; target < 30 s); {mc['unstable_points']} unstable "
@@ -810,7 +810,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results"))
     parser.add_argument("--quick", action="store_true",
-                        help="every item, smaller: fewer sizes, a 21-value diagram, fewer work-precision points")
+                        help="every item, smaller: fewer sizes, a 21-value diagram, fewer work-precision points, "
+                             "1e4 steps of the matrix ensemble, a 12 x 11 matrix map")
     parser.add_argument("--only", choices=["startup", "memory", "stiff", "switching", "matrix-ensemble", "matrix-cea"],
                         default=None,
                         help="run only this item (startup: 8, memory: 9, the peak memory of a 200 s run, stiff: 10, "
@@ -929,8 +930,8 @@ def main() -> None:
     report_long_run(results)
     report_stiff(results)
     report_switching(results)
-    report_matrix_ensemble(results)
-    report_matrix_cea(results)
+    report_matrix_ensemble(results, args.quick)
+    report_matrix_cea(results, args.quick)
     results["load_average_at_end"] = os.getloadavg()
     path = args.out / "bench.json"
     path.write_text(json.dumps(results, indent=2, default=float))
