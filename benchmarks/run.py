@@ -832,21 +832,13 @@ def main() -> None:
             results["startup"], results["cold_compile"] = bench_startup(), bench_cold_compile()
             report_startup(results)
             merged.update(startup=results["startup"], cold_compile=results["cold_compile"])
-        elif args.only == "stiff":
-            report_stiff(results)
-            merged.update(stiff_lyapunov=results["stiff_lyapunov"])
-        elif args.only == "switching":
-            report_switching(results)
-            merged.update(switching=results["switching"])
-        elif args.only == "matrix-ensemble":
-            report_matrix_ensemble(results)
-            merged.update(matrix_ensemble=results["matrix_ensemble"])
-        elif args.only == "matrix-cea":
-            report_matrix_cea(results)
-            merged.update(matrix_cea=results["matrix_cea"])
-        else:
-            report_long_run(results)
-            merged.update(long_run_memory=results["long_run_memory"])
+        else:  # an item's report and the key of its results
+            report, key = {"stiff": (report_stiff, "stiff_lyapunov"), "switching": (report_switching, "switching"),
+                           "matrix-ensemble": (report_matrix_ensemble, "matrix_ensemble"),
+                           "matrix-cea": (report_matrix_cea, "matrix_cea"),
+                           "memory": (report_long_run, "long_run_memory")}[args.only]  # fmt: skip
+            report(results)
+            merged[key] = results[key]
         merged[f"{args.only}_machine"] = {**results["machine"], "load_average_at_end": os.getloadavg()}
         path.write_text(json.dumps(merged, indent=2, default=float))
         print(f"\nwritten: {path}")

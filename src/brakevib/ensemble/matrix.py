@@ -107,6 +107,25 @@ def _shared_tail(P, b, p):
     return same
 
 
+@nb.njit(inline="always")
+def _block_model(P, b, p, tangent):
+    """Block ``b``'s model for the lanes: (packed vector of its first lane, layout, heads,
+    friction constants, work arrays, the tangent product's structure where ``tangent``)."""
+    if not _shared_tail(P, b, p):
+        raise ValueError("the trajectories of an ensemble block must share the model's matrices")
+    lay = _lanes.block_layout(p)
+    nc = lay[1]
+    head = np.empty((int(p[p.size - 1]), L))
+    for i in range(head.shape[0]):
+        for j in range(L):
+            head[i, j] = P[b, i, j]
+    fr = np.empty((nc, _lanes.FRICTION_ROWS, L))
+    _lanes.lane_constants(head, nc, fr)
+    structure = _lanes.tangent_structure(p, lay) if tangent else \
+        (np.zeros(1, dtype=np.int64), np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64))  # fmt: skip
+    return p, lay, head, fr, _lanes.lane_work(lay[0], nc), structure
+
+
 @compiled_on_first_use(K._ENSEMBLE_SIGNATURE, nogil=True, error_model="numpy")
 def matrix_ensemble(Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status):
     """The ensemble of a matrix model on the calling thread, block after block, SIMD
@@ -130,19 +149,8 @@ def matrix_ensemble(Z, Zp, P, config, fconfig, normal, weights, obs, samples, ti
     H = np.empty(3 * dim * L)
     p = np.empty(n_par)
     for b in range(Z.shape[0]):
-        if not _shared_tail(P, b, p):
-            raise ValueError("the trajectories of an ensemble block must share the model's matrices")
-        lay = _lanes.block_layout(p)
-        nc = lay[1]
-        head = np.empty((int(p[n_par - 1]), L))
-        for i in range(head.shape[0]):
-            for j in range(L):
-                head[i, j] = P[b, i, j]
-        fr = np.empty((nc, _lanes.FRICTION_ROWS, L))
-        _lanes.lane_constants(head, nc, fr)
-        structure = _lanes.tangent_structure(p, lay) if tangent else \
-            (np.zeros(1, dtype=np.int64), np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64))  # fmt: skip
-        model = (p, lay, head, fr, _lanes.lane_work(lay[0], nc), structure)
+        model = _block_model(P, b, p, tangent)
+        p, lay, head, fr, w, structure = model
         K._load(Zs, 0, Z, b)
         if lyapunov:
             K._load(Zn, 0, Zp, b)
@@ -215,19 +223,9 @@ def matrix_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, n
     chatter = np.zeros((L, 3))
     start = (np.zeros((L, nc, 3)), np.zeros((L, nc, 3, dim)), np.zeros((L, nc)), np.zeros((L, 2)))
     lane = (np.empty(n_par), np.empty(nc, dtype=np.int64), np.empty(dim), np.empty(dim))
-    structure = (np.zeros(1, dtype=np.int64), np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64))
     for b in range(Z.shape[0]):
-        if not _shared_tail(P, b, p):
-            raise ValueError("the trajectories of an ensemble block must share the model's matrices")
-        lay = _lanes.block_layout(p)
-        head = np.empty((int(p[n_par - 1]), L))
-        for i in range(head.shape[0]):
-            for j in range(L):
-                head[i, j] = P[b, i, j]
-        fr = np.empty((nc, _lanes.FRICTION_ROWS, L))
-        _lanes.lane_constants(head, nc, fr)
-        w = _lanes.lane_work(lay[0], nc)
-        model = (p, lay, head, fr, w, structure)
+        model = _block_model(P, b, p, False)
+        p, lay, head, fr, w, structure = model
         sgn = True  # the block's SIMD step is the slip modes' field only under sgn laws
         for c in range(nc):
             code = lay[2][c]
