@@ -139,3 +139,15 @@ def test_auto_treatment_lanes_equal_the_switching_kernel_bit_for_bit(model):
     alone = run_ensemble(system, P, Z0, DT, 3000, reducer, switching=True, path="generic", threads=1)
     assert np.all(fast.status == -1) and np.any(fast.modes == 0)  # some contacts stick at the end
     _same(fast, alone)
+
+
+def test_the_matrix_kernels_cache_is_dropped_when_what_they_inline_changes():
+    """numba's disk cache knows only ensemble/matrix.py: its stamp covers the lanes, the
+    layout they read, the block bookkeeping and the switching step they inline."""
+    from brakevib.ensemble import kernel as K
+    from brakevib.ensemble import matrix
+
+    names = {(p.parent.name, p.name) for p in K._inlined_sources(vars(matrix), matrix.__file__)}
+    assert {("matrix", "lanes.py"), ("matrix", "layout.py"), ("ensemble", "kernel.py"),
+            ("integrate", "_switching_kernel.py"), ("model", "friction.py")} <= names  # fmt: skip
+    assert ("ensemble", "matrix.py") not in names

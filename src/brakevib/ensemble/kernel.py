@@ -69,11 +69,11 @@ from ..model.friction import SGN
 from ..model.system import LANES, JacobianType, RhsType, compiled_on_first_use
 
 
-def _inlined_sources(namespace: dict) -> list[Path]:
-    """The source files whose compiled functions the kernels of ``namespace`` may inline:
-    the package's modules that define compiled functions and that ``namespace`` reaches
-    through the modules (a package: its loaded submodules) and compiled functions it
-    holds, and they hold in turn."""
+def _inlined_sources(namespace: dict, own: str = __file__) -> list[Path]:
+    """The source files whose compiled functions the kernels of ``namespace`` (the module
+    ``own``'s) may inline: the package's modules, but ``own``, that define compiled
+    functions and that ``namespace`` reaches through the modules (a package: its loaded
+    submodules) and compiled functions it holds, and they hold in turn."""
     import sys
 
     package = __name__.split(".")[0] + "."
@@ -99,7 +99,7 @@ def _inlined_sources(namespace: dict) -> list[Path]:
                         isinstance(v, Dispatcher) and v.py_func.__module__ == module.__name__
                         for v in vars(module).values()):  # fmt: skip
                     files.add(Path(module.__file__))
-    return sorted(files)
+    return sorted(files - {Path(own)})
 
 
 def _drop_stale_cache(file: str = __file__, namespace: dict | None = None) -> None:
@@ -108,7 +108,7 @@ def _drop_stale_cache(file: str = __file__, namespace: dict | None = None) -> No
     module ``file`` (default this one; ``namespace``: its globals) when it or any of
     those (:func:`_inlined_sources`) changed."""
     here = Path(file)
-    sources = [here, *(p for p in _inlined_sources(globals() if namespace is None else namespace) if p != here)]
+    sources = [here, *_inlined_sources(globals() if namespace is None else namespace, file)]
     stamp = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
     cache = here.parent / "__pycache__"
     record = cache / f"{here.stem}.sources"
