@@ -89,7 +89,7 @@ def bifurcation(pressure, speed, preset, sets, config, system_name, duration, tr
     metadata = jsonable({"command": "bifurcation", "vary": vary, "section": section, "parameters": run.parameters()})
     engine = sweep_engine(run, output, dask, resume, overwrite, chunk_size, workers, metadata)
     with engine, progress_bar("bifurcation sweep", enabled=not as_json) as progress:
-        if system.fast_path is not None:  # the sweeps of brakevib.sweep.diagram
+        if run.brake_sweeps:  # the sweeps of brakevib.sweep.diagram
             var, values = parse_vary(vary)
             ds = brake_bifurcation(run.params, var, values, friction=run.law, formulation=run.formulation,
                                    initial=run.initial, perturbation=run.perturbation, dt=run.dt,

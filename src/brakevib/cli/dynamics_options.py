@@ -82,10 +82,19 @@ class Run:
     integrator: Integrator = RK4
 
     @property
+    def brake_sweeps(self) -> bool:
+        """Whether the system's vectors are the brake's, for the sweeps of
+        :mod:`brakevib.sweep.diagram` that take :class:`~brakevib.model.parameters.BrakeParameters`
+        (:func:`~brakevib.model.brake.system.takes_brake_parameters`)."""
+        from ..model.brake.system import takes_brake_parameters
+
+        return takes_brake_parameters(self.system)
+
+    @property
     def params(self):
         """The brake's :class:`~brakevib.model.parameters.BrakeParameters` inside :attr:`p`,
-        for the sweeps of :mod:`brakevib.sweep.diagram` that still take them (systems with
-        their own ensemble kernels, :attr:`~brakevib.model.system.System.fast_path`)."""
+        for the sweeps of :mod:`brakevib.sweep.diagram` that still take them
+        (:attr:`brake_sweeps`)."""
         from ..model.brake.system import parameters_of
 
         return parameters_of(self.p)

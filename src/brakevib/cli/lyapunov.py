@@ -278,7 +278,7 @@ def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, 
     settle = align == "auto"
     if pressures and speeds:
         raise ParameterError("give --pressures or --speeds, not both")
-    if run.system.fast_path is not None:  # the sweeps of brakevib.sweep.diagram
+    if run.brake_sweeps:  # the sweeps of brakevib.sweep.diagram
         var, values = parse_vary(vary)
         common = dict(friction=run.law, formulation=run.formulation, initial=run.initial,
                       perturbation=run.perturbation, dt=run.dt, duration=run.duration, transient=run.transient,

@@ -86,6 +86,14 @@ def build(values: Mapping[str, float], *, friction: FrictionLaw | str | None = N
     return pack(params, law, formulation or "consistent", deceleration, speed_profile)
 
 
+def takes_brake_parameters(system) -> bool:
+    """Whether ``system``'s parameter vectors are the brake's, that :func:`parameters_of`
+    reads (its builder is the brake's): the sweeps of :mod:`brakevib.sweep.diagram` that take
+    :class:`BrakeParameters` run it; every other system, a matrix model of the same brake
+    included, runs the generic sweeps (on its own ensemble kernels where it has them)."""
+    return system.build is build
+
+
 def parameters_of(p: np.ndarray) -> BrakeParameters:
     """The :class:`BrakeParameters` inside a packed vector."""
     return BrakeParameters.create(**{n: float(p[PARAMETER_NAMES.index(n)]) for n in PHYSICAL_NAMES})

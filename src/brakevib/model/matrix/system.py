@@ -21,7 +21,7 @@ import numpy as np
 from ...errors import ParameterError
 from ..friction import FrictionLaw, law_name_of_code
 from ..quantity import Quantity
-from ..system import Recorded, RunSettings, System
+from ..system import FastPath, Recorded, RunSettings, System
 from . import layout
 from .file import MatrixModel, read_model
 from .kernels import matrix_jacobian, matrix_rhs
@@ -288,6 +288,7 @@ def model_system(model: MatrixModel, origin: str = "") -> System:
         far_states=m.far_states,
         state_scale=m.state_scale,
         contacts=matrix_contacts(model),
+        fast_path=FastPath("brakevib.ensemble.matrix", "matrix_ensemble", "matrix_ensemble", "matrix_switching_ensemble"),
         origin=origin,
         recorded=m.recorded,
         tail=m.tail,
