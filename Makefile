@@ -8,10 +8,17 @@ BENCH_STAMP := $(VENV)/.bench-installed
 
 .PHONY: study test docs bench install clean
 
+# pip, upgraded, and the requirements: through uv where it installs (the same versions in
+# 4 s of CPU instead of pip's 26 s: no download per package in turn, no byte-compiling of
+# every module), else through pip itself. uv reads no pip.conf: it takes the system's
+# certificates (UV_SYSTEM_CERTS; UV_NATIVE_TLS for older uv)
+PIP := $(BIN)/python -m pip install --quiet
+install_requirements = { $(PIP) uv && UV_SYSTEM_CERTS=1 UV_NATIVE_TLS=1 $(BIN)/python -m uv pip install \
+	--quiet --python $(BIN)/python --upgrade-package pip pip $(1); } || { $(PIP) --upgrade pip && $(PIP) $(1); }
+
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[test]"
+	$(call install_requirements,-e ".[test]")
 	$(BIN)/python -m brakevib.precompile  # every kernel once, on every core (else on first use)
 	touch $(STAMP)
 
@@ -28,7 +35,7 @@ test: $(STAMP)
 
 # the peers of the benchmarks (jax + diffrax); the benchmark skips diffrax where it does not install
 $(BENCH_STAMP): $(STAMP)
-	-$(BIN)/python -m pip install --quiet -e ".[bench]"
+	-$(call install_requirements,-e ".[bench]")
 	touch $(BENCH_STAMP)
 
 # performance figures (table + JSON in benchmarks/results/); never pass/fail
@@ -36,7 +43,7 @@ bench: $(BENCH_STAMP)
 	$(BIN)/python benchmarks/run.py --out benchmarks/results
 
 $(DOCS_STAMP): $(STAMP)
-	$(BIN)/python -m pip install --quiet -e ".[docs]"
+	$(call install_requirements,-e ".[docs]")
 	touch $(DOCS_STAMP)
 
 # fails on any warning (mkdocs --strict); the pages' examples run while it builds
