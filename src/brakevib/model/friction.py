@@ -294,7 +294,8 @@ def _compiled(name: str) -> Callable:
 
     namespace = globals()
     for kernel, func in _KERNELS.items():  # all at once: they call each other by these names
-        namespace.setdefault(kernel, nb.njit(cache=True, inline="always")(func))
+        if kernel not in namespace:  # a dispatcher once (making one costs a millisecond)
+            namespace[kernel] = nb.njit(cache=True, inline="always")(func)
     return namespace[name]
 
 
