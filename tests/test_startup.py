@@ -175,18 +175,20 @@ print(sorted(name for _, name in before), n, after, precompile.precompile(jobs=2
 def test_precompile_knows_every_module_with_declared_kernels():
     """precompile.KERNEL_MODULES is a hand-kept list (ordered by compile time): every
     module of the package that declares a kernel must be on it, or make install would
-    leave that kernel to be compiled on first use, and no other module."""
+    leave that kernel to be compiled on first use, and no other module; the kernels that
+    precompile.ORDER puts first are declared kernels (not renamed away)."""
     run = _python("""
         import importlib, pkgutil
         import brakevib
-        from brakevib.precompile import KERNEL_MODULES
-        found = set()
+        from brakevib.precompile import KERNEL_MODULES, ORDER
+        found, kernels = set(), set()
         for info in pkgutil.walk_packages(brakevib.__path__, "brakevib."):
             module = importlib.import_module(info.name)
-            for value in vars(module).values():
+            for name, value in vars(module).items():
                 if getattr(value, "declared_signature", None) is not None and value.__module__ == info.name:
                     found.add(info.name)
-        print(sorted(found ^ set(KERNEL_MODULES)))
+                    kernels.add((info.name, name))
+        print(sorted(found ^ set(KERNEL_MODULES)), sorted(set(ORDER) - kernels))
     """)
     assert run.returncode == 0, run.stderr
-    assert run.stdout.strip() == "[]"  # none missing, none listed in vain
+    assert run.stdout.strip() == "[] []"  # none missing, none listed in vain
