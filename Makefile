@@ -27,11 +27,12 @@ install: $(STAMP)
 study: $(STAMP)
 	$(BIN)/brakevib paper --out study
 
-# every core, one test file per worker (module fixtures are computed once); the browser
-# test's chromium is installed first where it is missing and may be
+# every core, one test file per worker (module fixtures are computed once), the slowest
+# files first (tests/conftest.py SLOWEST_FIRST; xdist would order them by their number of
+# tests); the browser test's chromium is installed first where it is missing and may be
 test: $(STAMP)
 	.ci/ensure-chromium
-	$(BIN)/python -m pytest -n auto --dist loadfile
+	$(BIN)/python -m pytest -n auto --dist loadfile --no-loadscope-reorder
 
 # the peers of the benchmarks (jax + diffrax); the benchmark skips diffrax where it does not install
 $(BENCH_STAMP): $(STAMP)

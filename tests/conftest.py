@@ -3,9 +3,32 @@ solutions, a second integrator, conservation laws), never against the code's own
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from brakevib import BrakeParameters
+
+SLOWEST_FIRST = (
+    "test_readme.py", "study/test_study.py", "test_docs.py", "ensemble/test_ensemble_store.py", "test_record.py",
+    "periodic/test_periodic_grazing_cubic.py", "periodic/test_periodic_continuation.py",
+    "stability/test_stability_locus.py", "stability/test_stability_brake.py", "cli/test_cli.py",
+    "dynamics/test_lyapunov_hopf.py", "test_startup.py",
+)  # fmt: skip
+"""The test files that take longest (each 7 to 40 s of one core), run first, in this order,
+and the others after them as collected: ``make test``'s workers (``--dist loadfile
+--no-loadscope-reorder``) take the files in this order, so that no long file starts last
+while the other worker has run out of files."""
+
+
+def pytest_collection_modifyitems(items):
+    here = Path(__file__).parent
+    rank = {name: i for i, name in enumerate(SLOWEST_FIRST)}
+    def key(item):
+        name = item.path.relative_to(here).as_posix() if item.path.is_relative_to(here) else ""
+        return rank.get(name, len(SLOWEST_FIRST))
+
+    items.sort(key=key)  # stable: in a file, and among the other files, the order stays
 
 
 @pytest.fixture
