@@ -1,5 +1,6 @@
-"""The ``brakevib`` command as a user runs it: a real process, real files (the bad-input tables through its
-entry point in this process, one case of them as a real process)."""
+"""The ``brakevib`` command as a user runs it: real files, through its entry point in this
+process (conftest.run_in_process: the same code from main() on, without an interpreter's
+start-up each), one run and one bad input as a real process of the installed script."""
 
 import json
 import math
@@ -18,8 +19,8 @@ def brakevib(*args, cwd=None):
     return subprocess.run([BRAKEVIB, *args], capture_output=True, text=True, cwd=cwd, timeout=300)
 
 
-def test_simulate_json_has_the_promised_fields():
-    r = brakevib("simulate", "--pressure", "4000", "--speed", "40", "--duration", "0.3", "--json")
+def test_simulate_json_has_the_promised_fields(in_process):
+    r = in_process("simulate", "--pressure", "4000", "--speed", "40", "--duration", "0.3", "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     for key in ("final_state", "equilibrium", "dominant_frequency_hz", "amplitude"):
@@ -32,15 +33,15 @@ def test_simulate_json_has_the_promised_fields():
     assert out["equilibrium"]["y1"] == pytest.approx(4000 / 3.9e7, rel=1e-12)
 
 
-def test_units_on_the_command_line():
-    a = json.loads(brakevib("simulate", "--pressure", "4 kN", "--speed", "40 km/h", "-t", "0.05", "--json").stdout)
-    b = json.loads(brakevib("simulate", "--pressure", "4000", "--speed", "11.1111111111111", "--speed", "40",
-                            "-t", "0.05", "--json").stdout)  # fmt: skip
+def test_units_on_the_command_line(in_process):
+    a = json.loads(in_process("simulate", "--pressure", "4 kN", "--speed", "40 km/h", "-t", "0.05", "--json").stdout)
+    b = json.loads(in_process("simulate", "--pressure", "4000", "--speed", "11.1111111111111", "--speed", "40",
+                              "-t", "0.05", "--json").stdout)  # fmt: skip
     assert a["final_state"] == b["final_state"]
 
 
-def test_set_changes_the_model():
-    r = brakevib("simulate", "--set", "k2x=1e7", "--set", "k2y=1e7", "-t", "1", "--json")
+def test_set_changes_the_model(in_process):
+    r = in_process("simulate", "--set", "k2x=1e7", "--set", "k2y=1e7", "-t", "1", "--json")
     out = json.loads(r.stdout)
     assert out["dominant_frequency_hz"]["x2"] == pytest.approx(math.sqrt(1e7 / 8.33) / (2 * math.pi), abs=1.0)
 
@@ -56,11 +57,11 @@ def test_outputs_netcdf_and_figure(tmp_path):
     assert (tmp_path / "run.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_config_file(tmp_path):
+def test_config_file(tmp_path, in_process):
     cfg = tmp_path / "run.toml"
     cfg.write_text('pressure = "6 kN"\nspeed = 60\nduration = 0.05\n[parameters]\nk2x = 1e7\n')
-    a = json.loads(brakevib("simulate", "--config", str(cfg), "--json").stdout)
-    b = json.loads(brakevib("simulate", "-p", "6000", "-v", "60", "-t", "0.05", "--set", "k2x=1e7", "--json").stdout)
+    a = json.loads(in_process("simulate", "--config", str(cfg), "--json").stdout)
+    b = json.loads(in_process("simulate", "-p", "6000", "-v", "60", "-t", "0.05", "--set", "k2x=1e7", "--json").stdout)
     assert a == b
 
 
@@ -106,8 +107,8 @@ def test_malformed_config(tmp_path, content, culprit, in_process):
     assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1 and culprit in r.stderr
 
 
-def test_unwritable_output_is_one_line(tmp_path):
+def test_unwritable_output_is_one_line(tmp_path, in_process):
     blocker = tmp_path / "file"
     blocker.write_text("")
-    r = brakevib("simulate", "-t", "0.01", "-o", str(blocker / "run.nc"))
+    r = in_process("simulate", "-t", "0.01", "-o", str(blocker / "run.nc"))
     assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1 and "run.nc" in r.stderr
