@@ -9,9 +9,6 @@ cycle at its second exponent's rate: the default transient must be extended, the
 directions aligned for seconds, and what bias is left shown in the uncertainty."""
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,12 +17,13 @@ from brakevib.dynamics.lyapunov import envelope_trend
 from brakevib.results import load
 from brakevib.stability.problem import BrakeProblem
 
-BRAKEVIB = str(Path(sys.executable).with_name("brakevib"))
 SPEED = "30"
 
 
 def _cli(*argv, check=True):
-    proc = subprocess.run([BRAKEVIB, *argv], capture_output=True, text=True, timeout=300)
+    from conftest import run_in_process  # the entry point in this process, no start-up
+
+    proc = run_in_process(*argv)
     if check:
         assert proc.returncode == 0, proc.stderr
     return proc
