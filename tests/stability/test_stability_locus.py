@@ -6,9 +6,6 @@ of two uncoupled oscillators, and the files it writes."""
 import json
 import math
 import struct
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,12 +17,12 @@ from brakevib.model.coupled import COUPLED, flutter_friction, flutter_frequency_
 from brakevib.model.linear import linear_system
 from brakevib.stability import BeltProblem, BrakeProblem, StabilityProblem, root_locus
 
-BRAKEVIB = Path(sys.executable).with_name("brakevib")
 
 
 def cli(*argv, cwd=None) -> dict:
-    result = subprocess.run([str(BRAKEVIB), "stability", *argv, "--json"], capture_output=True, text=True,
-                            cwd=cwd, timeout=600)  # fmt: skip
+    from conftest import run_in_process  # the command's entry point in this process, no start-up
+
+    result = run_in_process("stability", *argv, "--json", cwd=cwd)
     assert result.returncode == 0, result.stderr[-2000:]
     return json.loads(result.stdout)
 
