@@ -4,9 +4,7 @@ differences, and the periodicity of the brake's stick-slip cycle."""
 
 import json
 import math
-import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,7 +19,6 @@ from brakevib.stickslip import integrate_events
 from brakevib.stickslip.cycle import final_cycle
 from brakevib.stickslip.reference import belt_cycle
 
-BRAKEVIB = str(Path(sys.executable).with_name("brakevib"))
 BELT_VALUES = dict(m=1.0, k=1.0, c=0.0, N=1.0, mu_s=1.0, belt_speed=0.2, delta=3.0)
 """The issue's belt: decaying law mu = -mu_s sgn(vr) / (1 + delta |vr|)."""
 
@@ -95,11 +92,10 @@ def test_stick_phases_hold_the_velocity_and_release_at_mu_s_n(belt_run, referenc
     assert p[BELT.parameter_names.index("delta")] == 3.0
 
 
-def test_cli_reports_period_and_amplitude_of_the_final_cycle(reference):
-    r = subprocess.run([BRAKEVIB, "simulate", "--system", "belt", "--friction-law", "decaying", "--friction-model",
-                        "event", "--speed", "0.2 m/s", "--set", "m=1", "--set", "k=1", "--set", "c=0", "--set", "N=1",
-                        "--set", "mu_s=1", "--set", "delta=3", "--duration", "300", "--json"],
-                       capture_output=True, text=True, timeout=300)  # fmt: skip
+def test_cli_reports_period_and_amplitude_of_the_final_cycle(reference, in_process):
+    r = in_process("simulate", "--system", "belt", "--friction-law", "decaying", "--friction-model", "event",
+                   "--speed", "0.2 m/s", "--set", "m=1", "--set", "k=1", "--set", "c=0", "--set", "N=1",
+                   "--set", "mu_s=1", "--set", "delta=3", "--duration", "300", "--json")  # fmt: skip
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["period_s"] == pytest.approx(reference.period, rel=1e-6)

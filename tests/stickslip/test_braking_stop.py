@@ -2,9 +2,6 @@
 energy books (a conservation law), the spectrogram's scaling and the command line."""
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,7 +10,6 @@ import xarray as xr
 from brakevib import BrakeParameters, ParameterError
 from brakevib.stickslip.braking import braking_stop, energy_books, spectrogram
 
-BRAKEVIB = str(Path(sys.executable).with_name("brakevib"))
 
 
 @pytest.fixture(scope="module")
@@ -68,11 +64,11 @@ def test_spectrogram_shows_a_sine_at_its_amplitude():
     assert float(spec["frequency"][int(spec["x2"].isel(time=0).argmax("frequency"))]) == pytest.approx(250.0, abs=10.0)
 
 
-def test_cli_braking_stop(tmp_path):
+def test_cli_braking_stop(tmp_path, in_process):
     png = tmp_path / "stop.png"
-    r = subprocess.run([BRAKEVIB, "simulate", "--speed", "7.2", "--deceleration", "10 m/s^2", "--pressure", "16 kN",
-                        "--friction-model", "event", "--initial", "steady", "--perturb", "dx2=-2", "-t", "0.25",
-                        "--json", "--spectrogram", str(png)], capture_output=True, text=True, timeout=300)  # fmt: skip
+    r = in_process("simulate", "--speed", "7.2", "--deceleration", "10 m/s^2", "--pressure", "16 kN",
+                   "--friction-model", "event", "--initial", "steady", "--perturb", "dx2=-2", "-t", "0.25",
+                   "--json", "--spectrogram", str(png))  # fmt: skip
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["stop_time_s"] == pytest.approx(0.2, rel=1e-12)
