@@ -8,13 +8,15 @@ BENCH_STAMP := $(VENV)/.bench-installed
 
 .PHONY: study test docs bench install clean
 
-# pip, upgraded, and the requirements: through uv where it installs (the same versions in
-# 4 s of CPU instead of pip's 26 s: no download per package in turn, no byte-compiling of
-# every module), else through pip itself. uv reads no pip.conf: it takes the system's
-# certificates (UV_SYSTEM_CERTS; UV_NATIVE_TLS for older uv)
+# pip, upgraded, and the requirements: through uv where it installs (the same versions,
+# byte-compiled as pip does, which matters where PYTHONDONTWRITEBYTECODE is set: 19 s of CPU
+# and 11 s instead of pip's 26 s and 27 s, downloading and compiling on every core), else
+# through pip itself. uv reads no pip.conf: it takes the system's certificates
+# (UV_SYSTEM_CERTS; UV_NATIVE_TLS for older uv)
 PIP := $(BIN)/python -m pip install --quiet
 install_requirements = { $(PIP) uv && UV_SYSTEM_CERTS=1 UV_NATIVE_TLS=1 $(BIN)/python -m uv pip install \
-	--quiet --python $(BIN)/python --upgrade-package pip pip $(1); } || { $(PIP) --upgrade pip && $(PIP) $(1); }
+	--quiet --compile-bytecode --python $(BIN)/python --upgrade-package pip pip $(1); } \
+	|| { $(PIP) --upgrade pip && $(PIP) $(1); }
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
