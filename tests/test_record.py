@@ -27,10 +27,6 @@ STOP = dict(duration=5.0, deceleration=2.0)
 three integration segments of 2e5 steps."""
 
 
-def brakevib(*args, cwd=None):
-    return subprocess.run([BRAKEVIB, *args], capture_output=True, text=True, cwd=cwd, timeout=300)
-
-
 @pytest.fixture(scope="module")
 def held():
     return simulate(BrakeParameters(), **STOP)
@@ -75,10 +71,10 @@ def test_streamed_file_equals_the_run_in_memory(tmp_path, held, suffix):
     assert not (tmp_path / f"run{suffix}.partial").exists()
 
 
-def test_csv_from_the_command_line_equals_the_run_in_memory(tmp_path):
+def test_csv_from_the_command_line_equals_the_run_in_memory(tmp_path, in_process):
     """The CLI's CSV (header of names and units, shortest round-trip floats) reads back
     to the run in memory exactly."""
-    r = brakevib("simulate", "-t", "0.05", "--deceleration", "2", "-o", str(tmp_path / "run.csv"), "--json")
+    r = in_process("simulate", "-t", "0.05", "--deceleration", "2", "-o", str(tmp_path / "run.csv"), "--json")
     assert r.returncode == 0, r.stderr
     ref = simulate(BrakeParameters(), duration=0.05, deceleration=2.0)
     with open(tmp_path / "run.csv", newline="") as f:
@@ -91,10 +87,10 @@ def test_csv_from_the_command_line_equals_the_run_in_memory(tmp_path):
         np.testing.assert_array_equal(table[:, j], ref[name].values, err_msg=name)
 
 
-def test_zarr_from_the_command_line_and_the_printed_summary(tmp_path):
+def test_zarr_from_the_command_line_and_the_printed_summary(tmp_path, in_process):
     """The CLI's Zarr store equals the run in memory; a run that fits prints the
     summary of the run held whole (no ``record`` entry)."""
-    r = brakevib("simulate", "-t", "0.2", "-o", str(tmp_path / "run.zarr"), "--json")
+    r = in_process("simulate", "-t", "0.2", "-o", str(tmp_path / "run.zarr"), "--json")
     assert r.returncode == 0, r.stderr
     ref = simulate(BrakeParameters(), duration=0.2)
     _same(xr.open_zarr(tmp_path / "run.zarr", consolidated=False).load(), ref)

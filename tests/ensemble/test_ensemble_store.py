@@ -21,6 +21,7 @@ from brakevib.ensemble.store import SweepStore  # noqa: E402
 from brakevib.model.friction import FrictionLaw  # noqa: E402
 from brakevib.errors import BrakevibError, ParameterError  # noqa: E402
 from ensemble_helpers import kill_after_chunks  # noqa: E402
+from conftest import run_in_process  # noqa: E402
 
 BREVIB = [str(Path(sys.executable).parent / "brakevib")]
 RESULTS = ("final_state", "status", "sample_count", "samples", "sample_times", "ranges", "lyapunov_sums",
@@ -105,19 +106,17 @@ def test_a_sweep_killed_midway_and_resumed_equals_an_uninterrupted_one(tmp_path)
     done_before = before.done_chunks()
     stamps_before = before.finished_at()
 
-    resumed = _cli(SWEEP + ["-o", str(path), "--resume"])
-    out, err = resumed.communicate(timeout=300)
-    assert resumed.returncode == 0, err
-    info = json.loads(out)
+    resumed = run_in_process(*SWEEP, "-o", str(path), "--resume")  # the killed one was a process
+    assert resumed.returncode == 0, resumed.stderr
+    info = json.loads(resumed.stdout)
     assert info["skipped"] == len(done_before) and info["computed"] == info["chunks"] - len(done_before)
     after = SweepStore.open(path)
     assert after.complete
     for i in done_before:  # finished chunks were not written again
         assert after.finished_at()[i] == stamps_before[i]
 
-    clean = _cli(SWEEP + ["-o", str(tmp_path / "clean.zarr")])
-    out, err = clean.communicate(timeout=300)
-    assert clean.returncode == 0, err
+    clean = run_in_process(*SWEEP, "-o", str(tmp_path / "clean.zarr"))
+    assert clean.returncode == 0, clean.stderr
     _same(after.arrays(), SweepStore.open(tmp_path / "clean.zarr").arrays(),
           RESULTS + ("parameters", "initial_state", "chunk_done"))  # fmt: skip
 
@@ -149,9 +148,8 @@ DAMAGE_SWEEP = ["ensemble", "--vary", "pressure=2000:6000:8", "-t", "0.01", "--t
 
 
 def _run(args):
-    proc = _cli(args)
-    out, err = proc.communicate(timeout=300)
-    return proc.returncode, out, err
+    r = run_in_process(*args)  # the command's entry point in this process, no start-up
+    return r.returncode, r.stdout, r.stderr
 
 
 @pytest.fixture(scope="module")
