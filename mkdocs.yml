@@ -14,6 +14,7 @@ nav:
       - Simulate a brake application: tutorials/simulate.md
       - Spectrum and phase plane: tutorials/spectrum-phase-plane.md
       - Stability of steady sliding: tutorials/stability.md
+      - "A disc brake from finite elements: mode-coupling squeal": tutorials/fe-disc-brake.md
       - Bifurcation diagrams: tutorials/bifurcation.md
       - Lyapunov exponents: tutorials/lyapunov.md
       - Stick-slip and braking stops: tutorials/stickslip.md
@@ -21,6 +22,7 @@ nav:
       - The interactive explorer: tutorials/explorer.md
   - In depth:
       - Systems, the one interface: systems.md
+      - "Your own model: model files": model-files.md
       - Stability analysis: stability.md
       - Nonlinear dynamics: dynamics.md
       - "Nonlinear dynamics: what the brake does": dynamics_findings.md

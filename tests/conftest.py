@@ -3,11 +3,37 @@ solutions, a second integrator, conservation laws), never against the code's own
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
-import pytest
 
-from brakevib import BrakeParameters
+def _one_blas_kernel_set() -> None:
+    """OpenBLAS picks its kernels by CPU (DYNAMIC_ARCH) unless OPENBLAS_CORETYPE names
+    them: on an AMD EPYC its Zen kernels, on an Intel Xeon its SkylakeX ones, and LAPACK's
+    eigenvalues then differ in the last digits (up to 9e-14 relative; a continuation's
+    amplitude by 7e-6, through its step control), so tests/pinned's numbers would hold on
+    one kind of machine only. The tests run on OpenBLAS's Haswell kernels wherever the CPU
+    has their AVX2 (every x86-64 server CPU since 2013), whatever the machine's own
+    setting: the pinned numbers are theirs. Set before numpy is first imported."""
+    try:
+        with open("/proc/cpuinfo") as cpu:
+            flags = next((line.split() for line in cpu if line.startswith("flags")), [])
+    except OSError:
+        return
+    if {"avx2", "fma"} <= set(flags):
+        os.environ["OPENBLAS_CORETYPE"] = "Haswell"
+
+
+# the test workers fill the cores already: BLAS threads of their own would only contend
+# (a 102 x 102 eigvals took 138 ms with them on a loaded 2-core machine, 4 ms without)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+
+_one_blas_kernel_set()
+
+import pytest  # noqa: E402
+
+from brakevib import BrakeParameters  # noqa: E402
 
 SLOWEST_FIRST = (
     "test_readme.py", "test_docs.py", "study/test_study.py", "test_record.py", "ensemble/test_ensemble_store.py",
@@ -24,6 +50,7 @@ while the other worker has run out of files."""
 def pytest_collection_modifyitems(items):
     here = Path(__file__).parent
     rank = {name: i for i, name in enumerate(SLOWEST_FIRST)}
+
     def key(item):
         name = item.path.relative_to(here).as_posix() if item.path.is_relative_to(here) else ""
         return rank.get(name, len(SLOWEST_FIRST))

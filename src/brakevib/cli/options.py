@@ -5,6 +5,7 @@ with units at this boundary only."""
 
 from __future__ import annotations
 
+import functools
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,6 +14,7 @@ from typing import Any
 import click
 
 from ..errors import ConfigError, ParameterError
+from ..model import DEFAULT_SYSTEM, SYSTEM_HELP
 from ..model.friction import DEFAULT_TREATMENT, LAWS, TREATMENTS, FrictionLaw
 from ..model.parameters import BrakeParameters
 from ..units import to_si
@@ -40,6 +42,37 @@ FRICTION_MODEL_HELP = (f"treatment of the jump of mu at vr = 0: {', '.join(TREAT
                        "whose contacts stick and slip, each switch located inside the step; sgn as printed, tanh "
                        "regularised by --eps, event: adaptive event-driven stick-slip, the reference) "
                        f"[default: {FRICTION_MODEL_DEFAULT}]")  # fmt: skip
+
+
+MODEL_HELP = ("your own model as a file: FILE.toml, SI units, naming its mass, damping and stiffness matrices "
+              "(.npy, .npz:KEY, .mtx or inline rows), the load vector and its friction contacts (docs/model-files.md); "
+              "data, never code; the same as --system FILE.toml")  # fmt: skip
+
+
+def system_options(name: str = "system_name", default: str | None = DEFAULT_SYSTEM, help: str = SYSTEM_HELP):
+    """Decorate a click command with the options that choose its system: ``--system``
+    (argument ``name``, ``default``) and ``--model FILE.toml``, which means ``--system
+    FILE.toml`` (the command's argument ``name`` receives it); both given is one error."""
+
+    def decorate(command):
+        @functools.wraps(command)
+        def run(*args, model=None, **kwargs):
+            if model is not None:
+                source = click.get_current_context().get_parameter_source(name)
+                if source not in (None, click.core.ParameterSource.DEFAULT):
+                    raise ParameterError(f"--model {model} and --system {kwargs[name]}: give one (--model FILE.toml "
+                                         "is --system FILE.toml)")  # fmt: skip
+                if not model.strip().lower().endswith(".toml"):
+                    raise ParameterError(f"--model {model}: a model file is FILE.toml (docs/model-files.md); a "
+                                         "system in Python is --system FILE.py:NAME")  # fmt: skip
+                kwargs[name] = model
+            return command(*args, **kwargs)
+
+        shown = {"show_default": True} if default is not None else {}
+        run = click.option("--model", default=None, metavar="FILE.toml", help=MODEL_HELP)(run)
+        return click.option("--system", name, default=default, help=help, **shown)(run)
+
+    return decorate
 
 
 def friction_options(command):
@@ -166,12 +199,14 @@ def _config_pick(cli_value, config: dict, key: str, default):
 def friction_choice(friction_law, friction_model, eps, delta, cfg: dict) -> FrictionLaw:
     """The law from ``--friction-law``/``--friction-model``/``--eps``/``--delta`` (of
     :func:`friction_options`), else the config's ``friction_law``/``friction_model``/
-    ``eps``/``delta``, else the defaults."""
+    ``eps``/``delta``, else the defaults (a law or delta left at its default is not
+    :attr:`~brakevib.model.friction.FrictionLaw.law_given`: a model with laws of its own
+    keeps them)."""
     eps_value = _config_pick(eps, cfg, "eps", None)
     eps_si = None if eps_value is None else to_si(eps_value, name="eps", si_unit="m/s")
     delta_value = _config_pick(delta, cfg, "delta", None)
     delta_si = None if delta_value is None else to_si(delta_value, name="delta", si_unit="s/m")
-    law_name = _config_pick(friction_law, cfg, "friction_law", FRICTION_LAW_DEFAULT)
+    law_name = _config_pick(friction_law, cfg, "friction_law", None)  # None: FRICTION_LAW_DEFAULT, not chosen
     model_name = _config_pick(friction_model, cfg, "friction_model", FRICTION_MODEL_DEFAULT)
     return FrictionLaw.of(law_name, model_name, eps_si, delta_si)
 
