@@ -39,9 +39,9 @@ SLOWEST_FIRST = (
     "test_readme.py", "test_docs.py", "study/test_study.py", "test_record.py", "ensemble/test_ensemble_store.py",
     "periodic/test_periodic_continuation.py", "explorer/test_explorer.py", "periodic/test_periodic_grazing_cubic.py",
     "test_startup.py", "dynamics/test_lyapunov_hopf.py", "ensemble/test_ensemble_dask.py",
-    "ensemble/test_ensemble_orbits.py", "stability/test_stability_brake.py",
+    "ensemble/test_ensemble_orbits.py", "stability/test_stability_brake.py", "cli/test_cli_model.py",
 )  # fmt: skip
-"""The test files that take longest (6 to 75 s each in a 2-worker run), run first, in this
+"""The test files that take longest (5 to 75 s each in a 2-worker run), run first, in this
 order, and the others after them as collected: ``make test``'s workers (``--dist loadfile
 --no-loadscope-reorder``) take the files in this order, so that no long file starts last
 while the other worker has run out of files."""
