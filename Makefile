@@ -8,10 +8,19 @@ BENCH_STAMP := $(VENV)/.bench-installed
 
 .PHONY: study test docs bench install clean
 
+# pip, upgraded, and the requirements: through uv where it installs (the same versions,
+# byte-compiled as pip does, which matters where PYTHONDONTWRITEBYTECODE is set: 19 s of CPU
+# and 11 s instead of pip's 26 s and 27 s, downloading and compiling on every core), else
+# through pip itself. uv reads no pip.conf: it takes the system's certificates
+# (UV_SYSTEM_CERTS; UV_NATIVE_TLS for older uv)
+PIP := $(BIN)/python -m pip install --quiet
+install_requirements = { $(PIP) uv && UV_SYSTEM_CERTS=1 UV_NATIVE_TLS=1 $(BIN)/python -m uv pip install \
+	--quiet --compile-bytecode --python $(BIN)/python --upgrade-package pip pip $(1); } \
+	|| { $(PIP) --upgrade pip && $(PIP) $(1); }
+
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[test]"
+	$(call install_requirements,-e ".[test]")
 	$(BIN)/python -m brakevib.precompile  # every kernel once, on every core (else on first use)
 	touch $(STAMP)
 
@@ -20,15 +29,16 @@ install: $(STAMP)
 study: $(STAMP)
 	$(BIN)/brakevib paper --out study
 
-# every core, one test file per worker (module fixtures are computed once); the browser
-# test's chromium is installed first where it is missing and may be
+# every core, one test file per worker (module fixtures are computed once), the slowest
+# files first (tests/conftest.py SLOWEST_FIRST; xdist would order them by their number of
+# tests); the browser test's chromium is installed first where it is missing and may be
 test: $(STAMP)
 	.ci/ensure-chromium
-	$(BIN)/python -m pytest -n auto --dist loadfile
+	$(BIN)/python -m pytest -n auto --dist loadfile --no-loadscope-reorder
 
 # the peers of the benchmarks (jax + diffrax); the benchmark skips diffrax where it does not install
 $(BENCH_STAMP): $(STAMP)
-	-$(BIN)/python -m pip install --quiet -e ".[bench]"
+	-$(call install_requirements,-e ".[bench]")
 	touch $(BENCH_STAMP)
 
 # performance figures (table + JSON in benchmarks/results/); never pass/fail
@@ -36,7 +46,7 @@ bench: $(BENCH_STAMP)
 	$(BIN)/python benchmarks/run.py --out benchmarks/results
 
 $(DOCS_STAMP): $(STAMP)
-	$(BIN)/python -m pip install --quiet -e ".[docs]"
+	$(call install_requirements,-e ".[docs]")
 	touch $(DOCS_STAMP)
 
 # fails on any warning (mkdocs --strict); the pages' examples run while it builds

@@ -4,6 +4,7 @@ solutions, a second integrator, conservation laws), never against the code's own
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 
 def _one_blas_kernel_set() -> None:
@@ -33,6 +34,28 @@ _one_blas_kernel_set()
 import pytest  # noqa: E402
 
 from brakevib import BrakeParameters  # noqa: E402
+
+SLOWEST_FIRST = (
+    "test_readme.py", "test_docs.py", "study/test_study.py", "test_record.py", "ensemble/test_ensemble_store.py",
+    "periodic/test_periodic_continuation.py", "explorer/test_explorer.py", "periodic/test_periodic_grazing_cubic.py",
+    "test_startup.py", "dynamics/test_lyapunov_hopf.py", "ensemble/test_ensemble_dask.py",
+    "ensemble/test_ensemble_orbits.py", "stability/test_stability_brake.py", "cli/test_cli_model.py",
+)  # fmt: skip
+"""The test files that take longest (5 to 75 s each in a 2-worker run), run first, in this
+order, and the others after them as collected: ``make test``'s workers (``--dist loadfile
+--no-loadscope-reorder``) take the files in this order, so that no long file starts last
+while the other worker has run out of files."""
+
+
+def pytest_collection_modifyitems(items):
+    here = Path(__file__).parent
+    rank = {name: i for i, name in enumerate(SLOWEST_FIRST)}
+
+    def key(item):
+        name = item.path.relative_to(here).as_posix() if item.path.is_relative_to(here) else ""
+        return rank.get(name, len(SLOWEST_FIRST))
+
+    items.sort(key=key)  # stable: in a file, and among the other files, the order stays
 
 
 @pytest.fixture
