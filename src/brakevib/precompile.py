@@ -51,6 +51,8 @@ ORDER = (
     (_ENSEMBLE, "brake_switching_ensemble"),
     (_ENSEMBLE, "brake_switching_tangent_ensemble"),
     (_ENSEMBLE, "generic_ensemble"),
+    ("brakevib.ensemble.matrix", "matrix_switching_ensemble"),  # after contact_ensemble: the switching step
+    ("brakevib.ensemble.matrix", "matrix_ensemble"),
 )
 """The ensemble kernels, the slowest (3 to 17 s of CPU time each, 90 of all kernels' 125),
 first and in this order (the others follow in the order of :data:`KERNEL_MODULES`): each
