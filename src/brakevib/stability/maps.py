@@ -6,9 +6,12 @@ the parameters as coordinates in user units. The stability boundary is not read 
 grid: along the first parameter, for every value of the second, each sign change of the
 largest real part is refined by Brent's method (:func:`~brakevib.stability.onset.refine_crossings`).
 
-A large system's points (and the rows of its boundary) are spread over threads (the
-eigenvalue solver releases the GIL); every point is computed alone as before, with the
-linear algebra on one thread per point, so the map does not depend on the split.
+A large system's map is computed row by row (:data:`STRUCTURED_DIMENSION`): where its
+Jacobian is affine in the first parameter with a slope of low rank, from one
+eigendecomposition a row (:mod:`.lowrank`), every point checked and the dense eigenvalues
+where a check fails. Its rows, or a large system's points, are spread over threads (the
+eigenvalue solver releases the GIL), with the linear algebra on one thread per task, so
+the map does not depend on the split.
 """
 
 from __future__ import annotations
@@ -21,8 +24,16 @@ import xarray as xr
 
 from .._version import __version__
 from ..errors import ParameterError
+from .lowrank import affine_family
 from .onset import refine_crossings
 from .problem import StabilityProblem
+
+STRUCTURED_DIMENSION = 64
+"""From this many states on, a map is computed row by row (one row: the first parameter
+over its values, the second fixed), each row through :mod:`.lowrank` where the Jacobian
+is affine in the first parameter with a slope of low rank (a matrix model's brake force):
+one eigendecomposition a row, every point checked, the dense eigenvalues where a check
+fails or the row is not of that form."""
 
 THREADED_DIMENSION = 64
 """From this many states on, a map's points are computed on every core (below, the
@@ -52,9 +63,51 @@ def _map(function, items, dimension: int) -> list:
 def _least_stable(J: np.ndarray) -> tuple[float, float, float]:
     """(largest real part, frequency [Hz] and damping ratio of that eigenvalue) of the
     Jacobian ``J`` (eigenvalues only, no vectors)."""
-    lam = np.linalg.eigvals(J)
+    return _least_stable_of(np.linalg.eigvals(J))
+
+
+def _least_stable_of(lam: np.ndarray) -> tuple[float, float, float]:
+    """:func:`_least_stable` from the eigenvalues ``lam``."""
     k = int(np.argmax(lam.real))
     return lam[k].real, abs(lam[k].imag) / (2 * math.pi), -lam[k].real / abs(lam[k]) if abs(lam[k]) > 0 else 0.0
+
+
+def _structured_row(problem: StabilityProblem, name1: str, values1: np.ndarray, fixed: dict, trace: bool,
+                    rtol: float) -> tuple[list, list | None]:  # fmt: skip
+    """The least stable modes of one row of a large system's map (``name1`` over
+    ``values1``, ``fixed`` the second parameter) and, with ``trace``, its crossings: from
+    the row's :class:`~brakevib.stability.lowrank.AffineFamily` where the Jacobian is
+    affine in ``name1`` with a slope of low rank (every point checked, the dense
+    eigenvalues where a check fails), else the dense eigenvalues point by point."""
+
+    def jacobian(a: float) -> np.ndarray:
+        return problem.linearise({**fixed, name1: a})[0]
+
+    family = affine_family(jacobian, values1)
+
+    def spectrum(a: float, start: np.ndarray | None) -> np.ndarray:
+        J = jacobian(a)
+        if family is not None:
+            lam = family.eigenvalues(a, J, family.start(a) if start is None else start)
+            if lam is not None:
+                return lam
+        return np.linalg.eigvals(J)
+
+    roots, z = [], None
+    for a in values1:
+        z = spectrum(float(a), z)
+        roots.append(z)
+    modes = [_least_stable_of(lam) for lam in roots]
+    if not trace:
+        return modes, None
+
+    def eigenvalues(x: float) -> np.ndarray:
+        return spectrum(x, roots[int(np.argmin(np.abs(values1 - x)))])
+
+    growth = np.array([m[0] for m in modes])
+    crossings = refine_crossings(problem, name1, values1, growth, fixed, rtol=rtol,
+                                 eigenvalues=None if family is None else eigenvalues)  # fmt: skip
+    return modes, crossings
 
 
 def stability_map(
@@ -89,10 +142,16 @@ def stability_map(
     shape = (values2.size, values1.size)
     dimension = problem.system.dimension
 
-    def point(ba):
-        return _least_stable(problem.linearise({name1: ba[1], name2: ba[0]})[0])
+    rows = None
+    if dimension >= STRUCTURED_DIMENSION:
+        rows = _map(lambda b: _structured_row(problem, name1, values1, {name2: b}, trace, rtol), values2, dimension)
+        modes = np.array([m for row in rows for m in row[0]], dtype=float)
+    else:
 
-    modes = np.array(_map(point, ((b, a) for b in values2 for a in values1), dimension), dtype=float)
+        def point(ba):
+            return _least_stable(problem.linearise({name1: ba[1], name2: ba[0]})[0])
+
+        modes = np.array(_map(point, ((b, a) for b in values2 for a in values1), dimension), dtype=float)
     max_real, frequency, damping = (modes[:, c].reshape(shape) for c in range(3))
 
     def coord(name, values):
@@ -116,8 +175,11 @@ def stability_map(
     }
     ds = xr.Dataset(data, coords=coords, attrs=attrs)
     if trace:
-        rows = _map(lambda jb: refine_crossings(problem, name1, values1, max_real[jb[0]], {name2: jb[1]}, rtol=rtol),
-                    enumerate(values2), dimension)  # fmt: skip
+        if rows is not None:
+            rows = [row[1] for row in rows]
+        else:
+            rows = _map(lambda jb: refine_crossings(problem, name1, values1, max_real[jb[0]], {name2: jb[1]}, rtol=rtol),
+                        enumerate(values2), dimension)  # fmt: skip
         count = max([len(r) for r in rows] + [1])
         boundary = np.full((values2.size, count), np.nan)
         boundary_frequency = np.full((values2.size, count), np.nan)

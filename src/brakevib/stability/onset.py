@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Mapping
+from typing import Callable, Mapping
 
 import numpy as np
 from scipy.optimize import brentq
@@ -78,12 +78,19 @@ def refine_crossings(
     fixed: Mapping[str, float] | None = None,
     *,
     rtol: float = 1e-10,
+    eigenvalues: Callable[[float], np.ndarray] | None = None,
 ) -> list[Crossing]:
     """The zeros of the largest real part between sign changes of ``growth`` (sampled on
-    ``grid``), each refined by Brent's method to ``rtol`` relative to the range."""
+    ``grid``), each refined by Brent's method to ``rtol`` relative to the range.
+
+    ``eigenvalues(x)``, if given, returns every eigenvalue of the Jacobian at ``name`` =
+    ``x`` (a cheaper way to the same numbers, e.g. a map row's
+    :class:`~brakevib.stability.lowrank.AffineFamily`); default the dense eigenvalues."""
     fixed = dict(fixed or {})
 
     def g(x: float) -> float:
+        if eigenvalues is not None:
+            return float(np.max(eigenvalues(x).real))
         return problem.max_real({**fixed, name: x})[0]
 
     out = []
@@ -93,8 +100,11 @@ def refine_crossings(
         if not (np.isfinite(ga) and np.isfinite(gb)) or (ga > 0) == (gb > 0):
             continue
         root = a if ga == 0 else brentq(g, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps)
-        J, _, _ = problem.linearise({**fixed, name: root})
-        lam = np.linalg.eigvals(J)
+        if eigenvalues is not None:
+            lam = eigenvalues(root)
+        else:
+            J, _, _ = problem.linearise({**fixed, name: root})
+            lam = np.linalg.eigvals(J)
         k = int(np.argmax(lam.real))
         out.append(Crossing(
             value=float(root),
