@@ -162,6 +162,25 @@ def test_friction_locks_two_disc_modes_into_squeal(system, reduced):
     assert np.all(growth[past, unstable] > 0) and np.all(growth[past, partner] < 0)
 
 
+def test_the_squeal_map_row_by_row_equals_the_dense_map(system, monkeypatch):
+    # along mu (constant friction) the Jacobian is affine with a slope of rank 4 (the
+    # contacts): one eigendecomposition a row (brakevib.stability.lowrank) and every point
+    # and boundary iterate checked, against the dense eigenvalues point by point
+    from brakevib.stability import stability_map
+    from brakevib.stability.problem import StabilityProblem
+
+    sys.path.insert(0, str(ROOT / "tests" / "stability"))
+    from stability_helpers import assert_maps_agree, count_answers, dense_map
+
+    problem = StabilityProblem(system)
+    k = fe.DiscBrake().contact_stiffness
+    args = (problem, ("mu_m", np.linspace(0.0, 0.6, 13)), ("contact_stiffness", [0.5 * k, k]))
+    answered = count_answers(monkeypatch)
+    structured = stability_map(*args)
+    assert answered["refused"] == 0 and answered["answered"] > 26
+    assert_maps_agree(problem, structured, dense_map(monkeypatch, *args), "mu_m", "contact_stiffness")
+
+
 def test_the_squeal_needs_the_friction_offset(reduced):
     # friction acts h/2 off the mid-plane: without the slope of w in the tangential
     # vectors it only drags the pads along, which feeds nothing back: no eigenvalue

@@ -92,7 +92,7 @@ class AffineFamily:
                 Q = 1.0 / (wa[:, None] - poles[None, :])
                 M = eye - s * (Q @ G).reshape(-1, r, r)
                 dM = s * ((Q * Q) @ G).reshape(-1, r, r)
-                logd = Q.sum(axis=1) + np.trace(np.linalg.solve(M, dM), axis1=1, axis2=2)
+                logd = Q.sum(axis=1) + _trace_solve(M, dM)
                 newton = 1.0 / logd
                 diff = wa[:, None] - w[None, :]
                 diff[np.arange(idx.size), idx] = np.inf
@@ -149,6 +149,21 @@ class AffineFamily:
         if z is None or not self.check(a, z, J):
             return None
         return z
+
+
+def _trace_solve(M: np.ndarray, dM: np.ndarray) -> np.ndarray:
+    """trace(M_k^-1 dM_k) for each k: d/dz log det M at each root; infinite where M_k is
+    singular (the root is exact: its Newton step is zero), NaN where M_k is not finite."""
+    try:
+        return np.trace(np.linalg.solve(M, dM), axis1=1, axis2=2)
+    except np.linalg.LinAlgError:
+        out = np.empty(M.shape[0], dtype=complex)
+        for k in range(M.shape[0]):
+            try:
+                out[k] = np.trace(np.linalg.solve(M[k], dM[k]))
+            except np.linalg.LinAlgError:
+                out[k] = np.inf if np.all(np.isfinite(M[k])) else np.nan
+        return out
 
 
 def _apart(w: np.ndarray, poles: np.ndarray) -> np.ndarray:
