@@ -85,24 +85,30 @@ def _structured_row(problem: StabilityProblem, name1: str, values1: np.ndarray, 
 
     family = affine_family(jacobian, values1)
 
-    def spectrum(a: float, start: np.ndarray | None) -> np.ndarray:
+    def spectrum(a: float, start: np.ndarray | None) -> tuple[np.ndarray, bool]:
+        """Every eigenvalue at ``a``, and whether the family gave them (root k continues
+        root k of ``start``) or the dense solver."""
         J = jacobian(a)
         if family is not None:
             lam = family.eigenvalues(a, J, family.start(a) if start is None else start)
             if lam is not None:
-                return lam
-        return np.linalg.eigvals(J)
+                return lam, True
+        return np.linalg.eigvals(J), False
 
-    roots, z = [], None
-    for a in values1:
-        z = spectrum(float(a), z)
-        roots.append(z)
+    roots, from_family = [], []
+    for i, a in enumerate(values1):
+        start = roots[-1] if roots else None
+        if i >= 2 and from_family[-1] and from_family[-2]:  # the secant through the last two
+            start = start + (a - values1[i - 1]) / (values1[i - 1] - values1[i - 2]) * (start - roots[-2])
+        lam, structured = spectrum(float(a), start)
+        roots.append(lam)
+        from_family.append(structured)
     modes = [_least_stable_of(lam) for lam in roots]
     if not trace:
         return modes, None
 
     def eigenvalues(x: float) -> np.ndarray:
-        return spectrum(x, roots[int(np.argmin(np.abs(values1 - x)))])
+        return spectrum(x, roots[int(np.argmin(np.abs(values1 - x)))])[0]
 
     growth = np.array([m[0] for m in modes])
     crossings = refine_crossings(problem, name1, values1, growth, fixed, rtol=rtol,
