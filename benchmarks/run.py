@@ -36,7 +36,9 @@ Measured, on the machine at hand:
     ``--only matrix-ensemble`` runs only this.
 13. complex eigenvalue analysis of a matrix model over a map: the 60 x 51 pressure-speed
     stability map of a 200-dof model with its boundary traced (``stability_map``), wall
-    and process CPU time (target < 30 s); ``--only matrix-cea`` runs only this.
+    and process CPU time (target < 30 s); two of its rows again, row by row
+    (``stability.lowrank``) and from the dense eigenvalues point by point: the ratio of CPU
+    times and how far apart they put the largest real part; ``--only matrix-cea`` runs only this.
 """
 
 from __future__ import annotations
@@ -315,6 +317,7 @@ def bench_matrix_cea(n_dofs: int = 200, pressures: int = 60, speeds: int = 51) -
     """The pressure-speed stability map (0.5-40 kN x 5-100 km/h) of an ``n_dofs`` matrix
     model with its boundary traced, on every core."""
     from brakevib.model import load_model
+    from brakevib.stability import maps
     from brakevib.stability.maps import stability_map
     from brakevib.stability.problem import StabilityProblem
 
@@ -324,9 +327,27 @@ def bench_matrix_cea(n_dofs: int = 200, pressures: int = 60, speeds: int = 51) -
     ds = stability_map(problem, ("pressure", np.linspace(500.0, 40000.0, pressures)),
                        ("speed", np.linspace(5.0, 100.0, speeds)))  # fmt: skip
     cpu, wall = time.process_time() - t, time.perf_counter() - w
+    # two rows (speeds 40 and 45 km/h, one per thread) again, and from the dense eigenvalues point by point
+    rows = {}
+    saved = maps.STRUCTURED_DIMENSION
+    for dense in (False, True):
+        maps.STRUCTURED_DIMENSION = 10**9 if dense else saved
+        try:
+            t = time.process_time()
+            rows[dense] = stability_map(problem, ("pressure", np.linspace(500.0, 40000.0, pressures)),
+                                        ("speed", [40.0, 45.0]))  # fmt: skip
+            rows[dense].attrs["cpu"] = time.process_time() - t
+        finally:
+            maps.STRUCTURED_DIMENSION = saved
+    structured, dense = rows[False], rows[True]
+    size = np.hypot(dense.max_real.values, 2 * np.pi * dense.frequency.values)
     return {"dofs": n_dofs, "points": pressures * speeds, "grid": [pressures, speeds], "threads": available_threads(),
             "wall_seconds": wall, "cpu_seconds": cpu, "cpu_seconds_per_point": cpu / (pressures * speeds),
-            "unstable_points": int(ds.unstable.sum()), "boundary_points": int(np.isfinite(ds.boundary.values).sum())}
+            "unstable_points": int(ds.unstable.sum()), "boundary_points": int(np.isfinite(ds.boundary.values).sum()),
+            "two_rows_cpu_seconds": structured.attrs["cpu"], "two_rows_dense_cpu_seconds": dense.attrs["cpu"],
+            "two_rows_speedup": dense.attrs["cpu"] / structured.attrs["cpu"],
+            "two_rows_max_relative_difference": float(np.max(np.abs(structured.max_real.values - dense.max_real.values)
+                                                             / size))}  # fmt: skip
 
 
 def report_matrix_cea(results: dict, quick: bool = False) -> None:
@@ -334,7 +355,10 @@ def report_matrix_cea(results: dict, quick: bool = False) -> None:
     print(f"\n13. stability map of a {mc['dofs']}-dof matrix model ({mc['grid'][0]} x {mc['grid'][1]} pressure-speed, "
           f"boundary traced, {mc['threads']} threads): {mc['wall_seconds']:.1f} s wall, {mc['cpu_seconds']:.1f} s CPU "
           f"({1e3 * mc['cpu_seconds_per_point']:.1f} ms CPU a point; target < 30 s); {mc['unstable_points']} unstable "
-          f"points, {mc['boundary_points']} boundary crossings")  # fmt: skip
+          f"points, {mc['boundary_points']} boundary crossings; two rows again: {mc['two_rows_cpu_seconds']:.2f} s CPU "
+          f"row by row (stability.lowrank) against {mc['two_rows_dense_cpu_seconds']:.2f} s from the dense eigenvalues "
+          f"({mc['two_rows_speedup']:.1f}x), largest real parts {mc['two_rows_max_relative_difference']:.1e} apart "
+          f"relative to the eigenvalue")  # fmt: skip
 
 
 def bifurcation_command(count: int = 201) -> list[str]:
