@@ -184,8 +184,11 @@ def stability_map(
         if rows is not None:
             rows = [row[1] for row in rows]
         else:
-            rows = _map(lambda jb: refine_crossings(problem, name1, values1, max_real[jb[0]], {name2: jb[1]}, rtol=rtol),
-                        enumerate(values2), dimension)  # fmt: skip
+
+            def crossings(jb):
+                return refine_crossings(problem, name1, values1, max_real[jb[0]], {name2: jb[1]}, rtol=rtol)
+
+            rows = _map(crossings, enumerate(values2), dimension)
         count = max([len(r) for r in rows] + [1])
         boundary = np.full((values2.size, count), np.nan)
         boundary_frequency = np.full((values2.size, count), np.nan)
