@@ -105,6 +105,16 @@ def test_pressure_map_equals_the_dense_map(problems, monkeypatch, answered):
     assert_maps_agree(problem, structured, dense_map(monkeypatch, *args), "pressure", "speed")
 
 
+def test_a_row_of_another_form_is_the_dense_map_bit_for_bit(problems, monkeypatch, answered):
+    # along the speed the cubic law's slope is not affine: no family, every point dense
+    args = (problems["cubic"], ("speed", np.linspace(5.0, 100.0, 5)), ("pressure", [4000.0, 8000.0]))
+    structured = stability_map(*args)
+    assert answered == {"answered": 0, "refused": 0}
+    dense = dense_map(monkeypatch, *args)
+    for name, var in dense.data_vars.items():
+        assert np.array_equal(structured[name].values, var.values, equal_nan=True), name
+
+
 def test_the_structure_is_found_from_the_numbers(problems):
     problem = problems["coulomb"]
 
