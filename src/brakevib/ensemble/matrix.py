@@ -31,14 +31,15 @@ L = K.L
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _derivative(T, D, TW, DW, p, lay, head, fr, w, structure, tangent):
-    """dz/dt of the block at ``T`` into ``D`` and, with ``tangent``, J(T) TW into ``DW``;
+def _derivative(ts, T, D, TW, DW, p, lay, head, fr, w, structure, tangent):
+    """dz/dt of the block at time ``ts`` and states ``T`` into ``D`` and, with ``tangent``,
+    J(T) TW into ``DW``;
     compiled once, called from every stage (inlined, the equations would be compiled once
     per call site)."""
     if tangent:
-        _lanes.lanes_tangent(T, TW, D, DW, p, lay, head, fr, w, structure)
+        _lanes.lanes_tangent(ts, T, TW, D, DW, p, lay, head, fr, w, structure)
     else:
-        _lanes.lanes_rhs(T, D, p, lay, head, fr, w, False)
+        _lanes.lanes_rhs(ts, T, D, p, lay, head, fr, w, False)
 
 
 @nb.njit(inline="always")
@@ -55,17 +56,18 @@ def _combine(x, sixth, k):
 
 
 @nb.njit(inline="always")
-def _signs_kept(vt, head, M, b, ok):
+def _signs_kept(vt, speeds, M, b, ok):
     """ok[j] &= every contact of lane ``j`` has vr = t . dq - v (``vt`` = t . dq, the
-    kernels' arithmetic) of its mode's sign."""
+    kernels' arithmetic; ``speeds[0, j]`` = the lane's v at the state's time) of its
+    mode's sign."""
     for c in range(M.shape[1]):
         for j in range(L):
-            ok[j] = ok[j] & (M[b, c, j] * (vt[c, j] - head[_lanes.SPEED, j]) > 0.0)
+            ok[j] = ok[j] & (M[b, c, j] * (vt[c, j] - speeds[0, j]) > 0.0)
 
 
 @nb.njit(inline="always")
-def _rk4(x, v, t, tw, ks, kw, dt, model, tangent, signs=None):
-    """One RK4 step of the block's states ``x`` (and, with ``tangent``, of their tangent
+def _rk4(time, x, v, t, tw, ks, kw, dt, model, tangent, signs=None):
+    """One RK4 step from ``time`` of the block's states ``x`` (and, with ``tangent``, of their tangent
     vectors ``v`` in the same stages, the Jacobian at each stage's state), in place: the
     stages of :func:`brakevib.integrate.rk4.rk4_step` and of ``generic_ensemble``'s
     tangent step. Flat rows of the states and of the stages ``ks``/``kw`` (4 rows);
@@ -77,11 +79,12 @@ def _rk4(x, v, t, tw, ks, kw, dt, model, tangent, signs=None):
     t[:] = x
     if tangent:
         tw[:] = v
-    for stage in range(4):
-        _derivative(t.reshape((dim, L)), ks[stage].reshape((dim, L)), tw.reshape((dim, L)),
+    for stage in range(4):  # at the stage times of rk4_step: t, t + dt/2, t + dt/2, t + dt
+        ts = time if stage == 0 else (time + dt if stage == 3 else time + half)
+        _derivative(ts, t.reshape((dim, L)), ks[stage].reshape((dim, L)), tw.reshape((dim, L)),
                     kw[stage].reshape((dim, L)), p, lay, head, fr, w, structure, tangent)  # fmt: skip
         if signs is not None:  # each stage's sliding velocities, as its right-hand side computed them
-            _signs_kept(w[6], head, signs[0], signs[1], signs[2])
+            _signs_kept(w[6], w[16], signs[0], signs[1], signs[2])
         if stage < 3:
             h = dt if stage == 2 else half
             _axpy(t, x, h, ks[stage])
@@ -170,14 +173,14 @@ def matrix_ensemble(Z, Zp, P, config, fconfig, normal, weights, obs, samples, ti
             if hermite:
                 for q in range(dim * L):
                     H[q] = Zs[q]
-            _rk4(Zs, Zn, T, TW, Ks, KW, dt, model, tangent)
+            _rk4(t, Zs, Zn, T, TW, Ks, KW, dt, model, tangent)
             if hermite:  # k1 is dz/dt at the step's start; one more right-hand side at its end
                 H[dim * L : 2 * dim * L] = Ks[0]
                 T2 = T.reshape((dim, L))
-                _derivative(X, T2, T2, T2, p, lay, head, fr, model[4], structure, False)
+                _derivative(t + dt, X, T2, T2, T2, p, lay, head, fr, model[4], structure, False)
                 H[2 * dim * L :] = T
             if neighbour:
-                _rk4(Zn, Zn, T, TW, Ks, KW, dt, model, False)
+                _rk4(t, Zn, Zn, T, TW, Ks, KW, dt, model, False)
             if stopped > 0:
                 for j in range(L):
                     if status[b * L + j] >= 0:
@@ -243,14 +246,14 @@ def matrix_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, n
                 kept[j] = sgn
                 for c in range(nc):
                     kept[j] = kept[j] and M[b, c, j] != STICK
-            _rk4(Zs, Zn, T, TW, Ks, KW, dt, model, False, (M, b, kept))
-            _lanes._contact_lanes(X, p, lay, head, fr, w, False)  # vr at the step's end
-            _signs_kept(w[6], head, M, b, kept)
+            _rk4(t, Zs, Zn, T, TW, Ks, KW, dt, model, False, (M, b, kept))
+            _lanes._contact_lanes(t + dt, X, p, lay, head, fr, w, False)  # vr at the step's end
+            _signs_kept(w[6], w[16], M, b, kept)
             if hermite:  # k1 is dz/dt at the step's start; one more right-hand side at its end
                 H[: dim * L] = S
                 H[dim * L : 2 * dim * L] = Ks[0]
                 T2 = T.reshape((dim, L))
-                _derivative(X, T2, T2, T2, p, lay, head, fr, w, structure, False)
+                _derivative(t + dt, X, T2, T2, T2, p, lay, head, fr, w, structure, False)
                 H[2 * dim * L :] = T
             redo = False
             for j in range(L):

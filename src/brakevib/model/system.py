@@ -259,6 +259,9 @@ class System:
     12. ``presets`` / ``formulations``: names ``build`` accepts, for help and errors.
     13. ``recorded``: what a run records beside its states (:class:`Recorded`: derived
         variables such as sliding velocities, facts such as a stop time, kinks in time).
+    14. ``energy``: its mechanical energy, ``(p, states (..., dimension)) -> (kinetic,
+        potential)`` [J], which the energy books of an event-driven run close with
+        (:func:`brakevib.stickslip.braking.energy_books`); None: no books.
     """
 
     name: str
@@ -295,6 +298,8 @@ class System:
     """Data the packed vector carries after its named parameters, which :meth:`pack`
     appends (a matrix model's matrices, :mod:`brakevib.model.matrix.layout`); None: the
     vector is the named parameters (:attr:`parameter_size`)."""
+    energy: Callable | None = field(default=None, repr=False)
+    """``(p, states) -> (kinetic, potential)`` [J] along states (..., dimension) (14)."""
 
     def __post_init__(self):
         if self.contacts is not None:  # the contacts describe this system

@@ -25,11 +25,10 @@ import xarray as xr
 from scipy.signal import spectrogram as _scipy_spectrogram
 
 from ..errors import ParameterError
-from ..model.brake import STATE_NAMES, mechanical_energy
 from ..model.friction import FrictionLaw
 from ..model.parameters import BrakeParameters
 from ..model.speed_profile import SpeedProfile
-from ..simulation import parameters_of, simulate
+from ..simulation import simulate
 
 
 def braking_stop(
@@ -65,22 +64,26 @@ def braking_stop(
                     perturbation=perturbation, deceleration=deceleration, rtol=rtol, atol=atol)  # fmt: skip
 
 
-def energy_books(ds: xr.Dataset) -> dict[str, float]:
-    """The energy books of an event-driven brake run [J] and their two residuals (module
-    doc): ``friction_work``, ``kinetic_change``, ``potential_change``, ``damper_work``,
-    ``pressure_work``, ``friction_heat``, ``drive_work``, ``residual`` (of the first
-    identity), ``residual_drive`` (of the second)."""
+def energy_books(ds: xr.Dataset, system=None) -> dict[str, float]:
+    """The energy books of an event-driven run [J] of ``system`` (default: the one the
+    run's attributes name) and their two residuals (module doc): ``friction_work``,
+    ``kinetic_change``, ``potential_change``, ``damper_work``, ``pressure_work``,
+    ``friction_heat``, ``drive_work``, ``residual`` (of the first identity),
+    ``residual_drive`` (of the second). The energies are the system's own
+    (:attr:`~brakevib.model.system.System.energy`)."""
+    from ..analysis.signal import _system_of, vector_of
+
     if "energy_books" not in ds.attrs or not ds.attrs["energy_books"]:
         raise ParameterError("the run has no energy books: they come with the event-driven treatment")
     books = ds.attrs["energy_books"]
     books = json.loads(books) if isinstance(books, str) else dict(books)  # as read back from NetCDF
-    params = parameters_of(ds)
-    ends = np.stack([ds[n].values[[0, -1]] for n in STATE_NAMES], axis=-1)
-    masses = np.array([params.m1, params.m1, params.m2, params.m2, params.m3, params.m3])
-    kinetic = 0.5 * np.sum(masses * ends[:, 6:] ** 2, axis=-1)
-    total = mechanical_energy(ends, params)
+    system = _system_of(ds, system)
+    if system.energy is None:
+        raise ParameterError(f"{system.name} has no mechanical energy to close energy books with")
+    ends = np.stack([ds[n].values[[0, -1]] for n in system.state_names], axis=-1)
+    kinetic, potential = system.energy(vector_of(ds, system), ends)
     d_kin = float(kinetic[1] - kinetic[0])
-    d_pot = float((total[1] - kinetic[1]) - (total[0] - kinetic[0]))
+    d_pot = float(potential[1] - potential[0])
     out = {
         "friction_work": books["friction_power"],
         "kinetic_change": d_kin,

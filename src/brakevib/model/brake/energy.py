@@ -68,3 +68,15 @@ def mechanical_energy(states: np.ndarray, params: BrakeParameters) -> np.ndarray
         P.k1 * x1**2 + P.k3 * x3**2 + P.k2x * x2**2 + P.k2y * y2**2 + P.k12 * (y1 - y2) ** 2 + P.k23 * (y2 - y3) ** 2
     )
     return kinetic + potential
+
+
+def kinetic_and_potential(p: np.ndarray, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(kinetic, potential) energy [J] along states (..., 12) at the packed ``p``: the
+    brake's :attr:`~brakevib.model.system.System.energy` (potential = total - kinetic of
+    :func:`mechanical_energy`)."""
+    from .system import parameters_of
+
+    params = parameters_of(p)
+    masses = np.array([params.m1, params.m1, params.m2, params.m2, params.m3, params.m3])
+    kinetic = 0.5 * np.sum(masses * states[..., 6:] ** 2, axis=-1)
+    return kinetic, mechanical_energy(states, params) - kinetic

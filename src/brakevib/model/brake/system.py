@@ -38,6 +38,7 @@ from .scalar import (
     steady_sliding,
     stop_time,
 )
+from .energy import kinetic_and_potential
 from .stick import BRAKE_CONTACTS
 
 _FIELDS = BrakeParameters.model_fields
@@ -193,5 +194,6 @@ BRAKE = System(
     presets=tuple(PRESETS),
     formulations=tuple(FORMULATIONS),
     recorded=recorded,
+    energy=kinetic_and_potential,
 )
 """The disc brake (MODEL.md) with every answer an algorithm may ask for."""

@@ -6,7 +6,7 @@ State z = [q (n), dq (n)]. THE arithmetic (the SIMD lanes reproduce it bit for b
     g_j  = sum_i n_j[i] q[i]        (s = 0.0; for i in 0..n-1: s += n_j[i] * q[i])
     dg_j = sum_i n_j[i] dq[i]       (same loop)
     N_j  = k_j g_j + c_j dg_j ;  unilateral: if N_j < 0: N_j = 0.0
-    vr_j = (sum_i t_j[i] dq[i]) - v
+    vr_j = (sum_i t_j[i] dq[i]) - v      (v = v(t): :func:`~.layout.sliding_speed`)
     mu_j = friction_coefficient(code_j, vr_j, mu_s, mu_m, alpha, beta, eps, delta_j)
            alpha = 1.5 (mu_s - mu_m) / v_m, beta = 0.5 (mu_s - mu_m) / v_m^3
     F_j  = mu_j N_j
@@ -32,7 +32,7 @@ import numba as nb
 
 from ..friction import friction_coefficient, friction_coefficient_slope
 from ..system import jacobian_kernel, rhs_kernel
-from .layout import EPS, PRESSURE, SPEED, contact_vectors, csr_row_product, dot, friction_parameters, offsets
+from .layout import EPS, PRESSURE, contact_vectors, csr_row_product, dot, friction_parameters, offsets, sliding_speed
 
 
 @nb.njit(cache=True, inline="always")
@@ -63,7 +63,8 @@ def structure_accelerations(p, z, n, V, SK, SC, dz):
 @rhs_kernel
 def matrix_rhs(t, z, p, dz):
     n, nc, T, V, SK, SC, SD = offsets(p)
-    v, eps = p[SPEED], p[EPS]
+    v, _ = sliding_speed(t, p, T)
+    eps = p[EPS]
     structure_accelerations(p, z, n, V, SK, SC, dz)
     for j in range(nc):
         N, mu, vr = contact_state(p, z, n, T, V, j, v, eps)
@@ -108,7 +109,8 @@ def add_contact_jacobian(p, n, V, j, N, mu, slope, k, c, J):
 @jacobian_kernel
 def matrix_jacobian(t, z, p, J):
     n, nc, T, V, SK, SC, SD = offsets(p)
-    v, eps = p[SPEED], p[EPS]
+    v, _ = sliding_speed(t, p, T)
+    eps = p[EPS]
     structure_jacobian(p, n, SK, SC, J)
     for j in range(nc):
         N, mu, vr = contact_state(p, z, n, T, V, j, v, eps)

@@ -132,11 +132,28 @@ def lane_constants(head, nc, fr):
 
 
 @nb.njit(inline="always")
-def _contact_lanes(X, p, lay, head, fr, w, slopes):
-    """Per contact and lane: N (``w[0]``), the friction force mu N (``w[1]``) and, with
-    ``slopes``, whether the contact acts (``w[2]``: 1.0/0.0) and N mu'(vr) (``w[3]``)."""
+def lane_speeds(t, head, speeds):
+    """``speeds[0, lane]`` = each lane's sliding speed v(t) from its own head: its speed,
+    or a braking stop at its deceleration (the head's last row) to rest, the arithmetic of
+    :func:`~.layout.sliding_speed`."""
+    last = head.shape[0] - 1
+    for j in range(L):
+        v, a = head[SPEED, j], head[last, j]
+        if a > 0.0:
+            v = v - a * t
+            if not v > 0.0:
+                v = 0.0
+        speeds[0, j] = v
+
+
+@nb.njit(inline="always")
+def _contact_lanes(t, X, p, lay, head, fr, w, slopes):
+    """Per contact and lane at time ``t``: N (``w[0]``), the friction force mu N
+    (``w[1]``) and, with ``slopes``, whether the contact acts (``w[2]``: 1.0/0.0) and N
+    mu'(vr) (``w[3]``); the lanes' sliding speeds v(t) in ``w[16]`` (:func:`lane_speeds`)."""
     n, nc, codes, unilateral, V = lay[:5]
-    g, dg, vt = w[4], w[5], w[6]
+    g, dg, vt, speeds = w[4], w[5], w[6], w[16]
+    lane_speeds(t, head, speeds)
     for c in range(nc):
         on = V + n * (1 + 4 * c)
         ot = on + n
@@ -153,7 +170,7 @@ def _contact_lanes(X, p, lay, head, fr, w, slopes):
             N = fr[c, 0, j] * g[c, j] + fr[c, 1, j] * dg[c, j]
             if one_sided and N < 0.0:
                 N = 0.0
-            vr = vt[c, j] - head[SPEED, j]
+            vr = vt[c, j] - speeds[0, j]
             mu = friction_coefficient(code, vr, fr[c, 2, j], fr[c, 3, j], fr[c, 4, j], fr[c, 5, j], head[EPS, j],
                                       fr[c, 6, j])  # fmt: skip
             w[0][c, j] = N
@@ -166,14 +183,15 @@ def _contact_lanes(X, p, lay, head, fr, w, slopes):
 
 
 @nb.njit(inline="always")
-def lanes_rhs(X, D, p, lay, head, fr, w, slopes):
-    """dz/dt of the block's lanes at states ``X`` into ``D`` (both ``[state, lane]``);
+def lanes_rhs(t, X, D, p, lay, head, fr, w, slopes):
+    """dz/dt of the block's lanes at time ``t`` and states ``X`` into ``D`` (both
+    ``[state, lane]``);
     ``p``: the model's packed vector (its tail is read), ``lay``: :func:`block_layout`,
     ``head``/``fr``: the lanes' head and :func:`lane_constants`, ``w``: :func:`lane_work`;
     with ``slopes``, the contacts' terms of the Jacobian too (for :func:`lanes_tangent`)."""
     n, nc, V = lay[0], lay[1], lay[4]
     (kptr, kidx, kdat), (cptr, cidx, cdat) = lay[5], lay[6]
-    _contact_lanes(X, p, lay, head, fr, w, slopes)
+    _contact_lanes(t, X, p, lay, head, fr, w, slopes)
     N, F, a, b, tmp = w[0], w[1], w[12], w[13], w[15]
     for i in range(n):
         lanes_copy(D, i, X, n + i)
@@ -198,8 +216,9 @@ def lanes_rhs(X, D, p, lay, head, fr, w, slopes):
 def lane_work(n, nc):
     """Work arrays of :func:`lanes_rhs` and :func:`lanes_tangent` (allocate once per block)."""
     rows = np.empty((12, nc, L))  # per contact and lane: N, F, acts, N mu', g, dg, t.dq, mu, the tangent's terms
+    # ... and last the lanes' sliding speeds v(t) (:func:`lane_speeds`)
     return (rows[0], rows[1], rows[2], rows[3], rows[4], rows[5], rows[6], rows[7], np.empty((1, L)), np.empty((1, L)),
-            rows[8], rows[9], np.empty((n, L)), np.empty((n, L)), rows[10], np.empty((1, L)))  # fmt: skip
+            rows[8], rows[9], np.empty((n, L)), np.empty((n, L)), rows[10], np.empty((1, L)), np.empty((1, L)))  # fmt: skip
 
 
 @nb.njit(inline="always")
@@ -244,13 +263,13 @@ def tangent_structure(p, lay):
 
 
 @nb.njit(inline="always")
-def lanes_tangent(X, W, D, DW, p, lay, head, fr, w, tangent):
-    """dz/dt into ``D`` (as :func:`lanes_rhs`) and J(X) W into ``DW``, each lane's
+def lanes_tangent(t, X, W, D, DW, p, lay, head, fr, w, tangent):
+    """dz/dt at time ``t`` into ``D`` (as :func:`lanes_rhs`) and J(X) W into ``DW``, each lane's
     Jacobian the scalar kernel's (PLAN: J = [[0, I], [Jq, Jdq]], Jq = -M^-1 K + sum_c
     (mu_c M^-1 t_c - M^-1 n_c) k_c n_c^T, Jdq = -M^-1 C + sum_c [(mu_c M^-1 t_c - M^-1
     n_c) c_c n_c^T + N_c mu'_c M^-1 t_c t_c^T], the contact terms where the contact
     acts), its rows summed over ``tangent`` (:func:`tangent_structure`)."""
-    lanes_rhs(X, D, p, lay, head, fr, w, True)
+    lanes_rhs(t, X, D, p, lay, head, fr, w, True)
     n, nc, V = lay[0], lay[1], lay[4]
     kdat, cdat = lay[5][2], lay[6][2]
     act, slope, mu, s, e, ck, cc, slm = w[2], w[3], w[7], w[8], w[9], w[10], w[11], w[14]

@@ -6,7 +6,9 @@ All float64; integers stored as floats::
 
     head: speed [m/s], pressure [N], friction_law (kernel code of contact 0, for records),
           eps [m/s], then per contact j (name s): k_s [N/m], c_s [N s/m], mu_s_s, mu_m_s,
-          v_m_s [m/s], delta_s [s/m]            (contact j's block starts at 4 + 6 j)
+          v_m_s [m/s], delta_s [s/m]            (contact j's block starts at 4 + 6 j),
+          last (index H - 1): deceleration [m/s^2] (a braking stop: v(t) = max(speed -
+          deceleration t, 0), :func:`sliding_speed`; 0: constant speed)
     tail, from T = H:
       T+0: n (dofs), T+1: nc (contacts)
       T+2+2j: friction kernel code of contact j (:mod:`brakevib.model.friction`: its law
@@ -40,7 +42,12 @@ def head_names(contact_names) -> tuple[str, ...]:
     """The named head of a model with these contacts (module docstring)."""
     return ("speed", "pressure", "friction_law", "eps") + tuple(
         f"{field}_{name}" for name in contact_names for field in CONTACT_FIELDS
-    )
+    ) + ("deceleration",)
+
+
+def deceleration_index(p: np.ndarray) -> int:
+    """Index of the deceleration in the packed vector ``p``: the head's last entry, H - 1."""
+    return int(p[-1]) - 1
 
 
 def _csr(matrix: np.ndarray) -> np.ndarray:
@@ -125,6 +132,20 @@ def offsets(p):
     SC = SK + 2 + n + 2 * int(p[SK])
     SD = SC + 2 + n + 2 * int(p[SC])
     return n, nc, T, V, SK, SC, SD
+
+
+@nb.njit(cache=True, inline="always")
+def sliding_speed(t, p, T):
+    """(v, dv/dt) of the sliding counterpart at time ``t`` [m/s, m/s^2] (``T`` from
+    :func:`offsets`): the speed, or a braking stop at the deceleration p[T - 1] to rest,
+    the arithmetic of the brake's :func:`~brakevib.model.brake.scalar.disc_speed`."""
+    v0, a = p[SPEED], p[T - 1]
+    if a > 0.0:
+        v = v0 - a * t
+        if v > 0.0:
+            return v, -a
+        return 0.0, 0.0
+    return v0, 0.0
 
 
 @nb.njit(cache=True, inline="always")

@@ -11,10 +11,11 @@ Contact j in mode
   the direction of its vr gives the sgn right-hand side and Jacobian bit for bit);
 * :data:`~brakevib.model.contacts.STICK`: F_j is the force that holds vr_j = t_j . dq - v
   at zero. With ddq = a + sum_{b in S} F_b Mt_b, where a holds the structure, the load,
-  every normal force and the sliding contacts' friction, d vr_a/dt = t_a . ddq = 0 (the
-  speed v is constant) for the set S of sticking contacts is the small dense system
+  every normal force and the sliding contacts' friction, d vr_a/dt = t_a . ddq - dv/dt = 0
+  (v = v(t), :func:`~.layout.sliding_speed`: dv/dt = -deceleration during a braking stop)
+  for the set S of sticking contacts is the small dense system
 
-      G F_S = -T_S a,     G_ab = t_a . M^-1 t_b = t_a . Mt_b,
+      G F_S = dv/dt - T_S a,     G_ab = t_a . M^-1 t_b = t_a . Mt_b,
 
   solved by Gaussian elimination with partial pivoting; its gradient dF_S/dz = -G^-1 R with
   R_a = t_a^T da/dz (:func:`_free_rows`). G is positive definite wherever the contacts'
@@ -28,7 +29,8 @@ the smooth Jacobian.
 
 The energy books (:func:`matrix_power`) are the brake's five integrands: friction power on
 the bodies sum_j F_j t_j . dq, damping power dq . C dq + the contacts' dissipation, the
-pressure power p l . dq, the friction heat -sum_j F_j vr_j and the drive power sum_j F_j v;
+pressure power p l . dq, the friction heat -sum_j F_j vr_j and the drive power sum_j F_j v
+(v = v(t) in a braking stop);
 with the mechanical energy E of :func:`mechanical_energy`, drive + pressure = heat +
 damping + dE/dt. The dissipation of contact j is (N_j - k_j g_j) dg_j for a bilateral
 contact (c_j dg_j^2) and (N_j - k_j max(g_j, 0)) dg_j for a unilateral one, whose spring
@@ -49,7 +51,8 @@ from ..friction import friction_coefficient_slope, sliding_friction, sliding_fri
 from ..system import rhs_kernel
 from .kernels import add_contact_jacobian, contact_state, structure_accelerations, structure_jacobian
 from .layout import (
-    EPS, PRESSURE, SPEED, contact_vectors, csr_row_product, dot, friction_parameters, load_start, offsets, unpack,
+    EPS, PRESSURE, contact_vectors, csr_row_product, dot, friction_parameters, load_start, offsets, sliding_speed,
+    unpack,
 )  # fmt: skip
 
 POWER_NAMES = ("friction_power", "damping_power", "pressure_power", "friction_heat", "drive_power")
@@ -89,10 +92,10 @@ def mode_slope(p, T, j, mode, vr, eps):
 
 
 @nb.njit(cache=True)
-def _free_accelerations(p, z, modes, n, nc, T, V, SK, SC, dz):
-    """dz/dt in ``modes`` without the stick forces (matrix_rhs's operations, the mode's mu);
-    returns how many contacts stick."""
-    v, eps = p[SPEED], p[EPS]
+def _free_accelerations(p, z, modes, n, nc, T, V, SK, SC, v, dz):
+    """dz/dt in ``modes`` at speed ``v`` without the stick forces (matrix_rhs's operations,
+    the mode's mu); returns how many contacts stick."""
+    eps = p[EPS]
     structure_accelerations(p, z, n, V, SK, SC, dz)
     stuck = 0
     for j in range(nc):
@@ -152,20 +155,23 @@ def _stuck(p, n, V, modes, count):
 
 
 @nb.njit(cache=True)
-def _stick_forces(p, n, V, idx, G, dz):
-    """The stick forces F_S (column 0 of the result): G F_S = -T_S a, a = ``dz[n:]``."""
+def _stick_forces(p, n, V, idx, G, dv, dz):
+    """The stick forces F_S (column 0 of the result): G F_S = dv/dt - T_S a, a = ``dz[n:]``,
+    ``dv`` = dv/dt."""
     F = np.empty((idx.size, 1))
     for a in range(idx.size):
         F[a, 0] = -dot(p, contact_vectors(n, V, idx[a])[1], n, dz, n)
+        if dv != 0.0:  # a braking stop's (at constant speed the operations of before)
+            F[a, 0] += dv
     _solve(G.copy(), F)
     return F
 
 
 @nb.njit(cache=True)
-def _free_rows(p, z, modes, n, nc, T, V, SK, SC, idx):
+def _free_rows(p, z, modes, n, nc, T, V, SK, SC, v, idx):
     """R (len(idx), 2n): R_a = t_a^T da/dz, a the accelerations without the stick forces
-    (:func:`_free_accelerations`), for the sticking contacts ``idx``."""
-    v, eps = p[SPEED], p[EPS]
+    (:func:`_free_accelerations`) at speed ``v``, for the sticking contacts ``idx``."""
+    eps = p[EPS]
     R = np.zeros((idx.size, 2 * n))
     for a in range(idx.size):
         ta = contact_vectors(n, V, idx[a])[1]
@@ -197,9 +203,9 @@ def _free_rows(p, z, modes, n, nc, T, V, SK, SC, idx):
 
 
 @nb.njit(cache=True)
-def _stick_gradients(p, z, modes, n, nc, T, V, SK, SC, idx, G):
-    """dF_S/dz (len(idx), 2n) = -G^-1 R (:func:`_free_rows`)."""
-    R = _free_rows(p, z, modes, n, nc, T, V, SK, SC, idx)
+def _stick_gradients(p, z, modes, n, nc, T, V, SK, SC, v, idx, G):
+    """dF_S/dz (len(idx), 2n) = -G^-1 R (:func:`_free_rows`; dv/dt does not depend on z)."""
+    R = _free_rows(p, z, modes, n, nc, T, V, SK, SC, v, idx)
     for a in range(R.shape[0]):
         for m in range(R.shape[1]):
             R[a, m] = -R[a, m]
@@ -208,12 +214,13 @@ def _stick_gradients(p, z, modes, n, nc, T, V, SK, SC, idx, G):
 
 
 @nb.njit(cache=True, inline="always")
-def _mode_rhs(p, z, modes, dz):
+def _mode_rhs(t, p, z, modes, dz):
     n, nc, T, V, SK, SC, SD = offsets(p)
-    stuck = _free_accelerations(p, z, modes, n, nc, T, V, SK, SC, dz)
+    v, dv = sliding_speed(t, p, T)
+    stuck = _free_accelerations(p, z, modes, n, nc, T, V, SK, SC, v, dz)
     if stuck:
         idx, G = _stuck(p, n, V, modes, stuck)
-        F = _stick_forces(p, n, V, idx, G, dz)
+        F = _stick_forces(p, n, V, idx, G, dv, dz)
         for a in range(stuck):
             mt = contact_vectors(n, V, idx[a])[3]
             for i in range(n):
@@ -221,18 +228,19 @@ def _mode_rhs(p, z, modes, dz):
 
 
 @nb.njit(cache=True)
-def _forces(p, z, modes, n, nc, T, V, SK, SC, F):
-    """F[j] = the friction force of every contact in ``modes`` (sticking: the stick force);
-    returns (the sticking contacts, their G), for gradients."""
-    v, eps = p[SPEED], p[EPS]
+def _forces(p, z, modes, n, nc, T, V, SK, SC, v, dv, F):
+    """F[j] = the friction force of every contact in ``modes`` at speed ``v`` (sticking:
+    the stick force, with dv/dt = ``dv``); returns (the sticking contacts, their G), for
+    gradients."""
+    eps = p[EPS]
     for j in range(nc):
         N, mu, vr = mode_contact(p, z, n, T, V, j, v, eps, modes[j])
         F[j] = mu * N
     dz = np.empty(2 * n)
-    stuck = _free_accelerations(p, z, modes, n, nc, T, V, SK, SC, dz)
+    stuck = _free_accelerations(p, z, modes, n, nc, T, V, SK, SC, v, dz)
     idx, G = _stuck(p, n, V, modes, stuck)
     if stuck:
-        FS = _stick_forces(p, n, V, idx, G, dz)
+        FS = _stick_forces(p, n, V, idx, G, dv, dz)
         for a in range(stuck):
             F[idx[a]] = FS[a, 0]
     return idx, G
@@ -240,7 +248,7 @@ def _forces(p, z, modes, n, nc, T, V, SK, SC, F):
 
 @mode_rhs_kernel
 def matrix_mode_rhs(t, z, p, modes, dz):
-    _mode_rhs(p, z, modes, dz)
+    _mode_rhs(t, p, z, modes, dz)
 
 
 @mode_jacobian_kernel
@@ -248,7 +256,8 @@ def matrix_mode_jacobian(t, z, p, modes, J):
     """J = [[0, I], [Jq, Jdq]]: matrix_jacobian's operations with the modes' mu and slope,
     plus Mt_b dF_b/dz for the sticking contacts b."""
     n, nc, T, V, SK, SC, SD = offsets(p)
-    v, eps = p[SPEED], p[EPS]
+    v, _ = sliding_speed(t, p, T)
+    eps = p[EPS]
     structure_jacobian(p, n, SK, SC, J)
     stuck = 0
     for j in range(nc):
@@ -261,7 +270,7 @@ def matrix_mode_jacobian(t, z, p, modes, J):
         add_contact_jacobian(p, n, V, j, N, mu, mode_slope(p, T, j, modes[j], vr, eps), k, c, J)
     if stuck:
         held, G = _stuck(p, n, V, modes, stuck)
-        dF = _stick_gradients(p, z, modes, n, nc, T, V, SK, SC, held, G)
+        dF = _stick_gradients(p, z, modes, n, nc, T, V, SK, SC, v, held, G)
         for a in range(stuck):
             mt = contact_vectors(n, V, held[a])[3]
             for i in range(n):
@@ -275,7 +284,8 @@ def matrix_mode_jacobian(t, z, p, modes, J):
 def matrix_contact(t, z, p, modes, out, grad):
     """Per contact j: (vr, F, mu_s N) and their gradients (:mod:`brakevib.model.contacts`)."""
     n, nc, T, V, SK, SC, SD = offsets(p)
-    v, eps = p[SPEED], p[EPS]
+    v, dv = sliding_speed(t, p, T)
+    eps = p[EPS]
     grad[:, :, :] = 0.0
     for j in range(nc):
         N, mu, vr = mode_contact(p, z, n, T, V, j, v, eps, modes[j])
@@ -301,10 +311,10 @@ def matrix_contact(t, z, p, modes, out, grad):
             stuck += 1
     if stuck:
         dz = np.empty(2 * n)
-        _free_accelerations(p, z, modes, n, nc, T, V, SK, SC, dz)
+        _free_accelerations(p, z, modes, n, nc, T, V, SK, SC, v, dz)
         held, G = _stuck(p, n, V, modes, stuck)
-        F = _stick_forces(p, n, V, held, G, dz)
-        dF = _stick_gradients(p, z, modes, n, nc, T, V, SK, SC, held, G)
+        F = _stick_forces(p, n, V, held, G, dv, dz)
+        dF = _stick_gradients(p, z, modes, n, nc, T, V, SK, SC, v, held, G)
         for a in range(stuck):
             j = held[a]
             out[j, 1] = F[a, 0]
@@ -316,7 +326,7 @@ def matrix_contact(t, z, p, modes, out, grad):
 def matrix_velocities(t, z, p, vr):
     """vr of every contact [m/s], :func:`~.kernels.contact_state`'s arithmetic."""
     n, nc, T, V, SK, SC, SD = offsets(p)
-    v = p[SPEED]
+    v, _ = sliding_speed(t, p, T)
     for j in range(nc):
         vr[j] = dot(p, contact_vectors(n, V, j)[1], n, z, n) - v
 
@@ -325,9 +335,9 @@ def matrix_velocities(t, z, p, vr):
 def matrix_power(t, z, p, modes, out):
     """The integrands of the energy books [W] (:data:`POWER_NAMES`, module docstring)."""
     n, nc, T, V, SK, SC, SD = offsets(p)
-    v = p[SPEED]
+    v, dv = sliding_speed(t, p, T)
     F = np.empty(nc)
-    _forces(p, z, modes, n, nc, T, V, SK, SC, F)
+    _forces(p, z, modes, n, nc, T, V, SK, SC, v, dv, F)
     damping = 0.0
     for i in range(n):
         damping += z[n + i] * csr_row_product(p, SD, n, i, z, n)
@@ -373,6 +383,15 @@ def mechanical_energy(model, p: np.ndarray, states: np.ndarray) -> np.ndarray:
             g = np.maximum(g, 0.0)
         E = E + 0.5 * p[layout.CONTACT0 + layout.CONTACT_BLOCK * j + layout.K] * g * g
     return E
+
+
+def kinetic_and_potential(model, p: np.ndarray, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(kinetic dq . M dq / 2, potential) energy [J] along ``states`` (..., 2n): the
+    split of :func:`mechanical_energy` a matrix system's
+    :attr:`~brakevib.model.system.System.energy` gives."""
+    dq = states[..., model.n:]
+    kinetic = 0.5 * np.einsum("...i,ij,...j->...", dq, model.mass, dq)
+    return kinetic, mechanical_energy(model, p, states) - kinetic
 
 
 def check_modes(names: tuple[str, ...], p: np.ndarray) -> None:

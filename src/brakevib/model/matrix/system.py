@@ -4,7 +4,8 @@ algorithm asks of it, from the model's matrices.
 Quantities: ``speed`` (m/s, typed in km/h as the built-in brake's), ``pressure`` [N],
 per contact s ``k_s``, ``c_s``, ``mu_s_s``, ``mu_m_s``, ``v_m_s``, ``delta_s``, and the
 shared ``contact_stiffness``, ``contact_damping``, ``mu_s``, ``mu_m``, ``v_m``, ``delta``
-that set every contact at once. Each contact keeps the friction law of its file unless
+that set every contact at once; ``deceleration`` [m/s^2] (the build option of a braking
+stop, not a quantity, as the brake's: v(t) = max(speed - deceleration t, 0)). Each contact keeps the friction law of its file unless
 the run's :class:`~brakevib.model.friction.FrictionLaw` chose one
 (:attr:`~brakevib.model.friction.FrictionLaw.law_given`); the law's treatment (sgn or
 tanh; sgn under auto and event) and ``eps`` are the run's.
@@ -12,6 +13,7 @@ tanh; sgn under auto and event) and ``eps`` are the run's.
 
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 from typing import Mapping
@@ -25,7 +27,7 @@ from ..system import FastPath, Recorded, RunSettings, System
 from . import layout
 from .file import MatrixModel, read_model
 from .kernels import matrix_jacobian, matrix_rhs
-from .modes import matrix_contacts
+from .modes import kinetic_and_potential, matrix_contacts
 
 DEFAULT_EPS = 1e-3
 """The tanh treatment's eps [m/s] of a model's default vector (:class:`FrictionLaw`'s)."""
@@ -73,6 +75,7 @@ class _Matrix:
         head = [model.speed, model.pressure, float(codes[0]) if nc else 0.0, DEFAULT_EPS]
         for c in model.contacts:
             head += [c.k, c.c, c.mu_s, c.mu_m, c.v_m, c.delta]
+        head.append(0.0)  # deceleration: constant speed
         self.defaults = tuple(float(x) for x in head)
         self._scales: dict = {}
         self.system: System | None = None  # the System these answers belong to (model_system sets it)
@@ -82,13 +85,20 @@ class _Matrix:
 
     # -- 7: the parameter vector ----------------------------------------------------------
 
-    def build(self, values: Mapping[str, float], *, friction: FrictionLaw | str | None = None, **options) -> np.ndarray:
+    def build(self, values: Mapping[str, float], *, friction: FrictionLaw | str | None = None,
+              deceleration: float = 0.0, speed_profile=None, **options) -> np.ndarray:  # fmt: skip
         """The packed vector for ``values`` (SI, by quantity name) over the file's, under
-        the run's ``friction`` (module docstring)."""
+        the run's ``friction``; ``deceleration`` [m/s^2] > 0 makes it a braking stop from
+        its speed (module docstring)."""
         system = self.system
         given = sorted(k for k, v in options.items() if v is not None)
         if given:
             raise ParameterError(f"{given[0]}: not a choice of model {system.name!r}")
+        if speed_profile is not None:
+            raise ParameterError(f"--speed-profile: model {system.name!r} brakes at a constant rate only "
+                                 "(--deceleration), not along a speed profile")  # fmt: skip
+        if not (math.isfinite(deceleration) and deceleration >= 0):
+            raise ParameterError(f"deceleration = {deceleration!r}: must be a non-negative rate in m/s^2")
         law = FrictionLaw.named(friction) if isinstance(friction, str) else (friction or FrictionLaw())
         p = system.pack()
         p[layout.EPS] = law.eps
@@ -99,6 +109,7 @@ class _Matrix:
                 p[layout.CONTACT0 + layout.CONTACT_BLOCK * j + layout.DELTA] = law.delta
         if contacts:
             p[layout.LAW] = p[layout.code_index(p, 0)]
+        p[layout.deceleration_index(p)] = deceleration
         for name, value in values.items():
             quantity = system.quantity(name)
             for target in quantity.fields:
@@ -134,6 +145,8 @@ class _Matrix:
         (active set) until every closed contact presses and every open one is apart."""
         model = self.model
         p = np.asarray(p, dtype=float)
+        if p[layout.deceleration_index(p)] != 0:
+            raise ParameterError("deceleration > 0: a braking stop has no steady sliding to linearise about")
         mu0 = self.sliding_coefficients(p)
         k = np.array([p[layout.CONTACT0 + layout.CONTACT_BLOCK * j + layout.K] for j in range(mu0.size)])
         active = np.ones(mu0.size, dtype=bool)
@@ -222,16 +235,26 @@ class _Matrix:
                            summarised=model.dofs, atol=_round_down(1e-9 * scale))  # fmt: skip
 
     def recorded(self, p: np.ndarray) -> Recorded:
-        """The sliding velocities vr_NAME = t . dq - v of the contacts."""
+        """The sliding velocities vr_NAME = t . dq - v(t) of the contacts; a braking stop's
+        sliding speed v(t) (``disc_speed``, as the brake's), its stop time and the kink of
+        v(t) there (a breakpoint of the event-driven integrator)."""
         model = self.model
-        v = float(p[layout.SPEED])
+        p = np.asarray(p, dtype=float)
+        v0, a = float(p[layout.SPEED]), float(p[layout.deceleration_index(p)])
 
         def derived(t, states):
-            return {f"vr_{c.name}": (states[:, model.n:] @ c.tangential - v,
-                                     {"units": "m/s", "long_name": f"sliding velocity of contact {c.name}"})
-                    for c in model.contacts}  # fmt: skip
+            v = np.maximum(v0 - a * np.asarray(t, dtype=float), 0.0) if a > 0 else v0
+            out = {f"vr_{c.name}": (states[:, model.n:] @ c.tangential - v,
+                                    {"units": "m/s", "long_name": f"sliding velocity of contact {c.name}"})
+                   for c in model.contacts}  # fmt: skip
+            if a > 0:
+                out["disc_speed"] = (v, {"units": "m/s", "long_name": "sliding speed v of the braking stop"})
+            return out
 
-        return Recorded(derived, tuple(f"vr_{c.name}" for c in model.contacts))
+        if not a > 0:
+            return Recorded(derived, tuple(f"vr_{c.name}" for c in model.contacts))
+        stop = v0 / a
+        return Recorded(derived, tuple(f"vr_{c.name}" for c in model.contacts), {"stop_time_s": stop}, (stop,))
 
     # -- 6: quantities --------------------------------------------------------------------
 
@@ -254,7 +277,7 @@ class _Matrix:
         units = ["m/s", "N", "", "m/s"]
         for _ in self.model.contacts:
             units += [u for _, _, u, _, _ in _CONTACT_QUANTITIES]
-        return tuple(units)
+        return tuple(units + ["m/s**2"])
 
 
 def model_system(model: MatrixModel, origin: str = "") -> System:
@@ -292,6 +315,7 @@ def model_system(model: MatrixModel, origin: str = "") -> System:
         origin=origin,
         recorded=m.recorded,
         tail=m.tail,
+        energy=functools.partial(kinetic_and_potential, model),
     )
     m.system = system
     system = dataclasses.replace(system, run=m.run_settings(system))
