@@ -36,6 +36,8 @@ def trajectory_dataset(system: System, trajectory: Trajectory, attrs: dict | Non
         "sample_interval": trajectory.sample_interval,
         "brakevib_version": __version__,
     }
+    if system.origin:  # a model file or plugin: where get_system finds it again (analysis.signal)
+        meta["system_spec"] = system.spec
     meta.update(attrs or {})
     return xr.Dataset(data, coords={"time": time}, attrs=meta)
 

@@ -290,6 +290,49 @@ def test_simulate_event(in_process):
     same_response(a, b, rel=1e-6)
 
 
+@stick_modes
+def test_braking_stop(in_process, tmp_path):
+    """The tour's braking stop (README: ``--deceleration``, event-driven, a spectrogram),
+    shorter: from 20 km/h at 5 m/s^2 at rest at 1.11 s, on to 1.2 s. The model's v(t),
+    its kink at the stop (a breakpoint) and its stick forces with dv/dt give the brake's
+    stop time, transitions (the same step choices: equal), final state and energy books
+    (each to 1e-9 of itself); the model's books close by its own energy (the drive and
+    the pressure's work go to heat, dampers and the mechanical energy: measured residuals
+    2e-12 of the drive's work, 9e-11 of the largest book, as the brake's)."""
+    import xarray as xr
+
+    from brakevib.stickslip.braking import energy_books
+
+    args = ["simulate", "--speed", "20", "--deceleration", "5 m/s^2", "--pressure", "16000", "--friction-model",
+            "event", "-t", "1.2", "--json"]  # fmt: skip
+    a, b, _ = both(in_process, args, model=("-o", "stop.nc", "--spectrogram", "stop.png"), cwd=tmp_path)
+    assert a["stop_time_s"] == b["stop_time_s"] == pytest.approx(20 / 3.6 / 5, rel=1e-15)
+    assert a["transitions"] == b["transitions"] > 100  # stick-slip down to rest
+    close(list(a["final_state"].values()), list(b["final_state"].values()))
+    assert a["energy_books_j"].keys() == b["energy_books_j"].keys()
+    for name, value in a["energy_books_j"].items():
+        close(value, b["energy_books_j"][name])
+    assert (tmp_path / "stop.png").stat().st_size > 0
+    with xr.open_dataset(tmp_path / "stop.nc") as ds:
+        ds = ds.load()
+    assert ds.attrs["stop_time_s"] == b["stop_time_s"]
+    t = ds["time"].values
+    np.testing.assert_allclose(ds["disc_speed"].values, np.maximum(20 / 3.6 - 5.0 * t, 0.0), rtol=0, atol=1e-15)
+    after = t > b["stop_time_s"] + 0.01
+    assert np.max(np.abs(ds["vr_12"].values[after])) < 1e-9 and np.max(np.abs(ds["vr_23"].values[after])) < 1e-9
+    books = energy_books(ds)
+    assert abs(books["residual_drive"]) < 1e-9 * books["drive_work"]
+    scale = max(abs(books[k]) for k in ("friction_work", "kinetic_change", "damper_work", "potential_change"))
+    assert abs(books["residual"]) < 1e-9 * scale
+    assert books["friction_heat"] > 0 and books["damper_work"] > 0
+
+
+def test_speed_profile_refused(in_process, tmp_path):
+    (tmp_path / "profile.csv").write_text("t [s], v [km/h]\n0, 20\n1, 0\n")
+    r = in_process("simulate", "--model", MODEL, "--speed-profile", "profile.csv", cwd=tmp_path)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--speed-profile" in r.stderr, r.stderr
+
+
 # -- bad model files: one line, exit 2 ------------------------------------------------------
 
 PAPER = Path(MODEL).read_text()

@@ -17,7 +17,7 @@ from brakevib.ensemble import Reducer, run_ensemble
 from brakevib.integrate.rk4 import rk4_segment
 from brakevib.model.friction import COULOMB, COULOMB_TANH
 from brakevib.model.matrix import MatrixContact, MatrixModel, model_system
-from brakevib.model.matrix.layout import code_index, unpack
+from brakevib.model.matrix.layout import code_index, deceleration_index, unpack
 from brakevib.model.system import FastPath
 
 DT, STEPS = 2e-4, 1500
@@ -138,6 +138,61 @@ def test_auto_treatment_lanes_equal_the_switching_kernel_bit_for_bit(model):
     fast = run_ensemble(system, P, Z0, DT, 3000, reducer, switching=True, path="fast", threads=1)
     alone = run_ensemble(system, P, Z0, DT, 3000, reducer, switching=True, path="generic", threads=1)
     assert np.all(fast.status == -1) and np.any(fast.modes == 0)  # some contacts stick at the end
+    _same(fast, alone)
+
+
+def _braking(P):
+    """``P`` with each trajectory in a braking stop at its own deceleration (0 for the
+    first: constant speed); most come to rest inside the run, at different steps."""
+    P = P.copy()
+    P[:, deceleration_index(P[0])] = np.linspace(0.0, 40.0, P.shape[0])
+    return P
+
+
+@pytest.mark.parametrize("reducer", [
+    Reducer(samples="maxima", coordinate=1, capacity=20, transient=300, observables=((1, -1, 0, 0, 0, 0, 0, 2),)),
+    Reducer(lyapunov_every=10, lyapunov_blocks=2, transient=200, lyapunov_method="tangent"),
+], ids=["maxima", "tangent"])  # fmt: skip
+def test_braking_stops_lanes_equal_one_at_a_time_runs_bit_for_bit(model, reducer):
+    """Each lane's sliding speed v(t) from its own deceleration at the stage times of RK4
+    (before, at and after its stop): bit for bit the scalar right-hand side's, and the
+    final states those of rk4_segment (which passes the step times to the kernel)."""
+    system, P, Z0 = model
+    P = _braking(P)
+    fast = run_ensemble(system, P, Z0, DT, STEPS, reducer, path="fast", threads=1)
+    generic = run_ensemble(system, P, Z0, DT, STEPS, reducer, path="generic", threads=1)
+    assert np.all(fast.status == -1)
+    _same(fast, generic)
+    z = Z0[5].copy()
+    assert rk4_segment(system.rhs, z, np.ascontiguousarray(P[5]), 0.0, DT, 1, STEPS, np.empty((1, z.size)),
+                       1e3) == -1  # fmt: skip
+    assert np.array_equal(_bits(fast.final_state[5]), _bits(z))
+    steady = run_ensemble(system, P - _decelerations(P), Z0, DT, STEPS, reducer, path="fast", threads=1)
+    moved = np.any(steady.final_state != fast.final_state, axis=1)
+    assert not moved[0] and np.all(moved[1:])  # the lanes read their own deceleration
+
+
+def _decelerations(P):
+    """Only the deceleration entries of ``P`` (to take them away)."""
+    D = np.zeros_like(P)
+    D[:, deceleration_index(P[0])] = P[:, deceleration_index(P[0])]
+    return D
+
+
+def test_slowing_lanes_auto_treatment_equal_the_switching_kernel_bit_for_bit(model):
+    """Stick-slip while the speed falls (each lane its own deceleration, none at rest yet):
+    the SIMD sgn step's sign checks at each stage's v(t) and the switching step elsewhere
+    are ``contact_ensemble``'s runs of each trajectory."""
+    system, P, Z0 = model
+    P = P.copy()
+    P[:, 0] = np.linspace(0.02, 0.5, 11)
+    P[:, 1] = np.abs(P[:, 1]) + 50.0
+    P[:, code_index(P[0], 1)] = COULOMB
+    P[:, deceleration_index(P[0])] = 0.9 * P[:, 0] / (3000 * DT)  # 90 % of the speed lost by the end
+    reducer = Reducer(samples="maxima", coordinate=0, capacity=20, transient=500)
+    fast = run_ensemble(system, P, Z0, DT, 3000, reducer, switching=True, path="fast", threads=1)
+    alone = run_ensemble(system, P, Z0, DT, 3000, reducer, switching=True, path="generic", threads=1)
+    assert np.all(fast.status == -1) and np.any(fast.modes == 0)
     _same(fast, alone)
 
 
