@@ -36,8 +36,8 @@ def _pick(cli_value, config: dict, key: str, default):
                    "20000 Hz, belt 100 Hz, otherwise every step]")
 @friction_options
 @click.option("--deceleration", default=None,
-              help="braking stop (a system with a deceleration parameter, the brake): the disc speed falls from "
-                   "--speed to rest at this rate; m/s^2 unless a unit is given")
+              help="braking stop (a system with a deceleration parameter: the brake, a model file): the sliding "
+                   "speed falls from --speed to rest at this rate; m/s^2 unless a unit is given")
 @click.option("--speed-profile", type=click.Path(path_type=Path), default=None,
               help="braking stop along a given disc speed (as --deceleration): CSV with a header 't [s], v [km/h]' "
                    "(or v [m/s]) and one knot per row, piecewise linear between them; its speed at t = 0 is the "

@@ -218,7 +218,8 @@ def lane_work(n, nc):
     rows = np.empty((12, nc, L))  # per contact and lane: N, F, acts, N mu', g, dg, t.dq, mu, the tangent's terms
     # ... and last the lanes' sliding speeds v(t) (:func:`lane_speeds`)
     return (rows[0], rows[1], rows[2], rows[3], rows[4], rows[5], rows[6], rows[7], np.empty((1, L)), np.empty((1, L)),
-            rows[8], rows[9], np.empty((n, L)), np.empty((n, L)), rows[10], np.empty((1, L)), np.empty((1, L)))  # fmt: skip
+            rows[8], rows[9], np.empty((n, L)), np.empty((n, L)), rows[10], np.empty((1, L)),
+            np.empty((1, L)))  # fmt: skip
 
 
 @nb.njit(inline="always")

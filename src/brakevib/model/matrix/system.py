@@ -5,8 +5,9 @@ Quantities: ``speed`` (m/s, typed in km/h as the built-in brake's), ``pressure``
 per contact s ``k_s``, ``c_s``, ``mu_s_s``, ``mu_m_s``, ``v_m_s``, ``delta_s``, and the
 shared ``contact_stiffness``, ``contact_damping``, ``mu_s``, ``mu_m``, ``v_m``, ``delta``
 that set every contact at once; ``deceleration`` [m/s^2] (the build option of a braking
-stop, not a quantity, as the brake's: v(t) = max(speed - deceleration t, 0)). Each contact keeps the friction law of its file unless
-the run's :class:`~brakevib.model.friction.FrictionLaw` chose one
+stop, not a quantity, as the brake's: v(t) = max(speed - deceleration t, 0)). Each
+contact keeps the friction law of its file unless the run's
+:class:`~brakevib.model.friction.FrictionLaw` chose one
 (:attr:`~brakevib.model.friction.FrictionLaw.law_given`); the law's treatment (sgn or
 tanh; sgn under auto and event) and ``eps`` are the run's.
 """
