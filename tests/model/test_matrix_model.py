@@ -5,6 +5,7 @@ Hoffmann's two-DOF mode-coupling oscillator against its closed form."""
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 
@@ -120,6 +121,41 @@ def test_rhs_jacobian_and_steady_sliding_equal_the_built_in_brake(brake, paper, 
         terms = np.abs(Jb) @ np.abs(z) + np.abs(fb)  # the size of the terms each entry sums (0 at steady sliding)
         assert np.all(np.abs(f - fb) <= 1e-12 * terms)
         np.testing.assert_allclose(system.jac(0.0, z, p), Jb, rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize("t", [0.3, 1.0, 2.0])
+def test_a_braking_stop_equals_the_built_in_brakes_in_every_kernel(brake, paper, t):
+    """At 5 m/s and 5 m/s^2 (at rest at 1 s): before, at and after the stop, the
+    right-hand side, the Jacobian, every mode's right-hand side (the stick forces hold
+    d vr/dt = t . ddq - dv/dt = 0), contact values and energy integrands are the brake's."""
+    p = paper.vector({"speed": 5.0, "pressure": 16000.0}, friction=FrictionLaw.of("cubic", "event"),
+                     deceleration=5.0)  # fmt: skip
+    pb = brake.vector({"speed": 5.0, "pressure": 16000.0}, friction=FrictionLaw.of("cubic", "event"),
+                      deceleration=5.0)  # fmt: skip
+    assert paper.record(p).attrs == brake.record(pb).attrs == {"stop_time_s": 1.0}
+    assert paper.record(p).breakpoints == brake.record(pb).breakpoints == (1.0,)
+    z_eq = brake.steady_state(brake.vector({"speed": 5.0, "pressure": 16000.0}))
+    ours, theirs = paper.contacts, brake.contacts
+    for z in _states(z_eq, 2):
+        np.testing.assert_allclose(paper.f(t, z, p), brake.f(t, z, pb), rtol=1e-9, atol=1e-9 * np.max(np.abs(
+            brake.f(t, z, pb))))  # fmt: skip
+        np.testing.assert_allclose(paper.jac(t, z, p), brake.jac(t, z, pb), rtol=1e-12, atol=0)
+        for modes in itertools.product((-1, 0, 1), repeat=2):
+            modes = np.array(modes, dtype=np.int64)
+            results = []
+            for cs, q in ((ours, p), (theirs, pb)):
+                dz, power, out, grad = np.empty(12), np.empty(5), np.empty((2, 3)), np.empty((2, 3, 12))
+                cs.rhs(t, z, q, modes, dz)
+                cs.power(t, z, q, modes, power)
+                cs.contact(t, z, q, modes, out, grad)
+                results.append((dz, power, out))
+            for a, b in zip(*results):
+                np.testing.assert_allclose(a, b, rtol=0, atol=1e-9 * np.max(np.abs(b)))
+            if modes[0] == 0:  # contact 12 holds: its vr does not change
+                grad_vr = np.zeros(12)
+                grad_vr[6], grad_vr[8] = 1.0, -1.0
+                dv = -5.0 if t < 1.0 else 0.0
+                assert abs(grad_vr @ results[0][0] - dv) < 1e-9 * np.max(np.abs(results[0][0]))
 
 
 @pytest.mark.parametrize("speed_kmh", [10.0, 40.0, 80.0])
