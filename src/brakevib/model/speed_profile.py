@@ -20,10 +20,24 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numba as nb
 import numpy as np
 
 from ..errors import ParameterError
 from ..units import to_si
+
+
+@nb.njit(cache=True, inline="always")
+def braking_speed(t, v0, a):
+    """(v, dv/dt) at time ``t`` [m/s, m/s^2] of a speed ``v0`` that falls at the
+    deceleration ``a`` to rest (a braking stop: v = max(v0 - a t, 0)); ``a`` = 0: ``v0``
+    held. The brake's disc speed and a matrix model's sliding speed."""
+    if a > 0.0:
+        v = v0 - a * t
+        if v > 0.0:
+            return v, -a
+        return 0.0, 0.0
+    return v0, 0.0
 
 
 @dataclass(frozen=True)

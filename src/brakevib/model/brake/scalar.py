@@ -11,7 +11,7 @@ import numpy as np
 from ...errors import ParameterError
 from ..friction import FrictionLaw, friction_coefficient, friction_coefficient_slope, sliding_friction, sliding_friction_slope
 from ..parameters import BrakeParameters
-from ..speed_profile import SpeedProfile
+from ..speed_profile import SpeedProfile, braking_speed
 from ..system import jacobian_kernel, pack_parameters, rhs_kernel
 
 CONSISTENT, PRINTED = 0, 1
@@ -69,13 +69,7 @@ def disc_speed(t, p):
     deceleration to rest, or the speed profile packed after the named parameters."""
     if p.size > PROFILE:
         return _profile_speed(t, p)
-    v0, a = p[SPEED], p[DECELERATION]
-    if a > 0.0:
-        v = v0 - a * t
-        if v > 0.0:
-            return v, -a
-        return 0.0, 0.0
-    return v0, 0.0
+    return braking_speed(t, p[SPEED], p[DECELERATION])
 
 
 @nb.njit(cache=True)

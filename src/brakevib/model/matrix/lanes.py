@@ -28,6 +28,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from ..friction import friction_coefficient, friction_coefficient_slope
+from ..speed_profile import braking_speed
 from ..system import LANES
 from .layout import EPS, PRESSURE, SPEED, friction_parameters, offsets
 
@@ -138,12 +139,7 @@ def lane_speeds(t, head, speeds):
     :func:`~.layout.sliding_speed`."""
     last = head.shape[0] - 1
     for j in range(L):
-        v, a = head[SPEED, j], head[last, j]
-        if a > 0.0:
-            v = v - a * t
-            if not v > 0.0:
-                v = 0.0
-        speeds[0, j] = v
+        speeds[0, j] = braking_speed(t, head[SPEED, j], head[last, j])[0]
 
 
 @nb.njit(inline="always")

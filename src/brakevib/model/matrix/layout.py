@@ -30,6 +30,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from ..speed_profile import braking_speed
+
 SPEED, PRESSURE, LAW, EPS = 0, 1, 2, 3
 CONTACT0, CONTACT_BLOCK = 4, 6
 K, C, MU_S, MU_M, V_M, DELTA = range(CONTACT_BLOCK)
@@ -139,13 +141,7 @@ def sliding_speed(t, p, T):
     """(v, dv/dt) of the sliding counterpart at time ``t`` [m/s, m/s^2] (``T`` from
     :func:`offsets`): the speed, or a braking stop at the deceleration p[T - 1] to rest,
     the arithmetic of the brake's :func:`~brakevib.model.brake.scalar.disc_speed`."""
-    v0, a = p[SPEED], p[T - 1]
-    if a > 0.0:
-        v = v0 - a * t
-        if v > 0.0:
-            return v, -a
-        return 0.0, 0.0
-    return v0, 0.0
+    return braking_speed(t, p[SPEED], p[T - 1])
 
 
 @nb.njit(cache=True, inline="always")
