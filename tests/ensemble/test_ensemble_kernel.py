@@ -309,12 +309,12 @@ def test_a_diverging_trajectory_is_flagged_and_leaves_its_neighbours_alone():
 def test_the_kernels_cache_is_dropped_for_every_module_whose_compiled_functions_they_inline():
     """numba's disk cache knows only kernel.py: its stamp covers the modules whose compiled
     functions the kernels reach (the brake's lanes and scalar equations, the friction
-    laws, the lanes' helpers, the orbit rules, the RK4 they call and the switching step of the
+    laws, a braking stop's speed, the lanes' helpers, the orbit rules, the RK4 they call and the switching step of the
     contact kernel), not the brake's
     descriptor (run settings) nor modules without compiled functions."""
     from brakevib.ensemble import kernel as K
 
     names = {(p.parent.name, p.name) for p in K._inlined_sources(vars(K))}
     assert names == {("brake", "lanes.py"), ("brake", "scalar.py"), ("brake", "stick.py"), ("model", "friction.py"),
-                     ("model", "system.py"), ("dynamics", "_kernels.py"), ("integrate", "rk4.py"),
+                     ("model", "speed_profile.py"), ("model", "system.py"), ("dynamics", "_kernels.py"), ("integrate", "rk4.py"),
                      ("integrate", "_switching_kernel.py"), ("integrate", "_event_kernel.py")}  # fmt: skip
