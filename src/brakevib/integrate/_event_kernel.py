@@ -233,6 +233,31 @@ def event_segment(rhs, jac, contact, power, y, n, k, p, modes, tcur, t_end, hcur
             rejected = True
             stats[1] += 1
             continue
+        # -- a contact that started the step sliding its own way from vr = 0 (just
+        # switched, s vr <= 0 to rounding, moving off: grad g . f > 0) and ends it back
+        # past vr = 0 turned inside the step (a short slip, near a grazing return): the
+        # step is halved until it ends with s vr > 0, so that the return is a crossing
+        for i in range(n):
+            z[i] = ynew[i]
+        _event_values(contact, t + h, z, p, modes, cout, cgrad, g_new)
+        back = False
+        fresh = False
+        for j in range(nc):
+            if modes[j] != STICK and modes[j] != SMOOTH and g_old[j] <= 0.0 and g_new[j] < 0.0:
+                if not fresh:  # the contact gradients at the step's start
+                    for i in range(n):
+                        z[i] = y[i]
+                    _event_values(contact, t, z, p, modes, cout, cgrad, g_mid)
+                    fresh = True
+                rate = 0.0
+                for i in range(n):
+                    rate += modes[j] * cgrad[j, 0, i] * K[0, i]
+                back |= rate > 0.0
+        if back:
+            h *= 0.5
+            rejected = True
+            stats[1] += 1
+            continue
         steps += 1
         stats[0] += 1
         factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / 8.0))
@@ -259,9 +284,6 @@ def event_segment(rhs, jac, contact, power, y, n, k, p, modes, tcur, t_end, hcur
                     acc += _D[r, j] * K[j, i]
                 Fd[3 + r, i] = h * acc
         # -- events: the earliest contact whose function crosses to <= 0 ----------------
-        for i in range(n):
-            z[i] = ynew[i]
-        _event_values(contact, t + h, z, p, modes, cout, cgrad, g_new)
         t_stop = t + h
         which = -1
         for j in range(nc):
