@@ -14,7 +14,7 @@ from brakevib.model.belt import BELT, BELT_CONTACTS
 from brakevib.model.brake import BRAKE, BRAKE_CONTACTS, pack
 from brakevib.model.contacts import SLIP_NEGATIVE, SLIP_POSITIVE, SMOOTH, STICK
 from brakevib.model.friction import FrictionLaw
-from brakevib.simulation import belt_vector, simulate
+from brakevib.simulation import belt_vector, simulate, simulate_system
 from brakevib.stickslip import integrate_events
 from brakevib.stickslip.cycle import final_cycle
 from brakevib.stickslip.reference import belt_cycle
@@ -101,6 +101,34 @@ def test_cli_reports_period_and_amplitude_of_the_final_cycle(reference, in_proce
     assert out["period_s"] == pytest.approx(reference.period, rel=1e-6)
     assert out["cycle_amplitude"] == pytest.approx(reference.amplitude, rel=1e-6)
     assert out["friction_law"] == "decaying" and out["friction_model"] == "event"
+
+
+@pytest.mark.parametrize("v", [3.1165, 3.1151902851273814])
+def test_short_slip_after_a_grazing_return_is_located(v):
+    """The damped belt near 3.116 m/s (c = 0.05) comes back to vr = 0 a hair beyond
+    |k q + c v| = mu_s N: its sliding reverses for a short slip of 2 eps / (k v) (eps =
+    |k q + c v| - mu_s N, the hold force rising at k v) and it sticks. The whole slip fits in
+    the step that starts it, which began at vr = 0 exactly: it was missed, the mass slid on
+    with vr < 0 in the reversed mode into the law's pole at vr = -1/delta and the run
+    failed (the continuation's branch landed on 3.11519...). The run follows the
+    switching engine's (fixed-step RK4, switches located in the step), and each short
+    slip lasts 2 eps / (k v) to the next order in eps."""
+    p = belt_vector(dict(m=1.0, k=1.0, c=0.05, N=1.0, mu_s=1.0, delta=3.0, belt_speed=v),
+                    FrictionLaw.of("decaying", "event"))  # fmt: skip
+    z0 = np.array([1.0 - 0.05 * v, v])  # the release point
+    run = integrate_events(BELT_CONTACTS, p, z0, 70.0, sample_interval=0.05)
+    kinds = [tr.kind for tr in run.transitions]
+    assert kinds[:3] == ["reversal", "stick", "slip"] and kinds.count("reversal") == 11
+    for a, b in zip(run.transitions, run.transitions[1:]):
+        if a.kind == "reversal":
+            assert a.after == (SLIP_POSITIVE,) and b.kind == "stick"
+            eps = abs(a.state[0] + 0.05 * v) - 1.0
+            assert 1e-5 < eps < 1e-3  # beyond the bound, well clear of HOLD_MARGIN
+            # measured: 0.3 eps to 0.6 eps off
+            assert abs((b.time - a.time) / (2.0 * eps / v) - 1.0) < eps
+    rk4 = simulate_system(BELT, p, z0, duration=70.0, dt=1e-3, sample_rate=20.0, switching=True)
+    assert np.allclose(rk4["time"].values, run.times, rtol=0, atol=1e-9)
+    assert np.abs(rk4["q"].values - run.states[:, 0]).max() < 1e-8  # measured 1.0e-9
 
 
 @pytest.mark.parametrize("args, culprit", [

@@ -139,6 +139,8 @@ def event_segment(rhs, jac, contact, power, y, n, k, p, modes, tcur, t_end, hcur
     g_old = np.empty(max(nc, 1))
     g_new = np.empty(max(nc, 1))
     g_mid = np.empty(max(nc, 1))
+    returning = np.zeros(max(nc, 1), dtype=np.bool_)
+    turning = True
     pw = np.empty(max(nq, 1))
     t = tcur[0]
     for i in range(n):
@@ -233,31 +235,43 @@ def event_segment(rhs, jac, contact, power, y, n, k, p, modes, tcur, t_end, hcur
             rejected = True
             stats[1] += 1
             continue
-        # -- a contact that started the step sliding its own way from vr = 0 (just
-        # switched, s vr <= 0 to rounding, moving off: grad g . f > 0) and ends it back
-        # past vr = 0 turned inside the step (a short slip, near a grazing return): the
-        # step is halved until it ends with s vr > 0, so that the return is a crossing
+        # -- a contact that started the step sliding its own way off vr = 0 (just
+        # switched: s vr <= 0 to rounding, grad g . f > 0) and ends it past vr = 0 again,
+        # heading on (grad g . f < 0), turned inside the step: a short slip that the step
+        # straddles (a return near grazing). The step is halved until it ends with s vr > 0,
+        # so that the return is a crossing; if that takes it down to the time resolution,
+        # the step is taken as it is for the rest of the segment.
         for i in range(n):
             z[i] = ynew[i]
         _event_values(contact, t + h, z, p, modes, cout, cgrad, g_new)
         back = False
-        fresh = False
-        for j in range(nc):
-            if modes[j] != STICK and modes[j] != SMOOTH and g_old[j] <= 0.0 and g_new[j] < 0.0:
-                if not fresh:  # the contact gradients at the step's start
+        if turning:
+            for j in range(nc):
+                returning[j] = False
+                if modes[j] != STICK and modes[j] != SMOOTH and g_old[j] <= 0.0 and g_new[j] < 0.0:
+                    rate = 0.0
                     for i in range(n):
-                        z[i] = y[i]
-                    _event_values(contact, t, z, p, modes, cout, cgrad, g_mid)
-                    fresh = True
-                rate = 0.0
-                for i in range(n):
-                    rate += modes[j] * cgrad[j, 0, i] * K[0, i]
-                back |= rate > 0.0
+                        rate += modes[j] * cgrad[j, 0, i] * K[12, i]
+                    returning[j] = rate < 0.0
+                    back |= returning[j]
         if back:
-            h *= 0.5
-            rejected = True
-            stats[1] += 1
-            continue
+            back = False
+            for i in range(n):
+                z[i] = y[i]
+            _event_values(contact, t, z, p, modes, cout, cgrad, g_mid)
+            for j in range(nc):
+                if returning[j]:
+                    rate = 0.0
+                    for i in range(n):
+                        rate += modes[j] * cgrad[j, 0, i] * K[0, i]
+                    back |= rate > 0.0
+        if back:
+            if 0.5 * h > 100.0 * np.finfo(np.float64).eps * max(abs(t), 1.0):
+                h *= 0.5
+                rejected = True
+                stats[1] += 1
+                continue
+            turning = False
         steps += 1
         stats[0] += 1
         factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / 8.0))
