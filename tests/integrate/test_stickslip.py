@@ -131,6 +131,27 @@ def test_short_slip_after_a_grazing_return_is_located(v):
     assert np.abs(rk4["q"].values - run.states[:, 0]).max() < 1e-8  # measured 1.0e-9
 
 
+@pytest.mark.parametrize("v", [3.1167003304376513, 3.116700329437651])
+def test_slip_below_rounding_at_grazing_sticks_at_once(v):
+    """Closer to grazing (eps ~ 1e-11 to 3e-10) the short slip peaks at eps^2 / (2 k v) ~
+    1e-20 m/s, below vr's rounding: no step, however short, ends with vr > 0. The mass
+    turned back at once and sticks (the event run failed, the switching engine slid on
+    into the pole and hung there). Both engines give the same run, and every reversal
+    ends in a stick before the force has moved on by 1e-6 mu_s N."""
+    p = belt_vector(dict(m=1.0, k=1.0, c=0.05, N=1.0, mu_s=1.0, delta=3.0, belt_speed=v),
+                    FrictionLaw.of("decaying", "event"))  # fmt: skip
+    z0 = np.array([1.0 - 0.05 * v, v])
+    run = integrate_events(BELT_CONTACTS, p, z0, 20.0, sample_interval=0.05)
+    tr = run.transitions
+    assert [x.kind for x in tr[:3]] == ["reversal", "stick", "slip"]
+    for a, b in zip(tr, tr[1:]):
+        if a.kind == "reversal":
+            assert abs(a.state[0] + 0.05 * v) - 1.0 < 1e-9 and b.kind == "stick"
+            assert (b.time - a.time) * v < 1e-6  # measured: up to 2.7e-7 s
+    rk4 = simulate_system(BELT, p, z0, duration=20.0, dt=1e-3, sample_rate=20.0, switching=True)
+    assert np.abs(rk4["q"].values - run.states[:, 0]).max() < 1e-8  # measured 1.0e-9
+
+
 @pytest.mark.parametrize("args, culprit", [
     (["--system", "belt", "--pressure", "4000"], "--pressure"),
     (["--system", "belt", "--set", "zeta=1"], "zeta"),

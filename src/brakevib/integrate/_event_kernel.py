@@ -33,7 +33,9 @@ _E5 = np.ascontiguousarray(_coefficients.E5, dtype=np.float64)
 _D = np.ascontiguousarray(_coefficients.D, dtype=np.float64)
 _GAUSS_X, _GAUSS_W = (np.ascontiguousarray(a) for a in np.polynomial.legendre.leggauss(5))
 
-REACHED_END, DIVERGED, STEP_UNDERFLOW, TOO_MANY_STEPS = -1, -2, -3, -4
+REACHED_END, DIVERGED, STEP_UNDERFLOW, TOO_MANY_STEPS, TURNED_BACK = -1, -2, -3, -4, -5
+"""Return codes of :func:`event_segment` besides a contact's index; TURNED_BACK - j: contact
+j, sliding off vr = 0, turned back to it at once (within the state's rounding)."""
 
 _SIGNATURE = types.int64(
     ModeRhsType, ModeJacobianType, ContactType, ModeRhsType,
@@ -116,7 +118,9 @@ def event_segment(rhs, jac, contact, power, y, n, k, p, modes, tcur, t_end, hcur
                   ext_t, ext_v, ext_count, bound, max_steps, stats):  # fmt: skip
     """Advance ``y`` (state, then k tangent vectors row-major) from ``tcur[0]`` with
     ``modes`` fixed; return REACHED_END at ``t_end``, the index of the contact whose event
-    function crossed zero first (``tcur``/``y`` then hold the crossing), or a failure code.
+    function crossed zero first (``tcur``/``y`` then hold the crossing), TURNED_BACK - j
+    (contact j, just set sliding off vr = 0, turned back at once: ``tcur``/``y`` hold the
+    step's start), or a failure code.
     ``hcur[0]`` is the step to try (<= 0: choose one); ``quad`` accumulates the integrals
     of ``power`` (its length says how many); ``stats`` counts steps, rejections, rhs calls.
     Where state ``vel_index`` crosses ``level`` (``direction`` +1 upwards, -1 downwards, 0
@@ -140,7 +144,6 @@ def event_segment(rhs, jac, contact, power, y, n, k, p, modes, tcur, t_end, hcur
     g_new = np.empty(max(nc, 1))
     g_mid = np.empty(max(nc, 1))
     returning = np.zeros(max(nc, 1), dtype=np.bool_)
-    turning = True
     pw = np.empty(max(nq, 1))
     t = tcur[0]
     for i in range(n):
@@ -236,42 +239,43 @@ def event_segment(rhs, jac, contact, power, y, n, k, p, modes, tcur, t_end, hcur
             stats[1] += 1
             continue
         # -- a contact that started the step sliding its own way off vr = 0 (just
-        # switched: s vr <= 0 to rounding, grad g . f > 0) and ends it past vr = 0 again,
-        # heading on (grad g . f < 0), turned inside the step: a short slip that the step
-        # straddles (a return near grazing). The step is halved until it ends with s vr > 0,
-        # so that the return is a crossing; if that takes it down to the time resolution,
-        # the step is taken as it is for the rest of the segment.
+        # switched: s vr <= 0 to rounding) and ends it past vr = 0 again, heading on
+        # (grad g . f < 0), turned inside the step: a short slip that the step straddles
+        # (a return near grazing). While it left at the start (grad g . f > 0) the step is
+        # halved until it ends with s vr > 0, so that the return is a crossing; if none
+        # does down to the time resolution (the slip is below the state's rounding), or it
+        # did not leave at all, the contact turned back at once: TURNED_BACK - j.
         for i in range(n):
             z[i] = ynew[i]
         _event_values(contact, t + h, z, p, modes, cout, cgrad, g_new)
-        back = False
-        if turning:
-            for j in range(nc):
-                returning[j] = False
-                if modes[j] != STICK and modes[j] != SMOOTH and g_old[j] <= 0.0 and g_new[j] < 0.0:
-                    rate = 0.0
-                    for i in range(n):
-                        rate += modes[j] * cgrad[j, 0, i] * K[12, i]
-                    returning[j] = rate < 0.0
-                    back |= returning[j]
-        if back:
-            back = False
+        back = -1
+        for j in range(nc):
+            returning[j] = False
+            if modes[j] != STICK and modes[j] != SMOOTH and g_old[j] <= 0.0 and g_new[j] < 0.0:
+                rate = 0.0
+                for i in range(n):
+                    rate += modes[j] * cgrad[j, 0, i] * K[12, i]
+                returning[j] = rate < 0.0
+                if returning[j] and back < 0:
+                    back = j
+        if back >= 0:
             for i in range(n):
                 z[i] = y[i]
             _event_values(contact, t, z, p, modes, cout, cgrad, g_mid)
+            leaving = False
             for j in range(nc):
                 if returning[j]:
                     rate = 0.0
                     for i in range(n):
                         rate += modes[j] * cgrad[j, 0, i] * K[0, i]
-                    back |= rate > 0.0
-        if back:
-            if 0.5 * h > 100.0 * np.finfo(np.float64).eps * max(abs(t), 1.0):
+                    leaving |= rate > 0.0
+            if leaving and 0.5 * h > 100.0 * np.finfo(np.float64).eps * max(abs(t), 1.0):
                 h *= 0.5
                 rejected = True
                 stats[1] += 1
                 continue
-            turning = False
+            tcur[0] = t
+            return TURNED_BACK - back
         steps += 1
         stats[0] += 1
         factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / 8.0))

@@ -149,14 +149,15 @@ def _holds(force, bound):
 
 
 @nb.njit(cache=True)
-def _settle(contact, t, z, p, modes, cout, cgrad):
-    """``event.settle_modes`` in place; False where no consistent modes exist."""
+def _settle(contact, t, z, p, modes, cout, cgrad, keep=-1):
+    """``event.settle_modes`` in place (contact ``keep`` stays stuck); False where no
+    consistent modes exist."""
     nc = modes.size
     for _ in range(2 * nc + 1):
         contact(t, z, p, modes, cout, cgrad)
         worst, excess = -1, 0.0
         for j in range(nc):
-            if modes[j] == STICK and not _holds(cout[j, 1], cout[j, 2]):
+            if j != keep and modes[j] == STICK and not _holds(cout[j, 1], cout[j, 2]):
                 e = abs(cout[j, 1]) - cout[j, 2]
                 if worst < 0 or e >= excess:  # Python's max of (excess, j): the last of equals
                     worst, excess = j, e
@@ -340,6 +341,54 @@ def _do_switch(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
 
 
 @nb.njit(cache=True)
+def _turn_back(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
+    """``event._turned_back``: sliding contact ``j``, set off from vr = 0, turned back to it
+    at once: it sticks (projected onto vr = 0, tangents jumped, recorded) and the other
+    sticking contacts are settled. Returns 0, INCONSISTENT where the force that holds it
+    is beyond mu_s N and rising, or ZENO."""
+    f, m = ws
+    cout, cgrad, dz, fa, fb = f[6], f[7], f[12], f[15], f[16]
+    new = m[0]
+    nc = modes.size
+    n = z.size
+    if chatter[1] > 0 and t - chatter[2] <= SIMULTANEOUS * max(abs(t), 1.0):
+        chatter[0] += 1
+        if chatter[0] > MAX_CHATTER:
+            return ZENO
+    else:
+        chatter[0] = 0
+    for i in range(nc):
+        new[i] = modes[i]
+    new[j] = STICK
+    contact(t, z, p, new, cout, cgrad)
+    gg = 0.0
+    for i in range(n):
+        gg += cgrad[j, 0, i] * cgrad[j, 0, i]
+    vr = cout[j, 0]
+    for i in range(n):
+        z[i] = z[i] - vr * cgrad[j, 0, i] / gg
+    contact(t, z, p, new, cout, cgrad)
+    rhs(t, z, p, new, dz)
+    rate = 0.0
+    for i in range(n):
+        rate += cgrad[j, 1, i] * dz[i]
+    if cout[j, 1] * rate > 0.0 and not _holds(cout[j, 1], cout[j, 2]):
+        return INCONSISTENT
+    if not _settle(contact, t, z, p, new, cout, cgrad, j):
+        return INCONSISTENT
+    if tangent:
+        _jump(rhs, contact, t, z, W, p, modes, new, j, cout, cgrad, fa, fb)
+    for i in range(nc):
+        if new[i] != modes[i]:
+            _record(rec, t, i, _kind(modes[i], new[i]), modes, new, z)
+    for i in range(nc):
+        modes[i] = new[i]
+    chatter[1] = 1
+    chatter[2] = t
+    return 0
+
+
+@nb.njit(cache=True)
 def _locate(rhs, jac, contact, t, z, W, p, modes, h, j, a, ga, b, gb, guess, ws):
     """The time after ``t`` at which contact ``j``'s event function, along RK4 sub-steps
     from ``z``, reaches <= 0 (Illinois between ``a`` (g > 0) and ``b`` (g <= 0), first
@@ -411,6 +460,7 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
     h = dt
     events = 0
     halved = 0
+    turned = -1
     part = False
     if not (known[0] != 0.0 and known[1] == t):
         _event_values(contact, ts, z, p, modes, cout0, cgrad0, g0)
@@ -432,14 +482,40 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
         if first < 0:
             # a contact that started this sub-step sliding its own way from vr = 0 (just
             # switched) and ends it back past vr = 0 turned inside: take the sub-step in
-            # parts, so that its return is a crossing from s vr > 0
+            # parts, so that its return is a crossing from s vr > 0. Where no part down to
+            # the time resolution ends with s vr > 0 (the slip is below the state's
+            # rounding) or the contact did not leave at all, and it heads on past vr = 0 at
+            # the sub-step's end, it turned back at once: it sticks (event._turned_back).
             back = False
+            turn = -1
             for j in range(nc):
                 if modes[j] != STICK and g0[j] <= 0.0 and g1[j] < 0.0:
-                    back |= _event_rate(cout0, cgrad0, modes, j, K[0]) > 0.0
-            if back and halved < MAX_HALVINGS:
+                    if _event_rate(cout0, cgrad0, modes, j, K[0]) > 0.0:
+                        if not back and halved == 0:
+                            rhs(ts + h, z1, p, modes, f1)
+                            turned = j if _event_rate(cout1, cgrad1, modes, j, f1) < 0.0 else -1
+                        back = True
+                    elif turn < 0:
+                        rhs(ts + h, z1, p, modes, f1)
+                        if _event_rate(cout1, cgrad1, modes, j, f1) < 0.0:
+                            turn = j
+            if back and halved < MAX_HALVINGS and (ts + 0.5 * h > ts or turned < 0):
                 h *= 0.5
                 halved += 1
+                continue
+            if back and halved > 0 and turned >= 0:
+                turn = turned
+            elif back:
+                turn = -1
+            if turn >= 0:
+                code = _turn_back(rhs, contact, ts, z, W, p, modes, turn, ws, rec, tangent, chatter)
+                if code < 0:
+                    return code
+                events += 1
+                if events > MAX_SWITCHES_PER_STEP:
+                    return ZENO
+                halved = 0
+                h = t_end - ts
                 continue
             _accept(z, z1, W, W1, tangent)
             if halved > 0:  # a part: go on from its end to the step's

@@ -94,14 +94,16 @@ def _holds(force: float, bound: float) -> bool:
     return force == 0.0 or abs(force) < bound * (1 - HOLD_MARGIN)
 
 
-def settle_modes(cs: ContactSystem, t: float, z: np.ndarray, p: np.ndarray, modes: np.ndarray) -> np.ndarray:
+def settle_modes(cs: ContactSystem, t: float, z: np.ndarray, p: np.ndarray, modes: np.ndarray,
+                 keep: int = -1) -> np.ndarray:  # fmt: skip
     """Modes in which every sticking contact can hold (|F| < mu_s N (1 - HOLD_MARGIN),
-    N > 0): the one that needs most beyond its bound is released first, until all hold."""
+    N > 0): the one that needs most beyond its bound is released first, until all hold
+    (contact ``keep`` stays stuck)."""
     modes = np.array(modes, dtype=np.int64)
     for _ in range(2 * cs.contacts + 1):
         out, _ = _contact_values(cs, t, z, p, modes)
         excess = [(abs(out[j, 1]) - out[j, 2], j) for j in range(cs.contacts)
-                  if modes[j] == STICK and not _holds(out[j, 1], out[j, 2])]  # fmt: skip
+                  if j != keep and modes[j] == STICK and not _holds(out[j, 1], out[j, 2])]  # fmt: skip
         if not excess:
             return modes
         _, j = max(excess)
@@ -175,6 +177,23 @@ def _arriving(cs: ContactSystem, t: float, z: np.ndarray, p: np.ndarray, modes: 
         if gap <= 0.0 or (rate < 0.0 and gap <= -rate * tau):
             found.append(i)
     return found
+
+
+def _turned_back(cs: ContactSystem, t: float, z: np.ndarray, p: np.ndarray, modes: np.ndarray, j: int):
+    """The modes and state where sliding contact ``j``, set off from vr = 0, turned back to
+    it at once (a slip too short for the state's rounding, at a grazing return, or none
+    at all: the force it needs a hair within mu_s N): it sticks, its force on its way back
+    within the bound; the other sticking contacts are settled."""
+    stuck = np.array(modes, dtype=np.int64)
+    stuck[j] = STICK
+    z = _project_on_stick(cs, t, z, p, stuck, j)
+    out, grad = _contact_values(cs, t, z, p, stuck)
+    dz = np.empty(cs.dimension)
+    cs.rhs(float(t), np.ascontiguousarray(z), p, stuck, dz)
+    if out[j, 1] * float(grad[j, 1] @ dz) > 0.0 and not _holds(out[j, 1], out[j, 2]):
+        raise DivergenceError(f"contact {cs.contact_names[j]!r} turned back to vr = 0 at once at t = {t:.12g} "
+                              "with the force that holds it beyond mu_s N and rising", time=t)  # fmt: skip
+    return settle_modes(cs, t, z, p, stuck, keep=j), z
 
 
 def _project_on_stick(cs: ContactSystem, t: float, z: np.ndarray, p: np.ndarray, modes: np.ndarray, j: int):
@@ -320,6 +339,18 @@ def integrate_events(
             hcur[0] = 0.0  # the new phase chooses its own first step
             if len(transitions) > max_transitions:
                 raise DivergenceError(f"more than {max_transitions} stick/slip transitions by t = {t:.6g}", time=t)
+        elif code <= _kernel.TURNED_BACK:
+            j = _kernel.TURNED_BACK - int(code)
+            new, z = _turned_back(cs, t, y[:n], p, current, j)
+            if k:
+                S = saltation_matrix(cs, t, z, p, current, new, j)
+                y[n:] = (S @ y[n:].reshape(n, k)).ravel()
+            y[:n] = z
+            for i in np.nonzero(new != current)[0]:
+                transitions.append(Transition(t, int(i), _kind(current[i], new[i]), tuple(current), tuple(new),
+                                              z.copy()))  # fmt: skip
+            current = new
+            hcur[0] = 0.0
         else:
             what = {_kernel.DIVERGED: f"a state left the box |z| <= {bound:g}",
                     _kernel.STEP_UNDERFLOW: "the step size fell below the time resolution",
