@@ -275,6 +275,30 @@ def _record(rec, t, j, kind, before, after, z):
 
 
 @nb.njit(cache=True)
+def _chatters(t, chatter):
+    """Count a switch at ``t`` in ``chatter`` (see :func:`switching_step`): True where more
+    than MAX_CHATTER came in a row without time advancing (Zeno)."""
+    if chatter[1] > 0 and t - chatter[2] <= SIMULTANEOUS * max(abs(t), 1.0):
+        chatter[0] += 1
+        return chatter[0] > MAX_CHATTER
+    chatter[0] = 0
+    return False
+
+
+@nb.njit(cache=True)
+def _project_on_stick(contact, t, z, p, modes, j, cout, cgrad):
+    """``event._project_on_stick`` in place: ``z`` put back on contact ``j``'s vr = 0."""
+    n = z.size
+    contact(t, z, p, modes, cout, cgrad)
+    gg = 0.0
+    for i in range(n):
+        gg += cgrad[j, 0, i] * cgrad[j, 0, i]
+    vr = cout[j, 0]
+    for i in range(n):
+        z[i] = z[i] - vr * cgrad[j, 0, i] / gg
+
+
+@nb.njit(cache=True)
 def _do_switch(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
     """The switches at ``t`` starting with contact ``j`` (the loop of
     ``event.integrate_events``): modes, projection, saltation, records. Returns 0 or a
@@ -284,12 +308,8 @@ def _do_switch(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
     new, queue, started, spare = m
     nc = modes.size
     n = z.size
-    if chatter[1] > 0 and t - chatter[2] <= SIMULTANEOUS * max(abs(t), 1.0):
-        chatter[0] += 1
-        if chatter[0] > MAX_CHATTER:
-            return ZENO
-    else:
-        chatter[0] = 0
+    if _chatters(t, chatter):
+        return ZENO
     for i in range(nc):
         started[i] = 0
     count = _arriving(rhs, contact, t, z, p, modes, j, cout, cgrad, dz, queue)
@@ -300,13 +320,7 @@ def _do_switch(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
         if kind == KIND_NONE:
             started[j] = 1  # decided at this instant (new = modes): not picked again by _crossed
         elif new[j] == STICK:
-            contact(t, z, p, new, cout, cgrad)
-            gg = 0.0
-            for i in range(n):
-                gg += cgrad[j, 0, i] * cgrad[j, 0, i]
-            vr = cout[j, 0]
-            for i in range(n):
-                z[i] = z[i] - vr * cgrad[j, 0, i] / gg
+            _project_on_stick(contact, t, z, p, new, j, cout, cgrad)
         if tangent and kind != KIND_NONE:
             _jump(rhs, contact, t, z, W, p, modes, new, j, cout, cgrad, fa, fb)
         if kind != KIND_NONE:
@@ -351,22 +365,12 @@ def _turn_back(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
     new = m[0]
     nc = modes.size
     n = z.size
-    if chatter[1] > 0 and t - chatter[2] <= SIMULTANEOUS * max(abs(t), 1.0):
-        chatter[0] += 1
-        if chatter[0] > MAX_CHATTER:
-            return ZENO
-    else:
-        chatter[0] = 0
+    if _chatters(t, chatter):
+        return ZENO
     for i in range(nc):
         new[i] = modes[i]
     new[j] = STICK
-    contact(t, z, p, new, cout, cgrad)
-    gg = 0.0
-    for i in range(n):
-        gg += cgrad[j, 0, i] * cgrad[j, 0, i]
-    vr = cout[j, 0]
-    for i in range(n):
-        z[i] = z[i] - vr * cgrad[j, 0, i] / gg
+    _project_on_stick(contact, t, z, p, new, j, cout, cgrad)
     contact(t, z, p, new, cout, cgrad)
     rhs(t, z, p, new, dz)
     rate = 0.0
@@ -507,52 +511,45 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
                 turn = turned
             elif back:
                 turn = -1
-            if turn >= 0:
-                code = _turn_back(rhs, contact, ts, z, W, p, modes, turn, ws, rec, tangent, chatter)
-                if code < 0:
-                    return code
-                events += 1
-                if events > MAX_SWITCHES_PER_STEP:
-                    return ZENO
-                halved = 0
-                h = t_end - ts
-                continue
-            _accept(z, z1, W, W1, tangent)
-            if halved > 0:  # a part: go on from its end to the step's
-                ts = ts + h
-                h = t_end - ts
-                halved = 0
-                part = True
-                continue
-            for j in range(nc):
-                g0[j] = g1[j]
-                for c in range(3):
-                    cout0[j, c] = cout1[j, c]
-                    for i in range(z.size):
-                        cgrad0[j, c, i] = cgrad1[j, c, i]
-            known[0] = 1.0
-            known[1] = ts + h
-            return events
-        # the earliest crossing: refine it, then make sure no other contact crossed before
-        g_end = g1[first]
-        j = first
-        b = _locate(rhs, jac, contact, ts, z, W, p, modes, h, j, 0.0, g0[j], h, g_end, when, ws)
-        for _ in range(nc):
-            _rk4(rhs, jac, ts, b, z, W, p, modes, K, tmp, z1, KW, tmpW, W1, J, False)
-            _event_values(contact, ts + b, z1, p, modes, cout1, cgrad1, g1)
-            other = -1
-            for i in range(nc):
-                if i != j and g0[i] > 0.0 and g1[i] <= 0.0:
-                    other = i
+            if turn < 0:
+                _accept(z, z1, W, W1, tangent)
+                if halved > 0:  # a part: go on from its end to the step's
+                    ts = ts + h
+                    h = t_end - ts
+                    halved = 0
+                    part = True
+                    continue
+                for j in range(nc):
+                    g0[j] = g1[j]
+                    for c in range(3):
+                        cout0[j, c] = cout1[j, c]
+                        for i in range(z.size):
+                            cgrad0[j, c, i] = cgrad1[j, c, i]
+                known[0] = 1.0
+                known[1] = ts + h
+                return events
+            code = _turn_back(rhs, contact, ts, z, W, p, modes, turn, ws, rec, tangent, chatter)
+        else:
+            # the earliest crossing: refine it, then make sure no other contact crossed before
+            g_end = g1[first]
+            j = first
+            b = _locate(rhs, jac, contact, ts, z, W, p, modes, h, j, 0.0, g0[j], h, g_end, when, ws)
+            for _ in range(nc):
+                _rk4(rhs, jac, ts, b, z, W, p, modes, K, tmp, z1, KW, tmpW, W1, J, False)
+                _event_values(contact, ts + b, z1, p, modes, cout1, cgrad1, g1)
+                other = -1
+                for i in range(nc):
+                    if i != j and g0[i] > 0.0 and g1[i] <= 0.0:
+                        other = i
+                        break
+                if other < 0:
                     break
-            if other < 0:
-                break
-            j = other
-            b = _locate(rhs, jac, contact, ts, z, W, p, modes, b, j, 0.0, g0[j], b, g1[j], 0.5 * b, ws)
-        _rk4(rhs, jac, ts, b, z, W, p, modes, K, tmp, z1, KW, tmpW, W1, J, tangent)
-        _accept(z, z1, W, W1, tangent)
-        ts = ts + b
-        code = _do_switch(rhs, contact, ts, z, W, p, modes, j, ws, rec, tangent, chatter)
+                j = other
+                b = _locate(rhs, jac, contact, ts, z, W, p, modes, b, j, 0.0, g0[j], b, g1[j], 0.5 * b, ws)
+            _rk4(rhs, jac, ts, b, z, W, p, modes, K, tmp, z1, KW, tmpW, W1, J, tangent)
+            _accept(z, z1, W, W1, tangent)
+            ts = ts + b
+            code = _do_switch(rhs, contact, ts, z, W, p, modes, j, ws, rec, tangent, chatter)
         if code < 0:
             return code
         events += 1
