@@ -9,7 +9,11 @@ zero, located by root finding on the step's interpolant:
   sliding reverses; a contact that reached vr = 0 only to rounding, just released, keeps
   its direction);
 * a sticking contact needs a force beyond mu_s N (mu_s N - |F| crosses zero): it slides,
-  in the direction opposite to that force (friction then pulls the way the force pushed).
+  in the direction opposite to that force (friction then pulls the way the force pushed);
+* a contact just set sliding off vr = 0 whose slip ends inside the step (a short slip at a
+  grazing return) has the step halved until the step ends mid-slip, so that the return is
+  located; where no step down to the time resolution does (the slip is below the state's
+  rounding), or it never left, it turned back at once and sticks (:func:`_turned_back`).
 
 After each transition every sticking contact is checked again (the other pad's switch can
 break it loose), the state is put back on vr = 0 for a contact that sticks, and tangent
