@@ -149,14 +149,15 @@ def _holds(force, bound):
 
 
 @nb.njit(cache=True)
-def _settle(contact, t, z, p, modes, cout, cgrad):
-    """``event.settle_modes`` in place; False where no consistent modes exist."""
+def _settle(contact, t, z, p, modes, cout, cgrad, keep=-1):
+    """``event.settle_modes`` in place (contact ``keep`` stays stuck); False where no
+    consistent modes exist."""
     nc = modes.size
     for _ in range(2 * nc + 1):
         contact(t, z, p, modes, cout, cgrad)
         worst, excess = -1, 0.0
         for j in range(nc):
-            if modes[j] == STICK and not _holds(cout[j, 1], cout[j, 2]):
+            if j != keep and modes[j] == STICK and not _holds(cout[j, 1], cout[j, 2]):
                 e = abs(cout[j, 1]) - cout[j, 2]
                 if worst < 0 or e >= excess:  # Python's max of (excess, j): the last of equals
                     worst, excess = j, e
@@ -274,6 +275,30 @@ def _record(rec, t, j, kind, before, after, z):
 
 
 @nb.njit(cache=True)
+def _chatters(t, chatter):
+    """Count a switch at ``t`` in ``chatter`` (see :func:`switching_step`): True where more
+    than MAX_CHATTER came in a row without time advancing (Zeno)."""
+    if chatter[1] > 0 and t - chatter[2] <= SIMULTANEOUS * max(abs(t), 1.0):
+        chatter[0] += 1
+        return chatter[0] > MAX_CHATTER
+    chatter[0] = 0
+    return False
+
+
+@nb.njit(cache=True)
+def _project_on_stick(contact, t, z, p, modes, j, cout, cgrad):
+    """``event._project_on_stick`` in place: ``z`` put back on contact ``j``'s vr = 0."""
+    n = z.size
+    contact(t, z, p, modes, cout, cgrad)
+    gg = 0.0
+    for i in range(n):
+        gg += cgrad[j, 0, i] * cgrad[j, 0, i]
+    vr = cout[j, 0]
+    for i in range(n):
+        z[i] = z[i] - vr * cgrad[j, 0, i] / gg
+
+
+@nb.njit(cache=True)
 def _do_switch(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
     """The switches at ``t`` starting with contact ``j`` (the loop of
     ``event.integrate_events``): modes, projection, saltation, records. Returns 0 or a
@@ -283,12 +308,8 @@ def _do_switch(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
     new, queue, started, spare = m
     nc = modes.size
     n = z.size
-    if chatter[1] > 0 and t - chatter[2] <= SIMULTANEOUS * max(abs(t), 1.0):
-        chatter[0] += 1
-        if chatter[0] > MAX_CHATTER:
-            return ZENO
-    else:
-        chatter[0] = 0
+    if _chatters(t, chatter):
+        return ZENO
     for i in range(nc):
         started[i] = 0
     count = _arriving(rhs, contact, t, z, p, modes, j, cout, cgrad, dz, queue)
@@ -299,13 +320,7 @@ def _do_switch(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
         if kind == KIND_NONE:
             started[j] = 1  # decided at this instant (new = modes): not picked again by _crossed
         elif new[j] == STICK:
-            contact(t, z, p, new, cout, cgrad)
-            gg = 0.0
-            for i in range(n):
-                gg += cgrad[j, 0, i] * cgrad[j, 0, i]
-            vr = cout[j, 0]
-            for i in range(n):
-                z[i] = z[i] - vr * cgrad[j, 0, i] / gg
+            _project_on_stick(contact, t, z, p, new, j, cout, cgrad)
         if tangent and kind != KIND_NONE:
             _jump(rhs, contact, t, z, W, p, modes, new, j, cout, cgrad, fa, fb)
         if kind != KIND_NONE:
@@ -334,6 +349,44 @@ def _do_switch(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
         if pending < 0:
             break
         j = pending
+    chatter[1] = 1
+    chatter[2] = t
+    return 0
+
+
+@nb.njit(cache=True)
+def _turn_back(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
+    """``event._turned_back``: sliding contact ``j``, set off from vr = 0, turned back to it
+    at once: it sticks (projected onto vr = 0, tangents jumped, recorded) and the other
+    sticking contacts are settled. Returns 0, INCONSISTENT where the force that holds it
+    is beyond mu_s N and rising, or ZENO."""
+    f, m = ws
+    cout, cgrad, dz, fa, fb = f[6], f[7], f[12], f[15], f[16]
+    new = m[0]
+    nc = modes.size
+    n = z.size
+    if _chatters(t, chatter):
+        return ZENO
+    for i in range(nc):
+        new[i] = modes[i]
+    new[j] = STICK
+    _project_on_stick(contact, t, z, p, new, j, cout, cgrad)
+    contact(t, z, p, new, cout, cgrad)
+    rhs(t, z, p, new, dz)
+    rate = 0.0
+    for i in range(n):
+        rate += cgrad[j, 1, i] * dz[i]
+    if cout[j, 1] * rate > 0.0 and not _holds(cout[j, 1], cout[j, 2]):
+        return INCONSISTENT
+    if not _settle(contact, t, z, p, new, cout, cgrad, j):
+        return INCONSISTENT
+    if tangent:
+        _jump(rhs, contact, t, z, W, p, modes, new, j, cout, cgrad, fa, fb)
+    for i in range(nc):
+        if new[i] != modes[i]:
+            _record(rec, t, i, _kind(modes[i], new[i]), modes, new, z)
+    for i in range(nc):
+        modes[i] = new[i]
     chatter[1] = 1
     chatter[2] = t
     return 0
@@ -411,6 +464,7 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
     h = dt
     events = 0
     halved = 0
+    turned = -1
     part = False
     if not (known[0] != 0.0 and known[1] == t):
         _event_values(contact, ts, z, p, modes, cout0, cgrad0, g0)
@@ -432,51 +486,70 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
         if first < 0:
             # a contact that started this sub-step sliding its own way from vr = 0 (just
             # switched) and ends it back past vr = 0 turned inside: take the sub-step in
-            # parts, so that its return is a crossing from s vr > 0
+            # parts, so that its return is a crossing from s vr > 0. Where no part down to
+            # the time resolution ends with s vr > 0 (the slip is below the state's
+            # rounding) or the contact did not leave at all, and it heads on past vr = 0 at
+            # the sub-step's end, it turned back at once: it sticks (event._turned_back).
             back = False
+            turn = -1
             for j in range(nc):
                 if modes[j] != STICK and g0[j] <= 0.0 and g1[j] < 0.0:
-                    back |= _event_rate(cout0, cgrad0, modes, j, K[0]) > 0.0
-            if back and halved < MAX_HALVINGS:
+                    if _event_rate(cout0, cgrad0, modes, j, K[0]) > 0.0:
+                        if not back and halved == 0:
+                            rhs(ts + h, z1, p, modes, f1)
+                            turned = j if _event_rate(cout1, cgrad1, modes, j, f1) < 0.0 else -1
+                        back = True
+                    elif turn < 0:
+                        rhs(ts + h, z1, p, modes, f1)
+                        if _event_rate(cout1, cgrad1, modes, j, f1) < 0.0:
+                            turn = j
+            if back and halved < MAX_HALVINGS and (ts + 0.5 * h > ts or turned < 0):
                 h *= 0.5
                 halved += 1
                 continue
-            _accept(z, z1, W, W1, tangent)
-            if halved > 0:  # a part: go on from its end to the step's
-                ts = ts + h
-                h = t_end - ts
-                halved = 0
-                part = True
-                continue
-            for j in range(nc):
-                g0[j] = g1[j]
-                for c in range(3):
-                    cout0[j, c] = cout1[j, c]
-                    for i in range(z.size):
-                        cgrad0[j, c, i] = cgrad1[j, c, i]
-            known[0] = 1.0
-            known[1] = ts + h
-            return events
-        # the earliest crossing: refine it, then make sure no other contact crossed before
-        g_end = g1[first]
-        j = first
-        b = _locate(rhs, jac, contact, ts, z, W, p, modes, h, j, 0.0, g0[j], h, g_end, when, ws)
-        for _ in range(nc):
-            _rk4(rhs, jac, ts, b, z, W, p, modes, K, tmp, z1, KW, tmpW, W1, J, False)
-            _event_values(contact, ts + b, z1, p, modes, cout1, cgrad1, g1)
-            other = -1
-            for i in range(nc):
-                if i != j and g0[i] > 0.0 and g1[i] <= 0.0:
-                    other = i
+            if back and halved > 0 and turned >= 0:
+                turn = turned
+            elif back:
+                turn = -1
+            if turn < 0:
+                _accept(z, z1, W, W1, tangent)
+                if halved > 0:  # a part: go on from its end to the step's
+                    ts = ts + h
+                    h = t_end - ts
+                    halved = 0
+                    part = True
+                    continue
+                for j in range(nc):
+                    g0[j] = g1[j]
+                    for c in range(3):
+                        cout0[j, c] = cout1[j, c]
+                        for i in range(z.size):
+                            cgrad0[j, c, i] = cgrad1[j, c, i]
+                known[0] = 1.0
+                known[1] = ts + h
+                return events
+            code = _turn_back(rhs, contact, ts, z, W, p, modes, turn, ws, rec, tangent, chatter)
+        else:
+            # the earliest crossing: refine it, then make sure no other contact crossed before
+            g_end = g1[first]
+            j = first
+            b = _locate(rhs, jac, contact, ts, z, W, p, modes, h, j, 0.0, g0[j], h, g_end, when, ws)
+            for _ in range(nc):
+                _rk4(rhs, jac, ts, b, z, W, p, modes, K, tmp, z1, KW, tmpW, W1, J, False)
+                _event_values(contact, ts + b, z1, p, modes, cout1, cgrad1, g1)
+                other = -1
+                for i in range(nc):
+                    if i != j and g0[i] > 0.0 and g1[i] <= 0.0:
+                        other = i
+                        break
+                if other < 0:
                     break
-            if other < 0:
-                break
-            j = other
-            b = _locate(rhs, jac, contact, ts, z, W, p, modes, b, j, 0.0, g0[j], b, g1[j], 0.5 * b, ws)
-        _rk4(rhs, jac, ts, b, z, W, p, modes, K, tmp, z1, KW, tmpW, W1, J, tangent)
-        _accept(z, z1, W, W1, tangent)
-        ts = ts + b
-        code = _do_switch(rhs, contact, ts, z, W, p, modes, j, ws, rec, tangent, chatter)
+                j = other
+                b = _locate(rhs, jac, contact, ts, z, W, p, modes, b, j, 0.0, g0[j], b, g1[j], 0.5 * b, ws)
+            _rk4(rhs, jac, ts, b, z, W, p, modes, K, tmp, z1, KW, tmpW, W1, J, tangent)
+            _accept(z, z1, W, W1, tangent)
+            ts = ts + b
+            code = _do_switch(rhs, contact, ts, z, W, p, modes, j, ws, rec, tangent, chatter)
         if code < 0:
             return code
         events += 1
