@@ -38,10 +38,11 @@ from .event import HOLD_MARGIN, MAX_CHATTER, SIMULTANEOUS
 KIND_STICK, KIND_SLIP, KIND_REVERSAL, KIND_NONE = 0, 1, 2, 3
 """Codes of the switch kinds (``Transition.kind`` ``stick``, ``slip``, ``reversal``;
 ``KIND_NONE``: the contact keeps its mode, no switch)."""
-FINISHED, FLUSH, DIVERGED, ZENO, INCONSISTENT, NOT_FINITE = 0, 1, -2, -5, -6, -7
+FINISHED, FLUSH, DIVERGED, ZENO, INCONSISTENT, NOT_FINITE, STALLED = 0, 1, -2, -5, -6, -7, -8
 """Return codes of :func:`switching_segment` (and, negative, of :func:`switching_step`)."""
 MAX_SWITCHES_PER_STEP = 256
-"""Switch events inside one step beyond which the run is called Zeno."""
+"""Switch events inside one step beyond which the run is called Zeno; also the most parts
+a step is taken in (beyond them, or where a part no longer advances the time, STALLED)."""
 MAX_HALVINGS = 60
 """Halvings of a sub-step in which a contact that just started sliding turns back to
 vr = 0 (beyond them the sub-step is taken whole)."""
@@ -399,7 +400,9 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
     advancing, whether one happened, the time of the last. ``start``
     (:func:`start_values`): the event values at the start, if known (set ``start[3][0]``
     to 0 when ``z`` or ``modes`` changed in between). Returns the number of switch events
-    in the step, or ZENO / INCONSISTENT."""
+    in the step, or ZENO / INCONSISTENT / STALLED (a step that cannot go on: the loop
+    here makes at most (2 MAX_SWITCHES_PER_STEP + 2) (MAX_HALVINGS + 1) trials: at most
+    that many switch events and parts, each after at most MAX_HALVINGS halvings)."""
     f, _ = ws
     K, tmp, z1, KW, tmpW, W1 = f[0], f[1], f[2], f[3], f[4], f[5]
     cout1, cgrad1, g1, f1, J = f[8], f[9], f[11], f[12], f[14]
@@ -411,6 +414,7 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
     h = dt
     events = 0
     halved = 0
+    parts = 0
     part = False
     if not (known[0] != 0.0 and known[1] == t):
         _event_values(contact, ts, z, p, modes, cout0, cgrad0, g0)
@@ -441,8 +445,11 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
                 h *= 0.5
                 halved += 1
                 continue
+            if halved > 0 and not (ts + h > ts and parts < MAX_SWITCHES_PER_STEP):
+                return STALLED  # the parts no longer advance the time: every loop here is bounded
             _accept(z, z1, W, W1, tangent)
             if halved > 0:  # a part: go on from its end to the step's
+                parts += 1
                 ts = ts + h
                 h = t_end - ts
                 halved = 0

@@ -187,5 +187,6 @@ def _failure(code: int, t: float, bound: float) -> str:
     what = {_kernel.DIVERGED: f"a state left the box |z| <= {bound:g}",
             _kernel.ZENO: "stick-slip chatter: the switches accumulate (Zeno)",
             _kernel.INCONSISTENT: "no consistent stick/slip modes",
-            _kernel.NOT_FINITE: "a tangent vector is no longer finite"}[code]  # fmt: skip
+            _kernel.NOT_FINITE: "a tangent vector is no longer finite",
+            _kernel.STALLED: "its parts no longer advance the time (a contact slides against its mode)"}[code]  # fmt: skip
     return f"the switching RK4 run failed in the step from t = {t:.9g}: {what}"
