@@ -785,13 +785,15 @@ def generic_ensemble(rhs, jac, Z, Zp, P, config, fconfig, normal, weights, obs, 
 
 @nb.njit(inline="always")
 def _lane_switching_step(rhs, jac, contact, src, dst, row, P, M, b, j, t, dt, V, ws, rec, chatter, start, hermite, H,
-                         lane):  # fmt: skip
+                         lane, B):  # fmt: skip
     """Lane ``j``'s switching step (:func:`brakevib.integrate._switching_kernel.switching_step`)
     from its state in the rows of ``src`` into rows ``row ...`` of ``dst``, its modes in
     ``M``, its tangent vector ``V``, its ``chatter`` and ``start`` records
     (:func:`~brakevib.integrate._switching_kernel.start_values`, as tuples of rows for the
     lanes); with ``hermite``, dz/dt at both ends into ``H``.
-    ``lane``: work arrays (parameters, modes, state, dz/dt). Returns the step's code."""
+    ``lane``: work arrays (parameters, modes, state, dz/dt); ``B[block, :, lane]``: its
+    kinks of the right-hand side in t (:func:`~brakevib.integrate._switching_kernel.kinked_step`).
+    Returns the step's code."""
     par, modes, y, f = lane
     n = y.size
     for i in range(par.size):
@@ -804,8 +806,8 @@ def _lane_switching_step(rhs, jac, contact, src, dst, row, P, M, b, j, t, dt, V,
         rhs(t, y, par, modes, f)
         for i in range(n):
             H[(n + i) * L + j] = f[i]
-    code = _switching.switching_step(rhs, jac, contact, t, dt, y, V, par, modes, ws, rec, chatter[j],
-                                     (start[0][j], start[1][j], start[2][j], start[3][j]))  # fmt: skip
+    code = _switching.kinked_step(rhs, jac, contact, t, dt, y, V, par, modes, ws, rec, chatter[j],
+                                  (start[0][j], start[1][j], start[2][j], start[3][j]), B[b, :, j])  # fmt: skip
     for i in range(n):
         dst[(row + i) * L + j] = y[i]
     for i in range(modes.size):
@@ -818,11 +820,11 @@ def _lane_switching_step(rhs, jac, contact, src, dst, row, P, M, b, j, t, dt, V,
 
 
 _CONTACT_SIGNATURE = types.void(ModeRhsType, ModeJacobianType, ContactType, types.int64[:, :, ::1],
-                                *_ENSEMBLE_SIGNATURE.args)  # fmt: skip
+                                types.float64[:, :, ::1], *_ENSEMBLE_SIGNATURE.args)  # fmt: skip
 
 
 @compiled_on_first_use(_CONTACT_SIGNATURE, nogil=True)
-def contact_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R,
+def contact_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R,
                      lyap, status):  # fmt: skip
     """An ensemble of a system with contacts under the ``auto`` treatment: each trajectory
     stepped by :func:`brakevib.integrate._switching_kernel.switching_step` (RK4 with its
@@ -872,7 +874,7 @@ def contact_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, normal, we
                     for i in range(n):
                         H[i * L + j] = Zs[i * L + j]
                 code = _lane_switching_step(rhs, jac, contact, Zs, Zs, 0, P, M, b, j, t, dt, V, ws, rec, chatter, start,
-                                            hermite, H, (par, modes, y, f0))  # fmt: skip
+                                            hermite, H, (par, modes, y, f0), B)  # fmt: skip
                 if tangent:
                     for i in range(n):
                         Zn[i * L + j] = V[i, 0]
@@ -962,7 +964,7 @@ def _lane_held_step(S, W, Pl, M, b, j, t, dt, hermite, H, work):
 
 
 @compiled_on_first_use(_CONTACT_SIGNATURE, nogil=True, error_model="numpy")
-def brake_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times,
+def brake_switching_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times,
                              counts, R, lyap, status):  # fmt: skip
     """:func:`contact_ensemble` for the brake (its mode kernels ``rhs``, ``jac``,
     ``contact``), bit for bit, faster: each step runs the block's SIMD sgn step
@@ -1017,7 +1019,8 @@ def brake_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, no
             _slid_with_sgn(W, S, M, b, t, dt, kept)
             redo = 0
             for j in range(L):
-                kept[j] = kept[j] or status[b * L + j] >= 0
+                near = _switching.kink_near(B[b, :, j], t, dt)  # split at its kink: the switching step
+                kept[j] = (kept[j] and not near) or status[b * L + j] >= 0
                 redo += 0 if kept[j] else 1
                 if kept[j]:
                     start[3][j, 0] = 0.0
@@ -1031,12 +1034,13 @@ def brake_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, no
                 for j in range(L):
                     if kept[j]:
                         continue
-                    if (M[b, 0, j] == STICK or M[b, 1, j] == STICK) and _lane_held_step(S, W, Pl, M, b, j, t, dt,
+                    if (M[b, 0, j] == STICK or M[b, 1, j] == STICK) and not _switching.kink_near(
+                            B[b, :, j], t, dt) and _lane_held_step(S, W, Pl, M, b, j, t, dt,
                                                                                           hermite, H, held):
                         start[3][j, 0] = 0.0
                         continue
                     code = _lane_switching_step(rhs, jac, contact, S, W, R_Z, P, M, b, j, t, dt, V, ws, rec, chatter,
-                                                start, hermite, H, (par, modes, y, f0))  # fmt: skip
+                                                start, hermite, H, (par, modes, y, f0), B)  # fmt: skip
                     if code < 0:
                         status[b * L + j] = step + 1
                 rec[3][0] = 0
@@ -1074,7 +1078,7 @@ def _lane_held_tangent_step(rhs, jac, S, SV, W, Pl, M, b, j, t, dt, hermite, H, 
 
 
 @compiled_on_first_use(_CONTACT_SIGNATURE, nogil=True, error_model="numpy")
-def brake_switching_tangent_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, normal, weights, obs, samples,
+def brake_switching_tangent_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, fconfig, normal, weights, obs, samples,
                                      times, counts, R, lyap, status):  # fmt: skip
     """:func:`brake_switching_ensemble` for the tangent method, bit for bit
     :func:`contact_ensemble`: each step runs the block's SIMD sgn step of the state and
@@ -1134,7 +1138,8 @@ def brake_switching_tangent_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fco
             _slid_with_sgn(W, S, M, b, t, dt, kept)
             redo = 0
             for j in range(L):
-                kept[j] = kept[j] and status[b * L + j] < 0
+                near = _switching.kink_near(B[b, :, j], t, dt)  # split at its kink: the switching step
+                kept[j] = kept[j] and not near and status[b * L + j] < 0
                 redo += 0 if kept[j] else 1
                 if kept[j]:
                     start[3][j, 0] = 0.0
@@ -1153,14 +1158,15 @@ def brake_switching_tangent_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fco
                             W[(R_Z + i) * L + j] = S[i * L + j]
                             W[(R_V + i) * L + j] = SV[i * L + j]
                         continue
-                    if (M[b, 0, j] == STICK or M[b, 1, j] == STICK) and _lane_held_tangent_step(
+                    if (M[b, 0, j] == STICK or M[b, 1, j] == STICK) and not _switching.kink_near(
+                            B[b, :, j], t, dt) and _lane_held_tangent_step(
                             rhs, jac, S, SV, W, Pl, M, b, j, t, dt, hermite, H, held):  # fmt: skip
                         start[3][j, 0] = 0.0
                         continue
                     for i in range(n):
                         V[i, 0] = SV[i * L + j]
                     code = _lane_switching_step(rhs, jac, contact, S, W, R_Z, P, M, b, j, t, dt, V, ws, rec, chatter,
-                                                start, hermite, H, (par, modes, y, f0))  # fmt: skip
+                                                start, hermite, H, (par, modes, y, f0), B)  # fmt: skip
                     for i in range(n):
                         W[(R_V + i) * L + j] = V[i, 0]
                     if code < 0:

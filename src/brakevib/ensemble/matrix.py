@@ -195,7 +195,7 @@ def matrix_ensemble(Z, Zp, P, config, fconfig, normal, weights, obs, samples, ti
 
 
 @compiled_on_first_use(K._CONTACT_SIGNATURE, nogil=True, error_model="numpy")
-def matrix_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times,
+def matrix_switching_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times,
                               counts, R, lyap, status):  # fmt: skip
     """:func:`brakevib.ensemble.kernel.contact_ensemble` for matrix models (their mode
     kernels ``rhs``, ``jac``, ``contact``), bit for bit, faster: each step runs the block's
@@ -249,6 +249,8 @@ def matrix_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, n
             _rk4(t, Zs, Zn, T, TW, Ks, KW, dt, model, False, (M, b, kept))
             _lanes._contact_lanes(t + dt, X, p, lay, head, fr, w, False)  # vr at the step's end
             _signs_kept(w[6], w[16], M, b, kept)
+            for j in range(L):  # a lane near its kink: split there, by the switching step
+                kept[j] = kept[j] and not _switching.kink_near(B[b, :, j], t, dt)
             if hermite:  # k1 is dz/dt at the step's start; one more right-hand side at its end
                 H[: dim * L] = S
                 H[dim * L : 2 * dim * L] = Ks[0]
@@ -263,8 +265,8 @@ def matrix_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, n
                 elif kept[j]:
                     start[3][j, 0] = 0.0
                 else:
-                    _lane_switch(rhs, jac, contact, S, Zs, P, M, b, j, t, dt, V, ws, rec, chatter, start, hermite, H,
-                                 lane, status, step)  # fmt: skip
+                    _lane_switch(rhs, jac, contact, S, Zs, P, M, B, b, j, t, dt, V, ws, rec, chatter, start, hermite,
+                                 H, lane, status, step)  # fmt: skip
                     redo = True
             if redo:
                 rec[3][0] = 0
@@ -274,11 +276,11 @@ def matrix_switching_ensemble(rhs, jac, contact, M, Z, Zp, P, config, fconfig, n
 
 
 @nb.njit(inline="always")
-def _lane_switch(rhs, jac, contact, S, Zs, P, M, b, j, t, dt, V, ws, rec, chatter, start, hermite, H, lane, status,
-                 step):  # fmt: skip
+def _lane_switch(rhs, jac, contact, S, Zs, P, M, B, b, j, t, dt, V, ws, rec, chatter, start, hermite, H, lane,
+                 status, step):  # fmt: skip
     """Lane ``j``'s switching step from its start in ``S`` into ``Zs`` (a stop is noted in
     ``status``)."""
     code = K._lane_switching_step(rhs, jac, contact, S, Zs, 0, P, M, b, j, t, dt, V, ws, rec, chatter, start, hermite,
-                                  H, lane)  # fmt: skip
+                                  H, lane, B)  # fmt: skip
     if code < 0:
         status[b * L + j] = step + 1

@@ -193,7 +193,8 @@ def _run_blocks(kernel, args, n_blocks: int, threads: int, lead: tuple = ()) -> 
 
     A slice of every per-block or per-trajectory array is a view, so each call writes its
     own part of the outputs. Blocks go out one at a time, so threads stay busy to the end.
-    ``lead``: per-block arrays passed before ``args`` (the contact modes of a switching run).
+    ``lead``: per-block arrays passed before ``args`` (the contact modes and the kinks of a
+    switching run).
     """
     Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status = args
 
@@ -330,7 +331,7 @@ def run_ensemble(
     fast = None if path == "generic" or switching else fast_kernel(system, tangent)
     if switching:
         cs = system.contacts
-        lead = (M,)
+        lead = (M, _kink_blocks(system, P))
         own = None if path == "generic" or system.fast_path is None else system.fast_path.switching_kernel(tangent)
         codes = np.unique(P[:, system.parameter_names.index(LAW_PARAMETER)]) if LAW_PARAMETER in \
             system.parameter_names else np.empty(0)  # fmt: skip
@@ -389,6 +390,20 @@ def run_ensemble(
         steps=n_steps,
         modes=from_blocks(M.astype(float), n).astype(np.int64) if switching else None,
     )
+
+
+def _kink_blocks(system: System, P: np.ndarray) -> np.ndarray:
+    """The blocks (blocks, kinks, lanes) of each trajectory's kinks of the right-hand side
+    in t (:func:`~brakevib.integrate.switching.kinks_of`), padded with inf, at which its
+    switching steps are split as run alone."""
+    from ..integrate.switching import kinks_of
+
+    rows, inverse = np.unique(P, axis=0, return_inverse=True)
+    kinks = [kinks_of(system, np.ascontiguousarray(row)) for row in rows]
+    out = np.full((P.shape[0], max([1] + [k.size for k in kinks])), np.inf)
+    for i, r in enumerate(np.ravel(inverse)):
+        out[i, : kinks[r].size] = kinks[r]
+    return to_blocks(out)
 
 
 def _initial_modes(system: System, P: np.ndarray, Z0: np.ndarray, t0: float, modes, reducer: Reducer) -> np.ndarray:

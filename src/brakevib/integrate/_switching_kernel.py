@@ -47,6 +47,11 @@ MAX_HALVINGS = 60
 """Halvings of a sub-step in which a contact that just started sliding turns back to
 vr = 0 (beyond them the sub-step is taken whole)."""
 RECORD_WIDTH = 2
+KINK_WIDTH = 8.0
+"""Half the width, in units of eps max(|t_k|, 1), of the short part a step containing a
+kink t_k of the right-hand side in t is taken in (:func:`kinked_step`): wide enough that
+both its ends lie on the sides of the kink as the right-hand side rounds it (a braking
+stop's v0 - a t changes sign within 1.5 eps t_k of t_k = v0 / a)."""
 """Integer columns of a transition record before the modes: contact, kind."""
 
 
@@ -495,12 +500,56 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
             return events
 
 
+@nb.njit(cache=True, inline="always")
+def kink_near(kinks, t, dt):
+    """Whether a kink of the right-hand side in t (an entry of ``kinks``) lies in the step
+    from ``t`` by ``dt`` or within its rounding width of it (:func:`kinked_step` splits it)."""
+    for i in range(kinks.size):
+        k = kinks[i]
+        width = KINK_WIDTH * np.finfo(np.float64).eps * max(abs(k), 1.0)
+        if t - width < k < t + dt + width:
+            return True
+    return False
+
+
+@nb.njit(cache=True)
+def kinked_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, start, kinks):
+    """:func:`switching_step` from ``t`` by ``dt``, where a kink t_k of the right-hand side
+    in t (``kinks``: sorted times, the end of a braking stop) lies in the step taken in
+    parts t -> t_k - w -> t_k + w -> t + dt (w: :data:`KINK_WIDTH`), so that no RK4 stage
+    straddles the kink (the output grid stays): across it RK4 loses its order, and a
+    contact that sticks through a stop (whose stick force holds d vr/dt = dv/dt, which jumps
+    from -a to 0) drifted off vr = 0 by about a dt / 6 and slid on in stick. The part
+    across the kink is 2 w long: its error is of rounding size. The plain switching step,
+    bit for bit, where no kink is near (:func:`kink_near`). Returns the events of all parts,
+    or the first failure code."""
+    t_end = t + dt
+    ts = t
+    events = 0
+    for i in range(kinks.size):
+        k = kinks[i]
+        width = KINK_WIDTH * np.finfo(np.float64).eps * max(abs(k), 1.0)
+        if not (t - width < k < t_end + width):
+            continue
+        for cut in (k - width, k + width):
+            if ts < cut < t_end:
+                code = switching_step(rhs, jac, contact, ts, cut - ts, z, W, p, modes, ws, rec, chatter, start)
+                if code < 0:
+                    return code
+                events += code
+                ts = cut
+    if ts == t:
+        return switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, start)
+    code = switching_step(rhs, jac, contact, ts, t_end - ts, z, W, p, modes, ws, rec, chatter, start)
+    return code if code < 0 else events + code
+
+
 _SEGMENT_SIGNATURE = types.int64(
     ModeRhsType, ModeJacobianType, ContactType, RhsType, types.int64, types.float64[::1], types.float64[:, ::1], types.float64[::1],
     types.int64[::1], types.float64, types.float64, types.int64, types.int64, types.int64[::1],
     types.float64[:, ::1], types.int64[:, ::1], types.int64, types.float64[::1],
     types.float64[::1], types.int64[:, ::1], types.float64[:, ::1], types.int64[::1], types.float64[::1],
-    types.float64,
+    types.float64, types.float64[::1],
 )  # fmt: skip
 
 
@@ -588,12 +637,14 @@ def slid_through(rhs, velocities, t, h, z, p, modes, K, tmp, out, vr):
 
 @compiled_on_first_use(_SEGMENT_SIGNATURE)
 def switching_segment(rhs, jac, contact, velocities, slide, z, W, p, modes, t0, dt, n_steps, every, pos, out_states,
-                      out_modes, qr_every, log_r, rec_times, rec_ints, rec_states, rec_count, chatter, bound):  # fmt: skip
+                      out_modes, qr_every, log_r, rec_times, rec_ints, rec_states, rec_count, chatter, bound, kinks):  # fmt: skip
     """Steps ``pos[0]`` .. ``n_steps`` of :func:`switching_step` from ``t0`` (step i at
     t0 + i dt), the state and modes after every ``every`` steps into row ``pos[1]`` of
     ``out_states``/``out_modes``, the tangent vectors orthonormalised every ``qr_every``
     steps (``log_r`` += log |R_ii|); with ``slide`` != 0 and no tangent vectors, a step
-    is first tried by :func:`slid_through` (the contacts' ``velocities`` kernel). Returns
+    is first tried by :func:`slid_through` (the contacts' ``velocities`` kernel); a step
+    near one of the ``kinks`` (sorted times where the right-hand side has a kink in t) is
+    taken by :func:`kinked_step`. Returns
     FINISHED; FLUSH when the transition buffers are half full (empty them, call again);
     DIVERGED, ZENO, INCONSISTENT or NOT_FINITE (``pos[0]`` is then the failing step)."""
     n = z.size
@@ -606,10 +657,10 @@ def switching_segment(rhs, jac, contact, velocities, slide, z, W, p, modes, t0, 
     while pos[0] < n_steps:
         step = pos[0]
         t = t0 + step * dt
-        if slide and slid_through(rhs, velocities, t, dt, z, p, modes, K, tmp, z1, vr):
+        if slide and not kink_near(kinks, t, dt) and slid_through(rhs, velocities, t, dt, z, p, modes, K, tmp, z1, vr):
             start[3][0] = 0.0  # the start values kept are no longer this step's
         else:
-            code = switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, start)
+            code = kinked_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, start, kinks)
             if code < 0:
                 return code
         for i in range(n):

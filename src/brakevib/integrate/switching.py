@@ -63,6 +63,14 @@ def contacts_of(system) -> ContactSystem:
     return cs
 
 
+def kinks_of(system, p: np.ndarray) -> np.ndarray:
+    """The sorted times where ``system``'s right-hand side at ``p`` has a kink in t
+    (:attr:`~brakevib.model.system.Recorded.breakpoints`: a braking stop's end), at which
+    the switching step is split (:func:`._switching_kernel.kinked_step`)."""
+    record = getattr(system, "record", None)
+    return np.array(sorted(record(p).breakpoints) if record is not None else [], dtype=float)
+
+
 def record_capacity(contacts: int) -> int:
     """Transition records the compiled core may write between flushes: twice what one
     step may produce before it is called Zeno."""
@@ -109,7 +117,8 @@ def run_switching(
     sliding in the sign of vr, sticking where vr = 0 and the contact can hold).
     ``vectors`` > 0 carries that many tangent vectors (``tangent`` (dim, k) as given,
     default orthonormal random ones of seed 0), orthonormalised every ``qr_every`` steps
-    (0: never). Raises :class:`DivergenceError` when the state leaves |z_i| <= ``bound``,
+    (0: never). A step with a kink of the right-hand side in t (:func:`kinks_of`) is
+    taken in parts that end at its sides. Raises :class:`DivergenceError` when the state leaves |z_i| <= ``bound``,
     the switches accumulate (Zeno) or no consistent modes exist.
     """
     cs = contacts_of(system)
@@ -151,12 +160,13 @@ def run_switching(
     rec_count = np.zeros(1, dtype=np.int64)
     chatter = np.zeros(3)
     transitions: list[Transition] = []
+    kinks = kinks_of(system, p)
     slide = int(cs.velocities is not None)
     velocities = cs.velocities or _unused
     while True:
         code = _kernel.switching_segment(
             cs.rhs, cs.jacobian, cs.contact, velocities, slide, z, W, p, modes, float(t0), float(dt), n_steps, every, pos, states,
-            out_modes, qr_every, log_r, rec_times, rec_ints, rec_states, rec_count, chatter, float(bound),
+            out_modes, qr_every, log_r, rec_times, rec_ints, rec_states, rec_count, chatter, float(bound), kinks,
         )  # fmt: skip
         transitions += _transitions(rec_times, rec_ints, rec_states, int(rec_count[0]), cs.contacts)
         rec_count[0] = 0
