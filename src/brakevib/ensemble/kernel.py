@@ -824,15 +824,18 @@ _CONTACT_SIGNATURE = types.void(ModeRhsType, ModeJacobianType, ContactType, type
 
 
 @compiled_on_first_use(_CONTACT_SIGNATURE, nogil=True)
-def contact_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts, R,
-                     lyap, status):  # fmt: skip
+def contact_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, fconfig, normal, weights, obs, samples, times, counts,
+                     R, lyap, status):  # fmt: skip
     """An ensemble of a system with contacts under the ``auto`` treatment: each trajectory
     stepped by :func:`brakevib.integrate._switching_kernel.switching_step` (RK4 with its
     stick/slip switches located inside the step) with its own contact modes, ``M[block,
-    contact, lane]`` (in: the initial modes, out: the final ones), and reduced as
+    contact, lane]`` (in: the initial modes, out: the final ones), its step split at its
+    own kinks of the right-hand side in t, ``B[block, :, lane]`` (sorted, inf-padded:
+    :func:`brakevib.integrate._switching_kernel.kinked_step`), and reduced as
     :func:`generic_ensemble` reduces (the tangent method's vector jumps by the saltation
     matrix at each switch; the two-trajectory method is not offered). A lane whose
-    switches accumulate (Zeno) or find no consistent modes stops as a divergence does."""
+    switches accumulate (Zeno), find no consistent modes or stall stops as a divergence
+    does."""
     n, n_par, nc = Z.shape[1], P.shape[1], M.shape[1]
     Zs = np.empty(n * L)
     Zn = np.empty(n * L)

@@ -637,7 +637,8 @@ def slid_through(rhs, velocities, t, h, z, p, modes, K, tmp, out, vr):
 
 @compiled_on_first_use(_SEGMENT_SIGNATURE)
 def switching_segment(rhs, jac, contact, velocities, slide, z, W, p, modes, t0, dt, n_steps, every, pos, out_states,
-                      out_modes, qr_every, log_r, rec_times, rec_ints, rec_states, rec_count, chatter, bound, kinks):  # fmt: skip
+                      out_modes, qr_every, log_r, rec_times, rec_ints, rec_states, rec_count, chatter, bound,
+                      kinks):  # fmt: skip
     """Steps ``pos[0]`` .. ``n_steps`` of :func:`switching_step` from ``t0`` (step i at
     t0 + i dt), the state and modes after every ``every`` steps into row ``pos[1]`` of
     ``out_states``/``out_modes``, the tangent vectors orthonormalised every ``qr_every``

@@ -175,8 +175,8 @@ class Recorded:
     (:attr:`System.recorded`): ``derived`` variables, ``(times, states) -> {name: (values,
     attrs)}`` (sliding velocities, a disc speed); ``sliding``, the derived sliding
     velocity of each contact (its stick fraction); ``attrs``, facts of the run (a stop
-    time); ``breakpoints``, times where the right-hand side has a kink in t, for the
-    event-driven integrator."""
+    time); ``breakpoints``, times where the right-hand side has a kink in t, where the
+    event-driven integrator stops and the switching RK4 step is split."""
 
     derived: Callable | None = None
     sliding: tuple[str, ...] = ()
