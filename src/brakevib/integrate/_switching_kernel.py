@@ -38,14 +38,20 @@ from .event import HOLD_MARGIN, MAX_CHATTER, SIMULTANEOUS
 KIND_STICK, KIND_SLIP, KIND_REVERSAL, KIND_NONE = 0, 1, 2, 3
 """Codes of the switch kinds (``Transition.kind`` ``stick``, ``slip``, ``reversal``;
 ``KIND_NONE``: the contact keeps its mode, no switch)."""
-FINISHED, FLUSH, DIVERGED, ZENO, INCONSISTENT, NOT_FINITE = 0, 1, -2, -5, -6, -7
+FINISHED, FLUSH, DIVERGED, ZENO, INCONSISTENT, NOT_FINITE, STALLED = 0, 1, -2, -5, -6, -7, -8
 """Return codes of :func:`switching_segment` (and, negative, of :func:`switching_step`)."""
 MAX_SWITCHES_PER_STEP = 256
-"""Switch events inside one step beyond which the run is called Zeno."""
+"""Switch events inside one step beyond which the run is called Zeno; also the most parts
+a step is taken in (beyond them, or where a part no longer advances the time, STALLED)."""
 MAX_HALVINGS = 60
 """Halvings of a sub-step in which a contact that just started sliding turns back to
 vr = 0 (beyond them the sub-step is taken whole)."""
 RECORD_WIDTH = 2
+KINK_WIDTH = 8.0
+"""Half the width, in units of eps max(|t_k|, 1), of the short part a step containing a
+kink t_k of the right-hand side in t is taken in (:func:`kinked_step`): wide enough that
+both its ends lie on the sides of the kink as the right-hand side rounds it (a braking
+stop's v0 - a t changes sign within 1.5 eps t_k of t_k = v0 / a)."""
 """Integer columns of a transition record before the modes: contact, kind."""
 
 
@@ -452,7 +458,9 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
     advancing, whether one happened, the time of the last. ``start``
     (:func:`start_values`): the event values at the start, if known (set ``start[3][0]``
     to 0 when ``z`` or ``modes`` changed in between). Returns the number of switch events
-    in the step, or ZENO / INCONSISTENT."""
+    in the step, or ZENO / INCONSISTENT / STALLED (a step that cannot go on: the loop
+    here makes at most (2 MAX_SWITCHES_PER_STEP + 2) (MAX_HALVINGS + 1) trials: at most
+    that many switch events and parts, each after at most MAX_HALVINGS halvings)."""
     f, _ = ws
     K, tmp, z1, KW, tmpW, W1 = f[0], f[1], f[2], f[3], f[4], f[5]
     cout1, cgrad1, g1, f1, J = f[8], f[9], f[11], f[12], f[14]
@@ -464,6 +472,7 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
     h = dt
     events = 0
     halved = 0
+    parts = 0
     turned = -1
     part = False
     if not (known[0] != 0.0 and known[1] == t):
@@ -512,8 +521,11 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
             elif back:
                 turn = -1
             if turn < 0:
+                if halved > 0 and not (ts + h > ts and parts < MAX_SWITCHES_PER_STEP):
+                    return STALLED  # the parts no longer advance the time: every loop here is bounded
                 _accept(z, z1, W, W1, tangent)
                 if halved > 0:  # a part: go on from its end to the step's
+                    parts += 1
                     ts = ts + h
                     h = t_end - ts
                     halved = 0
@@ -561,12 +573,56 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
             return events
 
 
+@nb.njit(cache=True, inline="always")
+def kink_near(kinks, t, dt):
+    """Whether a kink of the right-hand side in t (an entry of ``kinks``) lies in the step
+    from ``t`` by ``dt`` or within its rounding width of it (:func:`kinked_step` splits it)."""
+    for i in range(kinks.size):
+        k = kinks[i]
+        width = KINK_WIDTH * np.finfo(np.float64).eps * max(abs(k), 1.0)
+        if t - width < k < t + dt + width:
+            return True
+    return False
+
+
+@nb.njit(cache=True)
+def kinked_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, start, kinks):
+    """:func:`switching_step` from ``t`` by ``dt``, where a kink t_k of the right-hand side
+    in t (``kinks``: sorted times, the end of a braking stop) lies in the step taken in
+    parts t -> t_k - w -> t_k + w -> t + dt (w: :data:`KINK_WIDTH`), so that no RK4 stage
+    straddles the kink (the output grid stays): across it RK4 loses its order, and a
+    contact that sticks through a stop (whose stick force holds d vr/dt = dv/dt, which jumps
+    from -a to 0) drifted off vr = 0 by about a dt / 6 and slid on in stick. The part
+    across the kink is 2 w long: its error is of rounding size. The plain switching step,
+    bit for bit, where no kink is near (:func:`kink_near`). Returns the events of all parts,
+    or the first failure code."""
+    t_end = t + dt
+    ts = t
+    events = 0
+    for i in range(kinks.size):
+        k = kinks[i]
+        width = KINK_WIDTH * np.finfo(np.float64).eps * max(abs(k), 1.0)
+        if not (t - width < k < t_end + width):
+            continue
+        for cut in (k - width, k + width):
+            if ts < cut < t_end:
+                code = switching_step(rhs, jac, contact, ts, cut - ts, z, W, p, modes, ws, rec, chatter, start)
+                if code < 0:
+                    return code
+                events += code
+                ts = cut
+    if ts == t:
+        return switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, start)
+    code = switching_step(rhs, jac, contact, ts, t_end - ts, z, W, p, modes, ws, rec, chatter, start)
+    return code if code < 0 else events + code
+
+
 _SEGMENT_SIGNATURE = types.int64(
     ModeRhsType, ModeJacobianType, ContactType, RhsType, types.int64, types.float64[::1], types.float64[:, ::1], types.float64[::1],
     types.int64[::1], types.float64, types.float64, types.int64, types.int64, types.int64[::1],
     types.float64[:, ::1], types.int64[:, ::1], types.int64, types.float64[::1],
     types.float64[::1], types.int64[:, ::1], types.float64[:, ::1], types.int64[::1], types.float64[::1],
-    types.float64,
+    types.float64, types.float64[::1],
 )  # fmt: skip
 
 
@@ -654,12 +710,15 @@ def slid_through(rhs, velocities, t, h, z, p, modes, K, tmp, out, vr):
 
 @compiled_on_first_use(_SEGMENT_SIGNATURE)
 def switching_segment(rhs, jac, contact, velocities, slide, z, W, p, modes, t0, dt, n_steps, every, pos, out_states,
-                      out_modes, qr_every, log_r, rec_times, rec_ints, rec_states, rec_count, chatter, bound):  # fmt: skip
+                      out_modes, qr_every, log_r, rec_times, rec_ints, rec_states, rec_count, chatter, bound,
+                      kinks):  # fmt: skip
     """Steps ``pos[0]`` .. ``n_steps`` of :func:`switching_step` from ``t0`` (step i at
     t0 + i dt), the state and modes after every ``every`` steps into row ``pos[1]`` of
     ``out_states``/``out_modes``, the tangent vectors orthonormalised every ``qr_every``
     steps (``log_r`` += log |R_ii|); with ``slide`` != 0 and no tangent vectors, a step
-    is first tried by :func:`slid_through` (the contacts' ``velocities`` kernel). Returns
+    is first tried by :func:`slid_through` (the contacts' ``velocities`` kernel); a step
+    near one of the ``kinks`` (sorted times where the right-hand side has a kink in t) is
+    taken by :func:`kinked_step`. Returns
     FINISHED; FLUSH when the transition buffers are half full (empty them, call again);
     DIVERGED, ZENO, INCONSISTENT or NOT_FINITE (``pos[0]`` is then the failing step)."""
     n = z.size
@@ -672,10 +731,10 @@ def switching_segment(rhs, jac, contact, velocities, slide, z, W, p, modes, t0, 
     while pos[0] < n_steps:
         step = pos[0]
         t = t0 + step * dt
-        if slide and slid_through(rhs, velocities, t, dt, z, p, modes, K, tmp, z1, vr):
+        if slide and not kink_near(kinks, t, dt) and slid_through(rhs, velocities, t, dt, z, p, modes, K, tmp, z1, vr):
             start[3][0] = 0.0  # the start values kept are no longer this step's
         else:
-            code = switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, start)
+            code = kinked_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, start, kinks)
             if code < 0:
                 return code
         for i in range(n):
