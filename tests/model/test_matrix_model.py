@@ -71,6 +71,16 @@ LAWS = [FrictionLaw.of("cubic", "sgn"), FrictionLaw.of("cubic", "tanh", eps=0.05
 
 
 @pytest.fixture(scope="module")
+def brake():
+    return get_system("brake")
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return get_system(str(PAPER))
+
+
+@pytest.fixture(scope="module")
 def distinct(tmp_path_factory):
     path = tmp_path_factory.mktemp("six") / "six.toml"
     path.write_text(six_dof_toml(DISTINCT))
