@@ -25,6 +25,7 @@ import xarray as xr
 from .._version import __version__
 from ..errors import ParameterError
 from .lowrank import affine_family
+from .modes import least_stable
 from .onset import refine_crossings
 from .problem import StabilityProblem
 
@@ -60,18 +61,6 @@ def _map(function, items, dimension: int) -> list:
             return list(pool.map(function, items))
 
 
-def _least_stable(J: np.ndarray) -> tuple[float, float, float]:
-    """(largest real part, frequency [Hz] and damping ratio of that eigenvalue) of the
-    Jacobian ``J`` (eigenvalues only, no vectors)."""
-    return _least_stable_of(np.linalg.eigvals(J))
-
-
-def _least_stable_of(lam: np.ndarray) -> tuple[float, float, float]:
-    """:func:`_least_stable` from the eigenvalues ``lam``."""
-    k = int(np.argmax(lam.real))
-    return lam[k].real, abs(lam[k].imag) / (2 * math.pi), -lam[k].real / abs(lam[k]) if abs(lam[k]) > 0 else 0.0
-
-
 def _structured_row(problem: StabilityProblem, name1: str, values1: np.ndarray, fixed: dict, trace: bool,
                     rtol: float) -> tuple[list, list | None]:  # fmt: skip
     """The least stable modes of one row of a large system's map (``name1`` over
@@ -103,7 +92,7 @@ def _structured_row(problem: StabilityProblem, name1: str, values1: np.ndarray, 
         lam, structured = spectrum(float(a), start)
         roots.append(lam)
         from_family.append(structured)
-    modes = [_least_stable_of(lam) for lam in roots]
+    modes = [least_stable(lam) for lam in roots]
     if not trace:
         return modes, None
 
@@ -155,7 +144,7 @@ def stability_map(
     else:
 
         def point(ba):
-            return _least_stable(problem.linearise({name1: ba[1], name2: ba[0]})[0])
+            return least_stable(np.linalg.eigvals(problem.linearise({name1: ba[1], name2: ba[0]})[0]))
 
         modes = np.array(_map(point, ((b, a) for b in values2 for a in values1), dimension), dtype=float)
     max_real, frequency, damping = (modes[:, c].reshape(shape) for c in range(3))

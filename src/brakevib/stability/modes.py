@@ -173,8 +173,15 @@ def modal_analysis(
     return ModalAnalysis(tuple(modes), lam, np.zeros(J.shape[0]) if state is None else np.asarray(state), coordinates)
 
 
+def least_stable(lam: np.ndarray) -> tuple[float, float, float]:
+    """(largest real part [1/s], frequency [Hz] and damping ratio of that eigenvalue) of
+    the eigenvalues ``lam``."""
+    k = int(np.argmax(lam.real))
+    re, im = float(lam[k].real), float(lam[k].imag)
+    return re, abs(im) / (2 * math.pi), -re / abs(lam[k]) if abs(lam[k]) > 0 else 0.0
+
+
 def largest_real_part(J: np.ndarray) -> tuple[float, float]:
     """(max Re lambda [1/s], frequency [Hz] of that eigenvalue): the cheap core of maps."""
-    lam = np.linalg.eigvals(J)
-    k = int(np.argmax(lam.real))
-    return float(lam[k].real), abs(float(lam[k].imag)) / (2 * math.pi)
+    growth, frequency, _ = least_stable(np.linalg.eigvals(J))
+    return growth, frequency
