@@ -21,6 +21,7 @@ from brakevib.simulation import simulate_system
 from brakevib.stability.onset import critical_value
 from brakevib.stability.problem import StabilityProblem
 from brakevib.units import KMH
+from matrix_fixtures import brake, paper  # noqa: F401 (fixtures)
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 PAPER = EXAMPLES / "paper-6dof.toml"
@@ -68,16 +69,6 @@ DISTINCT = BrakeParameters(m1=0.11, m2=7.3, m3=0.16, k1=2.1e7, k3=2.9e7, k2x=2.3
 
 LAWS = [FrictionLaw.of("cubic", "sgn"), FrictionLaw.of("cubic", "tanh", eps=0.05), FrictionLaw.of("decaying", "sgn",
         delta=0.08), FrictionLaw.of("decaying", "tanh", eps=0.05, delta=0.08)]  # fmt: skip
-
-
-@pytest.fixture(scope="module")
-def brake():
-    return get_system("brake")
-
-
-@pytest.fixture(scope="module")
-def paper():
-    return get_system(str(PAPER))
 
 
 @pytest.fixture(scope="module")

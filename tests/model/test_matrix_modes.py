@@ -18,10 +18,11 @@ from brakevib import BrakeParameters, FrictionLaw
 from brakevib.errors import ParameterError
 from brakevib.integrate.event import integrate_events
 from brakevib.integrate.switching import run_switching
-from brakevib.model import get_system, load_model
+from brakevib.model import load_model
 from brakevib.model.contacts import SMOOTH, STICK, integration_of
 from brakevib.model.matrix import read_model
 from brakevib.model.matrix.modes import mechanical_energy
+from matrix_fixtures import brake, paper  # noqa: F401 (fixtures)
 
 PAPER = Path(__file__).resolve().parents[2] / "examples" / "paper-6dof.toml"
 AUTO = FrictionLaw.of("cubic", "auto")
@@ -30,16 +31,6 @@ STICK_SLIP = {"pressure": 15000.0, "speed": 10 / 3.6}
 """15 kN at 10 km/h: the brake's stick-slip cycle (tests/integrate/test_switching.py)."""
 DISTINCT = {"k12": 3.7e7, "k23": 4.3e7, "c12": 450.0, "c23": 530.0}
 """Contact values distinct between the pads, so that a swapped contact cannot hide."""
-
-
-@pytest.fixture(scope="module")
-def brake():
-    return get_system("brake")
-
-
-@pytest.fixture(scope="module")
-def paper():
-    return get_system(str(PAPER))
 
 
 def vectors(paper, brake, law=AUTO, distinct=False):
