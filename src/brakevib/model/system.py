@@ -160,6 +160,14 @@ class RunSettings:
     ensemble: tuple[float, float, float] | None = None
     """(dt, duration, transient) of a plain ensemble sweep (``brakevib ensemble``, whose
     duration includes the transient); None: ``dt``, ``transient + duration``, ``transient``."""
+    basins: tuple[float, float, float, float] | None = None
+    """(dt, duration, transient, max_duration) of a basin-of-attraction run (``brakevib
+    basins``: each initial state runs ``duration``, transient included; one that has not
+    settled goes on up to ``max_duration``); None: the ensemble's (dt, duration,
+    transient) and four times the duration."""
+    disturbance: float | None = None
+    """The size, in the scaled norm (:meth:`System.scale`), of the disturbances a basin
+    run samples by default around steady sliding; None: ``amplitude``."""
     align: float = 0.0
     summarised: tuple[str, ...] = ()
     """The states a run's summary reports (``simulate``: final state, amplitude,
@@ -356,10 +364,13 @@ class System:
 
         run = self.run or RunSettings()
         initial = run.initial or (0.1,) + (0.0,) * (self.dimension - 1)
-        return dataclasses.replace(run, initial=tuple(initial), coordinate=run.coordinate or self.state_names[0],
-                                   span=run.duration + run.transient if run.span is None else run.span,
-                                   window=run.window if run.window is not None else run.duration,
-                                   ensemble=run.ensemble or (run.dt, run.transient + run.duration, run.transient))  # fmt: skip
+        settings = dataclasses.replace(run, initial=tuple(initial), coordinate=run.coordinate or self.state_names[0],
+                                       span=run.duration + run.transient if run.span is None else run.span,
+                                       window=run.window if run.window is not None else run.duration,
+                                       ensemble=run.ensemble or (run.dt, run.transient + run.duration, run.transient))  # fmt: skip
+        ensemble = settings.ensemble
+        return dataclasses.replace(settings, basins=run.basins or ensemble + (4.0 * ensemble[1],),
+                                   disturbance=run.amplitude if run.disturbance is None else run.disturbance)
 
     # -- 6, 7: quantities and parameter vectors -------------------------------------------
 

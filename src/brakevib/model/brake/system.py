@@ -182,7 +182,7 @@ BRAKE = System(
     # settle; a plain run shows 0.5 s at 20 kHz; the cycles have periods of a few ms
     run=RunSettings(dt=1e-5, duration=1.0, transient=0.5, initial=(0.0,) * 12, coordinate="x2", span=0.5,
                     sample_rate=20_000.0, window=0.05, amplitude=1e-3, ensemble=(1e-6, 0.2, 0.1), align=0.5,
-                    summarised=COORDINATES, atol=1e-13),  # fmt: skip
+                    basins=(2e-5, 1.5, 0.75, 6.0), summarised=COORDINATES, atol=1e-13),  # fmt: skip
     quantities=QUANTITIES,
     build=build,
     steady=steady,
