@@ -14,6 +14,8 @@ from ..errors import BrakevibError
 
 
 COMMANDS: dict[str, tuple[str, str]] = {
+    "basins": (".basins", "Attractors and basin fractions across a parameter, from sampled initial states; the "
+                          "critical disturbance of steady sliding."),
     "bifurcation": (".bifurcation", "Bifurcation (orbit) diagram: sampled coordinate and regime against one "
                                     "parameter."),
     "continuation": (".periodic", "Continue the branch of cycles born at a Hopf point: amplitude, period and "

@@ -1,0 +1,315 @@
+"""``brakevib basins``: attractors and their basin fractions across a parameter, from
+sampled initial states on the ensemble engine (docs/basins.md), into a resumable Zarr
+store, with the figure engineers read and the critical disturbance per value."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import click
+
+from ..errors import ParameterError
+from ..results import jsonable
+from .options import SET_HELP, friction_options, system_options, system_values
+from .progress import progress_bars
+
+
+@click.command()
+@system_options()
+@click.option("--pressure", "-p", default=None,
+              help="the system's quantity pressure (the brake's force p on each pad; N unless a unit is given)")
+@click.option("--speed", "-v", default=None,
+              help="the system's sliding speed (the brake's braking speed v, km/h unless a unit is given)")
+@click.option("--preset", default=None, help="parameter preset of the system (the brake's: table1, table2, table3)")
+@click.option("--set", "sets", multiple=True, metavar="SYMBOL=VALUE", help=SET_HELP)
+@click.option("--config", type=click.Path(path_type=Path), default=None,
+              help="TOML file with run settings and a [parameters] table")
+@click.option("--vary", default=None, metavar="NAME=START:STOP:COUNT",
+              help="the swept parameter, in its unit (pressure=9000:11000:41, or NAME=V1,V2,...); none: one point")
+@click.option("--box", "boxes", multiple=True, metavar="STATE=LOW:HIGH",
+              help="initial states uniform in this range of a state (absolute values, its unit unless given: "
+                   "x2=-5mm:5mm; repeatable); states not named start at steady sliding")  # fmt: skip
+@click.option("--around", default=None, metavar="steady",
+              help="initial states Gaussian around steady sliding, of RMS size --radius in the scaled norm")
+@click.option("--plane", default=None, metavar="mode",
+              help="initial states uniform in a disc of radius --radius (scaled norm) in the least stable mode's plane")
+@click.option("--radius", type=float, default=None,
+              help="size of --around/--plane disturbances in the scaled norm [default: the system's disturbance]")
+@click.option("--grid", type=int, default=0, show_default=True,
+              help="an N x N image of initial states over the two --box states instead of random samples")
+@click.option("--samples", type=int, default=256, show_default=True, help="initial states per value (random samplers)")
+@click.option("--seed", type=int, default=0, show_default=True, help="seed of the random initial states")
+@click.option("--dt", default=None, help="RK4 step, the system's time unit [default: per system, brake 2e-5 s]")
+@click.option("--duration", "-t", default=None,
+              help="time each initial state runs in a pass, transient included [default: per system, brake 1.5 s]")
+@click.option("--transient", default=None, help="time discarded before a pass records [default: per system]")
+@click.option("--max-duration", default=None,
+              help="longest run of an initial state not yet settled (extension passes) [default: per system]")
+@click.option("--coordinate", default=None, help="the state sampled [default: per system, brake x2]")
+@friction_options
+@click.option("--formulation", default=None, help="equations of the system's formulations (the brake's: consistent "
+              "(default) or printed)")  # fmt: skip
+@click.option("--critical", default=None, is_flag=False, flag_value="min", metavar="[STATE|min]",
+              help="also the critical disturbance per value: the smallest (scaled norm) that leaves steady "
+                   "sliding's basin, along a state or minimised over directions (min, the flag alone)")  # fmt: skip
+@click.option("--output", "-o", type=click.Path(path_type=Path), default=None,
+              help="Zarr store (.zarr) of the run: every pass and the basins Dataset")
+@click.option("--resume", is_flag=True, help="continue the interrupted run in --output, computing only what is missing")
+@click.option("--overwrite", is_flag=True, help="replace an existing --output store")
+@click.option("--dask", default=None, metavar="tcp://HOST:PORT|local:N", help="run the chunks on a Dask cluster")
+@click.option("--workers", type=int, default=None,
+              help="local worker processes [default: one per CPU]; 0 runs in this process's threads")  # fmt: skip
+@click.option("--chunk-size", type=int, default=None, help="trajectories per chunk [default: a few seconds of work]")
+@click.option("--plot", type=click.Path(path_type=Path), default=None,
+              help="write the figure (.png): fractions against --vary, or the basin images of --grid")
+@click.option("--branches/--no-branches", default=None,
+              help="draw steady sliding's and the cycles' branches from continuation on --plot (images: the unstable "
+                   "cycle) [default: where the system has a Hopf point near the range]")  # fmt: skip
+@click.option("--json", "as_json", is_flag=True, help="print one JSON object {\"basins\": [...], ...} on stdout")
+def basins(system_name, pressure, speed, preset, sets, config, vary, boxes, around, plane, radius, grid, samples,
+           seed, dt, duration, transient, max_duration, coordinate, friction_law, friction_model, eps, delta,
+           formulation, critical, output, resume, overwrite, dask, workers, chunk_size, plot, branches,
+           as_json) -> None:  # fmt: skip
+    """Attractors and basin fractions across a parameter: sampled initial states run as one
+    ensemble, each identified (steady, periodic, stick-slip, quasiperiodic, chaotic,
+    divergent, or undetermined), grouped, matched across values."""
+    from ..basins.run import basin_settings, basins as run_basins, parameter_vectors, summary
+    from ..model import get_system
+    from ..results import output_format
+    from ..sweep.ensemble import parse_vary
+    from .writable import check_writable
+
+    check_writable(output=output, plot=plot)
+    if output is not None:
+        output_format(output, (".zarr",))
+    if plot is not None and plot.suffix.lower() != ".png":
+        raise ParameterError(f"--plot {plot}: a figure is written as .png")
+    if resume and output is None:
+        raise ParameterError("--resume needs the store to continue: -o STORE.zarr")
+    if resume and overwrite:
+        raise ParameterError("--resume and --overwrite: give one")
+    system = get_system(system_name)
+    given = system_values(system, pressure=pressure, speed=speed, preset=preset, sets=sets, config=config,
+                          friction_law=friction_law, friction_model=friction_model, eps=eps, delta=delta,
+                          formulation=formulation)  # fmt: skip
+    if given.event_driven:
+        raise ParameterError("--friction-model event: basins run on the ensemble engine (fixed-step RK4, contacts "
+                             "switching inside the step); use auto (the default), sgn or tanh")  # fmt: skip
+    varied = None if vary is None else parse_vary(system, vary)
+    _, vectors = parameter_vectors(system, varied, given.values, given.options)
+    sampler = _sampler(system, vectors[0], boxes, around, plane, radius, grid, seed)
+    unit = system.time_unit
+
+    def time(text, name):
+        from ..units import to_si
+
+        return None if text is None else to_si(text, name=name, si_unit=unit)
+
+    settings = basin_settings(system, dt=time(dt, "dt"), duration=time(duration, "duration"),
+                              transient=time(transient, "transient"), max_duration=time(max_duration, "max-duration"),
+                              coordinate=coordinate)  # fmt: skip
+    if critical is not None and critical != "min" and critical not in system.state_names:
+        raise ParameterError(f"--critical {critical}: a state ({', '.join(system.state_names)}) or min")
+    if branches and plot is None:
+        raise ParameterError("--branches draws on the figure: give --plot FILE.png")
+    if chunk_size is not None and chunk_size < 1:
+        raise ParameterError(f"--chunk-size {chunk_size}: must be at least 1")
+
+    from ..basins.store import BasinStore
+    from ..ensemble.executor import make_executor
+
+    store = None
+    if output is not None:
+        metadata = {"vary": vary, "sampler": sampler.describe(), "samples": samples, "critical": critical,
+                    "values": {k: float(v) for k, v in given.values.items()},
+                    "options": {k: str(getattr(v, "kind", v)) for k, v in given.options.items()}}  # fmt: skip
+        store = BasinStore.open(output) if resume else BasinStore.create(output, metadata=metadata, overwrite=overwrite)
+    with make_executor(dask, workers) as executor, progress_bars("basins", enabled=not as_json) as progress:
+        runner = store.runner(executor, chunk_size=chunk_size, progress=progress) if store is not None else \
+            _plain_runner(executor, chunk_size, progress)  # fmt: skip
+        ds = run_basins(system, varied, given.values, given.options, sampler, samples, settings, runner=runner)
+        found = None
+        if critical is not None:
+            from ..basins.critical import critical_disturbances
+
+            found = critical_disturbances(system, vectors, settings, direction=None if critical == "min" else critical,
+                                          seed=seed, runner=runner)  # fmt: skip
+            ds["critical_disturbance"] = ("value", [c.radius for c in found],
+                                          {"long_name": "critical disturbance (scaled norm)", "units": "",
+                                           "direction": critical})  # fmt: skip
+    if store is not None:
+        store.write(ds)
+    drawn = {}
+    if plot is not None:
+        drawn = _plot(ds, plot, system, given, varied, sampler, settings, branches)
+    info = summary(ds)
+    if found is not None:
+        for entry, c in zip(info["basins"], found):
+            entry["critical_disturbance"] = _finite(c.radius)
+            entry["critical"] = c.to_dict(system.state_names)
+    reports = store.reports if store is not None else runner.reports
+    info.update(
+        passes=[{"label": r.label, "trajectories": r.trajectories, "chunks": r.chunks, "computed": r.computed,
+                 "skipped": r.skipped, "seconds": r.seconds} for r in reports],
+        chunks=sum(r.chunks for r in reports), computed=sum(r.computed for r in reports),
+        skipped=sum(r.skipped for r in reports), seconds=sum(r.seconds for r in reports),
+        settings={k: ds.attrs[f"settings_{k}"] for k in ("dt", "duration", "transient", "max_duration")
+                  if f"settings_{k}" in ds.attrs},
+        store=None if output is None else str(output), plot=None if plot is None else str(plot), **drawn,
+    )  # fmt: skip
+    if as_json:
+        sys.stdout.write(json.dumps(jsonable(info)) + "\n")
+        return
+    _print(info, ds, system)
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def _sampler(system, p, boxes, around, plane, radius, grid, seed):
+    """The :class:`~brakevib.basins.sampling.Sampler` the options name (one kind of them),
+    or the system's default around steady sliding."""
+    from dataclasses import replace
+
+    from ..basins.sampling import Sampler, default_sampler, parse_box
+
+    named = [flag for flag, given in (("--box", bool(boxes)), ("--around", around is not None),
+                                      ("--plane", plane is not None)) if given]  # fmt: skip
+    if len(named) > 1:
+        raise ParameterError(f"{' and '.join(named)}: give one way to draw initial states")
+    if around is not None and around != "steady":
+        raise ParameterError(f"--around {around}: only steady (Gaussian around steady sliding)")
+    if plane is not None and plane != "mode":
+        raise ParameterError(f"--plane {plane}: only mode (the least stable mode's plane)")
+    if radius is not None and not (around or plane):
+        raise ParameterError("--radius sizes --around steady or --plane mode disturbances")
+    if grid and not boxes:
+        raise ParameterError(f"--grid {grid}: an image needs two --box states")
+    if boxes:
+        sampler = Sampler("box", box=tuple(parse_box(system, b) for b in boxes), grid=grid, seed=seed)
+    elif around or plane:
+        size = float(system.settings.disturbance) if radius is None else radius
+        sampler = Sampler("around" if around else "mode", radius=size, seed=seed)
+    else:
+        sampler = replace(default_sampler(system, p), seed=seed)
+    sampler.validate(system)
+    return sampler
+
+
+def _plain_runner(executor, chunk_size, progress):
+    """A runner without a store: each pass through ``run_sweep`` on ``executor``; its
+    ``reports`` as a store's."""
+    from ..basins.store import PassReport
+    from ..ensemble.executor import run_sweep
+
+    reports: list = []
+
+    def run(spec, label):
+        tick = None if progress is None else (lambda fraction: progress(label, fraction))
+        result, report = run_sweep(spec, executor, chunk_size=chunk_size, progress=tick)
+        reports.append(PassReport(label, spec.size, report.chunks, report.computed, report.skipped, report.seconds,
+                                  report.steps))  # fmt: skip
+        return result
+
+    run.reports = reports
+    return run
+
+
+def _plot(ds, path, system, given, varied, sampler, settings, branches) -> dict:
+    """Write the figure; with the branches (or the unstable cycle of an image) where asked
+    for or, by default, where the system has a Hopf point near the range. Returns what
+    the JSON says of it: ``hopf_value``, ``folds`` and the seconds continuation took."""
+    import time
+
+    import numpy as np
+
+    from ..basins import branches as B
+    from ..plots.basins import fractions_figure, image_figure, image_states
+    from ..stability import StabilityProblem
+
+    treatment = given.law.treatment if given.law is not None else "auto"
+    problem = StabilityProblem(system, given.values, **given.options)
+    info: dict = {}
+    drawn = None
+    want = branches is not False and varied is not None
+    if want:
+        name = varied[0].name
+        values = ds["value"].values
+        low, high = float(values.min()), float(values.max())
+        pad = 0.5 * (high - low) or 0.05 * abs(low) or 0.05
+        low, high = _within_span(varied[0], low - pad, high + pad)
+        onset = B.hopf_point(problem, name, low, high)
+        hopf = onset.critical_value if onset.kind == "hopf" else None
+        info["hopf_value"] = hopf
+        if hopf is not None or branches:
+            start = time.perf_counter()
+            if sampler.grid:
+                drawn = B.branches(problem, name, low, high, coordinate=settings.coordinate, treatment=treatment,
+                                   through_grazing=False)  # fmt: skip
+            else:
+                drawn = B.branches(problem, name, low, high, coordinate=settings.coordinate, treatment=treatment)
+            info["branch_seconds"] = time.perf_counter() - start
+            folds = [float(v) for t, v in zip(drawn.get("special_type", []).values if "special_type" in drawn else [],
+                                             drawn["special_value"].values if "special_value" in drawn else [])
+                     if str(t) == "fold"]  # fmt: skip
+            info["folds"] = folds
+    if sampler.grid:
+        cycles = None
+        if drawn is not None:
+            cycles = B.projected_cycles(problem, varied[0].name, ds["value"].values, image_states(ds), branch=drawn,
+                                        treatment=treatment)  # fmt: skip
+        elif varied is None and branches is not False:
+            cycles = B.projected_cycles(problem, None, np.array([np.nan]), image_states(ds), treatment=treatment)
+        image_figure(ds, path, cycles=cycles)
+    else:
+        fractions_figure(ds, path, branches=drawn)
+    return info
+
+
+def _within_span(quantity, low: float, high: float) -> tuple[float, float]:
+    """[low, high] clipped to the quantity's span where it has one (a padded range must
+    not reach, say, a negative pressure)."""
+    if quantity.span is None:
+        return low, high
+    return max(low, quantity.span[0]), min(high, quantity.span[1])
+
+
+def _print(info: dict, ds, system) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    name, unit = info.get("quantity", ""), info.get("units", "")
+    time_unit = f" [{system.time_unit}]" if system.time_unit else ""
+    coordinate = ds.attrs.get("coordinate", "")
+    cunit = system.state_unit(coordinate) if coordinate else ""
+    console.print(f"basins of {system.name}: {info['samples']} initial states per value ({info['sampler']}); "
+                  f"{info['computed']} of {info['chunks']} chunks computed in {info['seconds']:.1f} s")  # fmt: skip
+    table = Table()
+    table.add_column(f"{name} [{unit}]" if unit else (name or "point"), justify="right")
+    for col in ("attractor", "kind", "fraction", "95 % interval", f"period{time_unit}",
+                f"amplitude of {coordinate}" + (f" [{cunit}]" if cunit else "")):  # fmt: skip
+        table.add_column(col, justify="right")
+    for entry in info["basins"]:
+        first = True
+        value = "" if entry["value"] is None else f"{entry['value']:.6g}"
+        if "critical_disturbance" in entry:
+            c = entry["critical_disturbance"]
+            value += f" (critical {'undefined' if c is None else f'{c:.4g}'})"
+        for a in entry["attractors"]:
+            table.add_row(value if first else "", str(a["id"]), a["kind"], f"{a['fraction']:.3f}",
+                          f"{a['ci'][0]:.3f}-{a['ci'][1]:.3f}",
+                          "" if a["period_s"] is None else f"{a['period_s']:.5g}",
+                          "" if a["amplitude"] is None else f"{a['amplitude']:.4g}")  # fmt: skip
+            first = False
+        table.add_section()
+    console.print(table)
+    if info.get("hopf_value") is not None:
+        console.print(f"Hopf point of steady sliding at {name} = {info['hopf_value']:.6g} {unit}".rstrip())
+    for what in ("store", "plot"):
+        if info.get(what):
+            console.print(f"{what} written to {info[what]}")
