@@ -19,6 +19,7 @@ nav:
       - Lyapunov exponents: tutorials/lyapunov.md
       - Stick-slip and braking stops: tutorials/stickslip.md
       - Sweeps on a cluster: tutorials/cluster.md
+      - "Basins of attraction: which disturbance makes a brake squeal": tutorials/basins.md
       - The interactive explorer: tutorials/explorer.md
   - In depth:
       - Systems, the one interface: systems.md
@@ -28,6 +29,7 @@ nav:
       - "Nonlinear dynamics: what the brake does": dynamics_findings.md
       - Stick-slip done right: stickslip.md
       - Periodic orbits and continuation: periodic.md
+      - Basins of attraction and the critical disturbance: basins.md
   - Reference:
       - Command line: reference/cli.md
       - Python API: reference/api.md

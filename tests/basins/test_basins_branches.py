@@ -43,13 +43,11 @@ def test_branches_of_the_subcritical_hopf_normal_form(hopf):
 def test_unstable_cycle_is_the_basin_boundary_circle(hopf):
     problem, ds = hopf
     orbit = unstable_cycle(problem, "mu", -0.1, branch=ds)
-    assert not orbit.stable
-    radius = np.hypot(orbit.states[:, 0], orbit.states[:, 1])
-    np.testing.assert_allclose(radius, r_u(-0.1), rtol=1e-7)
-    assert unstable_cycle(problem, "mu", 0.01, branch=ds) is None  # above the Hopf point: none
+    assert not orbit.stable and orbit.period == pytest.approx(2 * np.pi, rel=1e-9)
+    np.testing.assert_allclose(np.hypot(orbit.states[:, 0], orbit.states[:, 1]), r_u(-0.1), rtol=1e-7)
+    # projected for an image: none above the Hopf point (only the stable cycle is there)
     cycles = projected_cycles(problem, "mu", np.array([-0.2, 0.01]), ("x", "y"), branch=ds, points=50)
     # resampled linearly between the flow's samples of the circle: chords inside it by < 1e-4
     np.testing.assert_allclose(np.hypot(cycles["cycle_x"].values[0], cycles["cycle_y"].values[0]), r_u(-0.2),
                                rtol=1e-4)  # fmt: skip
     assert np.isnan(cycles["cycle_x"].values[1]).all() and np.isnan(cycles["cycle_period"].values[1])
-    assert cycles["cycle_period"].values[0] == pytest.approx(2 * np.pi, rel=1e-9)

@@ -130,8 +130,8 @@ def unstable_cycle(problem, name: str, value: float, *, branch: xr.Dataset | Non
 
     Shot (:func:`~brakevib.periodic.shoot`, as ``periodic-orbit``) from the unstable
     smooth cycles of the branch from the Hopf point (``branch``: a :func:`branches`
-    Dataset, else continued here from the Hopf point in [low, high], default the value
-    and the Hopf point padded by half their distance): the guess is interpolated
+    Dataset, else continued here from the Hopf point, looked for in [low, high] (default
+    the quantity's span), to the value): the guess is interpolated
     between the two branch points that bracket ``value``. The shooting guess from the
     least stable mode, ``periodic-orbit``'s start near an onset, lands on the stable cycle
     or fails once the cycle is large (tried on the belt and the Hopf normal form), hence
@@ -159,18 +159,18 @@ def unstable_cycle(problem, name: str, value: float, *, branch: xr.Dataset | Non
 
 
 def _branch_to(problem, name, value, treatment, low, high, max_points) -> xr.Dataset | None:
-    """The smooth branch from the Hopf point far enough to pass ``value``."""
-    span = problem.quantity(name).span
-    search = (low, high) if low is not None and high is not None else (span or (value - abs(value), value + abs(value)))
-    onset = hopf_point(problem, name, min(search[0], value), max(search[1], value))
+    """The smooth branch from the Hopf point (looked for in [low, high], default the
+    quantity's span) far enough to pass ``value``."""
+    span = problem.quantity(name).span or (value - abs(value) - 1.0, value + abs(value) + 1.0)
+    low, high = span[0] if low is None else low, span[1] if high is None else high
+    onset = hopf_point(problem, name, min(low, value), max(high, value))
     if onset.critical_value is None or onset.kind != "hopf":
         return None
     hopf = float(onset.critical_value)
     pad = 0.5 * abs(value - hopf) or 0.05 * abs(hopf) or 0.05
-    lo, hi = (low, high) if low is not None and high is not None else (min(value, hopf) - pad, max(value, hopf) + pad)
     try:
-        return cycle_branch(problem, name, hopf, lo, hi, treatment=treatment, through_grazing=False,
-                            max_points=max_points).to_dataset()  # fmt: skip
+        return cycle_branch(problem, name, hopf, min(value, hopf) - pad, max(value, hopf) + pad, treatment=treatment,
+                            through_grazing=False, max_points=max_points).to_dataset()  # fmt: skip
     except BrakevibError:
         return None
 
@@ -228,8 +228,7 @@ def _one_cycle(problem, treatment: str):
         if q.span is None:
             continue
         value = problem.value(q.name)
-        orbit = unstable_cycle(problem, q.name, value, treatment=treatment, low=min(q.span[0], value),
-                               high=max(q.span[1], value))  # fmt: skip
+        orbit = unstable_cycle(problem, q.name, value, treatment=treatment, low=q.span[0], high=q.span[1])
         if orbit is not None:
             return orbit
     return None

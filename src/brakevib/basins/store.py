@@ -9,6 +9,9 @@ Layout of ``basins.zarr`` (a Zarr v3 group, attribute ``format`` = :data:`FORMAT
   written chunk by chunk by :func:`~brakevib.ensemble.executor.run_sweep`;
 * ``basins``: the Dataset of :func:`~brakevib.basins.run.basins` (written by xarray,
   once every pass is done; :func:`open_basins` reads it back);
+* ``branches``: where ``--plot`` drew them, the branches from continuation
+  (:func:`~brakevib.basins.branches.branches`), so that the figure can be drawn again
+  from the store alone (:func:`open_branches`);
 * the root's attributes: the command's settings (``metadata``), ``passes`` (the labels
   in the order run) and ``complete`` (1 once ``basins`` is written).
 
@@ -34,6 +37,8 @@ from ..errors import BrakevibError
 FORMAT = "brakevib-basins/1"
 DATASET = "basins"
 """The group of the final Dataset."""
+BRANCHES = "branches"
+"""The group of the branches a figure drew (:func:`~brakevib.basins.branches.branches`)."""
 
 
 @dataclass
@@ -135,14 +140,16 @@ class BasinStore:
     def _passes(self) -> list[str]:
         return list(self.group.attrs.get("passes", []))
 
-    def write(self, ds) -> None:
-        """Write the final Dataset (group :data:`DATASET`) and mark the store complete."""
+    def write(self, ds, group: str = DATASET) -> None:
+        """Write the final Dataset (group :data:`DATASET`, and then the store is complete)
+        or the branches (:data:`BRANCHES`)."""
         import warnings
 
         with warnings.catch_warnings():  # the attractors' kinds: zarr v3 has no specified string dtype yet
             warnings.filterwarnings("ignore", message="The data type .* does not have a Zarr V3 specification")
-            ds.to_zarr(str(self.path), group=DATASET, mode="w", consolidated=False)
-        self.group.attrs["complete"] = 1
+            ds.to_zarr(str(self.path), group=group, mode="w", consolidated=False)
+        if group == DATASET:
+            self.group.attrs["complete"] = 1
 
     def totals(self) -> dict[str, int]:
         """Chunks in all, computed now and found done, over the passes run."""
@@ -150,17 +157,25 @@ class BasinStore:
                 "skipped": sum(r.skipped for r in self.reports)}  # fmt: skip
 
 
-def open_basins(path: str | Path):
-    """The basins Dataset of a finished store, in memory; a store whose run did not finish
-    is refused in one line (resume it)."""
+def open_basins(path: str | Path, group: str = DATASET):
+    """The basins Dataset of a finished store, in memory (``group`` :data:`BRANCHES`: the
+    branches its figure drew); a store whose run did not finish is refused in one line
+    (resume it)."""
     import xarray as xr
 
     store = BasinStore.open(path)
     if not int(store.group.attrs.get("complete", 0)):
         raise BrakevibError(f"store {path}: the basin run did not finish; resume it (--resume) to complete it")
+    if group not in store.group:
+        raise BrakevibError(f"store {path} holds no {group}")
     try:
-        return xr.open_zarr(str(path), group=DATASET, consolidated=False).load()
+        return xr.open_zarr(str(path), group=group, consolidated=False).load()
     except Exception as exc:
         from ..ensemble.store import _why
 
-        raise BrakevibError(f"store {path}: its basins Dataset cannot be read ({_why(exc)})") from None
+        raise BrakevibError(f"store {path}: its {group} Dataset cannot be read ({_why(exc)})") from None
+
+
+def open_branches(path: str | Path):
+    """The branches a finished store's figure drew (:func:`open_basins` of :data:`BRANCHES`)."""
+    return open_basins(path, BRANCHES)

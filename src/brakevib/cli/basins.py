@@ -27,7 +27,7 @@ from .progress import progress_bars
 @click.option("--set", "sets", multiple=True, metavar="SYMBOL=VALUE", help=SET_HELP)
 @click.option("--config", type=click.Path(path_type=Path), default=None,
               help="TOML file with run settings and a [parameters] table")
-@click.option("--vary", default=None, metavar="NAME=START:STOP:COUNT",
+@click.option("--vary", "varies", multiple=True, metavar="NAME=START:STOP:COUNT",
               help="the swept parameter, in its unit (pressure=9000:11000:41, or NAME=V1,V2,...); none: one point")
 @click.option("--box", "boxes", multiple=True, metavar="STATE=LOW:HIGH",
               help="initial states uniform in this range of a state (absolute values, its unit unless given: "
@@ -69,7 +69,7 @@ from .progress import progress_bars
               help="draw steady sliding's and the cycles' branches from continuation on --plot (images: the unstable "
                    "cycle) [default: where the system has a Hopf point near the range]")  # fmt: skip
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object {\"basins\": [...], ...} on stdout")
-def basins(system_name, pressure, speed, preset, sets, config, vary, boxes, around, plane, radius, grid, samples,
+def basins(system_name, pressure, speed, preset, sets, config, varies, boxes, around, plane, radius, grid, samples,
            seed, dt, duration, transient, max_duration, coordinate, friction_law, friction_model, eps, delta,
            formulation, critical, output, resume, overwrite, dask, workers, chunk_size, plot, branches,
            as_json) -> None:  # fmt: skip
@@ -91,6 +91,9 @@ def basins(system_name, pressure, speed, preset, sets, config, vary, boxes, arou
         raise ParameterError("--resume needs the store to continue: -o STORE.zarr")
     if resume and overwrite:
         raise ParameterError("--resume and --overwrite: give one")
+    if len(varies) > 1:
+        raise ParameterError(f"--vary given {len(varies)} times: basins sweep one parameter (or none: one point)")
+    vary = varies[0] if varies else None
     system = get_system(system_name)
     given = system_values(system, pressure=pressure, speed=speed, preset=preset, sets=sets, config=config,
                           friction_law=friction_law, friction_model=friction_model, eps=eps, delta=delta,
@@ -142,9 +145,12 @@ def basins(system_name, pressure, speed, preset, sets, config, vary, boxes, arou
                                            "direction": critical})  # fmt: skip
     if store is not None:
         store.write(ds)
-    drawn = {}
+    figure = {}
     if plot is not None:
-        drawn = _plot(ds, plot, system, given, varied, sampler, settings, branches)
+        figure = _plot(ds, plot, system, given, varied, sampler, settings, branches)
+        drawn = figure.pop("branches", None)
+        if store is not None and drawn is not None:
+            store.write(drawn, "branches")
     info = summary(ds)
     if found is not None:
         for entry, c in zip(info["basins"], found):
@@ -158,7 +164,7 @@ def basins(system_name, pressure, speed, preset, sets, config, vary, boxes, arou
         skipped=sum(r.skipped for r in reports), seconds=sum(r.seconds for r in reports),
         settings={k: ds.attrs[f"settings_{k}"] for k in ("dt", "duration", "transient", "max_duration")
                   if f"settings_{k}" in ds.attrs},
-        store=None if output is None else str(output), plot=None if plot is None else str(plot), **drawn,
+        store=None if output is None else str(output), plot=None if plot is None else str(plot), **figure,
     )  # fmt: skip
     if as_json:
         sys.stdout.write(json.dumps(jsonable(info)) + "\n")
@@ -222,7 +228,8 @@ def _plain_runner(executor, chunk_size, progress):
 def _plot(ds, path, system, given, varied, sampler, settings, branches) -> dict:
     """Write the figure; with the branches (or the unstable cycle of an image) where asked
     for or, by default, where the system has a Hopf point near the range. Returns what
-    the JSON says of it: ``hopf_value``, ``folds`` and the seconds continuation took."""
+    the JSON says of it (``hopf_value``, ``folds``, the seconds continuation took) and
+    ``branches``, the Dataset drawn (None: none)."""
     import time
 
     import numpy as np
@@ -257,6 +264,7 @@ def _plot(ds, path, system, given, varied, sampler, settings, branches) -> dict:
                                              drawn["special_value"].values if "special_value" in drawn else [])
                      if str(t) == "fold"]  # fmt: skip
             info["folds"] = folds
+            info["branches"] = drawn
     if sampler.grid:
         cycles = None
         if drawn is not None:

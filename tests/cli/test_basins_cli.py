@@ -1,0 +1,110 @@
+"""``brakevib basins`` on the subcritical Hopf normal form (cheap: two states, a compiled
+ensemble of a few hundred members): the issue's JSON, a store that reopens to the same
+numbers, an interrupted run that resumes to the same numbers bit for bit computing only
+what was missing, a basin image with the unstable cycle, and bad input as one line with
+exit status 2."""
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from brakevib.basins.store import open_basins
+
+KINDS = {"steady", "periodic", "stick-slip", "quasiperiodic", "chaotic", "divergent", "undetermined"}
+HOPF = ["basins", "--system", "hopf", "--set", "a=1", "--set", "b=-1", "--box", "x=-1:1", "--box", "y=-1:1",
+        "--duration", "40", "--transient", "20", "--max-duration", "120", "--workers", "1"]  # fmt: skip
+SWEEP = HOPF + ["--vary", "mu=-0.2:-0.05:4", "--samples", "48", "--chunk-size", "48", "--json"]
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    from conftest import run_in_process
+
+    path = tmp_path_factory.mktemp("basins") / "whole.zarr"
+    r = run_in_process(*SWEEP, "-o", str(path))
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout), path
+
+
+def test_json_of_the_issue_and_the_store_that_reopens(uninterrupted):
+    info, path = uninterrupted
+    assert [round(v["value"], 12) for v in info["basins"]] == [-0.2, -0.15, -0.1, -0.05]
+    for value in info["basins"]:
+        kinds = [a["kind"] for a in value["attractors"]]
+        assert set(kinds) <= KINDS and "steady" in kinds and "periodic" in kinds
+        assert sum(a["fraction"] for a in value["attractors"]) == pytest.approx(1.0)
+        for a in value["attractors"]:
+            assert set(a) >= {"kind", "fraction", "ci", "period_s", "amplitude"}
+            assert a["ci"][0] <= a["fraction"] <= a["ci"][1]
+            if a["kind"] == "periodic":  # the stable cycle: a circle of period 2 pi / omega
+                assert a["period_s"] == pytest.approx(2 * np.pi, rel=1e-4)
+    assert info["computed"] == info["chunks"] > 1 and info["skipped"] == 0
+    ds = open_basins(path)
+    np.testing.assert_array_equal(ds["fraction"].values[:, 0], [v["attractors"][0]["fraction"] for v in info["basins"]])
+
+
+def test_an_interrupted_run_resumes_to_the_same_numbers(uninterrupted, tmp_path, monkeypatch, in_process):
+    """Interrupted (as Ctrl-C would) after its first chunk is stored; --resume computes the
+    rest only, and every pass's arrays and the basins equal the uninterrupted run's."""
+    import brakevib.ensemble.executor as executor
+
+    info, whole = uninterrupted
+    real = executor.run_sweep
+
+    def interrupted(spec, ex, *, store=None, progress=None, **options):
+        def tick(fraction):
+            if fraction > 0:
+                raise KeyboardInterrupt
+        return real(spec, ex, store=store, progress=tick, **options)
+
+    path = tmp_path / "cut.zarr"
+    monkeypatch.setattr(executor, "run_sweep", interrupted)
+    r = in_process(*SWEEP, "-o", str(path))
+    assert r.returncode == 130 and r.stderr.strip() == "brakevib: error: aborted"
+    monkeypatch.setattr(executor, "run_sweep", real)
+    r = in_process(*SWEEP, "-o", str(path), "--resume")
+    assert r.returncode == 0, r.stderr
+    resumed = json.loads(r.stdout)
+    assert resumed["basins"] == info["basins"]
+    assert resumed["passes"][0]["skipped"] == 1 and resumed["computed"] == info["computed"] - 1
+    xr.testing.assert_identical(open_basins(path), open_basins(whole))
+    from brakevib.ensemble.store import SweepStore
+
+    for p in info["passes"]:
+        a, b = (SweepStore.open(root / p["label"]).arrays() for root in (path, whole))
+        for name in set(a) - {"chunk_finished_at"}:
+            np.testing.assert_array_equal(a[name], b[name], err_msg=f"{p['label']}/{name}")
+
+
+def test_a_basin_image_with_the_unstable_cycle(tmp_path, in_process):
+    r = in_process(*HOPF[:7], "--set", "mu=-0.1", "--box", "x=-0.6:0.6", "--box", "y=-0.6:0.6", *HOPF[11:],
+                   "--grid", "12", "--plot", str(tmp_path / "image.png"), "--json")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    info = json.loads(r.stdout)
+    assert info["basins"][0]["value"] is None and sum(a["count"] for a in info["basins"][0]["attractors"]) == 144
+    assert (tmp_path / "image.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("args, culprit", [
+    (["--box", "x=1:-1"], "--box"),
+    (["--box", "q=-1:1"], "--box q"),
+    (["--around", "steady", "--box", "x=-1:1"], "--box and --around"),
+    (["--grid", "5"], "--grid 5"),
+    (["--radius", "0.1"], "--radius"),
+    (["--resume"], "--resume"),
+    (["--critical", "z"], "--critical z"),
+    (["--vary", "mu=-0.2:0:3", "--vary", "omega=1:2:2"], "--vary"),
+    (["-o", "out.nc"], "-o out.nc"),
+    (["--plot", "figure.pdf"], "--plot figure.pdf"),
+])  # fmt: skip
+def test_bad_input_is_one_line_and_exit_status_2(args, culprit, in_process, tmp_path):
+    r = in_process("basins", "--system", "hopf", *args, cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.count("\n") == 1 and culprit in r.stderr and "Traceback" not in r.stderr
+
+
+def test_event_treatment_is_refused_in_one_line(in_process):
+    r = in_process("basins", "--system", "belt", "--friction-law", "decaying", "--friction-model", "event")
+    assert r.returncode == 2 and "--friction-model event" in r.stderr and r.stderr.count("\n") == 1
