@@ -13,20 +13,13 @@ import click
 
 from ..errors import ParameterError
 from ..results import jsonable
-from .options import SET_HELP, friction_options, system_options, system_values
+from .options import executor_options, friction_options, parameter_options, system_options, system_values
 from .progress import progress_bars
 
 
 @click.command()
 @system_options()
-@click.option("--pressure", "-p", default=None,
-              help="the system's quantity pressure (the brake's force p on each pad; N unless a unit is given)")
-@click.option("--speed", "-v", default=None,
-              help="the system's sliding speed (the brake's braking speed v, km/h unless a unit is given)")
-@click.option("--preset", default=None, help="parameter preset of the system (the brake's: table1, table2, table3)")
-@click.option("--set", "sets", multiple=True, metavar="SYMBOL=VALUE", help=SET_HELP)
-@click.option("--config", type=click.Path(path_type=Path), default=None,
-              help="TOML file with run settings and a [parameters] table")
+@parameter_options
 @click.option("--vary", "varies", multiple=True, metavar="NAME=START:STOP:COUNT",
               help="the swept parameter, in its unit (pressure=9000:11000:41, or NAME=V1,V2,...); none: one point")
 @click.option("--box", "boxes", multiple=True, metavar="STATE=LOW:HIGH",
@@ -59,10 +52,7 @@ from .progress import progress_bars
               help="Zarr store (.zarr) of the run: every pass and the basins Dataset")
 @click.option("--resume", is_flag=True, help="continue the interrupted run in --output, computing only what is missing")
 @click.option("--overwrite", is_flag=True, help="replace an existing --output store")
-@click.option("--dask", default=None, metavar="tcp://HOST:PORT|local:N", help="run the chunks on a Dask cluster")
-@click.option("--workers", type=int, default=None,
-              help="local worker processes [default: one per CPU]; 0 runs in this process's threads")  # fmt: skip
-@click.option("--chunk-size", type=int, default=None, help="trajectories per chunk [default: a few seconds of work]")
+@executor_options
 @click.option("--plot", type=click.Path(path_type=Path), default=None,
               help="write the figure (.png): fractions against --vary, or the basin images of --grid")
 @click.option("--branches/--no-branches", default=None,
@@ -73,9 +63,12 @@ def basins(system_name, pressure, speed, preset, sets, config, varies, boxes, ar
            seed, dt, duration, transient, max_duration, coordinate, friction_law, friction_model, eps, delta,
            formulation, critical, output, resume, overwrite, dask, workers, chunk_size, plot, branches,
            as_json) -> None:  # fmt: skip
-    """Attractors and basin fractions across a parameter: sampled initial states run as one
-    ensemble, each identified (steady, periodic, stick-slip, quasiperiodic, chaotic,
-    divergent, or undetermined), grouped, matched across values."""
+    """Attractors and basin fractions across a parameter, from sampled initial states; the
+    critical disturbance of steady sliding.
+
+    The initial states of every value run as one ensemble, each is identified (steady,
+    periodic, stick-slip, quasiperiodic, chaotic, divergent, or undetermined), grouped and
+    matched across values; fractions with 95 % Wilson intervals (docs/basins.md)."""
     from ..basins.run import basin_settings, basins as run_basins, parameter_vectors, summary
     from ..model import get_system
     from ..results import output_format

@@ -13,21 +13,14 @@ import click
 from ..model import DEFAULT_SYSTEM, SYSTEM_HELP
 from ..results import jsonable
 from ..units import to_si
-from .options import (SET_HELP, friction_choice, friction_options, load_config, parse_assignments,
-                      refuse_set_speed, system_options)  # fmt: skip
+from .options import (executor_options, friction_choice, friction_options, load_config, parameter_options,
+                      parse_assignments, refuse_set_speed, system_options)  # fmt: skip
 from .progress import progress_bar
 
 
 @click.command()
 @system_options()
-@click.option("--pressure", "-p", default=None,
-              help="the system's quantity pressure (the brake's force p on each pad; N unless a unit is given)")
-@click.option("--speed", "-v", default=None,
-              help="the system's sliding speed (the brake's braking speed v, km/h unless a unit is given)")
-@click.option("--preset", default=None, help="parameter preset of the system (the brake's: table1, table2, table3)")
-@click.option("--set", "sets", multiple=True, metavar="SYMBOL=VALUE", help=SET_HELP)
-@click.option("--config", type=click.Path(path_type=Path), default=None,
-              help="TOML file with run settings and a [parameters] table")
+@parameter_options
 @click.option("--vary", "varies", multiple=True, required=True, metavar="NAME=START:STOP:COUNT",
               help="a swept parameter (once or twice), in its unit: the brake's pressure [N], speed [km/h], "
                    "pad_stiffness (k1=k3), disc_stiffness (k2x=k2y) [N/m] or any symbol (SI); any parameter of "
@@ -53,10 +46,7 @@ from .progress import progress_bar
 @click.option("--output", "-o", type=click.Path(path_type=Path), default=None, help="Zarr store (.zarr) of the sweep")
 @click.option("--resume", is_flag=True, help="continue the interrupted sweep in --output, computing only what is missing")
 @click.option("--overwrite", is_flag=True, help="replace an existing --output store")
-@click.option("--dask", default=None, metavar="tcp://HOST:PORT|local:N", help="run the chunks on a Dask cluster")
-@click.option("--workers", type=int, default=None,
-              help="local worker processes [default: one per CPU]; 0 runs in this process's threads")  # fmt: skip
-@click.option("--chunk-size", type=int, default=None, help="trajectories per chunk [default: a few seconds of work]")
+@executor_options
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object with the sweep's summary on stdout")
 def ensemble(system_name, pressure, speed, preset, sets, config, varies, duration, transient, dt, friction_law,
              friction_model, eps, delta, formulation, initial, perturb, record, coordinate, capacity, lyapunov_every,

@@ -129,6 +129,43 @@ def brake_options(command):
     return command
 
 
+def parameter_options(command):
+    """Decorate a click command with the options that set any system's parameters:
+    ``--pressure --speed --preset --set --config`` (arguments ``pressure, speed, preset,
+    sets, config``; resolve them with :func:`system_values`), in the words of any system
+    (:func:`brake_options` has the brake's)."""
+    options = [
+        click.option("--pressure", "-p", default=None,
+                     help="the system's quantity pressure (the brake's force p on each pad; N unless a unit is given)"),
+        click.option("--speed", "-v", default=None,
+                     help="the system's sliding speed (the brake's braking speed v, km/h unless a unit is given)"),
+        click.option("--preset", default=None, help="parameter preset of the system (the brake's: table1, table2, "
+                     "table3)"),
+        click.option("--set", "sets", multiple=True, metavar="SYMBOL=VALUE", help=SET_HELP),
+        click.option("--config", type=click.Path(path_type=Path), default=None,
+                     help="TOML file with run settings and a [parameters] table"),
+    ]  # fmt: skip
+    for option in reversed(options):
+        command = option(command)
+    return command
+
+
+def executor_options(command):
+    """Decorate a click command with where an ensemble's chunks run: ``--dask --workers
+    --chunk-size`` (arguments ``dask, workers, chunk_size``; for
+    :func:`~brakevib.ensemble.executor.make_executor`)."""
+    options = [
+        click.option("--dask", default=None, metavar="tcp://HOST:PORT|local:N", help="run the chunks on a Dask cluster"),
+        click.option("--workers", type=int, default=None,
+                     help="local worker processes [default: one per CPU]; 0 runs in this process's threads"),
+        click.option("--chunk-size", type=int, default=None,
+                     help="trajectories per chunk [default: a few seconds of work]"),
+    ]  # fmt: skip
+    for option in reversed(options):
+        command = option(command)
+    return command
+
+
 def load_config(path: Path | None) -> dict[str, Any]:
     """The entries of a TOML config file, checked against :data:`CONFIG_KEYS`."""
     if path is None:
