@@ -88,21 +88,10 @@ class BasinStore:
     @classmethod
     def open(cls, path: str | Path) -> "BasinStore":
         """Reopen a store to resume it (its passes are checked as they are met)."""
-        from ..ensemble.store import _why, _zarr
+        from ..ensemble.store import open_group
 
-        zarr = _zarr()
         path = Path(path)
-        if not path.exists():
-            raise BrakevibError(f"cannot resume: {path} does not exist")
-        try:
-            group = zarr.open_group(str(path), mode="r+")
-            attrs = dict(group.attrs)
-        except Exception as exc:
-            raise BrakevibError(f"store {path}: its metadata cannot be read ({_why(exc)}); it is not a usable basins "
-                                "store") from None  # fmt: skip
-        if attrs.get("format") != FORMAT:
-            raise BrakevibError(f"{path} is not a brakevib basins store")
-        return cls(path, group, resuming=True)
+        return cls(path, open_group(path, FORMAT, "basins store"), resuming=True)
 
     @property
     def metadata(self) -> dict:

@@ -49,6 +49,13 @@ MODEL_HELP = ("your own model as a file: FILE.toml, SI units, naming its mass, d
               "data, never code; the same as --system FILE.toml")  # fmt: skip
 
 
+def _decorated(command, options: list):
+    """``command`` with the click ``options`` in their order on its help."""
+    for option in reversed(options):
+        command = option(command)
+    return command
+
+
 def system_options(name: str = "system_name", default: str | None = DEFAULT_SYSTEM, help: str = SYSTEM_HELP):
     """Decorate a click command with the options that choose its system: ``--system``
     (argument ``name``, ``default``) and ``--model FILE.toml``, which means ``--system
@@ -87,9 +94,7 @@ def friction_options(command):
         click.option("--delta", default=None, help="decay rate of the decaying law; s/m [default: 0]"),
         click.option("--friction", hidden=True, expose_value=False, callback=_removed_friction),
     ]  # fmt: skip
-    for option in reversed(options):
-        command = option(command)
-    return command
+    return _decorated(command, options)
 
 
 def _legacy_friction(value: object) -> FrictionLaw | None:
@@ -124,9 +129,7 @@ def brake_options(command):
         click.option("--config", type=click.Path(path_type=Path), default=None,
                      help="TOML file with run settings and a [parameters] table"),
     ]  # fmt: skip
-    for option in reversed(options):
-        command = option(command)
-    return command
+    return _decorated(command, options)
 
 
 def parameter_options(command):
@@ -145,9 +148,7 @@ def parameter_options(command):
         click.option("--config", type=click.Path(path_type=Path), default=None,
                      help="TOML file with run settings and a [parameters] table"),
     ]  # fmt: skip
-    for option in reversed(options):
-        command = option(command)
-    return command
+    return _decorated(command, options)
 
 
 def executor_options(command):
@@ -161,9 +162,7 @@ def executor_options(command):
         click.option("--chunk-size", type=int, default=None,
                      help="trajectories per chunk [default: a few seconds of work]"),
     ]  # fmt: skip
-    for option in reversed(options):
-        command = option(command)
-    return command
+    return _decorated(command, options)
 
 
 def load_config(path: Path | None) -> dict[str, Any]:

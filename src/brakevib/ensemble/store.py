@@ -76,6 +76,23 @@ def _every_chunk(zarr):
     return zarr.config.set({"array.write_empty_chunks": True})
 
 
+def open_group(path: Path, format: str, what: str):
+    """The Zarr group of a store at ``path`` whose attribute ``format`` is ``format``
+    (``what`` it is, for the one-line refusals: missing, unreadable, another kind)."""
+    zarr = _zarr()
+    if not path.exists():
+        raise BrakevibError(f"cannot resume: {path} does not exist")
+    try:
+        group = zarr.open_group(str(path), mode="r+")
+        attrs = dict(group.attrs)
+    except Exception as exc:
+        raise BrakevibError(f"store {path}: its metadata ({path / 'zarr.json'}) cannot be read ({_why(exc)}); "
+                            f"it is not a usable {what}") from None  # fmt: skip
+    if attrs.get("format") != format:
+        raise BrakevibError(f"{path} is not a brakevib {what}")
+    return group
+
+
 def _checksum(values: np.ndarray) -> int:
     digest = hashlib.blake2b(np.ascontiguousarray(values).tobytes(), digest_size=8).digest()
     return int.from_bytes(digest, "little")
@@ -243,19 +260,8 @@ class SweepStore:
     def open(cls, path: str | Path, spec: EnsembleSpec | None = None) -> "SweepStore":
         """Reopen a store (to resume it or read it), refusing one whose metadata cannot be
         read; with ``spec``, check that it is the same sweep."""
-        zarr = _zarr()
         path = Path(path)
-        if not path.exists():
-            raise BrakevibError(f"cannot resume: {path} does not exist")
-        try:
-            group = zarr.open_group(str(path), mode="r+")
-            attrs = dict(group.attrs)
-        except Exception as exc:
-            raise BrakevibError(f"store {path}: its metadata ({path / 'zarr.json'}) cannot be read ({_why(exc)}); "
-                                "it is not a usable sweep store") from None  # fmt: skip
-        if attrs.get("format") != FORMAT:
-            raise BrakevibError(f"{path} is not a brakevib sweep store")
-        store = cls(path, group)
+        store = cls(path, open_group(path, FORMAT, "sweep store"))
         store._check_metadata(spec)
         return store
 
