@@ -1,0 +1,73 @@
+"""Basins through stick-slip: the belt with the decaying law in its bistable range
+(docs/periodic.md: Hopf point 2.24866 m/s, fold at grazing 4.9968 m/s), run with the
+``auto`` switching of contact modes."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from basin_fixtures import DECAYING_BELT
+
+from brakevib.basins import KINDS, Sampler, basin_settings, basins, summary
+from brakevib.integrate.switching import run_switching
+from brakevib.model import get_system
+from brakevib.model.friction import FrictionLaw
+
+SPEED = 3.6  # between the Hopf point and the fold: steady sliding and a stick-slip cycle coexist
+
+
+@pytest.fixture(scope="module")
+def belt():
+    return get_system("belt")
+
+
+@pytest.fixture(scope="module")
+def case(belt):
+    options = {"friction": FrictionLaw.of("decaying", "auto")}
+    values = {**DECAYING_BELT, "belt_speed": SPEED}
+    p = belt.vector(values, **options)
+    q_s = belt.steady_state(p)[0]
+    sampler = Sampler("box", (("q", q_s - 5.0, q_s + 5.0),), seed=0)
+    settings = basin_settings(belt, dt=0.01, duration=60.0, transient=30.0, max_duration=120.0)
+    ds = basins(belt, None, values, options, sampler, 16, settings)
+    return p, settings, ds
+
+
+def test_stick_slip_and_steady_sliding_coexist(case):
+    p, settings, ds = case
+    out = summary(case[2])
+    json.dumps(out)  # JSON-ready
+    kinds = {a["kind"]: a for a in out["basins"][0]["attractors"]}
+    assert set(kinds) == {"steady", "stick-slip"}
+    assert sum(a["count"] for a in kinds.values()) == 16
+    cycle = kinds["stick-slip"]
+    # the stick-slip cycle at 3.6 m/s: the mass is carried to the release point q = mu_s N / k - c v / k
+    # and swings back; period a little above 2 pi sqrt(m / k) (the stick adds to it)
+    release = 1.0 - 0.05 * SPEED
+    assert 2 * np.pi < cycle["period_s"] < 2 * np.pi * 1.05
+    top = ds["final_state"].values[0][ds["kind"].values[0] == KINDS.index("stick-slip")]
+    assert np.all(np.abs(top[:, 0]) < 2 * release + 3.0)
+    # the stuck members' maxima are the release point's swing: the same for all (multiplier 0)
+    assert ds["amplitude"].values[0][ds["kind"].values[0] == KINDS.index("stick-slip")].std() < 1e-5
+    assert ds.attrs["stick_detection"] == 1
+    # the larger disturbances stick, the smaller decay: a threshold in |q - q_s|
+    offset = np.abs(ds["initial_state"].values[0, :, 0] - belt_steady(p))
+    sticks = ds["kind"].values[0] == KINDS.index("stick-slip")
+    assert offset[sticks].min() > offset[~sticks].max()
+
+
+def belt_steady(p):
+    return get_system("belt").steady_state(p)[0]
+
+
+def test_every_member_is_its_switching_run_alone(belt, case):
+    """Each member, continued or not, ends where run_switching (one trajectory, one long
+    run) ends after the same time, bit for bit."""
+    p, settings, ds = case
+    times = ds["time"].values[0]
+    assert times.max() > settings.duration  # some were continued
+    for z0, final, t in zip(ds["initial_state"].values[0], ds["final_state"].values[0], times):
+        alone = run_switching(belt, p, z0, dt=settings.dt, n_steps=int(round(t / settings.dt)), every=1000)
+        assert np.array_equal(alone.final_state, final)
