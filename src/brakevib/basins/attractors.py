@@ -12,9 +12,12 @@ of that record, and each contact's sliding velocity vr_j over them), in order:
    thresholds :class:`~brakevib.dynamics.regimes.RegimeRule`) on the sampled coordinate:
    ``steady`` (decayed, or still decaying), ``undetermined`` (still growing, or too
    few maxima), ``periodic`` (the maxima repeat with a period of P maxima) or aperiodic.
-3. An aperiodic member whose maxima still change monotonically is ``undetermined``: it
-   is still converging onto (or leaving) a cycle, not moving on a torus or a strange
-   attractor.
+3. A member still drifting is ``undetermined``: a periodic one whose range changed by more
+   than :data:`DRIFT_RTOL` between A1 and A2 (the rule's period test allows its maxima to
+   creep by ``period_rtol`` of the range per period: a slowly growing or decaying
+   oscillation near the Hopf point passes it), an aperiodic one whose maxima change
+   monotonically (converging onto, or leaving, a cycle rather than moving on a torus or
+   a strange attractor).
 4. A periodic member one of whose contacts' vr reaches zero over the second half of the
    record (``min vr <= tol`` and ``max vr >= -tol``, tol = ``stick_rtol`` |vr| at steady
    sliding) is a ``stick-slip`` cycle; an aperiodic one that does stays aperiodic.
@@ -60,6 +63,9 @@ APERIODIC = -1
 """The interim code of a member whose maxima do not repeat, before its Lyapunov pass."""
 CYCLES = (PERIODIC, STICK_SLIP)
 
+DRIFT_RTOL = 0.01
+"""A periodic member's range may differ by this (relative) between the first and the
+second half of its record (the min/max over steps is resolved to about (omega dt)^2 / 2)."""
 CYCLE_RTOL = 0.03
 """Cycles whose amplitudes and periods differ by less than this (relative) are one attractor."""
 EQUILIBRIUM_RTOL = 1e-3
@@ -176,8 +182,11 @@ def member_kinds(result, rows_coordinate: int, contact_rows: slice | None, conta
         elif regime.name == "undetermined":
             kind[i] = UNDETERMINED
         elif regime.name == "periodic":
-            kind[i] = STICK_SLIP if touches[i] else PERIODIC
-            period[i] = regime.period
+            if abs(a2 - a1) > DRIFT_RTOL * max(a1, a2):
+                kind[i] = UNDETERMINED  # still growing or decaying, slowly
+            else:
+                kind[i] = STICK_SLIP if touches[i] else PERIODIC
+                period[i] = regime.period
         else:
             d = np.diff(s)
             if d.size >= rule.min_samples - 1 and (np.all(d > 0) or np.all(d < 0)):
