@@ -5,9 +5,6 @@ s_i of the sampled coordinate after the transient, each state's range over the t
 of that record, and each contact's sliding velocity vr_j over them), in order:
 
 1. ``divergent``: it left the divergence box (or became NaN).
-   In a continued pass (an extension, :func:`brakevib.basins.run.identify`) the range A1
-   the rule compares with is the range over the member's whole previous record, A2 that
-   over this pass's second half: the trend over a whole pass.
 2. The rule of :mod:`brakevib.dynamics.regimes` (:func:`~brakevib.dynamics.regimes.classify`,
    thresholds :class:`~brakevib.dynamics.regimes.RegimeRule`) on the sampled coordinate:
    ``steady`` (decayed, or still decaying), ``undetermined`` (still growing, or too
@@ -16,14 +13,23 @@ of that record, and each contact's sliding velocity vr_j over them), in order:
    than :data:`DRIFT_RTOL` between A1 and A2 (the rule's period test allows its maxima to
    creep by ``period_rtol`` of the range per period: a slowly growing or decaying
    oscillation near the Hopf point passes it), an aperiodic one whose maxima change
-   monotonically (converging onto, or leaving, a cycle rather than moving on a torus or
-   a strange attractor).
-4. A periodic member one of whose contacts' vr reaches zero over the second half of the
+   monotonically over at least ``min_samples`` maxima (converging onto, or leaving, a
+   cycle rather than moving on a torus or a strange attractor).
+4. A member the rule calls steady because its range shrank (A2 <= ``decay_ratio`` A1)
+   but whose maxima do not fall is aperiodic: a chaotic range shrinks by chance.
+5. A periodic member one of whose contacts' vr reaches zero over the second half of the
    record (``min vr <= tol`` and ``max vr >= -tol``, tol = ``stick_rtol`` |vr| at steady
    sliding) is a ``stick-slip`` cycle; an aperiodic one that does stays aperiodic.
-5. Aperiodic members are told apart by the largest Lyapunov exponent (the tangent
-   method, the only one offered across stick/slip switches) with the regime rule's test:
-   ``chaotic`` or ``quasiperiodic``.
+6. Aperiodic members are told apart by the largest Lyapunov exponent lambda (the
+   tangent method, the only one offered across stick/slip switches) with the regime
+   rule's test: ``chaotic`` when lambda > max(3 sigma, ``zero_per_cycle`` / tau),
+   ``steady`` when lambda < -max(...) (still converging onto an equilibrium, its maxima
+   beating between modes), else ``quasiperiodic``.
+
+In a continued pass (an extension or the Lyapunov pass, :func:`brakevib.basins.run.identify`)
+A1 is the range over the member's whole previous record and A2 that over this pass's
+second half: the trend over a whole pass, which a slow decay shows where no half record
+does.
 
 ``undetermined`` exists because no finite run decides every start: near the unstable
 cycle, which separates the basins, a trajectory lingers for a time that grows as the log
@@ -141,7 +147,7 @@ def member_kinds(result, rows_coordinate: int, contact_rows: slice | None, conta
                  contact_tolerance: np.ndarray | None, rule, lyapunov: bool = False,
                  previous_range: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """(kind codes, periods, amplitudes) of the members of one ensemble pass ``result``
-    (module docstring, steps 1-5; step 5 only when ``lyapunov``: the pass computed
+    (module docstring, steps 1-6; step 6 only when ``lyapunov``: the pass computed
     exponents). ``previous_range``: for a continued member, the range of the coordinate
     over its previous pass's whole record, which then stands for the first half's range
     A1 of the regime rule (the trend over a whole pass: a slow decay that no half record
@@ -174,14 +180,16 @@ def member_kinds(result, rows_coordinate: int, contact_rows: slice | None, conta
         a1 = R[i, rows_coordinate, 1] - R[i, rows_coordinate, 0] if previous_range is None else previous_range[i]
         a2 = R[i, rows_coordinate, 3] - R[i, rows_coordinate, 2]
         magnitude = max(abs(lo[i]), abs(hi[i]))
-        lam = float(result.largest_lyapunov[i]) if lyapunov else None
-        err = float(result.lyapunov_error[i]) if lyapunov else None
-        regime = classify(s, t, a1, a2, magnitude, largest_lyapunov=lam, lyapunov_error=err, rule=rule)
-        if regime.name == "steady":
+        regime = classify(s, t, a1, a2, magnitude, rule=rule)
+        name = regime.name
+        if name == "steady" and a2 > rule.steady_rtol * magnitude and s.size >= rule.min_samples and \
+                np.any(np.diff(s) > rule.period_rtol * max(a1, a2)):  # fmt: skip
+            name = "aperiodic"  # its range shrank but its maxima do not fall: a chaotic range may shrink by chance
+        if name == "steady":
             kind[i] = STEADY
-        elif regime.name == "undetermined":
+        elif name == "undetermined":
             kind[i] = UNDETERMINED
-        elif regime.name == "periodic":
+        elif name == "periodic":
             if abs(a2 - a1) > DRIFT_RTOL * max(a1, a2):
                 kind[i] = UNDETERMINED  # still growing or decaying, slowly
             else:
@@ -191,13 +199,23 @@ def member_kinds(result, rows_coordinate: int, contact_rows: slice | None, conta
             d = np.diff(s)
             if d.size >= rule.min_samples - 1 and (np.all(d > 0) or np.all(d < 0)):
                 kind[i] = UNDETERMINED  # still converging onto a cycle, or leaving one
-            elif regime.name == "chaotic":
-                kind[i] = CHAOTIC
-            elif regime.name == "quasiperiodic":
-                kind[i] = QUASIPERIODIC
+            elif lyapunov and math.isfinite(result.largest_lyapunov[i]):
+                kind[i] = _by_exponent(float(result.largest_lyapunov[i]), float(result.lyapunov_error[i]), t, rule)
             else:
                 kind[i] = APERIODIC
     return kind, period, amplitude
+
+
+def _by_exponent(lam: float, error: float, times: np.ndarray, rule) -> int:
+    """The regime rule's test of the largest exponent (:mod:`brakevib.dynamics.regimes`,
+    step 5), with its mirror image: an exponent as clearly negative is a member still
+    converging onto an equilibrium (its maxima did not fall in step: several modes)."""
+    tau = float(np.mean(np.diff(times))) if times.size > 1 else math.inf
+    sigma = error if math.isfinite(error) else 0.0
+    threshold = max(3.0 * sigma, rule.zero_per_cycle / tau)
+    if lam > threshold:
+        return CHAOTIC
+    return STEADY if lam < -threshold else QUASIPERIODIC
 
 
 # -- grouping -----------------------------------------------------------------------------
