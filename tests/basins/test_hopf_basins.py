@@ -85,7 +85,7 @@ def test_extended_members_are_one_longer_run(hopf, settings):
     Z0 = np.column_stack([radii, np.zeros_like(radii)])
     labels = []
     members = identify(hopf, np.tile(p, (radii.size, 1)), Z0, settings, runner=lambda spec, label: labels.append(label) or spec.run())
-    assert labels[0] == "pass0" and len(labels) >= 2 and labels[1] == "extend1"
+    assert labels[:3] == ["pass0", "stability0", "extend1"]
     kinds = [KINDS[k] for k in members.kind]
     assert kinds[0] == "steady" and kinds[-1] == "periodic"
     assert members.time.max() > settings.duration  # some were continued

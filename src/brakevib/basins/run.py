@@ -16,7 +16,19 @@ in passes on the ensemble engine (:class:`~brakevib.ensemble.executor.EnsembleSp
    an autonomous system t does not enter at all, so the states agree bit for bit);
 3. ``lyapunov``: the members whose maxima do not repeat continue once more with the
    largest Lyapunov exponent (the tangent method, in the scaled norm of the first
-   parameter vector) to tell ``chaotic`` from ``quasiperiodic``.
+   parameter vector) to tell ``chaotic`` from ``quasiperiodic``;
+4. ``stability0``, ``stability1``, ... after each pass, ``stability`` after the Lyapunov
+   pass: a finite record cannot tell a member on a stable cycle from one that lingers on
+   the *unstable* cycle between the basins (it repeats as well). The middle member (by
+   amplitude) of each group of the cycles just found (per parameter row, as
+   :func:`~brakevib.basins.attractors.group` groups them) runs one more pass with the
+   exponent, its state not kept: on a stable cycle the exponent is zero, on an unstable
+   one positive (the regime rule's chaotic test), and then the whole group is
+   ``undetermined`` (and continued, as any). A few members per value: next to nothing.
+
+Passes 3 and 4 run where ``lyapunov`` is on; a pass whose members started at several
+times runs one ensemble per start time, its label followed by the number of passes
+behind them (``lyapunov2``).
 
 Each pass's ensemble goes through a *runner* ``(spec, label) -> EnsembleResult`` (default
 ``spec.run()``), so that a command can run it on its executor and store each pass apart
@@ -224,65 +236,103 @@ def identify(system: System, P: np.ndarray, Z0: np.ndarray, settings: BasinSetti
                       observables=observables)  # fmt: skip
     switching = _switching(system, P, settings)
     total = passes + (1 if settings.lyapunov else 0)
+    every = max(1, (n_steps - n_transient) // LYAPUNOV_INTERVALS)
+    tangent = replace(reducer, lyapunov_every=every, lyapunov_blocks=LYAPUNOV_BLOCKS, lyapunov_method="tangent",
+                      lyapunov_scale=tuple(float(s) for s in steady[P[0].tobytes()][2]))  # fmt: skip
+    kind = np.full(n, A.UNDETERMINED, dtype=np.int64)
+    period, amplitude, record_range = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
+    final, time = Z0.copy(), np.zeros(n)
+    modes = None
     if progress is not None:
         progress(0.0)
 
-    def classify(result, which, lyapunov=False):
-        previous = None if which is everyone else record_range[which]
-        out = A.member_kinds(result, ci, contact_rows, None if rows.offsets is None else rows.offsets[which],
-                             None if rows.tolerance is None else rows.tolerance[which], settings.rule, lyapunov,
-                             previous)  # fmt: skip
-        R = result.ranges[:, ci]
-        record_range[which] = np.maximum(R[:, 1], R[:, 3]) - np.minimum(R[:, 0], R[:, 2])
-        return out
+    def run_on(which, reducer, name):
+        """Members ``which`` run one more pass from where they are: yields (their rows, the
+        result), one ensemble per start time (members continued a different number of
+        times start at different times; the count of passes is then in the label)."""
+        starts = np.unique(time[which])
+        for start in starts:
+            these = which[time[which] == start]
+            first = start == 0.0 and these.size == n
+            spec = EnsembleSpec(system.spec, P[these], final[these], settings.dt, n_steps, reducer, t0=float(start),
+                                switching=switching, M0=None if first or not switching else modes[these])  # fmt: skip
+            label = name if starts.size == 1 else f"{name}{int(round(start / (n_steps * settings.dt)))}"
+            yield these, runner(spec, label)
 
-    spec = EnsembleSpec(system.spec, P, Z0, settings.dt, n_steps, reducer, switching=switching)
-    result = runner(spec, "pass0")
-    everyone = np.arange(n)
-    record_range = np.full(n, np.nan)
-    kind, period, amplitude = classify(result, everyone)
-    final = result.final_state.copy()
-    modes = result.modes.copy() if switching else None
-    time = np.full(n, n_steps * settings.dt)
-    if progress is not None:
-        progress(1.0 / total)
-    for k in range(1, passes):
-        todo = np.flatnonzero(kind == A.UNDETERMINED)
-        if todo.size == 0:
-            break
-        spec = EnsembleSpec(system.spec, P[todo], final[todo], settings.dt, n_steps, reducer, t0=k * n_steps * settings.dt,
-                            switching=switching, M0=modes[todo] if switching else None)  # fmt: skip
-        result = runner(spec, f"extend{k}")
-        kind[todo], period[todo], amplitude[todo] = classify(result, todo)
-        final[todo] = result.final_state
-        if switching:
-            modes[todo] = result.modes
-        time[todo] += n_steps * settings.dt
-        if progress is not None:
-            progress((k + 1) / total)
-    todo = np.flatnonzero(kind == A.APERIODIC)
-    if settings.lyapunov and todo.size:
-        every = max(1, (n_steps - n_transient) // LYAPUNOV_INTERVALS)
-        p0, _, scale0 = steady[P[todo[0]].tobytes()]
-        tangent = replace(reducer, lyapunov_every=every, lyapunov_blocks=LYAPUNOV_BLOCKS, lyapunov_method="tangent",
-                          lyapunov_scale=tuple(float(s) for s in scale0))  # fmt: skip
-        t0 = np.unique(time[todo])
-        for start in t0:  # members extended a different number of times start at different times
-            these = todo[time[todo] == start]
-            spec = EnsembleSpec(system.spec, P[these], final[these], settings.dt, n_steps, tangent, t0=float(start),
-                                switching=switching, M0=modes[these] if switching else None)  # fmt: skip
-            label = "lyapunov" if t0.size == 1 else f"lyapunov{int(round(start / (n_steps * settings.dt)))}"
-            result = runner(spec, label)
-            kind[these], period[these], amplitude[these] = classify(result, these, lyapunov=True)
+    def advance(which, reducer, name, lyapunov=False):
+        """One pass of ``which``, kept: the members' kinds, final states and times."""
+        nonlocal modes
+        for these, result in run_on(which, reducer, name):
+            previous = None if time[these[0]] == 0.0 else record_range[these]
+            kind[these], period[these], amplitude[these] = A.member_kinds(
+                result, ci, contact_rows, None if rows.offsets is None else rows.offsets[these],
+                None if rows.tolerance is None else rows.tolerance[these], settings.rule, lyapunov, previous)  # fmt: skip
+            R = result.ranges[:, ci]
+            record_range[these] = np.maximum(R[:, 1], R[:, 3]) - np.minimum(R[:, 0], R[:, 2])
             final[these] = result.final_state
             if switching:
+                modes = result.modes.copy() if modes is None else modes
                 modes[these] = result.modes
             time[these] += n_steps * settings.dt
+
+    def check_cycles(which, name):
+        """The stability pass (module docstring, 4) of the cycle groups among ``which``."""
+        groups = _cycle_groups(P, kind, amplitude, period, which)
+        if not (settings.lyapunov and groups):
+            return
+        middle = np.array([g[len(g) // 2] for g in groups])
+        unstable = set()
+        for these, result in run_on(middle, tangent, name):
+            for j, i in enumerate(these):
+                t = result.sample_times[j, : min(int(result.sample_count[j]), result.samples.shape[1])]
+                lam, err = float(result.largest_lyapunov[j]), float(result.lyapunov_error[j])
+                if math.isfinite(lam) and A._by_exponent(lam, err, t, settings.rule) == A.CHAOTIC:
+                    unstable.add(int(i))
+        for g, i in zip(groups, middle):
+            if int(i) in unstable:  # lingering on an unstable cycle: the boundary between basins
+                kind[g], period[g] = A.UNDETERMINED, np.nan
+
+    todo = np.arange(n)
+    for k in range(passes):
+        if todo.size == 0:
+            break
+        advance(todo, reducer, "pass0" if k == 0 else f"extend{k}")
+        check_cycles(todo, f"stability{k}")
+        todo = np.flatnonzero(kind == A.UNDETERMINED)
+        if progress is not None:
+            progress((k + 1) / total)
+    aperiodic = np.flatnonzero(kind == A.APERIODIC)
+    if settings.lyapunov and aperiodic.size:
+        advance(aperiodic, tangent, "lyapunov", lyapunov=True)
+        check_cycles(aperiodic, "stability")
     kind[kind == A.APERIODIC] = A.UNDETERMINED
     if progress is not None:
         progress(1.0)
     features = _features(system, P, Z0, final, kind, amplitude, period, steady)
     return A.Members(kind=kind, period=period, amplitude=amplitude, features=features, final_state=final, time=time)
+
+
+def _cycle_groups(P: np.ndarray, kind: np.ndarray, amplitude: np.ndarray, period: np.ndarray,
+                  which: np.ndarray) -> list[np.ndarray]:  # fmt: skip
+    """The members ``which`` on cycles, grouped per parameter row as
+    :func:`~.attractors.group` groups them, each group's members sorted by amplitude (its
+    middle one represents it)."""
+    cycles = which[np.isin(kind[which], A.CYCLES)]
+    out = []
+    rows: dict[bytes, list[int]] = {}
+    for i in cycles:
+        rows.setdefault(P[i].tobytes(), []).append(int(i))
+    for members in rows.values():
+        idx = np.array(members)
+        for code in A.CYCLES:
+            mine = idx[kind[idx] == code]
+            if mine.size == 0:
+                continue
+            labels = A._single_linkage(A._cycle_distance(amplitude[mine], period[mine]), A.CYCLE_RTOL)
+            for c in range(int(labels.max()) + 1):
+                g = mine[labels == c]
+                out.append(g[np.argsort(amplitude[g], kind="stable")])
+    return out
 
 
 def _features(system, P, Z0, final, kind, amplitude, period, steady) -> np.ndarray:
