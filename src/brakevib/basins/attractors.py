@@ -221,25 +221,44 @@ def _by_exponent(lam: float, error: float, times: np.ndarray, rule) -> int:
 # -- grouping -----------------------------------------------------------------------------
 
 
-def _single_linkage(distance: np.ndarray, limit: float) -> np.ndarray:
-    """Cluster labels 0.. (in order of first member) of single linkage: i and j together
-    when a chain of pairs with distance <= ``limit`` joins them."""
-    from scipy.sparse import csr_matrix
+def _single_linkage(points: np.ndarray, radius: float, norm: float = 2.0) -> np.ndarray:
+    """Cluster labels 0.. (in order of first member) of single linkage of ``points`` (n, k)
+    at ``radius`` (the ``norm``-norm; ``inf``: the largest component): i and j together
+    when a chain of links at most ``radius`` long joins them. Computed on cells: each
+    point not yet in a cell opens one with every such point within ``radius`` / 2 of it
+    (they are within ``radius`` of each other: one group), and two cells link when their
+    first points are within ``radius``; with a k-d tree, so the work grows with the cells,
+    not with n^2, however dense a cluster (the members on one equilibrium)."""
+    from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
 
-    if distance.shape[0] == 0:
+    n = points.shape[0]
+    if n == 0:
         return np.zeros(0, dtype=np.int64)
-    _, labels = connected_components(csr_matrix(distance <= limit), directed=False)
-    first = {}
-    return np.array([first.setdefault(int(c), len(first)) for c in labels], dtype=np.int64)
+    tree = cKDTree(points)
+    cell = np.full(n, -1, dtype=np.int64)
+    leaders: list[int] = []
+    for i in range(n):
+        if cell[i] < 0:
+            near = np.asarray(tree.query_ball_point(points[i], 0.5 * radius, p=norm), dtype=np.int64)
+            cell[near[cell[near] < 0]] = len(leaders)
+            cell[i] = len(leaders)
+            leaders.append(i)
+    m = len(leaders)
+    pairs = cKDTree(points[leaders]).query_pairs(radius, p=norm, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(m, m))
+    _, labels = connected_components(graph, directed=False)
+    seen: dict[int, int] = {}
+    return np.array([seen.setdefault(int(c), len(seen)) for c in labels[cell]], dtype=np.int64)
 
 
-def _cycle_distance(a: np.ndarray, T: np.ndarray) -> np.ndarray:
-    def relative(x):
-        big = np.maximum(np.abs(x[:, None]), np.abs(x[None, :]))
-        return np.abs(x[:, None] - x[None, :]) / np.where(big > 0, big, 1.0)
-
-    return np.maximum(relative(a), relative(T))
+def cycle_labels(amplitude: np.ndarray, period: np.ndarray) -> np.ndarray:
+    """Single linkage of cycles by the relative distance of amplitude and period below
+    :data:`CYCLE_RTOL`: |x - y| / max(x, y) <= r is |log x - log y| <= -log(1 - r) for
+    positive x, y, so the largest-component norm of the logarithms decides it exactly."""
+    points = np.log(np.maximum(np.column_stack([amplitude, period]), 1e-300))
+    return _single_linkage(points, -math.log1p(-CYCLE_RTOL), np.inf)
 
 
 def group(members: Members, rows: np.ndarray, level: float = 0.95) -> tuple[np.ndarray, list[Attractor]]:
@@ -257,11 +276,9 @@ def group(members: Members, rows: np.ndarray, level: float = 0.95) -> tuple[np.n
         if idx.size == 0:
             continue
         if code in CYCLES:
-            sub = _single_linkage(_cycle_distance(F[idx, 0], F[idx, 1]), CYCLE_RTOL)
+            sub = cycle_labels(F[idx, 0], F[idx, 1])
         elif code == STEADY:
-            X = F[idx, len(FEATURES):]
-            d = np.sqrt(((X[:, None, :] - X[None, :, :]) ** 2).sum(axis=-1))
-            sub = _single_linkage(d, EQUILIBRIUM_RTOL * max(reference, 1e-300))
+            sub = _single_linkage(F[idx, len(FEATURES):], EQUILIBRIUM_RTOL * max(reference, 1e-300))
         else:
             sub = np.zeros(idx.size, dtype=np.int64)
         for c in range(int(sub.max()) + 1):

@@ -328,7 +328,7 @@ def _cycle_groups(P: np.ndarray, kind: np.ndarray, amplitude: np.ndarray, period
             mine = idx[kind[idx] == code]
             if mine.size == 0:
                 continue
-            labels = A._single_linkage(A._cycle_distance(amplitude[mine], period[mine]), A.CYCLE_RTOL)
+            labels = A.cycle_labels(amplitude[mine], period[mine])
             for c in range(int(labels.max()) + 1):
                 g = mine[labels == c]
                 out.append(g[np.argsort(amplitude[g], kind="stable")])
