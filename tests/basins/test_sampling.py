@@ -130,3 +130,16 @@ def test_mode_disc_on_the_brake_is_spanned_by_the_least_stable_mode():
     v = modal_analysis(brake.jac(0.0, z_s, p), brake.state_names).least_stable.vector
     basis = np.linalg.qr(np.column_stack([v.real, v.imag]) / scale[:, None])[0]
     assert np.allclose(W - (W @ basis) @ basis.T, 0.0, atol=1e-15)
+
+
+def test_settings_read_the_systems_basin_defaults(belt):
+    brake = get_system("brake")
+    s = basin_settings(brake)
+    assert (s.dt, s.duration, s.transient, s.max_duration) == brake.settings.basins
+    assert s.coordinate == brake.settings.coordinate and s.switching and s.lyapunov
+    # a system without basin defaults: its ensemble's (dt, duration, transient), four durations at most
+    run = belt.settings
+    s = basin_settings(belt, duration=250.0)
+    assert (s.dt, s.duration, s.transient) == (run.ensemble[0], 250.0, run.ensemble[2])
+    assert s.max_duration == 4 * run.ensemble[1] == 2000.0
+    assert s.steps() == (250_000, 200_000, 8)  # passes of 250 s within 2000 s
