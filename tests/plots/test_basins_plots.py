@@ -1,6 +1,6 @@
 """The basin figures draw what the Dataset holds, and only that: on a Dataset of the basins
 schema built by hand (the subcritical Hopf normal form's basins and branches in closed
-form, tests/basins/basins_fixtures.py), the stacked fractions fill the unit interval with
+form, tests/basins/basins_by_hand.py), the stacked fractions fill the unit interval with
 one band per attractor, the branches are the lines of the cycles and steady sliding, the
 Hopf point and the fold are vertical lines at their values, and a basin image's pixels
 are the attractor each initial state reached, whatever order the samples are in."""
@@ -18,7 +18,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "basins"))
-from basins_fixtures import hopf_basins, hopf_branches, unstable_radius  # noqa: E402
+from basins_by_hand import hopf_basins, hopf_branches, unstable_radius  # noqa: E402
 
 from brakevib.plots.basins import (colours, draw_branches, draw_fractions, draw_image, fractions_figure,  # noqa: E402
                                    image_figure, image_of)  # fmt: skip
