@@ -264,14 +264,24 @@ def multisection(P: np.ndarray, starts: Sequence[np.ndarray], directions: Sequen
 # -- on a system ---------------------------------------------------------------------
 
 
-def identify_classifier(system, settings, *, runner=None, progress=None) -> Classifier:
+def identify_classifier(system, settings, *, rtol: float = 1e-4, runner=None, progress=None) -> Classifier:
     """A classifier for :func:`multisection` by :func:`brakevib.basins.run.identify`: a
     start whose kind is ``steady`` stayed, ``undetermined`` has no verdict, any other
     kind left. Each round's passes reach ``runner`` labelled ``critical{round}-{pass}``,
-    so that stores of different rounds do not meet."""
+    so that stores of different rounds do not meet.
+
+    The regime rule's ``period_rtol`` is tightened to ``rtol / 10``: a start within rtol
+    of the unstable cycle lingers there, its maxima drifting by about rtol (relative) a
+    record, and the default 1e-3 would call that a ``periodic`` cycle (a left basin) on
+    the wrong side of the boundary; a cycle that truly attracts repeats to any
+    tolerance after a longer run (the extension passes)."""
+    from dataclasses import replace
+
     from .attractors import KINDS
     from .run import identify
 
+    if settings is not None:
+        settings = replace(settings, rule=replace(settings.rule, period_rtol=min(settings.rule.period_rtol, rtol / 10)))
     steady, undetermined = KINDS.index("steady"), KINDS.index("undetermined")
 
     def classify(P: np.ndarray, Z0: np.ndarray, round_: int) -> np.ndarray:
@@ -314,7 +324,7 @@ def critical_disturbances(system, P: np.ndarray, settings, *, direction=None, di
     unstable is ``unstable`` with radius 0 and runs nothing."""
     P = np.atleast_2d(np.asarray(P, dtype=float))
     max_radius = default_max_radius(system) if max_radius is None else float(max_radius)
-    classify = classify or identify_classifier(system, settings, runner=runner, progress=progress)
+    classify = classify or identify_classifier(system, settings, rtol=rtol, runner=runner, progress=progress)
     out: list[Critical | None] = [None] * len(P)
     todo = []
     for i, p in enumerate(P):
