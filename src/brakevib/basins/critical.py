@@ -101,15 +101,6 @@ def _unit(system, vector: np.ndarray, scale: np.ndarray, what: str) -> np.ndarra
     return v / size
 
 
-def least_stable_plane(system, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-    """(Re v, Im v, Re lambda) of steady sliding's least stable eigenvalue lambda (largest
-    real part) and its eigenvector v at ``p``; Im v is zero for a real eigenvalue."""
-    z_eq = system.steady_state(p)
-    lam, vectors = np.linalg.eig(system.jac(0.0, z_eq, p))
-    k = int(np.argmax(lam.real + 1e-12 * np.abs(lam.imag)))  # of a pair, the one with Im > 0
-    return np.real(vectors[:, k]), np.imag(vectors[:, k]), float(lam[k].real)
-
-
 def search_directions(system, p: np.ndarray, direction=None, *, directions: int = 16, plane: int = 8,
                       seed: int = 0) -> np.ndarray:  # fmt: skip
     """The directions a critical-disturbance search tries at ``p``, rows of unit vectors
@@ -117,8 +108,10 @@ def search_directions(system, p: np.ndarray, direction=None, *, directions: int 
 
     ``direction``: a state's name (that state alone) or a vector (one per state): that
     one. None: ``directions`` uniform on the unit sphere of the scaled norm
-    (``np.random.default_rng(seed)``) and ``plane`` in the least stable mode's plane,
-    cos(th) Re v + sin(th) Im v at th = 2 pi k / ``plane`` (a real mode: +v and -v)."""
+    (``np.random.default_rng(seed)``) and ``plane`` in the least stable mode's plane
+    (spanned by Re v and Im v; :func:`~brakevib.basins.sampling.mode_plane`'s orthonormal
+    basis b1, b2 of it in the scaled coordinates), S (cos(th) b1 + sin(th) b2) at
+    th = 2 pi k / ``plane`` (a real mode: +v and -v)."""
     p = np.asarray(p, dtype=float)
     scale = system.scale(p)
     n = system.dimension
@@ -137,14 +130,15 @@ def search_directions(system, p: np.ndarray, direction=None, *, directions: int 
         g = np.random.default_rng(seed).standard_normal((directions, n))
         rows.extend(_unit(system, row * scale, scale, "sample") for row in g)
     if plane:
-        re, im, _ = least_stable_plane(system, p)
-        if not np.any(im):
-            angles = np.pi * np.arange(plane)  # +v, -v, +v, ...: a real mode has one line
-            plane = min(plane, 2)
-            angles = angles[:plane]
+        from .sampling import mode_plane
+
+        basis = mode_plane(system, p)  # orthonormal in the scaled coordinates w / S
+        if basis.shape[0] == 1:  # a real mode has one line: +v and -v
+            angles = np.pi * np.arange(min(plane, 2))
+            basis = np.vstack([basis, np.zeros_like(basis)])
         else:
             angles = 2 * np.pi * np.arange(plane) / plane
-        rows.extend(_unit(system, math.cos(th) * re + math.sin(th) * im, scale, "of the mode plane") for th in angles)
+        rows.extend(scale * (math.cos(th) * basis[0] + math.sin(th) * basis[1]) for th in angles)
     return np.array(rows)
 
 
@@ -329,8 +323,9 @@ def critical_disturbances(system, P: np.ndarray, settings, *, direction=None, di
     todo = []
     for i, p in enumerate(P):
         if linearly_unstable(system, p):
-            re, im, _ = least_stable_plane(system, p)
-            out[i] = Critical(0.0, _unit(system, re, system.scale(p), "of the mode"), (0.0, 0.0), "unstable")
+            from .sampling import mode_plane
+
+            out[i] = Critical(0.0, system.scale(p) * mode_plane(system, p)[0], (0.0, 0.0), "unstable")
         else:
             todo.append(i)
     if todo:
