@@ -258,30 +258,59 @@ def multisection(P: np.ndarray, starts: Sequence[np.ndarray], directions: Sequen
 # -- on a system ---------------------------------------------------------------------
 
 
+def leaving_a_cycle(samples: np.ndarray) -> bool:
+    """Whether the maxima ``samples`` of a record move away from a cycle ever faster:
+    consecutive differences of one sign, the last larger than the first. Near a
+    hyperbolic cycle with multiplier m the maxima's offsets go as m^k, their differences
+    as m^k (m - 1): they shrink onto an attracting cycle (m < 1) and grow off a
+    repelling one (m > 1), where a start just beside the unstable cycle lingers so long
+    that its maxima pass the periodic test."""
+    d = np.diff(np.asarray(samples, dtype=float))
+    return d.size >= 2 and (bool(np.all(d > 0)) or bool(np.all(d < 0))) and abs(d[-1]) > abs(d[0])
+
+
 def identify_classifier(system, settings, *, rtol: float = 1e-4, runner=None, progress=None) -> Classifier:
     """A classifier for :func:`multisection` by :func:`brakevib.basins.run.identify`: a
     start whose kind is ``steady`` stayed, ``undetermined`` has no verdict, any other
-    kind left. Each round's passes reach ``runner`` labelled ``critical{round}-{pass}``,
-    so that stores of different rounds do not meet.
+    kind left, except a cycle whose maxima, over the last record, move away from it
+    ever faster (:func:`leaving_a_cycle`): a start lingering at the unstable cycle, not
+    on an attractor, hence undetermined. Each round's passes reach ``runner`` labelled
+    ``critical{round}-{pass}``, so that stores of different rounds do not meet.
 
     The regime rule's ``period_rtol`` is tightened to ``rtol / 10``: a start within rtol
-    of the unstable cycle lingers there, its maxima drifting by about rtol (relative) a
-    record, and the default 1e-3 would call that a ``periodic`` cycle (a left basin) on
-    the wrong side of the boundary; a cycle that truly attracts repeats to any
-    tolerance after a longer run (the extension passes)."""
+    of the unstable cycle drifts by about rtol (relative) a record, which the default
+    1e-3 would call a cycle; a cycle that truly attracts repeats to any tolerance after
+    a longer run (the extension passes)."""
     from dataclasses import replace
 
-    from .attractors import KINDS
+    from . import attractors as A
     from .run import identify
 
     if settings is not None:
         settings = replace(settings, rule=replace(settings.rule, period_rtol=min(settings.rule.period_rtol, rtol / 10)))
-    steady, undetermined = KINDS.index("steady"), KINDS.index("undetermined")
 
     def classify(P: np.ndarray, Z0: np.ndarray, round_: int) -> np.ndarray:
-        hook = None if runner is None else (lambda spec, label: runner(spec, f"critical{round_}-{label}"))
-        kinds = np.asarray(identify(system, P, Z0, settings, runner=hook, progress=progress).kind)
-        return np.where(kinds == steady, STEADY, np.where(kinds == undetermined, UNDETERMINED, LEFT))
+        results = []
+
+        def hook(spec, label):
+            label = f"critical{round_}-{label}"
+            result = spec.run() if runner is None else runner(spec, label)
+            results.append(result)
+            return result
+
+        members = identify(system, P, Z0, settings, runner=hook, progress=progress)
+        kinds = np.asarray(members.kind).copy()
+        # each member's last record: the pass whose final state is its final state (bit for bit)
+        last = {}
+        for result in results:
+            for row, z in enumerate(result.final_state):
+                last[z.tobytes()] = (result, row)
+        for i in np.flatnonzero(np.isin(kinds, A.CYCLES)):
+            result, row = last[members.final_state[i].tobytes()]
+            count = min(int(result.sample_count[row]), result.samples.shape[1])
+            if leaving_a_cycle(result.samples[row, :count]):
+                kinds[i] = A.UNDETERMINED
+        return np.where(kinds == A.STEADY, STEADY, np.where(kinds == A.UNDETERMINED, UNDETERMINED, LEFT))
 
     return classify
 
