@@ -27,6 +27,15 @@ direction and every parameter vector, as one ensemble, classified by
 executors apply). Assumed, as by every sampling of a basin: along each ray the basin
 holds the sampled radii below the boundary (a steady start above a leaving one on the
 same ray is not looked for).
+
+Near the boundary no finite run decides: a start beside the unstable cycle lingers on
+it for a time that grows as the log of its distance, and near the Hopf point steady
+sliding decays and the cycle repels ever more slowly. Such a start must narrow nothing,
+so a verdict of a cycle is trusted only when the maxima repeat to rtol / 10 (the
+regime rule's ``period_rtol``) and do not move away ever faster
+(:func:`leaving_a_cycle`); where starts stay undetermined up to ``max_duration`` the
+search stops with the bracket it has (``converged`` False): lengthen the runs to
+narrow it.
 """
 
 from __future__ import annotations
