@@ -315,7 +315,10 @@ def identify_classifier(system, settings, *, rtol: float = 1e-4, runner=None, pr
             for row, z in enumerate(result.final_state):
                 last[z.tobytes()] = (result, row)
         for i in np.flatnonzero(np.isin(kinds, A.CYCLES)):
-            result, row = last[members.final_state[i].tobytes()]
+            found = last.get(members.final_state[i].tobytes())
+            if found is None:  # not a pass's final state: no record of it to read
+                continue
+            result, row = found
             count = min(int(result.sample_count[row]), result.samples.shape[1])
             if leaving_a_cycle(result.samples[row, :count]):
                 kinds[i] = A.UNDETERMINED
