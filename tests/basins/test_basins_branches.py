@@ -6,7 +6,7 @@ mu = -1/4, stable ones (r^2 > 1/2) above it (Kuznetsov 2004, 3.4)."""
 import numpy as np
 import pytest
 
-from brakevib.basins.branches import branches, projected_cycles, unstable_cycle
+from brakevib.basins.branches import branches, projected_cycles
 from brakevib.model import get_system
 from brakevib.model.hopf import SUBCRITICAL
 from brakevib.stability import StabilityProblem
@@ -40,14 +40,13 @@ def test_branches_of_the_subcritical_hopf_normal_form(hopf):
     np.testing.assert_array_equal(ds["steady_stable"].values, (ds["steady_value"].values < 0).astype(np.int8))
 
 
-def test_unstable_cycle_is_the_basin_boundary_circle(hopf):
-    problem, ds = hopf
-    orbit = unstable_cycle(problem, "mu", -0.1, branch=ds)
-    assert not orbit.stable and orbit.period == pytest.approx(2 * np.pi, rel=1e-9)
-    np.testing.assert_allclose(np.hypot(orbit.states[:, 0], orbit.states[:, 1]), r_u(-0.1), rtol=1e-7)
-    # projected for an image: none above the Hopf point (only the stable cycle is there)
-    cycles = projected_cycles(problem, "mu", np.array([-0.2, 0.01]), ("x", "y"), branch=ds, points=50)
+def test_unstable_cycles_projected_for_images_are_the_basin_boundary_circles(hopf):
+    problem, _ = hopf
+    cycles = projected_cycles(problem, "mu", np.array([-0.2, -0.1, 0.01]), ("x", "y"), points=50)
     # resampled linearly between the flow's samples of the circle: chords inside it by < 1e-4
-    np.testing.assert_allclose(np.hypot(cycles["cycle_x"].values[0], cycles["cycle_y"].values[0]), r_u(-0.2),
-                               rtol=1e-4)  # fmt: skip
-    assert np.isnan(cycles["cycle_x"].values[1]).all() and np.isnan(cycles["cycle_period"].values[1])
+    for k, mu in enumerate((-0.2, -0.1)):
+        radius = np.hypot(cycles["cycle_x"].values[k], cycles["cycle_y"].values[k])
+        np.testing.assert_allclose(radius, r_u(mu), rtol=1e-4)
+        assert cycles["cycle_period"].values[k] == pytest.approx(2 * np.pi, rel=1e-9)
+    # above the Hopf point steady sliding is unstable: no cycle bounds its basin
+    assert np.isnan(cycles["cycle_x"].values[2]).all() and np.isnan(cycles["cycle_period"].values[2])

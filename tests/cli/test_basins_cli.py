@@ -1,6 +1,7 @@
 """``brakevib basins`` on the subcritical Hopf normal form (cheap: two states, a compiled
-ensemble of a few hundred members): the issue's JSON, a store that reopens to the same
-numbers, an interrupted run that resumes to the same numbers bit for bit computing only
+ensemble of a few hundred members): the issue's JSON, the critical disturbance along x
+against the unstable cycle's radius, a store that reopens to the same numbers, an
+interrupted run that resumes to the same numbers bit for bit computing only
 what was missing, a basin image with the unstable cycle, and bad input as one line with
 exit status 2."""
 
@@ -43,6 +44,20 @@ def test_json_of_the_issue_and_the_store_that_reopens(uninterrupted):
     assert info["computed"] == info["chunks"] > 1 and info["skipped"] == 0
     ds = open_basins(path)
     np.testing.assert_array_equal(ds["fraction"].values[:, 0], [v["attractors"][0]["fraction"] for v in info["basins"]])
+
+
+def test_the_critical_disturbance_is_the_unstable_cycles_radius(in_process):
+    """Along x the smallest disturbance that leaves the origin's basin is the unstable
+    cycle's radius r_u; past the Hopf point steady sliding is unstable: 0."""
+    r = in_process(*HOPF, "--vary", "mu=-0.2,-0.1,0.02", "--samples", "8", "--critical", "x", "--json")
+    assert r.returncode == 0, r.stderr
+    info = json.loads(r.stdout)
+    for value in info["basins"][:2]:
+        r_u = np.sqrt((1 - np.sqrt(1 + 4 * value["value"])) / 2)
+        low, high = value["critical"]["bracket"]
+        assert value["critical"]["status"] == "found" and low <= r_u <= high and high - low < 1e-3 * r_u
+        assert low <= value["critical_disturbance"] <= high
+    assert info["basins"][2]["critical_disturbance"] == 0.0 and info["basins"][2]["critical"]["status"] == "unstable"
 
 
 def test_an_interrupted_run_resumes_to_the_same_numbers(uninterrupted, tmp_path, monkeypatch, in_process):

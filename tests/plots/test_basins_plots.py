@@ -86,15 +86,17 @@ def test_basin_image_pixels_are_the_attractors_reached(tmp_path):
     np.testing.assert_array_equal(labels, np.where(inside, 0, 1))
     cycles = __import__("xarray").Dataset(
         {"cycle_x": (("value", "cycle_point"), np.stack([unstable_radius(m) * np.cos(np.linspace(0, 6.3, 30))
-                                                         for m in (-0.2, -0.1)])),
+                                                         for m in (-0.1, -0.2)])),
          "cycle_y": (("value", "cycle_point"), np.stack([unstable_radius(m) * np.sin(np.linspace(0, 6.3, 30))
-                                                         for m in (-0.2, -0.1)]))})  # fmt: skip
+                                                         for m in (-0.1, -0.2)]))},
+        coords={"value": [-0.1, -0.2]})  # fmt: skip  (matched by value, not position: listed the other way round)
     fig, ax = plt.subplots()
     try:
         draw_image(ax, shuffled, 0, cycles)
         mesh = ax.collections[0]
         assert mesh.get_array().size == 21 * 21
         assert [line.get_label() for line in ax.lines] == ["unstable cycle"]
+        np.testing.assert_allclose(np.hypot(ax.lines[0].get_xdata(), ax.lines[0].get_ydata()), unstable_radius(-0.2))
         assert ax.get_title() == "mu = -0.2" and ax.get_xlabel() == "x"
     finally:
         plt.close(fig)

@@ -3,8 +3,9 @@ stability along the swept parameter (the complex eigenvalue analysis), its Hopf 
 the branch of cycles born there (:func:`~brakevib.periodic.continue_from_hopf`, on
 through grazing along the stick-slip branch with
 :func:`~brakevib.periodic.continue_through_grazing`: the fold at grazing), and the
-unstable cycle at one value, the edge of steady sliding's basin in a subcritical range
-(projected onto two states for a 2-D basin image).
+unstable cycle at each value, the edge of steady sliding's basin in a subcritical range,
+projected onto two states for a 2-D basin image (:func:`projected_cycles`, the cycle by
+:func:`brakevib.basins.cycles.unstable_cycle`).
 
 These are the same computations as ``brakevib continuation`` (the branch) and ``brakevib
 periodic-orbit`` (one cycle by shooting), on the basin run's parameters: a
@@ -17,7 +18,7 @@ in docs/basins.md): a figure asks for it, the basins never need it.
 from __future__ import annotations
 
 import math
-from typing import Callable, Mapping
+from typing import Callable
 
 import numpy as np
 import xarray as xr
@@ -121,94 +122,31 @@ def branches(problem, name: str, low: float, high: float, *, coordinate: str | N
     return ds
 
 
-def unstable_cycle(problem, name: str, value: float, *, branch: xr.Dataset | None = None, treatment: str = "auto",
-                   low: float | None = None, high: float | None = None, max_points: int = 60):  # fmt: skip
-    """The unstable smooth cycle of ``problem`` at ``name`` = ``value`` (user units), the
-    boundary of steady sliding's basin where the onset is subcritical: a
-    :class:`~brakevib.periodic.PeriodicOrbit` (its ``states`` one period), or None where
-    the branch from the Hopf point has no unstable smooth cycle at ``value``.
-
-    Shot (:func:`~brakevib.periodic.shoot`, as ``periodic-orbit``) from the unstable
-    smooth cycles of the branch from the Hopf point (``branch``: a :func:`branches`
-    Dataset, else continued here from the Hopf point, looked for in [low, high] (default
-    the quantity's span), to the value): the guess is interpolated
-    between the two branch points that bracket ``value``. The shooting guess from the
-    least stable mode, ``periodic-orbit``'s start near an onset, lands on the stable cycle
-    or fails once the cycle is large (tried on the belt and the Hopf normal form), hence
-    the branch."""
-    from ..periodic import shoot
-    from ..periodic.shooting import ConvergenceError
-
-    if branch is None:
-        branch = _branch_to(problem, name, value, treatment, low, high, max_points)
-    if branch is None or "cycle_state" not in branch:
-        return None
-    values = branch[name].values
-    kinds = np.array([str(k) for k in branch["kind"].values])
-    unstable = (branch["stable"].values == 0) & (kinds == "smooth")
-    guess = _bracketed(values, unstable, branch["cycle_state"].values, branch["period"].values, value)
-    if guess is None:
-        return None
-    z, period = guess
-    smooth, _ = cycle_flows(problem, treatment)
-    try:
-        orbit = shoot(smooth, problem.vector({name: float(value)}), z, period)
-    except (ConvergenceError, BrakevibError):
-        return None
-    return None if orbit.stable else orbit
-
-
-def _branch_to(problem, name, value, treatment, low, high, max_points) -> xr.Dataset | None:
-    """The smooth branch from the Hopf point (looked for in [low, high], default the
-    quantity's span) far enough to pass ``value``."""
-    span = problem.quantity(name).span or (value - abs(value) - 1.0, value + abs(value) + 1.0)
-    low, high = span[0] if low is None else low, span[1] if high is None else high
-    onset = hopf_point(problem, name, min(low, value), max(high, value))
-    if onset.critical_value is None or onset.kind != "hopf":
-        return None
-    hopf = float(onset.critical_value)
-    pad = 0.5 * abs(value - hopf) or 0.05 * abs(hopf) or 0.05
-    try:
-        return cycle_branch(problem, name, hopf, min(value, hopf) - pad, max(value, hopf) + pad, treatment=treatment,
-                            through_grazing=False, max_points=max_points).to_dataset()  # fmt: skip
-    except BrakevibError:
-        return None
-
-
-def _bracketed(values: np.ndarray, usable: np.ndarray, states: np.ndarray, periods: np.ndarray,
-               value: float) -> tuple[np.ndarray, float] | None:  # fmt: skip
-    """(state, period) interpolated linearly between consecutive usable branch points
-    whose values bracket ``value``; the nearest usable point when none do (None: none)."""
-    for i in range(values.size - 1):
-        a, b = values[i], values[i + 1]
-        if usable[i] and usable[i + 1] and min(a, b) <= value <= max(a, b) and a != b:
-            w = (value - a) / (b - a)
-            return (1 - w) * states[i] + w * states[i + 1], float((1 - w) * periods[i] + w * periods[i + 1])
-    pick = np.flatnonzero(usable)
-    if not pick.size:
-        return None
-    i = pick[np.argmin(np.abs(values[pick] - value))]
-    return states[i], float(periods[i])
-
-
 def projected_cycles(problem, name: str | None, values: np.ndarray, states: tuple[str, str], *,
-                     branch: xr.Dataset | None = None, treatment: str = "auto",
-                     fixed: Mapping[str, float] | None = None, points: int = 200) -> xr.Dataset:  # fmt: skip
-    """The unstable cycle at each of ``values`` of ``name`` (None: the problem's own
-    parameters, one value), projected onto the two ``states`` for a 2-D basin image:
-    ``cycle_<state>`` (value, cycle_point) resampled to ``points`` points over one period
-    (NaN where there is none), and ``cycle_period`` (value)."""
+                     points: int = 200) -> xr.Dataset:  # fmt: skip
+    """The unstable cycle at each of ``values`` of ``name`` (user units; None: the
+    problem's own parameters, one value), projected onto the two ``states`` for a 2-D
+    basin image: ``cycle_<state>`` (value, cycle_point) resampled linearly to ``points``
+    points over one period, and ``cycle_period`` (value); NaN where there is none (steady
+    sliding unstable, or no guess converged). Each cycle by
+    :func:`brakevib.basins.cycles.unstable_cycle` (``periodic-orbit``'s shooting from the
+    least stable mode, at a size scanned for the basin's edge)."""
+    from ..stability import StabilityProblem
+    from .cycles import unstable_cycle
+
     system = problem.system
     index = [system.state_names.index(s) for s in states]
     values = np.atleast_1d(np.asarray(values, dtype=float))
     out = np.full((values.size, 2, points), np.nan)
     period = np.full(values.size, np.nan)
     for k, v in enumerate(values):
-        if name is None:
-            orbit = _one_cycle(problem, treatment)
-        else:
-            orbit = unstable_cycle(problem, name, float(v), branch=branch, treatment=treatment)
-        if orbit is None:
+        at = problem
+        if name is not None:
+            q = system.quantity(name)
+            at = StabilityProblem(system, {**problem.values, q.name: q.to_si(float(v))}, **problem.options)
+        try:
+            orbit = unstable_cycle(at)
+        except BrakevibError:  # steady sliding unstable, or no unstable cycle found: nothing to draw
             continue
         t = np.linspace(orbit.times[0], orbit.times[-1], points)
         for j, i in enumerate(index):
@@ -219,16 +157,3 @@ def projected_cycles(problem, name: str | None, values: np.ndarray, states: tupl
             for j, s in enumerate(states)}  # fmt: skip
     data["cycle_period"] = ("value", period, {"units": system.time_unit, "long_name": "period of the unstable cycle"})
     return xr.Dataset(data, coords={"value": values}, attrs={"states": list(states)})
-
-
-def _one_cycle(problem, treatment: str):
-    """The unstable cycle at the problem's own parameters, from a parameter with a Hopf
-    point: the first of the system's quantities whose span holds one."""
-    for q in problem.system.quantities:
-        if q.span is None:
-            continue
-        value = problem.value(q.name)
-        orbit = unstable_cycle(problem, q.name, value, treatment=treatment, low=q.span[0], high=q.span[1])
-        if orbit is not None:
-            return orbit
-    return None

@@ -56,8 +56,8 @@ from .progress import progress_bars
 @click.option("--plot", type=click.Path(path_type=Path), default=None,
               help="write the figure (.png): fractions against --vary, or the basin images of --grid")
 @click.option("--branches/--no-branches", default=None,
-              help="draw steady sliding's and the cycles' branches from continuation on --plot (images: the unstable "
-                   "cycle) [default: where the system has a Hopf point near the range]")  # fmt: skip
+              help="draw steady sliding's and the cycles' branches from continuation on --plot [default: where the "
+                   "system has a Hopf point near the range]; on --grid images: the unstable cycle [default: on]")  # fmt: skip
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object {\"basins\": [...], ...} on stdout")
 def basins(system_name, pressure, speed, preset, sets, config, varies, boxes, around, plane, radius, grid, samples,
            seed, dt, duration, transient, max_duration, coordinate, friction_law, friction_model, eps, delta,
@@ -219,56 +219,45 @@ def _plain_runner(executor, chunk_size, progress):
 
 
 def _plot(ds, path, system, given, varied, sampler, settings, branches) -> dict:
-    """Write the figure; with the branches (or the unstable cycle of an image) where asked
-    for or, by default, where the system has a Hopf point near the range. Returns what
-    the JSON says of it (``hopf_value``, ``folds``, the seconds continuation took) and
-    ``branches``, the Dataset drawn (None: none)."""
+    """Write the figure. A sweep's fractions with the branches from continuation where
+    asked for or, by default, where the system has a Hopf point near the range; a
+    ``--grid`` run's images with the unstable cycle at each value shown (unless
+    ``--no-branches``). Returns what the JSON says of it (``hopf_value``, ``folds``, the
+    seconds continuation took) and ``branches``, the Dataset drawn (None: none)."""
     import time
 
-    import numpy as np
-
     from ..basins import branches as B
-    from ..plots.basins import fractions_figure, image_figure, image_states
+    from ..plots.basins import fractions_figure, image_figure, image_states, shown
     from ..stability import StabilityProblem
 
-    treatment = given.law.treatment if given.law is not None else "auto"
     problem = StabilityProblem(system, given.values, **given.options)
+    if sampler.grid:
+        cycles = None
+        if branches is not False:
+            values = ds["value"].values[shown(ds.sizes["value"])]
+            cycles = B.projected_cycles(problem, None if varied is None else varied[0].name, values, image_states(ds))
+        image_figure(ds, path, cycles=cycles)
+        return {}
     info: dict = {}
     drawn = None
-    want = branches is not False and varied is not None
-    if want:
+    if branches is not False and varied is not None:
         name = varied[0].name
         values = ds["value"].values
         low, high = float(values.min()), float(values.max())
         pad = 0.5 * (high - low) or 0.05 * abs(low) or 0.05
         low, high = _within_span(varied[0], low - pad, high + pad)
         onset = B.hopf_point(problem, name, low, high)
-        hopf = onset.critical_value if onset.kind == "hopf" else None
-        info["hopf_value"] = hopf
-        if hopf is not None or branches:
+        info["hopf_value"] = onset.critical_value if onset.kind == "hopf" else None
+        if info["hopf_value"] is not None or branches:
             start = time.perf_counter()
-            if sampler.grid:
-                drawn = B.branches(problem, name, low, high, coordinate=settings.coordinate, treatment=treatment,
-                                   through_grazing=False)  # fmt: skip
-            else:
-                drawn = B.branches(problem, name, low, high, coordinate=settings.coordinate, treatment=treatment)
+            treatment = given.law.treatment if given.law is not None else "auto"
+            drawn = B.branches(problem, name, low, high, coordinate=settings.coordinate, treatment=treatment)
             info["branch_seconds"] = time.perf_counter() - start
-            folds = [float(v) for t, v in zip(drawn.get("special_type", []).values if "special_type" in drawn else [],
-                                             drawn["special_value"].values if "special_value" in drawn else [])
-                     if str(t) == "fold"]  # fmt: skip
-            info["folds"] = folds
-            info["branches"] = drawn
-    if sampler.grid:
-        cycles = None
-        if drawn is not None:
-            cycles = B.projected_cycles(problem, varied[0].name, ds["value"].values, image_states(ds), branch=drawn,
-                                        treatment=treatment)  # fmt: skip
-        elif varied is None and branches is not False:
-            cycles = B.projected_cycles(problem, None, np.array([np.nan]), image_states(ds), treatment=treatment)
-        image_figure(ds, path, cycles=cycles)
-    else:
-        fractions_figure(ds, path, branches=drawn)
-    return info
+            if "special_type" in drawn:
+                info["folds"] = [float(v) for t, v in zip(drawn["special_type"].values, drawn["special_value"].values)
+                                 if str(t) == "fold"]  # fmt: skip
+    fractions_figure(ds, path, branches=drawn)
+    return {**info, "branches": drawn}
 
 
 def _within_span(quantity, low: float, high: float) -> tuple[float, float]:

@@ -223,8 +223,8 @@ def image_of(ds: xr.Dataset, index: int) -> tuple[np.ndarray, np.ndarray, np.nda
 
 def draw_image(ax, ds: xr.Dataset, index: int, cycles: xr.Dataset | None = None) -> None:
     """The basin image at value ``index``: each initial state coloured by the attractor it
-    reached, the unstable cycle (``cycles``: :func:`brakevib.basins.branches.projected_cycles`)
-    drawn over it."""
+    reached, the unstable cycle at that value (``cycles``:
+    :func:`brakevib.basins.branches.projected_cycles`, matched by value) drawn over it."""
     from matplotlib.colors import BoundaryNorm, ListedColormap
 
     x, y, labels = image_of(ds, index)
@@ -236,10 +236,12 @@ def draw_image(ax, ds: xr.Dataset, index: int, cycles: xr.Dataset | None = None)
     norm = BoundaryNorm(np.arange(len(ids) + 2) - 0.5, cmap.N)
     ax.pcolormesh(x, y, image, cmap=cmap, norm=norm, shading="nearest")
     s1, s2 = image_states(ds)
+    value = float(ds["value"].values[index])
     if cycles is not None and f"cycle_{s1}" in cycles:
-        cx, cy = cycles[f"cycle_{s1}"].values[index], cycles[f"cycle_{s2}"].values[index]
-        if np.isfinite(cx).any():
-            ax.plot(cx, cy, "k--", lw=1.6, label="unstable cycle")
+        at = _same_value(cycles["value"].values, value)
+        if at is not None and np.isfinite(cycles[f"cycle_{s1}"].values[at]).any():
+            ax.plot(cycles[f"cycle_{s1}"].values[at], cycles[f"cycle_{s2}"].values[at], "k--", lw=1.6,
+                    label="unstable cycle")  # fmt: skip
     units = dict(zip([str(s) for s in ds["state"].values], ds.attrs.get("state_units", ())))
     ax.set(xlabel=s1 + (f" [{units[s1]}]" if units.get(s1) else ""),
            ylabel=s2 + (f" [{units[s2]}]" if units.get(s2) else ""), xlim=(x[0], x[-1]), ylim=(y[0], y[-1]))  # fmt: skip
@@ -252,10 +254,23 @@ MAX_PANELS = 12
 """The most basin images one figure shows (evenly spread over the values)."""
 
 
+def shown(n: int) -> np.ndarray:
+    """The indices of the values whose images a figure of ``n`` values shows."""
+    return np.unique(np.linspace(0, n - 1, min(n, MAX_PANELS)).round().astype(int))
+
+
+def _same_value(values: np.ndarray, value: float) -> int | None:
+    """The index of ``value`` among ``values`` (NaN matches NaN: a single point)."""
+    for k, v in enumerate(np.asarray(values, dtype=float)):
+        if (np.isnan(v) and np.isnan(value)) or np.isclose(v, value, rtol=1e-12, atol=0.0):
+            return k
+    return None
+
+
 def image_figure(ds: xr.Dataset, path: str | Path, *, cycles: xr.Dataset | None = None,
                  title: str | None = None) -> Path:  # fmt: skip
     """Write figure (b): the basin image at each value (at most :data:`MAX_PANELS`, evenly
-    spread), one legend of the attractors."""
+    spread: :func:`shown`), one legend of the attractors."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -264,15 +279,14 @@ def image_figure(ds: xr.Dataset, path: str | Path, *, cycles: xr.Dataset | None 
 
     from .run import save_figure
 
-    n = ds.sizes["value"]
-    shown = np.unique(np.linspace(0, n - 1, min(n, MAX_PANELS)).round().astype(int))
-    columns = min(4, shown.size)
-    rows = -(-shown.size // columns)
+    indices = shown(ds.sizes["value"])
+    columns = min(4, indices.size)
+    rows = -(-indices.size // columns)
     fig, axes = plt.subplots(rows, columns, figsize=(3.6 * columns + 1.8, 3.3 * rows), squeeze=False,
                              layout="constrained")  # fmt: skip
-    for ax, index in zip(axes.ravel(), shown):
+    for ax, index in zip(axes.ravel(), indices):
         draw_image(ax, ds, int(index), cycles)
-    for ax in axes.ravel()[shown.size:]:
+    for ax in axes.ravel()[indices.size:]:
         ax.set_visible(False)
     colour = colours(ds)
     handles = [Patch(color=colour[int(i)], label=attractor_label(ds, k)) for k, i in enumerate(ds["attractor"].values)]
