@@ -140,11 +140,6 @@ class BasinStore:
         if group == DATASET:
             self.group.attrs["complete"] = 1
 
-    def totals(self) -> dict[str, int]:
-        """Chunks in all, computed now and found done, over the passes run."""
-        return {"chunks": sum(r.chunks for r in self.reports), "computed": sum(r.computed for r in self.reports),
-                "skipped": sum(r.skipped for r in self.reports)}  # fmt: skip
-
 
 def open_basins(path: str | Path, group: str = DATASET):
     """The basins Dataset of a finished store, in memory (``group`` :data:`BRANCHES`: the

@@ -23,13 +23,15 @@ _GREY = "0.78"
 
 def colours(ds: xr.Dataset) -> dict[int, object]:
     """A colour per attractor id of ``ds`` (the same in every figure of one run): tab10 in
-    the order of the ids, grey for the ``undetermined`` members."""
+    the order of the ids (tab20 beyond ten), grey for the ``undetermined`` members."""
     import matplotlib
 
-    cycle = matplotlib.colormaps["tab10"].colors
+    kinds = [str(k) for k in ds["attractor_kind"].values]
+    many = sum(k != UNDETERMINED for k in kinds) > 10
+    cycle = matplotlib.colormaps["tab20" if many else "tab10"].colors
     out, k = {}, 0
-    for i, kind in zip(ds["attractor"].values, ds["attractor_kind"].values):
-        if str(kind) == UNDETERMINED:
+    for i, kind in zip(ds["attractor"].values, kinds):
+        if kind == UNDETERMINED:
             out[int(i)] = _GREY
         else:
             out[int(i)] = cycle[k % len(cycle)]
@@ -57,7 +59,8 @@ def _axis_label(var: xr.DataArray, fallback: str) -> str:
 
 
 def draw_fractions(ax, ds: xr.Dataset) -> None:
-    """The basin fractions stacked against ``value`` (bars for a single value), each
+    """The basin fractions stacked against ``value`` (each value's held over its cell, half
+    way to its neighbours; bars for a single value), each
     attractor's Wilson interval as a whisker on the top of its band (none on a band whose
     top is 1: that edge does not move with its fraction)."""
     x = np.asarray(ds["value"].values, dtype=float)
@@ -68,6 +71,9 @@ def draw_fractions(ax, ds: xr.Dataset) -> None:
     ids = [int(i) for i in ds["attractor"].values]
     bottom = np.zeros(x.size)
     width = 0.8 * (np.min(np.diff(x)) if x.size > 1 else 1.0)
+    # each value's fractions held over its cell (half-way to its neighbours), not interpolated
+    edges = np.concatenate([[x[0]], 0.5 * (x[1:] + x[:-1]), [x[-1]]]) if x.size > 1 else x
+    cells = np.repeat(edges, 2)[1:-1]
     for k, i in enumerate(ids):
         f = fractions[:, k]
         if not np.any(f > 0):
@@ -75,7 +81,8 @@ def draw_fractions(ax, ds: xr.Dataset) -> None:
         top = bottom + f
         label = attractor_label(ds, k)
         if x.size > 1:
-            ax.fill_between(x, bottom, top, color=colour[i], alpha=0.75, lw=0, label=label)
+            ax.fill_between(cells, np.repeat(bottom, 2), np.repeat(top, 2), color=colour[i], alpha=0.75, lw=0,
+                            label=label)  # fmt: skip
         else:
             ax.bar(x, f, width, bottom=bottom, color=colour[i], alpha=0.75, label=label)
         # a band topping at 1 stays there whatever its own fraction: no whisker for it
@@ -184,7 +191,7 @@ def fractions_figure(ds: xr.Dataset, path: str | Path, *, branches: xr.Dataset |
         twin.set_xlim(ax.get_xlim())  # the branches may run past the sweep
         more, names = twin.get_legend_handles_labels()
         handles, labels = handles + more, labels + names
-    ax.legend(handles, labels, fontsize=7, loc="upper left", bbox_to_anchor=(1.08 if branches is not None else 1.0, 1.0))
+    fig.legend(handles, labels, fontsize=7, loc="outside right upper")
     if critical:
         draw_critical(axes[1, 0], ds)
         ax.set_xlabel("")
