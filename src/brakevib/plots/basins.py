@@ -250,8 +250,13 @@ def draw_image(ax, ds: xr.Dataset, index: int, cycles: xr.Dataset | None = None)
             ax.plot(cycles[f"cycle_{s1}"].values[at], cycles[f"cycle_{s2}"].values[at], "k--", lw=1.6,
                     label="unstable cycle")  # fmt: skip
     units = dict(zip([str(s) for s in ds["state"].values], ds.attrs.get("state_units", ())))
+
+    def bounds(v):  # the image's cells reach half a spacing beyond the centres
+        half = 0.5 * (v[1] - v[0]) if v.size > 1 else 0.5
+        return v[0] - half, v[-1] + half
+
     ax.set(xlabel=s1 + (f" [{units[s1]}]" if units.get(s1) else ""),
-           ylabel=s2 + (f" [{units[s2]}]" if units.get(s2) else ""), xlim=(x[0], x[-1]), ylim=(y[0], y[-1]))  # fmt: skip
+           ylabel=s2 + (f" [{units[s2]}]" if units.get(s2) else ""), xlim=bounds(x), ylim=bounds(y))  # fmt: skip
     name, unit = ds["value"].attrs.get("name", ""), ds["value"].attrs.get("units", "")
     if name:
         ax.set_title(f"{name} = {float(ds['value'].values[index]):.6g}" + (f" {unit}" if unit else ""), fontsize=9)
@@ -298,6 +303,6 @@ def image_figure(ds: xr.Dataset, path: str | Path, *, cycles: xr.Dataset | None 
     colour = colours(ds)
     handles = [Patch(color=colour[int(i)], label=attractor_label(ds, k)) for k, i in enumerate(ds["attractor"].values)]
     handles += axes[0, 0].get_legend_handles_labels()[0]
-    fig.legend(handles=handles, fontsize=7, loc="outside right upper")
+    fig.legend(handles=handles, fontsize=7, loc="outside right center")
     fig.suptitle(title or f"{ds.attrs.get('system', '')}: basins of attraction".strip(": "))
     return save_figure(fig, path)
