@@ -15,7 +15,7 @@ from brakevib.basins.store import open_basins
 
 KINDS = {"steady", "periodic", "stick-slip", "quasiperiodic", "chaotic", "divergent", "undetermined"}
 HOPF = ["basins", "--system", "hopf", "--set", "a=1", "--set", "b=-1", "--box", "x=-1:1", "--box", "y=-1:1",
-        "--duration", "40", "--transient", "20", "--max-duration", "120", "--workers", "1"]  # fmt: skip
+        "--duration", "40", "--transient", "20", "--max-duration", "80", "--workers", "1"]  # fmt: skip
 SWEEP = HOPF + ["--vary", "mu=-0.2:-0.05:4", "--samples", "48", "--chunk-size", "48", "--json"]
 
 
@@ -24,7 +24,7 @@ def uninterrupted(tmp_path_factory):
     from conftest import run_in_process
 
     path = tmp_path_factory.mktemp("basins") / "whole.zarr"
-    r = run_in_process(*SWEEP, "-o", str(path))
+    r = run_in_process(*SWEEP, "-o", str(path), "--plot", str(path.with_suffix(".png")))
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout), path
 
@@ -46,10 +46,45 @@ def test_json_of_the_issue_and_the_store_that_reopens(uninterrupted):
     np.testing.assert_array_equal(ds["fraction"].values[:, 0], [v["attractors"][0]["fraction"] for v in info["basins"]])
 
 
+
+def test_the_branches_drawn_are_the_hopf_normal_forms(uninterrupted):
+    """The branches the figure drew (basins/branches.py, in the sweep's range padded by
+    half its width) against the closed form: the Hopf point at mu = 0, subcritical; every
+    cycle a circle where r' = r (mu + r^2 - r^4) vanishes, to the continuation's Newton
+    tolerance (1e-9, scaled) and the amplitude's from the cycle's interpolated extremes
+    (near the Hopf point r_u(mu) itself is ill-conditioned), stable beyond r^2 = 1/2, the
+    fold at -1/4; steady sliding (the origin) stable below mu = 0."""
+    from brakevib.basins.store import open_branches
+
+    ds = open_branches(uninterrupted[1])
+    assert ds.attrs["hopf_value"] == pytest.approx(0.0, abs=1e-9) and ds.attrs["hopf_nature"] == "subcritical"
+    assert [str(t) for t in ds["special_type"].values] == ["hopf", "fold"]
+    assert ds["special_value"].values[1] == pytest.approx(-0.25, abs=1e-7)
+    mu, amplitude, stable = ds["mu"].values, ds["amplitude"].values, ds["stable"].values.astype(bool)
+    assert (~stable).sum() >= 5 and stable.sum() >= 2
+    np.testing.assert_allclose(mu + amplitude**2 - amplitude**4, 0.0, atol=1e-8)
+    np.testing.assert_array_equal(stable, amplitude**2 > 0.5)
+    np.testing.assert_array_equal(ds["steady_stable"].values, (ds["steady_value"].values < 0).astype(np.int8))
+
+
+def test_the_figure_is_drawn_from_the_store_alone(uninterrupted, tmp_path):
+    """The fractions with the branches continued from the Hopf point at mu = 0 (the fold
+    at -1/4 in the padded range), drawn again from the store: the same PNG, byte for byte."""
+    from brakevib.basins.store import open_branches
+    from brakevib.plots.basins import fractions_figure
+
+    info, path = uninterrupted
+    assert info["hopf_value"] == pytest.approx(0.0, abs=1e-9) and info["folds"] == [pytest.approx(-0.25, abs=1e-7)]
+    again = fractions_figure(open_basins(path), tmp_path / "again.png", branches=open_branches(path))
+    assert again.read_bytes() == path.with_suffix(".png").read_bytes()
+
+
 def test_the_critical_disturbance_is_the_unstable_cycles_radius(in_process):
     """Along x the smallest disturbance that leaves the origin's basin is the unstable
     cycle's radius r_u; past the Hopf point steady sliding is unstable: 0."""
-    r = in_process(*HOPF, "--vary", "mu=-0.2,-0.1,0.02", "--samples", "8", "--critical", "x", "--json")
+    # near the boundary a start decides slowly: runs up to 120 (the last --max-duration counts)
+    r = in_process(*HOPF, "--max-duration", "120", "--vary", "mu=-0.2,-0.1,0.02", "--samples", "8", "--critical", "x",
+                   "--json")  # fmt: skip
     assert r.returncode == 0, r.stderr
     info = json.loads(r.stdout)
     for value in info["basins"][:2]:
