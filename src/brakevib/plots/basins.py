@@ -64,6 +64,9 @@ def draw_fractions(ax, ds: xr.Dataset) -> None:
     attractor's Wilson interval as a whisker on the top of its band (none on a band whose
     top is 1: that edge does not move with its fraction)."""
     x = np.asarray(ds["value"].values, dtype=float)
+    single = x.size == 1 and not np.isfinite(x[0])  # one parameter point, no swept value
+    if single:
+        x = np.zeros(1)
     fractions = np.nan_to_num(np.asarray(ds["fraction"].values, dtype=float))  # (value, attractor)
     low = np.asarray(ds["ci_low"].values, dtype=float)
     high = np.asarray(ds["ci_high"].values, dtype=float)
@@ -93,6 +96,8 @@ def draw_fractions(ax, ds: xr.Dataset) -> None:
                         fmt="none", ecolor="k", elinewidth=0.8, capsize=2, alpha=0.8)  # fmt: skip
         bottom = top
     ax.set(ylim=(0.0, 1.0), xlabel=_axis_label(ds["value"], "value"), ylabel="basin fraction")
+    if single:
+        ax.set(xticks=[], xlabel="")
     if x.size > 1:  # half a spacing beyond the ends, so that their whiskers show
         ax.set_xlim(x[0] - 0.5 * (x[1] - x[0]), x[-1] + 0.5 * (x[-1] - x[-2]))
 
@@ -195,8 +200,8 @@ def fractions_figure(ds: xr.Dataset, path: str | Path, *, branches: xr.Dataset |
     if critical:
         draw_critical(axes[1, 0], ds)
         ax.set_xlabel("")
-    ax.set_title(title or f"{ds.attrs.get('system', '')}: basins of attraction against "
-                          f"{ds['value'].attrs.get('name', 'the parameter')}".strip(": "))  # fmt: skip
+    name = ds["value"].attrs.get("name", "")
+    ax.set_title(title or f"{ds.attrs.get('system', '')}: basins of attraction" + (f" against {name}" if name else ""))
     return save_figure(fig, path)
 
 
