@@ -15,16 +15,19 @@ of that record, and each contact's sliding velocity vr_j over them), in order:
    oscillation near the Hopf point passes it), an aperiodic one whose maxima change
    monotonically over at least ``min_samples`` maxima (converging onto, or leaving, a
    cycle rather than moving on a torus or a strange attractor).
-4. A member the rule calls steady because its range shrank (A2 <= ``decay_ratio`` A1)
-   but whose maxima do not fall is aperiodic: a chaotic range shrinks by chance.
+4. A steady member must be settling on a *stable* equilibrium: Newton from its final
+   state (:meth:`~brakevib.model.system.System.steady_state`) gives the equilibrium it
+   approaches, and where that one's Jacobian has an eigenvalue with positive real part
+   the member is aperiodic instead (the range of a chaotic motion may shrink between the
+   halves of a record by chance: Lorenz's does, near its unstable foci);
+   :func:`brakevib.basins.run.identify` applies this after each pass.
 5. A periodic member one of whose contacts' vr reaches zero over the second half of the
    record (``min vr <= tol`` and ``max vr >= -tol``, tol = ``stick_rtol`` |vr| at steady
    sliding) is a ``stick-slip`` cycle; an aperiodic one that does stays aperiodic.
 6. Aperiodic members are told apart by the largest Lyapunov exponent lambda (the
    tangent method, the only one offered across stick/slip switches) with the regime
-   rule's test: ``chaotic`` when lambda > max(3 sigma, ``zero_per_cycle`` / tau),
-   ``steady`` when lambda < -max(...) (still converging onto an equilibrium, its maxima
-   beating between modes), else ``quasiperiodic``.
+   rule's test: ``chaotic`` when lambda > max(3 sigma, ``zero_per_cycle`` / tau), else
+   ``quasiperiodic``.
 
 In a continued pass (an extension or the Lyapunov pass, :func:`brakevib.basins.run.identify`)
 A1 is the range over the member's whole previous record and A2 that over this pass's
@@ -182,9 +185,6 @@ def member_kinds(result, rows_coordinate: int, contact_rows: slice | None, conta
         magnitude = max(abs(lo[i]), abs(hi[i]))
         regime = classify(s, t, a1, a2, magnitude, rule=rule)
         name = regime.name
-        if name == "steady" and a2 > rule.steady_rtol * magnitude and s.size >= rule.min_samples and \
-                np.any(np.diff(s) > rule.period_rtol * max(a1, a2)):  # fmt: skip
-            name = "aperiodic"  # its range shrank but its maxima do not fall: a chaotic range may shrink by chance
         if name == "steady":
             kind[i] = STEADY
         elif name == "undetermined":
@@ -208,14 +208,10 @@ def member_kinds(result, rows_coordinate: int, contact_rows: slice | None, conta
 
 def _by_exponent(lam: float, error: float, times: np.ndarray, rule) -> int:
     """The regime rule's test of the largest exponent (:mod:`brakevib.dynamics.regimes`,
-    step 5), with its mirror image: an exponent as clearly negative is a member still
-    converging onto an equilibrium (its maxima did not fall in step: several modes)."""
+    step 5): ``CHAOTIC`` or ``QUASIPERIODIC``."""
     tau = float(np.mean(np.diff(times))) if times.size > 1 else math.inf
     sigma = error if math.isfinite(error) else 0.0
-    threshold = max(3.0 * sigma, rule.zero_per_cycle / tau)
-    if lam > threshold:
-        return CHAOTIC
-    return STEADY if lam < -threshold else QUASIPERIODIC
+    return CHAOTIC if lam > max(3.0 * sigma, rule.zero_per_cycle / tau) else QUASIPERIODIC
 
 
 # -- grouping -----------------------------------------------------------------------------

@@ -243,6 +243,7 @@ def identify(system: System, P: np.ndarray, Z0: np.ndarray, settings: BasinSetti
     period, amplitude, record_range = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
     final, time = Z0.copy(), np.zeros(n)
     modes = None
+    exponent_kind: dict[int, int] = {}
     if progress is not None:
         progress(0.0)
 
@@ -269,11 +270,41 @@ def identify(system: System, P: np.ndarray, Z0: np.ndarray, settings: BasinSetti
                 None if rows.tolerance is None else rows.tolerance[these], settings.rule, lyapunov, previous)  # fmt: skip
             R = result.ranges[:, ci]
             record_range[these] = np.maximum(R[:, 1], R[:, 3]) - np.minimum(R[:, 0], R[:, 2])
+            if lyapunov:
+                for j, i in enumerate(these):
+                    t = result.sample_times[j, : min(int(result.sample_count[j]), result.samples.shape[1])]
+                    lam, err = float(result.largest_lyapunov[j]), float(result.lyapunov_error[j])
+                    if math.isfinite(lam):
+                        exponent_kind[int(i)] = A._by_exponent(lam, err, t, settings.rule)
             final[these] = result.final_state
             if switching:
                 modes = result.modes.copy() if modes is None else modes
                 modes[these] = result.modes
             time[these] += n_steps * settings.dt
+
+    reached = np.full((n, dim), np.nan)
+    stable_at: dict[bytes, bool] = {}
+
+    def check_equilibria(which, lyapunov=False):
+        """Steady members must settle on a stable equilibrium (attractors module, step 4)."""
+        for i in which[kind[which] == A.STEADY]:
+            p, z_s, scale = steady[P[i].tobytes()]
+            e = _equilibrium(system, p, final[i])
+            reached[i] = final[i] if e is None else e
+            if e is None:
+                continue
+            if np.max(np.abs((e - z_s) / scale)) <= 1e-9 * max(1.0, np.max(np.abs(z_s / scale))):
+                key = P[i].tobytes()  # steady sliding itself: its stability once per parameter row
+                if key not in stable_at:
+                    stable_at[key] = _linearly_stable(system, p, z_s)
+                stable = stable_at[key]
+            else:
+                stable = _linearly_stable(system, p, e)
+            if not stable:
+                kind[i] = A.APERIODIC
+        if lyapunov:
+            for i in which[kind[which] == A.APERIODIC]:
+                kind[i] = exponent_kind.get(int(i), A.APERIODIC)
 
     def check_cycles(which, name):
         """The stability pass (module docstring, 4) of the cycle groups among ``which``."""
@@ -297,6 +328,7 @@ def identify(system: System, P: np.ndarray, Z0: np.ndarray, settings: BasinSetti
         if todo.size == 0:
             break
         advance(todo, reducer, "pass0" if k == 0 else f"extend{k}")
+        check_equilibria(todo)
         check_cycles(todo, f"stability{k}")
         todo = np.flatnonzero(kind == A.UNDETERMINED)
         if progress is not None:
@@ -304,11 +336,12 @@ def identify(system: System, P: np.ndarray, Z0: np.ndarray, settings: BasinSetti
     aperiodic = np.flatnonzero(kind == A.APERIODIC)
     if settings.lyapunov and aperiodic.size:
         advance(aperiodic, tangent, "lyapunov", lyapunov=True)
+        check_equilibria(aperiodic, lyapunov=True)
         check_cycles(aperiodic, "stability")
     kind[kind == A.APERIODIC] = A.UNDETERMINED
     if progress is not None:
         progress(1.0)
-    features = _features(system, P, Z0, final, kind, amplitude, period, steady)
+    features = _features(P, Z0, final, reached, kind, amplitude, period, steady)
     return A.Members(kind=kind, period=period, amplitude=amplitude, features=features, final_state=final, time=time)
 
 
@@ -335,27 +368,40 @@ def _cycle_groups(P: np.ndarray, kind: np.ndarray, amplitude: np.ndarray, period
     return out
 
 
-def _features(system, P, Z0, final, kind, amplitude, period, steady) -> np.ndarray:
-    """:attr:`Members.features`: amplitude, period, scaled distances of the final and the
-    initial state to steady sliding, then the equilibrium reached (steady members: Newton
-    from the final state; the final state where Newton fails, and for every other
-    member) over the scales."""
+def _equilibrium(system: System, p: np.ndarray, z: np.ndarray) -> np.ndarray | None:
+    """The equilibrium Newton finds from ``z`` (None where it does not converge)."""
     from ..errors import BrakevibError
 
+    try:
+        e = np.asarray(system.steady_state(p, guess=z), dtype=float)
+    except (BrakevibError, np.linalg.LinAlgError, FloatingPointError):
+        return None
+    return e if np.all(np.isfinite(e)) else None
+
+
+def _linearly_stable(system: System, p: np.ndarray, e: np.ndarray) -> bool:
+    """No eigenvalue of the Jacobian at ``e`` with a positive real part (beyond round-off,
+    :data:`brakevib.stability.modes.NEUTRAL_TOLERANCE`)."""
+    from ..stability.modes import NEUTRAL_TOLERANCE
+
+    lam = np.linalg.eigvals(system.jac(0.0, e, p))
+    return bool(np.all(lam.real <= NEUTRAL_TOLERANCE * np.abs(lam)))
+
+
+def _features(P, Z0, final, reached, kind, amplitude, period, steady) -> np.ndarray:
+    """:attr:`Members.features`: amplitude, period, scaled distances of the final and the
+    initial state to steady sliding, then the equilibrium reached (steady members: Newton
+    from the final state, the final state where Newton fails; every other member: its
+    final state) over the scales."""
     n, dim = final.shape
     F = np.full((n, len(A.FEATURES) + dim), np.nan)
     F[:, 0], F[:, 1] = amplitude, period
     for i in range(n):
         p, z_s, scale = steady[P[i].tobytes()]
-        reached = final[i]
-        if kind[i] == A.STEADY:
-            try:
-                reached = np.asarray(system.steady_state(p, guess=final[i]), dtype=float)
-            except (BrakevibError, np.linalg.LinAlgError, FloatingPointError):
-                reached = final[i]
+        here = reached[i] if kind[i] == A.STEADY and np.all(np.isfinite(reached[i])) else final[i]
         F[i, 2] = np.linalg.norm((final[i] - z_s) / scale)
         F[i, 3] = np.linalg.norm((Z0[i] - z_s) / scale)
-        F[i, len(A.FEATURES):] = reached / scale
+        F[i, len(A.FEATURES):] = here / scale
     return F
 
 

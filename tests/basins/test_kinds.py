@@ -1,5 +1,5 @@
 """Kinds no cycle test shows: a strange attractor (the Lyapunov pass) and two equilibria
-grouped apart, on the Lorenz system (sigma = 10, beta = 8/3)."""
+grouped apart, on the Lorenz system (sigma = 10, beta = 8/3); a torus (quasiperiodic)."""
 
 from __future__ import annotations
 
@@ -48,3 +48,18 @@ def test_two_equilibria_group_apart(lorenz, settings):
         mine = ends[ds["label"].values[0] == a["id"]]
         side = np.sign(mine[0, 0])
         assert mine == pytest.approx(np.tile([side * c, side * c, rho - 1], (len(mine), 1)), abs=1e-2)
+
+
+def test_a_torus_is_quasiperiodic():
+    """Two uncoupled stable cycles of frequencies 1 and sqrt(2) (a plug-in, torus_system.py):
+    the sampled state's maxima never repeat and the largest exponent is zero."""
+    from pathlib import Path
+
+    torus = get_system(f"{Path(__file__).with_name('torus_system.py')}:TORUS")
+    box = Sampler("box", (("u", -1.5, 1.5), ("y1", -1.5, 1.5), ("x2", -1.0, 1.0), ("y2", -1.0, 1.0)), seed=0)
+    settings = basin_settings(torus, dt=0.05, duration=100.0, transient=20.0, max_duration=100.0)
+    ds = basins(torus, None, {}, {}, box, 8, settings)
+    (only,) = summary(ds)["basins"][0]["attractors"]
+    assert only["kind"] == "quasiperiodic" and only["count"] == 8
+    # on the torus u = x1 + c x2 with both radii 1 swings between -(1 + c) and 1 + c
+    assert only["amplitude"] == pytest.approx(1.5, rel=1e-2)
