@@ -55,7 +55,7 @@ def test_passes_runner_and_progress(hopf, settings):
         return spec.run()
 
     members = identify(hopf, np.tile(p, (len(Z0), 1)), Z0, settings, runner=runner, progress=fractions.append)
-    assert labels[0] == ("pass0", len(Z0), 0.0)
+    assert labels[0] == ("pass0", len(Z0), 0.0) and len({label for label, _, _ in labels}) == len(labels)
     passes = [(label, t0) for label, _, t0 in labels if not label.startswith("stability")]
     assert passes == [(f"extend{k}" if k else "pass0", k * settings.duration) for k in range(len(passes))]
     # after each pass one member of each new group of cycles checks the cycle's stability

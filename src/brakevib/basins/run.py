@@ -17,18 +17,21 @@ in passes on the ensemble engine (:class:`~brakevib.ensemble.executor.EnsembleSp
 3. ``lyapunov``: the members whose maxima do not repeat continue once more with the
    largest Lyapunov exponent (the tangent method, in the scaled norm of the first
    parameter vector) to tell ``chaotic`` from ``quasiperiodic``;
-4. ``stability0``, ``stability1``, ... after each pass, ``stability`` after the Lyapunov
-   pass: a finite record cannot tell a member on a stable cycle from one that lingers on
+4. ``stability0``, ``stability1``, ... after each pass, ``stability_lyapunov`` after the
+   Lyapunov pass: a finite record cannot tell a member on a stable cycle from one that lingers on
    the *unstable* cycle between the basins (it repeats as well). The middle member (by
    amplitude) of each group of the cycles just found (per parameter row, as
    :func:`~brakevib.basins.attractors.group` groups them) runs one more pass with the
    exponent, its state not kept: on a stable cycle the exponent is zero, on an unstable
-   one positive (the regime rule's chaotic test), and then the whole group is
-   ``undetermined`` (and continued, as any). A few members per value: next to nothing.
+   one positive; the cycle counts as unstable where the exponent exceeds both 3 standard
+   errors and :data:`UNSTABLE_EFOLDS` e-folds over the record (finer than the regime
+   rule's ``zero_per_cycle`` per oscillation, since a cycle next to the Hopf point is
+   only weakly unstable), and then the whole group is ``undetermined`` (and continued,
+   as any). A few members per value: next to nothing.
 
 Passes 3 and 4 run where ``lyapunov`` is on; a pass whose members started at several
 times runs one ensemble per start time, its label followed by the number of passes
-behind them (``lyapunov2``).
+behind them (``lyapunov_2``). Every label is used once per call.
 
 Each pass's ensemble goes through a *runner* ``(spec, label) -> EnsembleResult`` (default
 ``spec.run()``), so that a command can run it on its executor and store each pass apart
@@ -70,6 +73,11 @@ LYAPUNOV_INTERVALS = 100
 """Renormalisations of the tangent vector over the record of the Lyapunov pass."""
 LYAPUNOV_BLOCKS = 4
 """Blocks of the record whose exponents give the standard error."""
+UNSTABLE_EFOLDS = 0.25
+"""A cycle is unstable where its tangent vector grows by more than this many e-folds over
+the record (and 3 standard errors): the brake's unstable sliding cycle at 10000 N (30 km/h,
+decaying law, delta 0.05 s/m) gives 0.94 e-folds over 0.75 s, its stable stick-slip cycle
+0.002 to 0.01 (the tangent vector's initial alignment)."""
 STICK_RTOL = 1e-6
 """A contact's vr "reaches zero" within this times |vr| at steady sliding."""
 
@@ -257,7 +265,7 @@ def identify(system: System, P: np.ndarray, Z0: np.ndarray, settings: BasinSetti
             first = start == 0.0 and these.size == n
             spec = EnsembleSpec(system.spec, P[these], final[these], settings.dt, n_steps, reducer, t0=float(start),
                                 switching=switching, M0=None if first or not switching else modes[these])  # fmt: skip
-            label = name if starts.size == 1 else f"{name}{int(round(start / (n_steps * settings.dt)))}"
+            label = name if starts.size == 1 else f"{name}_{int(round(start / (n_steps * settings.dt)))}"
             yield these, runner(spec, label)
 
     def advance(which, reducer, name, lyapunov=False):
@@ -313,11 +321,11 @@ def identify(system: System, P: np.ndarray, Z0: np.ndarray, settings: BasinSetti
             return
         middle = np.array([g[len(g) // 2] for g in groups])
         unstable = set()
+        record = (n_steps - tangent.lyapunov_transient) * settings.dt
         for these, result in run_on(middle, tangent, name):
             for j, i in enumerate(these):
-                t = result.sample_times[j, : min(int(result.sample_count[j]), result.samples.shape[1])]
                 lam, err = float(result.largest_lyapunov[j]), float(result.lyapunov_error[j])
-                if math.isfinite(lam) and A._by_exponent(lam, err, t, settings.rule) == A.CHAOTIC:
+                if math.isfinite(lam) and lam > max(3.0 * (err if math.isfinite(err) else 0.0), UNSTABLE_EFOLDS / record):
                     unstable.add(int(i))
         for g, i in zip(groups, middle):
             if int(i) in unstable:  # lingering on an unstable cycle: the boundary between basins
@@ -337,7 +345,7 @@ def identify(system: System, P: np.ndarray, Z0: np.ndarray, settings: BasinSetti
     if settings.lyapunov and aperiodic.size:
         advance(aperiodic, tangent, "lyapunov", lyapunov=True)
         check_equilibria(aperiodic, lyapunov=True)
-        check_cycles(aperiodic, "stability")
+        check_cycles(aperiodic, "stability_lyapunov")
     kind[kind == A.APERIODIC] = A.UNDETERMINED
     if progress is not None:
         progress(1.0)
