@@ -71,3 +71,24 @@ def test_every_member_is_its_switching_run_alone(belt, case):
     for z0, final, t in zip(ds["initial_state"].values[0], ds["final_state"].values[0], times):
         alone = run_switching(belt, p, z0, dt=settings.dt, n_steps=int(round(t / settings.dt)), every=1000)
         assert np.array_equal(alone.final_state, final)
+
+
+def test_brake_members_sticking_and_continued_are_their_runs_alone():
+    """The brake's own switching kernel: two members, one kicked into stick, both
+    undetermined after a pass too short for four maxima and continued, end where
+    run_switching ends after the same time, bit for bit."""
+    from brakevib.basins import identify
+
+    brake = get_system("brake")
+    p = brake.vector({"pressure": 10_300.0, "speed": 30 / 3.6}, friction=FrictionLaw.of("decaying", "auto", delta=0.05))
+    z_s = brake.steady_state(p)
+    Z0 = np.tile(z_s, (2, 1))
+    Z0[:, 2] += [0.5e-3, 6e-3]
+    settings = basin_settings(brake, dt=2e-5, duration=0.01, transient=0.005, max_duration=0.02, lyapunov=False)
+    members = identify(brake, np.tile(p, (2, 1)), Z0, settings)
+    assert np.all(members.time == 0.02)
+    for z0, final in zip(Z0, members.final_state):
+        alone = run_switching(brake, p, z0, dt=settings.dt, n_steps=1000, every=1000)
+        assert np.array_equal(alone.final_state, final)
+    sticks = run_switching(brake, p, Z0[1], dt=settings.dt, n_steps=1000, every=1000).transitions
+    assert any(t.kind == "stick" for t in sticks)
