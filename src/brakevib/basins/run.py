@@ -46,7 +46,7 @@ is not affine gets no stick detection (attrs ``stick_detection`` = 0).
 
 :func:`basins` does this for every value of a swept quantity (all values in one ensemble
 per pass), groups each value's members, matches the attractors across values and returns
-the Dataset whose schema PLAN16.md fixes; :func:`summary` is its JSON.
+a Dataset (:func:`basins` says what it holds); :func:`summary` is its JSON.
 """
 
 from __future__ import annotations
@@ -438,8 +438,22 @@ def basins(system: System, varied, values: dict | None, options: dict | None, sa
     initial states per value drawn by ``sampler`` (a grid: its grid**2), identified
     (:func:`identify`, all values in one ensemble per pass), grouped per value and
     matched across values. ``values``: base values (SI, by quantity name); ``options``:
-    what :meth:`System.vector` takes (``friction``, ``formulation``, ``preset``). Returns
-    the Dataset of PLAN16.md's schema."""
+    what :meth:`System.vector` takes (``friction``, ``formulation``, ``preset``).
+
+    The Dataset: dims ``value`` (the swept quantity in its user unit, attrs ``name``,
+    ``units``, ``long_name``; one NaN value and ``name`` "" for a single point), ``sample``,
+    ``state`` and ``attractor`` (global ids after matching). Per member (value, sample):
+    ``kind`` (int8 codes into attrs ``kinds``), ``label`` (the attractor's id, -1 none),
+    ``period``, ``amplitude``, ``time`` (run in all), and (value, sample, state)
+    ``initial_state``, ``final_state``. Per attractor (value, attractor): ``fraction``,
+    ``ci_low``, ``ci_high`` (Wilson, ``level``), ``count`` (NaN / 0 where it does not
+    exist), ``attractor_period``, ``attractor_amplitude``; and ``attractor_kind``
+    (attractor): its kind, or the kinds a matched branch takes along the values joined
+    by ``/`` (``periodic/stick-slip``). Attrs: the system's spec, the sampler
+    (``sampler``, ``sampler_kind``, ``box`` or ``radius``, ``seed``), ``grid`` (the image
+    size, 0 for random samples) and ``image_states`` (its two states, first fastest),
+    ``samples``, ``coordinate``, ``time_unit``, ``state_units``, ``stick_detection``,
+    the base ``values`` and ``options`` (JSON) and ``settings_*``."""
     import xarray as xr
 
     from .._version import __version__
@@ -511,7 +525,8 @@ def basins(system: System, varied, values: dict | None, options: dict | None, sa
         "ci_low": (("value", "attractor"), ci_low, {"long_name": f"Wilson interval, lower end (level {level})"}),
         "ci_high": (("value", "attractor"), ci_high, {"long_name": f"Wilson interval, upper end (level {level})"}),
         "count": (("value", "attractor"), count, {"long_name": "members reaching the attractor"}),
-        "attractor_kind": (("attractor",), np.array(a_kind, dtype=str), {"long_name": "kind of the attractor"}),
+        "attractor_kind": (("attractor",), np.array(a_kind, dtype=str),
+                           {"long_name": "kind of the attractor (the kinds of a matched branch, joined by /)"}),
         "attractor_period": (("value", "attractor"), a_period, {"units": time_unit, "long_name": "mean period"}),
         "attractor_amplitude": (("value", "attractor"), a_amplitude,
                                 {"units": system.state_unit(coordinate), "long_name": f"mean half-range of {coordinate}"}),
