@@ -5,6 +5,11 @@ inside the unstable cycle r_u^2 = (1 - sqrt(1 + 4 mu)) / 2; everything outside g
 stable cycle r_s^2 = (1 + sqrt(1 + 4 mu)) / 2 of period 2 pi / omega. Initial states
 uniform in the box x, y in [-L, L] then reach the origin with probability
 pi r_u^2 / (2 L)^2.
+
+Seed 1 was the first tried. Measured over seeds 0..29 (same settings, 150 intervals of
+level 0.95): the closed form lay inside 92.7 % of them (95 % expected, standard error
+1.8 %), all five at once for 20 of 30 seeds (0.95^5: 23 expected), and not one of the
+45000 members reached another attractor than its start's side of r_u says.
 """
 
 from __future__ import annotations
