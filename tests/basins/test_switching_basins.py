@@ -11,6 +11,7 @@ import pytest
 from basin_fixtures import DECAYING_BELT
 
 from brakevib.basins import KINDS, Sampler, basin_settings, basins, summary
+from brakevib.integrate.event import integrate_events
 from brakevib.integrate.switching import run_switching
 from brakevib.model import get_system
 from brakevib.model.friction import FrictionLaw
@@ -43,14 +44,15 @@ def test_stick_slip_and_steady_sliding_coexist(case):
     assert set(kinds) == {"steady", "stick-slip"}
     assert sum(a["count"] for a in kinds.values()) == 16
     cycle = kinds["stick-slip"]
-    # the stick-slip cycle at 3.6 m/s: the mass is carried to the release point q = mu_s N / k - c v / k
-    # and swings back; period a little above 2 pi sqrt(m / k) (the stick adds to it)
-    release = 1.0 - 0.05 * SPEED
-    assert 2 * np.pi < cycle["period_s"] < 2 * np.pi * 1.05
-    top = ds["final_state"].values[0][ds["kind"].values[0] == KINDS.index("stick-slip")]
-    assert np.all(np.abs(top[:, 0]) < 2 * release + 3.0)
-    # the stuck members' maxima are the release point's swing: the same for all (multiplier 0)
-    assert ds["amplitude"].values[0][ds["kind"].values[0] == KINDS.index("stick-slip")].std() < 1e-5
+    # against the event-driven integrator (adaptive, rtol 1e-10) from the release point
+    # q' = v, k q + c v = mu_s N, where every stick of the cycle ends
+    events = integrate_events(get_system("belt").contacts, p, np.array([1.0 - 0.05 * SPEED, SPEED]), 40.0)
+    extrema = events.extrema_values[: events.extrema_found][-4:]
+    sticks = [t.time for t in events.transitions if t.kind == "stick"]
+    assert cycle["amplitude"] == pytest.approx(0.5 * (extrema.max() - extrema.min()), rel=1e-5)
+    assert cycle["period_s"] == pytest.approx(sticks[-1] - sticks[-2], rel=1e-6)
+    # every stuck member is on that one cycle (its multiplier is 0: the stick forgets)
+    assert ds["amplitude"].values[0][ds["kind"].values[0] == KINDS.index("stick-slip")].std() < 1e-6
     assert ds.attrs["stick_detection"] == 1
     # the larger disturbances stick, the smaller decay: a threshold in |q - q_s|
     offset = np.abs(ds["initial_state"].values[0, :, 0] - belt_steady(p))
