@@ -297,11 +297,11 @@ def identify(system: System, P: np.ndarray, Z0: np.ndarray, settings: BasinSetti
         """Steady members must settle on a stable equilibrium (attractors module, step 4)."""
         for i in which[kind[which] == A.STEADY]:
             p, z_s, scale = steady[P[i].tobytes()]
-            e = _equilibrium(system, p, final[i])
+            e = _equilibrium(system, p, final[i], z_s, scale)
             reached[i] = final[i] if e is None else e
             if e is None:
                 continue
-            if np.max(np.abs((e - z_s) / scale)) <= 1e-9 * max(1.0, np.max(np.abs(z_s / scale))):
+            if e is z_s:
                 key = P[i].tobytes()  # steady sliding itself: its stability once per parameter row
                 if key not in stable_at:
                     stable_at[key] = _linearly_stable(system, p, z_s)
@@ -376,12 +376,21 @@ def _cycle_groups(P: np.ndarray, kind: np.ndarray, amplitude: np.ndarray, period
     return out
 
 
-def _equilibrium(system: System, p: np.ndarray, z: np.ndarray) -> np.ndarray | None:
-    """The equilibrium Newton finds from ``z`` (None where it does not converge)."""
+def _equilibrium(system: System, p: np.ndarray, z: np.ndarray, z_s: np.ndarray, scale: np.ndarray) -> np.ndarray | None:
+    """The equilibrium Newton finds from ``z``: steady sliding ``z_s`` itself (the same
+    object) where one Newton step from ``z`` lands at least ten times closer to it than
+    ``z`` is (Newton's quadratic convergence: ``z`` is in its basin), else Newton from that
+    step on; None where it does not converge."""
     from ..errors import BrakevibError
 
+    distance = np.linalg.norm((z - z_s) / scale)
+    if distance == 0.0:
+        return z_s
     try:
-        e = np.asarray(system.steady_state(p, guess=z), dtype=float)
+        z1 = z + np.linalg.solve(system.jac(0.0, z, p), -system.f(0.0, z, p))
+        if np.linalg.norm((z1 - z_s) / scale) <= 0.1 * distance:
+            return z_s
+        e = np.asarray(system.steady_state(p, guess=z1), dtype=float)
     except (BrakevibError, np.linalg.LinAlgError, FloatingPointError):
         return None
     return e if np.all(np.isfinite(e)) else None
@@ -402,14 +411,15 @@ def _features(P, Z0, final, reached, kind, amplitude, period, steady) -> np.ndar
     from the final state, the final state where Newton fails; every other member: its
     final state) over the scales."""
     n, dim = final.shape
-    F = np.full((n, len(A.FEATURES) + dim), np.nan)
+    keys = [row.tobytes() for row in P]
+    z_s = np.array([steady[k][1] for k in keys]).reshape(n, dim)
+    scale = np.array([steady[k][2] for k in keys]).reshape(n, dim)
+    here = np.where(((kind == A.STEADY) & np.all(np.isfinite(reached), axis=1))[:, None], reached, final)
+    F = np.empty((n, len(A.FEATURES) + dim))
     F[:, 0], F[:, 1] = amplitude, period
-    for i in range(n):
-        p, z_s, scale = steady[P[i].tobytes()]
-        here = reached[i] if kind[i] == A.STEADY and np.all(np.isfinite(reached[i])) else final[i]
-        F[i, 2] = np.linalg.norm((final[i] - z_s) / scale)
-        F[i, 3] = np.linalg.norm((Z0[i] - z_s) / scale)
-        F[i, len(A.FEATURES):] = here / scale
+    F[:, 2] = np.linalg.norm((final - z_s) / scale, axis=1)
+    F[:, 3] = np.linalg.norm((Z0 - z_s) / scale, axis=1)
+    F[:, len(A.FEATURES):] = here / scale
     return F
 
 
