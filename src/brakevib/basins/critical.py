@@ -31,8 +31,7 @@ same ray is not looked for).
 Near the boundary no finite run decides: a start beside the unstable cycle lingers on
 it for a time that grows as the log of its distance, and near the Hopf point steady
 sliding decays and the cycle repels ever more slowly. Such a start must narrow nothing,
-so a verdict of a cycle is trusted only when the maxima repeat to rtol / 10 (the
-regime rule's ``period_rtol``) and do not move away ever faster
+so a verdict of a cycle whose maxima move away ever faster is taken for none
 (:func:`leaving_a_cycle`); where starts stay undetermined up to ``max_duration`` the
 search stops with the bracket it has (``converged`` False): lengthen the runs to
 narrow it.
@@ -278,25 +277,16 @@ def leaving_a_cycle(samples: np.ndarray) -> bool:
     return d.size >= 2 and (bool(np.all(d > 0)) or bool(np.all(d < 0))) and abs(d[-1]) > abs(d[0])
 
 
-def identify_classifier(system, settings, *, rtol: float = 1e-4, runner=None, progress=None) -> Classifier:
+def identify_classifier(system, settings, *, runner=None, progress=None) -> Classifier:
     """A classifier for :func:`multisection` by :func:`brakevib.basins.run.identify`: a
     start whose kind is ``steady`` stayed, ``undetermined`` has no verdict, any other
-    kind left, except a cycle whose maxima, over the last record, move away from it
+    kind left, except a cycle whose maxima, over its last record, move away from it
     ever faster (:func:`leaving_a_cycle`): a start lingering at the unstable cycle, not
-    on an attractor, hence undetermined. Each round's passes reach ``runner`` labelled
-    ``critical{round}-{pass}``, so that stores of different rounds do not meet.
-
-    The regime rule's ``period_rtol`` is tightened to ``rtol / 10``: a start within rtol
-    of the unstable cycle drifts by about rtol (relative) a record, which the default
-    1e-3 would call a cycle; a cycle that truly attracts repeats to any tolerance after
-    a longer run (the extension passes)."""
-    from dataclasses import replace
-
+    on an attractor, hence undetermined (near the Hopf point it repels too slowly for
+    ``identify``'s own stability pass to tell). Each round's passes reach ``runner``
+    labelled ``critical{round}-{pass}``, so that stores of different rounds do not meet."""
     from . import attractors as A
     from .run import identify
-
-    if settings is not None:
-        settings = replace(settings, rule=replace(settings.rule, period_rtol=min(settings.rule.period_rtol, rtol / 10)))
 
     def classify(P: np.ndarray, Z0: np.ndarray, round_: int) -> np.ndarray:
         results = []
@@ -359,7 +349,7 @@ def critical_disturbances(system, P: np.ndarray, settings, *, direction=None, di
     unstable is ``unstable`` with radius 0 and runs nothing."""
     P = np.atleast_2d(np.asarray(P, dtype=float))
     max_radius = default_max_radius(system) if max_radius is None else float(max_radius)
-    classify = classify or identify_classifier(system, settings, rtol=rtol, runner=runner, progress=progress)
+    classify = classify or identify_classifier(system, settings, runner=runner, progress=progress)
     out: list[Critical | None] = [None] * len(P)
     todo = []
     for i, p in enumerate(P):
