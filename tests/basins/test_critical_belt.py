@@ -54,7 +54,7 @@ def test_the_basin_ends_on_the_unstable_cycle(belt_case, how):
     k = int(np.argmin(each))
     assert np.allclose(c.direction, rays[k])  # the direction whose ray meets the cycle first
     lo, hi = c.bracket
-    assert lo < each[k] < hi and hi - lo <= 1e-3 * hi  # measured 2e-5 (q), 1.1e-4 (mode plane) from the crossing
+    assert lo < each[k] < hi and hi - lo <= 1e-3 * hi  # radius measured 3e-5 (q), 1.2e-5 (mode plane) from the crossing
 
 
 def test_along_the_belt_speed_zero_below_the_hopf_point_none_past_the_fold(belt_case):
