@@ -333,7 +333,8 @@ def linearly_unstable(system, p: np.ndarray) -> bool:
 
 def critical_disturbances(system, P: np.ndarray, settings, *, direction=None, directions: int = 16, plane: int = 8,
                           seed: int = 0, max_radius: float | None = None, points: int = 8, rtol: float = 1e-4,
-                          runner=None, progress=None, classify: Classifier | None = None) -> list[Critical]:  # fmt: skip
+                          runner=None, progress=None, classify: Classifier | None = None,
+                          ) -> list[Critical]:  # fmt: skip
     """The critical disturbance (module docstring) at every row of ``P`` (packed
     parameter vectors), all rows' starts of a round in one ensemble.
 
