@@ -119,3 +119,21 @@ def test_bad_directions_name_the_culprit():
     with pytest.raises(ParameterError, match="nonzero"):
         search_directions(HOPF, p_of(-0.1), [0.0, 0.0])
     assert np.allclose(search_directions(HOPF, p_of(-0.1), "y"), [[0.0, 1.0]])
+
+
+def test_bad_search_settings_name_the_culprit():
+    for bad, match in ((dict(max_radius=0.0), "max_radius"), (dict(max_radius=1.0, rtol=1.5), "rtol"),
+                       (dict(max_radius=1.0, points=0), "points")):  # fmt: skip
+        with pytest.raises(ParameterError, match=match):
+            multisection(p_of(-0.1), [np.zeros(2)], [np.eye(2)], verdict(), **bad)
+    with pytest.raises(ParameterError, match="at least one direction"):
+        search_directions(HOPF, p_of(-0.1), directions=0, plane=0)
+
+
+def test_random_directions_only_where_the_default_disturbances_are_isotropic():
+    from types import SimpleNamespace
+
+    from brakevib.basins.critical import default_directions
+
+    assert default_directions(HOPF) == 16
+    assert default_directions(SimpleNamespace(settings=SimpleNamespace(disturbance_kind="mode"))) == 0

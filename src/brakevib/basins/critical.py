@@ -331,25 +331,41 @@ def linearly_unstable(system, p: np.ndarray) -> bool:
     return largest_real_part(system.jac(0.0, z_eq, p))[0] > 0.0
 
 
-def critical_disturbances(system, P: np.ndarray, settings, *, direction=None, directions: int = 16, plane: int = 8,
-                          seed: int = 0, max_radius: float | None = None, points: int = 8, rtol: float = 1e-4,
-                          runner=None, progress=None, classify: Classifier | None = None,
-                          ) -> list[Critical]:  # fmt: skip
+def default_directions(system) -> int:
+    """How many random directions a minimised search tries by default: 16, or none where
+    the system's default disturbances lie in the least stable mode's plane
+    (``RunSettings.disturbance_kind`` ``mode``: the brake's, where a disturbance of the
+    normal states as large as the tangential ones would pull the pads off the disc)."""
+    return 0 if getattr(system.settings, "disturbance_kind", "around") == "mode" else 16
+
+
+def critical_disturbances(system, P: np.ndarray, settings, *, direction=None, directions: int | None = None,
+                          plane: int = 8, seed: int = 0, max_radius: float | None = None, points: int = 8,
+                          rtol: float = 1e-4, runner=None, progress=None,
+                          classify: Classifier | None = None) -> list[Critical]:  # fmt: skip
     """The critical disturbance (module docstring) at every row of ``P`` (packed
     parameter vectors), all rows' starts of a round in one ensemble.
 
     ``direction``: a state name or a vector (that direction only); None: minimised over
-    :func:`search_directions` (``directions`` random ones, ``seed``, and ``plane`` in the
-    least stable mode's plane). ``max_radius``: the largest size searched, scaled norm
-    (default :func:`default_max_radius`); ``points``: radii a round on the best ray;
-    ``rtol``: the search ends when hi - lo <= rtol * hi. ``settings``: the
+    :func:`search_directions` (``directions`` random ones, default
+    :func:`default_directions`; ``seed``; ``plane`` in the least stable mode's plane).
+    ``max_radius``: the largest size searched, scaled norm (default
+    :func:`default_max_radius`); ``points``: radii a round on the best ray; ``rtol``:
+    the search ends when hi - lo <= rtol * hi. ``settings``: the
     :class:`~brakevib.basins.run.BasinSettings` of the runs (their ``max_duration`` is
     what decides starts near the boundary); ``runner``, ``progress``: as
-    :func:`~brakevib.basins.run.identify` takes them; ``classify``: another verdict
-    (:data:`Classifier`) instead of ``identify``. A row where steady sliding is linearly
-    unstable is ``unstable`` with radius 0 and runs nothing."""
+    :func:`~brakevib.basins.run.identify` takes them (``progress`` runs from 0 to 1 once
+    a round); ``classify``: another verdict (:data:`Classifier`) instead of
+    ``identify``'s. A row where steady sliding is linearly unstable is ``unstable`` with
+    radius 0 and runs nothing.
+
+    Cost: each start runs ``duration`` to ``max_duration``; a round holds ``points`` +
+    (directions - 1) starts per row, about log(1 / rtol) / log(points + 1) rounds (the
+    brake at 10000 N, 30 km/h, 4 mode-plane directions, rtol 1e-2: 77 starts, 76 s of
+    CPU)."""
     P = np.atleast_2d(np.asarray(P, dtype=float))
     max_radius = default_max_radius(system) if max_radius is None else float(max_radius)
+    directions = default_directions(system) if directions is None else int(directions)
     classify = classify or identify_classifier(system, settings, runner=runner, progress=progress)
     out: list[Critical | None] = [None] * len(P)
     todo = []
