@@ -32,9 +32,10 @@ import numpy as np
 
 from ..errors import BrakevibError, ParameterError
 
-FRACTIONS = (0.05, 0.1, 0.2, 0.35, 0.5, 0.65, 0.8, 0.9, 0.95, 0.98, 0.995)
+FRACTIONS = (0.05, 0.1, 0.2, 0.35, 0.5, 0.65, 0.8, 0.9, 0.95, 0.98, 0.995, 1.02, 1.05, 1.1, 1.2)
 """The scan's sizes with friction contacts, as fractions of the largest mode ellipse that
-still slides."""
+still slides (a little past it too: the cycle is no ellipse, and near grazing it crosses
+the mode's line beyond that ellipse)."""
 LADDER = tuple(2.0 ** (k / 2) for k in range(-6, 15))
 """The scan's sizes without contacts, as multiples of the system's probe amplitude
 (:attr:`RunSettings.amplitude`)."""
@@ -136,13 +137,16 @@ def unstable_cycle(problem, *, flow=None, coordinate: str | None = None):
     else:
         sizes = [f * probe for f in LADDER]
     p = problem.vector()
-    guesses = [basin_edge_on_mode(problem, flow, coordinate, sizes)]
-    estimate = hopf_estimate(flow, problem, probe=probe, coordinate=coordinate)
-    if _small_cycle(problem, estimate, p):
-        guesses.append(estimate.amplitude)
-    guesses += sizes
+
+    def guesses():  # each computed only where the ones before it failed
+        yield basin_edge_on_mode(problem, flow, coordinate, sizes)
+        estimate = hopf_estimate(flow, problem, probe=probe, coordinate=coordinate)
+        if _small_cycle(problem, estimate, p):
+            yield estimate.amplitude
+        yield from sizes
+
     tried = []
-    for amplitude in (a for a in guesses if a is not None):
+    for amplitude in (a for a in guesses() if a is not None):
         try:
             orbit, _ = find_cycle(flow, problem, np.asarray(system.settings.initial, float), guess="mode",
                                   amplitude=amplitude, probe=probe, transient=0.0, window=system.settings.window,
