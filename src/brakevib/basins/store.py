@@ -4,9 +4,10 @@ beside them.
 
 Layout of ``basins.zarr`` (a Zarr v3 group, attribute ``format`` = :data:`FORMAT`):
 
-* ``pass0``, ``extend1``, ``extend2``, ..., ``lyapunov``: one
-  :class:`~brakevib.ensemble.store.SweepStore` per pass, named by the pass's label, each
-  written chunk by chunk by :func:`~brakevib.ensemble.executor.run_sweep`;
+* one :class:`~brakevib.ensemble.store.SweepStore` per pass, named by the pass's label
+  (``pass0``, ``stability0``, ``extend1``, ..., the Lyapunov pass; ``critical0-pass0``,
+  ... for the rounds of the critical disturbance), each written chunk by chunk by
+  :func:`~brakevib.ensemble.executor.run_sweep`;
 * ``basins``: the Dataset of :func:`~brakevib.basins.run.basins` (written by xarray,
   once every pass is done; :func:`open_basins` reads it back);
 * ``branches``: where ``--plot`` drew them, the branches from continuation
