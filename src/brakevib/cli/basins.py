@@ -280,22 +280,23 @@ def _print(info: dict, ds, system) -> None:
     console.print(f"basins of {system.name}: {info['samples']} initial states per value ({info['sampler']}); "
                   f"{info['computed']} of {info['chunks']} chunks computed in {info['seconds']:.1f} s")  # fmt: skip
     table = Table()
-    table.add_column(f"{name} [{unit}]" if unit else (name or "point"), justify="right")
-    for col in ("attractor", "kind", "fraction", "95 % interval", f"period{time_unit}",
-                f"amplitude of {coordinate}" + (f" [{cunit}]" if cunit else "")):  # fmt: skip
-        table.add_column(col, justify="right")
+    table.add_column(f"{name} [{unit}]" if unit else (name or "point"), justify="right", no_wrap=True)
+    table.add_column("id", justify="right", no_wrap=True)
+    table.add_column("kind", no_wrap=True)
+    critical = any("critical_disturbance" in entry for entry in info["basins"])
+    for col in ("fraction (95 % CI)", f"period{time_unit}", "amplitude" + (f" [{cunit}]" if cunit else ""),
+                *(("critical",) if critical else ())):  # fmt: skip
+        table.add_column(col, justify="right", no_wrap=True)
     for entry in info["basins"]:
-        first = True
         value = "" if entry["value"] is None else f"{entry['value']:.6g}"
-        if "critical_disturbance" in entry:
-            c = entry["critical_disturbance"]
-            value += f" (critical {'undefined' if c is None else f'{c:.4g}'})"
+        c = entry.get("critical_disturbance")
+        first = [value] + ([("undefined" if c is None else f"{c:.4g}")] if critical else [])
         for a in entry["attractors"]:
-            table.add_row(value if first else "", str(a["id"]), a["kind"], f"{a['fraction']:.3f}",
-                          f"{a['ci'][0]:.3f}-{a['ci'][1]:.3f}",
-                          "" if a["period_s"] is None else f"{a['period_s']:.5g}",
-                          "" if a["amplitude"] is None else f"{a['amplitude']:.4g}")  # fmt: skip
-            first = False
+            row = [str(a["id"]), a["kind"], f"{a['fraction']:.3f} ({a['ci'][0]:.3f}-{a['ci'][1]:.3f})",
+                   "" if a["period_s"] is None else f"{a['period_s']:.4g}",
+                   "" if a["amplitude"] is None else f"{a['amplitude']:.4g}"]  # fmt: skip
+            table.add_row(first[0], *row, *first[1:])
+            first = [""] * len(first)
         table.add_section()
     console.print(table)
     if info.get("hopf_value") is not None:
