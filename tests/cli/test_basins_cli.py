@@ -128,12 +128,16 @@ def test_an_interrupted_run_resumes_to_the_same_numbers(uninterrupted, tmp_path,
             np.testing.assert_array_equal(a[name], b[name], err_msg=f"{p['label']}/{name}")
 
 
-def test_a_basin_image_with_the_unstable_cycle(tmp_path, in_process):
+def test_a_basin_image_with_the_unstable_cycle_and_the_table(tmp_path, in_process):
     r = in_process(*HOPF[:7], "--set", "mu=-0.1", "--box", "x=-0.6:0.6", "--box", "y=-0.6:0.6", *HOPF[11:],
-                   "--grid", "12", "--plot", str(tmp_path / "image.png"), "--json")  # fmt: skip
+                   "--grid", "12", "--plot", str(tmp_path / "image.png"))  # fmt: skip
     assert r.returncode == 0, r.stderr
-    info = json.loads(r.stdout)
-    assert info["basins"][0]["value"] is None and sum(a["count"] for a in info["basins"][0]["attractors"]) == 144
+    text = " ".join(r.stdout.split())  # as printed, unwrapped
+    assert "basins of hopf: 144 initial states per value (box x=-0.6:0.6 y=-0.6:0.6 grid 12x12" in text
+    rows = [line.split("│") for line in r.stdout.splitlines() if line.count("│") == 7]
+    kinds = {row[3].strip() for row in rows}
+    assert {"steady", "periodic"} <= kinds, r.stdout
+    assert f"plot written to {tmp_path / 'image.png'}" in text
     assert (tmp_path / "image.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
