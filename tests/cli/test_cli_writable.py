@@ -42,16 +42,18 @@ COMMANDS = {
     "lyapunov": ["lyapunov"],
     "ensemble": ["ensemble", "--vary", "pressure=1000:2000:2"],
     "continuation": ["continuation", "--from-hopf", "--vary", "pressure"],
+    "basins": ["basins", "--vary", "pressure=9000:11000:3"],
 }
 OUTPUTS = [("simulate", "--output"), ("simulate", "--plot"), ("simulate", "--spectrogram"), ("stability", "--output"),
            ("stability", "--plot"), ("bifurcation", "--output"), ("bifurcation", "--plot"), ("lyapunov", "--output"),
            ("lyapunov", "--plot"), ("ensemble", "--output"), ("continuation", "--output"),
-           ("continuation", "--plot")]  # fmt: skip
+           ("continuation", "--plot"), ("basins", "--output"), ("basins", "--plot")]  # fmt: skip
 
 
 @pytest.mark.parametrize(("command", "option"), OUTPUTS)
 def test_every_output_option_refuses_an_unwritable_place(command, option, a_file, capsys):
-    suffix = ".zarr" if command == "ensemble" else (".nc" if option == "--output" else ".png")
+    suffix = ".zarr" if command in ("ensemble", "basins") and option == "--output" else \
+        (".nc" if option == "--output" else ".png")  # fmt: skip
     for place, why in ((a_file / f"x{suffix}", f"{a_file} is a file, not a folder"),
                        (Path(f"/proc/brakevib-x{suffix}"), "/proc takes no new file (")):  # fmt: skip
         assert main(COMMANDS[command] + [option, str(place)]) == 2
