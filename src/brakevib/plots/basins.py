@@ -77,12 +77,15 @@ def draw_fractions(ax, ds: xr.Dataset) -> None:
     # each value's fractions held over its cell (half-way to its neighbours), not interpolated
     edges = np.concatenate([[x[0]], 0.5 * (x[1:] + x[:-1]), [x[-1]]]) if x.size > 1 else x
     cells = np.repeat(edges, 2)[1:-1]
+    labelled_undetermined = False
     for k, i in enumerate(ids):
         f = fractions[:, k]
         if not np.any(f > 0):
             continue
         top = bottom + f
         label = attractor_label(ds, k)
+        if str(ds["attractor_kind"].values[k]) == UNDETERMINED:  # one grey, one legend entry
+            label, labelled_undetermined = (None if labelled_undetermined else UNDETERMINED), True
         if x.size > 1:
             ax.fill_between(cells, np.repeat(bottom, 2), np.repeat(top, 2), color=colour[i], alpha=0.75, lw=0,
                             label=label)  # fmt: skip
