@@ -26,7 +26,6 @@ uninterrupted run, and so is every number of the result.
 
 from __future__ import annotations
 
-import shutil
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -67,20 +66,11 @@ class BasinStore:
     @classmethod
     def create(cls, path: str | Path, *, metadata: dict | None = None, overwrite: bool = False) -> "BasinStore":
         """A new, empty store (refusing to replace one unless ``overwrite``)."""
-        from ..ensemble.store import _zarr
+        from ..ensemble.store import new_group
 
-        zarr = _zarr()
         path = Path(path)
-        if path.exists():
-            if not path.is_dir():
-                raise BrakevibError(f"{path} is a file, not a basins store (a folder): choose another name")
-            if not overwrite:
-                raise BrakevibError(f"{path} exists; use --resume to continue that run, or --overwrite to replace it")
-            shutil.rmtree(path)
-        try:
-            group = zarr.open_group(str(path), mode="w")
-        except OSError as exc:
-            raise BrakevibError(f"cannot create {path}: {exc}") from None
+        group = new_group(path, "basins store", "use --resume to continue that run, or --overwrite to replace it",
+                          overwrite)  # fmt: skip
         group.attrs.update({"format": FORMAT, "brakevib_version": __version__, "passes": [], "complete": 0,
                             "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
                             "metadata": metadata or {}})  # fmt: skip

@@ -76,6 +76,23 @@ def _every_chunk(zarr):
     return zarr.config.set({"array.write_empty_chunks": True})
 
 
+def new_group(path: Path, what: str, instead: str, overwrite: bool = False):
+    """A new, empty Zarr group at ``path`` for a store (``what`` it is); one that exists is
+    replaced only with ``overwrite``, else refused in one line saying what to do
+    ``instead``."""
+    zarr = _zarr()
+    if path.exists():
+        if not path.is_dir():
+            raise BrakevibError(f"{path} is a file, not a {what} (a folder): choose another name")
+        if not overwrite:
+            raise BrakevibError(f"{path} exists; {instead}")
+        shutil.rmtree(path)
+    try:
+        return zarr.open_group(str(path), mode="w")
+    except OSError as exc:
+        raise BrakevibError(f"cannot create {path}: {exc}") from None
+
+
 def open_group(path: Path, format: str, what: str):
     """The Zarr group of a store at ``path`` whose attribute ``format`` is ``format``
     (``what`` it is, for the one-line refusals: missing, unreadable, another kind)."""
@@ -195,18 +212,9 @@ class SweepStore:
         (the trajectories are their product, the last varying fastest)."""
         zarr = _zarr()
         path = Path(path)
-        if path.exists():
-            if not path.is_dir():
-                raise BrakevibError(f"{path} is a file, not a sweep store (a folder): choose another name")
-            if not overwrite:
-                raise BrakevibError(f"{path} exists; use --resume to continue that sweep, or remove it")
-            shutil.rmtree(path)
-        chunks = plan_chunks(spec.size, spec.n_steps, chunk_size, workers)
+        chunks = plan_chunks(spec.size, spec.n_steps, chunk_size, workers)  # a bad chunk size removes nothing
         size = chunks[0].hi - chunks[0].lo
-        try:
-            group = zarr.open_group(str(path), mode="w")
-        except OSError as exc:
-            raise BrakevibError(f"cannot create {path}: {exc}") from None
+        group = new_group(path, "sweep store", "use --resume to continue that sweep, or remove it", overwrite)
         with _every_chunk(zarr):
             cls._create_arrays(group, spec, chunks, size, grid)
         group.attrs.update(
