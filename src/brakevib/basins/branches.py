@@ -30,8 +30,8 @@ NO_HOPF = math.nan
 
 
 def cycle_flows(problem, treatment: str = "auto"):
-    """The flows of the cycles of ``problem``'s system, as ``brakevib continuation`` picks
-    them: (smooth flow, event-driven flow or None). A system with friction contacts and a
+    """The flows the cycles of ``problem``'s system are continued on (by ``brakevib
+    continuation`` too): (smooth flow, event-driven flow or None). A system with friction contacts and a
     law with its jump at vr = 0 (every treatment but tanh) follows its smooth cycles with
     every contact held sliding (:class:`~brakevib.periodic.SlidingFlow`: past grazing they
     are virtual, so grazing can be located) and its stick-slip cycles event-driven; any
@@ -46,14 +46,15 @@ def cycle_flows(problem, treatment: str = "auto"):
     return SmoothFlow(system), None
 
 
-def _settings(hopf: float, low: float, high: float, max_points: int):
+def continuation_settings(hopf: float, low: float, high: float, max_points: int = 60, step: float = 0.05):
+    """The :class:`~brakevib.periodic.ContinuationSettings` of a branch from the Hopf point
+    ``hopf`` kept in [low, high], as ``brakevib continuation`` takes them: the parameter's
+    scale 5 % of the Hopf value (the default at zero), so that a branch reaches grazing in
+    tens of points."""
     from ..periodic import ContinuationSettings
 
-    # the parameter's scale: 5 % of the Hopf value (the default at zero), so that a
-    # branch reaches grazing in tens of points, as `brakevib continuation` does
-    scale = 0.05 * abs(hopf) or None
-    return ContinuationSettings(step=0.05, max_step=0.5, max_points=max_points, bounds=(low, high),
-                                parameter_scale=scale)  # fmt: skip
+    return ContinuationSettings(step=step, max_step=max(step, 0.5), max_points=max_points, bounds=(low, high),
+                                parameter_scale=0.05 * abs(hopf) or None)  # fmt: skip
 
 
 def hopf_point(problem, name: str, low: float, high: float):
@@ -74,7 +75,7 @@ def cycle_branch(problem, name: str, hopf: float, low: float, high: float, *, co
     from ..periodic import continue_from_hopf, continue_through_grazing, family_of
 
     smooth, event = cycle_flows(problem, treatment)
-    settings = _settings(hopf, low, high, max_points)
+    settings = continuation_settings(hopf, low, high, max_points)
     family = family_of(problem, name, flow=smooth, coordinate=coordinate or problem.system.settings.coordinate)
     branch = continue_from_hopf(problem, name, hopf, family=family, settings=settings, progress=progress)
     if through_grazing and event is not None and branch.stopped == "grazing":

@@ -207,7 +207,8 @@ def continuation(pressure, speed, preset, sets, config, system_name, friction_la
     against one parameter, with folds, period doublings and torus points, and (friction
     with its jump at vr = 0: every treatment but tanh) on through grazing along the
     stick-slip branch."""
-    from ..periodic import ContinuationSettings, SlidingFlow, continue_from_hopf, family_of, steady_branch
+    from ..basins.branches import continuation_settings, cycle_flows
+    from ..periodic import continue_from_hopf, family_of, steady_branch
     from ..results import save
     from ..stability import critical_value
     from .stability import _parse_bounds, default_range
@@ -231,22 +232,18 @@ def continuation(pressure, speed, preset, sets, config, system_name, friction_la
         state = "stable" if onset.stable_throughout else "unstable"
         raise ParameterError(f"no Hopf point of steady sliding for {vary} in {low:g}:{high:g} "
                              f"{problem.unit(vary)} (steady sliding is {state} throughout): nothing to continue")
-    # the parameter's scale: 5 % of the Hopf value, so that a branch reaches grazing in tens of points
-    scale = 0.05 * abs(onset.critical_value) or None
-    settings = ContinuationSettings(step=step, max_step=max(step, 0.5), max_points=max_points, bounds=(low, high),
-                                    parameter_scale=scale)  # fmt: skip
+    settings = continuation_settings(onset.critical_value, low, high, max_points, step)
     # a law with a jump at vr = 0 (every treatment but tanh): the smooth cycles with every contact held sliding,
-    # which go on past grazing as virtual cycles, so that the sliding margin's zero can be located
-    jump = problem.system.contacts is not None and s.treatment != "tanh"
-    family = family_of(problem, vary, flow=SlidingFlow(problem.system) if jump else s.flow, coordinate=s.coordinate)
+    # which go on past grazing as virtual cycles, so that the sliding margin's zero can be located; then the
+    # stick-slip ones event-driven
+    smooth, event_flow = cycle_flows(problem, s.treatment)
+    family = family_of(problem, vary, flow=smooth, coordinate=s.coordinate)
     with progress_bar(f"continuation in {vary}", enabled=not as_json) as progress:
         branch = continue_from_hopf(problem, vary, onset.critical_value, family=family, settings=settings,
                                     progress=progress)  # fmt: skip
-    if through_grazing and branch.stopped == "grazing" and jump:
-        from ..periodic import EventFlow, continue_through_grazing
-        from ..sweep.events import contact_system
+    if through_grazing and branch.stopped == "grazing" and event_flow is not None:
+        from ..periodic import continue_through_grazing
 
-        event_flow = EventFlow(contact_system(problem.system), rtol=1e-10, atol=1e-13)
         with progress_bar("stick-slip branch", enabled=not as_json) as progress:
             branch = continue_through_grazing(branch, event_flow, settings=settings, progress=progress)
     ds = branch.to_dataset()
