@@ -138,8 +138,9 @@ def test_settings_read_the_systems_basin_defaults(belt):
     assert (s.dt, s.duration, s.transient, s.max_duration) == brake.settings.basins
     assert s.coordinate == brake.settings.coordinate and s.switching and s.lyapunov
     # a system without basin defaults: its ensemble's (dt, duration, transient), four durations at most
-    run = belt.settings
-    s = basin_settings(belt, duration=250.0)
+    hopf = get_system("hopf")
+    run = hopf.settings
+    s = basin_settings(hopf, duration=250.0)
     assert (s.dt, s.duration, s.transient) == (run.ensemble[0], 250.0, run.ensemble[2])
     assert s.max_duration == 4 * run.ensemble[1] == 2000.0
-    assert s.steps() == (250_000, 200_000, 8)  # passes of 250 s within 2000 s
+    assert s.steps() == (25_000, 20_000, 8)  # passes of 250 time units within 2000

@@ -210,9 +210,10 @@ BELT = System(
     parameter_units=tuple(UNITS.get(name, "") for name in PARAMETER_NAMES),
     sliding_speed="belt_speed",
     time_unit="s",
-    # the defaults (m = k = 1) have periods of about 2 pi s
+    # the defaults (m = k = 1) have periods of about 2 pi s; a basin run: 45 s (7 periods) per
+    # pass, RK4 at 0.05 s (the switching step at 0.1 s can overshoot a decaying law's pole)
     run=RunSettings(dt=1e-3, duration=300.0, transient=200.0, initial=(0.0, 0.0), coordinate="q", span=300.0,
-                    sample_rate=100.0, window=60.0, amplitude=0.1),  # fmt: skip
+                    sample_rate=100.0, window=60.0, amplitude=0.1, basins=(0.05, 45.0, 10.0, 240.0)),  # fmt: skip
     quantities=(Quantity("belt_speed", "m/s", "belt speed", bounds=(0.0, math.inf)),),
     build=belt_build,
     recorded=belt_recorded,
