@@ -9,12 +9,15 @@ in passes on the ensemble engine (:class:`~brakevib.ensemble.executor.EnsembleSp
    of the sampled coordinate and the range of every state and of every contact's sliding
    velocity over the two halves of the record kept) and is classified
    (:func:`~brakevib.basins.attractors.member_kinds`);
-2. ``extend1``, ``extend2``, ...: the members still ``undetermined`` continue from their
+2. ``extend1``, ``extend2``, ...: the members still ``undetermined``, and those whose
+   maxima do not repeat (an aperiodic record may be a long transient: onto a cycle, or
+   transient chaos), continue from their
    final state (and final contact modes) at the time they reached for another
    ``duration`` each, until ``max_duration``: a continued member is the same trajectory as
    one longer run (the step's arithmetic sees only z, the modes and t = t0 + k dt; for
    an autonomous system t does not enter at all, so the states agree bit for bit);
-3. ``lyapunov``: the members whose maxima do not repeat continue once more with the
+3. ``lyapunov``: the members whose maxima still do not repeat at ``max_duration``
+   continue once more with the
    largest Lyapunov exponent (the tangent method, in the scaled norm of the first
    parameter vector) to tell ``chaotic`` from ``quasiperiodic``;
 4. ``stability0``, ``stability1``, ... after each pass, ``stability_lyapunov`` after the
@@ -338,7 +341,9 @@ def identify(system: System, P: np.ndarray, Z0: np.ndarray, settings: BasinSetti
         advance(todo, reducer, "pass0" if k == 0 else f"extend{k}")
         check_equilibria(todo)
         check_cycles(todo, f"stability{k}")
-        todo = np.flatnonzero(kind == A.UNDETERMINED)
+        # an aperiodic record may be a long transient (onto a cycle, or transient chaos): it
+        # goes on too while time is left, and only what is aperiodic at the end gets its exponent
+        todo = np.flatnonzero((kind == A.UNDETERMINED) | (kind == A.APERIODIC))
         if progress is not None:
             progress((k + 1) / total)
     aperiodic = np.flatnonzero(kind == A.APERIODIC)
