@@ -168,6 +168,11 @@ class RunSettings:
     disturbance: float | None = None
     """The size, in the scaled norm (:meth:`System.scale`), of the disturbances a basin
     run samples by default around steady sliding; None: ``amplitude``."""
+    disturbance_kind: str = "around"
+    """How a basin run draws its disturbances by default (``brakevib basins`` with neither
+    ``--box`` nor ``--around``): ``around``, Gaussian in every state of RMS size
+    ``disturbance``, or ``mode``, uniform in the disc of radius ``disturbance`` in the
+    plane of steady sliding's least stable mode (:mod:`brakevib.basins.sampling`)."""
     align: float = 0.0
     summarised: tuple[str, ...] = ()
     """The states a run's summary reports (``simulate``: final state, amplitude,
