@@ -39,6 +39,14 @@ Measured, on the machine at hand:
     and process CPU time (target < 30 s); two of its rows again, row by row
     (``stability.lowrank``) and from the dense eigenvalues point by point: the ratio of CPU
     times and how far apart they put the largest real part; ``--only matrix-cea`` runs only this.
+14. basins of attraction on the brake's bistable band (issue 16): the issue's sweep, 41
+    pressures 9000 ... 11000 N x 1000 disturbances (the brake's default sampler) x 1.5 s
+    under ``auto`` (decaying law, delta = 0.05 s/m, 30 km/h), through
+    :func:`brakevib.basins.run.basins`, wall and process CPU time (target < 5 minutes on
+    2 cores) and the time of each pass; ``brakevib continuation --from-hopf`` timed apart;
+    the brackets of the fold and the Hopf point the fractions give (stick-slip's first
+    value, steady sliding's last) against continuation's values; ``--only basins`` runs
+    only this (with ``--quick``: 100 disturbances per value).
 """
 
 from __future__ import annotations
@@ -359,6 +367,97 @@ def report_matrix_cea(results: dict, quick: bool = False) -> None:
           f"row by row (stability.lowrank) against {mc['two_rows_dense_cpu_seconds']:.2f} s from the dense eigenvalues "
           f"({mc['two_rows_speedup']:.1f}x), largest real parts {mc['two_rows_max_relative_difference']:.1e} apart "
           f"relative to the eigenvalue")  # fmt: skip
+
+
+BASIN_PRESSURES = np.linspace(9000.0, 11000.0, 41)
+"""The issue's sweep, ``--vary pressure=9000:11000:41`` (N)."""
+CONTINUATION = ["continuation", "--from-hopf", "--vary", "pressure", "--speed", "30", "--friction-law", "decaying",
+                "--set", "delta=0.05", "--json"]  # fmt: skip
+
+
+def _bracket(values: np.ndarray, present: np.ndarray, rising: bool) -> list[float] | None:
+    """[last value without, first value with] an attractor (``rising``: it appears as the
+    value grows), where every value beyond the edge agrees; None where there is no edge."""
+    edges = np.flatnonzero(present[1:] != present[:-1])
+    if edges.size != 1 or present[edges[0] + 1] != rising:
+        return None
+    k = int(edges[0])
+    return [float(values[k]), float(values[k + 1])]
+
+
+def bench_basins(samples: int = 1000) -> dict:
+    """Item 14 (module docstring): the brake's basins over the issue's sweep, through the
+    library with the brake's default settings and sampler, then continuation's fold and
+    Hopf point against the brackets the fractions give."""
+    from brakevib.basins.attractors import KINDS
+    from brakevib.basins.run import basin_settings, basins
+    from brakevib.basins.sampling import Sampler
+    from brakevib.model import get_system
+
+    system = get_system("brake")
+    law = FrictionLaw.of("decaying", "auto", delta=0.05)
+    run = system.settings
+    sampler = Sampler(kind=run.disturbance_kind, radius=run.disturbance)
+    settings = basin_settings(system)
+    passes = {}
+
+    def runner(spec, label):
+        t, c = time.perf_counter(), time.process_time()
+        result = spec.run()
+        passes[label] = {"members": spec.size, "steps": spec.n_steps, "wall_seconds": time.perf_counter() - t,
+                         "cpu_seconds": time.process_time() - c}  # fmt: skip
+        return result
+
+    t, c = time.perf_counter(), time.process_time()
+    ds = basins(system, (system.quantity("pressure"), BASIN_PRESSURES), {"speed": 30 / 3.6}, {"friction": law}, sampler,
+                samples, settings, runner=runner)  # fmt: skip
+    wall, cpu = time.perf_counter() - t, time.process_time() - c
+    kinds = ds.kind.values
+    per_value = [{KINDS[code]: int(np.sum(row == code)) for code in np.unique(row)} for row in kinds]
+    ran = np.rint(ds.time.values / settings.duration).astype(int)  # passes each member ran
+    undetermined = [[int(np.sum(r > k)) for k in range(1, int(ran.max()))] + [int(np.sum(row == KINDS.index("undetermined")))]
+                    for r, row in zip(ran, kinds)]  # fmt: skip
+    stick = np.array([row.get("stick-slip", 0) > 0 for row in per_value])
+    steady = np.array([row.get("steady", 0) > 0 for row in per_value])
+
+    t = time.perf_counter()
+    out = subprocess.run([sys.executable, "-m", "brakevib.cli.main", *CONTINUATION], capture_output=True, text=True,
+                         check=True).stdout  # fmt: skip
+    continuation_seconds = time.perf_counter() - t
+    cont = json.loads(out)
+    fold = next(pt["value"] for pt in cont["special_points"] if pt["type"] == "fold")
+    hopf = cont["hopf_value"]
+    fold_bracket, hopf_bracket = _bracket(BASIN_PRESSURES, stick, True), _bracket(BASIN_PRESSURES, steady, False)
+    inside = lambda b, v: b is not None and b[0] < v < b[1]  # noqa: E731
+    lane_steps = samples * len(BASIN_PRESSURES) * settings.steps()[0]
+    return {"values": len(BASIN_PRESSURES), "samples": samples, "sampler": sampler.describe(),
+            "settings": settings.as_attrs(), "threads": available_threads(), "wall_seconds": wall, "cpu_seconds": cpu,
+            "pass0_lane_steps": lane_steps, "passes": passes, "pressures": BASIN_PRESSURES.tolist(),
+            "kinds_per_value": per_value, "undetermined_after_each_pass": undetermined,
+            "continuation_command": "brakevib " + " ".join(CONTINUATION), "continuation_seconds": continuation_seconds,
+            "fold": fold, "hopf": hopf, "fold_bracket": fold_bracket, "hopf_bracket": hopf_bracket,
+            "fold_inside": inside(fold_bracket, fold), "hopf_inside": inside(hopf_bracket, hopf)}  # fmt: skip
+
+
+def report_basins(results: dict, quick: bool = False) -> None:
+    b = results["basins"] = bench_basins(100 if quick else 1000)
+    p0 = b["passes"]["pass0"]
+    print(f"\n14. basins of the brake (decaying law, 30 km/h): {b['values']} pressures x {b['samples']} disturbances "
+          f"({b['sampler']}) x {b['settings']['duration']:g} s at dt = {b['settings']['dt']:g} s under auto, "
+          f"{b['threads']} threads: {b['wall_seconds']:.1f} s wall, {b['cpu_seconds']:.1f} s CPU (target < 300 s "
+          f"wall); pass0 {p0['wall_seconds']:.1f} s wall, {p0['cpu_seconds']:.1f} s CPU "
+          f"({b['pass0_lane_steps'] / p0['cpu_seconds']:.3g} lane-steps per CPU second)")  # fmt: skip
+    for label, p in b["passes"].items():
+        if label != "pass0":
+            print(f"    {label}: {p['members']} members, {p['wall_seconds']:.1f} s wall, {p['cpu_seconds']:.1f} s CPU")
+    print(f"    `{b['continuation_command']}`: {b['continuation_seconds']:.1f} s; fold at grazing {b['fold']:.2f} N, "
+          f"Hopf {b['hopf']:.2f} N; from the fractions: stick-slip appears in {b['fold_bracket']} "
+          f"(fold inside: {b['fold_inside']}), steady sliding's basin ends in {b['hopf_bracket']} "
+          f"(Hopf inside: {b['hopf_inside']})")  # fmt: skip
+    print(table([{"pressure": fmt(v, 6), **row, "undetermined after passes": str(u)}
+                 for v, row, u in zip(b["pressures"], b["kinds_per_value"], b["undetermined_after_each_pass"])],
+                ["pressure", "steady", "stick-slip", "periodic", "quasiperiodic", "chaotic", "divergent",
+                 "undetermined", "undetermined after passes"]))  # fmt: skip
 
 
 def bifurcation_command(count: int = 201) -> list[str]:
@@ -836,11 +935,13 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true",
                         help="every item, smaller: fewer sizes, a 21-value diagram, fewer work-precision points, "
                              "1e4 steps of the matrix ensemble, a 12 x 11 matrix map")
-    parser.add_argument("--only", choices=["startup", "memory", "stiff", "switching", "matrix-ensemble", "matrix-cea"],
+    parser.add_argument("--only", choices=["startup", "memory", "stiff", "switching", "matrix-ensemble", "matrix-cea",
+                                           "basins"],
                         default=None,
                         help="run only this item (startup: 8, memory: 9, the peak memory of a 200 s run, stiff: 10, "
                              "the tanh brake's exponents, switching: 11, the auto treatment's speed, matrix-ensemble: "
-                             "12, a matrix model's SIMD ensemble, matrix-cea: 13, a matrix model's stability map); its "
+                             "12, a matrix model's SIMD ensemble, matrix-cea: 13, a matrix model's stability map, "
+                             "basins: 14, the brake's basins over the issue's sweep); its "
                              "results replace theirs in an existing bench.json")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
@@ -860,7 +961,8 @@ def main() -> None:
             report, key = {"stiff": (report_stiff, "stiff_lyapunov"), "switching": (report_switching, "switching"),
                            "matrix-ensemble": (report_matrix_ensemble, "matrix_ensemble"),
                            "matrix-cea": (report_matrix_cea, "matrix_cea"),
-                           "memory": (report_long_run, "long_run_memory")}[args.only]  # fmt: skip
+                           "memory": (report_long_run, "long_run_memory"),
+                           "basins": (lambda r: report_basins(r, args.quick), "basins")}[args.only]  # fmt: skip
             report(results)
             merged[key] = results[key]
         merged[f"{args.only}_machine"] = {**results["machine"], "load_average_at_end": os.getloadavg()}
@@ -948,6 +1050,7 @@ def main() -> None:
     report_switching(results)
     report_matrix_ensemble(results, args.quick)
     report_matrix_cea(results, args.quick)
+    report_basins(results, args.quick)
     results["load_average_at_end"] = os.getloadavg()
     path = args.out / "bench.json"
     path.write_text(json.dumps(results, indent=2, default=float))

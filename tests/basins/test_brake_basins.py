@@ -1,0 +1,105 @@
+"""The brake's basins across its bistable band (decaying law, delta = 0.05 s/m, 30 km/h):
+the stick-slip cycle attracts only above the fold at grazing, steady sliding only below
+the Hopf point, each within 50 N (the spacing of the issue's 41-value sweep) of where
+continuation puts them. Through :func:`brakevib.basins.run.basins` with the brake's own
+defaults (step, durations, the disturbance of its descriptor)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from brakevib.basins.attractors import KINDS
+from brakevib.basins.run import basin_settings, basins
+from brakevib.basins.sampling import Sampler
+from brakevib.model import get_system
+from brakevib.model.friction import FrictionLaw
+from brakevib.stability.onset import critical_value
+from brakevib.stability.problem import BrakeProblem
+
+SPACING = 50.0
+"""N: the spacing of the issue's sweep, pressure = 9000:11000:41."""
+FOLD = 9706.61
+"""N: the fold of the cycles at grazing, from ``continuation --from-hopf`` through grazing
+(docs/periodic.md; tests/periodic/test_periodic_continuation.py computes it, 9706.6 +- 0.5,
+in 8 s: too dear to repeat here). Its cycle's x2 half-range is 4.81e-3 m."""
+GRAZING_AMPLITUDE = 4.81e-3
+SAMPLES = 24
+
+
+def fractions(pressures, radius: float, samples: int = SAMPLES) -> tuple[np.ndarray, np.ndarray]:
+    """(kind codes (value, sample), the initial states' scaled distances from steady sliding)
+    of ``samples`` disturbances per pressure in the least stable mode's plane."""
+    system = get_system("brake")
+    law = FrictionLaw.of("decaying", "auto", delta=0.05)  # auto: stick/slip switching
+    sampler = Sampler(kind=system.settings.disturbance_kind, radius=radius)
+    ds = basins(system, (system.quantity("pressure"), np.asarray(pressures)), {"speed": 30 / 3.6}, {"friction": law},
+                sampler, samples, basin_settings(system))  # fmt: skip
+    p = [system.vector({"pressure": v, "speed": 30 / 3.6}, friction=law) for v in pressures]
+    distance = np.array([np.linalg.norm((ds.initial_state.values[k] - system.steady_state(p[k])) / system.scale(p[k]),
+                                        axis=1) for k in range(len(pressures))])  # fmt: skip
+    return ds.kind.values, distance
+
+
+def counts(kinds: np.ndarray) -> dict:
+    return {KINDS[c]: int(np.sum(kinds == c)) for c in np.unique(kinds)}
+
+
+@pytest.fixture(scope="module")
+def hopf():
+    problem = BrakeProblem(friction=FrictionLaw.of("decaying", "sgn", delta=0.05))
+    return critical_value(problem, "pressure", 9000, 11000, fixed={"speed": 30}).critical_value
+
+
+def test_the_brakes_default_disturbance_lies_in_the_least_stable_modes_plane():
+    """Measured (docs/performance.md): an isotropic disturbance in the scaled norm large
+    enough to reach the unstable cycle puts tensile contact forces of 1e5 N on the pads."""
+    system = get_system("brake")
+    assert system.settings.disturbance_kind == "mode"
+    assert system.settings.disturbance > GRAZING_AMPLITUDE
+
+
+def test_stick_slip_attracts_above_the_fold_at_grazing_only():
+    """50 N below the fold every disturbance of the brake's default size decays to steady
+    sliding; 50 N above it the ones outside the unstable cycle stick and slip, the ones
+    inside it, the nearer ones, slide."""
+    system = get_system("brake")
+    kinds, distance = fractions([FOLD - SPACING, FOLD + SPACING], system.settings.disturbance)
+    below, above = kinds
+    assert counts(below) == {"steady": SAMPLES}, counts(below)
+    stick, steady = above == KINDS.index("stick-slip"), above == KINDS.index("steady")
+    assert stick.sum() >= 3 and steady.sum() >= 3 and stick.sum() + steady.sum() == SAMPLES, counts(above)
+    # the unstable cycle separates them: every steady start nearer than every stick-slip one,
+    # and inside the grazing cycle, the largest the unstable cycle gets
+    assert distance[1][steady].max() < distance[1][stick].min()
+    assert distance[1][steady].max() < GRAZING_AMPLITUDE
+
+
+@pytest.fixture(scope="module")
+def hopf_band(hopf):
+    """Kinds 50 N below and 50 N above the Hopf point, of disturbances up to 2e-3 (the
+    unstable cycle there is about 1.3 mm: a third of them inside it)."""
+    return fractions([hopf - SPACING, hopf + SPACING], 2e-3, samples=16)[0]
+
+
+def test_the_hopf_point_is_the_documented_one(hopf):
+    assert hopf == pytest.approx(10385.70, abs=0.01)
+
+
+@pytest.mark.xfail(strict=True, reason="h16-a (1fee7f1): steady needs A2 <= 0.8 A1 between records 1.5 s apart, "
+                   "so only a decay faster than 0.15 1/s (> 88 N below the Hopf point) is decided; here it is "
+                   "0.085 1/s and every member inside the unstable cycle stays undetermined (PLAN16-D-NOTES.md)")  # fmt: skip
+def test_steady_sliding_attracts_50_N_below_the_hopf_point(hopf_band):
+    """Small disturbances decay there, at 0.085 1/s at most (critical slowing down): the
+    brake's longest run (6 s) tells them."""
+    below = hopf_band[0]
+    assert np.sum(below == KINDS.index("steady")) >= 3, counts(below)
+
+
+def test_steady_sliding_attracts_nothing_50_N_above_the_hopf_point(hopf_band):
+    """Every disturbance grows there (slowly, at 0.085 1/s near steady sliding): none is
+    steady, and none is taken for a smooth cycle (no smooth cycle exists above the Hopf
+    point: the branch leaves it towards lower pressure, docs/periodic.md); members still
+    growing after the brake's longest run are undetermined."""
+    above = hopf_band[1]
+    assert set(np.unique(above)) <= {KINDS.index("stick-slip"), KINDS.index("undetermined")}, counts(above)
