@@ -5,6 +5,11 @@ inside the unstable cycle r_u^2 = (1 - sqrt(1 + 4 mu)) / 2; everything outside g
 stable cycle r_s^2 = (1 + sqrt(1 + 4 mu)) / 2 of period 2 pi / omega. Initial states
 uniform in the box x, y in [-L, L] then reach the origin with probability
 pi r_u^2 / (2 L)^2.
+
+Seed 1 was the first tried. Measured over seeds 0..29 (same settings, 150 intervals of
+level 0.95): the closed form lay inside 92.7 % of them (95 % expected, standard error
+1.8 %), all five at once for 20 of 30 seeds (0.95^5: 23 expected), and not one of the
+45000 members reached another attractor than its start's side of r_u says.
 """
 
 from __future__ import annotations
@@ -85,7 +90,7 @@ def test_extended_members_are_one_longer_run(hopf, settings):
     Z0 = np.column_stack([radii, np.zeros_like(radii)])
     labels = []
     members = identify(hopf, np.tile(p, (radii.size, 1)), Z0, settings, runner=lambda spec, label: labels.append(label) or spec.run())
-    assert labels[0] == "pass0" and len(labels) >= 2 and labels[1] == "extend1"
+    assert labels[:3] == ["pass0", "stability0", "extend1"]
     kinds = [KINDS[k] for k in members.kind]
     assert kinds[0] == "steady" and kinds[-1] == "periodic"
     assert members.time.max() > settings.duration  # some were continued

@@ -15,16 +15,19 @@ of that record, and each contact's sliding velocity vr_j over them), in order:
    oscillation near the Hopf point passes it), an aperiodic one whose maxima change
    monotonically over at least ``min_samples`` maxima (converging onto, or leaving, a
    cycle rather than moving on a torus or a strange attractor).
-4. A member the rule calls steady because its range shrank (A2 <= ``decay_ratio`` A1)
-   but whose maxima do not fall is aperiodic: a chaotic range shrinks by chance.
+4. A steady member must be settling on a *stable* equilibrium: Newton from its final
+   state (:meth:`~brakevib.model.system.System.steady_state`) gives the equilibrium it
+   approaches, and where that one's Jacobian has an eigenvalue with positive real part
+   the member is aperiodic instead (the range of a chaotic motion may shrink between the
+   halves of a record by chance: Lorenz's does, near its unstable foci);
+   :func:`brakevib.basins.run.identify` applies this after each pass.
 5. A periodic member one of whose contacts' vr reaches zero over the second half of the
    record (``min vr <= tol`` and ``max vr >= -tol``, tol = ``stick_rtol`` |vr| at steady
    sliding) is a ``stick-slip`` cycle; an aperiodic one that does stays aperiodic.
 6. Aperiodic members are told apart by the largest Lyapunov exponent lambda (the
    tangent method, the only one offered across stick/slip switches) with the regime
-   rule's test: ``chaotic`` when lambda > max(3 sigma, ``zero_per_cycle`` / tau),
-   ``steady`` when lambda < -max(...) (still converging onto an equilibrium, its maxima
-   beating between modes), else ``quasiperiodic``.
+   rule's test: ``chaotic`` when lambda > max(3 sigma, ``zero_per_cycle`` / tau), else
+   ``quasiperiodic``.
 
 In a continued pass (an extension or the Lyapunov pass, :func:`brakevib.basins.run.identify`)
 A1 is the range over the member's whole previous record and A2 that over this pass's
@@ -182,9 +185,6 @@ def member_kinds(result, rows_coordinate: int, contact_rows: slice | None, conta
         magnitude = max(abs(lo[i]), abs(hi[i]))
         regime = classify(s, t, a1, a2, magnitude, rule=rule)
         name = regime.name
-        if name == "steady" and a2 > rule.steady_rtol * magnitude and s.size >= rule.min_samples and \
-                np.any(np.diff(s) > rule.period_rtol * max(a1, a2)):  # fmt: skip
-            name = "aperiodic"  # its range shrank but its maxima do not fall: a chaotic range may shrink by chance
         if name == "steady":
             kind[i] = STEADY
         elif name == "undetermined":
@@ -208,38 +208,53 @@ def member_kinds(result, rows_coordinate: int, contact_rows: slice | None, conta
 
 def _by_exponent(lam: float, error: float, times: np.ndarray, rule) -> int:
     """The regime rule's test of the largest exponent (:mod:`brakevib.dynamics.regimes`,
-    step 5), with its mirror image: an exponent as clearly negative is a member still
-    converging onto an equilibrium (its maxima did not fall in step: several modes)."""
+    step 5): ``CHAOTIC`` or ``QUASIPERIODIC``."""
     tau = float(np.mean(np.diff(times))) if times.size > 1 else math.inf
     sigma = error if math.isfinite(error) else 0.0
-    threshold = max(3.0 * sigma, rule.zero_per_cycle / tau)
-    if lam > threshold:
-        return CHAOTIC
-    return STEADY if lam < -threshold else QUASIPERIODIC
+    return CHAOTIC if lam > max(3.0 * sigma, rule.zero_per_cycle / tau) else QUASIPERIODIC
 
 
 # -- grouping -----------------------------------------------------------------------------
 
 
-def _single_linkage(distance: np.ndarray, limit: float) -> np.ndarray:
-    """Cluster labels 0.. (in order of first member) of single linkage: i and j together
-    when a chain of pairs with distance <= ``limit`` joins them."""
-    from scipy.sparse import csr_matrix
+def _single_linkage(points: np.ndarray, radius: float, norm: float = 2.0) -> np.ndarray:
+    """Cluster labels 0.. (in order of first member) of single linkage of ``points`` (n, k)
+    at ``radius`` (the ``norm``-norm; ``inf``: the largest component): i and j together
+    when a chain of links at most ``radius`` long joins them. Computed on cells: each
+    point not yet in a cell opens one with every such point within ``radius`` / 2 of it
+    (they are within ``radius`` of each other: one group), and two cells link when their
+    first points are within ``radius``; with a k-d tree, so the work grows with the cells,
+    not with n^2, however dense a cluster (the members on one equilibrium)."""
+    from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
 
-    if distance.shape[0] == 0:
+    n = points.shape[0]
+    if n == 0:
         return np.zeros(0, dtype=np.int64)
-    _, labels = connected_components(csr_matrix(distance <= limit), directed=False)
-    first = {}
-    return np.array([first.setdefault(int(c), len(first)) for c in labels], dtype=np.int64)
+    tree = cKDTree(points)
+    cell = np.full(n, -1, dtype=np.int64)
+    leaders: list[int] = []
+    for i in range(n):
+        if cell[i] < 0:
+            near = np.asarray(tree.query_ball_point(points[i], 0.5 * radius, p=norm), dtype=np.int64)
+            cell[near[cell[near] < 0]] = len(leaders)
+            cell[i] = len(leaders)
+            leaders.append(i)
+    m = len(leaders)
+    pairs = cKDTree(points[leaders]).query_pairs(radius, p=norm, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(m, m))
+    _, labels = connected_components(graph, directed=False)
+    seen: dict[int, int] = {}
+    return np.array([seen.setdefault(int(c), len(seen)) for c in labels[cell]], dtype=np.int64)
 
 
-def _cycle_distance(a: np.ndarray, T: np.ndarray) -> np.ndarray:
-    def relative(x):
-        big = np.maximum(np.abs(x[:, None]), np.abs(x[None, :]))
-        return np.abs(x[:, None] - x[None, :]) / np.where(big > 0, big, 1.0)
-
-    return np.maximum(relative(a), relative(T))
+def cycle_labels(amplitude: np.ndarray, period: np.ndarray) -> np.ndarray:
+    """Single linkage of cycles by the relative distance of amplitude and period below
+    :data:`CYCLE_RTOL`: |x - y| / max(x, y) <= r is |log x - log y| <= -log(1 - r) for
+    positive x, y, so the largest-component norm of the logarithms decides it exactly."""
+    points = np.log(np.maximum(np.column_stack([amplitude, period]), 1e-300))
+    return _single_linkage(points, -math.log1p(-CYCLE_RTOL), np.inf)
 
 
 def group(members: Members, rows: np.ndarray, level: float = 0.95) -> tuple[np.ndarray, list[Attractor]]:
@@ -257,11 +272,9 @@ def group(members: Members, rows: np.ndarray, level: float = 0.95) -> tuple[np.n
         if idx.size == 0:
             continue
         if code in CYCLES:
-            sub = _single_linkage(_cycle_distance(F[idx, 0], F[idx, 1]), CYCLE_RTOL)
+            sub = cycle_labels(F[idx, 0], F[idx, 1])
         elif code == STEADY:
-            X = F[idx, len(FEATURES):]
-            d = np.sqrt(((X[:, None, :] - X[None, :, :]) ** 2).sum(axis=-1))
-            sub = _single_linkage(d, EQUILIBRIUM_RTOL * max(reference, 1e-300))
+            sub = _single_linkage(F[idx, len(FEATURES):], EQUILIBRIUM_RTOL * max(reference, 1e-300))
         else:
             sub = np.zeros(idx.size, dtype=np.int64)
         for c in range(int(sub.max()) + 1):

@@ -16,7 +16,22 @@ in passes on the ensemble engine (:class:`~brakevib.ensemble.executor.EnsembleSp
    an autonomous system t does not enter at all, so the states agree bit for bit);
 3. ``lyapunov``: the members whose maxima do not repeat continue once more with the
    largest Lyapunov exponent (the tangent method, in the scaled norm of the first
-   parameter vector) to tell ``chaotic`` from ``quasiperiodic``.
+   parameter vector) to tell ``chaotic`` from ``quasiperiodic``;
+4. ``stability0``, ``stability1``, ... after each pass, ``stability_lyapunov`` after the
+   Lyapunov pass: a finite record cannot tell a member on a stable cycle from one that lingers on
+   the *unstable* cycle between the basins (it repeats as well). The middle member (by
+   amplitude) of each group of the cycles just found (per parameter row, as
+   :func:`~brakevib.basins.attractors.group` groups them) runs one more pass with the
+   exponent, its state not kept: on a stable cycle the exponent is zero, on an unstable
+   one positive; the cycle counts as unstable where the exponent exceeds both 3 standard
+   errors and :data:`UNSTABLE_EFOLDS` e-folds over the record (finer than the regime
+   rule's ``zero_per_cycle`` per oscillation, since a cycle next to the Hopf point is
+   only weakly unstable), and then the whole group is ``undetermined`` (and continued,
+   as any). A few members per value: next to nothing.
+
+Passes 3 and 4 run where ``lyapunov`` is on; a pass whose members started at several
+times runs one ensemble per start time, its label followed by the number of passes
+behind them (``lyapunov_2``). Every label is used once per call.
 
 Each pass's ensemble goes through a *runner* ``(spec, label) -> EnsembleResult`` (default
 ``spec.run()``), so that a command can run it on its executor and store each pass apart
@@ -31,7 +46,7 @@ is not affine gets no stick detection (attrs ``stick_detection`` = 0).
 
 :func:`basins` does this for every value of a swept quantity (all values in one ensemble
 per pass), groups each value's members, matches the attractors across values and returns
-the Dataset whose schema PLAN16.md fixes; :func:`summary` is its JSON.
+a Dataset (:func:`basins` says what it holds); :func:`summary` is its JSON.
 """
 
 from __future__ import annotations
@@ -58,6 +73,11 @@ LYAPUNOV_INTERVALS = 100
 """Renormalisations of the tangent vector over the record of the Lyapunov pass."""
 LYAPUNOV_BLOCKS = 4
 """Blocks of the record whose exponents give the standard error."""
+UNSTABLE_EFOLDS = 0.25
+"""A cycle is unstable where its tangent vector grows by more than this many e-folds over
+the record (and 3 standard errors): the brake's unstable sliding cycle at 10000 N (30 km/h,
+decaying law, delta 0.05 s/m) gives 0.94 e-folds over 0.75 s, its stable stick-slip cycle
+0.002 to 0.01 (the tangent vector's initial alignment)."""
 STICK_RTOL = 1e-6
 """A contact's vr "reaches zero" within this times |vr| at steady sliding."""
 
@@ -224,88 +244,182 @@ def identify(system: System, P: np.ndarray, Z0: np.ndarray, settings: BasinSetti
                       observables=observables)  # fmt: skip
     switching = _switching(system, P, settings)
     total = passes + (1 if settings.lyapunov else 0)
+    every = max(1, (n_steps - n_transient) // LYAPUNOV_INTERVALS)
+    tangent = replace(reducer, lyapunov_every=every, lyapunov_blocks=LYAPUNOV_BLOCKS, lyapunov_method="tangent",
+                      lyapunov_scale=tuple(float(s) for s in steady[P[0].tobytes()][2]))  # fmt: skip
+    kind = np.full(n, A.UNDETERMINED, dtype=np.int64)
+    period, amplitude, record_range = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
+    final, time = Z0.copy(), np.zeros(n)
+    modes = None
+    exponent_kind: dict[int, int] = {}
     if progress is not None:
         progress(0.0)
 
-    def classify(result, which, lyapunov=False):
-        previous = None if which is everyone else record_range[which]
-        out = A.member_kinds(result, ci, contact_rows, None if rows.offsets is None else rows.offsets[which],
-                             None if rows.tolerance is None else rows.tolerance[which], settings.rule, lyapunov,
-                             previous)  # fmt: skip
-        R = result.ranges[:, ci]
-        record_range[which] = np.maximum(R[:, 1], R[:, 3]) - np.minimum(R[:, 0], R[:, 2])
-        return out
+    def run_on(which, reducer, name):
+        """Members ``which`` run one more pass from where they are: yields (their rows, the
+        result), one ensemble per start time (members continued a different number of
+        times start at different times; the count of passes is then in the label)."""
+        starts = np.unique(time[which])
+        for start in starts:
+            these = which[time[which] == start]
+            first = start == 0.0 and these.size == n
+            spec = EnsembleSpec(system.spec, P[these], final[these], settings.dt, n_steps, reducer, t0=float(start),
+                                switching=switching, M0=None if first or not switching else modes[these])  # fmt: skip
+            label = name if starts.size == 1 else f"{name}_{int(round(start / (n_steps * settings.dt)))}"
+            yield these, runner(spec, label)
 
-    spec = EnsembleSpec(system.spec, P, Z0, settings.dt, n_steps, reducer, switching=switching)
-    result = runner(spec, "pass0")
-    everyone = np.arange(n)
-    record_range = np.full(n, np.nan)
-    kind, period, amplitude = classify(result, everyone)
-    final = result.final_state.copy()
-    modes = result.modes.copy() if switching else None
-    time = np.full(n, n_steps * settings.dt)
-    if progress is not None:
-        progress(1.0 / total)
-    for k in range(1, passes):
-        todo = np.flatnonzero(kind == A.UNDETERMINED)
-        if todo.size == 0:
-            break
-        spec = EnsembleSpec(system.spec, P[todo], final[todo], settings.dt, n_steps, reducer, t0=k * n_steps * settings.dt,
-                            switching=switching, M0=modes[todo] if switching else None)  # fmt: skip
-        result = runner(spec, f"extend{k}")
-        kind[todo], period[todo], amplitude[todo] = classify(result, todo)
-        final[todo] = result.final_state
-        if switching:
-            modes[todo] = result.modes
-        time[todo] += n_steps * settings.dt
-        if progress is not None:
-            progress((k + 1) / total)
-    todo = np.flatnonzero(kind == A.APERIODIC)
-    if settings.lyapunov and todo.size:
-        every = max(1, (n_steps - n_transient) // LYAPUNOV_INTERVALS)
-        p0, _, scale0 = steady[P[todo[0]].tobytes()]
-        tangent = replace(reducer, lyapunov_every=every, lyapunov_blocks=LYAPUNOV_BLOCKS, lyapunov_method="tangent",
-                          lyapunov_scale=tuple(float(s) for s in scale0))  # fmt: skip
-        t0 = np.unique(time[todo])
-        for start in t0:  # members extended a different number of times start at different times
-            these = todo[time[todo] == start]
-            spec = EnsembleSpec(system.spec, P[these], final[these], settings.dt, n_steps, tangent, t0=float(start),
-                                switching=switching, M0=modes[these] if switching else None)  # fmt: skip
-            label = "lyapunov" if t0.size == 1 else f"lyapunov{int(round(start / (n_steps * settings.dt)))}"
-            result = runner(spec, label)
-            kind[these], period[these], amplitude[these] = classify(result, these, lyapunov=True)
+    def advance(which, reducer, name, lyapunov=False):
+        """One pass of ``which``, kept: the members' kinds, final states and times."""
+        nonlocal modes
+        for these, result in run_on(which, reducer, name):
+            previous = None if time[these[0]] == 0.0 else record_range[these]
+            kind[these], period[these], amplitude[these] = A.member_kinds(
+                result, ci, contact_rows, None if rows.offsets is None else rows.offsets[these],
+                None if rows.tolerance is None else rows.tolerance[these], settings.rule, lyapunov, previous)  # fmt: skip
+            R = result.ranges[:, ci]
+            record_range[these] = np.maximum(R[:, 1], R[:, 3]) - np.minimum(R[:, 0], R[:, 2])
+            if lyapunov:
+                for j, i in enumerate(these):
+                    t = result.sample_times[j, : min(int(result.sample_count[j]), result.samples.shape[1])]
+                    lam, err = float(result.largest_lyapunov[j]), float(result.lyapunov_error[j])
+                    if math.isfinite(lam):
+                        exponent_kind[int(i)] = A._by_exponent(lam, err, t, settings.rule)
             final[these] = result.final_state
             if switching:
+                modes = result.modes.copy() if modes is None else modes
                 modes[these] = result.modes
             time[these] += n_steps * settings.dt
+
+    reached = np.full((n, dim), np.nan)
+    stable_at: dict[bytes, bool] = {}
+
+    def check_equilibria(which, lyapunov=False):
+        """Steady members must settle on a stable equilibrium (attractors module, step 4)."""
+        for i in which[kind[which] == A.STEADY]:
+            p, z_s, scale = steady[P[i].tobytes()]
+            e = _equilibrium(system, p, final[i], z_s, scale)
+            reached[i] = final[i] if e is None else e
+            if e is None:
+                continue
+            if e is z_s:
+                key = P[i].tobytes()  # steady sliding itself: its stability once per parameter row
+                if key not in stable_at:
+                    stable_at[key] = _linearly_stable(system, p, z_s)
+                stable = stable_at[key]
+            else:
+                stable = _linearly_stable(system, p, e)
+            if not stable:
+                kind[i] = A.APERIODIC
+        if lyapunov:
+            for i in which[kind[which] == A.APERIODIC]:
+                kind[i] = exponent_kind.get(int(i), A.APERIODIC)
+
+    def check_cycles(which, name):
+        """The stability pass (module docstring, 4) of the cycle groups among ``which``."""
+        groups = _cycle_groups(P, kind, amplitude, period, which)
+        if not (settings.lyapunov and groups):
+            return
+        middle = np.array([g[len(g) // 2] for g in groups])
+        unstable = set()
+        record = (n_steps - tangent.lyapunov_transient) * settings.dt
+        for these, result in run_on(middle, tangent, name):
+            for j, i in enumerate(these):
+                lam, err = float(result.largest_lyapunov[j]), float(result.lyapunov_error[j])
+                if math.isfinite(lam) and lam > max(3.0 * (err if math.isfinite(err) else 0.0), UNSTABLE_EFOLDS / record):
+                    unstable.add(int(i))
+        for g, i in zip(groups, middle):
+            if int(i) in unstable:  # lingering on an unstable cycle: the boundary between basins
+                kind[g], period[g] = A.UNDETERMINED, np.nan
+
+    todo = np.arange(n)
+    for k in range(passes):
+        if todo.size == 0:
+            break
+        advance(todo, reducer, "pass0" if k == 0 else f"extend{k}")
+        check_equilibria(todo)
+        check_cycles(todo, f"stability{k}")
+        todo = np.flatnonzero(kind == A.UNDETERMINED)
+        if progress is not None:
+            progress((k + 1) / total)
+    aperiodic = np.flatnonzero(kind == A.APERIODIC)
+    if settings.lyapunov and aperiodic.size:
+        advance(aperiodic, tangent, "lyapunov", lyapunov=True)
+        check_equilibria(aperiodic, lyapunov=True)
+        check_cycles(aperiodic, "stability_lyapunov")
     kind[kind == A.APERIODIC] = A.UNDETERMINED
     if progress is not None:
         progress(1.0)
-    features = _features(system, P, Z0, final, kind, amplitude, period, steady)
+    features = _features(P, Z0, final, reached, kind, amplitude, period, steady)
     return A.Members(kind=kind, period=period, amplitude=amplitude, features=features, final_state=final, time=time)
 
 
-def _features(system, P, Z0, final, kind, amplitude, period, steady) -> np.ndarray:
-    """:attr:`Members.features`: amplitude, period, scaled distances of the final and the
-    initial state to steady sliding, then the equilibrium reached (steady members: Newton
-    from the final state; the final state where Newton fails, and for every other
-    member) over the scales."""
+def _cycle_groups(P: np.ndarray, kind: np.ndarray, amplitude: np.ndarray, period: np.ndarray,
+                  which: np.ndarray) -> list[np.ndarray]:  # fmt: skip
+    """The members ``which`` on cycles, grouped per parameter row as
+    :func:`~.attractors.group` groups them, each group's members sorted by amplitude (its
+    middle one represents it)."""
+    cycles = which[np.isin(kind[which], A.CYCLES)]
+    out = []
+    rows: dict[bytes, list[int]] = {}
+    for i in cycles:
+        rows.setdefault(P[i].tobytes(), []).append(int(i))
+    for members in rows.values():
+        idx = np.array(members)
+        for code in A.CYCLES:
+            mine = idx[kind[idx] == code]
+            if mine.size == 0:
+                continue
+            labels = A.cycle_labels(amplitude[mine], period[mine])
+            for c in range(int(labels.max()) + 1):
+                g = mine[labels == c]
+                out.append(g[np.argsort(amplitude[g], kind="stable")])
+    return out
+
+
+def _equilibrium(system: System, p: np.ndarray, z: np.ndarray, z_s: np.ndarray, scale: np.ndarray) -> np.ndarray | None:
+    """The equilibrium Newton finds from ``z``: steady sliding ``z_s`` itself (the same
+    object) where one Newton step from ``z`` lands at least ten times closer to it than
+    ``z`` is (Newton's quadratic convergence: ``z`` is in its basin), else Newton from that
+    step on; None where it does not converge."""
     from ..errors import BrakevibError
 
+    distance = np.linalg.norm((z - z_s) / scale)
+    if distance == 0.0:
+        return z_s
+    try:
+        z1 = z + np.linalg.solve(system.jac(0.0, z, p), -system.f(0.0, z, p))
+        if np.linalg.norm((z1 - z_s) / scale) <= 0.1 * distance:
+            return z_s
+        e = np.asarray(system.steady_state(p, guess=z1), dtype=float)
+    except (BrakevibError, np.linalg.LinAlgError, FloatingPointError):
+        return None
+    return e if np.all(np.isfinite(e)) else None
+
+
+def _linearly_stable(system: System, p: np.ndarray, e: np.ndarray) -> bool:
+    """No eigenvalue of the Jacobian at ``e`` with a positive real part (beyond round-off,
+    :data:`brakevib.stability.modes.NEUTRAL_TOLERANCE`)."""
+    from ..stability.modes import NEUTRAL_TOLERANCE
+
+    lam = np.linalg.eigvals(system.jac(0.0, e, p))
+    return bool(np.all(lam.real <= NEUTRAL_TOLERANCE * np.abs(lam)))
+
+
+def _features(P, Z0, final, reached, kind, amplitude, period, steady) -> np.ndarray:
+    """:attr:`Members.features`: amplitude, period, scaled distances of the final and the
+    initial state to steady sliding, then the equilibrium reached (steady members: Newton
+    from the final state, the final state where Newton fails; every other member: its
+    final state) over the scales."""
     n, dim = final.shape
-    F = np.full((n, len(A.FEATURES) + dim), np.nan)
+    keys = [row.tobytes() for row in P]
+    z_s = np.array([steady[k][1] for k in keys]).reshape(n, dim)
+    scale = np.array([steady[k][2] for k in keys]).reshape(n, dim)
+    here = np.where(((kind == A.STEADY) & np.all(np.isfinite(reached), axis=1))[:, None], reached, final)
+    F = np.empty((n, len(A.FEATURES) + dim))
     F[:, 0], F[:, 1] = amplitude, period
-    for i in range(n):
-        p, z_s, scale = steady[P[i].tobytes()]
-        reached = final[i]
-        if kind[i] == A.STEADY:
-            try:
-                reached = np.asarray(system.steady_state(p, guess=final[i]), dtype=float)
-            except (BrakevibError, np.linalg.LinAlgError, FloatingPointError):
-                reached = final[i]
-        F[i, 2] = np.linalg.norm((final[i] - z_s) / scale)
-        F[i, 3] = np.linalg.norm((Z0[i] - z_s) / scale)
-        F[i, len(A.FEATURES):] = reached / scale
+    F[:, 2] = np.linalg.norm((final - z_s) / scale, axis=1)
+    F[:, 3] = np.linalg.norm((Z0 - z_s) / scale, axis=1)
+    F[:, len(A.FEATURES):] = here / scale
     return F
 
 
@@ -334,8 +448,22 @@ def basins(system: System, varied, values: dict | None, options: dict | None, sa
     initial states per value drawn by ``sampler`` (a grid: its grid**2), identified
     (:func:`identify`, all values in one ensemble per pass), grouped per value and
     matched across values. ``values``: base values (SI, by quantity name); ``options``:
-    what :meth:`System.vector` takes (``friction``, ``formulation``, ``preset``). Returns
-    the Dataset of PLAN16.md's schema."""
+    what :meth:`System.vector` takes (``friction``, ``formulation``, ``preset``).
+
+    The Dataset: dims ``value`` (the swept quantity in its user unit, attrs ``name``,
+    ``units``, ``long_name``; one NaN value and ``name`` "" for a single point), ``sample``,
+    ``state`` and ``attractor`` (global ids after matching). Per member (value, sample):
+    ``kind`` (int8 codes into attrs ``kinds``), ``label`` (the attractor's id, -1 none),
+    ``period``, ``amplitude``, ``time`` (run in all), and (value, sample, state)
+    ``initial_state``, ``final_state``. Per attractor (value, attractor): ``fraction``,
+    ``ci_low``, ``ci_high`` (Wilson, ``level``), ``count`` (NaN / 0 where it does not
+    exist), ``attractor_period``, ``attractor_amplitude``; and ``attractor_kind``
+    (attractor): its kind, or the kinds a matched branch takes along the values joined
+    by ``/`` (``periodic/stick-slip``). Attrs: the system's spec, the sampler
+    (``sampler``, ``sampler_kind``, ``box`` or ``radius``, ``seed``), ``grid`` (the image
+    size, 0 for random samples) and ``image_states`` (its two states, first fastest),
+    ``samples``, ``coordinate``, ``time_unit``, ``state_units``, ``stick_detection``,
+    the base ``values`` and ``options`` (JSON) and ``settings_*``."""
     import xarray as xr
 
     from .._version import __version__
@@ -407,7 +535,8 @@ def basins(system: System, varied, values: dict | None, options: dict | None, sa
         "ci_low": (("value", "attractor"), ci_low, {"long_name": f"Wilson interval, lower end (level {level})"}),
         "ci_high": (("value", "attractor"), ci_high, {"long_name": f"Wilson interval, upper end (level {level})"}),
         "count": (("value", "attractor"), count, {"long_name": "members reaching the attractor"}),
-        "attractor_kind": (("attractor",), np.array(a_kind, dtype=str), {"long_name": "kind of the attractor"}),
+        "attractor_kind": (("attractor",), np.array(a_kind, dtype=str),
+                           {"long_name": "kind of the attractor (the kinds of a matched branch, joined by /)"}),
         "attractor_period": (("value", "attractor"), a_period, {"units": time_unit, "long_name": "mean period"}),
         "attractor_amplitude": (("value", "attractor"), a_amplitude,
                                 {"units": system.state_unit(coordinate), "long_name": f"mean half-range of {coordinate}"}),

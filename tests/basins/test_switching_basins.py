@@ -11,6 +11,7 @@ import pytest
 from basin_fixtures import DECAYING_BELT
 
 from brakevib.basins import KINDS, Sampler, basin_settings, basins, summary
+from brakevib.integrate.event import integrate_events
 from brakevib.integrate.switching import run_switching
 from brakevib.model import get_system
 from brakevib.model.friction import FrictionLaw
@@ -43,14 +44,15 @@ def test_stick_slip_and_steady_sliding_coexist(case):
     assert set(kinds) == {"steady", "stick-slip"}
     assert sum(a["count"] for a in kinds.values()) == 16
     cycle = kinds["stick-slip"]
-    # the stick-slip cycle at 3.6 m/s: the mass is carried to the release point q = mu_s N / k - c v / k
-    # and swings back; period a little above 2 pi sqrt(m / k) (the stick adds to it)
-    release = 1.0 - 0.05 * SPEED
-    assert 2 * np.pi < cycle["period_s"] < 2 * np.pi * 1.05
-    top = ds["final_state"].values[0][ds["kind"].values[0] == KINDS.index("stick-slip")]
-    assert np.all(np.abs(top[:, 0]) < 2 * release + 3.0)
-    # the stuck members' maxima are the release point's swing: the same for all (multiplier 0)
-    assert ds["amplitude"].values[0][ds["kind"].values[0] == KINDS.index("stick-slip")].std() < 1e-5
+    # against the event-driven integrator (adaptive, rtol 1e-10) from the release point
+    # q' = v, k q + c v = mu_s N, where every stick of the cycle ends
+    events = integrate_events(get_system("belt").contacts, p, np.array([1.0 - 0.05 * SPEED, SPEED]), 40.0)
+    extrema = events.extrema_values[: events.extrema_found][-4:]
+    sticks = [t.time for t in events.transitions if t.kind == "stick"]
+    assert cycle["amplitude"] == pytest.approx(0.5 * (extrema.max() - extrema.min()), rel=1e-5)
+    assert cycle["period_s"] == pytest.approx(sticks[-1] - sticks[-2], rel=1e-6)
+    # every stuck member is on that one cycle (its multiplier is 0: the stick forgets)
+    assert ds["amplitude"].values[0][ds["kind"].values[0] == KINDS.index("stick-slip")].std() < 1e-6
     assert ds.attrs["stick_detection"] == 1
     # the larger disturbances stick, the smaller decay: a threshold in |q - q_s|
     offset = np.abs(ds["initial_state"].values[0, :, 0] - belt_steady(p))
@@ -71,3 +73,24 @@ def test_every_member_is_its_switching_run_alone(belt, case):
     for z0, final, t in zip(ds["initial_state"].values[0], ds["final_state"].values[0], times):
         alone = run_switching(belt, p, z0, dt=settings.dt, n_steps=int(round(t / settings.dt)), every=1000)
         assert np.array_equal(alone.final_state, final)
+
+
+def test_brake_members_sticking_and_continued_are_their_runs_alone():
+    """The brake's own switching kernel: two members, one kicked into stick, both
+    undetermined after a pass too short for four maxima and continued, end where
+    run_switching ends after the same time, bit for bit."""
+    from brakevib.basins import identify
+
+    brake = get_system("brake")
+    p = brake.vector({"pressure": 10_300.0, "speed": 30 / 3.6}, friction=FrictionLaw.of("decaying", "auto", delta=0.05))
+    z_s = brake.steady_state(p)
+    Z0 = np.tile(z_s, (2, 1))
+    Z0[:, 2] += [0.5e-3, 6e-3]
+    settings = basin_settings(brake, dt=2e-5, duration=0.01, transient=0.005, max_duration=0.02, lyapunov=False)
+    members = identify(brake, np.tile(p, (2, 1)), Z0, settings)
+    assert np.all(members.time == 0.02)
+    for z0, final in zip(Z0, members.final_state):
+        alone = run_switching(brake, p, z0, dt=settings.dt, n_steps=1000, every=1000)
+        assert np.array_equal(alone.final_state, final)
+    sticks = run_switching(brake, p, Z0[1], dt=settings.dt, n_steps=1000, every=1000).transitions
+    assert any(t.kind == "stick" for t in sticks)
