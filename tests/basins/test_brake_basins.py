@@ -11,7 +11,7 @@ import pytest
 
 from brakevib.basins.attractors import KINDS
 from brakevib.basins.run import basin_settings, basins
-from brakevib.basins.sampling import Sampler
+from brakevib.basins.sampling import Sampler, sample_states
 from brakevib.model import get_system
 from brakevib.model.friction import FrictionLaw
 from brakevib.stability.onset import critical_value
@@ -51,12 +51,30 @@ def hopf():
     return critical_value(problem, "pressure", 9000, 11000, fixed={"speed": 30}).critical_value
 
 
-def test_the_brakes_default_disturbance_lies_in_the_least_stable_modes_plane():
-    """Measured (docs/performance.md): an isotropic disturbance in the scaled norm large
-    enough to reach the unstable cycle puts tensile contact forces of 1e5 N on the pads."""
+def contact_forces(system, p: np.ndarray, Z: np.ndarray) -> np.ndarray:
+    """(n, 2) normal contact forces N1 = k12 (y1 - y2) + c12 (dy1 - dy2), N3 = k23 (y2 - y3)
+    + c23 (dy2 - dy3) [N] at states Z (docs/model.md), compression positive."""
+    par = dict(zip(system.parameter_names, p))
+    y = {name: Z[:, system.state_names.index(name)] for name in ("y1", "y2", "y3", "dy1", "dy2", "dy3")}
+    return np.stack([par["k12"] * (y["y1"] - y["y2"]) + par["c12"] * (y["dy1"] - y["dy2"]),
+                     par["k23"] * (y["y2"] - y["y3"]) + par["c23"] * (y["dy2"] - y["dy3"])], axis=1)  # fmt: skip
+
+
+def test_the_brakes_default_disturbances_keep_the_pads_pressed_and_reach_past_the_grazing_cycle():
+    """The brake's default disturbances (the least stable mode's plane, radius 6e-3) leave
+    the contact forces at steady sliding's and reach the grazing cycle's x2 half-range; an
+    isotropic Gaussian of that size in the scaled norm (the ``around`` sampler) would pull
+    the pads off the disc (tensile forces of 1e5 N)."""
     system = get_system("brake")
-    assert system.settings.disturbance_kind == "mode"
-    assert system.settings.disturbance > GRAZING_AMPLITUDE
+    p = system.vector({"pressure": FOLD + SPACING, "speed": 30 / 3.6}, friction=FrictionLaw.of("decaying", delta=0.05))
+    run = system.settings
+    steady = contact_forces(system, p, system.steady_state(p)[None, :])[0]
+    Z = sample_states(system, p, Sampler(kind=run.disturbance_kind, radius=run.disturbance), 200)
+    assert np.abs(contact_forces(system, p, Z) - steady).max() < 1e-3 * steady.min()
+    reach = np.abs(Z[:, system.state_names.index("x2")] - system.steady_state(p)[system.state_names.index("x2")])
+    assert reach.max() > GRAZING_AMPLITUDE
+    isotropic = sample_states(system, p, Sampler(kind="around", radius=run.disturbance), 200)
+    assert contact_forces(system, p, isotropic).min() < -5 * steady.min()
 
 
 def test_stick_slip_attracts_above_the_fold_at_grazing_only():

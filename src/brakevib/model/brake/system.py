@@ -180,11 +180,12 @@ BRAKE = System(
     parameter_long_names=tuple(_description(n) if n in _FIELDS else n for n in PARAMETER_NAMES),
     # 1e-5 s resolves the pads' 2.7 kHz normal mode with RK4; 0.5 s lets the load step
     # settle; a plain run shows 0.5 s at 20 kHz; the cycles have periods of a few ms.
-    # Basins (docs/basins.md, measured on the decaying law's bistable band): disturbances in
-    # the least stable mode's plane (the disc's x2, dx2 / omega), not in every state: the
-    # scaled norm weighs the normal states like the tangential ones, and a millimetre
-    # there is a contact force of 4e4 N (k12); radius 6e-3, 1.25 times the grazing cycle's
-    # 4.8 mm, reaches both basins across the band. At 2e-5 s the verdicts are those of 1e-5 s.
+    # Basins (measured on the decaying law's bistable band, docs/performance.md):
+    # disturbances in the least stable mode's plane (the disc's x2, dx2 / omega), not in
+    # every state: the scaled norm weighs the normal states like the tangential ones, and
+    # a millimetre there is a contact force of 4e4 N (k12); radius 6e-3, 1.25 times the
+    # grazing cycle's 4.8 mm, reaches both basins across the band. At 2e-5 s the verdicts
+    # are those of 1e-5 s.
     run=RunSettings(dt=1e-5, duration=1.0, transient=0.5, initial=(0.0,) * 12, coordinate="x2", span=0.5,
                     sample_rate=20_000.0, window=0.05, amplitude=1e-3, ensemble=(1e-6, 0.2, 0.1), align=0.5,
                     basins=(2e-5, 1.5, 0.75, 6.0), disturbance=6e-3, disturbance_kind="mode",
