@@ -104,12 +104,10 @@ def test_the_hopf_point_is_the_documented_one(hopf):
     assert hopf == pytest.approx(10385.70, abs=0.01)
 
 
-@pytest.mark.xfail(strict=True, reason="h16-a (1fee7f1): steady needs A2 <= 0.8 A1 between records 1.5 s apart, "
-                   "so only a decay faster than 0.15 1/s (> 88 N below the Hopf point) is decided; here it is "
-                   "0.085 1/s and every member inside the unstable cycle stays undetermined (PLAN16-D-NOTES.md)")  # fmt: skip
 def test_steady_sliding_attracts_50_N_below_the_hopf_point(hopf_band):
-    """Small disturbances decay there, at 0.085 1/s at most (critical slowing down): the
-    brake's longest run (6 s) tells them."""
+    """Small disturbances decay there, at 0.085 1/s at most (critical slowing down): too
+    slowly for the regime rule between two records 1.5 s apart, but the slow-decay rule of
+    :mod:`brakevib.basins.run` (step 5) tells them within the brake's longest run (6 s)."""
     below = hopf_band[0]
     assert np.sum(below == KINDS.index("steady")) >= 1, counts(below)
 

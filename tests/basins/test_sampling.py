@@ -105,7 +105,10 @@ def test_around_has_the_rms_radius_in_the_scaled_norm():
     assert d2.mean() == pytest.approx(4e-6, rel=4 * math.sqrt(2 / 12 / 3000))
     # every state equally: the scaled per-state variance is R^2 / n
     assert (((Z - z_s) / scale) ** 2).mean(axis=0) == pytest.approx(np.full(12, 4e-6 / 12), rel=0.15)
-    assert default_sampler(brake, p) == Sampler("around", radius=brake.settings.disturbance)
+    # the brake's default is the least stable mode's disc (RunSettings.disturbance_kind), others' the Gaussian
+    assert default_sampler(brake, p) == Sampler("mode", radius=brake.settings.disturbance) == Sampler("mode", radius=6e-3)
+    hopf = get_system("hopf")
+    assert default_sampler(hopf, hopf.vector()) == Sampler("around", radius=hopf.settings.amplitude)
 
 
 def test_mode_disc_lies_in_the_least_stable_plane(hopf):

@@ -167,11 +167,7 @@ def member_kinds(result, rows_coordinate: int, contact_rows: slice | None, conta
     lo = np.minimum(R[:, rows_coordinate, 0], R[:, rows_coordinate, 2])
     hi = np.maximum(R[:, rows_coordinate, 1], R[:, rows_coordinate, 3])
     amplitude = 0.5 * (hi - lo)
-    touches = np.zeros(n, dtype=bool)
-    if contact_rows is not None:
-        vr_lo = R[:, contact_rows, 2] + contact_offsets
-        vr_hi = R[:, contact_rows, 3] + contact_offsets
-        touches = ((vr_lo <= contact_tolerance) & (vr_hi >= -contact_tolerance)).any(axis=1)
+    touches = touching(result, contact_rows, contact_offsets, contact_tolerance)
     for i in range(n):
         diverged = result.status[i] >= 0 or not np.all(np.isfinite(result.final_state[i]))
         if diverged:
@@ -204,6 +200,18 @@ def member_kinds(result, rows_coordinate: int, contact_rows: slice | None, conta
             else:
                 kind[i] = APERIODIC
     return kind, period, amplitude
+
+
+def touching(result, contact_rows: slice | None, contact_offsets: np.ndarray | None,
+             contact_tolerance: np.ndarray | None) -> np.ndarray:
+    """(n,) whether a contact's sliding velocity reached zero over the second half of each
+    member's record (step 5 of the module docstring); all False without stick detection."""
+    if contact_rows is None:
+        return np.zeros(result.final_state.shape[0], dtype=bool)
+    R = result.ranges
+    vr_lo = R[:, contact_rows, 2] + contact_offsets
+    vr_hi = R[:, contact_rows, 3] + contact_offsets
+    return ((vr_lo <= contact_tolerance) & (vr_hi >= -contact_tolerance)).any(axis=1)
 
 
 def _by_exponent(lam: float, error: float, times: np.ndarray, rule) -> int:

@@ -32,6 +32,19 @@ in passes on the ensemble engine (:class:`~brakevib.ensemble.executor.EnsembleSp
    only weakly unstable), and then the whole group is ``undetermined`` (and continued,
    as any). A few members per value: next to nothing.
 
+5. after each extension pass, a slow decay onto steady sliding: the regime rule compares
+   a record with the one before it, 1.5 s apart on the brake, so it sees only decays
+   faster than ln(1 / decay_ratio) per pass, and next to the Hopf point (decay rates of
+   0.06 1/s on the brake 35 N below it) every member stays undetermined however long it
+   runs. A continued undetermined member is steady where it slid through the second half of
+   its last record (no contact reached vr = 0), that record still decayed (second half's
+   range below the first's), its late range is below ``decay_ratio`` times its first
+   record's, and half that range is below every cycle decided at its parameters (by
+   ``CYCLE_RTOL``): a member decaying from outside onto a cycle is larger than the cycle,
+   one decaying onto steady sliding from inside the unstable cycle is smaller. Where no
+   cycle is decided at its parameters it stays undetermined (step 4 of the attractors
+   module, the stable equilibrium, still applies).
+
 Passes 3 and 4 run where ``lyapunov`` is on; a pass whose members started at several
 times runs one ensemble per start time, its label followed by the number of passes
 behind them (``lyapunov_2``). Every label is used once per call.
@@ -252,6 +265,8 @@ def identify(system: System, P: np.ndarray, Z0: np.ndarray, settings: BasinSetti
                       lyapunov_scale=tuple(float(s) for s in steady[P[0].tobytes()][2]))  # fmt: skip
     kind = np.full(n, A.UNDETERMINED, dtype=np.int64)
     period, amplitude, record_range = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
+    first_range, late_range = np.full(n, np.nan), np.full(n, np.nan)
+    sliding = np.ones(n, dtype=bool)  # no contact reached vr = 0 over the last record's second half
     final, time = Z0.copy(), np.zeros(n)
     modes = None
     exponent_kind: dict[int, int] = {}
@@ -281,6 +296,12 @@ def identify(system: System, P: np.ndarray, Z0: np.ndarray, settings: BasinSetti
                 None if rows.tolerance is None else rows.tolerance[these], settings.rule, lyapunov, previous)  # fmt: skip
             R = result.ranges[:, ci]
             record_range[these] = np.maximum(R[:, 1], R[:, 3]) - np.minimum(R[:, 0], R[:, 2])
+            first_half, second_half = R[:, 1] - R[:, 0], R[:, 3] - R[:, 2]
+            late_range[these] = np.where(second_half < first_half, second_half, np.inf)  # inf: not decaying
+            if previous is None:
+                first_range[these] = record_range[these]
+            sliding[these] = ~A.touching(result, contact_rows, None if rows.offsets is None else rows.offsets[these],
+                                         None if rows.tolerance is None else rows.tolerance[these])  # fmt: skip
             if lyapunov:
                 for j, i in enumerate(these):
                     t = result.sample_times[j, : min(int(result.sample_count[j]), result.samples.shape[1])]
@@ -317,6 +338,18 @@ def identify(system: System, P: np.ndarray, Z0: np.ndarray, settings: BasinSetti
             for i in which[kind[which] == A.APERIODIC]:
                 kind[i] = exponent_kind.get(int(i), A.APERIODIC)
 
+    def check_slow_decay(which):
+        """Step 5 of the module docstring: a slow decay onto steady sliding."""
+        cycles: dict[bytes, float] = {}
+        for i in np.flatnonzero(np.isin(kind, A.CYCLES)):
+            key = P[i].tobytes()
+            cycles[key] = min(cycles.get(key, math.inf), amplitude[i])
+        for i in which[(kind[which] == A.UNDETERMINED) & (time[which] > n_steps * settings.dt)]:
+            smallest = cycles.get(P[i].tobytes())
+            if (smallest is not None and sliding[i] and late_range[i] <= settings.rule.decay_ratio * first_range[i]
+                    and 0.5 * late_range[i] < (1.0 - A.CYCLE_RTOL) * smallest):  # fmt: skip
+                kind[i] = A.STEADY
+
     def check_cycles(which, name):
         """The stability pass (module docstring, 4) of the cycle groups among ``which``."""
         groups = _cycle_groups(P, kind, amplitude, period, which)
@@ -339,8 +372,9 @@ def identify(system: System, P: np.ndarray, Z0: np.ndarray, settings: BasinSetti
         if todo.size == 0:
             break
         advance(todo, reducer, "pass0" if k == 0 else f"extend{k}")
-        check_equilibria(todo)
         check_cycles(todo, f"stability{k}")
+        check_slow_decay(todo)
+        check_equilibria(todo)
         # an aperiodic record may be a long transient (onto a cycle, or transient chaos): it
         # goes on too while time is left, and only what is aperiodic at the end gets its exponent
         todo = np.flatnonzero((kind == A.UNDETERMINED) | (kind == A.APERIODIC))

@@ -103,9 +103,14 @@ def parse_box(system: System, text: str) -> tuple[str, float, float]:
 
 
 def default_sampler(system: System, p: np.ndarray) -> Sampler:
-    """The sampler of a run that names neither ``--box`` nor ``--around``: Gaussian around
-    steady sliding of RMS size ``system.settings.disturbance`` in the scaled norm."""
-    return Sampler(kind="around", radius=float(system.settings.disturbance))
+    """The sampler of a run that names neither ``--box`` nor ``--around``: the system's
+    ``disturbance_kind`` (:class:`~brakevib.model.system.RunSettings`) of size
+    ``disturbance`` in the scaled norm: ``around`` (Gaussian of that RMS size around steady
+    sliding) or ``mode`` (uniform in the disc of that radius in the least stable mode's
+    plane; the brake's, whose isotropic disturbances large enough to reach the unstable
+    cycle pull the pads off the disc)."""
+    settings = system.settings
+    return Sampler(kind=settings.disturbance_kind, radius=float(settings.disturbance))
 
 
 def mode_plane(system: System, p: np.ndarray, z_s: np.ndarray | None = None) -> np.ndarray:
