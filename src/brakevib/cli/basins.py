@@ -303,4 +303,4 @@ def _print(info: dict, ds, system) -> None:
         console.print(f"Hopf point of steady sliding at {name} = {info['hopf_value']:.6g} {unit}".rstrip())
     for what in ("store", "plot"):
         if info.get(what):
-            console.print(f"{what} written to {info[what]}")
+            console.print(f"{what} written to {info[what]}", soft_wrap=True)  # a path is not wrapped
