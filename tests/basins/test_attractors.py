@@ -66,3 +66,16 @@ def test_match_keeps_branches_through_grazing():
     ]
     ids = [[a.id for a in found] for found in match(values)]
     assert ids == [[0, 1], [1, 0], [0, 1, 2], [0], [3, 0]]
+
+
+def test_match_keeps_an_id_across_a_value_where_the_attractor_is_missing():
+    """An undetermined group (or a small basin no sample fell in) missing at one value
+    keeps its id where it comes back; a cycle that comes back near its old features too."""
+    values = [
+        [attractor("steady"), attractor("undetermined"), attractor("stick-slip", 4.9, 3.6)],
+        [attractor("steady"), attractor("stick-slip", 4.91, 3.6)],
+        [attractor("undetermined"), attractor("stick-slip", 4.92, 3.6)],
+        [attractor("stick-slip", 4.93, 3.6), attractor("steady")],
+    ]
+    ids = [[a.id for a in found] for found in match(values)]
+    assert ids == [[0, 1, 2], [0, 2], [1, 2], [2, 0]]

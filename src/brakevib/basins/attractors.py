@@ -51,8 +51,8 @@ and what is still undetermined at the end is reported with its own fraction.
 * ``quasiperiodic``, ``chaotic``, ``divergent``, ``undetermined``: one group each.
 
 Fractions are count / n with Wilson score intervals (:func:`wilson_interval`; Wilson 1927,
-Agresti & Coull 1998). **Matching** across consecutive parameter values (:func:`match`)
-pairs attractors by the Hungarian algorithm (``scipy.optimize.linear_sum_assignment``) on
+Agresti & Coull 1998). **Matching** across parameter values (:func:`match`), each value's
+attractors against the latest attractor of every id seen before it, pairs them by the Hungarian algorithm (``scipy.optimize.linear_sum_assignment``) on
 the feature distance of :func:`attractor_distance`: a kind change between the two cycle
 kinds costs :data:`KIND_PENALTY` (a periodic cycle that grazes into stick-slip keeps its
 id), other kind changes are not matched; pairs farther apart than :data:`MATCH_LIMIT`
@@ -322,15 +322,18 @@ def attractor_distance(a: Attractor, b: Attractor) -> float:
 
 
 def match(per_value: list[list[Attractor]]) -> list[list[Attractor]]:
-    """The attractors of each value with ids consistent across consecutive values (module
-    docstring): the first value's keep theirs (0..), a matched one takes its partner's
-    id, an unmatched one the next new id."""
+    """The attractors of each value with ids consistent across values (module docstring):
+    the first value's keep theirs (0..), a matched one takes its partner's id, an
+    unmatched one the next new id. The partners are the latest of every id seen so far,
+    so an attractor missing at a value in between (an undetermined group, a small basin
+    no sample fell in) keeps its id where it comes back."""
     from scipy.optimize import linear_sum_assignment
 
     out: list[list[Attractor]] = []
     next_id = 0
-    previous: list[Attractor] = []
+    latest: dict[int, Attractor] = {}
     for attractors in per_value:
+        previous = list(latest.values())
         ids = [-1] * len(attractors)
         if previous and attractors:
             cost = np.array([[attractor_distance(a, b) for b in attractors] for a in previous])
@@ -345,5 +348,5 @@ def match(per_value: list[list[Attractor]]) -> list[list[Attractor]]:
             next_id = max(next_id, ids[j] + 1)
         now = [replace(a, id=i) for a, i in zip(attractors, ids)]
         out.append(now)
-        previous = now
+        latest.update((a.id, a) for a in now)
     return out
