@@ -29,8 +29,12 @@ in passes on the ensemble engine (:class:`~brakevib.ensemble.executor.EnsembleSp
    one positive; the cycle counts as unstable where the exponent exceeds both 3 standard
    errors and :data:`UNSTABLE_EFOLDS` e-folds over the record (finer than the regime
    rule's ``zero_per_cycle`` per oscillation, since a cycle next to the Hopf point is
-   only weakly unstable), and then the whole group is ``undetermined`` (and continued,
-   as any). A few members per value: next to nothing.
+   only weakly unstable), or where a group of smooth (``periodic``) cycles is unstable by
+   the Floquet multipliers of the cycle shot from its middle member
+   (:func:`~brakevib.periodic.shooting.shoot`: next to the Hopf point a start lingering on
+   the unstable cycle repeats over a whole pass and its exponent over one record is too
+   small to tell), and then the whole group is ``undetermined`` (and continued, as any).
+   A few members per value: next to nothing.
 
 5. after each extension pass, a slow decay onto steady sliding: the regime rule compares
    a record with the one before it, 1.5 s apart on the brake, so it sees only decays
@@ -364,6 +368,8 @@ def identify(system: System, P: np.ndarray, Z0: np.ndarray, settings: BasinSetti
                 if math.isfinite(lam) and lam > max(3.0 * (err if math.isfinite(err) else 0.0), UNSTABLE_EFOLDS / record):
                     unstable.add(int(i))
         for g, i in zip(groups, middle):
+            if int(i) not in unstable and kind[i] == A.PERIODIC and not _stable_cycle(system, P[i], final[i], period[i]):
+                unstable.add(int(i))
             if int(i) in unstable:  # lingering on an unstable cycle: the boundary between basins
                 kind[g], period[g] = A.UNDETERMINED, np.nan
 
@@ -390,6 +396,24 @@ def identify(system: System, P: np.ndarray, Z0: np.ndarray, settings: BasinSetti
         progress(1.0)
     features = _features(P, Z0, final, reached, kind, amplitude, period, steady)
     return A.Members(kind=kind, period=period, amplitude=amplitude, features=features, final_state=final, time=time)
+
+
+def _stable_cycle(system: System, p: np.ndarray, z: np.ndarray, period: float) -> bool:
+    """Whether the smooth cycle a member seems to be on is stable by its Floquet
+    multipliers: the cycle shot from the member's final state and period
+    (:func:`~brakevib.periodic.shooting.shoot` on :func:`~.cycles.cycle_flow`, contacts held
+    sliding). Where Newton does not converge from there the member is on no cycle it can
+    confirm (False: undetermined, continued). A start that lingers on the unstable cycle next to the Hopf point repeats to the
+    regime rule's tolerance over a whole pass, and its tangent exponent over one record is
+    too small to tell (0.015 to 0.04 1/s measured on the brake 35 N below the Hopf point,
+    where the cycle's exponent is about 0.12 1/s)."""
+    from ..periodic.shooting import ConvergenceError, shoot
+    from .cycles import cycle_flow
+
+    try:
+        return bool(shoot(cycle_flow(system), np.ascontiguousarray(p), np.array(z), float(period)).stable)
+    except (ConvergenceError, ParameterError, np.linalg.LinAlgError):
+        return False
 
 
 def _cycle_groups(P: np.ndarray, kind: np.ndarray, amplitude: np.ndarray, period: np.ndarray,
