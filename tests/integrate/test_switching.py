@@ -328,3 +328,55 @@ def test_a_run_that_starts_sticking_carries_its_tangent_vectors_on_the_stick_con
     W = np.random.default_rng(1).standard_normal((12, 3))
     on = onto_sticking(BRAKE_CONTACTS, 0.0, np.zeros(12), p, np.array([STICK, STICK]), W)
     assert np.abs(grad[:, 0, :] @ on).max() < 1e-12 and np.allclose(np.linalg.norm(on, axis=0), np.linalg.norm(W, axis=0))
+
+
+STALLED_STARTS = {
+    # 10350 N, 30 km/h, decaying law (delta 0.05 s/m), both pads stuck 3 steps of 2e-5 s before
+    # they release together 9e-12 s before a step's end (the basin sampler's member 429 of
+    # index 3, run from its start at dt = 2e-5 s, the mode sampler of radius 6e-3)
+    10350.0: (53124, [STICK, STICK], ["0x1.a3d6679f9ec0fp-13", "0x1.1646a3e72c041p-12", "-0x1.50feb7b103255p-10",
+              "0x1.6353bbaa9b9e2p-70", "0x1.a3d6679f9ec14p-13", "-0x1.1646a3e72c044p-12", "-0x1.898af6581593dp-5",
+              "-0x1.9fbc3f7e78c3ep-52", "-0x1.0c3435a102c05p+3", "0x1.9f0a1c0b1e52ep-57", "-0x1.898af65815848p-5",
+              "-0x1.a0b8a1c9eeffep-52"]),
+    # 9050 N: both pads reach vr = 0 together 1.7 us into the first step; one reverses, the
+    # other sticks, and the first slides against its mode until the second releases (index 1, member 91)
+    9050.0: (0, None, ["0x1.8eaf8c9276ab7p-13", "0x1.e6a5955b61ffep-13", "-0x1.67da4c719a53ap-10",
+             "-0x1.0c2ac66fbdd16p-68", "0x1.8eaf8c9276ab0p-13", "-0x1.e6a5955b61ffep-13", "-0x1.0a7a7fe533864p-6",
+             "0x1.88cb0a51ea064p-58", "-0x1.0f943a764d987p+3", "0x1.8736c2ee88c16p-62", "-0x1.0a7a7fe53387cp-6",
+             "-0x1.06ac76c93cb92p-57"]),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("pressure", sorted(STALLED_STARTS))
+def test_steps_where_a_pad_starts_sliding_at_vr_0_to_rounding_do_not_stall(pressure):
+    """Two steps of 2e-5 s that stalled ("its parts no longer advance the time") in the
+    run alone and on the ensemble. At 10350 N both pads release 9e-12 s before the step's
+    end, at s vr <= 0 to rounding, and head their own way, but vr grows as t^2 and does
+    not reach s vr > 0 by the step's end: the part was halved below the time resolution for
+    a return that never came (it is kept whole now). At 9050 N both reach vr = 0 together:
+    one reverses while the other still slides, the other then sticks, and the first heads
+    on past vr = 0 at once; a crossing of its neighbour in the same step hid that, it slid
+    against its mode (s vr down to -8e-4 m/s) and the step stalled at the neighbour's
+    release (it turns back and sticks now, as in the event-driven run). Over 5 ms: the
+    event-driven run's switches (the pads are symmetric: which is named first at a joint
+    switch is rounding), no pad sliding against its mode, and every lane of both ensemble
+    paths equal to the run alone, bit for bit."""
+    from brakevib.ensemble.run import run_ensemble
+
+    dt, n_steps = 2e-5, 250
+    first, modes0, state = STALLED_STARTS[pressure]
+    t0, z0 = first * dt, np.array([float.fromhex(x) for x in state])
+    p = BRAKE.vector({"pressure": pressure, "speed": 30 / 3.6}, friction=FrictionLaw.named("decaying", delta=0.05))
+    run = run_switching(BRAKE, p, z0, dt=dt, n_steps=n_steps, t0=t0, modes0=modes0)
+    ref = integrate_events(BRAKE_CONTACTS, p, z0, n_steps * dt, t0=t0, modes=modes0, rtol=1e-12, atol=1e-16)
+    assert len(run.transitions) >= 6  # measured 6 and 9
+    assert [x.kind for x in run.transitions] == [x.kind for x in ref.transitions]
+    assert max(abs(a.time - b.time) for a, b in zip(run.transitions, ref.transitions)) < 0.01 * dt  # measured 6e-4 dt
+    assert np.array_equal(run.final_modes, ref.final_modes)
+    vr = np.c_[run.states[:, 6], run.states[:, 10]] - p[BRAKE.parameter_names.index("speed")] - run.states[:, 8:9]
+    assert np.all((run.modes * vr)[run.modes != STICK] > -1e-12)
+    for path in ("fast", "generic"):
+        res = run_ensemble(BRAKE, p[None], z0[None], dt, n_steps, t0=t0, switching=True, threads=1, path=path,
+                           modes=None if modes0 is None else np.array([modes0]))  # fmt: skip
+        assert res.status[0] < 0 and np.array_equal(res.final_state[0], run.final_state)
+        assert np.array_equal(res.modes[0], run.final_modes)

@@ -440,6 +440,20 @@ def _hermite_guess(g0, g1, d0, d1, h):
     return b * h
 
 
+@nb.njit(cache=True)
+def _turned_at_once(cout0, cgrad0, cout1, cgrad1, g0, g1, modes, f0, f1):
+    """The first sliding contact at or past vr = 0 at both ends of a sub-step (g <= 0 at
+    its start, < 0 at its end) that never left: it heads on past vr = 0 at the start
+    (grad g . f < 0, with ``f0``), or does not move at the start and heads on at the end
+    (``f1``); -1 where none."""
+    for j in range(modes.size):
+        if modes[j] != STICK and g0[j] <= 0.0 and g1[j] < 0.0:
+            rate = _event_rate(cout0, cgrad0, modes, j, f0)
+            if rate < 0.0 or (rate == 0.0 and _event_rate(cout1, cgrad1, modes, j, f1) < 0.0):
+                return j
+    return -1
+
+
 @nb.njit(cache=True, inline="always")
 def _accept(z, z1, W, W1, tangent):
     for i in range(z.size):
@@ -475,12 +489,16 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
     parts = 0
     turned = -1
     part = False
+    whole = False
+    h_whole = h
     if not (known[0] != 0.0 and known[1] == t):
         _event_values(contact, ts, z, p, modes, cout0, cgrad0, g0)
     known[0] = 0.0
     while True:
         if events > 0 or part:
             _event_values(contact, ts, z, p, modes, cout0, cgrad0, g0)
+        if halved == 0:
+            h_whole = h
         _rk4(rhs, jac, ts, h, z, W, p, modes, K, tmp, z1, KW, tmpW, W1, J, tangent)
         _event_values(contact, ts + h, z1, p, modes, cout1, cgrad1, g1)
         first, when = -1, h
@@ -502,7 +520,7 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
             back = False
             turn = -1
             for j in range(nc):
-                if modes[j] != STICK and g0[j] <= 0.0 and g1[j] < 0.0:
+                if not whole and modes[j] != STICK and g0[j] <= 0.0 and g1[j] < 0.0:
                     if _event_rate(cout0, cgrad0, modes, j, K[0]) > 0.0:
                         if not back and halved == 0:
                             rhs(ts + h, z1, p, modes, f1)
@@ -522,7 +540,20 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
                 turn = -1
             if turn < 0:
                 if halved > 0 and not (ts + h > ts and parts < MAX_SWITCHES_PER_STEP):
-                    return STALLED  # the parts no longer advance the time: every loop here is bounded
+                    if turned >= 0:
+                        return STALLED  # the parts no longer advance the time: every loop here is bounded
+                    # no part, halved down below the time resolution, ended with s vr > 0,
+                    # and at the sub-step's end the contact heads its own way (grad g . f >= 0):
+                    # it did not come back; it leaves below the state's rounding (a release
+                    # near the step's end: vr grows as t^2 from a start at s vr <= 0 to
+                    # rounding) or it slides towards its own side from the wrong one (a
+                    # contact released against a neighbour's stick, left so by the switch
+                    # rules). event_segment keeps such a step (no return: the end's rate is
+                    # not negative); so is the sub-step kept whole here, once
+                    h = h_whole
+                    halved = 0
+                    whole = True
+                    continue
                 _accept(z, z1, W, W1, tangent)
                 if halved > 0:  # a part: go on from its end to the step's
                     parts += 1
@@ -540,6 +571,14 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
                 known[0] = 1.0
                 known[1] = ts + h
                 return events
+            code = _turn_back(rhs, contact, ts, z, W, p, modes, turn, ws, rec, tangent, chatter)
+        elif _turned_at_once(cout0, cgrad0, cout1, cgrad1, g0, g1, modes, K[0], f1) >= 0:
+            # a sliding contact that never left vr = 0 (a pad reversed while its neighbour
+            # still slid, which then stuck, and heads on past vr = 0)
+            # turned back at ts, before any crossing inside the sub-step, as event_segment
+            # finds it before it locates a crossing: it sticks. Left sliding, it slid
+            # against its mode until the crossing, and the step stalled after it
+            turn = _turned_at_once(cout0, cgrad0, cout1, cgrad1, g0, g1, modes, K[0], f1)
             code = _turn_back(rhs, contact, ts, z, W, p, modes, turn, ws, rec, tangent, chatter)
         else:
             # the earliest crossing: refine it, then make sure no other contact crossed before
