@@ -53,6 +53,9 @@ kink t_k of the right-hand side in t is taken in (:func:`kinked_step`): wide eno
 both its ends lie on the sides of the kink as the right-hand side rounds it (a braking
 stop's v0 - a t changes sign within 1.5 eps t_k of t_k = v0 / a)."""
 """Integer columns of a transition record before the modes: contact, kind."""
+ROUNDING_WIDTH = 16.0
+"""An event value within this many eps max |z_i| of zero is zero to the state's rounding
+(a vr is a difference of state entries)."""
 
 
 @nb.njit(cache=True)
@@ -441,6 +444,16 @@ def _hermite_guess(g0, g1, d0, d1, h):
 
 
 @nb.njit(cache=True)
+def _at_rounding(g, z):
+    """Whether event value ``g`` is zero to the rounding of the state ``z`` (within
+    ROUNDING_WIDTH eps max |z_i|)."""
+    top = 0.0
+    for i in range(z.size):
+        top = max(top, abs(z[i]))
+    return abs(g) <= ROUNDING_WIDTH * np.finfo(np.float64).eps * top
+
+
+@nb.njit(cache=True)
 def _turned_at_once(cout0, cgrad0, cout1, cgrad1, g0, g1, modes, f0, f1):
     """The first sliding contact at or past vr = 0 at both ends of a sub-step (g <= 0 at
     its start, < 0 at its end) that never left: it heads on past vr = 0 at the start
@@ -491,6 +504,7 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
     part = False
     whole = False
     h_whole = h
+    leaving = 0
     if not (known[0] != 0.0 and known[1] == t):
         _event_values(contact, ts, z, p, modes, cout0, cgrad0, g0)
     known[0] = 0.0
@@ -525,6 +539,7 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
                         if not back and halved == 0:
                             rhs(ts + h, z1, p, modes, f1)
                             turned = j if _event_rate(cout1, cgrad1, modes, j, f1) < 0.0 else -1
+                            leaving = j
                         back = True
                     elif turn < 0:
                         rhs(ts + h, z1, p, modes, f1)
@@ -540,16 +555,15 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
                 turn = -1
             if turn < 0:
                 if halved > 0 and not (ts + h > ts and parts < MAX_SWITCHES_PER_STEP):
-                    if turned >= 0:
+                    if turned >= 0 or not _at_rounding(g0[leaving], z):
                         return STALLED  # the parts no longer advance the time: every loop here is bounded
-                    # no part, halved down below the time resolution, ended with s vr > 0,
-                    # and at the sub-step's end the contact heads its own way (grad g . f >= 0):
-                    # it did not come back; it leaves below the state's rounding (a release
-                    # near the step's end: vr grows as t^2 from a start at s vr <= 0 to
-                    # rounding) or it slides towards its own side from the wrong one (a
-                    # contact released against a neighbour's stick, left so by the switch
-                    # rules). event_segment keeps such a step (no return: the end's rate is
-                    # not negative); so is the sub-step kept whole here, once
+                    # no part, halved down below the time resolution, ended with s vr > 0, the
+                    # contact started at vr = 0 to the state's rounding and heads its own way
+                    # at the sub-step's end (grad g . f >= 0): it did not come back, it leaves
+                    # below the rounding (a release just before the step's end, whose vr grows
+                    # as t^2). event_segment keeps such a step (no return: the end's rate is
+                    # not negative); so is the sub-step kept whole here, once. (A contact that
+                    # starts clearly on the wrong side slides against its mode: STALLED.)
                     h = h_whole
                     halved = 0
                     whole = True
