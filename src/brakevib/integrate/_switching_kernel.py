@@ -81,11 +81,13 @@ def start_values(n, nc):
 
 
 @nb.njit(cache=True)
-def _rk4(rhs, jac, t, h, z, W, p, modes, K, tmp, out, KW, tmpW, outW, J, tangent):
+def _rk4(rhs, jac, t, h, z, W, p, modes, K, tmp, out, KW, tmpW, outW, J, tangent, fresh=False):
     """``out`` = one RK4 step of length ``h`` from ``z`` at ``t`` in ``modes``
     (``integrate.rk4.rk4_step``'s arithmetic; ``K[0]`` keeps dz/dt at the start); with
     ``tangent``, ``outW`` = the columns of ``W`` advanced in the same stages with the
-    Jacobian at each stage's state (``tangent_segment``'s arithmetic)."""
+    Jacobian at each stage's state (``tangent_segment``'s arithmetic). ``fresh``: ``K[0]``
+    already holds dz/dt at ``z``, ``t`` in ``modes`` (a sub-step of another length from the
+    same start: the same value, not computed again)."""
     n = z.size
     k = W.shape[1]
     half = 0.5 * h
@@ -99,7 +101,8 @@ def _rk4(rhs, jac, t, h, z, W, p, modes, K, tmp, out, KW, tmpW, outW, J, tangent
         ts = t if stage == 0 else (t + half if stage < 3 else t + h)
         if tangent:
             jac(ts, tmp, p, modes, J)
-        rhs(ts, tmp, p, modes, K[stage])
+        if stage > 0 or not fresh:
+            rhs(ts, tmp, p, modes, K[stage])
         if tangent:
             for i in range(n):
                 for c in range(k):
@@ -139,6 +142,21 @@ def _event_values(contact, t, z, p, modes, cout, cgrad, g):
 
 
 @nb.njit(cache=True)
+def _event_values_of(cout_in, cgrad_in, modes, cout, cgrad, g):
+    """:func:`_event_values` from contact values already computed (``cout_in``,
+    ``cgrad_in``, at the same state and modes): copied, g from them the same way."""
+    for j in range(modes.size):
+        for c in range(3):
+            cout[j, c] = cout_in[j, c]
+            for i in range(cgrad.shape[2]):
+                cgrad[j, c, i] = cgrad_in[j, c, i]
+        if modes[j] == STICK:
+            g[j] = cout[j, 2] - abs(cout[j, 1])
+        else:
+            g[j] = modes[j] * cout[j, 0]
+
+
+@nb.njit(cache=True)
 def _event_rate(cout, cgrad, modes, j, f):
     """dg_j/dt = grad g_j . f (``saltation.event_normal`` . f)."""
     s = 0.0
@@ -158,12 +176,15 @@ def _holds(force, bound):
 
 
 @nb.njit(cache=True)
-def _settle(contact, t, z, p, modes, cout, cgrad, keep=-1):
+def _settle(contact, t, z, p, modes, cout, cgrad, keep=-1, known=False):
     """``event.settle_modes`` in place (contact ``keep`` stays stuck); False where no
-    consistent modes exist."""
+    consistent modes exist. ``known``: ``cout``, ``cgrad`` already hold the contact values
+    at ``z`` in ``modes`` (not computed again). Where it returns True they hold those of
+    the settled modes."""
     nc = modes.size
-    for _ in range(2 * nc + 1):
-        contact(t, z, p, modes, cout, cgrad)
+    for it in range(2 * nc + 1):
+        if it > 0 or not known:
+            contact(t, z, p, modes, cout, cgrad)
         worst, excess = -1, 0.0
         for j in range(nc):
             if j != keep and modes[j] == STICK and not _holds(cout[j, 1], cout[j, 2]):
@@ -179,7 +200,8 @@ def _settle(contact, t, z, p, modes, cout, cgrad, keep=-1):
 @nb.njit(cache=True)
 def _switch(contact, t, z, p, modes, new, j, cout, cgrad):
     """``event.switch_modes``: ``new`` = the modes after contact ``j``'s event; returns
-    the kind's code (KIND_NONE: ``new`` = ``modes``), or -1 where no consistent modes exist."""
+    the kind's code (KIND_NONE: ``new`` = ``modes``), or -1 where no consistent modes exist.
+    Unless KIND_NONE, ``cout``, ``cgrad`` then hold the contact values at ``z`` in ``new``."""
     for i in range(modes.size):
         new[i] = modes[i]
     if modes[j] == STICK:
@@ -190,7 +212,7 @@ def _switch(contact, t, z, p, modes, new, j, cout, cgrad):
     new[j] = STICK
     contact(t, z, p, new, cout, cgrad)
     if _holds(cout[j, 1], cout[j, 2]):
-        if not _settle(contact, t, z, p, new, cout, cgrad):
+        if not _settle(contact, t, z, p, new, cout, cgrad, -1, True):
             return -1
         if new[j] == STICK:
             return KIND_STICK
@@ -295,10 +317,12 @@ def _chatters(t, chatter):
 
 
 @nb.njit(cache=True)
-def _project_on_stick(contact, t, z, p, modes, j, cout, cgrad):
-    """``event._project_on_stick`` in place: ``z`` put back on contact ``j``'s vr = 0."""
+def _project_on_stick(contact, t, z, p, modes, j, cout, cgrad, known=False):
+    """``event._project_on_stick`` in place: ``z`` put back on contact ``j``'s vr = 0
+    (``known``: ``cout``, ``cgrad`` already hold the contact values at ``z`` in ``modes``)."""
     n = z.size
-    contact(t, z, p, modes, cout, cgrad)
+    if not known:
+        contact(t, z, p, modes, cout, cgrad)
     gg = 0.0
     for i in range(n):
         gg += cgrad[j, 0, i] * cgrad[j, 0, i]
@@ -310,8 +334,9 @@ def _project_on_stick(contact, t, z, p, modes, j, cout, cgrad):
 @nb.njit(cache=True)
 def _do_switch(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
     """The switches at ``t`` starting with contact ``j`` (the loop of
-    ``event.integrate_events``): modes, projection, saltation, records. Returns 0 or a
-    failure code."""
+    ``event.integrate_events``): modes, projection, saltation, records. Returns 0, 1
+    where ``f[6]``, ``f[7]`` hold the contact values at the final ``z`` in the final
+    modes (its last look, :func:`_crossed`, found nothing), or a failure code."""
     f, m = ws
     cout, cgrad, dz, fa, fb = f[6], f[7], f[12], f[15], f[16]
     new, queue, started, spare = m
@@ -329,7 +354,7 @@ def _do_switch(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
         if kind == KIND_NONE:
             started[j] = 1  # decided at this instant (new = modes): not picked again by _crossed
         elif new[j] == STICK:
-            _project_on_stick(contact, t, z, p, new, j, cout, cgrad)
+            _project_on_stick(contact, t, z, p, new, j, cout, cgrad, True)
         if tangent and kind != KIND_NONE:
             _jump(rhs, contact, t, z, W, p, modes, new, j, cout, cgrad, fa, fb)
         if kind != KIND_NONE:
@@ -355,6 +380,10 @@ def _do_switch(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
             count -= 1
         else:
             pending = _crossed(contact, t, z, p, modes, started, cout, cgrad)
+            if pending < 0:
+                chatter[1] = 1
+                chatter[2] = t
+                return 1
         if pending < 0:
             break
         j = pending
@@ -416,7 +445,7 @@ def _locate(rhs, jac, contact, t, z, W, p, modes, h, j, a, ga, b, gb, guess, ws)
             m = 0.5 * (a + b)
         if b - a <= 4.0 * np.finfo(np.float64).eps * max(abs(t + b), 1e-300):
             break
-        _rk4(rhs, jac, t, m, z, W, p, modes, K, tmp, zb, KW, tmpW, outW, J, False)
+        _rk4(rhs, jac, t, m, z, W, p, modes, K, tmp, zb, KW, tmpW, outW, J, False, True)
         _event_values(contact, t + m, zb, p, modes, cout, cgrad, g)
         gm = g[j]
         a, ga, b, gb, side = illinois(a, ga, b, gb, side, m, gm)
@@ -508,8 +537,12 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
     if not (known[0] != 0.0 and known[1] == t):
         _event_values(contact, ts, z, p, modes, cout0, cgrad0, g0)
     known[0] = 0.0
+    ending = False  # f[6], f[7]: the contact values at ts (the end of the last switch)
     while True:
-        if events > 0 or part:
+        if ending:
+            _event_values_of(f[6], f[7], modes, cout0, cgrad0, g0)
+            ending = False
+        elif events > 0 or part:
             _event_values(contact, ts, z, p, modes, cout0, cgrad0, g0)
         if halved == 0:
             h_whole = h
@@ -599,8 +632,9 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
             g_end = g1[first]
             j = first
             b = _locate(rhs, jac, contact, ts, z, W, p, modes, h, j, 0.0, g0[j], h, g_end, when, ws)
+            done = False  # z1: the sub-step of b, without tangents
             for _ in range(nc):
-                _rk4(rhs, jac, ts, b, z, W, p, modes, K, tmp, z1, KW, tmpW, W1, J, False)
+                _rk4(rhs, jac, ts, b, z, W, p, modes, K, tmp, z1, KW, tmpW, W1, J, False, True)
                 _event_values(contact, ts + b, z1, p, modes, cout1, cgrad1, g1)
                 other = -1
                 for i in range(nc):
@@ -608,13 +642,16 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
                         other = i
                         break
                 if other < 0:
+                    done = True
                     break
                 j = other
                 b = _locate(rhs, jac, contact, ts, z, W, p, modes, b, j, 0.0, g0[j], b, g1[j], 0.5 * b, ws)
-            _rk4(rhs, jac, ts, b, z, W, p, modes, K, tmp, z1, KW, tmpW, W1, J, tangent)
+            if tangent or not done:
+                _rk4(rhs, jac, ts, b, z, W, p, modes, K, tmp, z1, KW, tmpW, W1, J, tangent, True)
             _accept(z, z1, W, W1, tangent)
             ts = ts + b
             code = _do_switch(rhs, contact, ts, z, W, p, modes, j, ws, rec, tangent, chatter)
+            ending = code == 1
         if code < 0:
             return code
         events += 1

@@ -54,32 +54,48 @@ def _mode_forces(t, z, p, modes, F, G, out):
         cx = (p[C1], p[C3])
         inv2 = 1.0 / p[M2]
         b2 = p[C2X] * z[8] + p[K2X] * z[2]
-        # d vr_j/dt = (F_j - B_j)/m_j + (F1 + F3 + B2)/m2 - dv/dt = 0, B = c dx + k x
-        r = np.empty(2)
-        dr = np.zeros((2, 12))
-        for j in range(2):
-            r[j] = dv + (cx[j] * z[_PAD_DX[j]] + kx[j] * z[_PAD_X[j]]) / m[j] - b2 * inv2
-            dr[j, _PAD_X[j]] += kx[j] / m[j]
-            dr[j, _PAD_DX[j]] += cx[j] / m[j]
-            dr[j, 2] -= p[K2X] * inv2
-            dr[j, 8] -= p[C2X] * inv2
+        # d vr_j/dt = (F_j - B_j)/m_j + (F1 + F3 + B2)/m2 - dv/dt = 0, B = c dx + k x; r_j
+        # and its gradient (row j of dr: k_j/m_j, c_j/m_j at the pad's x, dx, -k2x/m2,
+        # -c2x/m2 at the disc's, 0 elsewhere: _stick_gradient) without allocating
+        r0 = dv + (cx[0] * z[_PAD_DX[0]] + kx[0] * z[_PAD_X[0]]) / m[0] - b2 * inv2
+        r1 = dv + (cx[1] * z[_PAD_DX[1]] + kx[1] * z[_PAD_X[1]]) / m[1] - b2 * inv2
+        d2, c2 = 0.0 - p[K2X] * inv2, 0.0 - p[C2X] * inv2
+        k0, c0, k1, c1 = 0.0 + kx[0] / m[0], 0.0 + cx[0] / m[0], 0.0 + kx[1] / m[1], 0.0 + cx[1] / m[1]
         if stick0 and stick1:
             a, b, d = 1.0 / m[0] + inv2, inv2, 1.0 / m[1] + inv2
             det = a * d - b * b
-            F[0] = (d * r[0] - b * r[1]) / det
-            F[1] = (a * r[1] - b * r[0]) / det
+            F[0] = (d * r0 - b * r1) / det
+            F[1] = (a * r1 - b * r0) / det
             for i in range(12):
-                G[0, i] = (d * dr[0, i] - b * dr[1, i]) / det
-                G[1, i] = (a * dr[1, i] - b * dr[0, i]) / det
+                dr0 = _stick_gradient(i, _PAD_X[0], _PAD_DX[0], k0, c0, d2, c2)
+                dr1 = _stick_gradient(i, _PAD_X[1], _PAD_DX[1], k1, c1, d2, c2)
+                G[0, i] = (d * dr0 - b * dr1) / det
+                G[1, i] = (a * dr1 - b * dr0) / det
         else:
             j = 0 if stick0 else 1
             o = 1 - j
             a = 1.0 / m[j] + inv2
-            F[j] = (r[j] - F[o] * inv2) / a
+            F[j] = ((r0 if j == 0 else r1) - F[o] * inv2) / a
             for i in range(12):
-                G[j, i] = (dr[j, i] - G[o, i] * inv2) / a
+                drj = _stick_gradient(i, _PAD_X[j], _PAD_DX[j], k0 if j == 0 else k1, c0 if j == 0 else c1, d2, c2)
+                G[j, i] = (drj - G[o, i] * inv2) / a
     out[0, 1], out[1, 1] = F[0], F[1]
     return normal[0], normal[1]
+
+
+@nb.njit(cache=True, inline="always")
+def _stick_gradient(i, x, dx, k, c, k2, c2):
+    """Entry i of the gradient of a pad's d vr/dt without its force (:func:`_mode_forces`):
+    k at the pad's x, c at its dx, k2 and c2 at the disc's x and dx (index 2, 8), else 0."""
+    if i == x:
+        return k
+    if i == dx:
+        return c
+    if i == 2:
+        return k2
+    if i == 8:
+        return c2
+    return 0.0
 
 
 @nb.njit(cache=True, inline="always")
@@ -173,9 +189,10 @@ def brake_mode_jacobian(t, z, p, modes, J):
 
 @contact_kernel
 def brake_contact(t, z, p, modes, out, grad):
-    F = np.zeros(2)
     grad[:, :, :] = 0.0
-    _mode_forces(t, z, p, modes, F, grad[:, 1, :], out)  # the force gradients straight into their place
+    # the forces and their gradients straight into their place (column 1 of out, row 1 of
+    # grad): nothing allocated (this runs a few dozen times per located switch)
+    _mode_forces(t, z, p, modes, out[:, 1], grad[:, 1, :], out)
     for j in range(2):
         ia = 1 if j == 0 else 3
         k = p[K12] if j == 0 else p[K23]
