@@ -119,17 +119,9 @@ def brake_options(command):
     """Decorate a click command with the options that choose the brake's parameters:
     ``--pressure --speed --preset --set --config`` (arguments ``pressure, speed, preset,
     sets, config``)."""
-    options = [
-        click.option("--pressure", "-p", default=None, help=PRESSURE_HELP),
-        click.option("--speed", "-v", default=None, help=SPEED_HELP),
-        click.option("--preset", default=None, help="brake parameter preset: table1 (the paper's Table 1, 4000 N, "
-                     "40 km/h); table2, table3: the same values, the base of its pad and disc stiffness studies "
-                     "[default: table1]"),
-        click.option("--set", "sets", multiple=True, metavar="SYMBOL=VALUE", help=SET_HELP),
-        click.option("--config", type=click.Path(path_type=Path), default=None,
-                     help="TOML file with run settings and a [parameters] table"),
-    ]  # fmt: skip
-    return _decorated(command, options)
+    return _decorated(command, _parameter_option_list(
+        PRESSURE_HELP, SPEED_HELP, "brake parameter preset: table1 (the paper's Table 1, 4000 N, 40 km/h); table2, "
+        "table3: the same values, the base of its pad and disc stiffness studies [default: table1]"))  # fmt: skip
 
 
 def parameter_options(command):
@@ -137,18 +129,22 @@ def parameter_options(command):
     ``--pressure --speed --preset --set --config`` (arguments ``pressure, speed, preset,
     sets, config``; resolve them with :func:`system_values`), in the words of any system
     (:func:`brake_options` has the brake's)."""
-    options = [
-        click.option("--pressure", "-p", default=None,
-                     help="the system's quantity pressure (the brake's force p on each pad; N unless a unit is given)"),
-        click.option("--speed", "-v", default=None,
-                     help="the system's sliding speed (the brake's braking speed v, km/h unless a unit is given)"),
-        click.option("--preset", default=None, help="parameter preset of the system (the brake's: table1, table2, "
-                     "table3)"),
+    return _decorated(command, _parameter_option_list(
+        "the system's quantity pressure (the brake's force p on each pad; N unless a unit is given)",
+        "the system's sliding speed (the brake's braking speed v, km/h unless a unit is given)",
+        "parameter preset of the system (the brake's: table1, table2, table3)"))  # fmt: skip
+
+
+def _parameter_option_list(pressure: str, speed: str, preset: str) -> list:
+    """``--pressure --speed --preset --set --config`` with the given help texts."""
+    return [
+        click.option("--pressure", "-p", default=None, help=pressure),
+        click.option("--speed", "-v", default=None, help=speed),
+        click.option("--preset", default=None, help=preset),
         click.option("--set", "sets", multiple=True, metavar="SYMBOL=VALUE", help=SET_HELP),
         click.option("--config", type=click.Path(path_type=Path), default=None,
                      help="TOML file with run settings and a [parameters] table"),
-    ]  # fmt: skip
-    return _decorated(command, options)
+    ]
 
 
 def executor_options(command):
