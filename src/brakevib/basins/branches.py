@@ -29,43 +29,6 @@ NO_HOPF = math.nan
 """``hopf_value`` of a branches Dataset whose range holds no Hopf point."""
 
 
-def cycle_flows(problem, treatment: str = "auto"):
-    """The flows the cycles of ``problem``'s system are continued on (by ``brakevib
-    continuation`` too): (smooth flow, event-driven flow or None). A system with friction contacts and a
-    law with its jump at vr = 0 (every treatment but tanh) follows its smooth cycles with
-    every contact held sliding (:class:`~brakevib.periodic.SlidingFlow`: past grazing they
-    are virtual, so grazing can be located) and its stick-slip cycles event-driven; any
-    other system its smooth flow only."""
-    from ..periodic import EventFlow, SlidingFlow, SmoothFlow
-
-    system = problem.system
-    if system.contacts is not None and treatment != "tanh":
-        return SlidingFlow(system), EventFlow(system.contacts, rtol=1e-10, atol=1e-13)
-    if system.contacts is not None:
-        return SmoothFlow(system, max_evaluations=60_000), None
-    return SmoothFlow(system), None
-
-
-def continuation_settings(hopf: float, low: float, high: float, max_points: int = 60, step: float = 0.05):
-    """The :class:`~brakevib.periodic.ContinuationSettings` of a branch from the Hopf point
-    ``hopf`` kept in [low, high], as ``brakevib continuation`` takes them: the parameter's
-    scale 5 % of the Hopf value (the default at zero), so that a branch reaches grazing in
-    tens of points."""
-    from ..periodic import ContinuationSettings
-
-    return ContinuationSettings(step=step, max_step=max(step, 0.5), max_points=max_points, bounds=(low, high),
-                                parameter_scale=0.05 * abs(hopf) or None)  # fmt: skip
-
-
-def hopf_point(problem, name: str, low: float, high: float):
-    """Steady sliding's onset along ``name`` in [low, high] (user units): the
-    :class:`~brakevib.stability.onset.Onset` of :func:`~brakevib.stability.critical_value`
-    (its ``critical_value`` None, or ``kind`` not ``hopf``, where there is no Hopf point)."""
-    from ..stability import critical_value
-
-    return critical_value(problem, name, low, high)
-
-
 def cycle_branch(problem, name: str, hopf: float, low: float, high: float, *, coordinate: str | None = None,
                  treatment: str = "auto", through_grazing: bool = True, max_points: int = 60,
                  progress: Callable[[float], None] | None = None):  # fmt: skip
@@ -73,6 +36,8 @@ def cycle_branch(problem, name: str, hopf: float, low: float, high: float, *, co
     ``name``, kept in [low, high], and (``through_grazing``, a friction law with a jump)
     on through grazing along the stick-slip branch, as ``brakevib continuation``."""
     from ..periodic import continue_from_hopf, continue_through_grazing, family_of
+
+    from ..periodic.continuation import continuation_settings, cycle_flows
 
     smooth, event = cycle_flows(problem, treatment)
     settings = continuation_settings(hopf, low, high, max_points)
@@ -104,7 +69,9 @@ def branches(problem, name: str, low: float, high: float, *, coordinate: str | N
     if not low < high:
         raise ParameterError(f"range of {name} = {low!r}:{high!r}: expected low < high")
     steady = steady_branch(problem, name, np.linspace(low, high, steady_points), coordinate=coordinate)
-    onset = hopf_point(problem, name, low, high)
+    from ..stability import critical_value
+
+    onset = critical_value(problem, name, low, high)
     attrs = {"system": system.name, "parameter": name, "coordinate": coordinate, "hopf_value": NO_HOPF,
              "hopf_nature": "", "range": [float(low), float(high)]}  # fmt: skip
     if onset.critical_value is None or onset.kind != "hopf":

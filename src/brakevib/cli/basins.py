@@ -228,7 +228,7 @@ def _plot(ds, path, system, given, varied, sampler, settings, branches) -> dict:
 
     from ..basins import branches as B
     from ..plots.basins import fractions_figure, image_figure, image_states, shown
-    from ..stability import StabilityProblem
+    from ..stability import StabilityProblem, critical_value
 
     problem = StabilityProblem(system, given.values, **given.options)
     if sampler.grid:
@@ -246,7 +246,7 @@ def _plot(ds, path, system, given, varied, sampler, settings, branches) -> dict:
         low, high = float(values.min()), float(values.max())
         pad = 0.5 * (high - low) or 0.05 * abs(low) or 0.05
         low, high = _within_span(varied[0], low - pad, high + pad)
-        onset = B.hopf_point(problem, name, low, high)
+        onset = critical_value(problem, name, low, high)
         info["hopf_value"] = onset.critical_value if onset.kind == "hopf" else None
         if info["hopf_value"] is not None or branches:
             start = time.perf_counter()

@@ -207,7 +207,7 @@ def continuation(pressure, speed, preset, sets, config, system_name, friction_la
     against one parameter, with folds, period doublings and torus points, and (friction
     with its jump at vr = 0: every treatment but tanh) on through grazing along the
     stick-slip branch."""
-    from ..basins.branches import continuation_settings, cycle_flows
+    from ..periodic.continuation import continuation_settings, cycle_flows
     from ..periodic import continue_from_hopf, family_of, steady_branch
     from ..results import save
     from ..stability import critical_value

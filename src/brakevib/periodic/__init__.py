@@ -16,7 +16,8 @@ from .._lazy import lazy_exports
 
 __getattr__, __dir__ = lazy_exports(globals(), {
     ".continuation": ("Branch", "ContinuationSettings", "Family", "SpecialPoint", "continue_cycle",
-                      "continue_from_hopf", "continue_through_grazing", "family_of", "steady_branch"),
+                      "continue_from_hopf", "continue_through_grazing", "continuation_settings", "cycle_flows", "family_of",
+                      "steady_branch"),
     ".floquet": ("counts", "exponents", "is_stable", "multipliers"),
     ".shooting": ("ConvergenceError", "EventFlow", "PeriodicOrbit", "SlidingFlow", "SmoothFlow",
                   "guess_from_mode", "guess_from_simulation", "orbit_from", "shoot"),
@@ -24,7 +25,7 @@ __getattr__, __dir__ = lazy_exports(globals(), {
 
 __all__ = [
     "Branch", "ContinuationSettings", "ConvergenceError", "EventFlow", "Family", "PeriodicOrbit", "SlidingFlow",
-    "SmoothFlow", "SpecialPoint", "continue_cycle", "continue_from_hopf", "continue_through_grazing", "counts",
-    "exponents", "family_of",
+    "SmoothFlow", "SpecialPoint", "continue_cycle", "continue_from_hopf", "continue_through_grazing",
+    "continuation_settings", "counts", "cycle_flows", "exponents", "family_of",
     "guess_from_mode", "guess_from_simulation", "is_stable", "multipliers", "orbit_from", "shoot", "steady_branch",
 ]  # fmt: skip

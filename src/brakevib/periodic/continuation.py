@@ -52,8 +52,8 @@ import xarray as xr
 from .._version import __version__
 from ..errors import BrakevibError, DivergenceError, ParameterError
 from . import floquet
-from .shooting import (Flow, PeriodicOrbit, SmoothFlow, least_stable_pair, orbit_from, refined_extreme,
-                       state_scale)  # fmt: skip
+from .shooting import (EventFlow, Flow, PeriodicOrbit, SlidingFlow, SmoothFlow, least_stable_pair, orbit_from,
+                       refined_extreme, state_scale)  # fmt: skip
 
 SPECIAL_TYPES = ("hopf", "fold", "period-doubling", "torus", "grazing")
 POINT_KINDS = ("smooth", "stick-slip")
@@ -742,3 +742,27 @@ def steady_branch(problem, name: str, values: np.ndarray, *, fixed: Mapping[str,
          "steady_stable": ("steady_point", (growth < 0).astype(np.int8), {"long_name": "steady sliding stable (1)"})},
         coords={"steady_value": ("steady_point", np.asarray(values, float), {"units": problem.unit(name), "long_name": name})},
     )  # fmt: skip
+
+
+def cycle_flows(problem, treatment: str = "auto"):
+    """The flows the cycles of ``problem``'s system are continued on (by ``brakevib
+    continuation`` too): (smooth flow, event-driven flow or None). A system with friction contacts and a
+    law with its jump at vr = 0 (every treatment but tanh) follows its smooth cycles with
+    every contact held sliding (:class:`~brakevib.periodic.SlidingFlow`: past grazing they
+    are virtual, so grazing can be located) and its stick-slip cycles event-driven; any
+    other system its smooth flow only."""
+    system = problem.system
+    if system.contacts is not None and treatment != "tanh":
+        return SlidingFlow(system), EventFlow(system.contacts, rtol=1e-10, atol=1e-13)
+    if system.contacts is not None:
+        return SmoothFlow(system, max_evaluations=60_000), None
+    return SmoothFlow(system), None
+
+
+def continuation_settings(hopf: float, low: float, high: float, max_points: int = 60, step: float = 0.05):
+    """The :class:`~brakevib.periodic.ContinuationSettings` of a branch from the Hopf point
+    ``hopf`` kept in [low, high], as ``brakevib continuation`` takes them: the parameter's
+    scale 5 % of the Hopf value (the default at zero), so that a branch reaches grazing in
+    tens of points."""
+    return ContinuationSettings(step=step, max_step=max(step, 0.5), max_points=max_points, bounds=(low, high),
+                                parameter_scale=0.05 * abs(hopf) or None)  # fmt: skip
