@@ -66,7 +66,7 @@ from ..model.brake.stick import mode_rhs as _brake_mode_rhs
 from ..model.brake.stick import modes_hold as _brake_modes_hold
 from ..model.contacts import STICK, ContactType, ModeJacobianType, ModeRhsType
 from ..model.friction import SGN
-from ..model.system import LANES, JacobianType, RhsType, compiled_on_first_use
+from ..model.system import LANES, NO_REFCOUNT, JacobianType, RhsType, compiled_on_first_use
 
 
 def _inlined_sources(namespace: dict, own: str = __file__) -> list[Path]:
@@ -783,7 +783,7 @@ def generic_ensemble(rhs, jac, Z, Zp, P, config, fconfig, normal, weights, obs, 
             _store(Zn, 0, Zp, b)
 
 
-@nb.njit(inline="always")
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _lane_switching_step(rhs, jac, contact, src, dst, row, P, M, b, j, t, dt, V, ws, rec, chatter, start, hermite, H,
                          lane, B):  # fmt: skip
     """Lane ``j``'s switching step (:func:`brakevib.integrate._switching_kernel.switching_step`)
@@ -793,7 +793,8 @@ def _lane_switching_step(rhs, jac, contact, src, dst, row, P, M, b, j, t, dt, V,
     lanes); with ``hermite``, dz/dt at both ends into ``H``.
     ``lane``: work arrays (parameters, modes, state, dz/dt); ``B[block, :, lane]``: its
     kinks of the right-hand side in t (:func:`~brakevib.integrate._switching_kernel.kinked_step`).
-    Returns the step's code."""
+    Returns the step's code. A call, not inlined, without reference counting (the views
+    of the lane's rows it takes cost atomic increments in a kernel that counts)."""
     par, modes, y, f = lane
     n = y.size
     for i in range(par.size):
@@ -817,6 +818,16 @@ def _lane_switching_step(rhs, jac, contact, src, dst, row, P, M, b, j, t, dt, V,
         for i in range(n):
             H[(2 * n + i) * L + j] = f[i]
     return code
+
+
+@nb.njit(inline="always")
+def _lane_kink_near(B, b, j, t, dt):
+    """:func:`~brakevib.integrate._switching_kernel.kink_near` of lane ``j``'s kinks
+    ``B[b, :, j]``, read in place (a view costs reference counts, every lane, every step)."""
+    for i in range(B.shape[1]):
+        if _switching.near_kink(B[b, i, j], t, dt):
+            return True
+    return False
 
 
 _CONTACT_SIGNATURE = types.void(ModeRhsType, ModeJacobianType, ContactType, types.int64[:, :, ::1],
@@ -850,7 +861,9 @@ def contact_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, fconfig, normal,
     rec = (np.empty(0), np.empty((0, 0), dtype=np.int64), np.empty((0, 0)), np.zeros(1, dtype=np.int64))
     chatter = np.zeros((L, 3))
     start = (np.zeros((L, nc, 3)), np.zeros((L, nc, 3, n)), np.zeros((L, nc)), np.zeros((L, 2)))
+    known = start[3]
     f0 = np.empty(n)
+    lane = (par, modes, y, f0)  # the lane's work arrays (_lane_switching_step)
     obs_unit = _unit_rows(obs)
     hermite = mode == POINCARE and config[C_HERMITE] != 0
     H = np.empty(3 * n * L)
@@ -877,7 +890,7 @@ def contact_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, fconfig, normal,
                     for i in range(n):
                         H[i * L + j] = Zs[i * L + j]
                 code = _lane_switching_step(rhs, jac, contact, Zs, Zs, 0, P, M, b, j, t, dt, V, ws, rec, chatter, start,
-                                            hermite, H, (par, modes, y, f0), B)  # fmt: skip
+                                            hermite, H, lane, B)  # fmt: skip
                 if tangent:
                     for i in range(n):
                         Zn[i * L + j] = V[i, 0]
@@ -941,7 +954,7 @@ def _held_step(t, h, z, p, modes, K, tmp, out):
     return _brake_modes_hold(t + h, out, p, modes)
 
 
-@nb.njit(inline="always")
+@nb.njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _lane_held_step(S, W, Pl, M, b, j, t, dt, hermite, H, work):
     """Lane ``j``'s step when a pad sticks: :func:`_held_step` from its start in ``S``
     (parameters ``Pl[j]``, modes ``M[b, :, j]``), into rows R_Z of ``W`` where no event
@@ -992,7 +1005,9 @@ def brake_switching_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, fconfig,
     rec = (np.empty(0), np.empty((0, 0), dtype=np.int64), np.empty((0, 0)), np.zeros(1, dtype=np.int64))
     chatter = np.zeros((L, 3))
     start = (np.zeros((L, nc, 3)), np.zeros((L, nc, 3, n)), np.zeros((L, nc)), np.zeros((L, 2)))
+    known = start[3]
     f0 = np.empty(n)
+    lane = (par, modes, y, f0)  # the lane's work arrays (_lane_switching_step)
     obs_unit = _unit_rows(obs)
     hermite = mode == POINCARE and config[C_HERMITE] != 0
     H = np.empty(3 * n * L)
@@ -1022,11 +1037,11 @@ def brake_switching_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, fconfig,
             _slid_with_sgn(W, S, M, b, t, dt, kept)
             redo = 0
             for j in range(L):
-                near = _switching.kink_near(B[b, :, j], t, dt)  # split at its kink: the switching step
+                near = _lane_kink_near(B, b, j, t, dt)  # split at its kink: the switching step
                 kept[j] = (kept[j] and not near) or status[b * L + j] >= 0
                 redo += 0 if kept[j] else 1
                 if kept[j]:
-                    start[3][j, 0] = 0.0
+                    known[j, 0] = 0.0
             if hermite:  # dz/dt at the end for the lanes kept (the others' below)
                 for q in range(n * L):
                     W[R_T * L + q] = W[R_Z * L + q]
@@ -1037,13 +1052,12 @@ def brake_switching_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, fconfig,
                 for j in range(L):
                     if kept[j]:
                         continue
-                    if (M[b, 0, j] == STICK or M[b, 1, j] == STICK) and not _switching.kink_near(
-                            B[b, :, j], t, dt) and _lane_held_step(S, W, Pl, M, b, j, t, dt,
-                                                                                          hermite, H, held):
-                        start[3][j, 0] = 0.0
+                    if (M[b, 0, j] == STICK or M[b, 1, j] == STICK) and not _lane_kink_near(
+                            B, b, j, t, dt) and _lane_held_step(S, W, Pl, M, b, j, t, dt, hermite, H, held):
+                        known[j, 0] = 0.0
                         continue
                     code = _lane_switching_step(rhs, jac, contact, S, W, R_Z, P, M, b, j, t, dt, V, ws, rec, chatter,
-                                                start, hermite, H, (par, modes, y, f0), B)  # fmt: skip
+                                                start, hermite, H, lane, B)  # fmt: skip
                     if code < 0:
                         status[b * L + j] = step + 1
                 rec[3][0] = 0
@@ -1052,7 +1066,7 @@ def brake_switching_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, fconfig,
         _store(W, R_Z, Z, b)
 
 
-@nb.njit(inline="always")
+@nb.njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _lane_held_tangent_step(rhs, jac, S, SV, W, Pl, M, b, j, t, dt, hermite, H, work):
     """:func:`_lane_held_step` with the lane's tangent vector (its start in ``SV``, into
     rows R_V of ``W``): the first trial of the switching step
@@ -1107,7 +1121,9 @@ def brake_switching_tangent_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, 
     rec = (np.empty(0), np.empty((0, 0), dtype=np.int64), np.empty((0, 0)), np.zeros(1, dtype=np.int64))
     chatter = np.zeros((L, 3))
     start = (np.zeros((L, nc, 3)), np.zeros((L, nc, 3, n)), np.zeros((L, nc)), np.zeros((L, 2)))
+    known = start[3]
     f0 = np.empty(n)
+    lane = (par, modes, y, f0)  # the lane's work arrays (_lane_switching_step)
     obs_unit = _unit_rows(obs)
     hermite = mode == POINCARE and config[C_HERMITE] != 0
     H = np.empty(3 * n * L)
@@ -1141,11 +1157,11 @@ def brake_switching_tangent_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, 
             _slid_with_sgn(W, S, M, b, t, dt, kept)
             redo = 0
             for j in range(L):
-                near = _switching.kink_near(B[b, :, j], t, dt)  # split at its kink: the switching step
+                near = _lane_kink_near(B, b, j, t, dt)  # split at its kink: the switching step
                 kept[j] = kept[j] and not near and status[b * L + j] < 0
                 redo += 0 if kept[j] else 1
                 if kept[j]:
-                    start[3][j, 0] = 0.0
+                    known[j, 0] = 0.0
             if hermite:
                 for q in range(n * L):
                     W[R_T * L + q] = W[R_Z * L + q]
@@ -1161,15 +1177,15 @@ def brake_switching_tangent_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, 
                             W[(R_Z + i) * L + j] = S[i * L + j]
                             W[(R_V + i) * L + j] = SV[i * L + j]
                         continue
-                    if (M[b, 0, j] == STICK or M[b, 1, j] == STICK) and not _switching.kink_near(
-                            B[b, :, j], t, dt) and _lane_held_tangent_step(
+                    if (M[b, 0, j] == STICK or M[b, 1, j] == STICK) and not _lane_kink_near(
+                            B, b, j, t, dt) and _lane_held_tangent_step(
                             rhs, jac, S, SV, W, Pl, M, b, j, t, dt, hermite, H, held):  # fmt: skip
-                        start[3][j, 0] = 0.0
+                        known[j, 0] = 0.0
                         continue
                     for i in range(n):
                         V[i, 0] = SV[i * L + j]
                     code = _lane_switching_step(rhs, jac, contact, S, W, R_Z, P, M, b, j, t, dt, V, ws, rec, chatter,
-                                                start, hermite, H, (par, modes, y, f0), B)  # fmt: skip
+                                                start, hermite, H, lane, B)  # fmt: skip
                     for i in range(n):
                         W[(R_V + i) * L + j] = V[i, 0]
                     if code < 0:

@@ -31,7 +31,7 @@ import numpy as np
 from numba import types
 
 from ..model.contacts import SLIP_NEGATIVE, SLIP_POSITIVE, STICK, ContactType, ModeJacobianType, ModeRhsType
-from ..model.system import RhsType, compiled_on_first_use
+from ..model.system import NO_REFCOUNT, RhsType, compiled_on_first_use
 from ._event_kernel import illinois
 from .event import HOLD_MARGIN, MAX_CHATTER, SIMULTANEOUS
 
@@ -80,7 +80,7 @@ def start_values(n, nc):
 # -- one RK4 sub-step ----------------------------------------------------------------------
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _rk4(rhs, jac, t, h, z, W, p, modes, K, tmp, out, KW, tmpW, outW, J, tangent, fresh=False):
     """``out`` = one RK4 step of length ``h`` from ``z`` at ``t`` in ``modes``
     (``integrate.rk4.rk4_step``'s arithmetic; ``K[0]`` keeps dz/dt at the start); with
@@ -130,7 +130,7 @@ def _rk4(rhs, jac, t, h, z, W, p, modes, K, tmp, out, KW, tmpW, outW, J, tangent
 # -- event functions and the switch rules of integrate.event ---------------------------------
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _event_values(contact, t, z, p, modes, cout, cgrad, g):
     """g_j: s vr while sliding in direction s, mu_s N - |F| while sticking."""
     contact(t, z, p, modes, cout, cgrad)
@@ -141,7 +141,7 @@ def _event_values(contact, t, z, p, modes, cout, cgrad, g):
             g[j] = modes[j] * cout[j, 0]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _event_values_of(cout_in, cgrad_in, modes, cout, cgrad, g):
     """:func:`_event_values` from contact values already computed (``cout_in``,
     ``cgrad_in``, at the same state and modes): copied, g from them the same way."""
@@ -156,7 +156,7 @@ def _event_values_of(cout_in, cgrad_in, modes, cout, cgrad, g):
             g[j] = modes[j] * cout[j, 0]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _event_rate(cout, cgrad, modes, j, f):
     """dg_j/dt = grad g_j . f (``saltation.event_normal`` . f)."""
     s = 0.0
@@ -170,12 +170,12 @@ def _event_rate(cout, cgrad, modes, j, f):
     return s
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _holds(force, bound):
     return force == 0.0 or abs(force) < bound * (1 - HOLD_MARGIN)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _settle(contact, t, z, p, modes, cout, cgrad, keep=-1, known=False):
     """``event.settle_modes`` in place (contact ``keep`` stays stuck); False where no
     consistent modes exist. ``known``: ``cout``, ``cgrad`` already hold the contact values
@@ -197,7 +197,7 @@ def _settle(contact, t, z, p, modes, cout, cgrad, keep=-1, known=False):
     return False
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _switch(contact, t, z, p, modes, new, j, cout, cgrad):
     """``event.switch_modes``: ``new`` = the modes after contact ``j``'s event; returns
     the kind's code (KIND_NONE: ``new`` = ``modes``), or -1 where no consistent modes exist.
@@ -223,14 +223,14 @@ def _switch(contact, t, z, p, modes, new, j, cout, cgrad):
     return KIND_REVERSAL if _settle(contact, t, z, p, new, cout, cgrad) else -1
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _kind(before, after):
     if after == STICK:
         return KIND_STICK
     return KIND_SLIP if before == STICK else KIND_REVERSAL
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _arriving(rhs, contact, t, z, p, modes, j, cout, cgrad, dz, queue):
     """``event._arriving``: the sliding contacts other than ``j`` that reach vr = 0 within
     SIMULTANEOUS of ``t``, into ``queue``; returns how many."""
@@ -252,7 +252,7 @@ def _arriving(rhs, contact, t, z, p, modes, j, cout, cgrad, dz, queue):
     return count
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _crossed(contact, t, z, p, modes, started, cout, cgrad):
     """``event._crossed``: a sliding contact not ``started`` at or past vr = 0, or -1."""
     contact(t, z, p, modes, cout, cgrad)
@@ -262,7 +262,7 @@ def _crossed(contact, t, z, p, modes, started, cout, cgrad):
     return -1
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _jump(rhs, contact, t, z, W, p, before, after, j, cout, cgrad, fa, fb):
     """W <- S W, S the saltation matrix of contact ``j``'s event ``before`` -> ``after``
     at ``z`` (``saltation.saltation_matrix``)."""
@@ -286,7 +286,7 @@ def _jump(rhs, contact, t, z, W, p, before, after, j, cout, cgrad, fa, fb):
             W[i, c] += (fb[i] - fa[i]) * dot
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _record(rec, t, j, kind, before, after, z):
     """Transition ``j`` of ``kind`` at ``t`` into the buffers ``rec`` = (times, ints,
     states, count) while they have room; the count always goes up."""
@@ -305,7 +305,7 @@ def _record(rec, t, j, kind, before, after, z):
     count[0] = c + 1
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _chatters(t, chatter):
     """Count a switch at ``t`` in ``chatter`` (see :func:`switching_step`): True where more
     than MAX_CHATTER came in a row without time advancing (Zeno)."""
@@ -316,7 +316,7 @@ def _chatters(t, chatter):
     return False
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _project_on_stick(contact, t, z, p, modes, j, cout, cgrad, known=False):
     """``event._project_on_stick`` in place: ``z`` put back on contact ``j``'s vr = 0
     (``known``: ``cout``, ``cgrad`` already hold the contact values at ``z`` in ``modes``)."""
@@ -331,7 +331,7 @@ def _project_on_stick(contact, t, z, p, modes, j, cout, cgrad, known=False):
         z[i] = z[i] - vr * cgrad[j, 0, i] / gg
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _do_switch(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
     """The switches at ``t`` starting with contact ``j`` (the loop of
     ``event.integrate_events``): modes, projection, saltation, records. Returns 0, 1
@@ -392,7 +392,7 @@ def _do_switch(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
     return 0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _turn_back(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
     """``event._turned_back``: sliding contact ``j``, set off from vr = 0, turned back to it
     at once: it sticks (projected onto vr = 0, tangents jumped, recorded) and the other
@@ -430,7 +430,7 @@ def _turn_back(rhs, contact, t, z, W, p, modes, j, ws, rec, tangent, chatter):
     return 0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _locate(rhs, jac, contact, t, z, W, p, modes, h, j, a, ga, b, gb, guess, ws):
     """The time after ``t`` at which contact ``j``'s event function, along RK4 sub-steps
     from ``z``, reaches <= 0 (Illinois between ``a`` (g > 0) and ``b`` (g <= 0), first
@@ -455,7 +455,7 @@ def _locate(rhs, jac, contact, t, z, W, p, modes, h, j, a, ga, b, gb, guess, ws)
     return b
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _hermite_guess(g0, g1, d0, d1, h):
     """The first root in (0, h) of the cubic Hermite interpolant with values g0 > 0,
     g1 <= 0 and derivatives d0, d1 at the ends (bisection on the cubic), as a time."""
@@ -472,7 +472,7 @@ def _hermite_guess(g0, g1, d0, d1, h):
     return b * h
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _at_rounding(g, z):
     """Whether event value ``g`` is zero to the rounding of the state ``z`` (within
     ROUNDING_WIDTH eps max |z_i|)."""
@@ -482,7 +482,7 @@ def _at_rounding(g, z):
     return abs(g) <= ROUNDING_WIDTH * np.finfo(np.float64).eps * top
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _turned_at_once(cout0, cgrad0, cout1, cgrad1, g0, g1, modes, f0, f1):
     """The first sliding contact at or past vr = 0 at both ends of a sub-step (g <= 0 at
     its start, < 0 at its end) that never left: it heads on past vr = 0 at the start
@@ -506,7 +506,7 @@ def _accept(z, z1, W, W1, tangent):
                 W[i, c] = W1[i, c]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, start):
     """Advance ``z`` (and the columns of ``W``) in place by one RK4 step of ``dt`` from
     ``t``, switching the contact ``modes`` where their event functions cross zero inside
@@ -664,18 +664,30 @@ def switching_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, s
 
 
 @nb.njit(cache=True, inline="always")
+def kink_width(k):
+    """Half the width of the part of a step around the kink at ``k`` (:data:`KINK_WIDTH`)."""
+    return KINK_WIDTH * np.finfo(np.float64).eps * max(abs(k), 1.0)
+
+
+@nb.njit(cache=True, inline="always")
+def near_kink(k, t, dt):
+    """Whether the kink at ``k`` lies in the step from ``t`` by ``dt`` or within its
+    rounding width of it (:func:`kinked_step` splits the step)."""
+    width = kink_width(k)
+    return t - width < k < t + dt + width
+
+
+@nb.njit(cache=True, inline="always")
 def kink_near(kinks, t, dt):
-    """Whether a kink of the right-hand side in t (an entry of ``kinks``) lies in the step
-    from ``t`` by ``dt`` or within its rounding width of it (:func:`kinked_step` splits it)."""
+    """Whether a kink of the right-hand side in t (an entry of ``kinks``) is near the step
+    from ``t`` by ``dt`` (:func:`near_kink`)."""
     for i in range(kinks.size):
-        k = kinks[i]
-        width = KINK_WIDTH * np.finfo(np.float64).eps * max(abs(k), 1.0)
-        if t - width < k < t + dt + width:
+        if near_kink(kinks[i], t, dt):
             return True
     return False
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def kinked_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, start, kinks):
     """:func:`switching_step` from ``t`` by ``dt``, where a kink t_k of the right-hand side
     in t (``kinks``: sorted times, the end of a braking stop) lies in the step taken in
@@ -691,7 +703,7 @@ def kinked_step(rhs, jac, contact, t, dt, z, W, p, modes, ws, rec, chatter, star
     events = 0
     for i in range(kinks.size):
         k = kinks[i]
-        width = KINK_WIDTH * np.finfo(np.float64).eps * max(abs(k), 1.0)
+        width = kink_width(k)
         if not (t - width < k < t_end + width):
             continue
         for cut in (k - width, k + width):
@@ -716,7 +728,7 @@ _SEGMENT_SIGNATURE = types.int64(
 )  # fmt: skip
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def orthonormalise(W, logs):
     """Modified Gram-Schmidt (two passes) on the columns of ``W`` in place, log of each
     diagonal entry of R added to ``logs``; a zero column (a direction a stick forgot)
@@ -767,7 +779,7 @@ def rk4_modes(rhs, t, h, z, p, modes, K, tmp, out):
         out[i] = z[i] + sixth * (K[0, i] + 2.0 * (K[1, i] + K[2, i]) + K[3, i])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _slid(velocities, t, z, p, modes, vr):
     """Whether every contact's vr at ``z`` has its slip mode's sign (g_j > 0 for all j;
     the contacts slide)."""
@@ -778,7 +790,7 @@ def _slid(velocities, t, z, p, modes, vr):
     return good
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def slid_through(rhs, velocities, t, h, z, p, modes, K, tmp, out, vr):
     """Whether the step of ``h`` from ``t`` is one in which every contact slides and no
     vr reaches zero at its end: then its RK4 step in the slip modes (``_rk4``'s

@@ -38,7 +38,7 @@ from numba import types
 
 from ..errors import ParameterError
 from .friction import DEFAULT_TREATMENT
-from .system import System, compiled_on_first_use
+from .system import System, compile_kernel
 
 SLIP_NEGATIVE, STICK, SLIP_POSITIVE, SMOOTH = -1, 0, 1, 2
 
@@ -53,19 +53,19 @@ ModeJacobianType = types.FunctionType(MODE_JACOBIAN_SIGNATURE)
 ContactType = types.FunctionType(CONTACT_SIGNATURE)
 
 
-def mode_rhs_kernel(func: Callable) -> Callable:
-    """Compile ``func(t, z, p, modes, dz)`` (also used for power integrands)."""
-    return compiled_on_first_use(MODE_RHS_SIGNATURE)(func)
+def mode_rhs_kernel(func: Callable | None = None, /, **options) -> Callable:
+    """Compile ``func(t, z, p, modes, dz)`` (also used for power integrands) (``options``: as :func:`~brakevib.model.system.rhs_kernel`'s)."""
+    return compile_kernel(MODE_RHS_SIGNATURE, func, options)
 
 
-def mode_jacobian_kernel(func: Callable) -> Callable:
-    """Compile ``func(t, z, p, modes, J)``."""
-    return compiled_on_first_use(MODE_JACOBIAN_SIGNATURE)(func)
+def mode_jacobian_kernel(func: Callable | None = None, /, **options) -> Callable:
+    """Compile ``func(t, z, p, modes, J)`` (``options``: as :func:`~brakevib.model.system.rhs_kernel`'s)."""
+    return compile_kernel(MODE_JACOBIAN_SIGNATURE, func, options)
 
 
-def contact_kernel(func: Callable) -> Callable:
-    """Compile ``func(t, z, p, modes, out, grad)``."""
-    return compiled_on_first_use(CONTACT_SIGNATURE)(func)
+def contact_kernel(func: Callable | None = None, /, **options) -> Callable:
+    """Compile ``func(t, z, p, modes, out, grad)`` (``options``: as :func:`~brakevib.model.system.rhs_kernel`'s)."""
+    return compile_kernel(CONTACT_SIGNATURE, func, options)
 
 
 @dataclass(frozen=True)

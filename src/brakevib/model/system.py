@@ -109,9 +109,26 @@ def _tell_compiling() -> None:
         print("compiling kernels, once per install...", file=sys.stderr, flush=True)
 
 
-def rhs_kernel(func: Callable) -> Callable:
-    """Compile ``func(t, z, p, dz)`` as a right-hand side that every integrator accepts."""
-    return compiled_on_first_use(RHS_SIGNATURE)(func)
+NO_REFCOUNT = {"_nrt": False}
+"""numba options of a compiled function that allocates no array and returns none: it is
+compiled without numba's reference counting. Every array a counting function binds,
+slices or takes from a tuple costs an atomic increment and decrement; in the switching
+step's helpers, called dozens of times per step on arrays of a dozen entries, those took
+more time than the arithmetic. The arithmetic, and every result, is the same. A function
+so compiled that allocates fails to compile (numba: "NRT required")."""
+
+
+def compile_kernel(signature, func: Callable | None, options: dict) -> Callable:
+    """:func:`compiled_on_first_use` of ``func`` with ``signature`` and numba's
+    ``options``, or the decorator that does it (``func`` None)."""
+    decorate = compiled_on_first_use(signature, **options)
+    return decorate if func is None else decorate(func)
+
+
+def rhs_kernel(func: Callable | None = None, /, **options) -> Callable:
+    """Compile ``func(t, z, p, dz)`` as a right-hand side that every integrator accepts
+    (``options``: numba's, e.g. ``**NO_REFCOUNT``; then ``@rhs_kernel(**options)``)."""
+    return compile_kernel(RHS_SIGNATURE, func, options)
 
 
 def jacobian_kernel(func: Callable) -> Callable:

@@ -9,7 +9,7 @@ import numpy as np
 from ..contacts import SMOOTH, STICK, ContactSystem, contact_kernel, mode_jacobian_kernel, mode_rhs_kernel
 from ..friction import friction_coefficient, friction_coefficient_slope, sliding_friction, sliding_friction_slope
 from .scalar import C1, C12, C23, C2X, C3, DELTA, EPS, K1, K12, K23, K2X, K3, LAW, M1, M2, M3, MU_S, _PAD_DX, _PAD_X, _check_event_formulation, _directed_jacobian, _equations, _friction_coefficients, _frictionless_jacobian, _smooth_rhs, disc_speed
-from ..system import rhs_kernel
+from ..system import NO_REFCOUNT, rhs_kernel
 from .scalar import C2Y, PRESSURE
 
 @nb.njit(cache=True)
@@ -145,14 +145,14 @@ def _mode_rhs(t, z, p, modes, dz):
     _equations(z, p, f1, f1, f3, f3, n1, n3, n3, dz)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def mode_rhs(t, z, p, modes, dz):
     """dz/dt in ``modes`` (:func:`brake_mode_rhs`), for kernels that call it directly; not
     inlined by numba (its copies at every call site cost minutes of compile time)."""
     _mode_rhs(t, z, p, modes, dz)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_REFCOUNT)
 def modes_hold(t, z, p, modes):
     """Whether every event function of :func:`brake_contact` in ``modes`` is positive at
     ``z`` (same arithmetic, no gradients): each sticking pad's force strictly inside the
@@ -165,7 +165,7 @@ def modes_hold(t, z, p, modes):
     return g1 > 0.0 and g3 > 0.0
 
 
-@mode_rhs_kernel
+@mode_rhs_kernel(**NO_REFCOUNT)
 def brake_mode_rhs(t, z, p, modes, dz):
     _mode_rhs(t, z, p, modes, dz)
 
@@ -187,7 +187,7 @@ def brake_mode_jacobian(t, z, p, modes, J):
         J[10, i] += G[1, i] / p[M3]
 
 
-@contact_kernel
+@contact_kernel(**NO_REFCOUNT)
 def brake_contact(t, z, p, modes, out, grad):
     grad[:, :, :] = 0.0
     # the forces and their gradients straight into their place (column 1 of out, row 1 of
@@ -205,7 +205,7 @@ def brake_contact(t, z, p, modes, out, grad):
         grad[j, 2, ia + 8] = -p[MU_S] * c
 
 
-@rhs_kernel
+@rhs_kernel(**NO_REFCOUNT)
 def brake_velocities(t, z, p, vr):
     """vr of both pads [m/s], :func:`_mode_forces`'s arithmetic."""
     v, _ = disc_speed(t, p)
