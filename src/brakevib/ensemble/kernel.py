@@ -187,7 +187,7 @@ def _brake_lanes(W, t, kr, law):
         W[k + 11 * L] = a[5]
 
 
-@nb.njit(error_model="numpy", cache=True)
+@nb.njit(error_model="numpy", cache=True, **NO_REFCOUNT)
 def _brake_lanes_any(W, t, kr):
     # any law, each lane's code read from its parameters (tanh's call does not vectorise)
     _brake_lanes(W, t, kr, -1)
@@ -221,7 +221,7 @@ def _brake_tangent_lanes(W, t, kr, wkr, law):
             W[k + i * L] = jv[i]
 
 
-@nb.njit(error_model="numpy", cache=True)
+@nb.njit(error_model="numpy", cache=True, **NO_REFCOUNT)
 def _brake_tangent_lanes_any(W, t, kr, wkr):
     _brake_tangent_lanes(W, t, kr, wkr, -1)
 
@@ -240,13 +240,13 @@ _STAGE_SIGNATURE = types.void(types.float64[::1], types.float64, types.int64)
 # The stage functions are compiled once and called for each of the four stages (and the
 # Hermite one); inlined, the equations were compiled once per call site, and most of
 # the kernels' compile time went into those copies.
-@compiled_on_first_use(_STAGE_SIGNATURE, error_model="numpy")
+@compiled_on_first_use(_STAGE_SIGNATURE, error_model="numpy", **NO_REFCOUNT)
 def _brake_stage(W, t, law):
     """dz/dt of the block at the stage state (rows R_T) into rows R_KS."""
     _brake_lanes_law(W, t, R_KS, law)
 
 
-@compiled_on_first_use(_STAGE_SIGNATURE, error_model="numpy")
+@compiled_on_first_use(_STAGE_SIGNATURE, error_model="numpy", **NO_REFCOUNT)
 def _brake_tangent_stage(W, t, law):
     """dz/dt into rows R_KS (as :func:`_brake_stage`) and J(T) WT into rows R_WKS."""
     _brake_tangent_lanes_law(W, t, R_KS, R_WKS, law)
@@ -265,7 +265,7 @@ def _tangent_stage(W, t, law, kr, wkr):
     _copy_rows(W, wkr, R_WKS, _BN)
 
 
-@nb.njit(error_model="numpy", cache=True)
+@nb.njit(error_model="numpy", cache=True, **NO_REFCOUNT)
 def _brake_tangent_step(W, t, dt, law):
     """One RK4 step of the block state (rows R_Z) and its tangent vector (rows R_V) in the
     same stages, the Jacobian at each stage's state: ``tangent_segment``'s arithmetic."""
@@ -293,7 +293,7 @@ def _plain_stage(W, t, law, kr):
     _copy_rows(W, kr, R_KS, _BN)
 
 
-@nb.njit(error_model="numpy", cache=True)
+@nb.njit(error_model="numpy", cache=True, **NO_REFCOUNT)
 def _brake_step(W, t, dt, law):
     """One RK4 step of the block state (rows R_Z of W), the stages of ``integrate.rk4``."""
     half = 0.5 * dt
@@ -381,12 +381,9 @@ def _sample(W, zr, n, j, g, s, t, dt, mode, coordinate, normal, offset, directio
         if (up and direction >= 0) or (down and direction <= 0):
             frac = g_prev / (g_prev - gv)
             if hermite:  # on the cubic Hermite interpolant of the step, as ``orbit_segment`` locates it
-                z0, z1, f0, f1 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-                for i in range(n):
-                    z0[i] = H[i * L + j]
-                    z1[i] = W[(zr + i) * L + j]
-                    f0[i] = H[(n + i) * L + j]
-                    f1[i] = H[(2 * n + i) * L + j]
+                # the lane's rows, as strided views (nothing allocated)
+                z0, z1 = H[j : n * L : L], W[zr * L + j : (zr + n) * L : L]
+                f0, f1 = H[n * L + j : 2 * n * L : L], H[2 * n * L + j : 3 * n * L : L]
                 frac = _kernels._hermite_root(z0, z1, f0, f1, dt, normal, offset, frac)
                 value = _kernels._hermite(z0[coordinate], z1[coordinate], f0[coordinate], f1[coordinate], dt, frac)
             else:
@@ -457,11 +454,11 @@ def _unit_rows(obs):
     return out
 
 
-@nb.njit(inline="always")
-def _after_step(Z, zr, Zn, n, b, step, arrays, obs_unit, mem, H):
+def _bookkeeping(Z, zr, Zn, n, b, step, arrays, obs_unit, mem, H):
     """Bookkeeping of block ``b`` after RK4 step ``step`` (0-based): box check, samples,
     ranges, Lyapunov renormalisation, into the outputs among the kernel's ``arrays``
-    (:data:`ARRAYS`). Returns the number of lanes still running."""
+    (:data:`ARRAYS`). Returns the number of lanes still running. Compiled twice, as
+    :func:`_after_step` and :func:`_after_step_numpy`."""
     config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status = arrays[3:]
     n_steps, transient = config[C_STEPS], config[C_TRANSIENT]
     mode, coordinate = config[C_MODE], config[C_COORDINATE]
@@ -550,6 +547,15 @@ def _after_step(Z, zr, Zn, n, b, step, arrays, obs_unit, mem, H):
     return running
 
 
+_after_step = nb.njit(**NO_REFCOUNT)(_bookkeeping)
+""":func:`_bookkeeping` for kernels of Python's error model: a call, once per block and
+step, without reference counting (inlined, the kernel's arrays it unpacks cost a pair of
+atomic counts each, every step: a third of a sliding brake ensemble's time). Not cached
+on its own (a kernel's cache holds it)."""
+_after_step_numpy = nb.njit(error_model="numpy", **NO_REFCOUNT)(_bookkeeping)
+""":func:`_after_step` for kernels of ``error_model="numpy"``."""
+
+
 @nb.njit(inline="always")
 def _load(W, row, A, b):
     """Rows ``row ...`` of the workspace <- ``A[b]`` (rows x LANES)."""
@@ -618,7 +624,7 @@ def _brake_block(advance, stage, b, W, Zn, arrays):
             _swap(W, R_Z, Zn, _BN)
             advance(W, t, dt, law)
             _swap(W, R_Z, Zn, _BN)
-        if _after_step(W, R_Z, Zn, _BN, b, step, arrays, obs_unit, mem, H) == 0:
+        if _after_step_numpy(W, R_Z, Zn, _BN, b, step, arrays, obs_unit, mem, H) == 0:
             break
     _store(W, R_Z, Z, b)
     if with_neighbour:
@@ -928,7 +934,7 @@ def _vr_signs_kept(W, S, M, b, ok, ts, dxr, a, kr):
         ok[j] = ok[j] & (M[b, 0, j] * (dx1 - v - dx2) > 0.0) & (M[b, 1, j] * (dx3 - v - dx2) > 0.0)
 
 
-@nb.njit(inline="always")
+@nb.njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _slid_with_sgn(W, S, M, b, t, dt, ok):
     """ok[j]: whether the block's sgn step of lane ``j`` is its switching step: both pads
     in a slip mode, their vr of the mode's sign at every stage state (rebuilt from the start
@@ -1061,7 +1067,7 @@ def brake_switching_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, fconfig,
                     if code < 0:
                         status[b * L + j] = step + 1
                 rec[3][0] = 0
-            if _after_step(W, R_Z, Zn, n, b, step, arrays, obs_unit, mem, H) == 0:
+            if _after_step_numpy(W, R_Z, Zn, n, b, step, arrays, obs_unit, mem, H) == 0:
                 break
         _store(W, R_Z, Z, b)
 
@@ -1191,7 +1197,7 @@ def brake_switching_tangent_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, 
                     if code < 0:
                         status[b * L + j] = step + 1
                 rec[3][0] = 0
-            if _after_step(W, R_Z, Zn, n, b, step, arrays, obs_unit, mem, H) == 0:
+            if _after_step_numpy(W, R_Z, Zn, n, b, step, arrays, obs_unit, mem, H) == 0:
                 break
         _store(W, R_Z, Z, b)
         _store(W, R_V, Zp, b)

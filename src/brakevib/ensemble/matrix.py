@@ -187,7 +187,7 @@ def matrix_ensemble(Z, Zp, P, config, fconfig, normal, weights, obs, samples, ti
                         for i in range(dim):
                             X[i, j] = S[i, j]
                             V[i, j] = SV[i, j]
-            if K._after_step(Zs, 0, Zn, dim, b, step, arrays, obs_unit, mem, H) == 0:
+            if K._after_step_numpy(Zs, 0, Zn, dim, b, step, arrays, obs_unit, mem, H) == 0:
                 break
         K._store(Zs, 0, Z, b)
         if lyapunov:
@@ -270,7 +270,7 @@ def matrix_switching_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, fconfig
                     redo = True
             if redo:
                 rec[3][0] = 0
-            if K._after_step(Zs, 0, Zn, dim, b, step, arrays, obs_unit, mem, H) == 0:
+            if K._after_step_numpy(Zs, 0, Zn, dim, b, step, arrays, obs_unit, mem, H) == 0:
                 break
         K._store(Zs, 0, Z, b)
 
