@@ -147,6 +147,7 @@ def test_a_basin_image_with_the_unstable_cycle_and_the_table(tmp_path, in_proces
     (["--around", "steady", "--box", "x=-1:1"], "--box and --around"),
     (["--grid", "5"], "--grid 5"),
     (["--radius", "0.1"], "--radius"),
+    (["--plane", "mode"], "--plane mode needs --radius on hopf"),
     (["--resume"], "--resume"),
     (["--critical", "z"], "--critical z"),
     (["--vary", "mu=-0.2:0:3", "--vary", "omega=1:2:2"], "--vary"),
@@ -162,3 +163,11 @@ def test_bad_input_is_one_line_and_exit_status_2(args, culprit, in_process, tmp_
 def test_event_treatment_is_refused_in_one_line(in_process):
     r = in_process("basins", "--system", "belt", "--friction-law", "decaying", "--friction-model", "event")
     assert r.returncode == 2 and "--friction-model event" in r.stderr and r.stderr.count("\n") == 1
+
+
+def test_the_brakes_mode_disc_radius_is_not_taken_for_an_isotropic_disturbance(in_process, tmp_path):
+    # its default disturbance (a 6e-3 disc in the mode plane) as a Gaussian of every state
+    # pulls the pads off the disc: the command asks for the size instead
+    r = in_process("basins", "--pressure", "10000", "--speed", "30", "--around", "steady", cwd=tmp_path)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert "--around steady needs --radius on brake" in r.stderr and "sized for --plane mode" in r.stderr

@@ -30,7 +30,8 @@ from .progress import progress_bars
 @click.option("--plane", default=None, metavar="mode",
               help="initial states uniform in a disc of radius --radius (scaled norm) in the least stable mode's plane")
 @click.option("--radius", type=float, default=None,
-              help="size of --around/--plane disturbances in the scaled norm [default: the system's disturbance]")
+              help="size of --around/--plane disturbances in the scaled norm [default: the system's disturbance, "
+                   "for its own kind of them]")
 @click.option("--grid", type=int, default=0, show_default=True,
               help="an N x N image of initial states over the two --box states instead of random samples")
 @click.option("--samples", type=int, default=256, show_default=True, help="initial states per value (random samplers)")
@@ -191,8 +192,15 @@ def _sampler(system, p, boxes, around, plane, radius, grid, seed):
     if boxes:
         sampler = Sampler("box", box=tuple(parse_box(system, b) for b in boxes), grid=grid, seed=seed)
     elif around or plane:
+        kind, flag = ("around", "--around steady") if around else ("mode", "--plane mode")
+        if radius is None and kind != system.settings.disturbance_kind:
+            # the default size is the one of the system's own kind: an isotropic Gaussian of
+            # a mode disc's radius moves every state (on the brake it pulls the pads off)
+            raise ParameterError(f"{flag} needs --radius on {system.name}: its default disturbance "
+                                 f"({system.settings.disturbance:g}, scaled norm) is sized for "
+                                 f"{'--plane mode' if around else '--around steady'}")  # fmt: skip
         size = float(system.settings.disturbance) if radius is None else radius
-        sampler = Sampler("around" if around else "mode", radius=size, seed=seed)
+        sampler = Sampler(kind, radius=size, seed=seed)
     else:
         sampler = replace(default_sampler(system, p), seed=seed)
     sampler.validate(system)
