@@ -1,0 +1,27 @@
+"""Squeal propensity under scatter: uncertain parameters and the probability that steady
+sliding is unstable.
+
+* :mod:`.distributions`: the law of each uncertain quantity (``--distribution
+  "mu_s=normal(0.57, 0.02)"``, a config's ``[uncertain]`` table), correlated by a Gaussian
+  copula, sampled at random or by scrambled Sobol points (:class:`Joint`);
+* :mod:`.cea`: complex eigenvalue analysis of every sample at once (stacks of Jacobians,
+  eigenvalues in chunks on every core), the probability of instability with its Wilson
+  interval at a point (:func:`probability_unstable`) and over a map of two quantities
+  (:func:`probability_map`, the same samples at every point), each sample's critical value
+  of a quantity (:func:`critical_values`).
+"""
+
+from .._lazy import lazy_exports
+
+__getattr__, __dir__ = lazy_exports(globals(), {
+    ".cea": ("CriticalValues", "UQPoint", "critical_values", "eigenvalues", "least_stable_batch", "least_stable_of",
+             "probability_map", "probability_unstable", "sample_vectors", "steady_jacobians", "unstable_of",
+             "wilson_interval"),
+    ".distributions": ("Distribution", "Joint", "joint_from", "parse_distribution"),
+})  # fmt: skip
+
+__all__ = [
+    "CriticalValues", "Distribution", "Joint", "UQPoint", "critical_values", "eigenvalues", "joint_from",
+    "least_stable_batch", "least_stable_of", "parse_distribution", "probability_map", "probability_unstable",
+    "sample_vectors", "steady_jacobians", "unstable_of", "wilson_interval",
+]  # fmt: skip

@@ -1,0 +1,441 @@
+"""Complex eigenvalue analysis over many samples at once: the probability that steady
+sliding is unstable, at a point and over a map, and each sample's critical value.
+
+A sample is a parameter vector: the base values and options of ``brakevib stability``
+(:func:`~brakevib.cli.options.system_values`: ``values`` SI by quantity name, the builder's
+``options``) with the uncertain quantities set to the sample's values (:func:`sample_vectors`).
+Each is linearised about its steady state as
+:meth:`~brakevib.stability.problem.StabilityProblem.linearise` does
+(:meth:`~brakevib.model.system.System.steady_state`, then the system's Jacobian kernel),
+and the eigenvalues of the stack of Jacobians come from ``np.linalg.eigvals`` in chunks
+on every core (threads: LAPACK releases the GIL; BLAS on one thread per call, so a
+sample's numbers do not depend on the split). The least stable mode of each sample is
+:func:`~brakevib.stability.modes.least_stable`'s arithmetic, vectorised: bit for bit the
+single-point numbers. A sample is *unstable* as in :func:`~brakevib.stability.modes.modal_analysis`
+(the verdict ``brakevib stability`` prints): some eigenvalue has ``Re lambda >
+NEUTRAL_TOLERANCE |lambda|``.
+
+The probability of instability is the fraction of unstable samples, with the Wilson
+score interval (:func:`wilson_interval`; for Sobol points the interval that as many
+independent samples would have, which the quasi-random points usually beat).
+:func:`probability_map` reuses the same samples at every point of a grid of two
+quantities (common random numbers: the map is smooth where the boundary moves, and two
+points' difference is estimated far better than either). :func:`critical_values` scans
+one quantity for every sample at once and refines each sample's first crossing by
+bisection on the whole batch (the scan of :func:`~brakevib.stability.onset.critical_value`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from ..errors import BrakevibError, ParameterError
+from ..stability.modes import NEUTRAL_TOLERANCE
+from .distributions import Joint
+
+CHUNK = 2048
+"""Jacobians per eigenvalue task (a few MB for the brake's 12 x 12)."""
+_CHECKED_ROWS = 3
+"""Rows of a batch whose fast fill is compared with the system's own parameter builder."""
+
+
+# -- parameter vectors ---------------------------------------------------------------
+
+
+def sample_vectors(system, values: Mapping[str, float] | None, options: Mapping[str, Any] | None,
+                   names: Sequence[str], X: np.ndarray) -> np.ndarray:  # fmt: skip
+    """The parameter vectors (n, parameters) of ``system`` at the base ``values`` and
+    ``options`` (as :meth:`~brakevib.model.system.System.vector` takes them) with the
+    quantities ``names`` set to the columns of ``X`` (n, len(names), SI).
+
+    The base vector is built once and each quantity's packed fields are filled in; this
+    is checked, bit for bit, against the system's builder on the first row and the rows
+    holding each column's extremes (a builder that derives other entries from them is
+    called for every row instead), and every value against its quantity's bounds."""
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    names = list(names)
+    if X.shape[1] != len(names):
+        raise ParameterError(f"samples of {len(names)} quantities ({', '.join(names)}), got {X.shape[1]} columns")
+    values = dict(values or {})
+    options = {k: v for k, v in (options or {}).items() if v is not None}
+    quantities = [system.quantity(n) for n in names]
+    for j, q in enumerate(quantities):
+        column = X[:, j]
+        low, high = q.bounds
+        bad = ~np.isfinite(column) | (column < low) | (column > high)
+        if bad.any():
+            q.check(float(column[np.flatnonzero(bad)[0]]))  # its one-line error
+    base = system.vector(values, **options)
+    P = np.repeat(base[None, :], X.shape[0], axis=0)
+    for j, q in enumerate(quantities):
+        for target in q.fields:
+            P[:, system.parameter_names.index(target)] = X[:, j]
+
+    def built(i: int) -> np.ndarray:
+        return system.vector({**values, **{q.name: float(X[i, j]) for j, q in enumerate(quantities)}}, **options)
+
+    rows = {0, *map(int, np.argmin(X, axis=0)), *map(int, np.argmax(X, axis=0))}
+    if all(np.array_equal(built(i), P[i]) for i in sorted(rows)[: _CHECKED_ROWS + 2 * len(names)]):
+        return P
+    return np.stack([built(i) for i in range(X.shape[0])])
+
+
+# -- linearisation and eigenvalues -----------------------------------------------------
+
+
+def _threads(threads: int | None) -> int:
+    from ..ensemble.run import available_threads
+
+    return available_threads() if threads is None else max(1, int(threads))
+
+
+def _chunked(function: Callable[[slice], None], n: int, threads: int, chunk: int = CHUNK) -> None:
+    """``function(slice)`` over ``range(n)`` in chunks, on ``threads`` threads, BLAS and
+    LAPACK on one thread per call."""
+    from threadpoolctl import threadpool_limits
+
+    slices = [slice(i, min(i + chunk, n)) for i in range(0, n, chunk)]
+    with threadpool_limits(limits=1, user_api="blas"):
+        if threads <= 1 or len(slices) <= 1:
+            for s in slices:
+                function(s)
+            return
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(max_workers=min(threads, len(slices))) as pool:
+            list(pool.map(function, slices))
+
+
+def steady_jacobians(system, P: np.ndarray, *, threads: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(steady states (n, dim), Jacobians (n, dim, dim)) at the rows of ``P``: each as
+    :meth:`~brakevib.stability.problem.StabilityProblem.linearise` computes it (the
+    system's :meth:`~brakevib.model.system.System.steady_state`, then its Jacobian kernel
+    at t = 0). A sample without a steady state is one :class:`BrakevibError` naming it."""
+    P = np.ascontiguousarray(np.atleast_2d(P), dtype=float)
+    n, dim = P.shape[0], system.dimension
+    Z = np.empty((n, dim))
+    J = np.zeros((n, dim, dim))
+    kernel = system.jacobian
+
+    def work(s: slice) -> None:
+        for i in range(s.start, s.stop):
+            try:
+                Z[i] = system.steady_state(P[i])
+            except BrakevibError as exc:
+                raise type(exc)(f"sample {i}: {exc}") from None
+            kernel(0.0, Z[i], P[i], J[i])
+
+    _chunked(work, n, _threads(threads))
+    return Z, J
+
+
+def eigenvalues(J: np.ndarray, *, threads: int | None = None) -> np.ndarray:
+    """``np.linalg.eigvals`` of each of the stack ``J`` (n, dim, dim), in chunks on
+    ``threads`` threads (default every CPU this process may use); (n, dim) complex."""
+    J = np.asarray(J, dtype=float)
+    lam = np.empty(J.shape[:2], dtype=complex)
+
+    def work(s: slice) -> None:
+        lam[s] = np.linalg.eigvals(J[s])
+
+    _chunked(work, J.shape[0], _threads(threads))
+    return lam
+
+
+def least_stable_of(lam: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(largest real part, frequency of that eigenvalue, its damping ratio) of each row of
+    ``lam`` (n, dim): :func:`~brakevib.stability.modes.least_stable`'s arithmetic."""
+    lam = np.atleast_2d(lam)
+    k = np.argmax(lam.real, axis=1)
+    worst = lam[np.arange(lam.shape[0]), k]
+    re, im, size = worst.real.copy(), worst.imag, np.abs(worst)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        damping = np.where(size > 0, -re / size, 0.0)
+    return re, np.abs(im) / (2 * math.pi), damping
+
+
+def unstable_of(lam: np.ndarray, neutral_tolerance: float = NEUTRAL_TOLERANCE) -> np.ndarray:
+    """Whether each row of ``lam`` has a growing mode, the rule of
+    :func:`~brakevib.stability.modes.modal_analysis` (``Re > tol |lambda|``)."""
+    lam = np.atleast_2d(lam)
+    return np.any(lam.real > neutral_tolerance * np.abs(lam), axis=1)
+
+
+def least_stable_batch(system, P: np.ndarray, *, threads: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(largest real part [rate unit], frequency [frequency unit], damping ratio) of the
+    least stable mode at each row of ``P``: the single-point numbers
+    (:func:`~brakevib.stability.modes.largest_real_part`), bit for bit."""
+    _, J = steady_jacobians(system, P, threads=threads)
+    return least_stable_of(eigenvalues(J, threads=threads))
+
+
+# -- probability of instability ---------------------------------------------------------
+
+
+def wilson_interval(k, n, level: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
+    """The Wilson score interval (Wilson 1927) of a binomial proportion ``k / n`` at
+    confidence ``level`` (``k``, ``n`` arrays or numbers): the interval of
+    ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")``, vectorised."""
+    from scipy.stats import norm
+
+    if not 0 < level < 1:
+        raise ParameterError(f"confidence level {level!r}: must be between 0 and 1")
+    k, n = np.asarray(k, dtype=float), np.asarray(n, dtype=float)
+    z = float(norm.ppf(0.5 + level / 2))
+    z2 = z * z
+    p = k / n
+    denominator = 1.0 + z2 / n
+    centre = (p + z2 / (2 * n)) / denominator
+    half = z / denominator * np.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
+    return np.clip(centre - half, 0.0, 1.0), np.clip(centre + half, 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class UQPoint:
+    """The probability of instability at one operating point, and every sample's least
+    stable mode (growth rate = its real part, in the system's rate unit; frequency in its
+    frequency unit)."""
+
+    probability: float
+    ci: tuple[float, float]
+    samples: int
+    unstable_count: int
+    level: float
+    method: str
+    seed: int | None
+    names: tuple[str, ...]
+    X: np.ndarray = field(repr=False)  # (n, d) the samples, SI
+    unstable: np.ndarray = field(repr=False)  # (n,) bool
+    growth_rate: np.ndarray = field(repr=False)  # (n,) largest real part
+    frequency: np.ndarray = field(repr=False)  # (n,) of that eigenvalue
+    damping_ratio: np.ndarray = field(repr=False)
+    eigenvalues: np.ndarray | None = field(default=None, repr=False)  # (n, dim) with keep_eigenvalues
+
+    def unstable_modes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(sample index, frequency, growth rate) of every growing mode of every sample
+        (each complex pair once); needs ``keep_eigenvalues``."""
+        if self.eigenvalues is None:
+            raise ParameterError("unstable_modes needs the eigenvalues: probability_unstable(..., keep_eigenvalues=True)")
+        lam = self.eigenvalues
+        growing = (lam.real > NEUTRAL_TOLERANCE * np.abs(lam)) & (lam.imag >= 0)
+        rows, cols = np.nonzero(growing)
+        picked = lam[rows, cols]
+        return rows, np.abs(picked.imag) / (2 * math.pi), picked.real.copy()
+
+    def to_dict(self) -> dict:
+        """``probability_unstable``, ``ci``, ``samples`` and the summary beside them."""
+        unstable = self.unstable
+        return {
+            "probability_unstable": self.probability,
+            "ci": [float(self.ci[0]), float(self.ci[1])],
+            "samples": self.samples,
+            "unstable_samples": self.unstable_count,
+            "level": self.level,
+            "method": self.method,
+            "seed": self.seed,
+            "uncertain": list(self.names),
+            "max_real": {"mean": float(np.mean(self.growth_rate)), "max": float(np.max(self.growth_rate))},
+            "unstable_frequency": (
+                {"mean": float(np.mean(self.frequency[unstable])), "min": float(np.min(self.frequency[unstable])),
+                 "max": float(np.max(self.frequency[unstable]))} if unstable.any() else None),
+        }  # fmt: skip
+
+
+def _draw(joint: Joint, samples: int, method: str, seed, X) -> np.ndarray:
+    if X is not None:
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        if X.shape[1] != joint.dimension:
+            raise ParameterError(f"given samples have {X.shape[1]} columns, the joint law {joint.dimension}")
+        return X
+    return joint.sample(samples, method=method, seed=seed)
+
+
+def probability_unstable(system, values: Mapping[str, float] | None, options: Mapping[str, Any] | None, joint: Joint,
+                         samples: int = 4096, method: str = "sobol", seed: int | None = 0, level: float = 0.95, *,
+                         X: np.ndarray | None = None, keep_eigenvalues: bool = False,
+                         threads: int | None = None) -> UQPoint:  # fmt: skip
+    """The probability that steady sliding is unstable at the point ``values`` (SI, by
+    quantity name) with ``options`` (the builder's: friction law, formulation, preset),
+    the quantities of ``joint`` drawn ``samples`` times by ``method`` (or given as ``X``
+    (n, d), SI), with its Wilson interval at ``level``."""
+    how = method if X is None else "given"
+    X = _draw(joint, samples, method, seed, X)
+    P = sample_vectors(system, values, options, joint.names, X)
+    _, J = steady_jacobians(system, P, threads=threads)
+    lam = eigenvalues(J, threads=threads)
+    re, freq, damping = least_stable_of(lam)
+    unstable = unstable_of(lam)
+    k, n = int(unstable.sum()), int(X.shape[0])
+    low, high = wilson_interval(k, n, level)
+    return UQPoint(k / n, (float(low), float(high)), n, k, level, how, seed, joint.names,
+                   X, unstable, re, freq, damping, lam if keep_eigenvalues else None)  # fmt: skip
+
+
+def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], values: Mapping[str, float] | None,
+                    options: Mapping[str, Any] | None, joint: Joint, samples: int = 4096, method: str = "sobol",
+                    seed: int | None = 0, level: float = 0.95, *, X: np.ndarray | None = None,
+                    threads: int | None = None, progress: Callable[[int, int], None] | None = None):  # fmt: skip
+    """The probability of instability over a grid of two quantities ``varies`` = [(name,
+    values in its user unit), (name, values)] (as ``brakevib stability --vary`` gives
+    them), the same samples of ``joint`` at every point; an ``xarray.Dataset`` with dims
+    (second, first) as :func:`~brakevib.stability.maps.stability_map`'s: ``probability``,
+    ``ci_low``, ``ci_high``, ``unstable_count``, ``mean_max_real``. ``progress(done,
+    total)`` is called after each row."""
+    import xarray as xr
+
+    from .._version import __version__
+
+    if len(varies) != 2:
+        raise ParameterError(f"a probability map varies two quantities, got {len(varies)}")
+    (name1, values1), (name2, values2) = varies
+    q1, q2 = system.quantity(name1), system.quantity(name2)
+    if q1.name == q2.name:
+        raise ParameterError(f"map over {name1} twice: give two quantities")
+    for q in (q1, q2):
+        if q.name in joint.names:
+            raise ParameterError(f"{q.name} is both uncertain and a map axis: choose one")
+    values1, values2 = np.asarray(values1, dtype=float), np.asarray(values2, dtype=float)
+    how = method if X is None else "given"
+    X = _draw(joint, samples, method, seed, X)
+    n = X.shape[0]
+    base = dict(values or {})
+    base.update({q1.name: q1.to_si(values1[0]), q2.name: q2.to_si(values2[0])})
+    P0 = sample_vectors(system, base, options, joint.names, X)
+    index1 = [system.parameter_names.index(f) for f in q1.fields]
+    index2 = [system.parameter_names.index(f) for f in q2.fields]
+    shape = (values2.size, values1.size)
+    count = np.zeros(shape, dtype=np.int64)
+    mean_re = np.zeros(shape)
+    for i, b in enumerate(values2):
+        for j, a in enumerate(values1):
+            corner = dict(base, **{q1.name: q1.to_si(a), q2.name: q2.to_si(b)})
+            system.vector(corner, **{k: v for k, v in (options or {}).items() if v is not None})  # bounds, one error
+            P = P0.copy()
+            P[:, index1] = q1.to_si(a)
+            P[:, index2] = q2.to_si(b)
+            _, J = steady_jacobians(system, P, threads=threads)
+            lam = eigenvalues(J, threads=threads)
+            count[i, j] = int(unstable_of(lam).sum())
+            mean_re[i, j] = float(np.mean(np.max(lam.real, axis=1)))
+        if progress is not None:
+            progress(i + 1, values2.size)
+    low, high = wilson_interval(count, n, level)
+    dims = (q2.name, q1.name)
+    rate = system.rate_unit
+    data = {
+        "probability": (dims, count / n, {"units": "", "long_name": "probability that steady sliding is unstable"}),
+        "ci_low": (dims, low, {"units": "", "long_name": f"{level:.0%} Wilson interval, low end"}),
+        "ci_high": (dims, high, {"units": "", "long_name": f"{level:.0%} Wilson interval, high end"}),
+        "unstable_count": (dims, count, {"units": "", "long_name": "unstable samples"}),
+        "mean_max_real": (dims, mean_re, {"units": rate, "long_name": "mean over the samples of the largest real part"}),
+    }  # fmt: skip
+    coords = {
+        q1.name: (q1.name, values1, {"units": q1.display_unit, "long_name": q1.long_name or q1.name}),
+        q2.name: (q2.name, values2, {"units": q2.display_unit, "long_name": q2.long_name or q2.name}),
+    }
+    attrs = {"system": system.spec, "samples": n, "method": how,
+             "seed": -1 if seed is None else int(seed), "level": level, "uncertain": list(joint.names),
+             "distributions": list(joint.describe()), "brakevib_version": __version__}  # fmt: skip
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+# -- critical values -------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class CriticalValues:
+    """Each sample's critical value of ``quantity`` (user units; NaN where the range holds
+    no crossing) and the least stable mode's frequency there; ``above``: the unstable
+    side is above it; ``stable_throughout`` where there is no crossing."""
+
+    quantity: str
+    unit: str
+    range: tuple[float, float]
+    value: np.ndarray
+    frequency: np.ndarray
+    hopf: np.ndarray
+    above: np.ndarray
+    stable_throughout: np.ndarray
+
+    def to_dict(self) -> dict:
+        found = np.isfinite(self.value)
+        return {"quantity": self.quantity, "unit": self.unit, "range": list(self.range), "samples": int(found.size),
+                "found": int(found.sum()), "stable_throughout": int(self.stable_throughout.sum()),
+                "mean": float(np.mean(self.value[found])) if found.any() else None,
+                "std": float(np.std(self.value[found])) if found.any() else None}  # fmt: skip
+
+
+def critical_values(system, quantity: str, P: np.ndarray, low: float, high: float, *, scan: int = 64,
+                    rtol: float = 1e-10, threads: int | None = None, chunk: int = 256) -> CriticalValues:  # fmt: skip
+    """The critical value of ``quantity`` in [low, high] (user units) for each row of
+    ``P`` (parameter vectors, :func:`sample_vectors`): the scan of
+    :func:`~brakevib.stability.onset.critical_value` (``scan`` points,
+    :func:`~brakevib.stability.onset.scan_grid`), every sample at once, each sample's
+    first sign change of the largest real part from ``low`` refined by bisection of the
+    whole batch to ``rtol`` times the range's larger end (where
+    :func:`~brakevib.stability.onset.critical_value` uses Brent's method: the two agree
+    to that tolerance)."""
+    from ..stability.onset import scan_grid
+
+    q = system.quantity(quantity)
+    if not (math.isfinite(low) and math.isfinite(high) and low < high):
+        raise ParameterError(f"range of {quantity} = {low!r}:{high!r}: expected two numbers, low < high")
+    q.check(q.to_si(low))
+    q.check(q.to_si(high))
+    P = np.atleast_2d(np.asarray(P, dtype=float))
+    index = [system.parameter_names.index(f) for f in q.fields]
+    grid = scan_grid(low, high, scan)
+    xtol = rtol * max(abs(grid[0]), abs(grid[-1]), 1e-300)
+    n = P.shape[0]
+    value, frequency = np.full(n, np.nan), np.full(n, np.nan)
+    hopf, above, stable = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+
+    def spectra(rows: np.ndarray, x: np.ndarray) -> np.ndarray:
+        Px = rows.copy()
+        Px[:, index] = (x * q.factor)[:, None]
+        _, J = steady_jacobians(system, Px, threads=threads)
+        return eigenvalues(J, threads=threads)
+
+    for start in range(0, n, chunk):
+        rows = P[start:start + chunk]
+        m = rows.shape[0]
+        lam = spectra(np.repeat(rows, grid.size, axis=0), np.tile(grid, m))
+        growth = np.max(lam.real, axis=1).reshape(m, grid.size)
+        ga, gb = growth[:, :-1], growth[:, 1:]
+        change = np.isfinite(ga) & np.isfinite(gb) & ((ga > 0) != (gb > 0))
+        has = change.any(axis=1)
+        out = slice(start, start + m)
+        stable[out] = ~has & np.all(growth < 0, axis=1)
+        if not has.any():
+            continue
+        first = np.argmax(change, axis=1)
+        picked = np.flatnonzero(has)
+        a, b = grid[first[picked]], grid[first[picked] + 1]
+        g_a = ga[picked, first[picked]]
+        g_b = gb[picked, first[picked]]
+        above[start + picked] = g_b > 0
+        on_a = g_a == 0
+        left_positive = g_a > 0
+        active = ~on_a
+        while True:
+            open_ = active & (b - a > 2 * xtol)
+            if not open_.any():
+                break
+            k = np.flatnonzero(open_)
+            mid = 0.5 * (a[k] + b[k])
+            g = np.max(spectra(rows[picked[k]], mid).real, axis=1)
+            right = (g > 0) == left_positive[k]  # the sign of the left end: the root is to the right
+            a[k] = np.where(right, mid, a[k])
+            b[k] = np.where(right, b[k], mid)
+        root = np.where(on_a, a, 0.5 * (a + b))
+        lam = spectra(rows[picked], root)
+        kk = np.argmax(lam.real, axis=1)
+        worst = lam[np.arange(picked.size), kk]
+        value[start + picked] = root
+        frequency[start + picked] = np.abs(worst.imag) / (2 * math.pi)
+        hopf[start + picked] = np.abs(worst.imag) > 1e-8 * np.abs(worst)
+    return CriticalValues(q.name, q.display_unit, (float(low), float(high)), value, frequency, hopf, above, stable)
