@@ -68,7 +68,11 @@ def sample_vectors(system, values: Mapping[str, float] | None, options: Mapping[
         low, high = q.bounds
         bad = ~np.isfinite(column) | (column < low) | (column > high)
         if bad.any():
-            q.check(float(column[np.flatnonzero(bad)[0]]))  # its one-line error
+            i = int(np.flatnonzero(bad)[0])
+            try:
+                q.check(float(column[i]))
+            except ParameterError as exc:
+                raise ParameterError(f"sample {i}: {exc} (truncate its law: truncnormal)") from None
     base = system.vector(values, **options)
     P = np.repeat(base[None, :], X.shape[0], axis=0)
     for j, q in enumerate(quantities):
@@ -110,27 +114,98 @@ def _chunked(function: Callable[[slice], None], n: int, threads: int, chunk: int
             list(pool.map(function, slices))
 
 
-def steady_jacobians(system, P: np.ndarray, *, threads: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """(steady states (n, dim), Jacobians (n, dim, dim)) at the rows of ``P``: each as
+STEADY = ("system", "newton")
+"""How :func:`steady_jacobians` finds each sample's steady state."""
+DEFAULT_STEADY = "newton"
+NEWTON_RTOL = 1e-13
+NEWTON_ITERATIONS = 50
+AGREE = 1e-9
+"""The batched Newton states must agree with the system's own at the checked rows to
+this, relative to the largest state entry (else every row takes the system's own)."""
+
+
+def steady_jacobians(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY) -> tuple[np.ndarray, np.ndarray]:
+    """(steady states (n, dim), Jacobians (n, dim, dim)) at the rows of ``P``.
+
+    ``steady="system"``: each as
     :meth:`~brakevib.stability.problem.StabilityProblem.linearise` computes it (the
     system's :meth:`~brakevib.model.system.System.steady_state`, then its Jacobian kernel
-    at t = 0). A sample without a steady state is one :class:`BrakevibError` naming it."""
+    at t = 0): bit for bit the single-point numbers. ``"newton"``: Newton's method on the
+    whole batch (the rule of :func:`~brakevib.model.system.newton_equilibrium`, the
+    linear solves stacked) from the system's steady state at the first row, checked
+    against the system's own at the first, middle and last rows (every row takes the
+    system's own if one differs by more than :data:`AGREE`): the same states to rounding
+    (a few ulps for the brake, whose steady sliding is linear in the displacements), at
+    a fraction of the cost where the system's closed form is Python. A sample without a
+    steady state is one :class:`BrakevibError` naming it."""
     P = np.ascontiguousarray(np.atleast_2d(P), dtype=float)
     n, dim = P.shape[0], system.dimension
+    if steady not in STEADY:
+        raise ParameterError(f"steady = {steady!r}: known: {', '.join(STEADY)}")
+    if steady == "newton":
+        found = _newton(system, P)
+        if found is not None:
+            return found, _jacobians(system, found, P)
     Z = np.empty((n, dim))
-    J = np.zeros((n, dim, dim))
+    for i in range(n):
+        Z[i] = _system_steady(system, P, i)
+    return Z, _jacobians(system, Z, P)
+
+
+def _system_steady(system, P: np.ndarray, i: int) -> np.ndarray:
+    try:
+        return system.steady_state(P[i])
+    except BrakevibError as exc:
+        raise type(exc)(f"sample {i}: {exc}") from None
+
+
+def _jacobians(system, Z: np.ndarray, P: np.ndarray, rows: np.ndarray | None = None,
+               out: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+    """The Jacobian kernel at t = 0 on ``rows`` (default all) of ``Z``, ``P``, into a
+    zeroed ``out`` (n, dim, dim) (the kernel writes only the nonzero entries)."""
+    rows = range(Z.shape[0]) if rows is None else rows
+    J = np.zeros((Z.shape[0], Z.shape[1], Z.shape[1])) if out is None else out
     kernel = system.jacobian
+    for i in rows:
+        kernel(0.0, Z[i], P[i], J[i])
+    return J
 
-    def work(s: slice) -> None:
-        for i in range(s.start, s.stop):
-            try:
-                Z[i] = system.steady_state(P[i])
-            except BrakevibError as exc:
-                raise type(exc)(f"sample {i}: {exc}") from None
-            kernel(0.0, Z[i], P[i], J[i])
 
-    _chunked(work, n, _threads(threads))
-    return Z, J
+def _newton(system, P: np.ndarray) -> np.ndarray | None:
+    """Every row's steady state by Newton's method on the batch (see
+    :func:`steady_jacobians`); None where it fails or disagrees with the system's own."""
+    n, dim = P.shape[0], system.dimension
+    guess = _system_steady(system, P, 0)
+    Z = np.repeat(guess[None, :], n, axis=0)
+    F = np.empty((n, dim))
+    J = np.empty((n, dim, dim))
+    active = np.arange(n)
+    rhs = system.rhs
+    for _ in range(NEWTON_ITERATIONS):
+        J[active] = 0.0
+        for i in active:
+            rhs(0.0, Z[i], P[i], F[i])
+        _jacobians(system, Z, P, active, J)
+        try:
+            step = np.linalg.solve(J[active], -F[active][..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            return None
+        Z[active] += step
+        z = Z[active]
+        if not np.all(np.isfinite(z)):
+            return None
+        size = np.max(np.abs(step), axis=1)
+        done = (size <= NEWTON_RTOL * np.max(np.abs(z), axis=1)) | (size < 1e-300)
+        active = active[~done]
+        if active.size == 0:
+            break
+    else:
+        return None
+    for i in sorted({0, n // 2, n - 1}):
+        own = _system_steady(system, P, i)
+        if np.max(np.abs(Z[i] - own)) > AGREE * max(np.max(np.abs(own)), 1e-300):
+            return None
+    return Z
 
 
 def eigenvalues(J: np.ndarray, *, threads: int | None = None) -> np.ndarray:
@@ -165,11 +240,11 @@ def unstable_of(lam: np.ndarray, neutral_tolerance: float = NEUTRAL_TOLERANCE) -
     return np.any(lam.real > neutral_tolerance * np.abs(lam), axis=1)
 
 
-def least_stable_batch(system, P: np.ndarray, *, threads: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def least_stable_batch(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY, threads: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(largest real part [rate unit], frequency [frequency unit], damping ratio) of the
     least stable mode at each row of ``P``: the single-point numbers
     (:func:`~brakevib.stability.modes.largest_real_part`), bit for bit."""
-    _, J = steady_jacobians(system, P, threads=threads)
+    _, J = steady_jacobians(system, P, steady=steady)
     return least_stable_of(eigenvalues(J, threads=threads))
 
 
@@ -257,7 +332,7 @@ def _draw(joint: Joint, samples: int, method: str, seed, X) -> np.ndarray:
 def probability_unstable(system, values: Mapping[str, float] | None, options: Mapping[str, Any] | None, joint: Joint,
                          samples: int = 4096, method: str = "sobol", seed: int | None = 0, level: float = 0.95, *,
                          X: np.ndarray | None = None, keep_eigenvalues: bool = False,
-                         threads: int | None = None) -> UQPoint:  # fmt: skip
+                         steady: str = DEFAULT_STEADY, threads: int | None = None) -> UQPoint:  # fmt: skip
     """The probability that steady sliding is unstable at the point ``values`` (SI, by
     quantity name) with ``options`` (the builder's: friction law, formulation, preset),
     the quantities of ``joint`` drawn ``samples`` times by ``method`` (or given as ``X``
@@ -265,7 +340,7 @@ def probability_unstable(system, values: Mapping[str, float] | None, options: Ma
     how = method if X is None else "given"
     X = _draw(joint, samples, method, seed, X)
     P = sample_vectors(system, values, options, joint.names, X)
-    _, J = steady_jacobians(system, P, threads=threads)
+    _, J = steady_jacobians(system, P, steady=steady)
     lam = eigenvalues(J, threads=threads)
     re, freq, damping = least_stable_of(lam)
     unstable = unstable_of(lam)
@@ -278,7 +353,7 @@ def probability_unstable(system, values: Mapping[str, float] | None, options: Ma
 def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], values: Mapping[str, float] | None,
                     options: Mapping[str, Any] | None, joint: Joint, samples: int = 4096, method: str = "sobol",
                     seed: int | None = 0, level: float = 0.95, *, X: np.ndarray | None = None,
-                    threads: int | None = None, progress: Callable[[int, int], None] | None = None):  # fmt: skip
+                    steady: str = DEFAULT_STEADY, threads: int | None = None, progress: Callable[[int, int], None] | None = None):  # fmt: skip
     """The probability of instability over a grid of two quantities ``varies`` = [(name,
     values in its user unit), (name, values)] (as ``brakevib stability --vary`` gives
     them), the same samples of ``joint`` at every point; an ``xarray.Dataset`` with dims
@@ -317,7 +392,7 @@ def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], value
             P = P0.copy()
             P[:, index1] = q1.to_si(a)
             P[:, index2] = q2.to_si(b)
-            _, J = steady_jacobians(system, P, threads=threads)
+            _, J = steady_jacobians(system, P, steady=steady)
             lam = eigenvalues(J, threads=threads)
             count[i, j] = int(unstable_of(lam).sum())
             mean_re[i, j] = float(np.mean(np.max(lam.real, axis=1)))
@@ -370,7 +445,8 @@ class CriticalValues:
 
 
 def critical_values(system, quantity: str, P: np.ndarray, low: float, high: float, *, scan: int = 64,
-                    rtol: float = 1e-10, threads: int | None = None, chunk: int = 256) -> CriticalValues:  # fmt: skip
+                    rtol: float = 1e-10, steady: str = DEFAULT_STEADY, threads: int | None = None,
+                    chunk: int = 256) -> CriticalValues:  # fmt: skip
     """The critical value of ``quantity`` in [low, high] (user units) for each row of
     ``P`` (parameter vectors, :func:`sample_vectors`): the scan of
     :func:`~brakevib.stability.onset.critical_value` (``scan`` points,
@@ -397,7 +473,7 @@ def critical_values(system, quantity: str, P: np.ndarray, low: float, high: floa
     def spectra(rows: np.ndarray, x: np.ndarray) -> np.ndarray:
         Px = rows.copy()
         Px[:, index] = (x * q.factor)[:, None]
-        _, J = steady_jacobians(system, Px, threads=threads)
+        _, J = steady_jacobians(system, Px, steady=steady)
         return eigenvalues(J, threads=threads)
 
     for start in range(0, n, chunk):

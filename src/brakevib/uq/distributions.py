@@ -69,8 +69,9 @@ KINDS: dict[str, tuple[str, ...]] = {
 """The kinds of marginal and their arguments, in order."""
 SCALES = {"std"}
 """Arguments that are a spread in the quantity's unit (not a value: no bounds check)."""
-OUTSIDE = 1e-9
-"""A law may put at most this probability outside its quantity's physical range."""
+OUTSIDE = 1e-6
+"""A law may put at most this probability outside its quantity's physical range (a sample
+that falls outside is still refused, naming it)."""
 METHODS = ("sobol", "random")
 SOBOL_BITS = 30
 _SPEC = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*\((.*)\)\s*$", re.S)
@@ -201,13 +202,13 @@ def check_correlation(matrix: Any, names: Sequence[str]) -> np.ndarray:
         raise ParameterError(f"correlation matrix of {', '.join(names)}: entries must be finite")
     for i in range(d):
         if C[i, i] != 1.0:
-            raise ParameterError(f"correlation matrix: diagonal entry of {names[i]} is {C[i, i]!r}, must be 1")
+            raise ParameterError(f"correlation matrix: diagonal entry of {names[i]} is {float(C[i, i])!r}, must be 1")
         for j in range(i + 1, d):
             if C[i, j] != C[j, i]:
                 raise ParameterError(f"correlation matrix: not symmetric at ({names[i]}, {names[j]}): "
-                                     f"{C[i, j]!r} != {C[j, i]!r}")  # fmt: skip
+                                     f"{float(C[i, j])!r} != {float(C[j, i])!r}")  # fmt: skip
             if not -1.0 < C[i, j] < 1.0:
-                raise ParameterError(f"correlation of {names[i]} and {names[j]} = {C[i, j]!r}: must be strictly "
+                raise ParameterError(f"correlation of {names[i]} and {names[j]} = {float(C[i, j])!r}: must be strictly "
                                      "between -1 and 1")  # fmt: skip
     for k in range(2, d + 1):  # the first leading block that is not positive definite names the culprits
         try:
@@ -256,8 +257,12 @@ def _distribution(system, name: str, law: str, where: str) -> Distribution:
             value = to_si(part, name=at, si_unit="")
         elif label in SCALES:
             value = to_si(part, name=at, si_unit=q.unit, default_unit=q.user_unit)
-        else:
-            value = q.parse(part, what=at)  # a value: its unit and the quantity's physical range
+        else:  # a value: its unit and the quantity's physical range
+            value = to_si(part, name=at, si_unit=q.unit, default_unit=q.user_unit)
+            try:
+                q.check(value)
+            except ParameterError as exc:
+                raise ParameterError(f"{at}: {exc}") from None
         if not math.isfinite(value):
             raise ParameterError(f"{at} = {part!r}: must be a finite number")
         args.append(float(value))
