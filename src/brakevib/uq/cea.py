@@ -227,7 +227,10 @@ def least_stable_of(lam: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray
     lam = np.atleast_2d(lam)
     k = np.argmax(lam.real, axis=1)
     worst = lam[np.arange(lam.shape[0]), k]
-    re, im, size = worst.real.copy(), worst.imag, np.abs(worst)
+    # abs() of each scalar, as least_stable takes it: numpy's vectorised complex absolute
+    # may round the last bit otherwise
+    size = np.fromiter(map(abs, worst), dtype=float, count=worst.size)
+    re, im = worst.real.copy(), worst.imag
     with np.errstate(divide="ignore", invalid="ignore"):
         damping = np.where(size > 0, -re / size, 0.0)
     return re, np.abs(im) / (2 * math.pi), damping
