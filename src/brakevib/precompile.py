@@ -38,6 +38,7 @@ KERNEL_MODULES = (
     "brakevib.model.linear",
     "brakevib.model.matrix.modes",
     "brakevib.model.matrix.kernels",
+    "brakevib.uq._kernels",
 )
 """Modules whose kernels are compiled, in order of their compile time (largest first)."""
 

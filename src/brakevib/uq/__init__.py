@@ -14,7 +14,7 @@ sliding is unstable.
 from .._lazy import lazy_exports
 
 __getattr__, __dir__ = lazy_exports(globals(), {
-    ".cea": ("CriticalValues", "UQPoint", "critical_values", "eigenvalues", "least_stable_batch", "least_stable_of",
+    ".cea": ("CriticalValues", "UQPoint", "critical_values", "eigenvalues", "least_stable_batch", "least_stable_of", "spectra",
              "probability_map", "probability_unstable", "sample_vectors", "steady_jacobians", "unstable_of",
              "wilson_interval"),
     ".distributions": ("Distribution", "Joint", "joint_from", "parse_distribution"),
@@ -23,5 +23,5 @@ __getattr__, __dir__ = lazy_exports(globals(), {
 __all__ = [
     "CriticalValues", "Distribution", "Joint", "UQPoint", "critical_values", "eigenvalues", "joint_from",
     "least_stable_batch", "least_stable_of", "parse_distribution", "probability_map", "probability_unstable",
-    "sample_vectors", "steady_jacobians", "unstable_of", "wilson_interval",
+    "sample_vectors", "spectra", "steady_jacobians", "unstable_of", "wilson_interval",
 ]  # fmt: skip

@@ -159,15 +159,18 @@ def _system_steady(system, P: np.ndarray, i: int) -> np.ndarray:
         raise type(exc)(f"sample {i}: {exc}") from None
 
 
-def _jacobians(system, Z: np.ndarray, P: np.ndarray, rows: np.ndarray | None = None,
-               out: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
-    """The Jacobian kernel at t = 0 on ``rows`` (default all) of ``Z``, ``P``, into a
-    zeroed ``out`` (n, dim, dim) (the kernel writes only the nonzero entries)."""
-    rows = range(Z.shape[0]) if rows is None else rows
-    J = np.zeros((Z.shape[0], Z.shape[1], Z.shape[1])) if out is None else out
-    kernel = system.jacobian
-    for i in rows:
-        kernel(0.0, Z[i], P[i], J[i])
+def _jacobians(system, Z: np.ndarray, P: np.ndarray, rows: np.ndarray | None = None, out: np.ndarray | None = None,
+               F: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+    """The Jacobian kernel at t = 0 on ``rows`` (default all) of ``Z``, ``P``, into
+    ``out`` (n, dim, dim), and the right-hand side into ``F`` if given, by the compiled
+    loop :func:`~brakevib.uq._kernels.evaluate_rows`."""
+    from ._kernels import evaluate_rows
+
+    n, dim = Z.shape
+    rows = np.arange(n, dtype=np.int64) if rows is None else np.ascontiguousarray(rows, dtype=np.int64)
+    J = np.empty((n, dim, dim)) if out is None else out
+    with_rhs = F is not None
+    evaluate_rows(system.rhs, system.jacobian, Z, P, F if with_rhs else Z, J, rows, with_rhs)
     return J
 
 
@@ -179,19 +182,21 @@ def _newton(system, P: np.ndarray) -> np.ndarray | None:
     Z = np.repeat(guess[None, :], n, axis=0)
     F = np.empty((n, dim))
     J = np.empty((n, dim, dim))
-    active = np.arange(n)
-    rhs = system.rhs
+    active = np.arange(n, dtype=np.int64)
     for _ in range(NEWTON_ITERATIONS):
-        J[active] = 0.0
-        for i in active:
-            rhs(0.0, Z[i], P[i], F[i])
-        _jacobians(system, Z, P, active, J)
+        _jacobians(system, Z, P, active, J, F)
+        every = active.size == n  # plain views, not copies, while every row is active
+        Ja, Fa = (J, F) if every else (J[active], F[active])
         try:
-            step = np.linalg.solve(J[active], -F[active][..., None])[..., 0]
+            step = np.linalg.solve(Ja, -Fa[..., None])[..., 0]
         except np.linalg.LinAlgError:
             return None
-        Z[active] += step
-        z = Z[active]
+        if every:
+            Z += step
+            z = Z
+        else:
+            Z[active] += step
+            z = Z[active]
         if not np.all(np.isfinite(z)):
             return None
         size = np.max(np.abs(step), axis=1)
@@ -206,6 +211,21 @@ def _newton(system, P: np.ndarray) -> np.ndarray | None:
         if np.max(np.abs(Z[i] - own)) > AGREE * max(np.max(np.abs(own)), 1e-300):
             return None
     return Z
+
+
+def spectra(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY, threads: int | None = None) -> np.ndarray:
+    """Every eigenvalue (n, dim) of the Jacobian of steady sliding at each row of ``P``:
+    :func:`steady_jacobians` and ``np.linalg.eigvals`` chunk by chunk on ``threads``
+    threads (default every CPU this process may use; the compiled loop and LAPACK release
+    the GIL)."""
+    P = np.ascontiguousarray(np.atleast_2d(P), dtype=float)
+    lam = np.empty((P.shape[0], system.dimension), dtype=complex)
+
+    def work(s: slice) -> None:
+        lam[s] = np.linalg.eigvals(steady_jacobians(system, P[s], steady=steady)[1])
+
+    _chunked(work, P.shape[0], _threads(threads))
+    return lam
 
 
 def eigenvalues(J: np.ndarray, *, threads: int | None = None) -> np.ndarray:
@@ -247,8 +267,7 @@ def least_stable_batch(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY, t
     """(largest real part [rate unit], frequency [frequency unit], damping ratio) of the
     least stable mode at each row of ``P``: the single-point numbers
     (:func:`~brakevib.stability.modes.largest_real_part`), bit for bit."""
-    _, J = steady_jacobians(system, P, steady=steady)
-    return least_stable_of(eigenvalues(J, threads=threads))
+    return least_stable_of(spectra(system, P, steady=steady, threads=threads))
 
 
 # -- probability of instability ---------------------------------------------------------
@@ -343,8 +362,7 @@ def probability_unstable(system, values: Mapping[str, float] | None, options: Ma
     how = method if X is None else "given"
     X = _draw(joint, samples, method, seed, X)
     P = sample_vectors(system, values, options, joint.names, X)
-    _, J = steady_jacobians(system, P, steady=steady)
-    lam = eigenvalues(J, threads=threads)
+    lam = spectra(system, P, steady=steady, threads=threads)
     re, freq, damping = least_stable_of(lam)
     unstable = unstable_of(lam)
     k, n = int(unstable.sum()), int(X.shape[0])
@@ -395,8 +413,7 @@ def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], value
             P = P0.copy()
             P[:, index1] = q1.to_si(a)
             P[:, index2] = q2.to_si(b)
-            _, J = steady_jacobians(system, P, steady=steady)
-            lam = eigenvalues(J, threads=threads)
+            lam = spectra(system, P, steady=steady, threads=threads)
             count[i, j] = int(unstable_of(lam).sum())
             mean_re[i, j] = float(np.mean(np.max(lam.real, axis=1)))
         if progress is not None:
@@ -473,16 +490,15 @@ def critical_values(system, quantity: str, P: np.ndarray, low: float, high: floa
     value, frequency = np.full(n, np.nan), np.full(n, np.nan)
     hopf, above, stable = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
 
-    def spectra(rows: np.ndarray, x: np.ndarray) -> np.ndarray:
+    def at(rows: np.ndarray, x: np.ndarray) -> np.ndarray:
         Px = rows.copy()
         Px[:, index] = (x * q.factor)[:, None]
-        _, J = steady_jacobians(system, Px, steady=steady)
-        return eigenvalues(J, threads=threads)
+        return spectra(system, Px, steady=steady, threads=threads)
 
     for start in range(0, n, chunk):
         rows = P[start:start + chunk]
         m = rows.shape[0]
-        lam = spectra(np.repeat(rows, grid.size, axis=0), np.tile(grid, m))
+        lam = at(np.repeat(rows, grid.size, axis=0), np.tile(grid, m))
         growth = np.max(lam.real, axis=1).reshape(m, grid.size)
         ga, gb = growth[:, :-1], growth[:, 1:]
         change = np.isfinite(ga) & np.isfinite(gb) & ((ga > 0) != (gb > 0))
@@ -506,12 +522,12 @@ def critical_values(system, quantity: str, P: np.ndarray, low: float, high: floa
                 break
             k = np.flatnonzero(open_)
             mid = 0.5 * (a[k] + b[k])
-            g = np.max(spectra(rows[picked[k]], mid).real, axis=1)
+            g = np.max(at(rows[picked[k]], mid).real, axis=1)
             right = (g > 0) == left_positive[k]  # the sign of the left end: the root is to the right
             a[k] = np.where(right, mid, a[k])
             b[k] = np.where(right, b[k], mid)
         root = np.where(on_a, a, 0.5 * (a + b))
-        lam = spectra(rows[picked], root)
+        lam = at(rows[picked], root)
         kk = np.argmax(lam.real, axis=1)
         worst = lam[np.arange(picked.size), kk]
         value[start + picked] = root
