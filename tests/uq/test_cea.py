@@ -43,7 +43,8 @@ def test_mode_coupling_probability_is_the_measure_above_flutter(method):
     low, high = 0.4, 0.7
     exact = (high - mu_c) / (high - low)
     n = 2048
-    point = probability_unstable(system, {}, {}, joint_from(system, [f"mu_m=uniform({low}, {high})"]), n, method, seed=5)
+    joint = joint_from(system, [f"mu_m=uniform({low}, {high})"])
+    point = probability_unstable(system, {}, {}, joint, n, method, seed=5)
     assert point.samples == n and point.method == method
     assert point.ci[0] < exact < point.ci[1], (point.probability, point.ci, exact)
     assert point.ci[1] - point.ci[0] < 0.05
@@ -136,7 +137,8 @@ def test_critical_pressures_equal_critical_value_per_sample(brake, scatter, at_p
     found = np.isfinite(crit.value)
     assert found.sum() >= 20 and crit.unit == "N"
     # unstable above the critical pressure: the verdict at 14 kN says on which side it lies
-    assert np.array_equal((crit.value < POINT["pressure"])[found & crit.above], at_point.unstable[:24][found & crit.above])
+    above = found & crit.above
+    assert above.sum() >= 20 and np.array_equal((crit.value < POINT["pressure"])[above], at_point.unstable[:24][above])
     for i in np.flatnonzero(found)[:3]:
         onset = critical_value(StabilityProblem(brake, {"speed": POINT["speed"], **dict(zip(scatter.names, X[i]))}),
                                "pressure", 1000.0, 100000.0)  # fmt: skip

@@ -14,8 +14,8 @@ sliding is unstable.
 from .._lazy import lazy_exports
 
 __getattr__, __dir__ = lazy_exports(globals(), {
-    ".cea": ("CriticalValues", "UQPoint", "critical_values", "eigenvalues", "least_stable_batch", "least_stable_of", "spectra",
-             "probability_map", "probability_unstable", "sample_vectors", "steady_jacobians", "unstable_of",
+    ".cea": ("CriticalValues", "UQPoint", "critical_values", "eigenvalues", "least_stable_batch", "least_stable_of",
+             "probability_map", "probability_unstable", "sample_vectors", "spectra", "steady_jacobians", "unstable_of",
              "wilson_interval"),
     ".distributions": ("Distribution", "Joint", "joint_from", "parse_distribution"),
 })  # fmt: skip

@@ -263,7 +263,8 @@ def unstable_of(lam: np.ndarray, neutral_tolerance: float = NEUTRAL_TOLERANCE) -
     return np.any(lam.real > neutral_tolerance * np.abs(lam), axis=1)
 
 
-def least_stable_batch(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY, threads: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def least_stable_batch(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY,
+                       threads: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """(largest real part [rate unit], frequency [frequency unit], damping ratio) of the
     least stable mode at each row of ``P``: the single-point numbers
     (:func:`~brakevib.stability.modes.largest_real_part`), bit for bit."""
@@ -316,7 +317,8 @@ class UQPoint:
         """(sample index, frequency, growth rate) of every growing mode of every sample
         (each complex pair once); needs ``keep_eigenvalues``."""
         if self.eigenvalues is None:
-            raise ParameterError("unstable_modes needs the eigenvalues: probability_unstable(..., keep_eigenvalues=True)")
+            raise ParameterError("unstable_modes needs the eigenvalues: probability_unstable(..., "
+                                 "keep_eigenvalues=True)")
         lam = self.eigenvalues
         growing = (lam.real > NEUTRAL_TOLERANCE * np.abs(lam)) & (lam.imag >= 0)
         rows, cols = np.nonzero(growing)
@@ -374,7 +376,8 @@ def probability_unstable(system, values: Mapping[str, float] | None, options: Ma
 def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], values: Mapping[str, float] | None,
                     options: Mapping[str, Any] | None, joint: Joint, samples: int = 4096, method: str = "sobol",
                     seed: int | None = 0, level: float = 0.95, *, X: np.ndarray | None = None,
-                    steady: str = DEFAULT_STEADY, threads: int | None = None, progress: Callable[[int, int], None] | None = None):  # fmt: skip
+                    steady: str = DEFAULT_STEADY, threads: int | None = None,
+                    progress: Callable[[int, int], None] | None = None):  # fmt: skip
     """The probability of instability over a grid of two quantities ``varies`` = [(name,
     values in its user unit), (name, values)] (as ``brakevib stability --vary`` gives
     them), the same samples of ``joint`` at every point; an ``xarray.Dataset`` with dims
@@ -426,7 +429,8 @@ def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], value
         "ci_low": (dims, low, {"units": "", "long_name": f"{level:.0%} Wilson interval, low end"}),
         "ci_high": (dims, high, {"units": "", "long_name": f"{level:.0%} Wilson interval, high end"}),
         "unstable_count": (dims, count, {"units": "", "long_name": "unstable samples"}),
-        "mean_max_real": (dims, mean_re, {"units": rate, "long_name": "mean over the samples of the largest real part"}),
+        "mean_max_real": (dims, mean_re, {"units": rate,
+                                          "long_name": "mean over the samples of the largest real part"}),
     }  # fmt: skip
     coords = {
         q1.name: (q1.name, values1, {"units": q1.display_unit, "long_name": q1.long_name or q1.name}),

@@ -279,7 +279,8 @@ def _distribution(system, name: str, law: str, where: str) -> Distribution:
     if outside > OUTSIDE:
         unit = f" {q.unit}" if q.unit else ""
         raise ParameterError(f"{where}: puts probability {outside:.3g} outside the physical range of {q.name} "
-                             f"({low:g}{unit} to {high:g}{unit}); truncate it: truncnormal(mean, std, low, high)")  # fmt: skip
+                             f"({low:g}{unit} to {high:g}{unit}); truncate it: truncnormal(mean, std, low, "
+                             "high)")  # fmt: skip
     return dist
 
 
