@@ -148,3 +148,25 @@ def test_wilson_interval_against_scipy():
             low, high = wilson_interval(k, n, level)
             ci = stats.binomtest(k, n).proportion_ci(confidence_level=level, method="wilson")
             assert (float(low), float(high)) == pytest.approx((ci.low, ci.high), abs=1e-14)
+
+
+def test_the_documented_config_table_reads(brake):
+    """The [uncertain] table of the module docstring, through tomllib as --config reads it."""
+    import textwrap
+    import tomllib
+
+    import brakevib.uq.distributions as module
+
+    doc = module.__doc__
+    text = textwrap.dedent(doc[doc.index("    [uncertain]\n"):doc.index("\nPairs may")])
+    table = tomllib.loads(text)["uncertain"]
+    joint = joint_from(brake, table=table)
+    assert joint.names == ("k1", "k3", "mu_s") and joint.correlation[0, 1] == 0.6
+    X = joint.sample(1024, seed=2)
+    assert np.corrcoef(X[:, 0], X[:, 1])[0, 1] == pytest.approx(0.6, abs=0.02)
+
+
+def test_lognormal_is_median_and_sigma_of_the_log(brake):
+    joint = joint_from(brake, ["c12=lognormal(400, 0.3)"])
+    logs = np.log(joint.sample(4096, seed=4)[:, 0])
+    assert np.exp(np.median(logs)) == pytest.approx(400, rel=2e-3) and logs.std() == pytest.approx(0.3, rel=1e-2)

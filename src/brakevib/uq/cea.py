@@ -404,6 +404,7 @@ def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], value
     base = dict(values or {})
     base.update({q1.name: q1.to_si(values1[0]), q2.name: q2.to_si(values2[0])})
     P0 = sample_vectors(system, base, options, joint.names, X)
+    built = {k: v for k, v in (options or {}).items() if v is not None}
     index1 = [system.parameter_names.index(f) for f in q1.fields]
     index2 = [system.parameter_names.index(f) for f in q2.fields]
     shape = (values2.size, values1.size)
@@ -411,11 +412,13 @@ def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], value
     mean_re = np.zeros(shape)
     for i, b in enumerate(values2):
         for j, a in enumerate(values1):
-            corner = dict(base, **{q1.name: q1.to_si(a), q2.name: q2.to_si(b)})
-            system.vector(corner, **{k: v for k, v in (options or {}).items() if v is not None})  # bounds, one error
+            here = dict(base, **{q1.name: q1.to_si(a), q2.name: q2.to_si(b)})
             P = P0.copy()
             P[:, index1] = q1.to_si(a)
             P[:, index2] = q2.to_si(b)
+            first = system.vector({**here, **dict(zip(joint.names, map(float, X[0])))}, **built)  # bounds: one error
+            if not np.array_equal(first, P[0]):  # a builder that derives more from the axes: every row by it
+                P = sample_vectors(system, here, options, joint.names, X)
             lam = spectra(system, P, steady=steady, threads=threads)
             count[i, j] = int(unstable_of(lam).sum())
             mean_re[i, j] = float(np.mean(np.max(lam.real, axis=1)))
@@ -478,7 +481,9 @@ def critical_values(system, quantity: str, P: np.ndarray, low: float, high: floa
     first sign change of the largest real part from ``low`` refined by bisection of the
     whole batch to ``rtol`` times the range's larger end (where
     :func:`~brakevib.stability.onset.critical_value` uses Brent's method: the two agree
-    to that tolerance)."""
+    to that tolerance). The quantity's packed fields are set in each row, its value times
+    its user unit's factor, as a system without a builder packs it (and the brake's
+    builder: its pressure and speed are packed as given)."""
     from ..stability.onset import scan_grid
 
     q = system.quantity(quantity)
