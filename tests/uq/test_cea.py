@@ -154,3 +154,11 @@ def test_a_sample_outside_the_physical_range_is_named(brake):
     option = joint_from(brake, ["friction_law=uniform(0, 1)"])
     with pytest.raises(ParameterError, match="friction_law is set by the friction and formulation options"):
         sample_vectors(brake, POINT, {}, option.names, [[0.5]])
+
+
+def test_a_point_as_a_dataset(brake, scatter, at_point):
+    ds = at_point.to_dataset(brake)
+    assert ds.sizes["sample"] == 256 and ds.attrs["probability_unstable"] == at_point.probability
+    assert np.array_equal(ds["unstable"].values.astype(bool), at_point.unstable)
+    assert np.array_equal(ds["k12"].values, at_point.X[:, 1]) and ds["k12"].attrs["units"] == "N/m"
+    assert at_point.to_dict()["ci"] == list(at_point.ci)

@@ -325,6 +325,34 @@ class UQPoint:
         picked = lam[rows, cols]
         return rows, np.abs(picked.imag) / (2 * math.pi), picked.real.copy()
 
+    def to_dataset(self, system, attrs: Mapping[str, Any] | None = None):
+        """The samples as an ``xarray.Dataset`` over ``sample``: each uncertain quantity in
+        its user unit, ``unstable``, ``growth_rate`` (the largest real part),
+        ``frequency`` and ``damping_ratio`` of the least stable mode; the probability, its
+        interval and the sampling in ``attrs``."""
+        import xarray as xr
+
+        data = {}
+        for j, name in enumerate(self.names):
+            q = system.quantity(name)
+            data[name] = ("sample", self.X[:, j] / q.factor,
+                          {"units": q.display_unit, "long_name": q.long_name or name})  # fmt: skip
+        data.update({
+            "unstable": ("sample", self.unstable.astype(np.int8),
+                         {"units": "", "long_name": "steady sliding unstable (1)"}),
+            "growth_rate": ("sample", self.growth_rate, {"units": system.rate_unit,
+                                                          "long_name": "largest real part of the eigenvalues"}),
+            "frequency": ("sample", self.frequency, {"units": system.frequency_unit,
+                                                      "long_name": "frequency of the least stable mode"}),
+            "damping_ratio": ("sample", self.damping_ratio, {"units": "",
+                                                              "long_name": "damping ratio of the least stable mode"}),
+        })  # fmt: skip
+        summary = {"probability_unstable": self.probability, "ci_low": self.ci[0], "ci_high": self.ci[1],
+                   "samples": self.samples, "unstable_samples": self.unstable_count, "level": self.level,
+                   "method": self.method, "seed": -1 if self.seed is None else int(self.seed),
+                   "system": system.spec}  # fmt: skip
+        return xr.Dataset(data, coords={"sample": np.arange(self.samples)}, attrs={**summary, **dict(attrs or {})})
+
     def to_dict(self) -> dict:
         """``probability_unstable``, ``ci``, ``samples`` and the summary beside them."""
         unstable = self.unstable
@@ -380,10 +408,11 @@ def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], value
                     progress: Callable[[int, int], None] | None = None):  # fmt: skip
     """The probability of instability over a grid of two quantities ``varies`` = [(name,
     values in its user unit), (name, values)] (as ``brakevib stability --vary`` gives
-    them), the same samples of ``joint`` at every point; an ``xarray.Dataset`` with dims
-    (second, first) as :func:`~brakevib.stability.maps.stability_map`'s: ``probability``,
-    ``ci_low``, ``ci_high``, ``unstable_count``, ``mean_max_real``. ``progress(done,
-    total)`` is called after each row."""
+    them; a :class:`~brakevib.model.quantity.Quantity` for a name will do), the same
+    samples of ``joint`` at every point; an ``xarray.Dataset`` with dims (second, first)
+    as :func:`~brakevib.stability.maps.stability_map`'s: ``probability``, ``ci_low``,
+    ``ci_high``, ``unstable_count``, ``mean_max_real``. ``progress(done, total)`` is
+    called after each row."""
     import xarray as xr
 
     from .._version import __version__
@@ -391,7 +420,7 @@ def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], value
     if len(varies) != 2:
         raise ParameterError(f"a probability map varies two quantities, got {len(varies)}")
     (name1, values1), (name2, values2) = varies
-    q1, q2 = system.quantity(name1), system.quantity(name2)
+    q1, q2 = (system.quantity(getattr(name, "name", name)) for name in (name1, name2))
     if q1.name == q2.name:
         raise ParameterError(f"map over {name1} twice: give two quantities")
     for q in (q1, q2):
@@ -471,12 +500,14 @@ class CriticalValues:
                 "std": float(np.std(self.value[found])) if found.any() else None}  # fmt: skip
 
 
-def critical_values(system, quantity: str, P: np.ndarray, low: float, high: float, *, scan: int = 64,
+def critical_values(system, quantity: str, P: np.ndarray, low: float | None = None, high: float | None = None, *,
+                    scan: int = 64,
                     rtol: float = 1e-10, steady: str = DEFAULT_STEADY, threads: int | None = None,
                     chunk: int = 256) -> CriticalValues:  # fmt: skip
     """The critical value of ``quantity`` in [low, high] (user units) for each row of
     ``P`` (parameter vectors, :func:`sample_vectors`): the scan of
-    :func:`~brakevib.stability.onset.critical_value` (``scan`` points,
+    :func:`~brakevib.stability.onset.critical_value` (default range: the quantity's
+    :attr:`~brakevib.model.quantity.Quantity.span`; ``scan`` points,
     :func:`~brakevib.stability.onset.scan_grid`), every sample at once, each sample's
     first sign change of the largest real part from ``low`` refined by bisection of the
     whole batch to ``rtol`` times the range's larger end (where
@@ -487,6 +518,10 @@ def critical_values(system, quantity: str, P: np.ndarray, low: float, high: floa
     from ..stability.onset import scan_grid
 
     q = system.quantity(quantity)
+    if low is None or high is None:
+        if q.span is None:
+            raise ParameterError(f"critical {q.name}: give its range (low, high); the quantity has no default span")
+        low, high = (q.span[0] if low is None else low), (q.span[1] if high is None else high)
     if not (math.isfinite(low) and math.isfinite(high) and low < high):
         raise ParameterError(f"range of {quantity} = {low!r}:{high!r}: expected two numbers, low < high")
     q.check(q.to_si(low))
