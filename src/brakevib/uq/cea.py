@@ -39,8 +39,6 @@ from .distributions import Joint
 
 CHUNK = 2048
 """Jacobians per eigenvalue task (a few MB for the brake's 12 x 12)."""
-_CHECKED_ROWS = 3
-"""Rows of a batch whose fast fill is compared with the system's own parameter builder."""
 
 
 # -- parameter vectors ---------------------------------------------------------------
@@ -83,7 +81,7 @@ def sample_vectors(system, values: Mapping[str, float] | None, options: Mapping[
         return system.vector({**values, **{q.name: float(X[i, j]) for j, q in enumerate(quantities)}}, **options)
 
     rows = {0, *map(int, np.argmin(X, axis=0)), *map(int, np.argmax(X, axis=0))}
-    if all(np.array_equal(built(i), P[i]) for i in sorted(rows)[: _CHECKED_ROWS + 2 * len(names)]):
+    if all(np.array_equal(built(i), P[i]) for i in sorted(rows)):
         return P
     return np.stack([built(i) for i in range(X.shape[0])])
 
@@ -260,7 +258,14 @@ def unstable_of(lam: np.ndarray, neutral_tolerance: float = NEUTRAL_TOLERANCE) -
     """Whether each row of ``lam`` has a growing mode, the rule of
     :func:`~brakevib.stability.modes.modal_analysis` (``Re > tol |lambda|``)."""
     lam = np.atleast_2d(lam)
-    return np.any(lam.real > neutral_tolerance * np.abs(lam), axis=1)
+    size = np.abs(lam)
+    growing = lam.real > neutral_tolerance * size
+    # where the vectorised |lambda| might round otherwise than abs() of the scalar, which
+    # modal_analysis takes, decide by the scalar's
+    near = np.abs(lam.real - neutral_tolerance * size) <= 8 * np.finfo(float).eps * neutral_tolerance * size
+    for i, k in zip(*np.nonzero(near)):
+        growing[i, k] = lam[i, k].real > neutral_tolerance * abs(lam[i, k])
+    return np.any(growing, axis=1)
 
 
 def least_stable_batch(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY,
