@@ -162,3 +162,23 @@ def test_a_point_as_a_dataset(brake, scatter, at_point):
     assert np.array_equal(ds["unstable"].values.astype(bool), at_point.unstable)
     assert np.array_equal(ds["k12"].values, at_point.X[:, 1]) and ds["k12"].attrs["units"] == "N/m"
     assert at_point.to_dict()["ci"] == list(at_point.ci)
+
+
+def test_a_builder_that_derives_entries_builds_every_row():
+    """The fast fill sets a quantity's packed fields; where the builder derives more from
+    them, the check against it sends every row through the builder."""
+    from brakevib.model.quantity import Quantity
+
+    class Derived:
+        parameter_names = ("a", "twice_a")
+
+        def quantity(self, name):
+            return Quantity(name, bounds=(0.0, 10.0))
+
+        def vector(self, values, **options):
+            a = values.get("a", 1.0)
+            return np.array([a, 2 * a])
+
+    assert sample_vectors(Derived(), {}, {}, ["a"], [[1.5], [3.0]]).tolist() == [[1.5, 3.0], [3.0, 6.0]]
+    with pytest.raises(ParameterError, match="sample 1: a = 11: must be <= 10"):
+        sample_vectors(Derived(), {}, {}, ["a"], [[1.5], [11.0]])
