@@ -4,16 +4,22 @@ sliding is unstable, at a point and over a map, and each sample's critical value
 A sample is a parameter vector: the base values and options of ``brakevib stability``
 (:func:`~brakevib.cli.options.system_values`: ``values`` SI by quantity name, the builder's
 ``options``) with the uncertain quantities set to the sample's values (:func:`sample_vectors`).
-Each is linearised about its steady state as
-:meth:`~brakevib.stability.problem.StabilityProblem.linearise` does
-(:meth:`~brakevib.model.system.System.steady_state`, then the system's Jacobian kernel),
-and the eigenvalues of the stack of Jacobians come from ``np.linalg.eigvals`` in chunks
-on every core (threads: LAPACK releases the GIL; BLAS on one thread per call, so a
-sample's numbers do not depend on the split). The least stable mode of each sample is
-:func:`~brakevib.stability.modes.least_stable`'s arithmetic, vectorised: bit for bit the
-single-point numbers. A sample is *unstable* as in :func:`~brakevib.stability.modes.modal_analysis`
-(the verdict ``brakevib stability`` prints): some eigenvalue has ``Re lambda >
-NEUTRAL_TOLERANCE |lambda|``.
+Each is linearised about its steady state (:func:`steady_jacobians`): by default
+Newton's method on the whole batch (its right-hand sides and Jacobians in one compiled
+loop, :mod:`._kernels`), checked against the system's own steady state, which equals it
+to rounding (the brake's least stable modes within 1e-13 of |lambda|); with
+``steady="system"`` as :meth:`~brakevib.stability.problem.StabilityProblem.linearise`
+does it (:meth:`~brakevib.model.system.System.steady_state` row by row, then the
+Jacobian kernel), bit for bit the single-point numbers and slower where the system's
+steady state is Python. The eigenvalues of the stack of Jacobians come from
+``np.linalg.eigvals`` in chunks on every core (:func:`spectra`; threads: the loop and
+LAPACK release the GIL; BLAS on one thread per call, so a sample's numbers do not depend
+on the split). The least stable mode of each sample is
+:func:`~brakevib.stability.modes.least_stable`'s arithmetic, vectorised
+(:func:`least_stable_of`). A sample is *unstable* as in
+:func:`~brakevib.stability.modes.modal_analysis` (the verdict ``brakevib stability``
+prints): some eigenvalue has ``Re lambda > NEUTRAL_TOLERANCE |lambda|``
+(:func:`unstable_of`).
 
 The probability of instability is the fraction of unstable samples, with the Wilson
 score interval (:func:`wilson_interval`; for Sobol points the interval that as many
