@@ -19,7 +19,7 @@ from brakevib.model.matrix import read_model
 from brakevib.stability import StabilityProblem, critical_value
 from brakevib.stability.modes import least_stable
 from brakevib.uq import (critical_values, eigenvalues, joint_from, least_stable_batch, probability_map,
-                         probability_unstable, sample_vectors, steady_jacobians)  # fmt: skip
+                         linearised, probability_unstable, sample_vectors, steady_jacobians, steady_states)  # fmt: skip
 
 HOFFMANN = Path(__file__).resolve().parents[2] / "examples" / "hoffmann-2dof.toml"
 POINT = {"pressure": 14000.0, "speed": 40 / 3.6}
@@ -109,8 +109,10 @@ def test_batched_least_stable_modes_equal_the_single_point_ones(brake, scatter, 
     assert np.all(np.abs(newton[:, 1] - single[:, 1]) <= 1e-13 * single[:, 1])
     assert np.all(np.abs(newton[:, 2] - single[:, 2]) <= 1e-13)
     assert np.array_equal(at_point.growth_rate[:64], newton[:, 0])
-    Z, J = steady_jacobians(brake, P[:4], steady="system")
+    Z, J = linearised(brake, P[:4], steady="system")
     assert np.array_equal(Z[1], brake.steady_state(P[1])) and np.array_equal(J[2], brake.jac(0.0, Z[2], P[2]))
+    assert np.array_equal(steady_states(brake, P[:4], steady="system"), Z)
+    assert np.array_equal(steady_jacobians(brake, P[:4], steady="system"), J)
     assert np.array_equal(eigenvalues(J, threads=2), np.linalg.eigvals(J))
 
 

@@ -1,6 +1,6 @@
 """The one compiled loop of the batched CEA: a system's right-hand side and Jacobian
 kernels at many (state, parameter) rows in one call, without the GIL, for
-:func:`brakevib.uq.cea.steady_jacobians` (Newton's steps on the whole batch, then the
+:func:`brakevib.uq.cea.linearised` (Newton's steps on the whole batch, then the
 Jacobians at the steady states)."""
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ sliding is unstable, at a point and over a map, and each sample's critical value
 A sample is a parameter vector: the base values and options of ``brakevib stability``
 (:func:`~brakevib.cli.options.system_values`: ``values`` SI by quantity name, the builder's
 ``options``) with the uncertain quantities set to the sample's values (:func:`sample_vectors`).
-Each is linearised about its steady state (:func:`steady_jacobians`): by default
+Each is linearised about its steady state (:func:`linearised`): by default
 Newton's method on the whole batch (its right-hand sides and Jacobians in one compiled
 loop, :mod:`._kernels`), checked against the system's own steady state, which equals it
 to rounding (the brake's least stable modes within 1e-13 of |lambda|); with
@@ -119,7 +119,7 @@ def _chunked(function: Callable[[slice], None], n: int, threads: int, chunk: int
 
 
 STEADY = ("system", "newton")
-"""How :func:`steady_jacobians` finds each sample's steady state."""
+"""How :func:`linearised` finds each sample's steady state."""
 DEFAULT_STEADY = "newton"
 NEWTON_RTOL = 1e-13
 NEWTON_ITERATIONS = 50
@@ -128,7 +128,19 @@ AGREE = 1e-9
 this, relative to the largest state entry (else every row takes the system's own)."""
 
 
-def steady_jacobians(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY) -> tuple[np.ndarray, np.ndarray]:
+def steady_jacobians(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY) -> np.ndarray:
+    """The Jacobians (n, dim, dim) of steady sliding at the rows of ``P``
+    (:func:`steady_states`, then the Jacobian kernel at t = 0)."""
+    return linearised(system, P, steady=steady)[1]
+
+
+def steady_states(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY) -> np.ndarray:
+    """The steady states (n, dim) at the rows of ``P`` (:func:`linearised`)."""
+    P = np.ascontiguousarray(np.atleast_2d(P), dtype=float)
+    return _states(system, P, steady)
+
+
+def linearised(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY) -> tuple[np.ndarray, np.ndarray]:
     """(steady states (n, dim), Jacobians (n, dim, dim)) at the rows of ``P``.
 
     ``steady="system"``: each as
@@ -143,17 +155,21 @@ def steady_jacobians(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY) -> 
     a fraction of the cost where the system's closed form is Python. A sample without a
     steady state is one :class:`BrakevibError` naming it."""
     P = np.ascontiguousarray(np.atleast_2d(P), dtype=float)
-    n, dim = P.shape[0], system.dimension
+    Z = _states(system, P, steady)
+    return Z, _jacobians(system, Z, P)
+
+
+def _states(system, P: np.ndarray, steady: str) -> np.ndarray:
     if steady not in STEADY:
         raise ParameterError(f"steady = {steady!r}: known: {', '.join(STEADY)}")
     if steady == "newton":
         found = _newton(system, P)
         if found is not None:
-            return found, _jacobians(system, found, P)
-    Z = np.empty((n, dim))
-    for i in range(n):
+            return found
+    Z = np.empty((P.shape[0], system.dimension))
+    for i in range(P.shape[0]):
         Z[i] = _system_steady(system, P, i)
-    return Z, _jacobians(system, Z, P)
+    return Z
 
 
 def _system_steady(system, P: np.ndarray, i: int) -> np.ndarray:
@@ -180,7 +196,7 @@ def _jacobians(system, Z: np.ndarray, P: np.ndarray, rows: np.ndarray | None = N
 
 def _newton(system, P: np.ndarray) -> np.ndarray | None:
     """Every row's steady state by Newton's method on the batch (see
-    :func:`steady_jacobians`); None where it fails or disagrees with the system's own."""
+    :func:`linearised`); None where it fails or disagrees with the system's own."""
     n, dim = P.shape[0], system.dimension
     guess = _system_steady(system, P, 0)
     Z = np.repeat(guess[None, :], n, axis=0)
@@ -226,7 +242,7 @@ def spectra(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY, threads: int
     lam = np.empty((P.shape[0], system.dimension), dtype=complex)
 
     def work(s: slice) -> None:
-        lam[s] = np.linalg.eigvals(steady_jacobians(system, P[s], steady=steady)[1])
+        lam[s] = np.linalg.eigvals(steady_jacobians(system, P[s], steady=steady))
 
     _chunked(work, P.shape[0], _threads(threads))
     return lam
