@@ -18,8 +18,8 @@ from brakevib.model import get_system
 from brakevib.model.matrix import read_model
 from brakevib.stability import StabilityProblem, critical_value
 from brakevib.stability.modes import least_stable
-from brakevib.uq import (critical_values, eigenvalues, joint_from, least_stable_batch, probability_map,
-                         linearised, probability_unstable, sample_vectors, steady_jacobians, steady_states)  # fmt: skip
+from brakevib.uq import (critical_values, eigenvalues, joint_from, least_stable_batch, linearised, probability_map,
+                         probability_unstable, sample_vectors, spectra, steady_jacobians, steady_states)  # fmt: skip
 
 HOFFMANN = Path(__file__).resolve().parents[2] / "examples" / "hoffmann-2dof.toml"
 POINT = {"pressure": 14000.0, "speed": 40 / 3.6}
@@ -114,6 +114,8 @@ def test_batched_least_stable_modes_equal_the_single_point_ones(brake, scatter, 
     assert np.array_equal(steady_states(brake, P[:4], steady="system"), Z)
     assert np.array_equal(steady_jacobians(brake, P[:4], steady="system"), J)
     assert np.array_equal(eigenvalues(J, threads=2), np.linalg.eigvals(J))
+    # a sample's numbers do not depend on the batch it is in, its chunks or the threads
+    assert np.array_equal(spectra(brake, P[5:9], threads=1), spectra(brake, P, threads=2)[5:9])
 
 
 def test_the_map_reuses_the_samples_at_every_point(brake, scatter, at_point):

@@ -148,7 +148,8 @@ def linearised(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY) -> tuple[
     system's :meth:`~brakevib.model.system.System.steady_state`, then its Jacobian kernel
     at t = 0): bit for bit the single-point numbers. ``"newton"``: Newton's method on the
     whole batch (the rule of :func:`~brakevib.model.system.newton_equilibrium`, the
-    linear solves stacked) from the system's steady state at the first row, checked
+    linear solves stacked) from the zero state, so that a row's result depends on that
+    row alone (not on the batch, its chunks or the threads), checked
     against the system's own at the first, middle and last rows (every row takes the
     system's own if one differs by more than :data:`AGREE`): the same states to rounding
     (a few ulps for the brake, whose steady sliding is linear in the displacements), at
@@ -198,8 +199,7 @@ def _newton(system, P: np.ndarray) -> np.ndarray | None:
     """Every row's steady state by Newton's method on the batch (see
     :func:`linearised`); None where it fails or disagrees with the system's own."""
     n, dim = P.shape[0], system.dimension
-    guess = _system_steady(system, P, 0)
-    Z = np.repeat(guess[None, :], n, axis=0)
+    Z = np.zeros((n, dim))  # each row from the zero state: its result depends on that row alone
     F = np.empty((n, dim))
     J = np.empty((n, dim, dim))
     active = np.arange(n, dtype=np.int64)
