@@ -44,7 +44,9 @@ from ..stability.modes import NEUTRAL_TOLERANCE
 from .distributions import Joint
 
 CHUNK = 2048
-"""Jacobians per eigenvalue task (a few MB for the brake's 12 x 12)."""
+"""Samples per task at most (a few MB of Jacobians for the brake's 12 x 12)."""
+MIN_CHUNK = 256
+"""Samples per task at least (the Python around a task costs more below)."""
 
 
 # -- parameter vectors ---------------------------------------------------------------
@@ -106,6 +108,7 @@ def _chunked(function: Callable[[slice], None], n: int, threads: int, chunk: int
     LAPACK on one thread per call."""
     from threadpoolctl import threadpool_limits
 
+    chunk = min(chunk, max(MIN_CHUNK, -(-n // threads)))  # every thread busy on a small batch
     slices = [slice(i, min(i + chunk, n)) for i in range(0, n, chunk)]
     with threadpool_limits(limits=1, user_api="blas"):
         if threads <= 1 or len(slices) <= 1:
