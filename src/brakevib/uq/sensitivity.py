@@ -199,25 +199,43 @@ def sobol_indices(model: Model, inputs, n: int, *, seed: int = 0, bootstrap: int
     """First-order and total Sobol indices of ``inputs`` (a Joint or a SALib problem, module
     docstring) on the outputs of ``model``, from Saltelli's design of base sample ``n`` (a
     power of two; ``n (d + 2)`` runs of the model, in one call on the whole design,
-    :func:`sobol_design`).
+    :func:`sobol_design`), analysed by :func:`sobol_analysis`.
 
     ``model(X (runs, d) SI) -> Y``: an array (runs,) or (runs, ...) or a mapping of output
-    name to such arrays (every output of one pass). Each output's Dataset has ``S1``,
-    ``S1_conf``, ``ST``, ``ST_conf`` over dims ``parameter`` and the output's own
-    (``output_coords`` names them, in order, where the lengths match, else ``output``,
-    numbered), and the output's ``mean`` and ``variance`` over the design; the ``_conf``
-    entries are the half-widths of the ``level`` intervals from ``bootstrap`` resamples
-    (SALib: the normal quantile times the resamples' standard deviation). A constant
-    output (an instability indicator that is 0 at every sample of a map point) has no
-    variance to share out: its indices are NaN. One output: a Dataset; a mapping: a dict
-    of Datasets by name."""
+    name to such arrays (every output of one pass). ``output_coords`` (by default the
+    model's own attribute of that name) names the outputs' trailing dims."""
+    ins = inputs_of(inputs)
+    _check(bootstrap, "bootstrap", 2), _check_level(level)  # before a dear model runs
+    _, X = sobol_design(ins, n, seed=seed)
+    coords = output_coords if output_coords is not None else getattr(model, "output_coords", None)
+    return sobol_analysis(ins, model(X), seed=seed, bootstrap=bootstrap, level=level, output_coords=coords)
+
+
+def sobol_analysis(inputs, Y, *, seed: int = 0, bootstrap: int = 100, level: float = 0.95,
+                   output_coords: Mapping[str, Sequence] | None = None) -> "xr.Dataset | dict[str, xr.Dataset]":  # fmt: skip
+    """The Sobol indices of ``inputs`` from the outputs ``Y`` of a model at the points of
+    :func:`sobol_design` (in its order; an array (runs, ...) or a mapping of name to such
+    arrays), by :func:`SALib.analyze.sobol.analyze` (first order and total), the bootstrap
+    resamples seeded by ``seed``.
+
+    Each output's Dataset has ``S1``, ``S1_conf``, ``ST``, ``ST_conf`` over dims
+    ``parameter`` and the output's own (``output_coords`` names them in order where the
+    lengths match, else ``output``, numbered), and the output's ``mean`` and ``variance``
+    over the design; the ``_conf`` entries are the half-widths of the ``level`` intervals
+    from ``bootstrap`` resamples (SALib: the normal quantile times the resamples' standard
+    deviation). A constant output (an instability indicator that is 0 at every sample of
+    a map point) has no variance to share out: its indices are NaN. One output: a
+    Dataset; a mapping: a dict of Datasets by name."""
     from SALib.analyze import sobol as sobol_analyze
 
     ins = inputs_of(inputs)
     bootstrap = _check(bootstrap, "bootstrap", 2)
     level = _check_level(level)
-    U, X = sobol_design(ins, n, seed=seed)
-    outputs = _outputs(model(X), U.shape[0])
+    d = len(ins.names)
+    runs = len(next(iter(Y.values()))) if isinstance(Y, Mapping) else len(Y)
+    if runs % (d + 2) or runs < 2 * (d + 2):
+        raise ParameterError(f"{runs} model runs are no Saltelli design of {d} inputs (n (d + 2) = n x {d + 2})")
+    outputs = _outputs(Y, runs)
 
     def analyse(y: np.ndarray) -> dict:
         # SALib draws unseeded resamples for a seed of 0: give it seed + 1
@@ -225,8 +243,8 @@ def sobol_indices(model: Model, inputs, n: int, *, seed: int = 0, bootstrap: int
                                       conf_level=level, seed=seed + 1)  # fmt: skip
         return {key: np.asarray(found[key]) for key in ("S1", "S1_conf", "ST", "ST_conf")}
 
-    attrs = {"method": "Sobol indices, Saltelli's design (SALib)", "base_samples": int(n), "model_runs": U.shape[0],
-             "bootstrap": bootstrap, "level": level, "seed": int(seed)}  # fmt: skip
+    attrs = {"method": "Sobol indices, Saltelli's design (SALib)", "base_samples": runs // (d + 2),
+             "model_runs": runs, "bootstrap": bootstrap, "level": level, "seed": int(seed)}  # fmt: skip
     return _results(ins, outputs, analyse, ("S1", "S1_conf", "ST", "ST_conf"), output_coords, attrs)
 
 
@@ -276,9 +294,107 @@ def morris_screening(model: Model, inputs, trajectories: int = 20, levels: int =
 
     attrs = {"method": "Morris screening (SALib)", "trajectories": trajectories, "levels": levels, "tail": tail,
              "model_runs": U.shape[0], "bootstrap": bootstrap, "level": level, "seed": int(seed)}  # fmt: skip
-    found = _results(ins, outputs, analyse, ("mu", "mu_star", "sigma", "mu_star_conf"), output_coords, attrs)
+    coords = output_coords if output_coords is not None else getattr(model, "output_coords", None)
+    found = _results(ins, outputs, analyse, ("mu", "mu_star", "sigma", "mu_star_conf"), coords, attrs)
     for ds in found.values() if isinstance(found, dict) else (found,):
         mu_star = np.nan_to_num(ds["mu_star"].values, nan=-math.inf)
         rank = np.argsort(np.argsort(-mu_star, axis=0, kind="stable"), axis=0) + 1
         ds["rank"] = (ds["mu_star"].dims, rank, {"long_name": "rank by mu_star (1: the most influential)"})
     return found
+
+
+# -- the outputs of a stability analysis, for either method ----------------------------------
+
+
+@dataclass(frozen=True)
+class StabilityModel:
+    """A model function (``model(X) -> {name: array}``) of the complex eigenvalue analysis of
+    ``system`` at samples ``X`` (n, d) of the quantities ``names`` (SI) over the base
+    ``values`` and ``options`` (:func:`~brakevib.uq.cea.sample_vectors`): each sample's
+    eigenvalues are computed once and give every output (:func:`stability_model`)."""
+
+    system: object
+    names: tuple[str, ...]
+    values: Mapping[str, float] | None = None
+    options: Mapping[str, object] | None = None
+    map: tuple | None = None
+    critical: tuple[str, float, float] | None = None
+    threads: int | None = None
+
+    def __call__(self, X: np.ndarray) -> dict[str, np.ndarray]:
+        from .cea import critical_values, eigenvalues, least_stable_of, sample_vectors, steady_jacobians, unstable_of
+
+        system = self.system
+        P = sample_vectors(system, self.values, self.options, self.names, X)
+        lam = eigenvalues(steady_jacobians(system, P, threads=self.threads)[1], threads=self.threads)
+        out = {"max_real": least_stable_of(lam)[0], "unstable": unstable_of(lam).astype(float)}
+        if self.map is not None:
+            out["unstable_map"] = self._map_indicators(P)
+        if self.critical is not None:
+            quantity, low, high = self.critical
+            found = critical_values(system, quantity, P, low, high, threads=self.threads)
+            out[f"critical_{found.quantity}"] = found.value
+        return out
+
+    def _map_indicators(self, P: np.ndarray) -> np.ndarray:
+        """(n, len(second values), len(first values)): whether each sample is unstable at
+        each point of the map (dims as :func:`~brakevib.uq.cea.probability_map`'s)."""
+        from .cea import eigenvalues, steady_jacobians, unstable_of
+
+        system = self.system
+        (q1, values1), (q2, values2) = self._axes()
+        index1 = [system.parameter_names.index(f) for f in q1.fields]
+        index2 = [system.parameter_names.index(f) for f in q2.fields]
+        out = np.empty((P.shape[0], values2.size, values1.size))
+        base = dict(self.values or {})
+        options = {k: v for k, v in (self.options or {}).items() if v is not None}
+        for i, b in enumerate(values2):
+            for j, a in enumerate(values1):
+                system.vector(dict(base, **{q1.name: q1.to_si(a), q2.name: q2.to_si(b)}), **options)  # bounds
+                Pij = P.copy()
+                Pij[:, index1] = q1.to_si(a)
+                Pij[:, index2] = q2.to_si(b)
+                lam = eigenvalues(steady_jacobians(system, Pij, threads=self.threads)[1], threads=self.threads)
+                out[:, i, j] = unstable_of(lam)
+        return out
+
+    def _axes(self):
+        (name1, values1), (name2, values2) = self.map
+        q1, q2 = self.system.quantity(name1), self.system.quantity(name2)
+        return (q1, np.asarray(values1, dtype=float)), (q2, np.asarray(values2, dtype=float))
+
+    @property
+    def output_coords(self) -> dict:
+        """The map's axes (second, first, user units), for the indices' Datasets."""
+        if self.map is None:
+            return {}
+        (q1, values1), (q2, values2) = self._axes()
+        return {q2.name: values2, q1.name: values1}
+
+
+def stability_model(system, joint, values: Mapping[str, float] | None = None,
+                    options: Mapping[str, object] | None = None, *, map: Sequence | None = None,
+                    critical: tuple[str, float, float] | None = None, threads: int | None = None) -> StabilityModel:  # fmt: skip
+    """The outputs of ``brakevib stability`` at each sample of ``joint``'s quantities, as
+    one model function for :func:`sobol_indices` and :func:`morris_screening`:
+    ``max_real``, the largest real part at the point ``values`` [rate unit], and
+    ``unstable``, 1 where steady sliding is unstable there, else 0
+    (:func:`~brakevib.uq.cea.unstable_of`: the mean of its indices' Dataset is the
+    probability of instability); with ``map = [(name, values), (name, values)]`` (user
+    units, as :func:`~brakevib.uq.cea.probability_map` takes them) ``unstable_map``, that
+    indicator at every point of the map (samples, second, first); with ``critical =
+    (quantity, low, high)`` ``critical_QUANTITY``, each sample's critical value in [low,
+    high] (user units, :func:`~brakevib.uq.cea.critical_values`; a sample without one
+    makes the indices refuse: widen the range)."""
+    names = tuple(joint.names) if hasattr(joint, "names") else tuple(inputs_of(joint).names)
+    model = StabilityModel(system, names, values, options, tuple(map) if map is not None else None, critical, threads)
+    if map is not None:
+        if len(model.map) != 2:
+            raise ParameterError(f"a probability map varies two quantities, got {len(model.map)}")
+        (q1, _), (q2, _) = model._axes()
+        if q1.name == q2.name:
+            raise ParameterError(f"map over {q1.name} twice: give two quantities")
+        for q in (q1, q2):
+            if q.name in names:
+                raise ParameterError(f"{q.name} is both uncertain and a map axis: choose one")
+    return model
