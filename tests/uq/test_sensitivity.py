@@ -146,14 +146,25 @@ def test_the_critical_value_per_sample_is_the_closed_form_and_depends_on_k3_alon
 
 
 def test_morris_ranks_the_friction_coefficient_first_on_the_oscillator(oscillator):
-    """20 trajectories (80 CEAs) of the largest real part: mu first, k3 second, the preload
-    last with exactly zero effects."""
-    system, joint = oscillator
+    """Eight of the oscillator's quantities uncertain, 20 trajectories (180 CEAs) of the
+    largest real part: mu first, then k3 and c3; the five its linearisation does not see
+    under Coulomb friction (the static coefficient, v_m, delta, the preload, the speed)
+    have exactly zero effects."""
+    system, _ = oscillator
+    joint = Joint((Distribution("mu_m", "uniform", MU), Distribution("k_belt", "uniform", K3),
+                   Distribution("c_belt", "uniform", (0.0, 5.0)), Distribution("mu_s_belt", "uniform", (0.8, 1.0)),
+                   Distribution("v_m_belt", "uniform", (1.0, 10.0)), Distribution("delta_belt", "uniform", (0.0, 1.0)),
+                   Distribution("pressure", "uniform", (500.0, 1500.0)),
+                   Distribution("speed", "uniform", (0.5, 2.0))))  # fmt: skip
     ds = morris_screening(stability_model(system, joint, threads=1), joint, trajectories=20, seed=0)["max_real"]
-    assert list(ds.parameter.values[np.argsort(ds["rank"].values)]) == ["mu_m", "k_belt", "pressure"]
-    assert ds.mu_star.sel(parameter="pressure") == 0 and ds.sigma.sel(parameter="pressure") == 0
-    assert ds.mu_star.sel(parameter="mu_m") - ds.mu_star_conf.sel(parameter="mu_m") > \
-        ds.mu_star.sel(parameter="k_belt") + ds.mu_star_conf.sel(parameter="k_belt")  # fmt: skip
+    assert ds.attrs["model_runs"] == 20 * 9
+    ranked = list(ds.parameter.values[np.argsort(ds["rank"].values)])
+    assert ranked[0] == "mu_m" and set(ranked[1:3]) == {"k_belt", "c_belt"}
+    blind = ["mu_s_belt", "v_m_belt", "delta_belt", "pressure", "speed"]
+    assert (ds.mu_star.sel(parameter=blind) == 0).all() and (ds.sigma.sel(parameter=blind) == 0).all()
+    top = ds.sel(parameter="mu_m")
+    assert (top.mu_star - top.mu_star_conf > ds.mu_star.drop_sel(parameter="mu_m") + ds.mu_star_conf.drop_sel(
+        parameter="mu_m")).all()  # fmt: skip
 
 
 def test_morris_on_salibs_grid_is_salibs_own_analysis():

@@ -65,24 +65,36 @@ def belt_amplitude(X: np.ndarray) -> np.ndarray:
 
 def test_a_chaos_of_the_belts_stick_slip_amplitude_from_a_tiny_ensemble():
     """40 members (mu_s ~ U(0.4, 0.6), belt speed ~ U(0.1, 0.2) m/s), 23 s each in RK4
-    steps of 10 ms with stick-slip switching, 10 s of transient: every amplitude is the
-    closed form within 1e-4 (measured 1e-5); order 4 (15 terms) on 32 of them, 8 held
-    out: relative RMS error below 0.01 there (measured 0.0012); its Sobol indices
-    against SALib's on the closed-form amplitude (n = 4096): within SALib's intervals and
-    0.01 (measured 0.002)."""
+    steps of 10 ms with stick-slip switching, 10 s of transient, in one ensemble run:
+    every amplitude is the closed form within 1e-4 (measured 7e-6); order 4 (15 terms) on
+    32 of them, 8 held out: relative RMS error below 0.01 there (measured 0.0013; order 2:
+    0.018, 5: 0.0005); its Sobol indices (S1 = 0.866, 0.130; ST = 0.870, 0.134) against
+    SALib's on the closed-form amplitude (n = 4096): within SALib's intervals and 0.002
+    (measured 8e-5).
+
+    The largest Lyapunov exponent of the same run (tangent method): a stick leaves the
+    tangent vector along the flow f only, which over the T = 13 s record grows by
+    |f(end)| / |f(start)|; with m = k = 1, |f| = v while sticking and |f| = A while slipping
+    (|f|^2 = dq^2 + (q - q_k)^2, the circle), so lambda T is 0 or +-ln(A / v) (measured: to
+    3e-12)."""
     joint = Joint((Distribution("mu_s", "uniform", (0.4, 0.6)), Distribution("belt_speed", "uniform", (0.1, 0.2))))
     model = ensemble_model(BELT, joint, BELT_BASE, {"friction": FrictionLaw.of("coulomb")}, duration=23.0, dt=0.01,
-                           transient=10.0, coordinate="q", initial="rest", threads=1)  # fmt: skip
+                           transient=10.0, coordinate="q", initial="rest", lyapunov_every=10, threads=1)  # fmt: skip
     X = joint.sample(40, "random", seed=2)
-    amplitude = model(X)["amplitude"]
-    np.testing.assert_allclose(amplitude, belt_amplitude(X), rtol=1e-4)
-    pce = fit_polynomial_chaos(X, amplitude, joint, order=4, holdout=0.2, seed=0)
+    out = model(X)
+    exact = belt_amplitude(X)
+    np.testing.assert_allclose(out["amplitude"], exact, rtol=1e-4)
+    growth = out["largest_lyapunov"] * 13.0
+    ratio = np.log(exact / X[:, 1])
+    assert np.all(np.min(np.abs(growth - np.stack([0 * ratio, ratio, -ratio])), axis=0) < 1e-9)
+    assert 0 < np.sum(np.abs(growth) > 1e-6) < 40  # records ending in either phase: both kinds are checked
+    pce = fit_polynomial_chaos(X, out["amplitude"], joint, order=4, holdout=0.2, seed=0)
     assert (pce.fitted, pce.held_out) == (32, 8) and pce.validation_error < 0.01
     salib = sobol_indices(belt_amplitude, joint, 4096, seed=0)
     ours = pce.sobol
     for key in ("S1", "ST"):
         assert np.all(np.abs(ours[key].values - salib[key].values) <= salib[f"{key}_conf"].values)
-        np.testing.assert_allclose(ours[key].values, salib[key].values, atol=0.01)
+        np.testing.assert_allclose(ours[key].values, salib[key].values, atol=0.002)
 
 
 def test_what_the_chaos_refuses():
