@@ -181,7 +181,7 @@ def test_morris_on_salibs_grid_is_salibs_own_analysis():
         np.testing.assert_allclose(ours[key].values, theirs[key], rtol=1e-12, atol=1e-12)
 
 
-def test_what_the_indices_refuse():
+def test_what_the_indices_refuse(oscillator):
     normals = Joint((Distribution("mu_s", "normal", (0.57, 0.02)), Distribution("mu_m", "normal", (0.35, 0.02))),
                     correlation=np.array([[1.0, 0.5], [0.5, 1.0]]))  # fmt: skip
     with pytest.raises(ParameterError, match=r"independent inputs: mu_s and mu_m are correlated \(0.5\)"):
@@ -197,3 +197,11 @@ def test_what_the_indices_refuse():
         morris_screening(lambda X: X[:, 0], joint, tail=0.0)
     with pytest.raises(ParameterError, match="levels = 3: must be even"):
         morris_screening(lambda X: X[:, 0], joint, levels=3)
+    system, _ = oscillator
+    mu = Joint((Distribution("mu_m", "uniform", MU),))
+    with pytest.raises(ParameterError, match="mu_m is both uncertain and the quantity whose critical value"):
+        stability_model(system, mu, critical=("mu_m", 0.1, 1.0))
+    with pytest.raises(ParameterError, match="mu_m is both uncertain and a map axis"):
+        stability_model(system, mu, map=[("mu_m", [0.3, 0.5]), ("pressure", [1000.0])])
+    with pytest.raises(ParameterError, match="16 model runs are no Saltelli design of 1 inputs"):
+        sobol_analysis(mu, np.zeros(16))

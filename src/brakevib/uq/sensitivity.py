@@ -85,7 +85,7 @@ def inputs_of(joint_or_problem) -> Inputs:
         off = R - np.diag(np.diag(R))
         if np.any(off != 0):
             i, j = np.argwhere(off != 0)[0]
-            names = getattr(joint_or_problem, "correlated_names", None) or [m.name for m in marginals]
+            names = [m.name for m in marginals]
             raise ParameterError(f"Sobol and Morris indices need independent inputs: {names[i]} and {names[j]} "
                                  f"are correlated ({R[i, j]:g}); drop the correlation")  # fmt: skip
     names = tuple(m.name for m in marginals)
@@ -397,4 +397,11 @@ def stability_model(system, joint, values: Mapping[str, float] | None = None,
         for q in (q1, q2):
             if q.name in names:
                 raise ParameterError(f"{q.name} is both uncertain and a map axis: choose one")
+    if critical is not None:
+        if len(critical) != 3:
+            raise ParameterError(f"critical = {critical!r}: expected (quantity, low, high)")
+        q = system.quantity(critical[0])
+        if q.name in names:
+            raise ParameterError(f"{q.name} is both uncertain and the quantity whose critical value is sought: "
+                                 "choose one")  # fmt: skip
     return model
