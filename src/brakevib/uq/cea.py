@@ -4,16 +4,22 @@ sliding is unstable, at a point and over a map, and each sample's critical value
 A sample is a parameter vector: the base values and options of ``brakevib stability``
 (:func:`~brakevib.cli.options.system_values`: ``values`` SI by quantity name, the builder's
 ``options``) with the uncertain quantities set to the sample's values (:func:`sample_vectors`).
-Each is linearised about its steady state as
-:meth:`~brakevib.stability.problem.StabilityProblem.linearise` does
-(:meth:`~brakevib.model.system.System.steady_state`, then the system's Jacobian kernel),
-and the eigenvalues of the stack of Jacobians come from ``np.linalg.eigvals`` in chunks
-on every core (threads: LAPACK releases the GIL; BLAS on one thread per call, so a
-sample's numbers do not depend on the split). The least stable mode of each sample is
-:func:`~brakevib.stability.modes.least_stable`'s arithmetic, vectorised: bit for bit the
-single-point numbers. A sample is *unstable* as in :func:`~brakevib.stability.modes.modal_analysis`
-(the verdict ``brakevib stability`` prints): some eigenvalue has ``Re lambda >
-NEUTRAL_TOLERANCE |lambda|``.
+Each is linearised about its steady state (:func:`linearised`): by default
+Newton's method on the whole batch (its right-hand sides and Jacobians in one compiled
+loop, :mod:`._kernels`), checked against the system's own steady state, which equals it
+to rounding (the brake's least stable modes within 1e-13 of |lambda|); with
+``steady="system"`` as :meth:`~brakevib.stability.problem.StabilityProblem.linearise`
+does it (:meth:`~brakevib.model.system.System.steady_state` row by row, then the
+Jacobian kernel), bit for bit the single-point numbers and slower where the system's
+steady state is Python. The eigenvalues of the stack of Jacobians come from
+``np.linalg.eigvals`` in chunks on every core (:func:`spectra`; threads: the loop and
+LAPACK release the GIL; BLAS on one thread per call, so a sample's numbers do not depend
+on the split). The least stable mode of each sample is
+:func:`~brakevib.stability.modes.least_stable`'s arithmetic, vectorised
+(:func:`least_stable_of`). A sample is *unstable* as in
+:func:`~brakevib.stability.modes.modal_analysis` (the verdict ``brakevib stability``
+prints): some eigenvalue has ``Re lambda > NEUTRAL_TOLERANCE |lambda|``
+(:func:`unstable_of`).
 
 The probability of instability is the fraction of unstable samples, with the Wilson
 score interval (:func:`wilson_interval`; for Sobol points the interval that as many
@@ -39,8 +45,6 @@ from .distributions import Joint
 
 CHUNK = 2048
 """Jacobians per eigenvalue task (a few MB for the brake's 12 x 12)."""
-_CHECKED_ROWS = 3
-"""Rows of a batch whose fast fill is compared with the system's own parameter builder."""
 
 
 # -- parameter vectors ---------------------------------------------------------------
@@ -68,7 +72,11 @@ def sample_vectors(system, values: Mapping[str, float] | None, options: Mapping[
         low, high = q.bounds
         bad = ~np.isfinite(column) | (column < low) | (column > high)
         if bad.any():
-            q.check(float(column[np.flatnonzero(bad)[0]]))  # its one-line error
+            i = int(np.flatnonzero(bad)[0])
+            try:
+                q.check(float(column[i]))
+            except ParameterError as exc:
+                raise ParameterError(f"sample {i}: {exc} (truncate its law: truncnormal)") from None
     base = system.vector(values, **options)
     P = np.repeat(base[None, :], X.shape[0], axis=0)
     for j, q in enumerate(quantities):
@@ -79,7 +87,7 @@ def sample_vectors(system, values: Mapping[str, float] | None, options: Mapping[
         return system.vector({**values, **{q.name: float(X[i, j]) for j, q in enumerate(quantities)}}, **options)
 
     rows = {0, *map(int, np.argmin(X, axis=0)), *map(int, np.argmax(X, axis=0))}
-    if all(np.array_equal(built(i), P[i]) for i in sorted(rows)[: _CHECKED_ROWS + 2 * len(names)]):
+    if all(np.array_equal(built(i), P[i]) for i in sorted(rows)):
         return P
     return np.stack([built(i) for i in range(X.shape[0])])
 
@@ -110,27 +118,134 @@ def _chunked(function: Callable[[slice], None], n: int, threads: int, chunk: int
             list(pool.map(function, slices))
 
 
-def steady_jacobians(system, P: np.ndarray, *, threads: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """(steady states (n, dim), Jacobians (n, dim, dim)) at the rows of ``P``: each as
+STEADY = ("system", "newton")
+"""How :func:`linearised` finds each sample's steady state."""
+DEFAULT_STEADY = "newton"
+NEWTON_RTOL = 1e-13
+NEWTON_ITERATIONS = 50
+AGREE = 1e-9
+"""The batched Newton states must agree with the system's own at the checked rows to
+this, relative to the largest state entry (else every row takes the system's own)."""
+
+
+def steady_jacobians(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY) -> np.ndarray:
+    """The Jacobians (n, dim, dim) of steady sliding at the rows of ``P``
+    (:func:`steady_states`, then the Jacobian kernel at t = 0)."""
+    return linearised(system, P, steady=steady)[1]
+
+
+def steady_states(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY) -> np.ndarray:
+    """The steady states (n, dim) at the rows of ``P`` (:func:`linearised`)."""
+    P = np.ascontiguousarray(np.atleast_2d(P), dtype=float)
+    return _states(system, P, steady)
+
+
+def linearised(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY) -> tuple[np.ndarray, np.ndarray]:
+    """(steady states (n, dim), Jacobians (n, dim, dim)) at the rows of ``P``.
+
+    ``steady="system"``: each as
     :meth:`~brakevib.stability.problem.StabilityProblem.linearise` computes it (the
     system's :meth:`~brakevib.model.system.System.steady_state`, then its Jacobian kernel
-    at t = 0). A sample without a steady state is one :class:`BrakevibError` naming it."""
+    at t = 0): bit for bit the single-point numbers. ``"newton"``: Newton's method on the
+    whole batch (the rule of :func:`~brakevib.model.system.newton_equilibrium`, the
+    linear solves stacked) from the system's steady state at the first row, checked
+    against the system's own at the first, middle and last rows (every row takes the
+    system's own if one differs by more than :data:`AGREE`): the same states to rounding
+    (a few ulps for the brake, whose steady sliding is linear in the displacements), at
+    a fraction of the cost where the system's closed form is Python. A sample without a
+    steady state is one :class:`BrakevibError` naming it."""
     P = np.ascontiguousarray(np.atleast_2d(P), dtype=float)
+    Z = _states(system, P, steady)
+    return Z, _jacobians(system, Z, P)
+
+
+def _states(system, P: np.ndarray, steady: str) -> np.ndarray:
+    if steady not in STEADY:
+        raise ParameterError(f"steady = {steady!r}: known: {', '.join(STEADY)}")
+    if steady == "newton":
+        found = _newton(system, P)
+        if found is not None:
+            return found
+    Z = np.empty((P.shape[0], system.dimension))
+    for i in range(P.shape[0]):
+        Z[i] = _system_steady(system, P, i)
+    return Z
+
+
+def _system_steady(system, P: np.ndarray, i: int) -> np.ndarray:
+    try:
+        return system.steady_state(P[i])
+    except BrakevibError as exc:
+        raise type(exc)(f"sample {i}: {exc}") from None
+
+
+def _jacobians(system, Z: np.ndarray, P: np.ndarray, rows: np.ndarray | None = None, out: np.ndarray | None = None,
+               F: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+    """The Jacobian kernel at t = 0 on ``rows`` (default all) of ``Z``, ``P``, into
+    ``out`` (n, dim, dim), and the right-hand side into ``F`` if given, by the compiled
+    loop :func:`~brakevib.uq._kernels.evaluate_rows`."""
+    from ._kernels import evaluate_rows
+
+    n, dim = Z.shape
+    rows = np.arange(n, dtype=np.int64) if rows is None else np.ascontiguousarray(rows, dtype=np.int64)
+    J = np.empty((n, dim, dim)) if out is None else out
+    with_rhs = F is not None
+    evaluate_rows(system.rhs, system.jacobian, Z, P, F if with_rhs else Z, J, rows, with_rhs)
+    return J
+
+
+def _newton(system, P: np.ndarray) -> np.ndarray | None:
+    """Every row's steady state by Newton's method on the batch (see
+    :func:`linearised`); None where it fails or disagrees with the system's own."""
     n, dim = P.shape[0], system.dimension
-    Z = np.empty((n, dim))
-    J = np.zeros((n, dim, dim))
-    kernel = system.jacobian
+    guess = _system_steady(system, P, 0)
+    Z = np.repeat(guess[None, :], n, axis=0)
+    F = np.empty((n, dim))
+    J = np.empty((n, dim, dim))
+    active = np.arange(n, dtype=np.int64)
+    for _ in range(NEWTON_ITERATIONS):
+        _jacobians(system, Z, P, active, J, F)
+        every = active.size == n  # plain views, not copies, while every row is active
+        Ja, Fa = (J, F) if every else (J[active], F[active])
+        try:
+            step = np.linalg.solve(Ja, -Fa[..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            return None
+        if every:
+            Z += step
+            z = Z
+        else:
+            Z[active] += step
+            z = Z[active]
+        if not np.all(np.isfinite(z)):
+            return None
+        size = np.max(np.abs(step), axis=1)
+        done = (size <= NEWTON_RTOL * np.max(np.abs(z), axis=1)) | (size < 1e-300)
+        active = active[~done]
+        if active.size == 0:
+            break
+    else:
+        return None
+    for i in sorted({0, n // 2, n - 1}):
+        own = _system_steady(system, P, i)
+        if np.max(np.abs(Z[i] - own)) > AGREE * max(np.max(np.abs(own)), 1e-300):
+            return None
+    return Z
+
+
+def spectra(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY, threads: int | None = None) -> np.ndarray:
+    """Every eigenvalue (n, dim) of the Jacobian of steady sliding at each row of ``P``:
+    :func:`steady_jacobians` and ``np.linalg.eigvals`` chunk by chunk on ``threads``
+    threads (default every CPU this process may use; the compiled loop and LAPACK release
+    the GIL)."""
+    P = np.ascontiguousarray(np.atleast_2d(P), dtype=float)
+    lam = np.empty((P.shape[0], system.dimension), dtype=complex)
 
     def work(s: slice) -> None:
-        for i in range(s.start, s.stop):
-            try:
-                Z[i] = system.steady_state(P[i])
-            except BrakevibError as exc:
-                raise type(exc)(f"sample {i}: {exc}") from None
-            kernel(0.0, Z[i], P[i], J[i])
+        lam[s] = np.linalg.eigvals(steady_jacobians(system, P[s], steady=steady))
 
-    _chunked(work, n, _threads(threads))
-    return Z, J
+    _chunked(work, P.shape[0], _threads(threads))
+    return lam
 
 
 def eigenvalues(J: np.ndarray, *, threads: int | None = None) -> np.ndarray:
@@ -152,7 +267,10 @@ def least_stable_of(lam: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray
     lam = np.atleast_2d(lam)
     k = np.argmax(lam.real, axis=1)
     worst = lam[np.arange(lam.shape[0]), k]
-    re, im, size = worst.real.copy(), worst.imag, np.abs(worst)
+    # abs() of each scalar, as least_stable takes it: numpy's vectorised complex absolute
+    # may round the last bit otherwise
+    size = np.fromiter(map(abs, worst), dtype=float, count=worst.size)
+    re, im = worst.real.copy(), worst.imag
     with np.errstate(divide="ignore", invalid="ignore"):
         damping = np.where(size > 0, -re / size, 0.0)
     return re, np.abs(im) / (2 * math.pi), damping
@@ -162,15 +280,22 @@ def unstable_of(lam: np.ndarray, neutral_tolerance: float = NEUTRAL_TOLERANCE) -
     """Whether each row of ``lam`` has a growing mode, the rule of
     :func:`~brakevib.stability.modes.modal_analysis` (``Re > tol |lambda|``)."""
     lam = np.atleast_2d(lam)
-    return np.any(lam.real > neutral_tolerance * np.abs(lam), axis=1)
+    size = np.abs(lam)
+    growing = lam.real > neutral_tolerance * size
+    # where the vectorised |lambda| might round otherwise than abs() of the scalar, which
+    # modal_analysis takes, decide by the scalar's
+    near = np.abs(lam.real - neutral_tolerance * size) <= 8 * np.finfo(float).eps * neutral_tolerance * size
+    for i, k in zip(*np.nonzero(near)):
+        growing[i, k] = lam[i, k].real > neutral_tolerance * abs(lam[i, k])
+    return np.any(growing, axis=1)
 
 
-def least_stable_batch(system, P: np.ndarray, *, threads: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def least_stable_batch(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY,
+                       threads: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """(largest real part [rate unit], frequency [frequency unit], damping ratio) of the
     least stable mode at each row of ``P``: the single-point numbers
     (:func:`~brakevib.stability.modes.largest_real_part`), bit for bit."""
-    _, J = steady_jacobians(system, P, threads=threads)
-    return least_stable_of(eigenvalues(J, threads=threads))
+    return least_stable_of(spectra(system, P, steady=steady, threads=threads))
 
 
 # -- probability of instability ---------------------------------------------------------
@@ -219,12 +344,41 @@ class UQPoint:
         """(sample index, frequency, growth rate) of every growing mode of every sample
         (each complex pair once); needs ``keep_eigenvalues``."""
         if self.eigenvalues is None:
-            raise ParameterError("unstable_modes needs the eigenvalues: probability_unstable(..., keep_eigenvalues=True)")
+            raise ParameterError("unstable_modes needs the eigenvalues: probability_unstable(..., "
+                                 "keep_eigenvalues=True)")
         lam = self.eigenvalues
         growing = (lam.real > NEUTRAL_TOLERANCE * np.abs(lam)) & (lam.imag >= 0)
         rows, cols = np.nonzero(growing)
         picked = lam[rows, cols]
         return rows, np.abs(picked.imag) / (2 * math.pi), picked.real.copy()
+
+    def to_dataset(self, system, attrs: Mapping[str, Any] | None = None):
+        """The samples as an ``xarray.Dataset`` over ``sample``: each uncertain quantity in
+        its user unit, ``unstable``, ``growth_rate`` (the largest real part),
+        ``frequency`` and ``damping_ratio`` of the least stable mode; the probability, its
+        interval and the sampling in ``attrs``."""
+        import xarray as xr
+
+        data = {}
+        for j, name in enumerate(self.names):
+            q = system.quantity(name)
+            data[name] = ("sample", self.X[:, j] / q.factor,
+                          {"units": q.display_unit, "long_name": q.long_name or name})  # fmt: skip
+        data.update({
+            "unstable": ("sample", self.unstable.astype(np.int8),
+                         {"units": "", "long_name": "steady sliding unstable (1)"}),
+            "growth_rate": ("sample", self.growth_rate, {"units": system.rate_unit,
+                                                          "long_name": "largest real part of the eigenvalues"}),
+            "frequency": ("sample", self.frequency, {"units": system.frequency_unit,
+                                                      "long_name": "frequency of the least stable mode"}),
+            "damping_ratio": ("sample", self.damping_ratio, {"units": "",
+                                                              "long_name": "damping ratio of the least stable mode"}),
+        })  # fmt: skip
+        summary = {"probability_unstable": self.probability, "ci_low": self.ci[0], "ci_high": self.ci[1],
+                   "samples": self.samples, "unstable_samples": self.unstable_count, "level": self.level,
+                   "method": self.method, "seed": -1 if self.seed is None else int(self.seed),
+                   "system": system.spec}  # fmt: skip
+        return xr.Dataset(data, coords={"sample": np.arange(self.samples)}, attrs={**summary, **dict(attrs or {})})
 
     def to_dict(self) -> dict:
         """``probability_unstable``, ``ci``, ``samples`` and the summary beside them."""
@@ -257,7 +411,7 @@ def _draw(joint: Joint, samples: int, method: str, seed, X) -> np.ndarray:
 def probability_unstable(system, values: Mapping[str, float] | None, options: Mapping[str, Any] | None, joint: Joint,
                          samples: int = 4096, method: str = "sobol", seed: int | None = 0, level: float = 0.95, *,
                          X: np.ndarray | None = None, keep_eigenvalues: bool = False,
-                         threads: int | None = None) -> UQPoint:  # fmt: skip
+                         steady: str = DEFAULT_STEADY, threads: int | None = None) -> UQPoint:  # fmt: skip
     """The probability that steady sliding is unstable at the point ``values`` (SI, by
     quantity name) with ``options`` (the builder's: friction law, formulation, preset),
     the quantities of ``joint`` drawn ``samples`` times by ``method`` (or given as ``X``
@@ -265,8 +419,7 @@ def probability_unstable(system, values: Mapping[str, float] | None, options: Ma
     how = method if X is None else "given"
     X = _draw(joint, samples, method, seed, X)
     P = sample_vectors(system, values, options, joint.names, X)
-    _, J = steady_jacobians(system, P, threads=threads)
-    lam = eigenvalues(J, threads=threads)
+    lam = spectra(system, P, steady=steady, threads=threads)
     re, freq, damping = least_stable_of(lam)
     unstable = unstable_of(lam)
     k, n = int(unstable.sum()), int(X.shape[0])
@@ -278,13 +431,15 @@ def probability_unstable(system, values: Mapping[str, float] | None, options: Ma
 def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], values: Mapping[str, float] | None,
                     options: Mapping[str, Any] | None, joint: Joint, samples: int = 4096, method: str = "sobol",
                     seed: int | None = 0, level: float = 0.95, *, X: np.ndarray | None = None,
-                    threads: int | None = None, progress: Callable[[int, int], None] | None = None):  # fmt: skip
+                    steady: str = DEFAULT_STEADY, threads: int | None = None,
+                    progress: Callable[[int, int], None] | None = None):  # fmt: skip
     """The probability of instability over a grid of two quantities ``varies`` = [(name,
     values in its user unit), (name, values)] (as ``brakevib stability --vary`` gives
-    them), the same samples of ``joint`` at every point; an ``xarray.Dataset`` with dims
-    (second, first) as :func:`~brakevib.stability.maps.stability_map`'s: ``probability``,
-    ``ci_low``, ``ci_high``, ``unstable_count``, ``mean_max_real``. ``progress(done,
-    total)`` is called after each row."""
+    them; a :class:`~brakevib.model.quantity.Quantity` for a name will do), the same
+    samples of ``joint`` at every point; an ``xarray.Dataset`` with dims (second, first)
+    as :func:`~brakevib.stability.maps.stability_map`'s: ``probability``, ``ci_low``,
+    ``ci_high``, ``unstable_count``, ``mean_max_real``. ``progress(done, total)`` is
+    called after each row."""
     import xarray as xr
 
     from .._version import __version__
@@ -292,7 +447,7 @@ def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], value
     if len(varies) != 2:
         raise ParameterError(f"a probability map varies two quantities, got {len(varies)}")
     (name1, values1), (name2, values2) = varies
-    q1, q2 = system.quantity(name1), system.quantity(name2)
+    q1, q2 = (system.quantity(getattr(name, "name", name)) for name in (name1, name2))
     if q1.name == q2.name:
         raise ParameterError(f"map over {name1} twice: give two quantities")
     for q in (q1, q2):
@@ -305,6 +460,7 @@ def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], value
     base = dict(values or {})
     base.update({q1.name: q1.to_si(values1[0]), q2.name: q2.to_si(values2[0])})
     P0 = sample_vectors(system, base, options, joint.names, X)
+    built = {k: v for k, v in (options or {}).items() if v is not None}
     index1 = [system.parameter_names.index(f) for f in q1.fields]
     index2 = [system.parameter_names.index(f) for f in q2.fields]
     shape = (values2.size, values1.size)
@@ -312,13 +468,14 @@ def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], value
     mean_re = np.zeros(shape)
     for i, b in enumerate(values2):
         for j, a in enumerate(values1):
-            corner = dict(base, **{q1.name: q1.to_si(a), q2.name: q2.to_si(b)})
-            system.vector(corner, **{k: v for k, v in (options or {}).items() if v is not None})  # bounds, one error
+            here = dict(base, **{q1.name: q1.to_si(a), q2.name: q2.to_si(b)})
             P = P0.copy()
             P[:, index1] = q1.to_si(a)
             P[:, index2] = q2.to_si(b)
-            _, J = steady_jacobians(system, P, threads=threads)
-            lam = eigenvalues(J, threads=threads)
+            first = system.vector({**here, **dict(zip(joint.names, map(float, X[0])))}, **built)  # bounds: one error
+            if not np.array_equal(first, P[0]):  # a builder that derives more from the axes: every row by it
+                P = sample_vectors(system, here, options, joint.names, X)
+            lam = spectra(system, P, steady=steady, threads=threads)
             count[i, j] = int(unstable_of(lam).sum())
             mean_re[i, j] = float(np.mean(np.max(lam.real, axis=1)))
         if progress is not None:
@@ -331,7 +488,8 @@ def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], value
         "ci_low": (dims, low, {"units": "", "long_name": f"{level:.0%} Wilson interval, low end"}),
         "ci_high": (dims, high, {"units": "", "long_name": f"{level:.0%} Wilson interval, high end"}),
         "unstable_count": (dims, count, {"units": "", "long_name": "unstable samples"}),
-        "mean_max_real": (dims, mean_re, {"units": rate, "long_name": "mean over the samples of the largest real part"}),
+        "mean_max_real": (dims, mean_re, {"units": rate,
+                                          "long_name": "mean over the samples of the largest real part"}),
     }  # fmt: skip
     coords = {
         q1.name: (q1.name, values1, {"units": q1.display_unit, "long_name": q1.long_name or q1.name}),
@@ -369,19 +527,28 @@ class CriticalValues:
                 "std": float(np.std(self.value[found])) if found.any() else None}  # fmt: skip
 
 
-def critical_values(system, quantity: str, P: np.ndarray, low: float, high: float, *, scan: int = 64,
-                    rtol: float = 1e-10, threads: int | None = None, chunk: int = 256) -> CriticalValues:  # fmt: skip
+def critical_values(system, quantity: str, P: np.ndarray, low: float | None = None, high: float | None = None, *,
+                    scan: int = 64,
+                    rtol: float = 1e-10, steady: str = DEFAULT_STEADY, threads: int | None = None,
+                    chunk: int = 256) -> CriticalValues:  # fmt: skip
     """The critical value of ``quantity`` in [low, high] (user units) for each row of
     ``P`` (parameter vectors, :func:`sample_vectors`): the scan of
-    :func:`~brakevib.stability.onset.critical_value` (``scan`` points,
+    :func:`~brakevib.stability.onset.critical_value` (default range: the quantity's
+    :attr:`~brakevib.model.quantity.Quantity.span`; ``scan`` points,
     :func:`~brakevib.stability.onset.scan_grid`), every sample at once, each sample's
     first sign change of the largest real part from ``low`` refined by bisection of the
     whole batch to ``rtol`` times the range's larger end (where
     :func:`~brakevib.stability.onset.critical_value` uses Brent's method: the two agree
-    to that tolerance)."""
+    to that tolerance). The quantity's packed fields are set in each row, its value times
+    its user unit's factor, as a system without a builder packs it (and the brake's
+    builder: its pressure and speed are packed as given)."""
     from ..stability.onset import scan_grid
 
     q = system.quantity(quantity)
+    if low is None or high is None:
+        if q.span is None:
+            raise ParameterError(f"critical {q.name}: give its range (low, high); the quantity has no default span")
+        low, high = (q.span[0] if low is None else low), (q.span[1] if high is None else high)
     if not (math.isfinite(low) and math.isfinite(high) and low < high):
         raise ParameterError(f"range of {quantity} = {low!r}:{high!r}: expected two numbers, low < high")
     q.check(q.to_si(low))
@@ -394,16 +561,15 @@ def critical_values(system, quantity: str, P: np.ndarray, low: float, high: floa
     value, frequency = np.full(n, np.nan), np.full(n, np.nan)
     hopf, above, stable = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
 
-    def spectra(rows: np.ndarray, x: np.ndarray) -> np.ndarray:
+    def at(rows: np.ndarray, x: np.ndarray) -> np.ndarray:
         Px = rows.copy()
         Px[:, index] = (x * q.factor)[:, None]
-        _, J = steady_jacobians(system, Px, threads=threads)
-        return eigenvalues(J, threads=threads)
+        return spectra(system, Px, steady=steady, threads=threads)
 
     for start in range(0, n, chunk):
         rows = P[start:start + chunk]
         m = rows.shape[0]
-        lam = spectra(np.repeat(rows, grid.size, axis=0), np.tile(grid, m))
+        lam = at(np.repeat(rows, grid.size, axis=0), np.tile(grid, m))
         growth = np.max(lam.real, axis=1).reshape(m, grid.size)
         ga, gb = growth[:, :-1], growth[:, 1:]
         change = np.isfinite(ga) & np.isfinite(gb) & ((ga > 0) != (gb > 0))
@@ -427,12 +593,12 @@ def critical_values(system, quantity: str, P: np.ndarray, low: float, high: floa
                 break
             k = np.flatnonzero(open_)
             mid = 0.5 * (a[k] + b[k])
-            g = np.max(spectra(rows[picked[k]], mid).real, axis=1)
+            g = np.max(at(rows[picked[k]], mid).real, axis=1)
             right = (g > 0) == left_positive[k]  # the sign of the left end: the root is to the right
             a[k] = np.where(right, mid, a[k])
             b[k] = np.where(right, b[k], mid)
         root = np.where(on_a, a, 0.5 * (a + b))
-        lam = spectra(rows[picked], root)
+        lam = at(rows[picked], root)
         kk = np.argmax(lam.real, axis=1)
         worst = lam[np.arange(picked.size), kk]
         value[start + picked] = root
