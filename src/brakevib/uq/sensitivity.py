@@ -322,40 +322,32 @@ class StabilityModel:
     threads: int | None = None
 
     def __call__(self, X: np.ndarray) -> dict[str, np.ndarray]:
-        from .cea import critical_values, eigenvalues, least_stable_of, sample_vectors, steady_jacobians, unstable_of
+        from .cea import critical_values, least_stable_of, sample_vectors, spectra, unstable_of
 
         system = self.system
         P = sample_vectors(system, self.values, self.options, self.names, X)
-        lam = eigenvalues(steady_jacobians(system, P, threads=self.threads)[1], threads=self.threads)
+        lam = spectra(system, P, threads=self.threads)
         out = {"max_real": least_stable_of(lam)[0], "unstable": unstable_of(lam).astype(float)}
         if self.map is not None:
-            out["unstable_map"] = self._map_indicators(P)
+            out["unstable_map"] = self._map_indicators(X)
         if self.critical is not None:
             quantity, low, high = self.critical
             found = critical_values(system, quantity, P, low, high, threads=self.threads)
             out[f"critical_{found.quantity}"] = found.value
         return out
 
-    def _map_indicators(self, P: np.ndarray) -> np.ndarray:
+    def _map_indicators(self, X: np.ndarray) -> np.ndarray:
         """(n, len(second values), len(first values)): whether each sample is unstable at
         each point of the map (dims as :func:`~brakevib.uq.cea.probability_map`'s)."""
-        from .cea import eigenvalues, steady_jacobians, unstable_of
+        from .cea import sample_vectors, spectra, unstable_of
 
-        system = self.system
         (q1, values1), (q2, values2) = self._axes()
-        index1 = [system.parameter_names.index(f) for f in q1.fields]
-        index2 = [system.parameter_names.index(f) for f in q2.fields]
-        out = np.empty((P.shape[0], values2.size, values1.size))
-        base = dict(self.values or {})
-        options = {k: v for k, v in (self.options or {}).items() if v is not None}
+        out = np.empty((X.shape[0], values2.size, values1.size))
         for i, b in enumerate(values2):
             for j, a in enumerate(values1):
-                system.vector(dict(base, **{q1.name: q1.to_si(a), q2.name: q2.to_si(b)}), **options)  # bounds
-                Pij = P.copy()
-                Pij[:, index1] = q1.to_si(a)
-                Pij[:, index2] = q2.to_si(b)
-                lam = eigenvalues(steady_jacobians(system, Pij, threads=self.threads)[1], threads=self.threads)
-                out[:, i, j] = unstable_of(lam)
+                here = dict(self.values or {}, **{q1.name: q1.to_si(a), q2.name: q2.to_si(b)})
+                P = sample_vectors(self.system, here, self.options, self.names, X)
+                out[:, i, j] = unstable_of(spectra(self.system, P, threads=self.threads))
         return out
 
     def _axes(self):
