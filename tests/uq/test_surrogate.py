@@ -34,6 +34,11 @@ def test_the_chaos_of_the_ishigami_function_holds_its_analytic_moments_and_indic
     S1, ST = ishigami_indices()
     np.testing.assert_allclose(pce.sobol.S1.values, S1, atol=1e-3)
     np.testing.assert_allclose(pce.sobol.ST.values, ST, atol=1e-3)
+    # several outputs at once: 2 f + 1 has the same indices, twice the coefficients but the mean's
+    twice = fit_polynomial_chaos(X, np.column_stack([ishigami(X), 2 * ishigami(X) + 1]), joint, order=10)
+    np.testing.assert_allclose(twice.coefficients[1:, 1], 2 * pce.coefficients[1:], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(twice.sobol.ST.values, np.column_stack([pce.sobol.ST.values] * 2), rtol=1e-9)
+    assert twice.validation_error.shape == (2,) and twice.validation_error[1] == pytest.approx(pce.validation_error)
     # a degree-1 expansion is the regression line: held out, no better than that
     assert fit_polynomial_chaos(X, ishigami(X), joint, order=1).validation_error > 0.8
 

@@ -61,8 +61,9 @@ class Inputs:
 
 
 def inputs_of(joint_or_problem) -> Inputs:
-    """The :class:`Inputs` of a :class:`~brakevib.uq.distributions.Joint` (its marginals'
-    ``ppf``; a correlation among them is refused, module docstring) or of a SALib problem
+    """The :class:`Inputs` of a :class:`~brakevib.uq.distributions.Joint` (its
+    ``transform``: each marginal's inverse CDF; a correlation among them is refused, module
+    docstring) or of a SALib problem
     dict (``names``, ``bounds``, optional ``dists``, scaled as SALib scales them)."""
     if isinstance(joint_or_problem, Inputs):
         return joint_or_problem
@@ -91,12 +92,7 @@ def inputs_of(joint_or_problem) -> Inputs:
     names = tuple(m.name for m in marginals)
     if not names:
         raise ParameterError("a sensitivity analysis needs at least one uncertain input")
-
-    def mapped(U: np.ndarray) -> np.ndarray:
-        U = np.asarray(U, dtype=float)
-        return np.column_stack([np.asarray(m.ppf(U[:, i]), dtype=float) for i, m in enumerate(marginals)])
-
-    return Inputs(names, mapped)
+    return Inputs(names, joint_or_problem.transform)
 
 
 def _outputs(Y, n_runs: int) -> dict[str, np.ndarray]:
