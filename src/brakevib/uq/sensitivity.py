@@ -1,8 +1,8 @@
 """Global sensitivity of a model's outputs to its uncertain inputs: Sobol indices and
 Morris screening, on any model function ``f(X (n, d)) -> Y (n, ...)``.
 
-The inputs are a :class:`~brakevib.uq.distributions.Joint` (their marginals' quantile
-functions map a design on the unit cube to SI values) or a SALib problem dict
+The inputs are a :class:`~brakevib.uq.distributions.Joint` (its marginals' inverse CDFs
+map a design on the unit cube to SI values) or a SALib problem dict
 (``names``, ``bounds``, optional ``dists``: SALib's own scaling). Both methods sample the
 unit cube with SALib and hand the model the mapped values; the model is called once, on
 the whole design, and may return several outputs at once (a mapping of name to array),
@@ -63,8 +63,8 @@ class Inputs:
 def inputs_of(joint_or_problem) -> Inputs:
     """The :class:`Inputs` of a :class:`~brakevib.uq.distributions.Joint` (its
     ``transform``: each marginal's inverse CDF; a correlation among them is refused, module
-    docstring) or of a SALib problem
-    dict (``names``, ``bounds``, optional ``dists``, scaled as SALib scales them)."""
+    docstring) or of a SALib problem dict (``names``, ``bounds``, optional ``dists``, scaled
+    as SALib scales them)."""
     if isinstance(joint_or_problem, Inputs):
         return joint_or_problem
     if isinstance(joint_or_problem, Mapping):
