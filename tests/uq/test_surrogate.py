@@ -46,7 +46,8 @@ def test_the_chaos_of_the_ishigami_function_holds_its_analytic_moments_and_indic
 def test_each_marginal_is_the_same_law_in_chaospy_and_multi_indices_are_by_degree():
     u = np.array([0.01, 0.3, 0.5, 0.9, 0.999])
     for law in (Distribution("k", "uniform", (3.5e7, 4.3e7)), Distribution("mu", "normal", (0.57, 0.02)),
-                Distribution("c", "lognormal", (20.0, 0.1)), Distribution("m", "truncnormal", (0.4, 0.05, 0.3, 0.5))):  # fmt: skip
+                Distribution("c", "lognormal", (20.0, 0.1)),
+                Distribution("m", "truncnormal", (0.4, 0.05, 0.3, 0.5))):  # fmt: skip
         np.testing.assert_allclose(_chaospy_marginal(law).inv(u), law.ppf(u), rtol=1e-9)
     idx = multi_indices(2, 2)
     assert idx.tolist() == [[0, 0], [1, 0], [0, 1], [2, 0], [1, 1], [0, 2]]

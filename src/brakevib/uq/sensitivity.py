@@ -40,6 +40,9 @@ import xarray as xr
 from ..errors import ParameterError
 
 Model = Callable[[np.ndarray], "np.ndarray | Mapping[str, np.ndarray]"]
+Indices = "xr.Dataset | dict[str, xr.Dataset]"
+"""One Dataset for a model of one output, a dict of them by name for a mapping of outputs."""
+Coords = "Mapping[str, Sequence] | None"
 
 _OPEN = np.finfo(float).eps
 """How far from 0 and 1 a design point is kept: a normal's quantile of 0 is -inf."""
@@ -126,7 +129,7 @@ def _output_coords(shape: tuple[int, ...], output_coords: Mapping[str, Sequence]
 
 
 def _results(inputs: Inputs, outputs: dict[str, np.ndarray], analyse: Callable[[np.ndarray], dict],
-             keys: Sequence[str], output_coords, attrs: dict) -> "xr.Dataset | dict[str, xr.Dataset]":  # fmt: skip
+             keys: Sequence[str], output_coords, attrs: dict) -> Indices:  # fmt: skip
     """One Dataset per output (variables ``keys``, dims parameter + the output's own) from
     ``analyse(y (runs,)) -> {key: (d,)}`` on each of its columns."""
     d = len(inputs.names)
@@ -174,10 +177,21 @@ def _check_level(level: float) -> float:
     return float(level)
 
 
-def sobol_design(inputs, n: int, *, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+def _resampling(seed: int | None) -> int | None:
+    """The seed of SALib's bootstrap resamples for ours: SALib draws unseeded for a seed of
+    0, so ours + 1 (None: unseeded)."""
+    return None if seed is None else int(seed) + 1
+
+
+def _seed_attr(seed: int | None) -> int:
+    return -1 if seed is None else int(seed)
+
+
+def sobol_design(inputs, n: int, *, seed: int | None = 0) -> tuple[np.ndarray, np.ndarray]:
     """Saltelli's design for first-order and total indices of ``inputs``: the points
     ``U`` (n (d + 2), d) on the unit cube (SALib's scrambled Sobol sequence, seeded) and
-    their SI values ``X``; ``n``, the base sample, a power of two."""
+    their SI values ``X``; ``n``, the base sample, a power of two (``seed`` None: a fresh
+    scramble)."""
     from SALib.sample import sobol as sobol_sample
 
     inputs = inputs_of(inputs)
@@ -190,8 +204,8 @@ def sobol_design(inputs, n: int, *, seed: int = 0) -> tuple[np.ndarray, np.ndarr
     return U, inputs.values(U)
 
 
-def sobol_indices(model: Model, inputs, n: int, *, seed: int = 0, bootstrap: int = 100, level: float = 0.95,
-                  output_coords: Mapping[str, Sequence] | None = None) -> "xr.Dataset | dict[str, xr.Dataset]":  # fmt: skip
+def sobol_indices(model: Model, inputs, n: int, *, seed: int | None = 0, bootstrap: int = 100, level: float = 0.95,
+                  output_coords: Coords = None) -> Indices:  # fmt: skip
     """First-order and total Sobol indices of ``inputs`` (a Joint or a SALib problem, module
     docstring) on the outputs of ``model``, from Saltelli's design of base sample ``n`` (a
     power of two; ``n (d + 2)`` runs of the model, in one call on the whole design,
@@ -207,8 +221,8 @@ def sobol_indices(model: Model, inputs, n: int, *, seed: int = 0, bootstrap: int
     return sobol_analysis(ins, model(X), seed=seed, bootstrap=bootstrap, level=level, output_coords=coords)
 
 
-def sobol_analysis(inputs, Y, *, seed: int = 0, bootstrap: int = 100, level: float = 0.95,
-                   output_coords: Mapping[str, Sequence] | None = None) -> "xr.Dataset | dict[str, xr.Dataset]":  # fmt: skip
+def sobol_analysis(inputs, Y, *, seed: int | None = 0, bootstrap: int = 100, level: float = 0.95,
+                   output_coords: Coords = None) -> Indices:  # fmt: skip
     """The Sobol indices of ``inputs`` from the outputs ``Y`` of a model at the points of
     :func:`sobol_design` (in its order; an array (runs, ...) or a mapping of name to such
     arrays), by :func:`SALib.analyze.sobol.analyze` (first order and total), the bootstrap
@@ -234,19 +248,18 @@ def sobol_analysis(inputs, Y, *, seed: int = 0, bootstrap: int = 100, level: flo
     outputs = _outputs(Y, runs)
 
     def analyse(y: np.ndarray) -> dict:
-        # SALib draws unseeded resamples for a seed of 0: give it seed + 1
         found = sobol_analyze.analyze(ins.problem, y, calc_second_order=False, num_resamples=bootstrap,
-                                      conf_level=level, seed=seed + 1)  # fmt: skip
+                                      conf_level=level, seed=_resampling(seed))  # fmt: skip
         return {key: np.asarray(found[key]) for key in ("S1", "S1_conf", "ST", "ST_conf")}
 
     attrs = {"method": "Sobol indices, Saltelli's design (SALib)", "base_samples": runs // (d + 2),
-             "model_runs": runs, "bootstrap": bootstrap, "level": level, "seed": int(seed)}  # fmt: skip
+             "model_runs": runs, "bootstrap": bootstrap, "level": level, "seed": _seed_attr(seed)}  # fmt: skip
     return _results(ins, outputs, analyse, ("S1", "S1_conf", "ST", "ST_conf"), output_coords, attrs)
 
 
-def morris_screening(model: Model, inputs, trajectories: int = 20, levels: int = 4, *, seed: int = 0,
+def morris_screening(model: Model, inputs, trajectories: int = 20, levels: int = 4, *, seed: int | None = 0,
                      tail: float | None = None, bootstrap: int = 1000, level: float = 0.95,
-                     output_coords: Mapping[str, Sequence] | None = None) -> "xr.Dataset | dict[str, xr.Dataset]":  # fmt: skip
+                     output_coords: Coords = None) -> Indices:  # fmt: skip
     """Morris screening of ``inputs`` (a Joint or a SALib problem) on the outputs of
     ``model`` (as :func:`sobol_indices` takes it): ``trajectories`` one-at-a-time paths on a
     grid of ``levels`` (even) levels per input, ``trajectories (d + 1)`` runs of the model
@@ -284,12 +297,12 @@ def morris_screening(model: Model, inputs, trajectories: int = 20, levels: int =
 
     def analyse(y: np.ndarray) -> dict:
         found = morris_analyze.analyze(ins.problem, U, y, num_resamples=bootstrap, conf_level=level, num_levels=levels,
-                                       seed=seed + 1)  # fmt: skip
+                                       seed=_resampling(seed))  # fmt: skip
         return {key: per_quantile * np.asarray(found[key], dtype=float) for key in ("mu", "mu_star", "sigma",
                                                                                     "mu_star_conf")}  # fmt: skip
 
     attrs = {"method": "Morris screening (SALib)", "trajectories": trajectories, "levels": levels, "tail": tail,
-             "model_runs": U.shape[0], "bootstrap": bootstrap, "level": level, "seed": int(seed)}  # fmt: skip
+             "model_runs": U.shape[0], "bootstrap": bootstrap, "level": level, "seed": _seed_attr(seed)}  # fmt: skip
     coords = output_coords if output_coords is not None else getattr(model, "output_coords", None)
     found = _results(ins, outputs, analyse, ("mu", "mu_star", "sigma", "mu_star_conf"), coords, attrs)
     for ds in found.values() if isinstance(found, dict) else (found,):
@@ -362,7 +375,8 @@ class StabilityModel:
 
 def stability_model(system, joint, values: Mapping[str, float] | None = None,
                     options: Mapping[str, object] | None = None, *, map: Sequence | None = None,
-                    critical: tuple[str, float, float] | None = None, threads: int | None = None) -> StabilityModel:  # fmt: skip
+                    critical: tuple[str, float, float] | None = None,
+                    threads: int | None = None) -> StabilityModel:  # fmt: skip
     """The outputs of ``brakevib stability`` at each sample of ``joint``'s quantities, as
     one model function for :func:`sobol_indices` and :func:`morris_screening`:
     ``max_real``, the largest real part at the point ``values`` [rate unit], and
