@@ -181,6 +181,18 @@ def test_morris_on_salibs_grid_is_salibs_own_analysis():
         np.testing.assert_allclose(ours[key].values, theirs[key], rtol=1e-12, atol=1e-12)
 
 
+def test_morris_effects_are_per_unit_of_quantile():
+    """y = 3 x1 - 0.5 x2 with x1 ~ U(0, 2), x2 ~ U(10, 30): dy/du = 6 and -10 per unit of
+    quantile, sigma 0, at the default tail (bins' centres) and at tail = 0 alike."""
+    joint = Joint((Distribution("x1", "uniform", (0.0, 2.0)), Distribution("x2", "uniform", (10.0, 30.0))))
+    for tail in (None, 0.0, 0.1):
+        ds = morris_screening(lambda X: 3 * X[:, 0] - 0.5 * X[:, 1], joint, trajectories=6, seed=1, tail=tail)
+        np.testing.assert_allclose(ds.mu.values, [6.0, -10.0], rtol=1e-12)
+        np.testing.assert_allclose(ds.mu_star.values, [6.0, 10.0], rtol=1e-12)
+        np.testing.assert_allclose(ds.sigma.values, [0.0, 0.0], atol=1e-9)
+        assert ds["rank"].values.tolist() == [2, 1]
+
+
 def test_what_the_indices_refuse(oscillator):
     normals = Joint((Distribution("mu_s", "normal", (0.57, 0.02)), Distribution("mu_m", "normal", (0.35, 0.02))),
                     correlation=np.array([[1.0, 0.5], [0.5, 1.0]]))  # fmt: skip
