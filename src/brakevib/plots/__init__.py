@@ -5,7 +5,9 @@ Dataset an analysis returns (or writes) and a path, and returns the path it wrot
 * :mod:`.dynamics` -- orbit (bifurcation) and Lyapunov diagrams, convergence of exponents;
 * :mod:`.stability` -- stability maps and root loci;
 * :mod:`.periodic` -- branches of cycles from continuation;
-* :mod:`.stickslip` -- braking stops and the event/sgn/tanh convergence study.
+* :mod:`.stickslip` -- braking stops and the event/sgn/tanh convergence study;
+* :mod:`.uq` -- the probability of instability under scatter: its map over two
+  parameters, Sobol indices with intervals, the histogram of a critical value.
 
 matplotlib is imported by these modules only, when a figure is drawn.
 """
