@@ -39,6 +39,12 @@ Measured, on the machine at hand:
     and process CPU time (target < 30 s); two of its rows again, row by row
     (``stability.lowrank``) and from the dense eigenvalues point by point: the ratio of CPU
     times and how far apart they put the largest real part; ``--only matrix-cea`` runs only this.
+15. squeal propensity at a point (``brakevib.uq``, issue 17): 1e5 samples of two
+    uncertain parameters of the brake (the 12 x 12 CEA each) at 14 kN, 40 km/h, sampled,
+    packed, their steady states, Jacobians and eigenvalues, the probability of instability
+    and its interval; wall and process CPU time (target < 10 s); ``--only uq-point``.
+16. the probability map: 60 x 51 pressure-speed points, 4096 samples each (12.5e6 CEA),
+    wall and process CPU time (target < 10 minutes on 2 cores); ``--only uq-map``.
 """
 
 from __future__ import annotations
@@ -359,6 +365,74 @@ def report_matrix_cea(results: dict, quick: bool = False) -> None:
           f"row by row (stability.lowrank) against {mc['two_rows_dense_cpu_seconds']:.2f} s from the dense eigenvalues "
           f"({mc['two_rows_speedup']:.1f}x), largest real parts {mc['two_rows_max_relative_difference']:.1e} apart "
           f"relative to the eigenvalue")  # fmt: skip
+
+
+UQ_DISTRIBUTIONS = ("mu_s=normal(0.57, 0.02)", "k12=uniform(3.5e7, 4.3e7)")
+"""The issue's two uncertain parameters of the brake: the static friction coefficient and
+the contact stiffness of the fixed pad."""
+
+
+def _uq_setup():
+    from brakevib.cli.options import system_values
+    from brakevib.model import get_system
+    from brakevib.uq.distributions import joint_from
+
+    given = system_values(get_system("brake"), pressure="14000", speed="40")
+    return given, joint_from(given.system, list(UQ_DISTRIBUTIONS), None)
+
+
+def bench_uq_point(samples: int = 100_000) -> dict:
+    """``samples`` Sobol points of :data:`UQ_DISTRIBUTIONS` through the batched CEA of the
+    brake at 14 kN, 40 km/h (``uq.cea.probability_unstable``), on every core."""
+    from brakevib.uq.cea import probability_unstable
+
+    given, joint = _uq_setup()
+    probability_unstable(given.system, given.values, given.options, joint, 1024)  # warm: kernels, imports
+    t, w = time.process_time(), time.perf_counter()
+    point = probability_unstable(given.system, given.values, given.options, joint, samples)
+    cpu, wall = time.process_time() - t, time.perf_counter() - w
+    return {"samples": samples, "dimension": given.system.dimension, "threads": available_threads(),
+            "wall_seconds": wall, "cpu_seconds": cpu, "microseconds_per_sample_cpu": 1e6 * cpu / samples,
+            "probability_unstable": point.probability, "ci": list(point.ci)}  # fmt: skip
+
+
+def report_uq_point(results: dict, quick: bool = False) -> None:
+    up = results["uq_point"] = bench_uq_point(10_000 if quick else 100_000)
+    print(f"\n15. probability of instability of the brake at 14 kN, 40 km/h under {', '.join(UQ_DISTRIBUTIONS)}: "
+          f"{up['samples']:.0e} samples of the {up['dimension']}x{up['dimension']} CEA, {up['threads']} threads: "
+          f"{up['wall_seconds']:.2f} s wall (target < 10 s), {up['cpu_seconds']:.2f} s CPU "
+          f"({up['microseconds_per_sample_cpu']:.1f} us CPU a sample); probability {up['probability_unstable']:.4f}, "
+          f"interval {up['ci'][0]:.4f}..{up['ci'][1]:.4f}")  # fmt: skip
+
+
+def bench_uq_map(pressures: int = 60, speeds: int = 51, samples: int = 4096) -> dict:
+    """The probability map over 1-30 kN x 0-100 km/h, ``samples`` Sobol points of
+    :data:`UQ_DISTRIBUTIONS` at every point (``uq.cea.probability_map``), on every core."""
+    from brakevib.uq.cea import probability_map
+
+    given, joint = _uq_setup()
+    system = given.system
+    varies = [(system.quantity("pressure"), np.linspace(1000.0, 30000.0, pressures)),
+              (system.quantity("speed"), np.linspace(0.0, 100.0, speeds))]  # fmt: skip
+    t, w = time.process_time(), time.perf_counter()
+    ds = probability_map(system, varies, given.values, given.options, joint, samples)
+    cpu, wall = time.process_time() - t, time.perf_counter() - w
+    points = pressures * speeds
+    probability = ds["probability"].values
+    return {"grid": [pressures, speeds], "samples_per_point": samples, "eigenvalue_problems": points * samples,
+            "threads": available_threads(), "wall_seconds": wall, "cpu_seconds": cpu,
+            "microseconds_per_sample_cpu": 1e6 * cpu / (points * samples),
+            "points_certainly_stable": int((probability == 0).sum()),
+            "points_certainly_unstable": int((probability == 1).sum())}  # fmt: skip
+
+
+def report_uq_map(results: dict, quick: bool = False) -> None:
+    um = results["uq_map"] = bench_uq_map(**({"pressures": 12, "speeds": 11, "samples": 512} if quick else {}))
+    print(f"\n16. probability map of the brake ({um['grid'][0]} x {um['grid'][1]} pressure-speed, "
+          f"{um['samples_per_point']} samples a point: {um['eigenvalue_problems']:.3g} CEA, {um['threads']} threads): "
+          f"{um['wall_seconds']:.1f} s wall (target < 600 s), {um['cpu_seconds']:.1f} s CPU "
+          f"({um['microseconds_per_sample_cpu']:.1f} us CPU a sample); probability 0 at "
+          f"{um['points_certainly_stable']} points, 1 at {um['points_certainly_unstable']}")  # fmt: skip
 
 
 def bifurcation_command(count: int = 201) -> list[str]:
@@ -835,12 +909,14 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results"))
     parser.add_argument("--quick", action="store_true",
                         help="every item, smaller: fewer sizes, a 21-value diagram, fewer work-precision points, "
-                             "1e4 steps of the matrix ensemble, a 12 x 11 matrix map")
-    parser.add_argument("--only", choices=["startup", "memory", "stiff", "switching", "matrix-ensemble", "matrix-cea"],
-                        default=None,
+                             "1e4 steps of the matrix ensemble, a 12 x 11 matrix map, 1e4 samples at the uq point, a "
+                             "12 x 11 probability map of 512 samples a point")
+    parser.add_argument("--only", choices=["startup", "memory", "stiff", "switching", "matrix-ensemble", "matrix-cea",
+                                           "uq-point", "uq-map"], default=None,
                         help="run only this item (startup: 8, memory: 9, the peak memory of a 200 s run, stiff: 10, "
                              "the tanh brake's exponents, switching: 11, the auto treatment's speed, matrix-ensemble: "
-                             "12, a matrix model's SIMD ensemble, matrix-cea: 13, a matrix model's stability map); its "
+                             "12, a matrix model's SIMD ensemble, matrix-cea: 13, a matrix model's stability map, "
+                             "uq-point: 15, 1e5 samples of the brake's CEA, uq-map: 16, its probability map); its "
                              "results replace theirs in an existing bench.json")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
@@ -860,6 +936,7 @@ def main() -> None:
             report, key = {"stiff": (report_stiff, "stiff_lyapunov"), "switching": (report_switching, "switching"),
                            "matrix-ensemble": (report_matrix_ensemble, "matrix_ensemble"),
                            "matrix-cea": (report_matrix_cea, "matrix_cea"),
+                           "uq-point": (report_uq_point, "uq_point"), "uq-map": (report_uq_map, "uq_map"),
                            "memory": (report_long_run, "long_run_memory")}[args.only]  # fmt: skip
             report(results)
             merged[key] = results[key]
@@ -948,6 +1025,8 @@ def main() -> None:
     report_switching(results)
     report_matrix_ensemble(results, args.quick)
     report_matrix_cea(results, args.quick)
+    report_uq_point(results, args.quick)
+    report_uq_map(results, args.quick)
     results["load_average_at_end"] = os.getloadavg()
     path = args.out / "bench.json"
     path.write_text(json.dumps(results, indent=2, default=float))

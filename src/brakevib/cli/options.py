@@ -129,8 +129,9 @@ def brake_options(command):
     return command
 
 
-def load_config(path: Path | None) -> dict[str, Any]:
-    """The entries of a TOML config file, checked against :data:`CONFIG_KEYS`."""
+def load_config(path: Path | None, extra: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The entries of a TOML config file, checked against :data:`CONFIG_KEYS` and the
+    ``extra`` keys (and their TOML types) of one command (``uq``'s ``[uncertain]``)."""
     if path is None:
         return {}
     try:
@@ -147,9 +148,10 @@ def load_config(path: Path | None) -> dict[str, Any]:
             new = (f'friction_law = "{old.law}" and friction_model = "{old.treatment}"' if old else
                    f"friction_law ({', '.join(LAWS)}) and friction_model ({', '.join(TREATMENTS)})")  # fmt: skip
             raise ConfigError(f"config file {path}: key friction is gone: use {new}")
-        if key not in CONFIG_KEYS:
-            raise ConfigError(f"config file {path}: unknown key {key!r}; known: {', '.join(CONFIG_KEYS)}")
-        if not isinstance(value, CONFIG_KEYS[key]):
+        known = {**CONFIG_KEYS, **(extra or {})}
+        if key not in known:
+            raise ConfigError(f"config file {path}: unknown key {key!r}; known: {', '.join(known)}")
+        if not isinstance(value, known[key]):
             raise ConfigError(f"config file {path}: {key} = {value!r} has the wrong type")
     return data
 
