@@ -13,8 +13,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from brakevib.plots.uq import (critical_histogram_figure, draw_critical_histogram, draw_probability_map,  # noqa: E402
-                              draw_sobol_indices, probability_map_figure, sobol_figure)  # fmt: skip
+from brakevib.plots.uq import draw_histogram, draw_probability_map, draw_sobol_indices, uq_figure  # noqa: E402
 
 
 @pytest.fixture
@@ -78,15 +77,28 @@ def _critical() -> xr.Dataset:
 
 def test_critical_histogram_counts_the_samples_with_a_critical_value(axes):
     ds = _critical()
-    patches = draw_critical_histogram(axes, ds)
+    patches = draw_histogram(axes, ds)
     assert sum(p.get_height() for p in patches) == 190
     nominal = [ln for ln in axes.get_lines() if ln.get_label().startswith("nominal")]
     assert len(nominal) == 1 and np.allclose(nominal[0].get_xdata(), 12100.0)
     assert axes.get_xlabel() == "critical pressure [N]" and axes.get_ylabel() == "samples"
 
 
-def test_the_figures_are_written_as_png(tmp_path):
-    for figure, ds in ((probability_map_figure, _map()), (sobol_figure, _sobol()),
-                       (critical_histogram_figure, _critical())):  # fmt: skip
-        path = figure(ds, tmp_path / f"{figure.__name__}.png", title="t")
-        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+def test_the_figure_has_a_panel_for_each_result(tmp_path, monkeypatch):
+    """A map: its probability and its interval's width; a point: the histogram; the Sobol
+    bars beside either."""
+    import brakevib.plots.run as run
+
+    panels = []
+    monkeypatch.setattr(run, "save_figure", lambda fig, path: panels.append([ax.get_title() for ax in fig.axes
+                                                                              if ax.get_label() != "<colorbar>"]))
+    uq_figure(_map(), tmp_path / "map.png")
+    uq_figure(xr.merge([_critical(), _sobol()]), tmp_path / "point.png")
+    assert [len(p) for p in panels] == [2, 2]
+    assert panels[0][0].startswith("probability of instability") and panels[1][0].startswith("distribution of")
+    assert panels[1][1].startswith("Sobol indices")
+
+
+def test_the_figure_is_written_as_png(tmp_path):
+    path = uq_figure(_map(), tmp_path / "map.png", title="t")
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

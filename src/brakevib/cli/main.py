@@ -28,6 +28,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
                                     "stability."),
     "simulate": (".simulate", "Simulate a system once (the disc brake by default) and summarise the response."),
     "stability": (".stability", "Linear stability of steady sliding (complex eigenvalue analysis)."),
+    "uq": (".uq", "Squeal propensity under scatter: the probability of instability of steady sliding."),
 }  # fmt: skip
 """Every command: the module that defines it, as a plain ``click.command`` named like
 the command (``periodic-orbit`` -> ``periodic_orbit``), and its short help, which

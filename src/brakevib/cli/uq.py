@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import sys
+import warnings
 from pathlib import Path
 
 import click
@@ -31,6 +32,9 @@ UNCERTAIN_CONFIG = {"uncertain": dict}
                    "normal(mean, std), uniform(low, high), lognormal(median, sigma of log), "
                    "truncnormal(mean, std, low, high); e.g. 'mu_s=normal(0.57, 0.02)', "
                    "'k12=uniform(35MN/m, 43MN/m)'; correlations in a config's [uncertain.correlation] (docs/uq.md)")  # fmt: skip
+@click.option("--correlation", "correlations", multiple=True, metavar="NAME,NAME=VALUE",
+              help="correlation of two uncertain parameters' normal scores (a Gaussian copula), e.g. k1,k3=0.6 "
+                   "(repeatable; pairs not given are uncorrelated)")  # fmt: skip
 @click.option("--samples", default=4096, show_default=True, type=int,
               help="samples of the uncertain parameters (a power of two suits --method sobol)")
 @click.option("--method", default="sobol", show_default=True, type=click.Choice(["sobol", "random"]),
@@ -57,7 +61,7 @@ UNCERTAIN_CONFIG = {"uncertain": dict}
                    "real part), the Sobol indices")  # fmt: skip
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object on stdout")
 def uq(pressure, speed, preset, sets, config, system_name, friction_law, friction_model, eps, delta, formulation,
-       distributions, samples, method, seed, level, maps, critical, range_, sensitivity, output, plot,
+       distributions, correlations, samples, method, seed, level, maps, critical, range_, sensitivity, output, plot,
        as_json) -> None:  # fmt: skip
     """Squeal propensity under scatter: the probability of instability of steady sliding.
 
@@ -86,15 +90,16 @@ def uq(pressure, speed, preset, sets, config, system_name, friction_law, frictio
                           delta=delta, formulation=formulation)  # fmt: skip
     from ..uq.distributions import joint_from
 
-    if not distributions and not table:
-        raise ParameterError("no uncertain parameter: give --distribution NAME=KIND(ARGS), e.g. "
-                             "'mu_s=normal(0.57, 0.02)', or an [uncertain] table in --config")  # fmt: skip
-    joint = joint_from(given.system, list(distributions), table)
+    joint = joint_from(given.system, list(distributions), table, list(correlations))
     run = Run(given, joint, samples, method, seed, level)
-    if maps:
-        _map(run, maps, sensitivity, output, plot, as_json)
-    else:
-        _point(run, critical, range_, sensitivity, output, plot, as_json)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        if maps:
+            _map(run, maps, sensitivity, output, plot, as_json)
+        else:
+            _point(run, critical, range_, sensitivity, output, plot, as_json)
+    for warning in caught:  # one line each (Sobol points of a count that is not a power of two)
+        print(f"brakevib: warning: {warning.message}", file=sys.stderr)
 
 
 def _check_counts(samples, level, maps, critical, range_) -> None:
@@ -112,33 +117,51 @@ def _check_counts(samples, level, maps, critical, range_) -> None:
 
 
 class Run:
-    """What every part of the command shares: the system and its values, the joint
-    distribution and how it is sampled."""
+    """What every part of the command shares: the system and its values, the joint law
+    of the uncertain parameters and how it is sampled."""
 
     def __init__(self, given, joint, samples, method, seed, level):
         from ..stability import StabilityProblem
 
-        self.given, self.joint = given, joint
-        self.system = given.system
+        self.given, self.joint, self.system = given, joint, given.system
         self.samples, self.method, self.seed, self.level = samples, method, seed, level
         self.problem = StabilityProblem(given.system, given.values, **given.options)
-        uncertain = [d.name for d in joint.marginals]
-        for name in uncertain:
-            if name == self.system.sliding_speed or name == "pressure":
-                pass  # an uncertain operating point is allowed at a point; a map's axis is checked there
-        self.uncertain = uncertain
 
     def header(self) -> dict:
-        """What every JSON result says about the sampling."""
+        """What every JSON result says about the sampling and the operating point."""
+        law = self.joint.to_dict()
         return {"system": self.system.spec, "method": self.method, "seed": self.seed, "samples": self.samples,
-                "level": self.level, "distributions": [_describe(d) for d in self.joint.marginals],
-                "correlation": None if self.joint.correlation is None else self.joint.correlation.tolist(),
+                "level": self.level, "distributions": law["marginals"], "correlation": law["correlation"],
                 "operating_point": {**self.problem.describe(), "units": self.problem.units()},
                 "rate_unit": self.system.rate_unit, "frequency_unit": self.system.frequency_unit}  # fmt: skip
 
+    def attrs(self) -> dict:
+        """The Dataset attributes of every output file."""
+        from .._version import __version__
 
-def _describe(d) -> dict:
-    return {"name": d.name, "kind": d.kind, "args": list(d.args), "text": d.describe()}
+        return {"system": self.system.spec, "method": self.method, "seed": self.seed, "samples": self.samples,
+                "level": self.level, "uncertain": list(self.joint.names), "distributions": self.joint.describe(),
+                "correlation": self.joint.to_dict()["correlation"] or "none", "parameters": self.problem.describe(),
+                "parameter_units": self.problem.units(), "brakevib_version": __version__}  # fmt: skip
+
+    def headline(self, without: tuple[str, ...] = ()) -> str:
+        """The system and the parameters set at the command line, for titles."""
+        from .stability import _headline
+
+        return _headline(self.problem, self.given, without)
+
+    def title(self, without: tuple[str, ...] = ()) -> str:
+        """A figure's title: the headline and the uncertain parameters."""
+        return f"{self.headline(without)}; {'; '.join(self.joint.describe())}"
+
+    def not_uncertain(self, name: str, option: str) -> str:
+        """The canonical name of quantity ``name``, refused if it has a distribution."""
+        self.problem.check_name(name)
+        canonical = self.system.quantity(name).name
+        if canonical in self.joint.names:
+            raise ParameterError(f"{option} {name}: {canonical} is uncertain (it has a distribution); "
+                                 f"{option} another quantity, or fix it")  # fmt: skip
+        return canonical
 
 
 def _parse_map(system, text: str):
@@ -170,8 +193,224 @@ def _stats(values) -> dict | None:
 
 
 def _point(run: Run, critical, range_, sensitivity, output, plot, as_json) -> None:
-    raise NotImplementedError
+    from ..uq.cea import probability_unstable
+
+    problem, system = run.problem, run.system
+    if critical is not None:
+        critical = run.not_uncertain(critical, "--critical")
+    point = probability_unstable(system, run.given.values, run.given.options, run.joint, run.samples, run.method,
+                                 run.seed, run.level, keep_eigenvalues=True)  # fmt: skip
+    _, mode_frequency, mode_growth = point.unstable_modes()
+    result = {
+        **point.to_dict(),
+        **run.header(),
+        "nominal": _nominal_modes(problem),
+        "max_real": _stats(point.growth_rate),
+        "unstable_modes": {"count": int(mode_frequency.size), "frequency": _stats(mode_frequency),
+                           "growth_rate": _stats(mode_growth)},
+    }  # fmt: skip
+    ds = _samples_dataset(run, point)
+    if critical is not None:
+        result["critical"] = _critical(run, critical, range_, point, ds)
+    if sensitivity is not None:
+        result["sensitivity"] = _sensitivity(run, sensitivity, critical, ds)
+    _write(run, ds, output, plot, result, title=run.title())
+    if as_json:
+        sys.stdout.write(json.dumps(jsonable(result)) + "\n")
+        return
+    from rich.console import Console
+
+    console = Console()
+    rate, freq = _in(system.rate_unit), _in(system.frequency_unit)
+    console.print(f"{run.headline()}; uncertain: {'; '.join(run.joint.describe())}")
+    console.print(f"probability that steady sliding is unstable: {point.probability:.4g} "
+                  f"({100 * run.level:g} % interval {point.ci[0]:.4g} .. {point.ci[1]:.4g}; {point.unstable_count} of "
+                  f"{point.samples} {'Sobol' if run.method == 'sobol' else 'random'} samples, seed {run.seed})")  # fmt: skip
+    nominal = result["nominal"]
+    console.print(f"nominal parameters: {'unstable' if nominal['unstable'] else 'stable'}, largest real part "
+                  f"{nominal['max_real']:.4g}{rate} at {nominal['frequency']:.2f}{freq}")  # fmt: skip
+    stats = result["max_real"]
+    console.print(f"largest real part over the samples: mean {stats['mean']:.4g}{rate}, 5 % .. 95 % "
+                  f"{stats['q05']:.4g} .. {stats['q95']:.4g}{rate}")  # fmt: skip
+    modes = result["unstable_modes"]
+    if modes["count"]:
+        f, g = modes["frequency"], modes["growth_rate"]
+        console.print(f"unstable modes ({modes['count']} in {point.unstable_count} samples): frequency "
+                      f"{f['min']:.2f} .. {f['max']:.2f}{freq} (median {f['median']:.2f}), growth rate median "
+                      f"{g['median']:.4g}{rate}, 95 % quantile {g['q95']:.4g}{rate}")  # fmt: skip
+    if "critical" in result:
+        c = result["critical"]
+        unit = _in(c["unit"])
+        if c["distribution"] is None:
+            console.print(f"critical {c['quantity']}: none of the samples crosses in {c['range'][0]:g} .. "
+                          f"{c['range'][1]:g}{unit}")  # fmt: skip
+        else:
+            d = c["distribution"]
+            nom = "none" if c["nominal"] is None else f"{c['nominal']:.6g}{unit}"
+            console.print(f"critical {c['quantity']} (nominal {nom}): mean {d['mean']:.6g}{unit}, std "
+                          f"{d['std']:.4g}{unit}, 5 % .. 95 % {d['q05']:.6g} .. {d['q95']:.6g}{unit}; "
+                          f"{c['found']} of {c['samples']} samples cross in the range, {c['stable_throughout']} "
+                          f"stable throughout")  # fmt: skip
+    _print_sensitivity(console, result.get("sensitivity"))
+    _print_written(console, output, plot)
+
+
+def _in(unit: str) -> str:
+    return f" {unit}" if unit else ""
+
+
+def _nominal_modes(problem) -> dict:
+    analysis = problem.modes()
+    worst = analysis.least_stable
+    return {"unstable": not analysis.stable, "max_real": analysis.max_real, "frequency": worst.frequency_hz}
+
+
+def _samples_dataset(run: Run, point):
+    """Every sample on a ``sample`` dimension: the uncertain values (user units), the
+    largest real part, the frequency and damping ratio of that mode, the verdict."""
+    import numpy as np
+    import xarray as xr
+
+    system = run.system
+    data = {}
+    for j, d in enumerate(run.joint.marginals):
+        q = system.quantity(d.name)
+        data[d.name] = ("sample", point.X[:, j] / d.factor, {"units": d.unit, "long_name": q.long_name or q.name,
+                                                             "distribution": d.describe()})  # fmt: skip
+    nominal = _nominal_modes(run.problem)
+    data.update({
+        "max_real": ("sample", point.growth_rate, {"units": system.rate_unit, "nominal": nominal["max_real"],
+                                                   "threshold": 0.0, "long_name": "largest real part"}),
+        "frequency": ("sample", point.frequency, {"units": system.frequency_unit,
+                                                  "long_name": "frequency of the least stable mode"}),
+        "damping_ratio": ("sample", point.damping_ratio, {"units": "", "long_name": "damping ratio of the least "
+                                                                                    "stable mode"}),
+        "unstable": ("sample", point.unstable.astype(np.int8), {"units": "", "long_name": "steady sliding unstable (1)"}),
+    })  # fmt: skip
+    attrs = {**run.attrs(), "probability_unstable": point.probability, "ci_low": point.ci[0], "ci_high": point.ci[1]}
+    return xr.Dataset(data, coords={"sample": np.arange(point.samples)}, attrs=attrs)
+
+
+def _critical(run: Run, name: str, range_, point, ds) -> dict:
+    """Each sample's critical value of ``name`` (added to ``ds``) and its distribution,
+    with the nominal parameters' (``stability.critical_value``, the single-point path)."""
+    import numpy as np
+
+    from ..stability import critical_value
+    from ..uq.cea import critical_values, sample_vectors
+    from .stability import _parse_bounds, default_range
+
+    problem, system = run.problem, run.system
+    low, high = _parse_bounds(problem, name, range_ or default_range(problem, name), "--range")
+    P = sample_vectors(system, run.given.values, run.given.options, run.joint.names, point.X)
+    found = critical_values(system, name, P, low, high)
+    nominal = critical_value(problem, name, low, high).critical_value
+    quantity = system.quantity(name)
+    long = f"critical {quantity.long_name or name}"
+    ds["critical_value"] = ("sample", found.value, {"units": found.unit, "long_name": long, "quantity": name,
+                                                    "nominal": float("nan") if nominal is None else nominal})  # fmt: skip
+    ds["critical_frequency"] = ("sample", found.frequency, {"units": system.frequency_unit,
+                                                            "long_name": "frequency of the mode at the critical value"})
+    return {**found.to_dict(), "nominal": nominal, "distribution": _stats(found.value),
+            "unstable_throughout": int((~found.stable_throughout & ~np.isfinite(found.value)).sum())}  # fmt: skip
+
+
+def _sensitivity(run: Run, method: str, critical, ds) -> dict:
+    raise ParameterError("--sensitivity: not wired yet")
+
+
+def _print_sensitivity(console, info) -> None:
+    return
+
+
+def _write(run: Run, ds, output, plot, result: dict, title: str) -> None:
+    from ..results import save
+
+    if output is not None:
+        save(ds, output)
+    if plot is not None:
+        from ..plots.uq import uq_figure
+
+        uq_figure(ds, plot, title=title)
+    result.update(output=None if output is None else str(output), plot=None if plot is None else str(plot))
+
+
+def _print_written(console, output, plot) -> None:
+    for label, path in (("results", output), ("figure", plot)):
+        if path is not None:
+            console.print(f"{label} written to {path}")
+
+
+def _thresholds(values, probability, levels=(0.05, 0.5, 0.95)) -> list[str]:
+    """For one row of a map: the first value where the probability reaches each level."""
+    import numpy as np
+
+    out = []
+    for level in levels:
+        reached = np.flatnonzero(probability >= level)
+        out.append(f"{values[reached[0]]:g}" if reached.size else "-")
+    return out
 
 
 def _map(run: Run, maps, sensitivity, output, plot, as_json) -> None:
-    raise NotImplementedError
+    import numpy as np
+
+    from ..stability import stability_map
+    from ..uq.cea import probability_map
+    from .progress import progress_bar
+
+    system, problem = run.system, run.problem
+    (q1, values1), (q2, values2) = (_parse_map(system, m) for m in maps)
+    name1, name2 = (run.not_uncertain(q.name, "--map") for q in (q1, q2))
+    if name1 == name2:
+        raise ParameterError(f"--map {name1} twice: map two different quantities")
+    with progress_bar("uq map", enabled=not as_json) as progress:
+        ds = probability_map(system, [(name1, values1), (name2, values2)], run.given.values, run.given.options,
+                             run.joint, run.samples, run.method, run.seed, run.level,
+                             progress=None if progress is None else (lambda done, total: progress(done / total)))  # fmt: skip
+    ds.attrs.update(run.attrs())
+    nominal = stability_map(problem, (name1, values1), (name2, values2))
+    ds["nominal_boundary"] = nominal["boundary"].rename(crossing="nominal_crossing")
+    ds["nominal_boundary"].attrs["long_name"] = f"critical {name1} of the nominal parameters (max_real = 0)"
+    ds["nominal_max_real"] = nominal["max_real"]
+    ds["nominal_max_real"].attrs["long_name"] = "largest real part of the nominal parameters"
+    ds = ds.assign_coords(nominal_crossing=np.arange(ds.sizes["nominal_crossing"]))
+    probability = ds["probability"].values
+    result = {
+        **run.header(),
+        "parameters": [name1, name2],
+        "units": [problem.unit(name1), problem.unit(name2)],
+        "shape": [int(ds.sizes[name2]), int(ds.sizes[name1])],
+        name1: values1.tolist(),
+        name2: values2.tolist(),
+        "probability": probability.tolist(),
+        "probability_range": [float(probability.min()), float(probability.max())],
+        "points_certainly_stable": int((ds["unstable_count"].values == 0).sum()),
+        "points_certainly_unstable": int((ds["unstable_count"].values == run.samples).sum()),
+    }
+    if sensitivity is not None:
+        result["sensitivity"] = _sensitivity(run, sensitivity, None, ds)
+    _write(run, ds, output, plot, result, title=run.title(without=(name1, name2)))
+    if as_json:
+        sys.stdout.write(json.dumps(jsonable(result)) + "\n")
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    unit1 = _in(problem.unit(name1))
+    console = Console()
+    table = Table(title=f"probability of instability over {name1} x {name2}, {run.samples} samples a point "
+                        f"({'; '.join(run.joint.describe())})")  # fmt: skip
+    table.add_column(f"{name2}{' [' + problem.unit(name2) + ']' if problem.unit(name2) else ''}", justify="right")
+    for level in ("5 %", "50 %", "95 %"):
+        table.add_column(f"{name1} where p >= {level}", justify="right")
+    table.add_column(f"nominal critical {name1}", justify="right")
+    for b, row, crossings in zip(values2, probability, ds["nominal_boundary"].values):
+        shown = ", ".join(f"{x:.6g}" for x in crossings[np.isfinite(crossings)]) or "-"
+        table.add_row(f"{b:g}", *_thresholds(values1, row), shown)
+    console.print(table)
+    console.print(f"probability {result['probability_range'][0]:.4g} .. {result['probability_range'][1]:.4g} over "
+                  f"the map ({name1} in{unit1}); 0 at {result['points_certainly_stable']} points, 1 at "
+                  f"{result['points_certainly_unstable']}")  # fmt: skip
+    _print_sensitivity(console, result.get("sensitivity"))
+    _print_written(console, output, plot)

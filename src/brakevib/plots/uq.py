@@ -3,8 +3,8 @@ instability over two operating parameters, Sobol indices with their intervals, t
 distribution of a critical value. They take the Datasets the ``uq`` command writes and
 never recompute an eigenvalue.
 
-Each figure has a ``draw_*`` function that draws on given axes (what the tests inspect)
-and a ``*_figure`` function that makes, titles and writes the figure.
+Each panel has a ``draw_*`` function that draws on given axes (what the tests inspect);
+:func:`uq_figure` makes, titles and writes the figure of what a Dataset holds.
 """
 
 from __future__ import annotations
@@ -50,30 +50,21 @@ def draw_probability_map(ax, ds: xr.Dataset):
                     label="nominal parameters: max Re = 0" if n == 0 else None)  # fmt: skip
         if np.isfinite(boundary).any():
             ax.legend(loc="best", fontsize=8)
-    ax.set(xlabel=_label(ds[name_x], name_x), ylabel=_label(ds[name_y], name_y), xlim=(x.min(), x.max()),
-           ylim=(y.min(), y.max()))  # fmt: skip
+    ax.set(xlabel=_label(ds[name_x], name_x), ylabel=_label(ds[name_y], name_y))
     return mesh
 
 
-def probability_map_figure(ds: xr.Dataset, path: str | Path, title: str | None = None) -> Path:
-    """The probability of instability over two parameters (:func:`draw_probability_map`)
-    and, beside it, the width of its confidence interval (``ci_high - ci_low``)."""
-    plt = _pyplot()
-    from .run import save_figure
-
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
-    mesh = draw_probability_map(axes[0], ds)
-    fig.colorbar(mesh, ax=axes[0], label=_label(ds["probability"], "probability"))
-    axes[0].set_title(f"probability of instability ({ds.attrs.get('samples', '?')} samples a point)")
+def draw_interval_width(ax, ds: xr.Dataset, fig=None):
+    """The width of the probability's confidence interval (``ci_high - ci_low``) over the
+    map of ``ds``, with a colour bar on ``fig`` if given. Returns the mesh."""
     name_y, name_x = ds["probability"].dims
-    width = ds["ci_high"] - ds["ci_low"]
     level = ds.attrs.get("level", 0.95)
-    wide = axes[1].pcolormesh(ds[name_x].values, ds[name_y].values, width.values, shading="nearest", cmap="viridis")
-    fig.colorbar(wide, ax=axes[1], label=f"width of the {100 * level:g} % interval")
-    axes[1].set(xlabel=_label(ds[name_x], name_x), ylabel=_label(ds[name_y], name_y), title="its confidence interval")
-    if title:
-        fig.suptitle(title)
-    return save_figure(fig, path)
+    width = (ds["ci_high"] - ds["ci_low"]).values
+    mesh = ax.pcolormesh(ds[name_x].values, ds[name_y].values, width, shading="nearest", cmap="viridis")
+    if fig is not None:
+        fig.colorbar(mesh, ax=ax, label=f"width of the {100 * level:g} % interval [-]")
+    ax.set(xlabel=_label(ds[name_x], name_x), ylabel=_label(ds[name_y], name_y), title="its confidence interval")
+    return mesh
 
 
 def draw_sobol_indices(ax, ds: xr.Dataset, output: str | None = None):
@@ -99,47 +90,52 @@ def draw_sobol_indices(ax, ds: xr.Dataset, output: str | None = None):
     return bars
 
 
-def sobol_figure(ds: xr.Dataset, path: str | Path, title: str | None = None) -> Path:
-    """The Sobol indices of :func:`draw_sobol_indices` as a figure."""
-    plt = _pyplot()
-    from .run import save_figure
-
-    fig, ax = plt.subplots(figsize=(max(5.0, 1.2 * ds.sizes["parameter"] + 3), 4.0), layout="constrained")
-    draw_sobol_indices(ax, ds)
-    if title:
-        fig.suptitle(title)
-    return save_figure(fig, path)
-
-
-def draw_critical_histogram(ax, ds: xr.Dataset, name: str = "critical_value"):
-    """The histogram of each sample's critical value (``ds[name]`` on ``sample``; NaN
-    where the sample has none in the searched range), with the nominal parameters'
-    critical value (the attribute ``nominal``) and the sample mean marked. Returns the
-    histogram's bar patches."""
+def draw_histogram(ax, ds: xr.Dataset, name: str = "critical_value"):
+    """The histogram of each sample's value of ``ds[name]`` (on ``sample``; NaN where a
+    sample has none, e.g. no critical value in the searched range), with the nominal
+    parameters' value (the variable's attribute ``nominal``), the sample mean and, where
+    the variable has one, its ``threshold`` (the largest real part's zero: the stability
+    limit) marked. Returns the histogram's bar patches."""
     var = ds[name]
     values = var.values[np.isfinite(var.values)]
     bins = max(10, min(60, int(np.sqrt(max(values.size, 1)))))
     _, _, patches = ax.hist(values, bins=bins, color="tab:blue", alpha=0.75,
                             label=f"{values.size} of {var.size} samples")  # fmt: skip
-    nominal = var.attrs.get("nominal")
     unit = var.attrs.get("units", "")
+    nominal = var.attrs.get("nominal")
     if nominal is not None and np.isfinite(nominal):
         ax.axvline(nominal, color="k", lw=1.8, label=f"nominal parameters: {nominal:.5g} {unit}".rstrip())
     if values.size:
         ax.axvline(values.mean(), color="tab:red", lw=1.2, ls="--", label=f"mean {values.mean():.5g} {unit}".rstrip())
+    if "threshold" in var.attrs:
+        ax.axvline(var.attrs["threshold"], color="0.4", lw=1.0, ls=":", label="stability limit")
     ax.set(xlabel=_label(var, name), ylabel="samples", title=f"distribution of the {var.attrs.get('long_name', name)}")
     ax.legend(loc="best", fontsize=8)
     return patches
 
 
-def critical_histogram_figure(ds: xr.Dataset, path: str | Path, title: str | None = None,
-                              name: str = "critical_value") -> Path:  # fmt: skip
-    """The histogram of :func:`draw_critical_histogram` as a figure."""
+def uq_figure(ds: xr.Dataset, path: str | Path, title: str | None = None) -> Path:
+    """The figure of what ``ds`` (as ``brakevib uq`` writes it) holds, a panel each: a
+    map's probability and its interval's width, else the histogram of the samples'
+    critical value (else of their largest real part); and the Sobol indices where it has
+    them (``S1``)."""
     plt = _pyplot()
     from .run import save_figure
 
-    fig, ax = plt.subplots(figsize=(7, 4.2), layout="constrained")
-    draw_critical_histogram(ax, ds, name)
+    is_map = "probability" in ds and ds["probability"].ndim == 2
+    sobol = "S1" in ds
+    panels = (2 if is_map else 1) + int(sobol)
+    fig, axes = plt.subplots(1, panels, figsize=(max(8.0, 5.5 * panels), 4.4), layout="constrained", squeeze=False)
+    axes = list(axes[0])
+    if is_map:
+        mesh = draw_probability_map(axes[0], ds)
+        fig.colorbar(mesh, ax=axes[0], label=_label(ds["probability"], "probability"))
+        axes[0].set_title(f"probability of instability ({ds.attrs.get('samples', '?')} samples a point)")
+        draw_interval_width(axes[1], ds, fig)
+    else:
+        draw_histogram(axes[0], ds, "critical_value" if "critical_value" in ds else "max_real")
+    if sobol:
+        draw_sobol_indices(axes[-1], ds)
     if title:
-        fig.suptitle(title)
+        fig.suptitle(title, fontsize="medium")
     return save_figure(fig, path)
