@@ -52,3 +52,60 @@ def test_a_bad_uncertain_table_in_a_config_names_its_key(in_process, tmp_path):
     (tmp_path / "uq.toml").write_text('pressure = 14000\n[uncertain]\nmu_s = "normal(0.57, -0.02)"\n')
     r = in_process("uq", "--config", "uq.toml", cwd=tmp_path)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "[uncertain] mu_s" in r.stderr, r.stderr
+
+
+@pytest.fixture(scope="module")
+def repo():
+    from pathlib import Path
+
+    return Path(__file__).resolve().parents[2]
+
+
+def test_mode_coupling_probability_is_the_measure_of_mu_above_flutter(in_process, repo, tmp_path):
+    """mu_m ~ uniform(0.4, 0.8) from a config's [uncertain] table: P = (0.8 - mu_c) / 0.4
+    inside the interval, the unstable modes at the merged frequency sqrt((k11 + k22 + k3)
+    / 2m) / 2 pi = 159.2 Hz."""
+    (tmp_path / "uq.toml").write_text('[uncertain]\nmu_m = "uniform(0.4, 0.8)"\n')
+    out = _json(in_process, "--model", str(repo / HOFFMANN[1]), "--config", "uq.toml", "--samples", "1024",
+                "--method", "random", "--seed", "3", cwd=tmp_path)  # fmt: skip
+    exact = (0.8 - FLUTTER_MU) / 0.4
+    assert out["samples"] == 1024 and out["method"] == "random" and out["seed"] == 3
+    assert out["ci"][0] < exact < out["ci"][1] and out["ci"][1] - out["ci"][0] < 0.07
+    assert out["unstable_samples"] == round(out["probability_unstable"] * 1024)
+    assert [d["describe"] for d in out["distributions"]] == ["mu_m ~ uniform(0.4, 0.8)"]
+    frequency = np.sqrt((1125000.0 + 375000.0 + 5e5) / 2) / (2 * np.pi)
+    assert out["unstable_modes"]["count"] == out["unstable_samples"]  # one growing pair a sample
+    assert abs(out["unstable_modes"]["frequency"]["median"] - frequency) < 0.02 * frequency
+
+
+def test_map_of_the_mode_coupling_oscillator_is_the_point_everywhere(in_process, repo, tmp_path):
+    """Its Jacobian depends on neither the preload nor the belt speed: with the same
+    samples at every point, the map's probability is the point's at each of them."""
+    import xarray as xr
+
+    model = ("--model", str(repo / HOFFMANN[1]), "--distribution", "mu_m=uniform(0.4, 0.8)", "--samples", "256")
+    point = _json(in_process, *model)
+    out = _json(in_process, *model, "--map", "pressure=500:2000:4", "--map", "speed=0.5:2:3", "-o", "uq.nc",
+                "--plot", "uq.png", cwd=tmp_path)  # fmt: skip
+    assert out["shape"] == [3, 4] and np.all(np.array(out["probability"]) == point["probability_unstable"])
+    ds = xr.load_dataset(tmp_path / "uq.nc", engine="h5netcdf")
+    assert ds["probability"].dims == ("speed", "pressure") and ds["pressure"].attrs["units"] == "N"
+    assert np.all(ds["ci_low"].values == point["ci"][0]) and np.all(ds["ci_high"].values == point["ci"][1])
+    assert ds.attrs["samples"] == 256 and ds.attrs["method"] == "sobol"
+    assert (tmp_path / "uq.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_nominal_critical_pressure_is_the_stability_commands(in_process, tmp_path):
+    import xarray as xr
+
+    args = ("--speed", "40", "--critical", "pressure", "--range", "5000:30000")
+    out = _json(in_process, *BRAKE_POINT[:4], *args, "--samples", "64", "-o", "uq.nc", cwd=tmp_path)
+    single = json.loads(in_process("stability", *args, "--json").stdout)
+    critical = out["critical"]
+    assert critical["nominal"] == pytest.approx(single["critical_value"], rel=1e-9)
+    assert critical["found"] == 64 and critical["quantity"] == "pressure" and critical["unit"] == "N"
+    ds = xr.load_dataset(tmp_path / "uq.nc", engine="h5netcdf")
+    assert ds["critical_value"].attrs["units"] == "N" and ds.sizes["sample"] == 64
+    assert np.mean(ds["critical_value"].values) == pytest.approx(critical["mean"], rel=1e-12)
+    # the samples' spread straddles the nominal value: mu_s and k12 move the boundary both ways
+    assert ds["critical_value"].min() < critical["nominal"] < ds["critical_value"].max()
