@@ -213,7 +213,8 @@ def _point(run: Run, critical, range_, sensitivity, output, plot, as_json) -> No
     if critical is not None:
         result["critical"] = _critical(run, critical, range_, point, ds)
     if sensitivity is not None:
-        result["sensitivity"] = _sensitivity(run, sensitivity, critical, ds)
+        bounds = None if critical is None else (critical, *result["critical"]["range"])
+        result["sensitivity"] = _sensitivity(run, sensitivity, ds, critical=bounds)
     _write(run, ds, output, plot, result, title=run.title())
     if as_json:
         sys.stdout.write(json.dumps(jsonable(result)) + "\n")
@@ -315,12 +316,64 @@ def _critical(run: Run, name: str, range_, point, ds) -> dict:
             "unstable_throughout": int((~found.stable_throughout & ~np.isfinite(found.value)).sum())}  # fmt: skip
 
 
-def _sensitivity(run: Run, method: str, critical, ds) -> dict:
-    raise ParameterError("--sensitivity: not wired yet")
+SENSITIVITY_KEYS = {"sobol": ("S1", "S1_conf", "ST", "ST_conf"), "morris": ("mu", "mu_star", "mu_star_conf", "sigma",
+                                                                          "rank")}  # fmt: skip
+"""The variables of each sensitivity method that go into the command's Dataset and JSON."""
+
+
+def _sensitivity(run: Run, method: str, ds, *, critical: tuple | None = None, axes: list | None = None) -> dict:
+    """Sobol indices or Morris screening (:mod:`brakevib.uq.sensitivity`) of one output of
+    the CEA at the joint's samples: the largest real part at the point, else with
+    ``critical`` = (quantity, low, high) its critical value, else with the map's ``axes``
+    the unstable fraction of the map; its variables are added to ``ds`` on a
+    ``parameter`` dimension."""
+    from ..uq.sensitivity import morris_screening, sobol_indices, stability_model
+
+    system = run.system
+    model = stability_model(system, run.joint, run.given.values, run.given.options, map=axes, critical=critical)
+    if axes is not None:
+        output, unit, long = "unstable_fraction", "", "unstable fraction of the map"
+    elif critical is not None:
+        quantity = system.quantity(critical[0])
+        output, unit = f"critical_{quantity.name}", quantity.display_unit
+        long = f"critical {quantity.long_name or quantity.name}"
+    else:
+        output, unit, long = "max_real", system.rate_unit, "largest real part"
+
+    def one_output(X):
+        found = model(X)
+        return found["unstable_map"].mean(axis=(1, 2)) if axes is not None else found[output]
+
+    if method == "sobol":
+        found = sobol_indices(one_output, run.joint, run.samples, seed=run.seed, level=run.level)
+    else:
+        found = morris_screening(one_output, run.joint, run.samples, seed=run.seed, level=run.level)
+    keys = SENSITIVITY_KEYS[method]
+    for key in keys:
+        ds[key] = found[key]
+        ds[key].attrs.update(output=output)
+    ds.attrs.update(sensitivity=method, sensitivity_output=output, sensitivity_runs=int(found.attrs["model_runs"]))
+    names = [str(n) for n in found["parameter"].values]
+    return {"method": method, "output": output, "long_name": long, "unit": unit, **found.attrs,
+            "mean": float(found["mean"]), "variance": float(found["variance"]),
+            "indices": {n: {k: found[k].values[i].item() for k in keys} for i, n in enumerate(names)}}  # fmt: skip
 
 
 def _print_sensitivity(console, info) -> None:
-    return
+    if info is None:
+        return
+    from rich.table import Table
+
+    keys = SENSITIVITY_KEYS[info["method"]]
+    what = "Sobol indices" if info["method"] == "sobol" else "Morris screening (per unit of quantile)"
+    table = Table(title=f"{what} of the {info['long_name']}, {info['model_runs']} runs, {100 * info['level']:g} % "
+                        "intervals")  # fmt: skip
+    table.add_column("parameter")
+    for key in keys:
+        table.add_column(key, justify="right")
+    for name, row in info["indices"].items():
+        table.add_row(name, *(f"{row[k]:.3g}" if isinstance(row[k], float) else str(row[k]) for k in keys))
+    console.print(table)
 
 
 def _write(run: Run, ds, output, plot, result: dict, title: str) -> None:
@@ -389,7 +442,7 @@ def _map(run: Run, maps, sensitivity, output, plot, as_json) -> None:
         "points_certainly_unstable": int((ds["unstable_count"].values == run.samples).sum()),
     }
     if sensitivity is not None:
-        result["sensitivity"] = _sensitivity(run, sensitivity, None, ds)
+        result["sensitivity"] = _sensitivity(run, sensitivity, ds, axes=[(name1, values1), (name2, values2)])
     _write(run, ds, output, plot, result, title=run.title(without=(name1, name2)))
     if as_json:
         sys.stdout.write(json.dumps(jsonable(result)) + "\n")
