@@ -13,7 +13,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from brakevib.plots.uq import draw_histogram, draw_probability_map, draw_sobol_indices, uq_figure  # noqa: E402
+from brakevib.plots.uq import draw_histogram, draw_morris, draw_probability_map, draw_sobol_indices, uq_figure  # noqa: E402
 
 
 @pytest.fixture
@@ -66,7 +66,21 @@ def test_sobol_bars_are_the_indices_with_their_intervals(axes):
         lengths = [seg[1, 1] - seg[0, 1] for seg in segments.get_segments()]
         assert np.allclose(lengths, 2 * ds[f"{index}_conf"].values)
     assert [t.get_text() for t in axes.get_xticklabels()] == ["x1", "x2", "x3"]
-    assert axes.get_ylabel() == "Sobol index [-]"
+    assert axes.get_ylabel() == "Sobol index [-]" and axes.get_title().startswith("Sobol indices of the Ishigami")
+
+
+def test_morris_points_are_mu_star_against_sigma_with_the_interval(axes):
+    ds = xr.Dataset({"mu_star": ("parameter", [3720.0, 4260.0, 0.1], {"units": "N", "output": "critical pressure"}),
+                     "sigma": ("parameter", [414.0, 302.0, 0.01], {"units": "N"}),
+                     "mu_star_conf": ("parameter", [50.0, 36.0, 0.002])}, coords={"parameter": ["mu_s", "c2x", "m2"]})
+    bars = draw_morris(axes, ds)
+    x, y = bars.lines[0].get_data()
+    assert np.array_equal(x, ds["mu_star"].values) and np.array_equal(y, ds["sigma"].values)
+    (segments,) = bars.lines[2]
+    assert np.allclose([seg[1, 0] - seg[0, 0] for seg in segments.get_segments()], 2 * ds["mu_star_conf"].values)
+    assert [t.get_text() for t in axes.texts] == ["mu_s", "c2x", "m2"]
+    assert axes.get_xlabel().endswith("[N]") and axes.get_ylabel() == "sigma [N]"
+    assert axes.get_title() == "Morris screening of the critical pressure"
 
 
 def _critical() -> xr.Dataset:

@@ -152,7 +152,7 @@ class Run:
 
     def title(self, without: tuple[str, ...] = ()) -> str:
         """A figure's title: the headline and the uncertain parameters."""
-        return f"{self.headline(without)}; {'; '.join(self.joint.describe())}"
+        return f"{self.headline(without)}\nuncertain: {'; '.join(self.joint.describe())}"
 
     def not_uncertain(self, name: str, option: str) -> str:
         """The canonical name of quantity ``name``, refused if it has a distribution."""
@@ -351,10 +351,13 @@ def _sensitivity(run: Run, method: str, ds, *, critical: tuple | None = None, ax
     keys = SENSITIVITY_KEYS[method]
     for key in keys:
         ds[key] = found[key]
-        ds[key].attrs.update(output=output)
+        ds[key].attrs.update(output=long, output_variable=output)
+        if key in ("mu", "mu_star", "mu_star_conf", "sigma"):
+            ds[key].attrs["units"] = unit
     ds.attrs.update(sensitivity=method, sensitivity_output=output, sensitivity_runs=int(found.attrs["model_runs"]))
     names = [str(n) for n in found["parameter"].values]
-    return {"method": method, "output": output, "long_name": long, "unit": unit, **found.attrs,
+    return {**found.attrs, "method": method, "estimator": found.attrs["method"], "output": output, "long_name": long,
+            "unit": unit,
             "mean": float(found["mean"]), "variance": float(found["variance"]),
             "indices": {n: {k: found[k].values[i].item() for k in keys} for i, n in enumerate(names)}}  # fmt: skip
 

@@ -71,7 +71,8 @@ def draw_sobol_indices(ax, ds: xr.Dataset, output: str | None = None):
     """Bars of the first-order (``S1``) and total (``ST``) Sobol indices of each
     ``parameter`` of ``ds``, side by side, with their confidence intervals as error bars
     (``S1_conf``/``ST_conf``: the half-widths SALib's bootstrap gives). ``output`` names
-    the quantity analysed, for the title. Returns the two bar containers."""
+    the quantity analysed, for the title (default: the ``output`` attribute of ``S1``, else
+    of ``ds``). Returns the two bar containers."""
     names = [str(n) for n in ds["parameter"].values]
     at = np.arange(len(names))
     width = 0.38
@@ -84,9 +85,31 @@ def draw_sobol_indices(ax, ds: xr.Dataset, output: str | None = None):
                            label=f"{what} ({index})", error_kw={"elinewidth": 1.2}))  # fmt: skip
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_xticks(at, names)
+    output = output or ds["S1"].attrs.get("output") or ds.attrs.get("output") or "the output"
     ax.set(xlabel="uncertain parameter", ylabel="Sobol index [-]",
-           title=f"Sobol indices of {output or ds.attrs.get('output', 'the output')}, {100 * level:g} % intervals")
+           title=f"Sobol indices of the {output}, {100 * level:g} % intervals")
     ax.legend(loc="best", fontsize=8)
+    return bars
+
+
+def draw_morris(ax, ds: xr.Dataset):
+    """Morris screening: each ``parameter``'s mean absolute elementary effect ``mu_star``
+    (with its interval ``mu_star_conf`` as a horizontal error bar) against the standard
+    deviation of its effects ``sigma`` (an effect that depends on the other parameters, or
+    is not linear, has a large ``sigma``), each point labelled. Returns the error-bar
+    container."""
+    mu_star, sigma = ds["mu_star"].values, ds["sigma"].values
+    conf = ds["mu_star_conf"].values if "mu_star_conf" in ds else None
+    bars = ax.errorbar(mu_star, sigma, xerr=conf, fmt="o", capsize=4, color="tab:blue")
+    for name, x, y in zip(ds["parameter"].values, mu_star, sigma):
+        ax.annotate(str(name), (x, y), textcoords="offset points", xytext=(5, 5), fontsize=9)
+    unit = ds["mu_star"].attrs.get("units", "")
+    per = f" [{unit}]" if unit else ""
+    output = ds["mu_star"].attrs.get("output") or ds.attrs.get("output") or "the output"
+    ax.set(xlabel=f"mu* (mean absolute effect per unit of quantile){per}", ylabel=f"sigma{per}",
+           title=f"Morris screening of the {output}")  # fmt: skip
+    ax.set_xlim(left=0.0)
+    ax.set_ylim(bottom=0.0)
     return bars
 
 
@@ -117,14 +140,14 @@ def draw_histogram(ax, ds: xr.Dataset, name: str = "critical_value"):
 def uq_figure(ds: xr.Dataset, path: str | Path, title: str | None = None) -> Path:
     """The figure of what ``ds`` (as ``brakevib uq`` writes it) holds, a panel each: a
     map's probability and its interval's width, else the histogram of the samples'
-    critical value (else of their largest real part); and the Sobol indices where it has
-    them (``S1``)."""
+    critical value (else of their largest real part); and the Sobol indices (``S1``) or the
+    Morris screening (``mu_star``) where it has them."""
     plt = _pyplot()
     from .run import save_figure
 
     is_map = "probability" in ds and ds["probability"].ndim == 2
-    sobol = "S1" in ds
-    panels = (2 if is_map else 1) + int(sobol)
+    sensitivity = "S1" in ds or "mu_star" in ds
+    panels = (2 if is_map else 1) + int(sensitivity)
     fig, axes = plt.subplots(1, panels, figsize=(max(8.0, 5.5 * panels), 4.4), layout="constrained", squeeze=False)
     axes = list(axes[0])
     if is_map:
@@ -134,8 +157,10 @@ def uq_figure(ds: xr.Dataset, path: str | Path, title: str | None = None) -> Pat
         draw_interval_width(axes[1], ds, fig)
     else:
         draw_histogram(axes[0], ds, "critical_value" if "critical_value" in ds else "max_real")
-    if sobol:
+    if "S1" in ds:
         draw_sobol_indices(axes[-1], ds)
+    elif "mu_star" in ds:
+        draw_morris(axes[-1], ds)
     if title:
         fig.suptitle(title, fontsize="medium")
     return save_figure(fig, path)
