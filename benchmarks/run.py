@@ -60,6 +60,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -388,9 +389,11 @@ def bench_uq_point(samples: int = 100_000) -> dict:
 
     given, joint = _uq_setup()
     probability_unstable(given.system, given.values, given.options, joint, 1024)  # warm: kernels, imports
-    t, w = time.process_time(), time.perf_counter()
-    point = probability_unstable(given.system, given.values, given.options, joint, samples)
-    cpu, wall = time.process_time() - t, time.perf_counter() - w
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # 1e5 is not a power of two: the Sobol points' balance, not their speed
+        t, w = time.process_time(), time.perf_counter()
+        point = probability_unstable(given.system, given.values, given.options, joint, samples)
+        cpu, wall = time.process_time() - t, time.perf_counter() - w
     return {"samples": samples, "dimension": given.system.dimension, "threads": available_threads(),
             "wall_seconds": wall, "cpu_seconds": cpu, "microseconds_per_sample_cpu": 1e6 * cpu / samples,
             "probability_unstable": point.probability, "ci": list(point.ci)}  # fmt: skip
@@ -411,11 +414,9 @@ def bench_uq_map(pressures: int = 60, speeds: int = 51, samples: int = 4096) -> 
     from brakevib.uq.cea import probability_map
 
     given, joint = _uq_setup()
-    system = given.system
-    varies = [(system.quantity("pressure"), np.linspace(1000.0, 30000.0, pressures)),
-              (system.quantity("speed"), np.linspace(0.0, 100.0, speeds))]  # fmt: skip
+    varies = [("pressure", np.linspace(1000.0, 30000.0, pressures)), ("speed", np.linspace(0.0, 100.0, speeds))]
     t, w = time.process_time(), time.perf_counter()
-    ds = probability_map(system, varies, given.values, given.options, joint, samples)
+    ds = probability_map(given.system, varies, given.values, given.options, joint, samples)
     cpu, wall = time.process_time() - t, time.perf_counter() - w
     points = pressures * speeds
     probability = ds["probability"].values
