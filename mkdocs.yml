@@ -20,10 +20,12 @@ nav:
       - Stick-slip and braking stops: tutorials/stickslip.md
       - Sweeps on a cluster: tutorials/cluster.md
       - The interactive explorer: tutorials/explorer.md
+      - Squeal propensity under scatter: tutorials/uq.md
   - In depth:
       - Systems, the one interface: systems.md
       - "Your own model: model files": model-files.md
       - Stability analysis: stability.md
+      - "Squeal propensity under scatter: probability, sensitivity": uq.md
       - Nonlinear dynamics: dynamics.md
       - "Nonlinear dynamics: what the brake does": dynamics_findings.md
       - Stick-slip done right: stickslip.md

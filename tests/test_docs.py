@@ -34,6 +34,7 @@ def test_docs_build_strict(site):
                  "tutorials/stability/index.html", "tutorials/fe-disc-brake/index.html",
                  "tutorials/bifurcation/index.html", "tutorials/lyapunov/index.html",
                  "tutorials/stickslip/index.html", "tutorials/cluster/index.html", "tutorials/explorer/index.html",
+                 "tutorials/uq/index.html", "uq/index.html",
                  "stickslip/index.html", "dynamics_findings/index.html", "performance/index.html", "model-files/index.html",
                  "reference/cli/index.html", "reference/api/index.html"):  # fmt: skip
         assert (site / page).stat().st_size > 1000, page
@@ -61,5 +62,7 @@ def test_examples_ran(site):
     assert "piecewise solution : period 12.00103" in stickslip and "From this run: stop at 0.200 s" in stickslip
     assert "\"computed\": 2, \"skipped\": 2" in (site / "tutorials/cluster/index.html").read_text()
     assert '"system": "duffing"' in (site / "systems/index.html").read_text()  # a system of one's own, via the CLI
+    uq = (site / "tutorials/uq/index.html").read_text()
+    assert "probability that steady sliding is unstable" in uq and "Sobol indices of the largest real part" in uq
     for test in ("test_energy_books_close", "test_belt_stick_slip_cycle_has_largest_exponent_zero"):
         assert test in validation, test
