@@ -19,7 +19,7 @@ from brakevib.model.matrix import read_model
 from brakevib.stability import StabilityProblem, critical_value
 from brakevib.stability.modes import least_stable
 from brakevib.uq import (critical_values, eigenvalues, joint_from, least_stable_batch, probability_map,
-                         probability_unstable, sample_vectors, steady_jacobians)  # fmt: skip
+                         linearised, probability_unstable, sample_vectors, steady_jacobians, steady_states)  # fmt: skip
 
 HOFFMANN = Path(__file__).resolve().parents[2] / "examples" / "hoffmann-2dof.toml"
 POINT = {"pressure": 14000.0, "speed": 40 / 3.6}
@@ -109,8 +109,10 @@ def test_batched_least_stable_modes_equal_the_single_point_ones(brake, scatter, 
     assert np.all(np.abs(newton[:, 1] - single[:, 1]) <= 1e-13 * single[:, 1])
     assert np.all(np.abs(newton[:, 2] - single[:, 2]) <= 1e-13)
     assert np.array_equal(at_point.growth_rate[:64], newton[:, 0])
-    Z, J = steady_jacobians(brake, P[:4], steady="system")
+    Z, J = linearised(brake, P[:4], steady="system")
     assert np.array_equal(Z[1], brake.steady_state(P[1])) and np.array_equal(J[2], brake.jac(0.0, Z[2], P[2]))
+    assert np.array_equal(steady_states(brake, P[:4], steady="system"), Z)
+    assert np.array_equal(steady_jacobians(brake, P[:4], steady="system"), J)
     assert np.array_equal(eigenvalues(J, threads=2), np.linalg.eigvals(J))
 
 
@@ -154,3 +156,31 @@ def test_a_sample_outside_the_physical_range_is_named(brake):
     option = joint_from(brake, ["friction_law=uniform(0, 1)"])
     with pytest.raises(ParameterError, match="friction_law is set by the friction and formulation options"):
         sample_vectors(brake, POINT, {}, option.names, [[0.5]])
+
+
+def test_a_point_as_a_dataset(brake, scatter, at_point):
+    ds = at_point.to_dataset(brake)
+    assert ds.sizes["sample"] == 256 and ds.attrs["probability_unstable"] == at_point.probability
+    assert np.array_equal(ds["unstable"].values.astype(bool), at_point.unstable)
+    assert np.array_equal(ds["k12"].values, at_point.X[:, 1]) and ds["k12"].attrs["units"] == "N/m"
+    assert at_point.to_dict()["ci"] == list(at_point.ci)
+
+
+def test_a_builder_that_derives_entries_builds_every_row():
+    """The fast fill sets a quantity's packed fields; where the builder derives more from
+    them, the check against it sends every row through the builder."""
+    from brakevib.model.quantity import Quantity
+
+    class Derived:
+        parameter_names = ("a", "twice_a")
+
+        def quantity(self, name):
+            return Quantity(name, bounds=(0.0, 10.0))
+
+        def vector(self, values, **options):
+            a = values.get("a", 1.0)
+            return np.array([a, 2 * a])
+
+    assert sample_vectors(Derived(), {}, {}, ["a"], [[1.5], [3.0]]).tolist() == [[1.5, 3.0], [3.0, 6.0]]
+    with pytest.raises(ParameterError, match="sample 1: a = 11: must be <= 10"):
+        sample_vectors(Derived(), {}, {}, ["a"], [[1.5], [11.0]])

@@ -4,16 +4,22 @@ sliding is unstable, at a point and over a map, and each sample's critical value
 A sample is a parameter vector: the base values and options of ``brakevib stability``
 (:func:`~brakevib.cli.options.system_values`: ``values`` SI by quantity name, the builder's
 ``options``) with the uncertain quantities set to the sample's values (:func:`sample_vectors`).
-Each is linearised about its steady state as
-:meth:`~brakevib.stability.problem.StabilityProblem.linearise` does
-(:meth:`~brakevib.model.system.System.steady_state`, then the system's Jacobian kernel),
-and the eigenvalues of the stack of Jacobians come from ``np.linalg.eigvals`` in chunks
-on every core (threads: LAPACK releases the GIL; BLAS on one thread per call, so a
-sample's numbers do not depend on the split). The least stable mode of each sample is
-:func:`~brakevib.stability.modes.least_stable`'s arithmetic, vectorised: bit for bit the
-single-point numbers. A sample is *unstable* as in :func:`~brakevib.stability.modes.modal_analysis`
-(the verdict ``brakevib stability`` prints): some eigenvalue has ``Re lambda >
-NEUTRAL_TOLERANCE |lambda|``.
+Each is linearised about its steady state (:func:`linearised`): by default
+Newton's method on the whole batch (its right-hand sides and Jacobians in one compiled
+loop, :mod:`._kernels`), checked against the system's own steady state, which equals it
+to rounding (the brake's least stable modes within 1e-13 of |lambda|); with
+``steady="system"`` as :meth:`~brakevib.stability.problem.StabilityProblem.linearise`
+does it (:meth:`~brakevib.model.system.System.steady_state` row by row, then the
+Jacobian kernel), bit for bit the single-point numbers and slower where the system's
+steady state is Python. The eigenvalues of the stack of Jacobians come from
+``np.linalg.eigvals`` in chunks on every core (:func:`spectra`; threads: the loop and
+LAPACK release the GIL; BLAS on one thread per call, so a sample's numbers do not depend
+on the split). The least stable mode of each sample is
+:func:`~brakevib.stability.modes.least_stable`'s arithmetic, vectorised
+(:func:`least_stable_of`). A sample is *unstable* as in
+:func:`~brakevib.stability.modes.modal_analysis` (the verdict ``brakevib stability``
+prints): some eigenvalue has ``Re lambda > NEUTRAL_TOLERANCE |lambda|``
+(:func:`unstable_of`).
 
 The probability of instability is the fraction of unstable samples, with the Wilson
 score interval (:func:`wilson_interval`; for Sobol points the interval that as many
@@ -39,8 +45,6 @@ from .distributions import Joint
 
 CHUNK = 2048
 """Jacobians per eigenvalue task (a few MB for the brake's 12 x 12)."""
-_CHECKED_ROWS = 3
-"""Rows of a batch whose fast fill is compared with the system's own parameter builder."""
 
 
 # -- parameter vectors ---------------------------------------------------------------
@@ -83,7 +87,7 @@ def sample_vectors(system, values: Mapping[str, float] | None, options: Mapping[
         return system.vector({**values, **{q.name: float(X[i, j]) for j, q in enumerate(quantities)}}, **options)
 
     rows = {0, *map(int, np.argmin(X, axis=0)), *map(int, np.argmax(X, axis=0))}
-    if all(np.array_equal(built(i), P[i]) for i in sorted(rows)[: _CHECKED_ROWS + 2 * len(names)]):
+    if all(np.array_equal(built(i), P[i]) for i in sorted(rows)):
         return P
     return np.stack([built(i) for i in range(X.shape[0])])
 
@@ -115,7 +119,7 @@ def _chunked(function: Callable[[slice], None], n: int, threads: int, chunk: int
 
 
 STEADY = ("system", "newton")
-"""How :func:`steady_jacobians` finds each sample's steady state."""
+"""How :func:`linearised` finds each sample's steady state."""
 DEFAULT_STEADY = "newton"
 NEWTON_RTOL = 1e-13
 NEWTON_ITERATIONS = 50
@@ -124,7 +128,19 @@ AGREE = 1e-9
 this, relative to the largest state entry (else every row takes the system's own)."""
 
 
-def steady_jacobians(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY) -> tuple[np.ndarray, np.ndarray]:
+def steady_jacobians(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY) -> np.ndarray:
+    """The Jacobians (n, dim, dim) of steady sliding at the rows of ``P``
+    (:func:`steady_states`, then the Jacobian kernel at t = 0)."""
+    return linearised(system, P, steady=steady)[1]
+
+
+def steady_states(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY) -> np.ndarray:
+    """The steady states (n, dim) at the rows of ``P`` (:func:`linearised`)."""
+    P = np.ascontiguousarray(np.atleast_2d(P), dtype=float)
+    return _states(system, P, steady)
+
+
+def linearised(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY) -> tuple[np.ndarray, np.ndarray]:
     """(steady states (n, dim), Jacobians (n, dim, dim)) at the rows of ``P``.
 
     ``steady="system"``: each as
@@ -139,17 +155,21 @@ def steady_jacobians(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY) -> 
     a fraction of the cost where the system's closed form is Python. A sample without a
     steady state is one :class:`BrakevibError` naming it."""
     P = np.ascontiguousarray(np.atleast_2d(P), dtype=float)
-    n, dim = P.shape[0], system.dimension
+    Z = _states(system, P, steady)
+    return Z, _jacobians(system, Z, P)
+
+
+def _states(system, P: np.ndarray, steady: str) -> np.ndarray:
     if steady not in STEADY:
         raise ParameterError(f"steady = {steady!r}: known: {', '.join(STEADY)}")
     if steady == "newton":
         found = _newton(system, P)
         if found is not None:
-            return found, _jacobians(system, found, P)
-    Z = np.empty((n, dim))
-    for i in range(n):
+            return found
+    Z = np.empty((P.shape[0], system.dimension))
+    for i in range(P.shape[0]):
         Z[i] = _system_steady(system, P, i)
-    return Z, _jacobians(system, Z, P)
+    return Z
 
 
 def _system_steady(system, P: np.ndarray, i: int) -> np.ndarray:
@@ -176,7 +196,7 @@ def _jacobians(system, Z: np.ndarray, P: np.ndarray, rows: np.ndarray | None = N
 
 def _newton(system, P: np.ndarray) -> np.ndarray | None:
     """Every row's steady state by Newton's method on the batch (see
-    :func:`steady_jacobians`); None where it fails or disagrees with the system's own."""
+    :func:`linearised`); None where it fails or disagrees with the system's own."""
     n, dim = P.shape[0], system.dimension
     guess = _system_steady(system, P, 0)
     Z = np.repeat(guess[None, :], n, axis=0)
@@ -222,7 +242,7 @@ def spectra(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY, threads: int
     lam = np.empty((P.shape[0], system.dimension), dtype=complex)
 
     def work(s: slice) -> None:
-        lam[s] = np.linalg.eigvals(steady_jacobians(system, P[s], steady=steady)[1])
+        lam[s] = np.linalg.eigvals(steady_jacobians(system, P[s], steady=steady))
 
     _chunked(work, P.shape[0], _threads(threads))
     return lam
@@ -260,7 +280,14 @@ def unstable_of(lam: np.ndarray, neutral_tolerance: float = NEUTRAL_TOLERANCE) -
     """Whether each row of ``lam`` has a growing mode, the rule of
     :func:`~brakevib.stability.modes.modal_analysis` (``Re > tol |lambda|``)."""
     lam = np.atleast_2d(lam)
-    return np.any(lam.real > neutral_tolerance * np.abs(lam), axis=1)
+    size = np.abs(lam)
+    growing = lam.real > neutral_tolerance * size
+    # where the vectorised |lambda| might round otherwise than abs() of the scalar, which
+    # modal_analysis takes, decide by the scalar's
+    near = np.abs(lam.real - neutral_tolerance * size) <= 8 * np.finfo(float).eps * neutral_tolerance * size
+    for i, k in zip(*np.nonzero(near)):
+        growing[i, k] = lam[i, k].real > neutral_tolerance * abs(lam[i, k])
+    return np.any(growing, axis=1)
 
 
 def least_stable_batch(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY,
@@ -325,6 +352,34 @@ class UQPoint:
         picked = lam[rows, cols]
         return rows, np.abs(picked.imag) / (2 * math.pi), picked.real.copy()
 
+    def to_dataset(self, system, attrs: Mapping[str, Any] | None = None):
+        """The samples as an ``xarray.Dataset`` over ``sample``: each uncertain quantity in
+        its user unit, ``unstable``, ``growth_rate`` (the largest real part),
+        ``frequency`` and ``damping_ratio`` of the least stable mode; the probability, its
+        interval and the sampling in ``attrs``."""
+        import xarray as xr
+
+        data = {}
+        for j, name in enumerate(self.names):
+            q = system.quantity(name)
+            data[name] = ("sample", self.X[:, j] / q.factor,
+                          {"units": q.display_unit, "long_name": q.long_name or name})  # fmt: skip
+        data.update({
+            "unstable": ("sample", self.unstable.astype(np.int8),
+                         {"units": "", "long_name": "steady sliding unstable (1)"}),
+            "growth_rate": ("sample", self.growth_rate, {"units": system.rate_unit,
+                                                          "long_name": "largest real part of the eigenvalues"}),
+            "frequency": ("sample", self.frequency, {"units": system.frequency_unit,
+                                                      "long_name": "frequency of the least stable mode"}),
+            "damping_ratio": ("sample", self.damping_ratio, {"units": "",
+                                                              "long_name": "damping ratio of the least stable mode"}),
+        })  # fmt: skip
+        summary = {"probability_unstable": self.probability, "ci_low": self.ci[0], "ci_high": self.ci[1],
+                   "samples": self.samples, "unstable_samples": self.unstable_count, "level": self.level,
+                   "method": self.method, "seed": -1 if self.seed is None else int(self.seed),
+                   "system": system.spec}  # fmt: skip
+        return xr.Dataset(data, coords={"sample": np.arange(self.samples)}, attrs={**summary, **dict(attrs or {})})
+
     def to_dict(self) -> dict:
         """``probability_unstable``, ``ci``, ``samples`` and the summary beside them."""
         unstable = self.unstable
@@ -380,10 +435,11 @@ def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], value
                     progress: Callable[[int, int], None] | None = None):  # fmt: skip
     """The probability of instability over a grid of two quantities ``varies`` = [(name,
     values in its user unit), (name, values)] (as ``brakevib stability --vary`` gives
-    them), the same samples of ``joint`` at every point; an ``xarray.Dataset`` with dims
-    (second, first) as :func:`~brakevib.stability.maps.stability_map`'s: ``probability``,
-    ``ci_low``, ``ci_high``, ``unstable_count``, ``mean_max_real``. ``progress(done,
-    total)`` is called after each row."""
+    them; a :class:`~brakevib.model.quantity.Quantity` for a name will do), the same
+    samples of ``joint`` at every point; an ``xarray.Dataset`` with dims (second, first)
+    as :func:`~brakevib.stability.maps.stability_map`'s: ``probability``, ``ci_low``,
+    ``ci_high``, ``unstable_count``, ``mean_max_real``. ``progress(done, total)`` is
+    called after each row."""
     import xarray as xr
 
     from .._version import __version__
@@ -391,7 +447,7 @@ def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], value
     if len(varies) != 2:
         raise ParameterError(f"a probability map varies two quantities, got {len(varies)}")
     (name1, values1), (name2, values2) = varies
-    q1, q2 = system.quantity(name1), system.quantity(name2)
+    q1, q2 = (system.quantity(getattr(name, "name", name)) for name in (name1, name2))
     if q1.name == q2.name:
         raise ParameterError(f"map over {name1} twice: give two quantities")
     for q in (q1, q2):
@@ -471,12 +527,14 @@ class CriticalValues:
                 "std": float(np.std(self.value[found])) if found.any() else None}  # fmt: skip
 
 
-def critical_values(system, quantity: str, P: np.ndarray, low: float, high: float, *, scan: int = 64,
+def critical_values(system, quantity: str, P: np.ndarray, low: float | None = None, high: float | None = None, *,
+                    scan: int = 64,
                     rtol: float = 1e-10, steady: str = DEFAULT_STEADY, threads: int | None = None,
                     chunk: int = 256) -> CriticalValues:  # fmt: skip
     """The critical value of ``quantity`` in [low, high] (user units) for each row of
     ``P`` (parameter vectors, :func:`sample_vectors`): the scan of
-    :func:`~brakevib.stability.onset.critical_value` (``scan`` points,
+    :func:`~brakevib.stability.onset.critical_value` (default range: the quantity's
+    :attr:`~brakevib.model.quantity.Quantity.span`; ``scan`` points,
     :func:`~brakevib.stability.onset.scan_grid`), every sample at once, each sample's
     first sign change of the largest real part from ``low`` refined by bisection of the
     whole batch to ``rtol`` times the range's larger end (where
@@ -487,6 +545,10 @@ def critical_values(system, quantity: str, P: np.ndarray, low: float, high: floa
     from ..stability.onset import scan_grid
 
     q = system.quantity(quantity)
+    if low is None or high is None:
+        if q.span is None:
+            raise ParameterError(f"critical {q.name}: give its range (low, high); the quantity has no default span")
+        low, high = (q.span[0] if low is None else low), (q.span[1] if high is None else high)
     if not (math.isfinite(low) and math.isfinite(high) and low < high):
         raise ParameterError(f"range of {quantity} = {low!r}:{high!r}: expected two numbers, low < high")
     q.check(q.to_si(low))

@@ -85,7 +85,7 @@ def inputs_of(joint_or_problem) -> Inputs:
         off = R - np.diag(np.diag(R))
         if np.any(off != 0):
             i, j = np.argwhere(off != 0)[0]
-            names = getattr(joint_or_problem, "correlated_names", None) or [m.name for m in marginals]
+            names = [m.name for m in marginals]
             raise ParameterError(f"Sobol and Morris indices need independent inputs: {names[i]} and {names[j]} "
                                  f"are correlated ({R[i, j]:g}); drop the correlation")  # fmt: skip
     names = tuple(m.name for m in marginals)
@@ -322,40 +322,32 @@ class StabilityModel:
     threads: int | None = None
 
     def __call__(self, X: np.ndarray) -> dict[str, np.ndarray]:
-        from .cea import critical_values, eigenvalues, least_stable_of, sample_vectors, steady_jacobians, unstable_of
+        from .cea import critical_values, least_stable_of, sample_vectors, spectra, unstable_of
 
         system = self.system
         P = sample_vectors(system, self.values, self.options, self.names, X)
-        lam = eigenvalues(steady_jacobians(system, P, threads=self.threads)[1], threads=self.threads)
+        lam = spectra(system, P, threads=self.threads)
         out = {"max_real": least_stable_of(lam)[0], "unstable": unstable_of(lam).astype(float)}
         if self.map is not None:
-            out["unstable_map"] = self._map_indicators(P)
+            out["unstable_map"] = self._map_indicators(X)
         if self.critical is not None:
             quantity, low, high = self.critical
             found = critical_values(system, quantity, P, low, high, threads=self.threads)
             out[f"critical_{found.quantity}"] = found.value
         return out
 
-    def _map_indicators(self, P: np.ndarray) -> np.ndarray:
+    def _map_indicators(self, X: np.ndarray) -> np.ndarray:
         """(n, len(second values), len(first values)): whether each sample is unstable at
         each point of the map (dims as :func:`~brakevib.uq.cea.probability_map`'s)."""
-        from .cea import eigenvalues, steady_jacobians, unstable_of
+        from .cea import sample_vectors, spectra, unstable_of
 
-        system = self.system
         (q1, values1), (q2, values2) = self._axes()
-        index1 = [system.parameter_names.index(f) for f in q1.fields]
-        index2 = [system.parameter_names.index(f) for f in q2.fields]
-        out = np.empty((P.shape[0], values2.size, values1.size))
-        base = dict(self.values or {})
-        options = {k: v for k, v in (self.options or {}).items() if v is not None}
+        out = np.empty((X.shape[0], values2.size, values1.size))
         for i, b in enumerate(values2):
             for j, a in enumerate(values1):
-                system.vector(dict(base, **{q1.name: q1.to_si(a), q2.name: q2.to_si(b)}), **options)  # bounds
-                Pij = P.copy()
-                Pij[:, index1] = q1.to_si(a)
-                Pij[:, index2] = q2.to_si(b)
-                lam = eigenvalues(steady_jacobians(system, Pij, threads=self.threads)[1], threads=self.threads)
-                out[:, i, j] = unstable_of(lam)
+                here = dict(self.values or {}, **{q1.name: q1.to_si(a), q2.name: q2.to_si(b)})
+                P = sample_vectors(self.system, here, self.options, self.names, X)
+                out[:, i, j] = unstable_of(spectra(self.system, P, threads=self.threads))
         return out
 
     def _axes(self):
@@ -397,4 +389,11 @@ def stability_model(system, joint, values: Mapping[str, float] | None = None,
         for q in (q1, q2):
             if q.name in names:
                 raise ParameterError(f"{q.name} is both uncertain and a map axis: choose one")
+    if critical is not None:
+        if len(critical) != 3:
+            raise ParameterError(f"critical = {critical!r}: expected (quantity, low, high)")
+        q = system.quantity(critical[0])
+        if q.name in names:
+            raise ParameterError(f"{q.name} is both uncertain and the quantity whose critical value is sought: "
+                                 "choose one")  # fmt: skip
     return model
