@@ -109,3 +109,36 @@ def test_nominal_critical_pressure_is_the_stability_commands(in_process, tmp_pat
     assert np.mean(ds["critical_value"].values) == pytest.approx(critical["mean"], rel=1e-12)
     # the samples' spread straddles the nominal value: mu_s and k12 move the boundary both ways
     assert ds["critical_value"].min() < critical["nominal"] < ds["critical_value"].max()
+
+
+@pytest.mark.parametrize("extra, output", [
+    ((), "max_real"),
+    (("--map", "pressure=6000:16000:3", "--map", "speed=20:60:2"), "unstable_fraction"),
+])  # fmt: skip
+def test_sobol_indices_of_a_function_of_mu_s_alone(in_process, tmp_path, extra, output):
+    """Below the 2160 Hz pair's onset the least stable mode is the disc's tangential one,
+    which the normal contact stiffness k12 does not enter (its growth rate at the ends of
+    k12's range agrees to rounding): every output is a function of mu_s alone, so S1 = ST = 1 for mu_s
+    (within the bootstrap interval) and 0 for k12."""
+    from brakevib.stability import BrakeProblem
+
+    problem = BrakeProblem()
+    ends = [problem.max_real({"pressure": 14000, "speed": 40, "k12": k})[0] for k in (3.5e7, 4.3e7)]
+    assert ends[0] == pytest.approx(ends[1], rel=1e-11)
+    out = _json(in_process, *BRAKE_POINT, "--samples", "256", "--sensitivity", "sobol", *extra, "-o", "uq.nc",
+                cwd=tmp_path)["sensitivity"]  # fmt: skip
+    assert out["output"] == output and out["model_runs"] == 256 * 4
+    mu_s, k12 = out["indices"]["mu_s"], out["indices"]["k12"]
+    assert abs(k12["S1"]) < 1e-9 and abs(k12["ST"]) < 1e-9
+    for index in ("S1", "ST"):
+        assert abs(mu_s[index] - 1) < max(2 * mu_s[f"{index}_conf"], 0.02), mu_s
+    import xarray as xr
+
+    ds = xr.load_dataset(tmp_path / "uq.nc", engine="h5netcdf")
+    assert list(ds["parameter"].values) == ["mu_s", "k12"] and ds["ST"].values[0] == mu_s["ST"]
+
+
+def test_morris_ranks_mu_s_first_and_gives_k12_no_effect(in_process):
+    out = _json(in_process, *BRAKE_POINT, "--samples", "16", "--sensitivity", "morris")["sensitivity"]
+    assert out["model_runs"] == 16 * 3 and out["indices"]["mu_s"]["rank"] == 1
+    assert 0 <= out["indices"]["k12"]["mu_star"] < 1e-9 * out["indices"]["mu_s"]["mu_star"]
