@@ -41,6 +41,8 @@ def _json(in_process, *args, cwd=None):
     (BRAKE_POINT[:2] + ("--method", "halton"), "halton"),
     (BRAKE_POINT[:2] + ("--map", "pressure=1000:30000:4", "--map", "mu_s=0.5:0.6:3"), "mu_s"),
     (BRAKE_POINT[:2] + ("--critical", "mu_s"), "mu_s"),
+    (BRAKE_POINT[:2] + ("--sensitivity", "sobol", "--samples", "1000"), "power of two"),
+    (BRAKE_POINT[:2] + ("--correlation", "mu_s,k12=0.5"), "k12 has no distribution"),
 ])  # fmt: skip
 def test_bad_input_is_one_line_naming_the_culprit(in_process, tmp_path, args, culprit):
     r = in_process("uq", *args, cwd=tmp_path)

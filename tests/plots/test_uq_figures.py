@@ -13,7 +13,8 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from brakevib.plots.uq import draw_histogram, draw_morris, draw_probability_map, draw_sobol_indices, uq_figure  # noqa: E402
+from brakevib.plots.uq import (draw_histogram, draw_morris, draw_probability_map, draw_sobol_indices,  # noqa: E402
+                              uq_figure)
 
 
 @pytest.fixture

@@ -31,7 +31,8 @@ UNCERTAIN_CONFIG = {"uncertain": dict}
               help="an uncertain parameter, named as --set names it, SI unless a unit is given (repeatable): "
                    "normal(mean, std), uniform(low, high), lognormal(median, sigma of log), "
                    "truncnormal(mean, std, low, high); e.g. 'mu_s=normal(0.57, 0.02)', "
-                   "'k12=uniform(35MN/m, 43MN/m)'; correlations in a config's [uncertain.correlation] (docs/uq.md)")  # fmt: skip
+                   "'k12=uniform(35MN/m, 43MN/m)'; correlations by --correlation or a config's "
+                   "[uncertain.correlation] (docs/uq.md)")  # fmt: skip
 @click.option("--correlation", "correlations", multiple=True, metavar="NAME,NAME=VALUE",
               help="correlation of two uncertain parameters' normal scores (a Gaussian copula), e.g. k1,k3=0.6 "
                    "(repeatable; pairs not given are uncorrelated)")  # fmt: skip
@@ -82,7 +83,7 @@ def uq(pressure, speed, preset, sets, config, system_name, friction_law, frictio
         output_format(output, (".nc",))
     if plot is not None and plot.suffix.lower() != ".png":
         raise ParameterError(f"--plot {plot}: a figure is written as .png")
-    _check_counts(samples, level, maps, critical, range_)
+    _check_counts(samples, level, maps, critical, range_, sensitivity)
     cfg = load_config(config, extra=UNCERTAIN_CONFIG)
     table = cfg.pop("uncertain", None)
     given = system_values(get_system(system_name), pressure=pressure, speed=speed, preset=preset, sets=sets,
@@ -102,9 +103,12 @@ def uq(pressure, speed, preset, sets, config, system_name, friction_law, frictio
         print(f"brakevib: warning: {warning.message}", file=sys.stderr)
 
 
-def _check_counts(samples, level, maps, critical, range_) -> None:
+def _check_counts(samples, level, maps, critical, range_, sensitivity) -> None:
     if samples < 2:
         raise ParameterError(f"--samples {samples}: at least 2")
+    if sensitivity == "sobol" and samples & (samples - 1):
+        raise ParameterError(f"--samples {samples}: --sensitivity sobol takes a power of two (the base sample of "
+                             f"Saltelli's design), e.g. {1 << samples.bit_length()}")  # fmt: skip
     if not 0 < level < 1:
         raise ParameterError(f"--level {level}: a confidence level between 0 and 1, e.g. 0.95")
     if maps and len(maps) != 2:
@@ -224,9 +228,10 @@ def _point(run: Run, critical, range_, sensitivity, output, plot, as_json) -> No
     console = Console()
     rate, freq = _in(system.rate_unit), _in(system.frequency_unit)
     console.print(f"{run.headline()}; uncertain: {'; '.join(run.joint.describe())}")
+    kind = "Sobol" if run.method == "sobol" else "random"
     console.print(f"probability that steady sliding is unstable: {point.probability:.4g} "
                   f"({100 * run.level:g} % interval {point.ci[0]:.4g} .. {point.ci[1]:.4g}; {point.unstable_count} of "
-                  f"{point.samples} {'Sobol' if run.method == 'sobol' else 'random'} samples, seed {run.seed})")  # fmt: skip
+                  f"{point.samples} {kind} samples, seed {run.seed})")  # fmt: skip
     nominal = result["nominal"]
     console.print(f"nominal parameters: {'unstable' if nominal['unstable'] else 'stable'}, largest real part "
                   f"{nominal['max_real']:.4g}{rate} at {nominal['frequency']:.2f}{freq}")  # fmt: skip
@@ -286,7 +291,8 @@ def _samples_dataset(run: Run, point):
                                                   "long_name": "frequency of the least stable mode"}),
         "damping_ratio": ("sample", point.damping_ratio, {"units": "", "long_name": "damping ratio of the least "
                                                                                     "stable mode"}),
-        "unstable": ("sample", point.unstable.astype(np.int8), {"units": "", "long_name": "steady sliding unstable (1)"}),
+        "unstable": ("sample", point.unstable.astype(np.int8),
+                     {"units": "", "long_name": "steady sliding unstable (1)"}),
     })  # fmt: skip
     attrs = {**run.attrs(), "probability_unstable": point.probability, "ci_low": point.ci[0], "ci_high": point.ci[1]}
     return xr.Dataset(data, coords={"sample": np.arange(point.samples)}, attrs=attrs)
@@ -308,8 +314,9 @@ def _critical(run: Run, name: str, range_, point, ds) -> dict:
     nominal = critical_value(problem, name, low, high).critical_value
     quantity = system.quantity(name)
     long = f"critical {quantity.long_name or name}"
-    ds["critical_value"] = ("sample", found.value, {"units": found.unit, "long_name": long, "quantity": name,
-                                                    "nominal": float("nan") if nominal is None else nominal})  # fmt: skip
+    ds["critical_value"] = ("sample", found.value,
+                            {"units": found.unit, "long_name": long, "quantity": name,
+                             "nominal": float("nan") if nominal is None else nominal})  # fmt: skip
     ds["critical_frequency"] = ("sample", found.frequency, {"units": system.frequency_unit,
                                                             "long_name": "frequency of the mode at the critical value"})
     return {**found.to_dict(), "nominal": nominal, "distribution": _stats(found.value),
@@ -420,10 +427,10 @@ def _map(run: Run, maps, sensitivity, output, plot, as_json) -> None:
     name1, name2 = (run.not_uncertain(q.name, "--map") for q in (q1, q2))
     if name1 == name2:
         raise ParameterError(f"--map {name1} twice: map two different quantities")
-    with progress_bar("uq map", enabled=not as_json) as progress:
+    with progress_bar("uq map", enabled=not as_json) as bar:
+        rows = None if bar is None else (lambda done, total: bar(done / total))
         ds = probability_map(system, [(name1, values1), (name2, values2)], run.given.values, run.given.options,
-                             run.joint, run.samples, run.method, run.seed, run.level,
-                             progress=None if progress is None else (lambda done, total: progress(done / total)))  # fmt: skip
+                             run.joint, run.samples, run.method, run.seed, run.level, progress=rows)  # fmt: skip
     ds.attrs.update(run.attrs())
     nominal = stability_map(problem, (name1, values1), (name2, values2))
     ds["nominal_boundary"] = nominal["boundary"].rename(crossing="nominal_crossing")
