@@ -34,6 +34,11 @@ def test_the_chaos_of_the_ishigami_function_holds_its_analytic_moments_and_indic
     S1, ST = ishigami_indices()
     np.testing.assert_allclose(pce.sobol.S1.values, S1, atol=1e-3)
     np.testing.assert_allclose(pce.sobol.ST.values, ST, atol=1e-3)
+    # several outputs at once: 2 f + 1 has the same indices, twice the coefficients but the mean's
+    twice = fit_polynomial_chaos(X, np.column_stack([ishigami(X), 2 * ishigami(X) + 1]), joint, order=10)
+    np.testing.assert_allclose(twice.coefficients[1:, 1], 2 * pce.coefficients[1:], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(twice.sobol.ST.values, np.column_stack([pce.sobol.ST.values] * 2), rtol=1e-9)
+    assert twice.validation_error.shape == (2,) and twice.validation_error[1] == pytest.approx(pce.validation_error)
     # a degree-1 expansion is the regression line: held out, no better than that
     assert fit_polynomial_chaos(X, ishigami(X), joint, order=1).validation_error > 0.8
 
@@ -41,7 +46,8 @@ def test_the_chaos_of_the_ishigami_function_holds_its_analytic_moments_and_indic
 def test_each_marginal_is_the_same_law_in_chaospy_and_multi_indices_are_by_degree():
     u = np.array([0.01, 0.3, 0.5, 0.9, 0.999])
     for law in (Distribution("k", "uniform", (3.5e7, 4.3e7)), Distribution("mu", "normal", (0.57, 0.02)),
-                Distribution("c", "lognormal", (20.0, 0.1)), Distribution("m", "truncnormal", (0.4, 0.05, 0.3, 0.5))):  # fmt: skip
+                Distribution("c", "lognormal", (20.0, 0.1)),
+                Distribution("m", "truncnormal", (0.4, 0.05, 0.3, 0.5))):  # fmt: skip
         np.testing.assert_allclose(_chaospy_marginal(law).inv(u), law.ppf(u), rtol=1e-9)
     idx = multi_indices(2, 2)
     assert idx.tolist() == [[0, 0], [1, 0], [0, 1], [2, 0], [1, 1], [0, 2]]
