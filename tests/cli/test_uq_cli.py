@@ -43,6 +43,9 @@ def _json(in_process, *args, cwd=None):
     (BRAKE_POINT[:2] + ("--critical", "mu_s"), "mu_s"),
     (BRAKE_POINT[:2] + ("--sensitivity", "sobol", "--samples", "1000"), "power of two"),
     (BRAKE_POINT[:2] + ("--correlation", "mu_s,k12=0.5"), "k12 has no distribution"),
+    (BRAKE_POINT[:2] + ("--duration", "0.1"), "--duration needs --surrogate"),
+    (BRAKE_POINT[:2] + ("--surrogate", "amplitude", "--map", "pressure=1000:30000:4", "--map", "speed=0:100:3"),
+     "--surrogate and --map"),
 ])  # fmt: skip
 def test_bad_input_is_one_line_naming_the_culprit(in_process, tmp_path, args, culprit):
     r = in_process("uq", *args, cwd=tmp_path)
@@ -144,3 +147,23 @@ def test_morris_ranks_mu_s_first_and_gives_k12_no_effect(in_process):
     out = _json(in_process, *BRAKE_POINT, "--samples", "16", "--sensitivity", "morris")["sensitivity"]
     assert out["model_runs"] == 16 * 3 and out["indices"]["mu_s"]["rank"] == 1
     assert 0 <= out["indices"]["k12"]["mu_star"] < 1e-9 * out["indices"]["mu_s"]["mu_star"]
+
+
+def test_surrogate_of_the_hopf_cycle_amplitude_is_sqrt_mu(in_process, tmp_path):
+    """The Hopf normal form's stable cycle has radius sqrt(mu) whatever omega: the
+    simulated amplitudes are sqrt(mu), the chaos's mean is E sqrt(mu) = 2 (b^1.5 - a^1.5)
+    / 3 (b - a) for mu ~ uniform(a, b), its held-out error small, and its Sobol indices
+    give omega no part."""
+    import xarray as xr
+
+    out = _json(in_process, "--system", "hopf", "--distribution", "mu=uniform(0.05, 0.2)", "--distribution",
+                "omega=uniform(0.8, 1.2)", "--samples", "64", "--surrogate", "amplitude", "--duration", "300",
+                "--transient", "200", "-o", "uq.nc", cwd=tmp_path)["surrogate"]  # fmt: skip
+    ds = xr.load_dataset(tmp_path / "uq.nc", engine="h5netcdf")
+    # the extremes are read off samples every dt = 0.01: short of the radius by at most 1 - cos(omega dt / 2)
+    np.testing.assert_allclose(ds["amplitude"].values, np.sqrt(ds["mu"].values), rtol=(1.2 * 0.01) ** 2 / 8)
+    a, b = 0.05, 0.2
+    assert out["mean"] == pytest.approx(2 * (b**1.5 - a**1.5) / (3 * (b - a)), rel=1e-3)
+    assert (out["fitted"], out["held_out"], out["terms"]) == (51, 13, 10) and out["validation_error"] < 0.01
+    assert out["indices"]["mu"]["S1"] == pytest.approx(1, abs=1e-6) and out["indices"]["omega"]["ST"] < 1e-6
+    assert list(ds["surrogate_ST"].values) == [out["indices"]["mu"]["ST"], out["indices"]["omega"]["ST"]]

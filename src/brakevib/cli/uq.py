@@ -20,6 +20,12 @@ from .options import brake_options, friction_options, system_options, system_val
 UNCERTAIN_CONFIG = {"uncertain": dict}
 """The config table of ``uq`` that other commands do not take: the uncertain parameters."""
 
+SURROGATE_OUTPUTS = {"amplitude": ("amplitude", "amplitude after the transient"),
+                     "lyapunov": ("largest_lyapunov", "largest Lyapunov exponent")}
+"""What ``--surrogate`` fits: the output of :func:`brakevib.uq.surrogate.ensemble_model` and its long name."""
+LYAPUNOV_EVERY = 10
+"""With ``--surrogate lyapunov``: renormalise the tangent vector every this many steps (as ``ensemble``)."""
+
 
 @click.command()
 @brake_options
@@ -55,6 +61,18 @@ UNCERTAIN_CONFIG = {"uncertain": dict}
                    "--critical; of the unstable fraction of the map with --map): sobol, first-order and total "
                    "indices with bootstrap intervals (Saltelli sampling, --samples base points), or morris "
                    "screening (--samples trajectories)")  # fmt: skip
+@click.option("--surrogate", default=None, type=click.Choice(list(SURROGATE_OUTPUTS)),
+              help="at a point: a polynomial chaos surrogate (chaospy) of a simulated quantity, fitted on one "
+                   "ensemble run of the samples: amplitude (half the range of --coordinate after the transient) or "
+                   "lyapunov (the largest Lyapunov exponent), with its error on a held-out fifth of the samples and "
+                   "the Sobol indices of its coefficients")  # fmt: skip
+@click.option("--order", default=3, show_default=True, type=int, help="with --surrogate: total degree of the chaos")
+@click.option("--duration", "-t", default=None,
+              help="with --surrogate: simulated time per sample, transient included, in the system's time unit "
+                   "[default: per system, as brakevib ensemble]")  # fmt: skip
+@click.option("--transient", default=None, help="with --surrogate: time discarded before the amplitude is taken")
+@click.option("--dt", default=None, help="with --surrogate: RK4 step [default: per system]")
+@click.option("--coordinate", default=None, help="with --surrogate amplitude: the state [default: per system]")
 @click.option("--output", "-o", type=click.Path(path_type=Path), default=None,
               help="write the samples, or the map, and the indices as NetCDF (.nc)")
 @click.option("--plot", type=click.Path(path_type=Path), default=None,
@@ -62,15 +80,16 @@ UNCERTAIN_CONFIG = {"uncertain": dict}
                    "real part), the Sobol indices")  # fmt: skip
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object on stdout")
 def uq(pressure, speed, preset, sets, config, system_name, friction_law, friction_model, eps, delta, formulation,
-       distributions, correlations, samples, method, seed, level, maps, critical, range_, sensitivity, output, plot,
-       as_json) -> None:  # fmt: skip
+       distributions, correlations, samples, method, seed, level, maps, critical, range_, sensitivity, surrogate, order,
+       duration, transient, dt, coordinate, output, plot, as_json) -> None:  # fmt: skip
     """Squeal propensity under scatter: the probability of instability of steady sliding.
 
     The uncertain parameters' samples, each through the complex eigenvalue analysis: at
     the operating point (--pressure, --speed, --set) by default, the probability that
     steady sliding is unstable with its confidence interval and the unstable modes'
     frequencies and growth rates; with --critical, each sample's critical value; with two
-    --map, the probability over a grid; with --sensitivity, which parameter drives it.
+    --map, the probability over a grid; with --sensitivity, which parameter drives it;
+    with --surrogate, a polynomial chaos of a simulated quantity.
     """
     from ..model import get_system
     from .options import load_config
@@ -84,6 +103,12 @@ def uq(pressure, speed, preset, sets, config, system_name, friction_law, frictio
     if plot is not None and plot.suffix.lower() != ".png":
         raise ParameterError(f"--plot {plot}: a figure is written as .png")
     _check_counts(samples, level, maps, critical, range_, sensitivity)
+    simulation = {"duration": duration, "transient": transient, "dt": dt, "coordinate": coordinate}
+    if surrogate is None and any(v is not None for v in simulation.values()):
+        given_ = next(k for k, v in simulation.items() if v is not None)
+        raise ParameterError(f"--{given_} needs --surrogate (the simulation the surrogate is fitted on)")
+    if surrogate is not None and maps:
+        raise ParameterError("--surrogate and --map: a surrogate is fitted at a point")
     cfg = load_config(config, extra=UNCERTAIN_CONFIG)
     table = cfg.pop("uncertain", None)
     given = system_values(get_system(system_name), pressure=pressure, speed=speed, preset=preset, sets=sets,
@@ -98,7 +123,8 @@ def uq(pressure, speed, preset, sets, config, system_name, friction_law, frictio
         if maps:
             _map(run, maps, sensitivity, output, plot, as_json)
         else:
-            _point(run, critical, range_, sensitivity, output, plot, as_json)
+            fit = None if surrogate is None else (surrogate, order, simulation)
+            _point(run, critical, range_, sensitivity, fit, output, plot, as_json)
     for warning in caught:  # one line each (Sobol points of a count that is not a power of two)
         print(f"brakevib: warning: {warning.message}", file=sys.stderr)
 
@@ -196,7 +222,7 @@ def _stats(values) -> dict | None:
             "max": float(values.max())}  # fmt: skip
 
 
-def _point(run: Run, critical, range_, sensitivity, output, plot, as_json) -> None:
+def _point(run: Run, critical, range_, sensitivity, surrogate, output, plot, as_json) -> None:
     from ..uq.cea import probability_unstable
 
     problem, system = run.problem, run.system
@@ -219,6 +245,8 @@ def _point(run: Run, critical, range_, sensitivity, output, plot, as_json) -> No
     if sensitivity is not None:
         bounds = None if critical is None else (critical, *result["critical"]["range"])
         result["sensitivity"] = _sensitivity(run, sensitivity, ds, critical=bounds)
+    if surrogate is not None:
+        result["surrogate"] = _surrogate(run, *surrogate, point, ds)
     _write(run, ds, output, plot, result, title=run.title())
     if as_json:
         sys.stdout.write(json.dumps(jsonable(result)) + "\n")
@@ -258,6 +286,13 @@ def _point(run: Run, critical, range_, sensitivity, output, plot, as_json) -> No
                           f"{c['found']} of {c['samples']} samples cross in the range, {c['stable_throughout']} "
                           f"stable throughout")  # fmt: skip
     _print_sensitivity(console, result.get("sensitivity"))
+    if "surrogate" in result:
+        f = result["surrogate"]
+        unit = _in(f["unit"])
+        indices = ", ".join(f"{n} S1 {v['S1']:.3g} ST {v['ST']:.3g}" for n, v in f["indices"].items())
+        console.print(f"polynomial chaos of order {f['order']} ({f['terms']} terms) of the {f['long_name']}, fitted on "
+                      f"{f['fitted']} simulated samples: relative error {f['validation_error']:.3g} on the "
+                      f"{f['held_out']} held out; mean {f['mean']:.4g}{unit}, std {f['std']:.4g}{unit}; {indices}")  # fmt: skip
     _print_written(console, output, plot)
 
 
@@ -384,6 +419,44 @@ def _print_sensitivity(console, info) -> None:
     for name, row in info["indices"].items():
         table.add_row(name, *(f"{row[k]:.3g}" if isinstance(row[k], float) else str(row[k]) for k in keys))
     console.print(table)
+
+
+def _surrogate(run: Run, which: str, order: int, simulation: dict, point, ds) -> dict:
+    """A polynomial chaos (:func:`brakevib.uq.surrogate.fit_polynomial_chaos`) of a
+    simulated quantity at the point's samples, one ensemble run of them
+    (:func:`~brakevib.uq.surrogate.ensemble_model`); the simulated values are added to
+    ``ds`` and the chaos's Sobol indices as ``surrogate_S1``, ``surrogate_ST``."""
+    import numpy as np
+
+    from ..units import to_si
+    from ..uq.surrogate import ensemble_model, fit_polynomial_chaos
+
+    system = run.system
+    times = {k: None if simulation[k] is None else to_si(simulation[k], name=k, si_unit=system.time_unit)
+             for k in ("duration", "transient", "dt")}  # fmt: skip
+    key, long = SURROGATE_OUTPUTS[which]
+    model = ensemble_model(system, run.joint, run.given.values, run.given.options, coordinate=simulation["coordinate"],
+                           lyapunov_every=LYAPUNOV_EVERY if which == "lyapunov" else 0, **times)  # fmt: skip
+    y = model(point.X)[key]
+    pce = fit_polynomial_chaos(point.X, y, run.joint, order, holdout=0.2, seed=run.seed)
+    unit = system.state_unit(model.coordinate) if which == "amplitude" else system.rate_unit
+    if which == "amplitude":
+        long = f"amplitude of {model.coordinate} after the transient"
+    ds[key] = ("sample", y, {"units": unit, "long_name": long})
+    sobol = pce.sobol
+    for index in ("S1", "ST"):
+        ds[f"surrogate_{index}"] = ("parameter", sobol[index].values,
+                                    {"long_name": f"{sobol[index].attrs['long_name']} of the {long}"})
+    names = list(pce.names)
+    ds.coords["parameter"] = names
+    return {"output": key, "long_name": long, "unit": unit, "order": order, "terms": int(pce.indices.shape[0]),
+            "fitted": pce.fitted, "held_out": pce.held_out, "validation_error": float(pce.validation_error),
+            "mean": float(pce.mean), "std": float(np.sqrt(pce.variance)),
+            "simulated": {"mean": float(np.mean(y)), "std": float(np.std(y, ddof=1))},
+            "settings": {"duration": model.duration, "transient": model.transient, "dt": model.dt,
+                         "coordinate": model.coordinate, "time_unit": system.time_unit},
+            "indices": {n: {"S1": float(sobol["S1"].values[i]), "ST": float(sobol["ST"].values[i])}
+                        for i, n in enumerate(names)}}  # fmt: skip
 
 
 def _write(run: Run, ds, output, plot, result: dict, title: str) -> None:
