@@ -31,6 +31,7 @@ CONFIG_KEYS = {
 PRESSURE_HELP = "brake force p on each pad; N unless a unit is given ('4 kN')"
 SPEED_HELP = ("sliding speed: the brake's braking speed v, km/h unless a unit is given ('11 m/s'); "
               "the belt's belt_speed, m/s")  # fmt: skip
+FORMULATION_HELP = "the system's formulation (the brake: consistent, the default, or printed, Eq. 2 as printed)"
 SET_HELP = "set a parameter by the paper's symbol, SI unless a unit is given: k2x=1e7, 'v_m=90 km/h' (repeatable)"
 
 FRICTION_LAW_DEFAULT = "cubic"
@@ -127,6 +128,15 @@ def brake_options(command):
     for option in reversed(options):
         command = option(command)
     return command
+
+
+def steady_sliding_options(command):
+    """Decorate a click command that analyses steady sliding (``stability``, ``uq``) with
+    the options of its system and parameters: :func:`brake_options`,
+    :func:`system_options`, :func:`friction_options` and ``--formulation`` (argument
+    ``formulation``), in that order in its help."""
+    command = click.option("--formulation", default=None, help=FORMULATION_HELP)(command)
+    return brake_options(system_options()(friction_options(command)))
 
 
 def load_config(path: Path | None, extra: dict[str, Any] | None = None) -> dict[str, Any]:

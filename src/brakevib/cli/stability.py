@@ -16,7 +16,7 @@ from ..errors import ParameterError
 from ..model import SYSTEM_HELP
 from ..results import jsonable
 from ..units import split_vary
-from .options import brake_options, friction_options, system_options, system_values
+from .options import steady_sliding_options, system_values
 
 
 def default_range(problem, name: str) -> str:
@@ -60,11 +60,7 @@ def _parse_vary(problem, text: str) -> tuple[str, np.ndarray]:
 
 
 @click.command()
-@brake_options
-@system_options()
-@friction_options
-@click.option("--formulation", default=None, help="the system's formulation (the brake: consistent, the default, or "
-              "printed, Eq. 2 as printed)")  # fmt: skip
+@steady_sliding_options
 @click.option("--critical", "critical", default=None, metavar="NAME",
               help="find the critical value of this parameter (any quantity of the system: the brake's pressure, "
                    "speed, any symbol, pad_stiffness, disc_stiffness) where steady sliding loses stability")  # fmt: skip

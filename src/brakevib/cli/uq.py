@@ -15,7 +15,7 @@ import click
 
 from ..errors import ParameterError
 from ..results import jsonable
-from .options import brake_options, friction_options, system_options, system_values
+from .options import steady_sliding_options, system_values
 
 UNCERTAIN_CONFIG = {"uncertain": dict}
 """The config table of ``uq`` that other commands do not take: the uncertain parameters."""
@@ -28,11 +28,7 @@ LYAPUNOV_EVERY = 10
 
 
 @click.command()
-@brake_options
-@system_options()
-@friction_options
-@click.option("--formulation", default=None, help="the system's formulation (the brake: consistent, the default, or "
-              "printed, Eq. 2 as printed)")  # fmt: skip
+@steady_sliding_options
 @click.option("--distribution", "distributions", multiple=True, metavar="NAME=KIND(ARGS)",
               help="an uncertain parameter, named as --set names it, SI unless a unit is given (repeatable): "
                    "normal(mean, std), uniform(low, high), lognormal(median, sigma of log), "
