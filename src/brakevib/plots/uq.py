@@ -87,7 +87,7 @@ def draw_sobol_indices(ax, ds: xr.Dataset, output: str | None = None):
     ax.set_xticks(at, names)
     output = output or ds["S1"].attrs.get("output") or ds.attrs.get("output") or "the output"
     ax.set(xlabel="uncertain parameter", ylabel="Sobol index [-]",
-           title=f"Sobol indices of the {output}, {100 * level:g} % intervals")
+           title=f"Sobol indices of the {output}\n({100 * level:g} % intervals)")
     ax.legend(loc="best", fontsize=8)
     return bars
 
