@@ -44,6 +44,7 @@ def _json(in_process, *args, cwd=None):
     (BRAKE_POINT[:2] + ("--sensitivity", "sobol", "--samples", "1000"), "power of two"),
     (BRAKE_POINT[:2] + ("--correlation", "mu_s,k12=0.5"), "k12 has no distribution"),
     (BRAKE_POINT[:2] + ("--duration", "0.1"), "--duration needs --surrogate"),
+    (BRAKE_POINT[:2] + ("--surrogate", "amplitude", "--friction-model", "event"), "fixed-step RK4"),
     (BRAKE_POINT[:2] + ("--surrogate", "amplitude", "--map", "pressure=1000:30000:4", "--map", "speed=0:100:3"),
      "--surrogate and --map"),
 ])  # fmt: skip

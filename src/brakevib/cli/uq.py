@@ -110,6 +110,9 @@ def uq(pressure, speed, preset, sets, config, system_name, friction_law, frictio
     given = system_values(get_system(system_name), pressure=pressure, speed=speed, preset=preset, sets=sets,
                           config=cfg, friction_law=friction_law, friction_model=friction_model, eps=eps,
                           delta=delta, formulation=formulation)  # fmt: skip
+    if surrogate is not None and given.event_driven:
+        raise ParameterError("--surrogate with --friction-model event: the ensemble run it is fitted on integrates "
+                             "fixed-step RK4; use auto (the default: its contacts stick and slip), sgn or tanh")  # fmt: skip
     from ..uq.distributions import joint_from
 
     joint = joint_from(given.system, list(distributions), table, list(correlations))
