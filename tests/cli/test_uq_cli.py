@@ -142,6 +142,10 @@ def test_sobol_indices_of_a_function_of_mu_s_alone(in_process, tmp_path, extra, 
 
     ds = xr.load_dataset(tmp_path / "uq.nc", engine="h5netcdf")
     assert list(ds["parameter"].values) == ["mu_s", "k12"] and ds["ST"].values[0] == mu_s["ST"]
+    if extra:  # the indicator's indices at every point where the samples disagree: k12 has no part anywhere
+        k12_map = ds["map_ST"].sel(parameter="k12").values
+        assert ds["map_ST"].dims == ("parameter", "speed", "pressure") and np.isfinite(k12_map).sum() >= 2
+        assert np.nanmax(np.abs(k12_map)) < 1e-9
 
 
 def test_morris_ranks_mu_s_first_and_gives_k12_no_effect(in_process):

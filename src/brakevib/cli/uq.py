@@ -381,20 +381,29 @@ def _sensitivity(run: Run, method: str, ds, *, critical: tuple | None = None, ax
     else:
         output, unit, long = "max_real", system.rate_unit, "largest real part"
 
-    def one_output(X):
+    def outputs(X):
         found = model(X)
-        return found["unstable_map"].mean(axis=(1, 2)) if axes is not None else found[output]
+        if axes is None:
+            return {output: found[output]}
+        # the map's indicator at every point too: its indices say which parameter drives it where
+        return {output: found["unstable_map"].mean(axis=(1, 2)), "unstable_map": found["unstable_map"]}
 
-    if method == "sobol":
-        found = sobol_indices(one_output, run.joint, run.samples, seed=run.seed, level=run.level)
-    else:
-        found = morris_screening(one_output, run.joint, run.samples, seed=run.seed, level=run.level)
+    grid = None if axes is None else {axes[1][0]: axes[1][1], axes[0][0]: axes[0][1]}
+    analyse = sobol_indices if method == "sobol" else morris_screening
+    results = analyse(outputs, run.joint, run.samples, seed=run.seed, level=run.level, output_coords=grid)
+    if not isinstance(results, dict):
+        results = {output: results}
+    found = results[output]
     keys = SENSITIVITY_KEYS[method]
     for key in keys:
         ds[key] = found[key]
         ds[key].attrs.update(output=long, output_variable=output)
         if key in ("mu", "mu_star", "mu_star_conf", "sigma"):
             ds[key].attrs["units"] = unit
+        if "unstable_map" in results:
+            ds[f"map_{key}"] = results["unstable_map"][key]
+            ds[f"map_{key}"].attrs.update(output="instability indicator at each point of the map",
+                                          output_variable="unstable")  # fmt: skip
     ds.attrs.update(sensitivity=method, sensitivity_output=output, sensitivity_runs=int(found.attrs["model_runs"]))
     names = [str(n) for n in found["parameter"].values]
     return {**found.attrs, "method": method, "estimator": found.attrs["method"], "output": output, "long_name": long,
