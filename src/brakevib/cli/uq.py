@@ -541,7 +541,6 @@ def _map(run: Run, maps, sensitivity, output, plot, as_json) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    unit1 = _in(problem.unit(name1))
     console = Console()
     table = Table(title=f"probability of instability over {name1} x {name2}, {run.samples} samples a point "
                         f"({'; '.join(run.joint.describe())})")  # fmt: skip
@@ -553,8 +552,9 @@ def _map(run: Run, maps, sensitivity, output, plot, as_json) -> None:
         shown = ", ".join(f"{x:.6g}" for x in crossings[np.isfinite(crossings)]) or "-"
         table.add_row(f"{b:g}", *_thresholds(values1, row), shown)
     console.print(table)
-    console.print(f"probability {result['probability_range'][0]:.4g} .. {result['probability_range'][1]:.4g} over "
-                  f"the map ({name1} in{unit1}); 0 at {result['points_certainly_stable']} points, 1 at "
-                  f"{result['points_certainly_unstable']}")  # fmt: skip
+    console.print(f"probability over the map {result['probability_range'][0]:.4g} .. "
+                  f"{result['probability_range'][1]:.4g}: 0 at {result['points_certainly_stable']} of "
+                  f"{probability.size} points (every sample stable), 1 at {result['points_certainly_unstable']} "
+                  "(every sample unstable)")  # fmt: skip
     _print_sensitivity(console, result.get("sensitivity"))
     _print_written(console, output, plot)
