@@ -230,15 +230,16 @@ def _point(run: Run, critical, range_, sensitivity, surrogate, output, plot, as_
     point = probability_unstable(system, run.given.values, run.given.options, run.joint, run.samples, run.method,
                                  run.seed, run.level, keep_eigenvalues=True)  # fmt: skip
     _, mode_frequency, mode_growth = point.unstable_modes()
+    nominal = _nominal_modes(problem)
     result = {
         **point.to_dict(),
         **run.header(),
-        "nominal": _nominal_modes(problem),
+        "nominal": nominal,
         "max_real": _stats(point.growth_rate),
         "unstable_modes": {"count": int(mode_frequency.size), "frequency": _stats(mode_frequency),
                            "growth_rate": _stats(mode_growth)},
     }  # fmt: skip
-    ds = _samples_dataset(run, point)
+    ds = _samples_dataset(run, point, nominal)
     if critical is not None:
         result["critical"] = _critical(run, critical, range_, point, ds)
     if sensitivity is not None:
@@ -259,7 +260,6 @@ def _point(run: Run, critical, range_, sensitivity, surrogate, output, plot, as_
     console.print(f"probability that steady sliding is unstable: {point.probability:.4g} "
                   f"({100 * run.level:g} % interval {point.ci[0]:.4g} .. {point.ci[1]:.4g}; {point.unstable_count} of "
                   f"{point.samples} {kind} samples, seed {run.seed})")  # fmt: skip
-    nominal = result["nominal"]
     console.print(f"nominal parameters: {'unstable' if nominal['unstable'] else 'stable'}, largest real part "
                   f"{nominal['max_real']:.4g}{rate} at {nominal['frequency']:.2f}{freq}")  # fmt: skip
     stats = result["max_real"]
@@ -305,31 +305,14 @@ def _nominal_modes(problem) -> dict:
     return {"unstable": not analysis.stable, "max_real": analysis.max_real, "frequency": worst.frequency_hz}
 
 
-def _samples_dataset(run: Run, point):
-    """Every sample on a ``sample`` dimension: the uncertain values (user units), the
-    largest real part, the frequency and damping ratio of that mode, the verdict."""
-    import numpy as np
-    import xarray as xr
-
-    system = run.system
-    data = {}
-    for j, d in enumerate(run.joint.marginals):
-        q = system.quantity(d.name)
-        data[d.name] = ("sample", point.X[:, j] / d.factor, {"units": d.unit, "long_name": q.long_name or q.name,
-                                                             "distribution": d.describe()})  # fmt: skip
-    nominal = _nominal_modes(run.problem)
-    data.update({
-        "max_real": ("sample", point.growth_rate, {"units": system.rate_unit, "nominal": nominal["max_real"],
-                                                   "threshold": 0.0, "long_name": "largest real part"}),
-        "frequency": ("sample", point.frequency, {"units": system.frequency_unit,
-                                                  "long_name": "frequency of the least stable mode"}),
-        "damping_ratio": ("sample", point.damping_ratio, {"units": "", "long_name": "damping ratio of the least "
-                                                                                    "stable mode"}),
-        "unstable": ("sample", point.unstable.astype(np.int8),
-                     {"units": "", "long_name": "steady sliding unstable (1)"}),
-    })  # fmt: skip
-    attrs = {**run.attrs(), "probability_unstable": point.probability, "ci_low": point.ci[0], "ci_high": point.ci[1]}
-    return xr.Dataset(data, coords={"sample": np.arange(point.samples)}, attrs=attrs)
+def _samples_dataset(run: Run, point, nominal: dict):
+    """Every sample on a ``sample`` dimension (:meth:`~brakevib.uq.cea.UQPoint.to_dataset`),
+    with each law and the nominal parameters' largest real part for the figure."""
+    ds = point.to_dataset(run.system, attrs=run.attrs())
+    ds["growth_rate"].attrs.update(nominal=nominal["max_real"], threshold=0.0)
+    for d in run.joint.marginals:
+        ds[d.name].attrs["distribution"] = d.describe()
+    return ds
 
 
 def _critical(run: Run, name: str, range_, point, ds) -> dict:

@@ -156,7 +156,7 @@ def uq_figure(ds: xr.Dataset, path: str | Path, title: str | None = None) -> Pat
         axes[0].set_title(f"probability of instability ({ds.attrs.get('samples', '?')} samples a point)")
         draw_interval_width(axes[1], ds, fig)
     else:
-        draw_histogram(axes[0], ds, "critical_value" if "critical_value" in ds else "max_real")
+        draw_histogram(axes[0], ds, "critical_value" if "critical_value" in ds else "growth_rate")
     if "S1" in ds:
         draw_sobol_indices(axes[-1], ds)
     elif "mu_star" in ds:
