@@ -31,6 +31,7 @@ CONFIG_KEYS = {
 PRESSURE_HELP = "brake force p on each pad; N unless a unit is given ('4 kN')"
 SPEED_HELP = ("sliding speed: the brake's braking speed v, km/h unless a unit is given ('11 m/s'); "
               "the belt's belt_speed, m/s")  # fmt: skip
+FORMULATION_HELP = "the system's formulation (the brake: consistent, the default, or printed, Eq. 2 as printed)"
 SET_HELP = "set a parameter by the paper's symbol, SI unless a unit is given: k2x=1e7, 'v_m=90 km/h' (repeatable)"
 
 FRICTION_LAW_DEFAULT = "cubic"
@@ -165,8 +166,18 @@ def executor_options(command):
     return _decorated(command, options)
 
 
-def load_config(path: Path | None) -> dict[str, Any]:
-    """The entries of a TOML config file, checked against :data:`CONFIG_KEYS`."""
+def steady_sliding_options(command):
+    """Decorate a click command that analyses steady sliding (``stability``, ``uq``) with
+    the options of its system and parameters: :func:`brake_options`,
+    :func:`system_options`, :func:`friction_options` and ``--formulation`` (argument
+    ``formulation``), in that order in its help."""
+    command = click.option("--formulation", default=None, help=FORMULATION_HELP)(command)
+    return brake_options(system_options()(friction_options(command)))
+
+
+def load_config(path: Path | None, extra: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The entries of a TOML config file, checked against :data:`CONFIG_KEYS` and the
+    ``extra`` keys (and their TOML types) of one command (``uq``'s ``[uncertain]``)."""
     if path is None:
         return {}
     try:
@@ -183,9 +194,10 @@ def load_config(path: Path | None) -> dict[str, Any]:
             new = (f'friction_law = "{old.law}" and friction_model = "{old.treatment}"' if old else
                    f"friction_law ({', '.join(LAWS)}) and friction_model ({', '.join(TREATMENTS)})")  # fmt: skip
             raise ConfigError(f"config file {path}: key friction is gone: use {new}")
-        if key not in CONFIG_KEYS:
-            raise ConfigError(f"config file {path}: unknown key {key!r}; known: {', '.join(CONFIG_KEYS)}")
-        if not isinstance(value, CONFIG_KEYS[key]):
+        known = {**CONFIG_KEYS, **(extra or {})}
+        if key not in known:
+            raise ConfigError(f"config file {path}: unknown key {key!r}; known: {', '.join(known)}")
+        if not isinstance(value, known[key]):
             raise ConfigError(f"config file {path}: {key} = {value!r} has the wrong type")
     return data
 
