@@ -7,18 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from brakevib.basins.attractors import (CYCLE_RTOL, FEATURES, KINDS, Attractor, Members, group, match,
-                                        wilson_interval)  # fmt: skip
-
-
-@pytest.mark.parametrize("k, n", [(0, 10), (1, 10), (7, 40), (20, 40), (399, 400), (400, 400), (13, 1000)])
-@pytest.mark.parametrize("level", [0.9, 0.95, 0.99])
-def test_wilson_interval_is_scipys(k, n, level):
-    """Against scipy's own Wilson interval (an independent implementation)."""
-    from scipy.stats import binomtest
-
-    ci = binomtest(k, n).proportion_ci(confidence_level=level, method="wilson")
-    assert wilson_interval(k, n, level) == pytest.approx((ci.low, ci.high), rel=1e-12, abs=1e-15)
+from brakevib.analysis.proportions import wilson_interval
+from brakevib.basins.attractors import CYCLE_RTOL, FEATURES, KINDS, Attractor, Members, group, match
 
 
 def members(kinds, amplitude, period, reached=None):

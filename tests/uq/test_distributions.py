@@ -10,7 +10,7 @@ from scipy import stats
 
 from brakevib.errors import ParameterError
 from brakevib.model import get_system
-from brakevib.uq import Joint, joint_from, parse_distribution, wilson_interval
+from brakevib.uq import Joint, joint_from, parse_distribution
 from brakevib.units import KMH
 
 
@@ -140,14 +140,6 @@ def test_samples_are_reproducible_by_seed(mixed):
         mixed.sample(16, method="lhs")
     with pytest.raises(ParameterError, match="no uncertain parameters"):
         Joint(())
-
-
-def test_wilson_interval_against_scipy():
-    for k, n in [(0, 10), (3, 10), (10, 10), (537, 1024), (1, 100000)]:
-        for level in (0.95, 0.99):
-            low, high = wilson_interval(k, n, level)
-            ci = stats.binomtest(k, n).proportion_ci(confidence_level=level, method="wilson")
-            assert (float(low), float(high)) == pytest.approx((ci.low, ci.high), abs=1e-14)
 
 
 def test_the_documented_config_table_reads(brake):

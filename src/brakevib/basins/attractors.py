@@ -66,6 +66,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..analysis.proportions import wilson_interval
+
 KINDS = ("steady", "periodic", "stick-slip", "quasiperiodic", "chaotic", "divergent", "undetermined")
 STEADY, PERIODIC, STICK_SLIP, QUASIPERIODIC, CHAOTIC, DIVERGENT, UNDETERMINED = range(len(KINDS))
 APERIODIC = -1
@@ -125,22 +127,6 @@ class Attractor:
     period_s: float
     amplitude: float
     feature: tuple[float, ...]
-
-
-def wilson_interval(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
-    """The Wilson score interval of a binomial proportion k / n at confidence ``level``:
-    (p + z^2/2n -+ z sqrt(p (1 - p) / n + z^2 / 4n^2)) / (1 + z^2 / n), z the two-sided
-    normal quantile (Wilson 1927)."""
-    from statistics import NormalDist
-
-    if n <= 0:
-        return (math.nan, math.nan)
-    z = NormalDist().inv_cdf(0.5 + 0.5 * level)
-    p = k / n
-    denominator = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / denominator
-    half = z * math.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n)) / denominator
-    return (max(0.0, centre - half), min(1.0, centre + half))
 
 
 # -- per member ---------------------------------------------------------------------------

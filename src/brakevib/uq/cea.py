@@ -39,6 +39,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from ..analysis.proportions import wilson_interval
 from ..errors import BrakevibError, ParameterError
 from ..stability.modes import NEUTRAL_TOLERANCE
 from .distributions import Joint
@@ -302,24 +303,6 @@ def least_stable_batch(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY,
 
 
 # -- probability of instability ---------------------------------------------------------
-
-
-def wilson_interval(k, n, level: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
-    """The Wilson score interval (Wilson 1927) of a binomial proportion ``k / n`` at
-    confidence ``level`` (``k``, ``n`` arrays or numbers): the interval of
-    ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")``, vectorised."""
-    from scipy.stats import norm
-
-    if not 0 < level < 1:
-        raise ParameterError(f"confidence level {level!r}: must be between 0 and 1")
-    k, n = np.asarray(k, dtype=float), np.asarray(n, dtype=float)
-    z = float(norm.ppf(0.5 + level / 2))
-    z2 = z * z
-    p = k / n
-    denominator = 1.0 + z2 / n
-    centre = (p + z2 / (2 * n)) / denominator
-    half = z / denominator * np.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
-    return np.clip(centre - half, 0.0, 1.0), np.clip(centre + half, 0.0, 1.0)
 
 
 @dataclass(frozen=True)
