@@ -66,7 +66,7 @@ from ..model.brake.stick import mode_rhs as _brake_mode_rhs
 from ..model.brake.stick import modes_hold as _brake_modes_hold
 from ..model.contacts import STICK, ContactType, ModeJacobianType, ModeRhsType
 from ..model.friction import SGN
-from ..model.system import LANES, JacobianType, RhsType, compiled_on_first_use
+from ..model.system import LANES, NO_REFCOUNT, JacobianType, RhsType, compiled_on_first_use
 
 
 def _inlined_sources(namespace: dict, own: str = __file__) -> list[Path]:
@@ -187,7 +187,7 @@ def _brake_lanes(W, t, kr, law):
         W[k + 11 * L] = a[5]
 
 
-@nb.njit(error_model="numpy", cache=True)
+@nb.njit(error_model="numpy", cache=True, **NO_REFCOUNT)
 def _brake_lanes_any(W, t, kr):
     # any law, each lane's code read from its parameters (tanh's call does not vectorise)
     _brake_lanes(W, t, kr, -1)
@@ -221,7 +221,7 @@ def _brake_tangent_lanes(W, t, kr, wkr, law):
             W[k + i * L] = jv[i]
 
 
-@nb.njit(error_model="numpy", cache=True)
+@nb.njit(error_model="numpy", cache=True, **NO_REFCOUNT)
 def _brake_tangent_lanes_any(W, t, kr, wkr):
     _brake_tangent_lanes(W, t, kr, wkr, -1)
 
@@ -240,13 +240,13 @@ _STAGE_SIGNATURE = types.void(types.float64[::1], types.float64, types.int64)
 # The stage functions are compiled once and called for each of the four stages (and the
 # Hermite one); inlined, the equations were compiled once per call site, and most of
 # the kernels' compile time went into those copies.
-@compiled_on_first_use(_STAGE_SIGNATURE, error_model="numpy")
+@compiled_on_first_use(_STAGE_SIGNATURE, error_model="numpy", **NO_REFCOUNT)
 def _brake_stage(W, t, law):
     """dz/dt of the block at the stage state (rows R_T) into rows R_KS."""
     _brake_lanes_law(W, t, R_KS, law)
 
 
-@compiled_on_first_use(_STAGE_SIGNATURE, error_model="numpy")
+@compiled_on_first_use(_STAGE_SIGNATURE, error_model="numpy", **NO_REFCOUNT)
 def _brake_tangent_stage(W, t, law):
     """dz/dt into rows R_KS (as :func:`_brake_stage`) and J(T) WT into rows R_WKS."""
     _brake_tangent_lanes_law(W, t, R_KS, R_WKS, law)
@@ -265,7 +265,7 @@ def _tangent_stage(W, t, law, kr, wkr):
     _copy_rows(W, wkr, R_WKS, _BN)
 
 
-@nb.njit(error_model="numpy", cache=True)
+@nb.njit(error_model="numpy", cache=True, **NO_REFCOUNT)
 def _brake_tangent_step(W, t, dt, law):
     """One RK4 step of the block state (rows R_Z) and its tangent vector (rows R_V) in the
     same stages, the Jacobian at each stage's state: ``tangent_segment``'s arithmetic."""
@@ -293,7 +293,7 @@ def _plain_stage(W, t, law, kr):
     _copy_rows(W, kr, R_KS, _BN)
 
 
-@nb.njit(error_model="numpy", cache=True)
+@nb.njit(error_model="numpy", cache=True, **NO_REFCOUNT)
 def _brake_step(W, t, dt, law):
     """One RK4 step of the block state (rows R_Z of W), the stages of ``integrate.rk4``."""
     half = 0.5 * dt
@@ -381,12 +381,9 @@ def _sample(W, zr, n, j, g, s, t, dt, mode, coordinate, normal, offset, directio
         if (up and direction >= 0) or (down and direction <= 0):
             frac = g_prev / (g_prev - gv)
             if hermite:  # on the cubic Hermite interpolant of the step, as ``orbit_segment`` locates it
-                z0, z1, f0, f1 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-                for i in range(n):
-                    z0[i] = H[i * L + j]
-                    z1[i] = W[(zr + i) * L + j]
-                    f0[i] = H[(n + i) * L + j]
-                    f1[i] = H[(2 * n + i) * L + j]
+                # the lane's rows, as strided views (nothing allocated)
+                z0, z1 = H[j : n * L : L], W[zr * L + j : (zr + n) * L : L]
+                f0, f1 = H[n * L + j : 2 * n * L : L], H[2 * n * L + j : 3 * n * L : L]
                 frac = _kernels._hermite_root(z0, z1, f0, f1, dt, normal, offset, frac)
                 value = _kernels._hermite(z0[coordinate], z1[coordinate], f0[coordinate], f1[coordinate], dt, frac)
             else:
@@ -457,11 +454,11 @@ def _unit_rows(obs):
     return out
 
 
-@nb.njit(inline="always")
-def _after_step(Z, zr, Zn, n, b, step, arrays, obs_unit, mem, H):
+def _bookkeeping(Z, zr, Zn, n, b, step, arrays, obs_unit, mem, H):
     """Bookkeeping of block ``b`` after RK4 step ``step`` (0-based): box check, samples,
     ranges, Lyapunov renormalisation, into the outputs among the kernel's ``arrays``
-    (:data:`ARRAYS`). Returns the number of lanes still running."""
+    (:data:`ARRAYS`). Returns the number of lanes still running. Compiled twice, as
+    :func:`_after_step` and :func:`_after_step_numpy`."""
     config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status = arrays[3:]
     n_steps, transient = config[C_STEPS], config[C_TRANSIENT]
     mode, coordinate = config[C_MODE], config[C_COORDINATE]
@@ -550,6 +547,15 @@ def _after_step(Z, zr, Zn, n, b, step, arrays, obs_unit, mem, H):
     return running
 
 
+_after_step = nb.njit(**NO_REFCOUNT)(_bookkeeping)
+""":func:`_bookkeeping` for kernels of Python's error model: a call, once per block and
+step, without reference counting (inlined, the kernel's arrays it unpacks cost a pair of
+atomic counts each, every step: a third of a sliding brake ensemble's time). Not cached
+on its own (a kernel's cache holds it)."""
+_after_step_numpy = nb.njit(error_model="numpy", **NO_REFCOUNT)(_bookkeeping)
+""":func:`_after_step` for kernels of ``error_model="numpy"``."""
+
+
 @nb.njit(inline="always")
 def _load(W, row, A, b):
     """Rows ``row ...`` of the workspace <- ``A[b]`` (rows x LANES)."""
@@ -618,7 +624,7 @@ def _brake_block(advance, stage, b, W, Zn, arrays):
             _swap(W, R_Z, Zn, _BN)
             advance(W, t, dt, law)
             _swap(W, R_Z, Zn, _BN)
-        if _after_step(W, R_Z, Zn, _BN, b, step, arrays, obs_unit, mem, H) == 0:
+        if _after_step_numpy(W, R_Z, Zn, _BN, b, step, arrays, obs_unit, mem, H) == 0:
             break
     _store(W, R_Z, Z, b)
     if with_neighbour:
@@ -783,7 +789,7 @@ def generic_ensemble(rhs, jac, Z, Zp, P, config, fconfig, normal, weights, obs, 
             _store(Zn, 0, Zp, b)
 
 
-@nb.njit(inline="always")
+@nb.njit(cache=True, **NO_REFCOUNT)
 def _lane_switching_step(rhs, jac, contact, src, dst, row, P, M, b, j, t, dt, V, ws, rec, chatter, start, hermite, H,
                          lane, B):  # fmt: skip
     """Lane ``j``'s switching step (:func:`brakevib.integrate._switching_kernel.switching_step`)
@@ -793,7 +799,8 @@ def _lane_switching_step(rhs, jac, contact, src, dst, row, P, M, b, j, t, dt, V,
     lanes); with ``hermite``, dz/dt at both ends into ``H``.
     ``lane``: work arrays (parameters, modes, state, dz/dt); ``B[block, :, lane]``: its
     kinks of the right-hand side in t (:func:`~brakevib.integrate._switching_kernel.kinked_step`).
-    Returns the step's code."""
+    Returns the step's code. A call, not inlined, without reference counting (the views
+    of the lane's rows it takes cost atomic increments in a kernel that counts)."""
     par, modes, y, f = lane
     n = y.size
     for i in range(par.size):
@@ -817,6 +824,16 @@ def _lane_switching_step(rhs, jac, contact, src, dst, row, P, M, b, j, t, dt, V,
         for i in range(n):
             H[(2 * n + i) * L + j] = f[i]
     return code
+
+
+@nb.njit(inline="always")
+def _lane_kink_near(B, b, j, t, dt):
+    """:func:`~brakevib.integrate._switching_kernel.kink_near` of lane ``j``'s kinks
+    ``B[b, :, j]``, read in place (a view costs reference counts, every lane, every step)."""
+    for i in range(B.shape[1]):
+        if _switching.near_kink(B[b, i, j], t, dt):
+            return True
+    return False
 
 
 _CONTACT_SIGNATURE = types.void(ModeRhsType, ModeJacobianType, ContactType, types.int64[:, :, ::1],
@@ -850,7 +867,9 @@ def contact_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, fconfig, normal,
     rec = (np.empty(0), np.empty((0, 0), dtype=np.int64), np.empty((0, 0)), np.zeros(1, dtype=np.int64))
     chatter = np.zeros((L, 3))
     start = (np.zeros((L, nc, 3)), np.zeros((L, nc, 3, n)), np.zeros((L, nc)), np.zeros((L, 2)))
+    known = start[3]
     f0 = np.empty(n)
+    lane = (par, modes, y, f0)  # the lane's work arrays (_lane_switching_step)
     obs_unit = _unit_rows(obs)
     hermite = mode == POINCARE and config[C_HERMITE] != 0
     H = np.empty(3 * n * L)
@@ -877,7 +896,7 @@ def contact_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, fconfig, normal,
                     for i in range(n):
                         H[i * L + j] = Zs[i * L + j]
                 code = _lane_switching_step(rhs, jac, contact, Zs, Zs, 0, P, M, b, j, t, dt, V, ws, rec, chatter, start,
-                                            hermite, H, (par, modes, y, f0), B)  # fmt: skip
+                                            hermite, H, lane, B)  # fmt: skip
                 if tangent:
                     for i in range(n):
                         Zn[i * L + j] = V[i, 0]
@@ -915,7 +934,7 @@ def _vr_signs_kept(W, S, M, b, ok, ts, dxr, a, kr):
         ok[j] = ok[j] & (M[b, 0, j] * (dx1 - v - dx2) > 0.0) & (M[b, 1, j] * (dx3 - v - dx2) > 0.0)
 
 
-@nb.njit(inline="always")
+@nb.njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _slid_with_sgn(W, S, M, b, t, dt, ok):
     """ok[j]: whether the block's sgn step of lane ``j`` is its switching step: both pads
     in a slip mode, their vr of the mode's sign at every stage state (rebuilt from the start
@@ -941,7 +960,7 @@ def _held_step(t, h, z, p, modes, K, tmp, out):
     return _brake_modes_hold(t + h, out, p, modes)
 
 
-@nb.njit(inline="always")
+@nb.njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _lane_held_step(S, W, Pl, M, b, j, t, dt, hermite, H, work):
     """Lane ``j``'s step when a pad sticks: :func:`_held_step` from its start in ``S``
     (parameters ``Pl[j]``, modes ``M[b, :, j]``), into rows R_Z of ``W`` where no event
@@ -992,7 +1011,9 @@ def brake_switching_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, fconfig,
     rec = (np.empty(0), np.empty((0, 0), dtype=np.int64), np.empty((0, 0)), np.zeros(1, dtype=np.int64))
     chatter = np.zeros((L, 3))
     start = (np.zeros((L, nc, 3)), np.zeros((L, nc, 3, n)), np.zeros((L, nc)), np.zeros((L, 2)))
+    known = start[3]
     f0 = np.empty(n)
+    lane = (par, modes, y, f0)  # the lane's work arrays (_lane_switching_step)
     obs_unit = _unit_rows(obs)
     hermite = mode == POINCARE and config[C_HERMITE] != 0
     H = np.empty(3 * n * L)
@@ -1022,11 +1043,11 @@ def brake_switching_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, fconfig,
             _slid_with_sgn(W, S, M, b, t, dt, kept)
             redo = 0
             for j in range(L):
-                near = _switching.kink_near(B[b, :, j], t, dt)  # split at its kink: the switching step
+                near = _lane_kink_near(B, b, j, t, dt)  # split at its kink: the switching step
                 kept[j] = (kept[j] and not near) or status[b * L + j] >= 0
                 redo += 0 if kept[j] else 1
                 if kept[j]:
-                    start[3][j, 0] = 0.0
+                    known[j, 0] = 0.0
             if hermite:  # dz/dt at the end for the lanes kept (the others' below)
                 for q in range(n * L):
                     W[R_T * L + q] = W[R_Z * L + q]
@@ -1037,22 +1058,21 @@ def brake_switching_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, fconfig,
                 for j in range(L):
                     if kept[j]:
                         continue
-                    if (M[b, 0, j] == STICK or M[b, 1, j] == STICK) and not _switching.kink_near(
-                            B[b, :, j], t, dt) and _lane_held_step(S, W, Pl, M, b, j, t, dt,
-                                                                                          hermite, H, held):
-                        start[3][j, 0] = 0.0
+                    if (M[b, 0, j] == STICK or M[b, 1, j] == STICK) and not _lane_kink_near(
+                            B, b, j, t, dt) and _lane_held_step(S, W, Pl, M, b, j, t, dt, hermite, H, held):
+                        known[j, 0] = 0.0
                         continue
                     code = _lane_switching_step(rhs, jac, contact, S, W, R_Z, P, M, b, j, t, dt, V, ws, rec, chatter,
-                                                start, hermite, H, (par, modes, y, f0), B)  # fmt: skip
+                                                start, hermite, H, lane, B)  # fmt: skip
                     if code < 0:
                         status[b * L + j] = step + 1
                 rec[3][0] = 0
-            if _after_step(W, R_Z, Zn, n, b, step, arrays, obs_unit, mem, H) == 0:
+            if _after_step_numpy(W, R_Z, Zn, n, b, step, arrays, obs_unit, mem, H) == 0:
                 break
         _store(W, R_Z, Z, b)
 
 
-@nb.njit(inline="always")
+@nb.njit(cache=True, error_model="numpy", **NO_REFCOUNT)
 def _lane_held_tangent_step(rhs, jac, S, SV, W, Pl, M, b, j, t, dt, hermite, H, work):
     """:func:`_lane_held_step` with the lane's tangent vector (its start in ``SV``, into
     rows R_V of ``W``): the first trial of the switching step
@@ -1107,7 +1127,9 @@ def brake_switching_tangent_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, 
     rec = (np.empty(0), np.empty((0, 0), dtype=np.int64), np.empty((0, 0)), np.zeros(1, dtype=np.int64))
     chatter = np.zeros((L, 3))
     start = (np.zeros((L, nc, 3)), np.zeros((L, nc, 3, n)), np.zeros((L, nc)), np.zeros((L, 2)))
+    known = start[3]
     f0 = np.empty(n)
+    lane = (par, modes, y, f0)  # the lane's work arrays (_lane_switching_step)
     obs_unit = _unit_rows(obs)
     hermite = mode == POINCARE and config[C_HERMITE] != 0
     H = np.empty(3 * n * L)
@@ -1141,11 +1163,11 @@ def brake_switching_tangent_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, 
             _slid_with_sgn(W, S, M, b, t, dt, kept)
             redo = 0
             for j in range(L):
-                near = _switching.kink_near(B[b, :, j], t, dt)  # split at its kink: the switching step
+                near = _lane_kink_near(B, b, j, t, dt)  # split at its kink: the switching step
                 kept[j] = kept[j] and not near and status[b * L + j] < 0
                 redo += 0 if kept[j] else 1
                 if kept[j]:
-                    start[3][j, 0] = 0.0
+                    known[j, 0] = 0.0
             if hermite:
                 for q in range(n * L):
                     W[R_T * L + q] = W[R_Z * L + q]
@@ -1161,21 +1183,21 @@ def brake_switching_tangent_ensemble(rhs, jac, contact, M, B, Z, Zp, P, config, 
                             W[(R_Z + i) * L + j] = S[i * L + j]
                             W[(R_V + i) * L + j] = SV[i * L + j]
                         continue
-                    if (M[b, 0, j] == STICK or M[b, 1, j] == STICK) and not _switching.kink_near(
-                            B[b, :, j], t, dt) and _lane_held_tangent_step(
+                    if (M[b, 0, j] == STICK or M[b, 1, j] == STICK) and not _lane_kink_near(
+                            B, b, j, t, dt) and _lane_held_tangent_step(
                             rhs, jac, S, SV, W, Pl, M, b, j, t, dt, hermite, H, held):  # fmt: skip
-                        start[3][j, 0] = 0.0
+                        known[j, 0] = 0.0
                         continue
                     for i in range(n):
                         V[i, 0] = SV[i * L + j]
                     code = _lane_switching_step(rhs, jac, contact, S, W, R_Z, P, M, b, j, t, dt, V, ws, rec, chatter,
-                                                start, hermite, H, (par, modes, y, f0), B)  # fmt: skip
+                                                start, hermite, H, lane, B)  # fmt: skip
                     for i in range(n):
                         W[(R_V + i) * L + j] = V[i, 0]
                     if code < 0:
                         status[b * L + j] = step + 1
                 rec[3][0] = 0
-            if _after_step(W, R_Z, Zn, n, b, step, arrays, obs_unit, mem, H) == 0:
+            if _after_step_numpy(W, R_Z, Zn, n, b, step, arrays, obs_unit, mem, H) == 0:
                 break
         _store(W, R_Z, Z, b)
         _store(W, R_V, Zp, b)
