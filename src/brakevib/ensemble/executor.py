@@ -80,6 +80,18 @@ class EnsembleSpec:
         modes = "" if self.M0 is None else np.asarray(self.M0, dtype=np.int64).tobytes().hex()
         return f"switching contact modes {modes}"
 
+    def plan(self, chunk_size: int | None = None, workers: int = 1) -> list["Chunk"]:
+        """The chunks of trajectories (:func:`plan_chunks`)."""
+        return plan_chunks(self.size, self.n_steps, chunk_size, workers)
+
+    def combine(self, parts: Sequence[dict[str, np.ndarray]]) -> EnsembleResult:
+        """The whole result from the chunks' arrays, in order."""
+        return EnsembleResult.concatenate([EnsembleResult(**p, steps=self.n_steps) for p in parts])
+
+    def work(self, trajectories: int) -> int:
+        """RK4 steps of that many trajectories (twice with the tangent's exponents)."""
+        return trajectories * self.n_steps * (2 if self.reducer.lyapunov_every > 0 else 1)
+
     def run(self, threads: int | None = None) -> EnsembleResult:
         extra = {"switching": True, "modes": self.M0} if self.switching else {}
         return run_ensemble(get_system(self.system), self.P, self.Z0, self.dt, self.n_steps, self.reducer,
@@ -259,7 +271,9 @@ def make_executor(dask: str | None = None, workers: int | None = None) -> Execut
 
 @dataclass
 class SweepReport:
-    """What :func:`run_sweep` did: chunks in all, computed now, found done in the store."""
+    """What :func:`run_sweep` did: chunks in all, computed now, found done in the store;
+    ``steps``: the work computed now, in the spec's unit (:meth:`EnsembleSpec.work`: RK4
+    steps; a map's CEA samples)."""
 
     chunks: int
     computed: int
@@ -282,17 +296,25 @@ def run_sweep(
 ) -> tuple[EnsembleResult, SweepReport]:
     """Run ``spec`` in chunks on ``executor`` (default: this process's threads).
 
-    With a :class:`~.store.SweepStore`, chunks the store records as done (and finds
-    intact) are not run again, each finished chunk is written before the next result is taken, and the
-    chunking is the store's. Returns the whole result (read back from the store when
-    there is one) and a :class:`SweepReport`.
+    ``spec`` is an :class:`EnsembleSpec` or any work of that shape: ``size`` items,
+    ``part(lo, hi)`` what a worker runs, whose ``run(threads)`` gives an object with
+    ``arrays()``; ``plan(chunk_size, workers)`` its chunks, ``combine(parts)`` the whole
+    result from the chunks' arrays, ``work(items)`` for the report (the UQ map's
+    :class:`~brakevib.uq.chunks.MapSpec`).
+
+    With a store (a :class:`~.store.SweepStore`, or another
+    :class:`~.store.ChunkStore`), chunks the store records as done (and finds intact)
+    are not run again, each finished chunk is written before the next result is taken,
+    and the chunking is the store's. ``progress(fraction)`` is called after each chunk.
+    Returns the whole result (read back from the store when there is one) and a
+    :class:`SweepReport`.
     """
     executor = executor or ThreadExecutor()
     if store is not None:
         chunks = store.chunks()
         done = store.resume()
     else:
-        chunks = plan_chunks(spec.size, spec.n_steps, chunk_size, executor.workers)
+        chunks = spec.plan(chunk_size, executor.workers)
         done = set()
     todo = [c for c in chunks if c.index not in done]
     parts: dict[int, dict] = {}
@@ -310,15 +332,10 @@ def run_sweep(
         if progress is not None:
             progress(finished / total)
     seconds = time.perf_counter() - start
-    computed_steps = sum(c.hi - c.lo for c in todo) * spec.n_steps
-    if spec.reducer.lyapunov_every > 0:
-        computed_steps *= 2
     if store is not None:
         result = store.result()
     else:
-        result = EnsembleResult.concatenate(
-            [EnsembleResult(**parts[c.index], steps=spec.n_steps) for c in sorted(chunks, key=lambda c: c.index)]
-        )
+        result = spec.combine([parts[c.index] for c in sorted(chunks, key=lambda c: c.index)])
     report = SweepReport(chunks=len(chunks), computed=len(todo), skipped=len(chunks) - len(todo), seconds=seconds,
-                         steps=computed_steps)  # fmt: skip
+                         steps=spec.work(sum(c.hi - c.lo for c in todo)))  # fmt: skip
     return result, report

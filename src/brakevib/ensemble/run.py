@@ -10,10 +10,13 @@ of trajectories and the sample capacity, never with the number of steps.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
+from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
 
@@ -186,6 +189,47 @@ def available_threads() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
         return max(1, os.cpu_count() or 1)
+
+
+_blas_lock = threading.Lock()
+_blas_holders = 0
+_blas_limit = None
+
+
+@contextlib.contextmanager
+def blas_on_one_thread() -> Iterator[None]:
+    """BLAS and LAPACK on one thread per call while any caller is inside (nested and
+    concurrent uses share the outermost's limit: threadpoolctl's search of the loaded
+    libraries costs milliseconds, too much for each point of a map). A batch split over
+    threads runs so that its threads do not fight the library's own, and a row's
+    arithmetic does not depend on how many run at once."""
+    global _blas_holders, _blas_limit
+    with _blas_lock:
+        if _blas_holders == 0:
+            from threadpoolctl import threadpool_limits
+
+            _blas_limit = threadpool_limits(limits=1, user_api="blas")
+        _blas_holders += 1
+    try:
+        yield
+    finally:
+        with _blas_lock:
+            _blas_holders -= 1
+            if _blas_holders == 0:
+                _blas_limit.restore_original_limits()
+                _blas_limit = None
+
+
+def on_threads(function: Callable[[Any], Any], items: Iterable, threads: int) -> list:
+    """``[function(x) for x in items]`` on up to ``threads`` threads (the work must
+    release the GIL to gain: a compiled loop, LAPACK), in :func:`blas_on_one_thread`."""
+    items = list(items)
+    threads = min(max(1, int(threads)), len(items))
+    with blas_on_one_thread():
+        if threads <= 1:
+            return [function(x) for x in items]
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            return list(pool.map(function, items))
 
 
 def _run_blocks(kernel, args, n_blocks: int, threads: int, lead: tuple = ()) -> None:

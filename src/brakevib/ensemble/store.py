@@ -44,7 +44,7 @@ import numpy as np
 
 from .._version import __version__
 from ..errors import BrakevibError
-from .executor import Chunk, EnsembleSpec, plan_chunks
+from .executor import Chunk, EnsembleSpec
 from ..model.contacts import SMOOTH
 from .run import EnsembleResult
 
@@ -182,8 +182,25 @@ _DIMS = {
 }
 
 
-class SweepStore:
-    """A Zarr store of one sweep; see the module docstring for the layout."""
+class ChunkStore:
+    """A Zarr store of work computed in chunks of items (a sweep's trajectories, a UQ
+    map's points); see the module docstring for the layout. A subclass names its format
+    and what it is (:attr:`FORMAT`, :attr:`WHAT`, the attribute :attr:`COUNT` of its
+    items), makes its stores with :meth:`_new` and says how it tells its work
+    (:meth:`fingerprint_of`, :meth:`_refuse_another`) and what its results are
+    (:meth:`result`); the bookkeeping, checksums, checks and damage reports are these."""
+
+    FORMAT = ""
+    WHAT = "store"
+    COUNT = "n_items"
+    """The attribute holding how many items the store has."""
+    ITEMS = "items"
+    RESULTS: tuple[str, ...] = ()
+    """The result arrays of a store whose attributes do not list them (older sweeps)."""
+    REQUIRED: tuple[tuple[str, type], ...] = ()
+    """More attributes (name, type) a store of this kind must have."""
+    INPUTS: tuple[str, ...] = ()
+    """Arrays recording the work's inputs, one row per item, checked against the spec's."""
 
     def __init__(self, path: Path, group):
         self.path = Path(path)
@@ -194,107 +211,103 @@ class SweepStore:
         self.damage: dict[int, dict[str, str]] = {}
         """What is damaged in each chunk marked done: {chunk: {array: "missing" or "damaged (why)"}}."""
 
+    # -- what a kind of store says ---------------------------------------------------------
+
+    @staticmethod
+    def fingerprint_of(spec) -> str:
+        """A hash of everything that determines the results of ``spec``."""
+        raise NotImplementedError
+
+    def _refuse_another(self, spec) -> None:
+        """Raise the one line saying that the store holds other work than ``spec``."""
+        raise BrakevibError(f"{self.path} holds other work; run without --resume into a new store")
+
+    def _inputs(self, spec) -> dict[str, np.ndarray]:
+        """The arrays of :attr:`INPUTS` as ``spec`` has them."""
+        return {}
+
+    def result(self):
+        raise NotImplementedError
+
     # -- creating and opening -----------------------------------------------------------
 
     @classmethod
-    def create(
-        cls,
-        path: str | Path,
-        spec: EnsembleSpec,
-        *,
-        chunk_size: int | None = None,
-        workers: int = 1,
-        grid: dict[str, np.ndarray] | None = None,
-        metadata: dict[str, Any] | None = None,
-        overwrite: bool = False,
-    ) -> "SweepStore":
-        """A new, empty store for ``spec``; ``grid`` maps each swept variable to its values
-        (the trajectories are their product, the last varying fastest)."""
+    def _new(cls, path: str | Path, spec, chunks: list[Chunk], results: dict[str, tuple], *,
+             inputs: dict[str, tuple] | None = None, grid: dict[str, np.ndarray] | None = None,
+             attributes: dict[str, Any] | None = None, metadata: dict[str, Any] | None = None,
+             overwrite: bool = False, instead: str = "use --resume to continue, or remove it"):  # fmt: skip
+        """A new, empty store at ``path`` for ``spec`` in ``chunks``: ``results`` maps each
+        result array to (shape, dtype, fill value, dimension names), item first;
+        ``inputs`` each input array to (values, dimension names); ``grid`` each swept
+        variable to its values; ``attributes`` the kind's own."""
         zarr = _zarr()
         path = Path(path)
-        chunks = plan_chunks(spec.size, spec.n_steps, chunk_size, workers)  # a bad chunk size removes nothing
         size = chunks[0].hi - chunks[0].lo
-        group = new_group(path, "sweep store", "use --resume to continue that sweep, or remove it", overwrite)
+        group = new_group(path, cls.WHAT, instead, overwrite)
         with _every_chunk(zarr):
-            cls._create_arrays(group, spec, chunks, size, grid)
+            for name, (shape, dtype, fill, dims) in results.items():
+                group.create_array(name, shape=shape, dtype=dtype, chunks=(size,) + tuple(shape[1:]),
+                                   fill_value=fill, dimension_names=dims)  # fmt: skip
+            group.create_array("chunk_done", shape=(len(chunks),), dtype="int8", chunks=(1,), fill_value=0,
+                               dimension_names=("chunk",))  # fmt: skip
+            group.create_array("chunk_finished_at", shape=(len(chunks),), dtype="float64", chunks=(1,),
+                               fill_value=np.nan, dimension_names=("chunk",))  # fmt: skip
+            for name, (values, dims) in (inputs or {}).items():
+                group.create_array(name, shape=values.shape, dtype="float64", chunks=values.shape,
+                                   dimension_names=dims)[...] = values  # fmt: skip
+            group.create_array("chunk_checksum", shape=(len(chunks), len(results)), dtype="uint64",
+                               chunks=(1, len(results)), fill_value=0, dimension_names=("chunk", "result"))  # fmt: skip
+            for name, values in (grid or {}).items():
+                values = np.asarray(values, dtype=float)
+                group.create_array(f"grid_{name}", shape=values.shape, dtype="float64", chunks=values.shape,
+                                   dimension_names=(name,))[...] = values  # fmt: skip
         group.attrs.update(
             {
-                "format": FORMAT,
+                "format": cls.FORMAT,
                 "layout": LAYOUT,
                 "brakevib_version": __version__,
                 "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-                "system": spec.system,
-                **_units(spec.system),
-                "fingerprint": fingerprint(spec),
-                "dt": spec.dt,
-                "n_steps": spec.n_steps,
-                "t0": spec.t0,
-                "bound": spec.bound,
-                "reducer": spec.reducer.to_dict(),
+                **(attributes or {}),
+                "fingerprint": cls.fingerprint_of(spec),
                 "chunk_size": size,
                 "n_chunks": len(chunks),
-                "n_trajectories": spec.size,
+                cls.COUNT: spec.size,
                 "grid": list((grid or {}).keys()),
                 "metadata": metadata or {},
-                **({"results": list(_result_names(spec))} if spec.switching else {}),
             }
         )
         return cls(path, group)
 
-    @staticmethod
-    def _create_arrays(group, spec: EnsembleSpec, chunks: list[Chunk], size: int, grid) -> None:
-        for name, (shape, dtype) in _shapes(spec).items():
-            fill = -1 if dtype == "int64" and name == "status" else (0 if dtype == "int64" else np.nan)
-            fill = SMOOTH if name == MODES else fill
-            group.create_array(name, shape=shape, dtype=dtype, chunks=(size,) + shape[1:] if shape[1:] else (size,),
-                               fill_value=fill, dimension_names=_DIMS[name])  # fmt: skip
-        group.create_array("chunk_done", shape=(len(chunks),), dtype="int8", chunks=(1,), fill_value=0,
-                           dimension_names=("chunk",))  # fmt: skip
-        group.create_array("chunk_finished_at", shape=(len(chunks),), dtype="float64", chunks=(1,),
-                           fill_value=np.nan, dimension_names=("chunk",))  # fmt: skip
-        group.create_array("parameters", shape=spec.P.shape, dtype="float64", chunks=spec.P.shape,
-                           dimension_names=("trajectory", "parameter"))[...] = spec.P  # fmt: skip
-        group.create_array("initial_state", shape=spec.Z0.shape, dtype="float64", chunks=spec.Z0.shape,
-                           dimension_names=("trajectory", "state"))[...] = spec.Z0  # fmt: skip
-        names = _result_names(spec)
-        group.create_array("chunk_checksum", shape=(len(chunks), len(names)), dtype="uint64",
-                           chunks=(1, len(names)), fill_value=0, dimension_names=("chunk", "result"))  # fmt: skip
-        for name, values in (grid or {}).items():
-            values = np.asarray(values, dtype=float)
-            group.create_array(f"grid_{name}", shape=values.shape, dtype="float64", chunks=values.shape,
-                               dimension_names=(name,))[...] = values  # fmt: skip
-
     @classmethod
-    def open(cls, path: str | Path, spec: EnsembleSpec | None = None) -> "SweepStore":
+    def open(cls, path: str | Path, spec=None):
         """Reopen a store (to resume it or read it), refusing one whose metadata cannot be
-        read; with ``spec``, check that it is the same sweep."""
+        read; with ``spec``, check that it holds the same work."""
         path = Path(path)
-        store = cls(path, open_group(path, FORMAT, "sweep store"))
+        store = cls(path, open_group(path, cls.FORMAT, cls.WHAT))
         store._check_metadata(spec)
         return store
 
-    def _check_metadata(self, spec: EnsembleSpec | None) -> None:
+    def _check_metadata(self, spec) -> None:
         """Refuse a store whose attributes or arrays cannot be read, or (with ``spec``) that
-        holds another sweep; the data of the chunks are checked by :meth:`done_chunks`."""
+        holds other work; the data of the chunks are checked by :meth:`done_chunks`."""
         path, attrs = self.path, self.attrs
 
         def refuse(what: str):
-            raise BrakevibError(f"store {path}: {what}; it is not a usable sweep store")
+            raise BrakevibError(f"store {path}: {what}; it is not a usable {self.WHAT}")
 
-        for key, kind in (("fingerprint", str), ("n_trajectories", int), ("chunk_size", int), ("n_chunks", int),
-                          ("n_steps", int), ("grid", list)):  # fmt: skip
+        for key, kind in (("fingerprint", str), (self.COUNT, int), ("chunk_size", int), ("n_chunks", int),
+                          *self.REQUIRED, ("grid", list)):  # fmt: skip
             if not isinstance(attrs.get(key), kind):
                 refuse(f"its attribute {key!r} is missing or damaged")
         if not isinstance(attrs.get("layout", 1), int):
             refuse("its attribute 'layout' is damaged")
-        n, size, n_chunks = attrs["n_trajectories"], attrs["chunk_size"], attrs["n_chunks"]
+        n, size, n_chunks = attrs[self.COUNT], attrs["chunk_size"], attrs["n_chunks"]
         if size < 1 or n_chunks != -(-n // size):
-            refuse(f"its attributes disagree: {n} trajectories in {n_chunks} chunks of {size}")
-        if spec is not None and attrs["fingerprint"] != fingerprint(spec):
-            raise BrakevibError(f"{path} holds a different sweep (other parameters, step or samples); "
-                                "run without --resume into a new store")  # fmt: skip
+            refuse(f"its attributes disagree: {n} {self.ITEMS} in {n_chunks} chunks of {size}")
+        if spec is not None and attrs["fingerprint"] != self.fingerprint_of(spec):
+            self._refuse_another(spec)
         bookkeeping = ("chunk_done", "chunk_finished_at") + (("chunk_checksum",) if self.layout >= 2 else ())
-        rows = {**{name: n for name in self.names + ("parameters", "initial_state")},
+        rows = {**{name: n for name in self.names + self.INPUTS},
                 **{name: n_chunks for name in bookkeeping}, **{f"grid_{g}": None for g in attrs["grid"]}}  # fmt: skip
         for name, length in rows.items():
             try:
@@ -309,14 +322,14 @@ class SweepStore:
                 refuse(f"its array {name} has shape {array.shape}, where {length} rows are due")
             if name in self.names and array.chunks[0] != size:
                 refuse(f"its array {name} is in chunks of {array.chunks[0]} rows, where the store's are {size}")
-        expected = {} if spec is None else {"parameters": spec.P, "initial_state": spec.Z0}
-        for name in ("parameters", "initial_state") + tuple(f"grid_{g}" for g in attrs["grid"]):
+        expected = {} if spec is None else self._inputs(spec)
+        for name in self.INPUTS + tuple(f"grid_{g}" for g in attrs["grid"]):
             try:
                 values = np.asarray(self.group[name][...])
             except Exception as exc:
                 refuse(f"its array {name} cannot be read ({_why(exc)})")
             if name in expected and not np.array_equal(values, expected[name]):
-                refuse(f"its array {name} differs from the sweep its fingerprint records (damaged)")
+                refuse(f"its array {name} differs from what its fingerprint records (damaged)")
 
     @property
     def layout(self) -> int:
@@ -324,17 +337,16 @@ class SweepStore:
 
     @property
     def names(self) -> tuple[str, ...]:
-        """The result arrays of the store (those of :data:`_RESULT_ARRAYS`, and the final
-        contact modes of a switching ensemble)."""
-        names = self.attrs.get("results", _RESULT_ARRAYS)
+        """The result arrays of the store (its attribute ``results``, else :attr:`RESULTS`)."""
+        names = self.attrs.get("results", self.RESULTS)
         if not (isinstance(names, (list, tuple)) and all(isinstance(n, str) for n in names)):
-            raise BrakevibError(f"store {self.path}: its attribute 'results' is damaged; it is not a usable sweep store")
+            raise BrakevibError(f"store {self.path}: its attribute 'results' is damaged; it is not a usable {self.WHAT}")
         return tuple(names)
 
     # -- chunks ---------------------------------------------------------------------------
 
     def chunks(self) -> list[Chunk]:
-        n, size = int(self.attrs["n_trajectories"]), int(self.attrs["chunk_size"])
+        n, size = int(self.attrs[self.COUNT]), int(self.attrs["chunk_size"])
         return [Chunk(i, lo, min(n, lo + size)) for i, lo in enumerate(range(0, n, size))]
 
     def done_chunks(self) -> set[int]:
@@ -434,9 +446,9 @@ class SweepStore:
 
     # -- reading --------------------------------------------------------------------------
 
-    def result(self) -> EnsembleResult:
-        """The results; the points of chunks not done hold the fill values (NaN, status -1,
-        no samples). A store with a damaged chunk is refused in one line naming it."""
+    def result_arrays(self) -> dict[str, np.ndarray]:
+        """The result arrays; the items of chunks not done hold the fill values. A store
+        with a damaged chunk is refused in one line naming it."""
         done = self.done_chunks()
         if self.damage:
             raise BrakevibError(f"{self._damage_line()}; resume the sweep (--resume) to recompute it")
@@ -448,11 +460,64 @@ class SweepStore:
                 if c.index not in done:
                     values[c.lo : c.hi] = fill
             arrays[name] = values
-        return EnsembleResult(**arrays, steps=int(self.attrs["n_steps"]))
+        return arrays
 
     def arrays(self) -> dict[str, np.ndarray]:
         """Every array of the store (for comparing two stores)."""
         return {name: np.asarray(self.group[name][...]) for name in self.group.array_keys()}
+
+
+class SweepStore(ChunkStore):
+    """A Zarr store of one ensemble sweep (:class:`~.executor.EnsembleSpec`)."""
+
+    FORMAT = FORMAT
+    WHAT = "sweep store"
+    COUNT = "n_trajectories"
+    ITEMS = "trajectories"
+    RESULTS = _RESULT_ARRAYS
+    REQUIRED = (("n_steps", int),)
+    INPUTS = ("parameters", "initial_state")
+    fingerprint_of = staticmethod(fingerprint)
+
+    @classmethod
+    def create(
+        cls,
+        path: str | Path,
+        spec: EnsembleSpec,
+        *,
+        chunk_size: int | None = None,
+        workers: int = 1,
+        grid: dict[str, np.ndarray] | None = None,
+        metadata: dict[str, Any] | None = None,
+        overwrite: bool = False,
+    ) -> "SweepStore":
+        """A new, empty store for ``spec``; ``grid`` maps each swept variable to its values
+        (the trajectories are their product, the last varying fastest)."""
+        chunks = spec.plan(chunk_size, workers)  # a bad chunk size removes nothing
+        results = {}
+        for name, (shape, dtype) in _shapes(spec).items():
+            fill = -1 if dtype == "int64" and name == "status" else (0 if dtype == "int64" else np.nan)
+            results[name] = (shape, dtype, SMOOTH if name == MODES else fill, _DIMS[name])
+        inputs = {"parameters": (spec.P, ("trajectory", "parameter")),
+                  "initial_state": (spec.Z0, ("trajectory", "state"))}  # fmt: skip
+        attributes = {"system": spec.system, **_units(spec.system), "dt": spec.dt, "n_steps": spec.n_steps,
+                      "t0": spec.t0, "bound": spec.bound, "reducer": spec.reducer.to_dict(),
+                      **({"results": list(_result_names(spec))} if spec.switching else {})}  # fmt: skip
+        return cls._new(path, spec, chunks, results, inputs=inputs, grid=grid, attributes=attributes,
+                        metadata=metadata, overwrite=overwrite,
+                        instead="use --resume to continue that sweep, or remove it")  # fmt: skip
+
+    def _refuse_another(self, spec) -> None:
+        raise BrakevibError(f"{self.path} holds a different sweep (other parameters, step or samples); "
+                            "run without --resume into a new store")  # fmt: skip
+
+    def _inputs(self, spec) -> dict[str, np.ndarray]:
+        return {"parameters": spec.P, "initial_state": spec.Z0}
+
+    def result(self) -> EnsembleResult:
+        """The results; the points of chunks not done hold the fill values (NaN, status -1,
+        no samples). A store with a damaged chunk is refused in one line naming it."""
+        return EnsembleResult(**self.result_arrays(), steps=int(self.attrs["n_steps"]))
 
 
 def open_store(path: str | Path) -> SweepStore:

@@ -44,21 +44,10 @@ Python around a small eigenvalue problem costs more than it gains)."""
 def _map(function, items, dimension: int) -> list:
     """``[function(x) for x in items]``, on a thread per core for a system of
     ``dimension`` states from :data:`THREADED_DIMENSION` on; BLAS and LAPACK on one
-    thread per call either way (their own threads would fight the pool's, and one point's
-    arithmetic must not depend on how many run at once)."""
-    from threadpoolctl import threadpool_limits
+    thread per call either way (:func:`~brakevib.ensemble.run.on_threads`)."""
+    from ..ensemble.run import available_threads, on_threads
 
-    from ..ensemble.run import available_threads
-
-    items = list(items)
-    threads = min(available_threads(), len(items)) if dimension >= THREADED_DIMENSION else 1
-    with threadpool_limits(limits=1, user_api="blas"):
-        if threads <= 1:
-            return [function(x) for x in items]
-        from concurrent.futures import ThreadPoolExecutor
-
-        with ThreadPoolExecutor(max_workers=threads) as pool:
-            return list(pool.map(function, items))
+    return on_threads(function, items, available_threads() if dimension >= THREADED_DIMENSION else 1)
 
 
 def _structured_row(problem: StabilityProblem, name1: str, values1: np.ndarray, fixed: dict, trace: bool,

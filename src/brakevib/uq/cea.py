@@ -106,20 +106,11 @@ def _threads(threads: int | None) -> int:
 
 def _chunked(function: Callable[[slice], None], n: int, threads: int, chunk: int = CHUNK) -> None:
     """``function(slice)`` over ``range(n)`` in chunks, on ``threads`` threads, BLAS and
-    LAPACK on one thread per call."""
-    from threadpoolctl import threadpool_limits
+    LAPACK on one thread per call (:func:`~brakevib.ensemble.run.on_threads`)."""
+    from ..ensemble.run import on_threads
 
     chunk = min(chunk, max(MIN_CHUNK, -(-n // threads)))  # every thread busy on a small batch
-    slices = [slice(i, min(i + chunk, n)) for i in range(0, n, chunk)]
-    with threadpool_limits(limits=1, user_api="blas"):
-        if threads <= 1 or len(slices) <= 1:
-            for s in slices:
-                function(s)
-            return
-        from concurrent.futures import ThreadPoolExecutor
-
-        with ThreadPoolExecutor(max_workers=min(threads, len(slices))) as pool:
-            list(pool.map(function, slices))
+    on_threads(function, [slice(i, min(i + chunk, n)) for i in range(0, n, chunk)], threads)
 
 
 STEADY = ("system", "newton")
