@@ -148,18 +148,25 @@ def _parameter_option_list(pressure: str, speed: str, preset: str) -> list:
     ]
 
 
-def executor_options(command):
+def executor_options(command=None, *, items: str = "trajectories",
+                     workers: str = "[default: one per CPU]; 0 runs in this process's threads"):  # fmt: skip
     """Decorate a click command with where an ensemble's chunks run: ``--dask --workers
     --chunk-size`` (arguments ``dask, workers, chunk_size``; for
-    :func:`~brakevib.ensemble.executor.make_executor`)."""
-    options = [
-        click.option("--dask", default=None, metavar="tcp://HOST:PORT|local:N", help="run the chunks on a Dask cluster"),
-        click.option("--workers", type=int, default=None,
-                     help="local worker processes [default: one per CPU]; 0 runs in this process's threads"),
-        click.option("--chunk-size", type=int, default=None,
-                     help="trajectories per chunk [default: a few seconds of work]"),
-    ]  # fmt: skip
-    return _decorated(command, options)
+    :func:`~brakevib.ensemble.executor.make_executor`); ``items``: what a chunk holds,
+    ``workers``: the default of ``--workers`` in words (``executor_options(items="map
+    points", ...)`` for another command's)."""
+
+    def decorate(command):
+        options = [
+            click.option("--dask", default=None, metavar="tcp://HOST:PORT|local:N",
+                         help="run the chunks on a Dask cluster"),
+            click.option("--workers", type=int, default=None, help=f"local worker processes {workers}"),
+            click.option("--chunk-size", type=int, default=None,
+                         help=f"{items} per chunk [default: a few seconds of work]"),
+        ]  # fmt: skip
+        return _decorated(command, options)
+
+    return decorate if command is None else decorate(command)
 
 
 def steady_sliding_options(command):

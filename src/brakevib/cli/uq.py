@@ -15,7 +15,7 @@ import click
 
 from ..errors import ParameterError
 from ..results import jsonable
-from .options import steady_sliding_options, system_values
+from .options import executor_options, steady_sliding_options, system_values
 
 UNCERTAIN_CONFIG = {"uncertain": dict}
 """The config table of ``uq`` that other commands do not take: the uncertain parameters."""
@@ -70,14 +70,21 @@ LYAPUNOV_EVERY = 10
 @click.option("--dt", default=None, help="with --surrogate: RK4 step [default: per system]")
 @click.option("--coordinate", default=None, help="with --surrogate amplitude: the state [default: per system]")
 @click.option("--output", "-o", type=click.Path(path_type=Path), default=None,
-              help="write the samples, or the map, and the indices as NetCDF (.nc)")
+              help="write the samples, or the map, and the indices as NetCDF (.nc); a map also into a resumable "
+                   "Zarr store (.zarr), written chunk by chunk (the Dataset in its group 'map')")  # fmt: skip
+@click.option("--resume", is_flag=True, help="continue the interrupted map in -o STORE.zarr, computing only the "
+              "chunks not in it")  # fmt: skip
+@click.option("--overwrite", is_flag=True, help="replace an existing -o STORE.zarr")
+@executor_options(items="map points", workers="running a map's chunks [default: this process's threads, every "
+                  "core]; 0 the same, 1 one thread")  # fmt: skip
 @click.option("--plot", type=click.Path(path_type=Path), default=None,
               help="figure (.png): the probability map, the histogram of the critical value (else of the largest "
                    "real part), the Sobol indices")  # fmt: skip
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object on stdout")
 def uq(pressure, speed, preset, sets, config, system_name, friction_law, friction_model, eps, delta, formulation,
        distributions, correlations, samples, method, seed, level, maps, critical, range_, sensitivity, surrogate, order,
-       duration, transient, dt, coordinate, output, plot, as_json) -> None:  # fmt: skip
+       duration, transient, dt, coordinate, output, resume, overwrite, dask, workers, chunk_size, plot,
+       as_json) -> None:  # fmt: skip
     """Squeal propensity under scatter: the probability of instability of steady sliding.
 
     The uncertain parameters' samples, each through the complex eigenvalue analysis: at
@@ -92,10 +99,8 @@ def uq(pressure, speed, preset, sets, config, system_name, friction_law, frictio
     from .writable import check_writable
 
     check_writable(output=output, plot=plot)
-    if output is not None:
-        from ..results import output_format
-
-        output_format(output, (".nc",))
+    engine = Engine(output, resume, overwrite, dask, workers, chunk_size)
+    engine.check(maps)
     if plot is not None and plot.suffix.lower() != ".png":
         raise ParameterError(f"--plot {plot}: a figure is written as .png")
     _check_counts(samples, level, maps, critical, range_, sensitivity)
@@ -120,12 +125,51 @@ def uq(pressure, speed, preset, sets, config, system_name, friction_law, frictio
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         if maps:
-            _map(run, maps, sensitivity, output, plot, as_json)
+            _map(run, maps, sensitivity, engine, plot, as_json)
         else:
             fit = None if surrogate is None else (surrogate, order, simulation)
             _point(run, critical, range_, sensitivity, fit, output, plot, as_json)
     for warning in caught:  # one line each (Sobol points of a count that is not a power of two)
         print(f"brakevib: warning: {warning.message}", file=sys.stderr)
+
+
+class Engine:
+    """Where a map's chunks run and go: ``--dask``/``--workers``/``--chunk-size`` (the
+    executors of ``brakevib ensemble``; by default this process's threads) and ``-o``
+    (NetCDF at the end, or a Zarr store chunk by chunk, ``--resume``, ``--overwrite``)."""
+
+    def __init__(self, output, resume, overwrite, dask, workers, chunk_size):
+        self.output, self.resume, self.overwrite = output, resume, overwrite
+        self.dask, self.workers, self.chunk_size = dask, workers, chunk_size
+
+    @property
+    def store(self):
+        return self.output if self.output is not None and self.output.suffix.lower() == ".zarr" else None
+
+    def check(self, maps) -> None:
+        """One line for options that do not go together, before anything is computed."""
+        if self.output is not None:
+            from ..results import output_format
+
+            output_format(self.output, (".nc", ".zarr"))
+        if self.store is not None and not maps:
+            raise ParameterError(f"-o {self.output}: a Zarr store holds a map (--map twice); write a point as .nc")
+        if (self.resume or self.overwrite) and self.store is None:
+            flag = "--resume" if self.resume else "--overwrite"
+            raise ParameterError(f"{flag} needs the map's store: -o STORE.zarr")
+        if self.resume and self.overwrite:
+            raise ParameterError("--resume and --overwrite: continue the store, or replace it")
+        given = next((f for f, v in (("--dask", self.dask), ("--workers", self.workers),
+                                     ("--chunk-size", self.chunk_size)) if v is not None), None)  # fmt: skip
+        if given is not None and not maps:
+            raise ParameterError(f"{given}: runs a map's chunks (--map twice); a point runs on this process's threads")
+
+    def executor(self):
+        """The executor (:func:`~brakevib.ensemble.executor.make_executor`): this
+        process's threads unless ``--workers`` or ``--dask`` says otherwise."""
+        from ..ensemble.executor import make_executor
+
+        return make_executor(self.dask, 0 if self.workers is None else self.workers)
 
 
 def _check_counts(samples, level, maps, critical, range_, sensitivity) -> None:
@@ -453,7 +497,11 @@ def _surrogate(run: Run, which: str, order: int, simulation: dict, point, ds) ->
 def _write(run: Run, ds, output, plot, result: dict, title: str) -> None:
     from ..results import save
 
-    if output is not None:
+    if output is not None and output.suffix.lower() == ".zarr":
+        from ..ensemble.store import write_group
+
+        write_group(ds, output, "map")
+    elif output is not None:
         save(ds, output)
     if plot is not None:
         from ..plots.uq import uq_figure
@@ -479,11 +527,11 @@ def _thresholds(values, probability, levels=(0.05, 0.5, 0.95)) -> list[str]:
     return out
 
 
-def _map(run: Run, maps, sensitivity, output, plot, as_json) -> None:
+def _map(run: Run, maps, sensitivity, engine: Engine, plot, as_json) -> None:
     import numpy as np
 
     from ..stability import stability_map
-    from ..uq.cea import probability_map
+    from ..uq.maps import map_dataset, map_spec, run_map
     from .progress import progress_bar
 
     system, problem = run.system, run.problem
@@ -491,11 +539,13 @@ def _map(run: Run, maps, sensitivity, output, plot, as_json) -> None:
     name1, name2 = (run.not_uncertain(q.name, "--map") for q in (q1, q2))
     if name1 == name2:
         raise ParameterError(f"--map {name1} twice: map two different quantities")
-    with progress_bar("uq map", enabled=not as_json) as bar:
-        rows = None if bar is None else (lambda done, total: bar(done / total))
-        ds = probability_map(system, [(name1, values1), (name2, values2)], run.given.values, run.given.options,
-                             run.joint, run.samples, run.method, run.seed, run.level, progress=rows)  # fmt: skip
-    ds.attrs.update(run.attrs())
+    spec = map_spec(system, [(name1, values1), (name2, values2)], run.given.values, run.given.options, run.joint,
+                    run.samples, run.method, run.seed)  # fmt: skip
+    with engine.executor() as executor, progress_bar("uq map", enabled=not as_json) as bar:
+        found, report = run_map(spec, executor, store=engine.store, resume=engine.resume, overwrite=engine.overwrite,
+                                chunk_size=engine.chunk_size, progress=bar, metadata={"maps": list(maps)})  # fmt: skip
+    ds = map_dataset(system, spec, found, run.level, run.attrs())
+    output = engine.output
     nominal = stability_map(problem, (name1, values1), (name2, values2))
     ds["nominal_boundary"] = nominal["boundary"].rename(crossing="nominal_crossing")
     ds["nominal_boundary"].attrs["long_name"] = f"critical {name1} of the nominal parameters (max_real = 0)"
@@ -514,6 +564,8 @@ def _map(run: Run, maps, sensitivity, output, plot, as_json) -> None:
         "probability_range": [float(probability.min()), float(probability.max())],
         "points_certainly_stable": int((ds["unstable_count"].values == 0).sum()),
         "points_certainly_unstable": int((ds["unstable_count"].values == run.samples).sum()),
+        "chunks": {"chunks": report.chunks, "computed": report.computed, "skipped": report.skipped,
+                   "seconds": report.seconds, "store": None if engine.store is None else str(engine.store)},
     }
     if sensitivity is not None:
         result["sensitivity"] = _sensitivity(run, sensitivity, ds, axes=[(name1, values1), (name2, values2)])
@@ -539,5 +591,7 @@ def _map(run: Run, maps, sensitivity, output, plot, as_json) -> None:
                   f"{result['probability_range'][1]:.4g}: 0 at {result['points_certainly_stable']} of "
                   f"{probability.size} points (every sample stable), 1 at {result['points_certainly_unstable']} "
                   "(every sample unstable)")  # fmt: skip
+    if engine.store is not None:
+        console.print(f"chunks: {report.chunks} ({report.computed} computed, {report.skipped} already in the store)")
     _print_sensitivity(console, result.get("sensitivity"))
     _print_written(console, output, plot)

@@ -471,8 +471,6 @@ def _phases(progress, n: int):
 def write_diagram(ds, store: Path) -> None:
     """The finished diagram Dataset into the ``diagram`` group of its sweep store
     (read it back with ``xarray.open_zarr(store, group="diagram", consolidated=False)``)."""
-    import warnings
+    from .store import write_group
 
-    with warnings.catch_warnings():  # zarr v3 calls its string dtype and consolidation unstable
-        warnings.simplefilter("ignore")
-        ds.to_zarr(str(store), group="diagram", mode="w", consolidated=False)
+    write_group(ds, store, "diagram")

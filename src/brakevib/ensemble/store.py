@@ -520,5 +520,15 @@ class SweepStore(ChunkStore):
         return EnsembleResult(**self.result_arrays(), steps=int(self.attrs["n_steps"]))
 
 
+def write_group(ds, store: str | Path, group: str) -> None:
+    """A finished Dataset into the group ``group`` of a store (read it back with
+    ``xarray.open_zarr(store, group=group, consolidated=False)``)."""
+    import warnings
+
+    with warnings.catch_warnings():  # zarr v3 calls its string dtype and consolidation unstable
+        warnings.simplefilter("ignore")
+        ds.to_zarr(str(store), group=group, mode="w", consolidated=False)
+
+
 def open_store(path: str | Path) -> SweepStore:
     return SweepStore.open(path)

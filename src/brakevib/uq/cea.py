@@ -408,74 +408,21 @@ def probability_unstable(system, values: Mapping[str, float] | None, options: Ma
 def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], values: Mapping[str, float] | None,
                     options: Mapping[str, Any] | None, joint: Joint, samples: int = 4096, method: str = "sobol",
                     seed: int | None = 0, level: float = 0.95, *, X: np.ndarray | None = None,
-                    steady: str = DEFAULT_STEADY, threads: int | None = None,
-                    progress: Callable[[int, int], None] | None = None):  # fmt: skip
+                    steady: str = DEFAULT_STEADY, threads: int | None = None, executor=None,
+                    progress: Callable[[float], None] | None = None):  # fmt: skip
     """The probability of instability over a grid of two quantities ``varies`` = [(name,
     values in its user unit), (name, values)] (as ``brakevib stability --vary`` gives
     them; a :class:`~brakevib.model.quantity.Quantity` for a name will do), the same
     samples of ``joint`` at every point; an ``xarray.Dataset`` with dims (second, first)
     as :func:`~brakevib.stability.maps.stability_map`'s: ``probability``, ``ci_low``,
-    ``ci_high``, ``unstable_count``, ``mean_max_real``. ``progress(done, total)`` is
-    called after each row."""
-    import xarray as xr
+    ``ci_high``, ``unstable_count``, ``mean_max_real``. Computed in chunks of points on
+    ``executor`` (default: this process's ``threads``; :mod:`.maps`, which also writes
+    them to a resumable store); ``progress(fraction)`` is called after each chunk."""
+    from .maps import map_dataset, map_spec, run_map
 
-    from .._version import __version__
-
-    if len(varies) != 2:
-        raise ParameterError(f"a probability map varies two quantities, got {len(varies)}")
-    (name1, values1), (name2, values2) = varies
-    q1, q2 = (system.quantity(getattr(name, "name", name)) for name in (name1, name2))
-    if q1.name == q2.name:
-        raise ParameterError(f"map over {name1} twice: give two quantities")
-    for q in (q1, q2):
-        if q.name in joint.names:
-            raise ParameterError(f"{q.name} is both uncertain and a map axis: choose one")
-    values1, values2 = np.asarray(values1, dtype=float), np.asarray(values2, dtype=float)
-    how = method if X is None else "given"
-    X = _draw(joint, samples, method, seed, X)
-    n = X.shape[0]
-    base = dict(values or {})
-    base.update({q1.name: q1.to_si(values1[0]), q2.name: q2.to_si(values2[0])})
-    P0 = sample_vectors(system, base, options, joint.names, X)
-    built = {k: v for k, v in (options or {}).items() if v is not None}
-    index1 = [system.parameter_names.index(f) for f in q1.fields]
-    index2 = [system.parameter_names.index(f) for f in q2.fields]
-    shape = (values2.size, values1.size)
-    count = np.zeros(shape, dtype=np.int64)
-    mean_re = np.zeros(shape)
-    for i, b in enumerate(values2):
-        for j, a in enumerate(values1):
-            here = dict(base, **{q1.name: q1.to_si(a), q2.name: q2.to_si(b)})
-            P = P0.copy()
-            P[:, index1] = q1.to_si(a)
-            P[:, index2] = q2.to_si(b)
-            first = system.vector({**here, **dict(zip(joint.names, map(float, X[0])))}, **built)  # bounds: one error
-            if not np.array_equal(first, P[0]):  # a builder that derives more from the axes: every row by it
-                P = sample_vectors(system, here, options, joint.names, X)
-            lam = spectra(system, P, steady=steady, threads=threads)
-            count[i, j] = int(unstable_of(lam).sum())
-            mean_re[i, j] = float(np.mean(np.max(lam.real, axis=1)))
-        if progress is not None:
-            progress(i + 1, values2.size)
-    low, high = wilson_interval(count, n, level)
-    dims = (q2.name, q1.name)
-    rate = system.rate_unit
-    data = {
-        "probability": (dims, count / n, {"units": "", "long_name": "probability that steady sliding is unstable"}),
-        "ci_low": (dims, low, {"units": "", "long_name": f"{level:.0%} Wilson interval, low end"}),
-        "ci_high": (dims, high, {"units": "", "long_name": f"{level:.0%} Wilson interval, high end"}),
-        "unstable_count": (dims, count, {"units": "", "long_name": "unstable samples"}),
-        "mean_max_real": (dims, mean_re, {"units": rate,
-                                          "long_name": "mean over the samples of the largest real part"}),
-    }  # fmt: skip
-    coords = {
-        q1.name: (q1.name, values1, {"units": q1.display_unit, "long_name": q1.long_name or q1.name}),
-        q2.name: (q2.name, values2, {"units": q2.display_unit, "long_name": q2.long_name or q2.name}),
-    }
-    attrs = {"system": system.spec, "samples": n, "method": how,
-             "seed": -1 if seed is None else int(seed), "level": level, "uncertain": list(joint.names),
-             "distributions": list(joint.describe()), "brakevib_version": __version__}  # fmt: skip
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+    spec = map_spec(system, varies, values, options, joint, samples, method, seed, X=X, steady=steady)
+    result, _ = run_map(spec, executor, threads=threads, progress=progress)
+    return map_dataset(system, spec, result, level)
 
 
 # -- critical values -------------------------------------------------------------------
