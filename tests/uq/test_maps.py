@@ -115,7 +115,7 @@ def test_a_map_on_dask_equals_the_threaded_run(loopback, in_process, tmp_path):
     remote = in_process("uq", *MAP, "-o", "uq.zarr", "--dask", loopback, "--chunk-size", "4", cwd=tmp_path)
     assert local.returncode == 0 and remote.returncode == 0, local.stderr + remote.stderr
     a, b = json.loads(local.stdout), json.loads(remote.stdout)
-    assert b["chunks"] == {**b["chunks"], "chunks": 4, "computed": 4, "skipped": 0, "store": "uq.zarr"}
+    assert b["run"] == {**b["run"], "chunks": 4, "computed": 4, "skipped": 0, "store": "uq.zarr"}
     assert a["probability"] == b["probability"] and 0 < a["probability_range"][1]
     nc = load(tmp_path / "uq.nc")
     zr = xr.open_zarr(tmp_path / "uq.zarr", group="map", consolidated=False).load()
@@ -124,7 +124,7 @@ def test_a_map_on_dask_equals_the_threaded_run(loopback, in_process, tmp_path):
     # and --resume of the finished store computes nothing
     again = in_process("uq", *MAP, "-o", "uq.zarr", "--resume", cwd=tmp_path)
     assert again.returncode == 0, again.stderr
-    assert json.loads(again.stdout)["chunks"]["computed"] == 0
+    assert json.loads(again.stdout)["run"]["computed"] == 0
 
 
 @pytest.fixture(scope="module")
@@ -169,7 +169,7 @@ def test_a_damaged_store_is_named_and_resumed_to_the_clean_one(in_process, clean
     assert r.returncode == 0 and r.stderr.count("\n") == 1, r.stderr
     assert r.stderr.startswith("brakevib: store uq.zarr: chunk 1 of unstable_count is damaged (")
     assert "chunk 2 of mean_max_real is missing; recomputing chunks 1, 2" in r.stderr
-    assert json.loads(r.stdout)["chunks"] == {**json.loads(r.stdout)["chunks"], "computed": 2, "skipped": 2}
+    assert json.loads(r.stdout)["run"] == {**json.loads(r.stdout)["run"], "computed": 2, "skipped": 2}
     clean, after = MapStore.open(clean_store).arrays(), MapStore.open(path).arrays()
     for name in clean:
         if name != "chunk_finished_at":

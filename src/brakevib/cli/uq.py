@@ -564,7 +564,7 @@ def _map(run: Run, maps, sensitivity, engine: Engine, plot, as_json) -> None:
         "probability_range": [float(probability.min()), float(probability.max())],
         "points_certainly_stable": int((ds["unstable_count"].values == 0).sum()),
         "points_certainly_unstable": int((ds["unstable_count"].values == run.samples).sum()),
-        "chunks": {"chunks": report.chunks, "computed": report.computed, "skipped": report.skipped,
+        "run": {"chunks": report.chunks, "computed": report.computed, "skipped": report.skipped,
                    "seconds": report.seconds, "store": None if engine.store is None else str(engine.store)},
     }
     if sensitivity is not None:

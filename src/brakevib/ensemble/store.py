@@ -1,5 +1,9 @@
 """Sweep results in a Zarr store, written chunk by chunk, so that a sweep survives.
 
+:class:`ChunkStore` is the store of any work done in chunks of items (its bookkeeping,
+checksums, checks and damage reports, below); :class:`SweepStore` is an ensemble
+sweep's, :class:`~brakevib.uq.maps.MapStore` a UQ probability map's.
+
 Layout of a store (Zarr v3, one directory):
 
 * one array per result of :class:`~.run.EnsembleResult`, trajectory first, stored in

@@ -8,7 +8,9 @@ sliding is unstable.
   eigenvalues in chunks on every core), the probability of instability with its Wilson
   interval at a point (:func:`probability_unstable`) and over a map of two quantities
   (:func:`probability_map`, the same samples at every point), each sample's critical value
-  of a quantity (:func:`critical_values`).
+  of a quantity (:func:`critical_values`);
+* :mod:`.maps`: the map in chunks of points on any executor of :mod:`brakevib.ensemble`
+  (threads, processes, Dask), into a resumable Zarr store (:class:`~.maps.MapStore`).
 """
 
 from .._lazy import lazy_exports
