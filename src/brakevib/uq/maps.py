@@ -12,8 +12,8 @@ it. Every point's count depends on the samples and that point alone (a sample's 
 depends on its row alone, :mod:`.cea`), so the map does not depend on the chunks, the
 executor, the workers or how often it was interrupted: bit for bit.
 
-The store's fingerprint hashes the parameter vectors of the first point (every base
-value, option and sample, packed) and the design's description (system, values,
+The store's fingerprint hashes the packed base vector (every base value and option),
+the samples and the design's description (system, values,
 options, laws, correlation, samples, method, seed, steady state, the axes); a store of
 another design is refused in one line naming what differs.
 """
@@ -58,12 +58,14 @@ RESULTS = {"unstable_count": ("int64", -1), "mean_max_real": ("float64", np.nan)
 @dataclass(frozen=True)
 class MapSpec:
     """A probability map as chunked work: points ``lo:hi`` of the grid ``axes`` = ((name,
-    SI values), (name, SI values)), each the samples' parameter vectors ``P0`` (those of
-    the first point) with the axes' packed fields set (every row by the builder where it
-    derives more from them)."""
+    SI values), (name, SI values)), each the parameter vectors of the samples ``X`` at the
+    first point (``values``, ``options``; :func:`~brakevib.uq.cea.sample_vectors`, made
+    again by each chunk: a matrix model's vectors are large, its samples small) with the
+    axes' packed fields set (every row by the builder where it derives more from them).
+    ``base``: the packed vector of ``values`` and ``options``, for the fingerprint."""
 
     system: str
-    P0: np.ndarray
+    base: np.ndarray
     X: np.ndarray
     names: tuple[str, ...]
     values: dict[str, float]
@@ -112,8 +114,9 @@ class MapSpec:
     def fingerprint(self) -> str:
         h = hashlib.sha256()
         h.update(self.system.encode())
-        h.update(np.ascontiguousarray(self.P0, dtype=float).tobytes())
-        h.update(str(self.P0.shape).encode())
+        for a in (self.base, self.X):
+            h.update(np.ascontiguousarray(a, dtype=float).tobytes())
+            h.update(str(a.shape).encode())
         for name, values in self.axes:
             h.update(name.encode())
             h.update(np.ascontiguousarray(values, dtype=float).tobytes())
@@ -134,12 +137,13 @@ class MapSpec:
         count = np.empty(hi - self.lo, dtype=np.int64)
         mean = np.empty(hi - self.lo)
         first_sample = dict(zip(self.names, map(float, self.X[0])))
+        P0 = sample_vectors(system, self.values, self.options, self.names, self.X)
         with blas_on_one_thread():  # once for the chunk: each point's spectra nest in it
             for k in range(self.lo, hi):
                 i, j = divmod(k, n1)
                 a, b = float(values1[j]), float(values2[i])
                 here = dict(self.values, **{name1: a, name2: b})
-                P = self.P0.copy()
+                P = P0.copy()
                 P[:, index1] = a
                 P[:, index2] = b
                 first = system.vector({**here, **first_sample}, **self.options)
@@ -177,7 +181,7 @@ def map_spec(system, varies: Sequence[tuple[str, Sequence[float]]], values: Mapp
     base = dict(values or {})
     base.update({q1.name: float(si[0][0]), q2.name: float(si[1][0])})
     built = {k: v for k, v in (options or {}).items() if v is not None}
-    P0 = sample_vectors(system, base, built, joint.names, X)
+    sample_vectors(system, base, built, joint.names, X)  # every sample within its quantity's bounds: one error
     law = joint.to_dict()
     design = {
         "system": system.spec,
@@ -191,8 +195,8 @@ def map_spec(system, varies: Sequence[tuple[str, Sequence[float]]], values: Mapp
         "steady": steady,
         "map": {q1.name: user[0].tolist(), q2.name: user[1].tolist()},
     }
-    return MapSpec(system.spec, P0, X, tuple(joint.names), base, built, ((q1.name, si[0]), (q2.name, si[1])),
-                   system.dimension, steady, design)  # fmt: skip
+    return MapSpec(system.spec, system.vector(base, **built), X, tuple(joint.names), base, built,
+                   ((q1.name, si[0]), (q2.name, si[1])), system.dimension, steady, design)  # fmt: skip
 
 
 def map_dataset(system, spec: MapSpec, result: MapResult, level: float = 0.95, attrs: Mapping[str, Any] | None = None):
