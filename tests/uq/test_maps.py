@@ -180,6 +180,41 @@ def test_a_damaged_store_is_named_and_resumed_to_the_clean_one(in_process, clean
     _one_line_error(r, "store uq.zarr: its metadata", "it is not a usable uq map store")
 
 
+def test_the_command_interrupted_and_resumed_equals_its_uninterrupted_store(in_process, clean_store, tmp_path,
+                                                                           monkeypatch):  # fmt: skip
+    """Ctrl-C (a KeyboardInterrupt from the progress callback) after two chunks: exit 130,
+    the two in the store; ``--resume`` computes the other two, and the store equals the
+    one written without interruption."""
+    import contextlib
+
+    import brakevib.cli.progress
+
+    calls = []
+
+    @contextlib.contextmanager
+    def interrupting(label, enabled=True):
+        def tick(fraction):
+            calls.append(fraction)
+            if len(calls) == 3:
+                raise KeyboardInterrupt
+
+        yield tick
+
+    with monkeypatch.context() as m:
+        m.setattr(brakevib.cli.progress, "progress_bar", interrupting)
+        r = in_process("uq", *MAP, "-o", "uq.zarr", "--chunk-size", "4", cwd=tmp_path)
+    assert r.returncode == 130 and r.stderr.strip() == "brakevib: error: aborted"
+    assert MapStore.open(tmp_path / "uq.zarr").done_chunks() == {0, 1}
+    r = in_process("uq", *MAP, "-o", "uq.zarr", "--resume", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["run"] == {**json.loads(r.stdout)["run"], "computed": 2, "skipped": 2}
+    clean, after = MapStore.open(clean_store).arrays(), MapStore.open(tmp_path / "uq.zarr").arrays()
+    assert sorted(clean) == sorted(after)
+    for name in clean:
+        if name != "chunk_finished_at":
+            assert np.array_equal(clean[name], after[name], equal_nan=True), name
+
+
 @pytest.mark.parametrize("args, culprit", [
     (("-o", "uq.zarr"), "a Zarr store holds a map"),
     (("--resume",), "--resume needs the map's store"),

@@ -16,7 +16,6 @@ the map does not depend on the split.
 
 from __future__ import annotations
 
-import math
 from typing import Sequence
 
 import numpy as np
