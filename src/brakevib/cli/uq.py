@@ -531,7 +531,7 @@ def _map(run: Run, maps, sensitivity, engine: Engine, plot, as_json) -> None:
     import numpy as np
 
     from ..stability import stability_map
-    from ..uq.maps import map_dataset, map_spec, run_map
+    from ..uq.chunked import map_dataset, map_spec, run_map
     from .progress import progress_bar
 
     system, problem = run.system, run.problem

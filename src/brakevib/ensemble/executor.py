@@ -300,7 +300,7 @@ def run_sweep(
     ``part(lo, hi)`` what a worker runs, whose ``run(threads)`` gives an object with
     ``arrays()``; ``plan(chunk_size, workers)`` its chunks, ``combine(parts)`` the whole
     result from the chunks' arrays, ``work(items)`` for the report (the UQ map's
-    :class:`~brakevib.uq.chunks.MapSpec`).
+    :class:`~brakevib.uq.chunked.MapSpec`).
 
     With a store (a :class:`~.store.SweepStore`, or another
     :class:`~.store.ChunkStore`), chunks the store records as done (and finds intact)

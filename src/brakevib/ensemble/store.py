@@ -2,7 +2,8 @@
 
 :class:`ChunkStore` is the store of any work done in chunks of items (its bookkeeping,
 checksums, checks and damage reports, below); :class:`SweepStore` is an ensemble
-sweep's, :class:`~brakevib.uq.maps.MapStore` a UQ probability map's.
+sweep's, :class:`~brakevib.uq.chunked.MapStore` a UQ probability map's (and
+:class:`~brakevib.uq.chunked.PointStore` a point's).
 
 Layout of a store (Zarr v3, one directory):
 

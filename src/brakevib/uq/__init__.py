@@ -9,8 +9,9 @@ sliding is unstable.
   interval at a point (:func:`probability_unstable`) and over a map of two quantities
   (:func:`probability_map`, the same samples at every point), each sample's critical value
   of a quantity (:func:`critical_values`);
-* :mod:`.maps`: the map in chunks of points on any executor of :mod:`brakevib.ensemble`
-  (threads, processes, Dask), into a resumable Zarr store (:class:`~.maps.MapStore`).
+* :mod:`.chunked`: a map in chunks of its points, a point in chunks of its samples, on
+  any executor of :mod:`brakevib.ensemble` (threads, processes, Dask), into a resumable
+  Zarr store (:class:`~.chunked.MapStore`, :class:`~.chunked.PointStore`).
 """
 
 from .._lazy import lazy_exports

@@ -416,9 +416,9 @@ def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], value
     samples of ``joint`` at every point; an ``xarray.Dataset`` with dims (second, first)
     as :func:`~brakevib.stability.maps.stability_map`'s: ``probability``, ``ci_low``,
     ``ci_high``, ``unstable_count``, ``mean_max_real``. Computed in chunks of points on
-    ``executor`` (default: this process's ``threads``; :mod:`.maps`, which also writes
+    ``executor`` (default: this process's ``threads``; :mod:`.chunked`, which also writes
     them to a resumable store); ``progress(fraction)`` is called after each chunk."""
-    from .maps import map_dataset, map_spec, run_map
+    from .chunked import map_dataset, map_spec, run_map
 
     spec = map_spec(system, varies, values, options, joint, samples, method, seed, X=X, steady=steady)
     result, _ = run_map(spec, executor, threads=threads, progress=progress)

@@ -18,7 +18,7 @@ import zarr  # noqa: F401
 from brakevib.errors import BrakevibError
 from brakevib.model import get_system
 from brakevib.uq import joint_from, probability_unstable
-from brakevib.uq.maps import MapStore, map_spec, run_map
+from brakevib.uq.chunked import MapStore, map_spec, run_map
 
 AXES = [("pressure", [6000.0, 10000.0, 14000.0, 18000.0, 22000.0]), ("speed", [10.0, 40.0, 70.0])]
 LAWS = ["mu_s=normal(0.57, 0.03)", "k12=uniform(35MN/m, 43MN/m)"]
@@ -155,7 +155,7 @@ def test_a_store_of_another_design_is_one_line_naming_what_differs(in_process, c
     _one_line_error(r, "another design (map pressure 6000..22000 (5 values), speed 10..70 (3 values) there, "
                        "pressure 6000..22000 (5 values), speed 10..70 (4 values) here)")  # fmt: skip
     r = in_process("uq", *MAP, "-o", "uq.zarr", cwd=tmp_path)
-    _one_line_error(r, "uq.zarr exists; use --resume to continue that map, or --overwrite to replace it")
+    _one_line_error(r, "uq.zarr exists; use --resume to continue it, or --overwrite to replace it")
     with pytest.raises(BrakevibError, match="not a brakevib uq map store"):
         MapStore.open(tmp_path / "uq.zarr" / "map")
 
