@@ -216,13 +216,64 @@ def test_the_command_interrupted_and_resumed_equals_its_uninterrupted_store(in_p
 
 
 @pytest.mark.parametrize("args, culprit", [
-    (("-o", "uq.zarr"), "a Zarr store holds a map"),
-    (("--resume",), "--resume needs the map's store"),
-    (("-o", "uq.nc", "--overwrite"), "--overwrite needs the map's store"),
-    (("--dask", "local:2"), "--dask: runs a map's chunks"),
-    (("--workers", "2"), "--workers: runs a map's chunks"),
+    (("--resume",), "--resume needs the run's store"),
+    (("-o", "uq.nc", "--overwrite"), "--overwrite needs the run's store"),
+    (("-o", "uq.zarr", "--resume", "--overwrite"), "--resume and --overwrite"),
+    (("-o", "uq.zarr", "--resume"), "cannot resume: uq.zarr does not exist"),
+    (("--dask", "udp://1.2.3.4:5"), "expected tcp://HOST:PORT or local:N"),
 ])  # fmt: skip
-def test_store_and_executor_options_of_a_point_are_one_line(in_process, tmp_path, args, culprit):
+def test_store_and_executor_options_are_checked_in_one_line(in_process, tmp_path, args, culprit):
     r = in_process("uq", "--distribution", LAWS[0], *args, cwd=tmp_path)
     _one_line_error(r, culprit)
     assert not (tmp_path / "uq.zarr").exists()
+
+
+def test_a_point_in_chunks_interrupted_and_resumed_is_the_whole_point(brake, tmp_path):
+    """A point's samples in chunks into a store, stopped after two chunks, resumed: every
+    sample's verdict, least stable mode and eigenvalues are probability_unstable's (one
+    batch, no chunks), bit for bit."""
+    from brakevib.uq.chunked import PointStore, point_spec, run_chunked
+
+    joint = joint_from(brake, LAWS)
+    values = {"pressure": 14000.0, "speed": brake.quantity("speed").to_si(40.0)}
+    whole = probability_unstable(brake, values, {}, joint, 256, keep_eigenvalues=True)
+    assert 0.2 < whole.probability < 0.8
+    spec = point_spec(brake, values, {}, joint, 256)
+    seen = []
+
+    def stop_after_two(fraction):
+        seen.append(fraction)
+        if len(seen) == 3:
+            raise Interrupt
+
+    with pytest.raises(Interrupt):
+        run_chunked(spec, store=tmp_path / "p.zarr", chunk_size=64, progress=stop_after_two)
+    assert PointStore.open(tmp_path / "p.zarr", spec).done_chunks() == {0, 1}
+    found, report = run_chunked(spec, store=tmp_path / "p.zarr", resume=True)
+    assert (report.computed, report.skipped) == (2, 2)
+    point = spec.point(found)
+    assert (point.probability, point.ci, point.unstable_count) == (whole.probability, whole.ci, whole.unstable_count)
+    for name in ("X", "unstable", "growth_rate", "frequency", "damping_ratio", "eigenvalues"):
+        assert np.array_equal(getattr(point, name), getattr(whole, name)), name
+    assert point.unstable.dtype == bool and point.eigenvalues.dtype == complex
+
+
+def test_a_point_on_dask_equals_the_threaded_one(loopback, in_process, tmp_path):
+    import xarray as xr
+
+    from brakevib.results import load
+
+    args = ("--distribution", LAWS[0], "--distribution", LAWS[1], "--pressure", "14000", "--speed", "40",
+            "--samples", "128", "--json")  # fmt: skip
+    local = in_process("uq", *args, "-o", "p.nc", cwd=tmp_path)
+    remote = in_process("uq", *args, "-o", "p.zarr", "--dask", loopback, "--chunk-size", "48", cwd=tmp_path)
+    assert local.returncode == 0 and remote.returncode == 0, local.stderr + remote.stderr
+    a, b = json.loads(local.stdout), json.loads(remote.stdout)
+    ran = b.pop("run")
+    assert (ran["chunks"], ran["computed"], ran["skipped"], ran["store"]) == (3, 3, 0, "p.zarr") and "run" not in a
+    assert 0 < a["unstable_samples"] < 128
+    assert {k: v for k, v in a.items() if k != "output"} == {k: v for k, v in b.items() if k != "output"}
+    nc = load(tmp_path / "p.nc")
+    zr = xr.open_zarr(tmp_path / "p.zarr", group="samples", consolidated=False).load()
+    for name in nc.data_vars:
+        assert np.array_equal(nc[name].values, zr[name].values, equal_nan=True), name

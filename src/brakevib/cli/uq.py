@@ -70,13 +70,13 @@ LYAPUNOV_EVERY = 10
 @click.option("--dt", default=None, help="with --surrogate: RK4 step [default: per system]")
 @click.option("--coordinate", default=None, help="with --surrogate amplitude: the state [default: per system]")
 @click.option("--output", "-o", type=click.Path(path_type=Path), default=None,
-              help="write the samples, or the map, and the indices as NetCDF (.nc); a map also into a resumable "
-                   "Zarr store (.zarr), written chunk by chunk (the Dataset in its group 'map')")  # fmt: skip
-@click.option("--resume", is_flag=True, help="continue the interrupted map in -o STORE.zarr, computing only the "
+              help="write the samples, or the map, and the indices as NetCDF (.nc), or into a resumable Zarr store "
+                   "(.zarr) written chunk by chunk (the Dataset in its group 'map', or 'samples' at a point)")  # fmt: skip
+@click.option("--resume", is_flag=True, help="continue the interrupted run in -o STORE.zarr, computing only the "
               "chunks not in it")  # fmt: skip
 @click.option("--overwrite", is_flag=True, help="replace an existing -o STORE.zarr")
-@executor_options(items="map points", workers="running a map's chunks [default: this process's threads, every "
-                  "core]; 0 the same, 1 one thread")  # fmt: skip
+@executor_options(items="map points (at a point: samples)", workers="running the chunks [default: this process's "
+                  "threads, every core]; 0 the same, 1 one thread")  # fmt: skip
 @click.option("--plot", type=click.Path(path_type=Path), default=None,
               help="figure (.png): the probability map, the histogram of the critical value (else of the largest "
                    "real part), the Sobol indices")  # fmt: skip
@@ -100,7 +100,7 @@ def uq(pressure, speed, preset, sets, config, system_name, friction_law, frictio
 
     check_writable(output=output, plot=plot)
     engine = Engine(output, resume, overwrite, dask, workers, chunk_size)
-    engine.check(maps)
+    engine.check()
     if plot is not None and plot.suffix.lower() != ".png":
         raise ParameterError(f"--plot {plot}: a figure is written as .png")
     _check_counts(samples, level, maps, critical, range_, sensitivity)
@@ -128,7 +128,7 @@ def uq(pressure, speed, preset, sets, config, system_name, friction_law, frictio
             _map(run, maps, sensitivity, engine, plot, as_json)
         else:
             fit = None if surrogate is None else (surrogate, order, simulation)
-            _point(run, critical, range_, sensitivity, fit, output, plot, as_json)
+            _point(run, critical, range_, sensitivity, fit, engine, plot, as_json)
     for warning in caught:  # one line each (Sobol points of a count that is not a power of two)
         print(f"brakevib: warning: {warning.message}", file=sys.stderr)
 
@@ -146,23 +146,34 @@ class Engine:
     def store(self):
         return self.output if self.output is not None and self.output.suffix.lower() == ".zarr" else None
 
-    def check(self, maps) -> None:
+    def check(self) -> None:
         """One line for options that do not go together, before anything is computed."""
         if self.output is not None:
             from ..results import output_format
 
             output_format(self.output, (".nc", ".zarr"))
-        if self.store is not None and not maps:
-            raise ParameterError(f"-o {self.output}: a Zarr store holds a map (--map twice); write a point as .nc")
         if (self.resume or self.overwrite) and self.store is None:
             flag = "--resume" if self.resume else "--overwrite"
-            raise ParameterError(f"{flag} needs the map's store: -o STORE.zarr")
+            raise ParameterError(f"{flag} needs the run's store: -o STORE.zarr")
         if self.resume and self.overwrite:
             raise ParameterError("--resume and --overwrite: continue the store, or replace it")
-        given = next((f for f, v in (("--dask", self.dask), ("--workers", self.workers),
-                                     ("--chunk-size", self.chunk_size)) if v is not None), None)  # fmt: skip
-        if given is not None and not maps:
-            raise ParameterError(f"{given}: runs a map's chunks (--map twice); a point runs on this process's threads")
+
+    @property
+    def chunked(self) -> bool:
+        """Whether a point runs in chunks of its samples (into a store, or on workers)."""
+        return self.store is not None or any(v is not None for v in (self.dask, self.workers, self.chunk_size))
+
+    def run(self, spec, label: str, quiet: bool):
+        """Run ``spec`` (:mod:`brakevib.uq.chunked`) on the executor, into the store, a
+        progress bar per chunk: (its result, what ran for the JSON)."""
+        from ..uq.chunked import run_chunked
+        from .progress import progress_bar
+
+        with self.executor() as executor, progress_bar(label, enabled=not quiet) as bar:
+            found, report = run_chunked(spec, executor, store=self.store, resume=self.resume, overwrite=self.overwrite,
+                                        chunk_size=self.chunk_size, progress=bar)  # fmt: skip
+        return found, {"chunks": report.chunks, "computed": report.computed, "skipped": report.skipped,
+                       "seconds": report.seconds, "store": None if self.store is None else str(self.store)}  # fmt: skip
 
     def executor(self):
         """The executor (:func:`~brakevib.ensemble.executor.make_executor`): this
@@ -265,14 +276,22 @@ def _stats(values) -> dict | None:
             "max": float(values.max())}  # fmt: skip
 
 
-def _point(run: Run, critical, range_, sensitivity, surrogate, output, plot, as_json) -> None:
+def _point(run: Run, critical, range_, sensitivity, surrogate, engine: Engine, plot, as_json) -> None:
     from ..uq.cea import probability_unstable
+    from ..uq.chunked import point_spec
 
     problem, system = run.problem, run.system
+    output = engine.output
     if critical is not None:
         critical = run.not_uncertain(critical, "--critical")
-    point = probability_unstable(system, run.given.values, run.given.options, run.joint, run.samples, run.method,
-                                 run.seed, run.level, keep_eigenvalues=True)  # fmt: skip
+    ran = None
+    if engine.chunked:
+        spec = point_spec(system, run.given.values, run.given.options, run.joint, run.samples, run.method, run.seed)
+        found, ran = engine.run(spec, "uq point", as_json)
+        point = spec.point(found, run.level)
+    else:
+        point = probability_unstable(system, run.given.values, run.given.options, run.joint, run.samples, run.method,
+                                     run.seed, run.level, keep_eigenvalues=True)  # fmt: skip
     _, mode_frequency, mode_growth = point.unstable_modes()
     nominal = _nominal_modes(problem)
     result = {
@@ -291,7 +310,9 @@ def _point(run: Run, critical, range_, sensitivity, surrogate, output, plot, as_
         result["sensitivity"] = _sensitivity(run, sensitivity, ds, critical=bounds)
     if surrogate is not None:
         result["surrogate"] = _surrogate(run, *surrogate, point, ds)
-    _write(run, ds, output, plot, result, title=run.title())
+    if ran is not None:
+        result["run"] = ran
+    _write(run, ds, output, plot, result, title=run.title(), group="samples")
     if as_json:
         sys.stdout.write(json.dumps(jsonable(result)) + "\n")
         return
@@ -328,6 +349,8 @@ def _point(run: Run, critical, range_, sensitivity, surrogate, output, plot, as_
                           f"{d['std']:.4g}{unit}, 5 % .. 95 % {d['q05']:.6g} .. {d['q95']:.6g}{unit}; "
                           f"{c['found']} of {c['samples']} samples cross in the range, {c['stable_throughout']} "
                           f"stable throughout")  # fmt: skip
+    if ran is not None and engine.store is not None:
+        console.print(f"chunks: {ran['chunks']} ({ran['computed']} computed, {ran['skipped']} already in the store)")
     _print_sensitivity(console, result.get("sensitivity"))
     if "surrogate" in result:
         f = result["surrogate"]
@@ -494,13 +517,13 @@ def _surrogate(run: Run, which: str, order: int, simulation: dict, point, ds) ->
                         for i, n in enumerate(names)}}  # fmt: skip
 
 
-def _write(run: Run, ds, output, plot, result: dict, title: str) -> None:
+def _write(run: Run, ds, output, plot, result: dict, title: str, group: str = "map") -> None:
     from ..results import save
 
     if output is not None and output.suffix.lower() == ".zarr":
         from ..ensemble.store import write_group
 
-        write_group(ds, output, "map")
+        write_group(ds, output, group)
     elif output is not None:
         save(ds, output)
     if plot is not None:
@@ -531,8 +554,7 @@ def _map(run: Run, maps, sensitivity, engine: Engine, plot, as_json) -> None:
     import numpy as np
 
     from ..stability import stability_map
-    from ..uq.chunked import map_dataset, map_spec, run_map
-    from .progress import progress_bar
+    from ..uq.chunked import map_dataset, map_spec
 
     system, problem = run.system, run.problem
     (q1, values1), (q2, values2) = (_parse_map(system, m) for m in maps)
@@ -541,9 +563,7 @@ def _map(run: Run, maps, sensitivity, engine: Engine, plot, as_json) -> None:
         raise ParameterError(f"--map {name1} twice: map two different quantities")
     spec = map_spec(system, [(name1, values1), (name2, values2)], run.given.values, run.given.options, run.joint,
                     run.samples, run.method, run.seed)  # fmt: skip
-    with engine.executor() as executor, progress_bar("uq map", enabled=not as_json) as bar:
-        found, report = run_map(spec, executor, store=engine.store, resume=engine.resume, overwrite=engine.overwrite,
-                                chunk_size=engine.chunk_size, progress=bar, metadata={"maps": list(maps)})  # fmt: skip
+    found, ran = engine.run(spec, "uq map", as_json)
     ds = map_dataset(system, spec, found, run.level, run.attrs())
     output = engine.output
     nominal = stability_map(problem, (name1, values1), (name2, values2))
@@ -564,8 +584,7 @@ def _map(run: Run, maps, sensitivity, engine: Engine, plot, as_json) -> None:
         "probability_range": [float(probability.min()), float(probability.max())],
         "points_certainly_stable": int((ds["unstable_count"].values == 0).sum()),
         "points_certainly_unstable": int((ds["unstable_count"].values == run.samples).sum()),
-        "run": {"chunks": report.chunks, "computed": report.computed, "skipped": report.skipped,
-                   "seconds": report.seconds, "store": None if engine.store is None else str(engine.store)},
+        "run": ran,
     }
     if sensitivity is not None:
         result["sensitivity"] = _sensitivity(run, sensitivity, ds, axes=[(name1, values1), (name2, values2)])
@@ -592,6 +611,6 @@ def _map(run: Run, maps, sensitivity, engine: Engine, plot, as_json) -> None:
                   f"{probability.size} points (every sample stable), 1 at {result['points_certainly_unstable']} "
                   "(every sample unstable)")  # fmt: skip
     if engine.store is not None:
-        console.print(f"chunks: {report.chunks} ({report.computed} computed, {report.skipped} already in the store)")
+        console.print(f"chunks: {ran['chunks']} ({ran['computed']} computed, {ran['skipped']} already in the store)")
     _print_sensitivity(console, result.get("sensitivity"))
     _print_written(console, output, plot)
