@@ -18,7 +18,7 @@ import zarr  # noqa: F401
 from brakevib.errors import BrakevibError
 from brakevib.model import get_system
 from brakevib.uq import joint_from, probability_unstable
-from brakevib.uq.chunked import MapStore, map_spec, run_map
+from brakevib.uq.chunked import MapStore, map_spec, run_chunked
 
 AXES = [("pressure", [6000.0, 10000.0, 14000.0, 18000.0, 22000.0]), ("speed", [10.0, 40.0, 70.0])]
 LAWS = ["mu_s=normal(0.57, 0.03)", "k12=uniform(35MN/m, 43MN/m)"]
@@ -41,7 +41,7 @@ def spec(brake):
 @pytest.fixture(scope="module")
 def whole(spec):
     """The map in one chunk, no store, on one thread."""
-    result, report = run_map(spec, chunk_size=spec.size, threads=1)
+    result, report = run_chunked(spec, chunk_size=spec.size, threads=1)
     assert report.chunks == 1
     return result
 
@@ -77,19 +77,19 @@ def test_a_map_interrupted_after_some_chunks_and_resumed_equals_the_whole(spec, 
             raise Interrupt
 
     with pytest.raises(Interrupt):
-        run_map(spec, store=path, chunk_size=4, progress=stop_after_two)
+        run_chunked(spec, store=path, chunk_size=4, progress=stop_after_two)
     store = MapStore.open(path, spec)
     assert store.done_chunks() == {0, 1} and not store.complete
     stamps = store.finished_at()
     fractions = []
-    resumed, report = run_map(spec, store=path, resume=True, progress=fractions.append)
+    resumed, report = run_chunked(spec, store=path, resume=True, progress=fractions.append)
     assert (report.chunks, report.computed, report.skipped) == (4, 2, 2)
     assert fractions == [8 / 15, 12 / 15, 1.0]  # progress per chunk, from what the store held
     _same(resumed, whole)
     after = MapStore.open(path, spec)
     assert after.complete and np.array_equal(after.finished_at()[:2], stamps[:2])  # not computed again
     # any other split of the points, in this process's threads, gives the same arrays
-    _same(run_map(spec, chunk_size=2, threads=2)[0], whole)
+    _same(run_chunked(spec, chunk_size=2, threads=2)[0], whole)
 
 
 @pytest.fixture(scope="module")
@@ -232,7 +232,7 @@ def test_a_point_in_chunks_interrupted_and_resumed_is_the_whole_point(brake, tmp
     """A point's samples in chunks into a store, stopped after two chunks, resumed: every
     sample's verdict, least stable mode and eigenvalues are probability_unstable's (one
     batch, no chunks), bit for bit."""
-    from brakevib.uq.chunked import PointStore, point_spec, run_chunked
+    from brakevib.uq.chunked import PointStore, point_spec
 
     joint = joint_from(brake, LAWS)
     values = {"pressure": 14000.0, "speed": brake.quantity("speed").to_si(40.0)}

@@ -418,10 +418,10 @@ def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], value
     ``ci_high``, ``unstable_count``, ``mean_max_real``. Computed in chunks of points on
     ``executor`` (default: this process's ``threads``; :mod:`.chunked`, which also writes
     them to a resumable store); ``progress(fraction)`` is called after each chunk."""
-    from .chunked import map_dataset, map_spec, run_map
+    from .chunked import map_dataset, map_spec, run_chunked
 
     spec = map_spec(system, varies, values, options, joint, samples, method, seed, X=X, steady=steady)
-    result, _ = run_map(spec, executor, threads=threads, progress=progress)
+    result, _ = run_chunked(spec, executor, threads=threads, progress=progress)
     return map_dataset(system, spec, result, level)
 
 

@@ -443,6 +443,3 @@ def store_kind(spec: SampledWork) -> type[UQStore]:
     """The store of a map or of a point."""
     return MapStore if isinstance(spec, MapSpec) else PointStore
 
-
-run_map = run_chunked
-"""A map in chunks (:func:`run_chunked`)."""
