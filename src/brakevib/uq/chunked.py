@@ -442,4 +442,3 @@ def run_chunked(spec: SampledWork, executor=None, *, store: str | Path | None = 
 def store_kind(spec: SampledWork) -> type[UQStore]:
     """The store of a map or of a point."""
     return MapStore if isinstance(spec, MapSpec) else PointStore
-
