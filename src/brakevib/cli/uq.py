@@ -134,9 +134,10 @@ def uq(pressure, speed, preset, sets, config, system_name, friction_law, frictio
 
 
 class Engine:
-    """Where a map's chunks run and go: ``--dask``/``--workers``/``--chunk-size`` (the
-    executors of ``brakevib ensemble``; by default this process's threads) and ``-o``
-    (NetCDF at the end, or a Zarr store chunk by chunk, ``--resume``, ``--overwrite``)."""
+    """Where the chunks of a map (of a point) run and go: ``--dask``/``--workers``/
+    ``--chunk-size`` (the executors of ``brakevib ensemble``; by default this process's
+    threads) and ``-o`` (NetCDF at the end, or a Zarr store chunk by chunk, ``--resume``,
+    ``--overwrite``; :mod:`brakevib.uq.chunked`)."""
 
     def __init__(self, output, resume, overwrite, dask, workers, chunk_size):
         self.output, self.resume, self.overwrite = output, resume, overwrite
