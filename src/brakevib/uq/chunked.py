@@ -343,11 +343,11 @@ class UQStore(ChunkStore):
     """A Zarr store of a UQ design's results (:class:`SampledWork`) item by item, in
     chunks of the work's chunks, with the generic bookkeeping of
     :class:`~brakevib.ensemble.store.ChunkStore`; the design in the attribute
-    ``design``. The finished Dataset goes into its group :attr:`GROUP`
+    ``design``. The finished Dataset goes into a group of it
     (:func:`~brakevib.ensemble.store.write_group`)."""
 
     REQUIRED = (("design", dict), ("samples", int))
-    GROUP = ""
+    RESULT: type = MapResult
 
     @staticmethod
     def fingerprint_of(spec: SampledWork) -> str:
@@ -376,6 +376,10 @@ class UQStore(ChunkStore):
         raise BrakevibError(f"store {self.path} holds another design ({what or 'other parameter vectors'}); run "
                             "without --resume into a new store, or --overwrite it")  # fmt: skip
 
+    def result(self):
+        """The :attr:`RESULT` of the items done (the others hold the fill values)."""
+        return self.RESULT(**self.result_arrays())
+
 
 class MapStore(UQStore):
     """A probability map's store (:class:`MapSpec`): ``unstable_count`` and
@@ -386,10 +390,7 @@ class MapStore(UQStore):
     WHAT = "uq map store"
     COUNT = "n_points"
     ITEMS = "points"
-    GROUP = "map"
-
-    def result(self) -> MapResult:
-        return MapResult(**self.result_arrays())
+    RESULT = MapResult
 
 
 class PointStore(UQStore):
@@ -400,10 +401,7 @@ class PointStore(UQStore):
     WHAT = "uq point store"
     COUNT = "n_samples"
     ITEMS = "samples"
-    GROUP = "samples"
-
-    def result(self) -> PointResult:
-        return PointResult(**self.result_arrays())
+    RESULT = PointResult
 
 
 def _short(key: str, value) -> str:
