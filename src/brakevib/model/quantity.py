@@ -35,7 +35,11 @@ class Quantity:
     of a bare number and of the values the algorithms exchange with users (default the SI
     unit); ``bounds``: admissible SI values, both ends included; ``span``: a default
     range in user units for scans and continuation (None: around the base value);
-    ``aliases``: other names users may type for it.
+    ``aliases``: other names users may type for it; ``tail``: it lives in the packed
+    vector's tail, not in a named parameter (an entry of a matrix model's matrices,
+    :mod:`brakevib.model.matrix.entries`): only the system's builder
+    (:meth:`~brakevib.model.system.System.vector`) sets it and
+    :meth:`~brakevib.model.system.System.read` reads it; it has no :attr:`fields`.
     """
 
     name: str
@@ -46,10 +50,17 @@ class Quantity:
     bounds: tuple[float, float] = (-math.inf, math.inf)
     span: tuple[float, float] | None = None
     aliases: tuple[str, ...] = ()
+    tail: bool = False
 
     @property
     def fields(self) -> tuple[str, ...]:
-        """The packed parameters this quantity sets."""
+        """The packed parameters this quantity sets; a :attr:`tail` quantity has none, and
+        an analysis that writes packed parameters itself (orbit diagrams, continuation)
+        cannot vary it: :class:`ParameterError` saying so."""
+        if self.tail:
+            raise ParameterError(f"{self.name} is an entry of the model's matrices, which only the model's builder "
+                                 "sets: this analysis varies named parameters only (stability, uq, ensemble and "
+                                 "simulate take entries)")  # fmt: skip
         return self.targets or (self.name,)
 
     @property

@@ -275,6 +275,9 @@ class System:
     6. ``quantities``: what a user may set and vary beyond the bare parameters, with user
        units, aliases and bounds (:class:`~brakevib.model.quantity.Quantity`,
        :meth:`quantity`); ``sliding_speed`` names the quantity ``--speed`` sets;
+       ``resolve`` gives on demand those too many to list (a matrix model's matrix
+       entries), which live in the packed vector's tail (:attr:`Quantity.tail`: only
+       ``build`` writes them, :meth:`read` reads any quantity from a vector);
     7. ``build``: the parameter vector from user values (:meth:`vector`): validation,
        presets, a friction law, a formulation (default: :meth:`pack` of the values);
     8. ``steady``: the steady (sliding) state at p in closed form (default: Newton,
@@ -330,6 +333,11 @@ class System:
     vector is the named parameters (:attr:`parameter_size`)."""
     energy: Callable | None = field(default=None, repr=False)
     """``(p, states) -> (kinetic, potential)`` [J] along states (..., dimension) (14)."""
+    resolve: Callable | None = field(default=None, repr=False, compare=False)
+    """``name -> Quantity | None``: the quantities not in ``quantities``, resolved by name
+    on demand (6; a matrix model's entries, :mod:`brakevib.model.matrix.entries`), None
+    for a name it does not know; its ``hint`` says what it knows, its ``read(q, p)``
+    reads one of them from a packed vector."""
 
     def __post_init__(self):
         if self.contacts is not None:  # the contacts describe this system
@@ -409,8 +417,21 @@ class System:
             i = self.parameter_names.index(name)
             long = self.parameter_long_names[i] if i < len(self.parameter_long_names) else ""
             return Quantity(name, unit=self.parameter_unit(name), long_name=long or name)
+        found = None if self.resolve is None else self.resolve(name)
+        if found is not None:
+            return found
+        hint = getattr(self.resolve, "hint", "")
         raise ParameterError(f"unknown parameter {name!r} for system {self.name!r}; known: "
-                             f"{', '.join(self.quantity_names())}")  # fmt: skip
+                             f"{', '.join(self.quantity_names())}{' ' + hint if hint else ''}")  # fmt: skip
+
+    def read(self, quantity, p: np.ndarray) -> float:
+        """The SI value of ``quantity`` (a :class:`~brakevib.model.quantity.Quantity` or
+        its name) in the packed vector ``p``: its first field, or for a quantity of the
+        tail what :attr:`resolve` reads."""
+        q = self.quantity(quantity) if isinstance(quantity, str) else quantity
+        if q.tail:
+            return float(self.resolve.read(q, p))
+        return float(p[self.parameter_names.index(q.fields[0])])
 
     def quantity_names(self) -> tuple[str, ...]:
         """Every name :meth:`quantity` knows: declared quantities first, then the packed

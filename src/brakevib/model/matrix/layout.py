@@ -19,6 +19,15 @@ All float64; integers stored as floats::
               each [nnz, indptr (n+1), indices (nnz), data (nnz)], exact zeros not stored.
       L (after C, :func:`load_start`): the load vector l (n), for the pressure power p l . dq
               of the energy books (:mod:`.modes`).
+      E = L + n, only in a vector with entries of the matrices set as quantities
+              (:mod:`.entries`): the override record, the count e and e rows (matrix code,
+              row, column, value) of the file's matrices M, C, K and load l
+              (:data:`MATRIX_CODES`) that the vector's differ in; the kernels never read it,
+              the Python that needs the matrices themselves (steady sliding, energies)
+              applies it to the file's (:func:`overrides`). Such a vector stores the CSR
+              matrices on a pattern that depends on which entries are set, never on their
+              values (:func:`tail`'s ``keep``), so vectors that set the same entries have
+              one length.
 
 The named head is what users set and vary (a sweep writes a head entry, never the tail);
 the tail is the model's data, fixed but for the friction codes a run's treatment picks.
@@ -52,14 +61,20 @@ def deceleration_index(p: np.ndarray) -> int:
     return int(p[-1]) - 1
 
 
-def _csr(matrix: np.ndarray) -> np.ndarray:
-    """[nnz, indptr, indices, data] of ``matrix``, row by row, exact zeros left out."""
+MATRIX_CODES = {"mass": 0, "damping": 1, "stiffness": 2, "load": 3}
+"""The code of each of a model's arrays in the override record (module docstring)."""
+
+
+def _csr(matrix: np.ndarray, keep: np.ndarray | None = None) -> np.ndarray:
+    """[nnz, indptr, indices, data] of ``matrix``, row by row, exact zeros left out but
+    where ``keep`` (a boolean mask) holds."""
     n = matrix.shape[0]
+    stored = matrix != 0 if keep is None else (matrix != 0) | keep
     indptr = [0]
     indices: list[int] = []
     data: list[float] = []
     for i in range(n):
-        (cols,) = np.nonzero(matrix[i])
+        (cols,) = np.nonzero(stored[i])
         indices.extend(cols.tolist())
         data.extend(matrix[i, cols].tolist())
         indptr.append(len(indices))
@@ -68,8 +83,10 @@ def _csr(matrix: np.ndarray) -> np.ndarray:
 
 
 def tail(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray, load: np.ndarray, normals, tangentials,
-         codes, unilateral) -> np.ndarray:  # fmt: skip
-    """The tail of the packed vector (module docstring) of a model, without the footer."""
+         codes, unilateral, keep=(None, None, None), record: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+    """The tail of the packed vector (module docstring) of a model, without the footer;
+    ``keep``: masks of A_K, A_C, C stored where zero too; ``record``: the override
+    record's rows (e, 4), appended after the load."""
     n, nc = mass.shape[0], len(normals)
     ints = np.empty(2 + 2 * nc)
     ints[0], ints[1] = n, nc
@@ -79,8 +96,11 @@ def tail(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray, load: np.
     for nj, tj in zip(normals, tangentials):
         vectors += [nj, tj, np.linalg.solve(mass, nj), np.linalg.solve(mass, tj)]
     parts = [ints, *[np.asarray(v, dtype=float) for v in vectors]]
-    parts += [_csr(np.linalg.solve(mass, stiffness)), _csr(np.linalg.solve(mass, damping)), _csr(damping)]
+    parts += [_csr(np.linalg.solve(mass, stiffness), keep[0]), _csr(np.linalg.solve(mass, damping), keep[1]),
+              _csr(damping, keep[2])]  # fmt: skip
     parts.append(np.asarray(load, dtype=float))
+    if record is not None:
+        parts += [[float(len(record))], np.asarray(record, dtype=float).reshape(-1)]
     return np.concatenate(parts)
 
 
@@ -116,7 +136,19 @@ def unpack(p: np.ndarray) -> dict:
         out[name] = dense
         s += 2 + n + 2 * nnz
     out["load"] = p[s:s + n]
+    out["overrides"] = overrides(p)
     return out
+
+
+def overrides(p: np.ndarray) -> np.ndarray:
+    """The override record of ``p`` (module docstring): rows (matrix code, row, column,
+    value), (0, 4) for a vector of the file's matrices."""
+    n, nc, T, V, SK, SC, SD = offsets.py_func(p)
+    E = load_start.py_func(p, n, SD) + n
+    if E >= p.size - 1:
+        return np.zeros((0, 4))
+    e = int(p[E])
+    return np.asarray(p[E + 1:E + 1 + 4 * e], dtype=float).reshape(e, 4)
 
 
 # -- compiled accessors (inlined into the kernels of this package) --------------------------

@@ -10,11 +10,15 @@ contact keeps the friction law of its file unless the run's
 :class:`~brakevib.model.friction.FrictionLaw` chose one
 (:attr:`~brakevib.model.friction.FrictionLaw.law_given`); the law's treatment (sgn or
 tanh; sgn under auto and event) and ``eps`` are the run's.
+
+The entries of the matrices and of the load, ``stiffness[x1,x2]``, ``mass[x1,x1]``,
+``load[y1]``, are quantities too, resolved by name and never listed
+(:mod:`.entries`): the builder writes them into the packed vector's tail, and steady
+sliding, the structural frequencies and the energies read the matrices back from it.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from pathlib import Path
 from typing import Mapping
@@ -26,6 +30,7 @@ from ..friction import FrictionLaw, law_name_of_code
 from ..quantity import Quantity
 from ..system import FastPath, Recorded, RunSettings, System
 from . import layout
+from .entries import Entries
 from .file import MatrixModel, read_model
 from .kernels import matrix_jacobian, matrix_rhs
 from .modes import kinetic_and_potential, matrix_contacts
@@ -79,6 +84,7 @@ class _Matrix:
         head.append(0.0)  # deceleration: constant speed
         self.defaults = tuple(float(x) for x in head)
         self._scales: dict = {}
+        self.entries = Entries(model)
         self.system: System | None = None  # the System these answers belong to (model_system sets it)
 
     def index(self, name: str) -> int:
@@ -111,8 +117,14 @@ class _Matrix:
         if contacts:
             p[layout.LAW] = p[layout.code_index(p, 0)]
         p[layout.deceleration_index(p)] = deceleration
+        entries: dict[str, float] = {}
         for name, value in values.items():
             quantity = system.quantity(name)
+            if quantity.tail:
+                if quantity.name in entries:
+                    raise ParameterError(f"{name}: {quantity.name} is given twice (one entry of a symmetric matrix)")
+                entries[quantity.name] = quantity.check(float(value))
+                continue
             for target in quantity.fields:
                 if target in ("friction_law", "eps"):
                     raise ParameterError(f"{name} is set by the friction options, not as a value")
@@ -123,7 +135,7 @@ class _Matrix:
             if law_name_of_code(int(p[layout.code_index(p, j)])) == "cubic" and mu_m > mu_s:
                 raise ParameterError(f"mu_m_{contact.name} = {mu_m!r} must not exceed mu_s_{contact.name} = "
                                      f"{mu_s!r} (friction falls with speed)")  # fmt: skip
-        return p
+        return self.entries.write(p, entries)
 
     # -- 8: steady sliding ----------------------------------------------------------------
 
@@ -146,6 +158,7 @@ class _Matrix:
         (active set) until every closed contact presses and every open one is apart."""
         model = self.model
         p = np.asarray(p, dtype=float)
+        arrays = self.entries.matrices(p)
         if p[layout.deceleration_index(p)] != 0:
             raise ParameterError("deceleration > 0: a braking stop has no steady sliding to linearise about")
         mu0 = self.sliding_coefficients(p)
@@ -153,12 +166,12 @@ class _Matrix:
         active = np.ones(mu0.size, dtype=bool)
         seen = set()
         while True:
-            A = model.stiffness.copy()
+            A = arrays["stiffness"].copy()
             for j, contact in enumerate(model.contacts):
                 if active[j]:
                     A += k[j] * np.outer(contact.normal - mu0[j] * contact.tangential, contact.normal)
             try:
-                q = np.linalg.solve(A, p[layout.PRESSURE] * model.load)
+                q = np.linalg.solve(A, p[layout.PRESSURE] * arrays["load"])
             except np.linalg.LinAlgError:
                 raise ParameterError(f"steady sliding of {model.name!r}: the static stiffness with the contacts "
                                      "is singular (a free rigid-body motion?)") from None  # fmt: skip
@@ -194,14 +207,16 @@ class _Matrix:
 
         model = self.model
         k = tuple(float(p[layout.CONTACT0 + layout.CONTACT_BLOCK * j + layout.K]) for j in range(len(model.contacts)))
-        if k not in self._scales:
-            A = model.stiffness.copy()
+        key = (k, layout.overrides(p).tobytes())
+        if key not in self._scales:
+            arrays = self.entries.matrices(p)
+            A, M = arrays["stiffness"].copy(), arrays["mass"]
             for kj, contact in zip(k, model.contacts):
                 A += kj * np.outer(contact.normal, contact.normal)
-            w2 = scipy.linalg.eigh(0.5 * (A + A.T), 0.5 * (model.mass + model.mass.T), eigvals_only=True)
+            w2 = scipy.linalg.eigh(0.5 * (A + A.T), 0.5 * (M + M.T), eigvals_only=True)
             w2 = w2[w2 > 1e-9 * max(float(np.max(np.abs(w2))), 1e-300)]
-            self._scales[k] = np.sqrt(w2) if w2.size else np.ones(1)
-        return self._scales[k]
+            self._scales[key] = np.sqrt(w2) if w2.size else np.ones(1)
+        return self._scales[key]
 
     def state_scale(self, p: np.ndarray) -> tuple[float, ...]:
         """Displacements 1 (dof unit), velocities omega (the slowest structural frequency,
@@ -256,6 +271,17 @@ class _Matrix:
             return Recorded(derived, tuple(f"vr_{c.name}" for c in model.contacts))
         stop = v0 / a
         return Recorded(derived, tuple(f"vr_{c.name}" for c in model.contacts), {"stop_time_s": stop}, (stop,))
+
+    def energy(self, p: np.ndarray, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(kinetic, potential) energy [J] along ``states`` at ``p``
+        (:func:`~.modes.kinetic_and_potential`, with the matrices of ``p``)."""
+        import dataclasses
+
+        arrays = self.entries.matrices(p)
+        model = self.model
+        if arrays["mass"] is not model.mass:
+            model = dataclasses.replace(model, mass=arrays["mass"], stiffness=arrays["stiffness"])
+        return kinetic_and_potential(model, p, states)
 
     # -- 6: quantities --------------------------------------------------------------------
 
@@ -316,7 +342,8 @@ def model_system(model: MatrixModel, origin: str = "") -> System:
         origin=origin,
         recorded=m.recorded,
         tail=m.tail,
-        energy=functools.partial(kinetic_and_potential, model),
+        energy=m.energy,
+        resolve=m.entries,
     )
     m.system = system
     system = dataclasses.replace(system, run=m.run_settings(system))
