@@ -85,9 +85,8 @@ class StabilityProblem:
     def value(self, name: str, p: np.ndarray | None = None) -> float:
         """The value of ``name`` in user units in the parameter vector ``p`` (default the
         base)."""
-        q = self.quantity(name)
         p = self.base if p is None else p
-        return q.from_si(float(p[self.system.parameter_names.index(q.fields[0])]))
+        return self.quantity(name).from_si(self.system.read(self.quantity(name), p))
 
     def parse(self, name: str, text: str) -> float:
         """A user's text (``"40"``, ``"11 m/s"``) for parameter ``name``, in user units:

@@ -62,7 +62,10 @@ def sample_vectors(system, values: Mapping[str, float] | None, options: Mapping[
     The base vector is built once and each quantity's packed fields are filled in; this
     is checked, bit for bit, against the system's builder on the first row and the rows
     holding each column's extremes (a builder that derives other entries from them is
-    called for every row instead), and every value against its quantity's bounds."""
+    called for every row instead), and every value against its quantity's bounds. A
+    quantity of the tail (an entry of a matrix model's matrices,
+    :attr:`~brakevib.model.quantity.Quantity.tail`) is written by the builder alone:
+    every row is built."""
     X = np.atleast_2d(np.asarray(X, dtype=float))
     names = list(names)
     if X.shape[1] != len(names):
@@ -80,14 +83,20 @@ def sample_vectors(system, values: Mapping[str, float] | None, options: Mapping[
                 q.check(float(column[i]))
             except ParameterError as exc:
                 raise ParameterError(f"sample {i}: {exc} (truncate its law: truncnormal)") from None
+
+    def built(i: int) -> np.ndarray:
+        try:
+            return system.vector({**values, **{q.name: float(X[i, j]) for j, q in enumerate(quantities)}}, **options)
+        except ParameterError as exc:
+            raise ParameterError(f"sample {i}: {exc}") from None
+
+    if any(q.tail for q in quantities):
+        return np.stack([built(i) for i in range(X.shape[0])])
     base = system.vector(values, **options)
     P = np.repeat(base[None, :], X.shape[0], axis=0)
     for j, q in enumerate(quantities):
         for target in q.fields:
             P[:, system.parameter_names.index(target)] = X[:, j]
-
-    def built(i: int) -> np.ndarray:
-        return system.vector({**values, **{q.name: float(X[i, j]) for j, q in enumerate(quantities)}}, **options)
 
     rows = {0, *map(int, np.argmin(X, axis=0)), *map(int, np.argmax(X, axis=0))}
     if all(np.array_equal(built(i), P[i]) for i in sorted(rows)):
@@ -447,8 +456,8 @@ def probability_map(system, varies: Sequence[tuple[str, Sequence[float]]], value
     base.update({q1.name: q1.to_si(values1[0]), q2.name: q2.to_si(values2[0])})
     P0 = sample_vectors(system, base, options, joint.names, X)
     built = {k: v for k, v in (options or {}).items() if v is not None}
-    index1 = [system.parameter_names.index(f) for f in q1.fields]
-    index2 = [system.parameter_names.index(f) for f in q2.fields]
+    # an axis of the tail (a matrix entry) is written by the builder: every point is built
+    index1, index2 = ([] if q.tail else [system.parameter_names.index(f) for f in q.fields] for q in (q1, q2))
     shape = (values2.size, values1.size)
     count = np.zeros(shape, dtype=np.int64)
     mean_re = np.zeros(shape)
@@ -531,6 +540,9 @@ def critical_values(system, quantity: str, P: np.ndarray, low: float | None = No
     from ..stability.onset import scan_grid
 
     q = system.quantity(quantity)
+    if q.tail:
+        raise ParameterError(f"critical {q.name}: each sample's critical value of an entry of the matrices is not "
+                             "built; brakevib stability --critical finds the nominal one")  # fmt: skip
     if low is None or high is None:
         if q.span is None:
             raise ParameterError(f"critical {q.name}: give its range (low, high); the quantity has no default span")

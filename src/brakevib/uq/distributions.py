@@ -284,11 +284,23 @@ def _distribution(system, name: str, law: str, where: str) -> Distribution:
     return dist
 
 
+def _outside_brackets(text: str) -> list[str]:
+    """``text`` split at the commas outside brackets (a matrix entry's name,
+    ``stiffness[x1,x2]``, holds one)."""
+    parts, depth, start = [], 0, 0
+    for k, ch in enumerate(text):
+        depth += (ch == "[") - (ch == "]")
+        if ch == "," and depth == 0:
+            parts.append(text[start:k])
+            start = k + 1
+    return parts + [text[start:]]
+
+
 def parse_correlation(system, names: Sequence[str], text: str) -> tuple[str, str, float]:
     """``"k1,k3=0.6"`` as (name, name, correlation), both names among ``names`` (the
     uncertain quantities, by their canonical names)."""
     pair, sep, value = str(text).partition("=")
-    parts = [p.strip() for p in pair.split(",")]
+    parts = [p.strip() for p in _outside_brackets(pair)]
     if not sep or len(parts) != 2 or not all(parts) or not value.strip():
         raise ParameterError(f"--correlation {text!r}: expected NAME,NAME=VALUE, e.g. k1,k3=0.6")
     picked = []
@@ -324,7 +336,8 @@ def joint_from(system, specs: Sequence[str] = (), table: Mapping[str, Any] | Non
         if dist.name in marginals and not replace:
             raise ParameterError(f"{where}: {dist.name} has a distribution already")
         marginals[dist.name] = dist
-        for field in system.quantity(dist.name).fields:
+        q = system.quantity(dist.name)
+        for field in () if q.tail else q.fields:  # an entry of the matrices: its name is its place
             other = fields.setdefault(field, dist.name)
             if other != dist.name:
                 raise ParameterError(f"{where}: {dist.name} and {other} both set {field}")

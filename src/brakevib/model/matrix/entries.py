@@ -60,6 +60,7 @@ class Entries:
         self.symmetric = {"mass": True, "damping": _symmetric(model.damping), "stiffness": _symmetric(model.stiffness),
                           "load": False}  # fmt: skip
         self._found: dict[str, Quantity] = {}
+        self._kept: dict[bytes, tuple] = {}
         self.places: dict[str, tuple[str, int, int]] = {}
         """canonical name -> (array, row, column); the load's column is 0."""
 
@@ -200,6 +201,9 @@ class Entries:
         the named mass positions); an entry (k, c) of K changes column c of A_K in the rows
         of k's block; a mass entry every row of its block, in the columns the block's rows
         of K (C) reach."""
+        key = b"".join(np.packbits(named[name]).tobytes() for name in sorted(named))
+        if key in self._kept:
+            return self._kept[key]
         from scipy.sparse.csgraph import connected_components
 
         model = self.model
@@ -214,7 +218,8 @@ class Entries:
             reach = (block.astype(int) @ ((matrix != 0) | named[name]).astype(int)) > 0
             keep.append(entry | (moved[:, None] & reach))
         keep.append(named["damping"].copy())
-        return tuple(keep)
+        self._kept[key] = tuple(keep)
+        return self._kept[key]
 
     def default(self, quantity: Quantity) -> float:
         """The file's value of entry ``quantity``."""
