@@ -349,6 +349,11 @@ def system_values(system, *, pressure=None, speed=None, preset=None, sets=(), co
             raise ParameterError(f"unknown {flag[2:]} {value!r} of {system.name}; known: {', '.join(choices)}")
         options[flag[2:]] = value
     values = {}
+    typed: dict[str, str] = {}
+    for name in parse_assignments(sets):  # two spellings of one quantity (one entry of a symmetric matrix)
+        other = typed.setdefault(system.quantity(name).name, name)
+        if other != name:
+            raise ParameterError(f"--set {other} and --set {name}: both set {system.quantity(name).name}; give it once")
     for name, text in assignments.items():
         quantity = system.quantity(name)
         values[quantity.name] = quantity.parse(text, what=name)

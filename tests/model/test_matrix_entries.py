@@ -1,0 +1,144 @@
+"""Entries of a model file's matrices as quantities (model/matrix/entries.py) against an
+edited file: setting ``stiffness[x1,x2]`` (or a mass, damping or load entry) by name gives
+the packed vector, steady state and eigenvalues of the file with that entry edited, bit for
+bit; and the Hoffmann oscillator's flutter onset in its coupling stiffness, known in closed
+form, is where ``stability --critical stiffness[x,y]`` finds it."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from brakevib.errors import ParameterError
+from brakevib.model import load_model
+from brakevib.model.matrix import layout, read_model
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+HOFFMANN, PAPER = EXAMPLES / "hoffmann-2dof.toml", EXAMPLES / "paper-6dof.toml"
+
+
+def edited(path: Path, tmp_path: Path, key: str, i: int, j: int, value: float, symmetric: bool) -> Path:
+    """``path`` rewritten with entry (i, j) of matrix ``key`` (and (j, i)) set to ``value``:
+    the matrix as an inline list of rows, everything else as it was."""
+    model = read_model(path)
+    matrix = getattr(model, key).copy()
+    matrix[i, j] = value
+    if symmetric:
+        matrix[j, i] = value
+    rows = "[" + ", ".join("[" + ", ".join(repr(float(x)) for x in row) + "]" for row in matrix) + "]"
+    text = path.read_text()
+    text = re.sub(rf"(?ms)^{key} = \[\[.*?\]\]\n", f"{key} = {rows}\n", text, count=1)
+    out = tmp_path / path.name
+    out.write_text(text)
+    return out
+
+
+def kernel_part(p: np.ndarray) -> np.ndarray:
+    """``p`` without its override record (what the kernels read, and the footer)."""
+    n, nc, T, V, SK, SC, SD = layout.offsets.py_func(p)
+    return np.concatenate([p[:layout.load_start.py_func(p, n, SD) + n], p[-1:]])
+
+
+CASES = [
+    (HOFFMANN, "stiffness[y,x]", "stiffness", 1, 0, 2.5e5),  # the coupling, either name: both entries
+    (PAPER, "damping[x1,x2]", "damping", 0, 2, 12.5),  # zero in the file: the stored pattern grows
+    (PAPER, "mass[x2,x2]", "mass", 2, 2, 8.0),
+    (PAPER, "M[x1, x2]", "mass", 0, 2, 0.01),  # couples two blocks of M: M^-1 fills in
+    (PAPER, "K[y3,y3]", "stiffness", 5, 5, 1.5e6),
+]
+
+
+@pytest.mark.parametrize("path, name, key, i, j, value", CASES)
+def test_an_entry_set_by_name_is_the_edited_file_bit_for_bit(tmp_path, path, name, key, i, j, value):
+    system = load_model(path)
+    quantity = system.quantity(name)
+    p = system.vector({"pressure": 3000.0, name: value})
+    other = load_model(edited(path, tmp_path, key, i, j, value, symmetric=True))
+    q = other.vector({"pressure": 3000.0})
+    assert np.array_equal(kernel_part(p), q)  # the kernels' data, bit for bit
+    assert system.read(quantity, p) == value == system.read(quantity.name, p)
+    z, w = system.steady_state(p), other.steady_state(q)
+    assert np.array_equal(z, w)
+    J, K = system.jac(0.0, z, p), other.jac(0.0, w, q)
+    assert np.array_equal(J, K)
+    assert np.array_equal(np.linalg.eigvals(J), np.linalg.eigvals(K))
+    # the energies read the matrices back from the vector
+    states = np.random.default_rng(0).normal(size=(3, system.dimension)) * 1e-4
+    for a, b in zip(system.energy(p, states), other.energy(q, states)):
+        assert np.array_equal(a, b)
+    # the file's vector is untouched: no record, the file's pattern
+    assert np.array_equal(system.pack(), system.vector({}))
+    assert layout.overrides(system.pack()).shape == (0, 4)
+
+
+def test_the_stored_pattern_depends_on_which_entries_are_set_not_on_their_values():
+    system = load_model(PAPER)
+    lengths = {system.vector({"damping[x1,x2]": v, "M[x1,x3]": m}).size for v in (0.0, 1.0, -3.0)
+               for m in (0.0, 0.01)}  # fmt: skip
+    assert len(lengths) == 1 and lengths.pop() > system.parameter_size
+    p = system.vector({"damping[x1,x2]": 0.0})  # an entry set to zero stays stored, as an explicit zero
+    assert np.array_equal(np.linalg.eigvals(system.jac(0.0, system.steady_state(p), p)),
+                          np.linalg.eigvals(system.jac(0.0, *(lambda b: (system.steady_state(b), b))(system.pack()))))
+
+
+def test_symmetric_entries_are_one_quantity_and_asymmetric_ones_two(tmp_path):
+    system = load_model(HOFFMANN)
+    assert system.quantity("stiffness[y,x]").name == system.quantity("K[x, y]").name == "stiffness[x,y]"
+    assert system.quantity("stiffness[x,y]").unit == "N/m" and system.quantity("mass[x,x]").unit == "kg"
+    assert system.quantity("c[x,x]").unit == "N*s/m" and system.quantity("load[y]").unit == ""
+    # the entries are resolved, never listed: the quantities are the file's parameters
+    assert not any("[" in n for n in system.quantity_names())
+    with pytest.raises(ParameterError, match=r"stiffness\[x,y\] is given twice"):
+        system.vector({"stiffness[x,y]": 1.0, "K[y,x]": 2.0})
+    # an asymmetric stiffness (a non-symmetric reduced model): each entry its own
+    text = HOFFMANN.read_text().replace("[216506.35094610965, 375000.0]", "[200000.0, 375000.0]")
+    (tmp_path / "asym.toml").write_text(text)
+    asym = load_model(tmp_path / "asym.toml")
+    assert asym.quantity("stiffness[y,x]").name == "stiffness[y,x]"
+    p = asym.vector({"stiffness[y,x]": 1.5e5})
+    K = asym.resolve.matrices(p)["stiffness"]
+    assert K[1, 0] == 1.5e5 and K[0, 1] == 216506.35094610965
+
+
+@pytest.mark.parametrize("sets, message", [
+    (["stiffness[x,z]=1"], r"stiffness\[x,z\]: 'z' is not a dof \(dofs of 'hoffmann-2dof': x, y\)"),
+    (["foo[x,y]=1"], r"no matrix 'foo' in model 'hoffmann-2dof'"),
+    (["stiffness[x]=1"], r"an entry of stiffness is stiffness\[ROW,COL\]"),
+    (["mass[x,y]=2"], r"mass\[x,y\] = 2: makes the mass matrix of 'hoffmann-2dof' not positive definite"),
+    (["mass[x,x]=-1"], r"mass\[x,x\] = -1 kg: must be >= 0 kg"),
+    (["K[x,y]=1e5", "stiffness[y,x]=2e5"], r"--set K\[x,y\] and --set stiffness\[y,x\]: both set stiffness\[x,y\]"),
+])  # fmt: skip
+def test_a_bad_entry_is_one_line_naming_it(in_process, sets, message):
+    args = [a for s in sets for a in ("--set", s)]
+    run = in_process("stability", "--model", str(HOFFMANN), *args, "--json")
+    assert run.returncode == 2 and "Traceback" not in run.stderr
+    assert len(run.stderr.strip().splitlines()) == 1 and re.search(message, run.stderr), run.stderr
+
+
+def flutter_interval(mu: float) -> tuple[float, float]:
+    """The coupling stiffness s = k12 = k21 between whose roots the Hoffmann oscillator
+    flutters at friction coefficient ``mu``: its onset mu_c = [k12 + D / (4 k21)] / k3,
+    D = (k11 - k22 - k3)^2 + 2 c^2 (k11 + k22 + k3) / m (tests/model/test_matrix_model.py),
+    with k12 = k21 = s is mu k3 > s + D / (4 s): s^2 - mu k3 s + D / 4 < 0."""
+    model = read_model(HOFFMANN)
+    (k11, _), (_, k22) = model.stiffness
+    m, c, k3 = model.mass[0, 0], model.damping[0, 0], model.contacts[0].k
+    D = (k11 - k22 - k3) ** 2 + 2 * c * c * (k11 + k22 + k3) / m
+    root = math.sqrt((mu * k3) ** 2 - D)
+    return (mu * k3 - root) / 2, (mu * k3 + root) / 2
+
+
+def test_the_flutter_onset_in_the_coupling_stiffness_is_the_closed_form(in_process):
+    low, high = flutter_interval(0.7)  # 54169.5 and 295830.5 N/m
+    for bounds, expected, side in (("1e4:2.5e5", low, "above"), ("2.5e5:4e5", high, "below")):
+        run = in_process("stability", "--model", str(HOFFMANN), "--set", "mu_m=0.7", "--critical", "stiffness[x,y]",
+                         "--range", bounds, "--json")  # fmt: skip
+        assert run.returncode == 0, run.stderr
+        found = json.loads(run.stdout)
+        assert found["critical_value"] == pytest.approx(expected, rel=1e-9)
+        assert found["unstable_side"] == side
