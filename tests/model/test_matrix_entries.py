@@ -1,13 +1,12 @@
 """Entries of a model file's matrices as quantities (model/matrix/entries.py) against an
 edited file: setting ``stiffness[x1,x2]`` (or a mass, damping or load entry) by name gives
 the packed vector, steady state and eigenvalues of the file with that entry edited, bit for
-bit; and the Hoffmann oscillator's flutter onset in its coupling stiffness, known in closed
-form, is where ``stability --critical stiffness[x,y]`` finds it."""
+bit; the stored pattern, and with it the vector's length, depends on which entries are set,
+not on their values; bad entries are one line naming them. (The closed-form checks of
+entries through the CEA: tests/uq/test_uq_matrix_entries.py.)"""
 
 from __future__ import annotations
 
-import json
-import math
 import re
 from pathlib import Path
 
@@ -118,27 +117,3 @@ def test_a_bad_entry_is_one_line_naming_it(in_process, sets, message):
     run = in_process("stability", "--model", str(HOFFMANN), *args, "--json")
     assert run.returncode == 2 and "Traceback" not in run.stderr
     assert len(run.stderr.strip().splitlines()) == 1 and re.search(message, run.stderr), run.stderr
-
-
-def flutter_interval(mu: float) -> tuple[float, float]:
-    """The coupling stiffness s = k12 = k21 between whose roots the Hoffmann oscillator
-    flutters at friction coefficient ``mu``: its onset mu_c = [k12 + D / (4 k21)] / k3,
-    D = (k11 - k22 - k3)^2 + 2 c^2 (k11 + k22 + k3) / m (tests/model/test_matrix_model.py),
-    with k12 = k21 = s is mu k3 > s + D / (4 s): s^2 - mu k3 s + D / 4 < 0."""
-    model = read_model(HOFFMANN)
-    (k11, _), (_, k22) = model.stiffness
-    m, c, k3 = model.mass[0, 0], model.damping[0, 0], model.contacts[0].k
-    D = (k11 - k22 - k3) ** 2 + 2 * c * c * (k11 + k22 + k3) / m
-    root = math.sqrt((mu * k3) ** 2 - D)
-    return (mu * k3 - root) / 2, (mu * k3 + root) / 2
-
-
-def test_the_flutter_onset_in_the_coupling_stiffness_is_the_closed_form(in_process):
-    low, high = flutter_interval(0.7)  # 54169.5 and 295830.5 N/m
-    for bounds, expected, side in (("1e4:2.5e5", low, "above"), ("2.5e5:4e5", high, "below")):
-        run = in_process("stability", "--model", str(HOFFMANN), "--set", "mu_m=0.7", "--critical", "stiffness[x,y]",
-                         "--range", bounds, "--json")  # fmt: skip
-        assert run.returncode == 0, run.stderr
-        found = json.loads(run.stdout)
-        assert found["critical_value"] == pytest.approx(expected, rel=1e-9)
-        assert found["unstable_side"] == side
