@@ -258,7 +258,9 @@ def run_ensemble(
     P = np.atleast_2d(np.asarray(P, dtype=float))
     Z0 = np.atleast_2d(np.asarray(Z0, dtype=float))
     n, dim = Z0.shape
-    if P.shape != (n, system.parameter_size):
+    # a matrix model's vector with entries of its matrices set carries their record after its tail
+    longer = system.tail is not None and P.shape[1] > system.parameter_size
+    if P.shape != (n, system.parameter_size) and not (P.shape[0] == n and longer):
         raise ParameterError(f"parameter matrix has shape {P.shape}, expected ({n}, {system.parameter_size})")
     if dim != system.dimension:
         raise ParameterError(f"initial states have {dim} columns, {system.name!r} has {system.dimension} states")
@@ -328,6 +330,9 @@ def run_ensemble(
     args = (Z, Zp, Pb, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status)
 
     lead = ()
+    head = len(system.parameter_names)
+    if system.tail is not None and path == "auto" and not np.all(P[:, head:] == P[:1, head:]):
+        path = "generic"  # a system's own kernels share one tail (a matrix model's matrices) per block
     fast = None if path == "generic" or switching else fast_kernel(system, tangent)
     if switching:
         cs = system.contacts

@@ -100,7 +100,8 @@ def ensemble_sweep(
     names = [q.name for q, _ in varies]
     if len(set(names)) != len(names):
         raise ParameterError(f"--vary {names[0]} given twice")
-    if len(varies) == 2 and set(varies[0][0].fields) & set(varies[1][0].fields):
+    if len(varies) == 2 and not (varies[0][0].tail or varies[1][0].tail) and \
+            set(varies[0][0].fields) & set(varies[1][0].fields):  # fmt: skip
         raise ParameterError(f"cannot sweep {names[0]!r} against {names[1]!r}: they set the same parameter")
     if samples not in RECORDS:
         raise ParameterError(f"--record {samples!r}: expected {', '.join(RECORDS)}")
@@ -122,13 +123,14 @@ def ensemble_sweep(
                              "or more")  # fmt: skip
     grids = [v for _, v in varies]
     points = np.stack(np.meshgrid(*grids, indexing="ij"), axis=-1).reshape(-1, len(varies))
-    P = np.empty((points.shape[0], system.parameter_size))
     Z0 = np.empty((points.shape[0], system.dimension))
     base = dict(values or {})
+    rows = []  # a matrix model's vectors with entries set are longer than its default (their override record)
     for i, point in enumerate(points):
         here = {**base, **{q.name: q.to_si(float(v)) for (q, _), v in zip(varies, point)}}
-        P[i] = system.vector(here, **dict(options or {}))
-        Z0[i] = start_state(system, P[i], initial, perturbation)
+        rows.append(system.vector(here, **dict(options or {})))
+        Z0[i] = start_state(system, rows[-1], initial, perturbation)
+    P = np.stack(rows)
     n = system.dimension
     reducer = Reducer(
         samples=samples,
