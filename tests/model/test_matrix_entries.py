@@ -80,9 +80,11 @@ def test_the_stored_pattern_depends_on_which_entries_are_set_not_on_their_values
     lengths = {system.vector({"damping[x1,x2]": v, "M[x1,x3]": m}).size for v in (0.0, 1.0, -3.0)
                for m in (0.0, 0.01)}  # fmt: skip
     assert len(lengths) == 1 and lengths.pop() > system.parameter_size
-    p = system.vector({"damping[x1,x2]": 0.0})  # an entry set to zero stays stored, as an explicit zero
+    p, q = system.vector({"damping[x1,x2]": 0.0}), system.pack()  # a zero set stays stored, an explicit zero
+    assert p.size > q.size
+    assert np.array_equal(system.steady_state(p), system.steady_state(q))
     assert np.array_equal(np.linalg.eigvals(system.jac(0.0, system.steady_state(p), p)),
-                          np.linalg.eigvals(system.jac(0.0, *(lambda b: (system.steady_state(b), b))(system.pack()))))
+                          np.linalg.eigvals(system.jac(0.0, system.steady_state(q), q)))  # fmt: skip
 
 
 def test_symmetric_entries_are_one_quantity_and_asymmetric_ones_two(tmp_path):

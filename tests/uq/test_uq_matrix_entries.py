@@ -127,3 +127,27 @@ def test_morris_of_24_entries_of_the_brake_through_the_command(in_process):
         assert found["indices"][f"load[{d}]"]["mu_star"] == 0.0
     assert found["indices"]["load[y2]"]["mu_star"] > 0
     assert found["indices"]["damping[x2,x2]"]["rank"] == 1  # the disc's damping, as the brake's c2x
+
+
+def test_a_map_over_the_coupling_stiffness_is_the_closed_form_probability(in_process):
+    """k11 ~ uniform(1.0, 1.25) MN/m over a map of the coupling s and mu: the oscillator
+    flutters where (k11 - k22 - k3)^2 + 2 c^2 (k11 + k22 + k3) / m < 4 s (mu k3 - s) (the
+    onset above), a quadratic in k11 whose interval's measure is the probability. 256
+    scrambled Sobol points put one point in each of 256 cells of equal probability, so
+    every point's estimate is within 2 / 256 of it (measured: 0.003 at most)."""
+    model = read_model(HOFFMANN)
+    k22, k3, c, m = model.stiffness[1, 1], model.contacts[0].k, model.damping[0, 0], model.mass[0, 0]
+    run = in_process("uq", "--model", str(HOFFMANN), "--distribution", "K[x,x]=uniform(1.0e6, 1.25e6)", "--map",
+                     "stiffness[x,y]=1.5e5:3e5:4", "--map", "mu_m=0.6:0.8:3", "--samples", "256", "--json")  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    found = json.loads(run.stdout)
+    a, b = k22 + k3, 2 * c * c / m
+    probability = np.array(found["probability"])
+    assert probability.shape == (3, 4)
+    for i, mu in enumerate(found["mu_m"]):
+        for j, s in enumerate(found["stiffness[x,y]"]):
+            disc = (2 * a - b) ** 2 - 4 * (a * a + a * b - 4 * s * (mu * k3 - s))  # u^2 + (b - 2a) u + ... < 0
+            low, high = ((2 * a - b) - math.sqrt(max(disc, 0.0))) / 2, ((2 * a - b) + math.sqrt(max(disc, 0.0))) / 2
+            exact = max(0.0, min(high, 1.25e6) - max(low, 1.0e6)) / 0.25e6
+            assert abs(probability[i, j] - exact) <= 2 / 256, (mu, s)
+    assert probability.min() == 0.0 and probability.max() == 1.0  # the map crosses the whole boundary
