@@ -161,14 +161,20 @@ class StabilityProblem:
         """Every parameter by name (:attr:`names`) with ``values`` applied, in user units
         (:meth:`units`), and the parameter builder's options, for attrs."""
         p = self.vector(values)
-        out = {name: self.value(name, p) for name in self.names}
+        out = {name: self.value(name, p) for name in self._shown(values)}
         for option, value in self.options.items():  # by name: the law's kind (the packed code's place)
             out["friction_law" if option == "friction" else option] = getattr(value, "kind", value)
         return out
 
     def units(self) -> dict[str, str]:
         """The user unit of every parameter (:attr:`names`), "" when dimensionless."""
-        return {name: self.unit(name) for name in self.names}
+        return {name: self.unit(name) for name in self._shown()}
+
+    def _shown(self, values: Mapping[str, float] | None = None) -> tuple[str, ...]:
+        """:attr:`names` and the quantities of the tail set here (a matrix model's
+        entries: resolved by name, never listed)."""
+        tail = [self.quantity(n).name for n in (*self.values, *(values or {})) if self.quantity(n).tail]
+        return self.names + tuple(dict.fromkeys(tail))
 
 
 def sliding_velocities(system: System, states: np.ndarray, p: np.ndarray) -> np.ndarray:
