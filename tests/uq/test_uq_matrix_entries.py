@@ -151,3 +151,28 @@ def test_a_map_over_the_coupling_stiffness_is_the_closed_form_probability(in_pro
             exact = max(0.0, min(high, 1.25e6) - max(low, 1.0e6)) / 0.25e6
             assert abs(probability[i, j] - exact) <= 2 / 256, (mu, s)
     assert probability.min() == 0.0 and probability.max() == 1.0  # the map crosses the whole boundary
+
+
+def test_each_samples_critical_coupling_stiffness_is_the_closed_form_root():
+    """k11 uncertain, mu = 0.7: each sample's onset in the coupling s (the lower root of
+    s^2 - mu k3 s + D(k11) / 4), found by the batched scan and bisection over the entry,
+    which the model writes row by row; where the root is below the range the sample is
+    unstable throughout, where D > (mu k3)^2 it never flutters (no crossing, stable)."""
+    from brakevib.uq.cea import critical_values, sample_vectors
+
+    system = load_model(HOFFMANN)
+    model = read_model(HOFFMANN)
+    joint = joint_from(system, ["stiffness[x,x]=uniform(1.0e6, 1.25e6)"])
+    X = joint.sample(16)
+    P = sample_vectors(system, {"mu_m": 0.7}, {}, joint.names, X)
+    found = critical_values(system, "stiffness[x,y]", P, 2e4, 2e5)
+    k11, k22, k3 = X[:, 0], model.stiffness[1, 1], model.contacts[0].k
+    c, m = model.damping[0, 0], model.mass[0, 0]
+    D = (k11 - k22 - k3) ** 2 + 2 * c * c * (k11 + k22 + k3) / m
+    flutters = D < (0.7 * k3) ** 2
+    root = np.where(flutters, (0.7 * k3 - np.sqrt(np.where(flutters, (0.7 * k3) ** 2 - D, 0.0))) / 2, np.nan)
+    inside = flutters & (root > 2e4)
+    assert inside.sum() >= 8 and (~flutters).sum() >= 1 and (flutters & ~inside).sum() >= 1  # every case met
+    np.testing.assert_allclose(found.value[inside], root[inside], rtol=1e-9)
+    assert np.all(found.above[inside]) and np.all(np.isnan(found.value[~inside]))
+    assert np.array_equal(found.stable_throughout, ~flutters)

@@ -59,8 +59,8 @@ class Quantity:
         cannot vary it: :class:`ParameterError` saying so."""
         if self.tail:
             raise ParameterError(f"{self.name} is an entry of the model's matrices, which only the model's builder "
-                                 "sets: this analysis varies named parameters only (stability, uq, ensemble and "
-                                 "simulate take entries)")  # fmt: skip
+                                 "sets: this analysis varies named parameters only (--set takes entries everywhere; "
+                                 "stability, uq and ensemble vary them)")  # fmt: skip
         return self.targets or (self.name,)
 
     @property

@@ -337,7 +337,8 @@ class System:
     """``name -> Quantity | None``: the quantities not in ``quantities``, resolved by name
     on demand (6; a matrix model's entries, :mod:`brakevib.model.matrix.entries`), None
     for a name it does not know; its ``hint`` says what it knows, its ``read(q, p)``
-    reads one of them from a packed vector."""
+    reads one of them from a packed vector and ``write(p, {name: value})`` writes some
+    (:meth:`read`, :meth:`write`)."""
 
     def __post_init__(self):
         if self.contacts is not None:  # the contacts describe this system
@@ -423,6 +424,19 @@ class System:
         hint = getattr(self.resolve, "hint", "")
         raise ParameterError(f"unknown parameter {name!r} for system {self.name!r}; known: "
                              f"{', '.join(self.quantity_names())}{' ' + hint if hint else ''}")  # fmt: skip
+
+    def write(self, p: np.ndarray, quantity, si_value: float) -> np.ndarray:
+        """The packed vector ``p`` with ``quantity`` (a Quantity or its name) set to
+        ``si_value``, checked against its bounds: its fields set in a copy, or for a
+        quantity of the tail the vector :attr:`resolve` writes. What the builder derives
+        from values (a friction law's checks) is not redone: set what it packs as given."""
+        q = self.quantity(quantity) if isinstance(quantity, str) else quantity
+        value = q.check(float(si_value))
+        if q.tail:
+            return self.resolve.write(np.asarray(p, dtype=float), {q.name: value})
+        out = np.array(p, dtype=float)
+        out[[self.parameter_names.index(f) for f in q.fields]] = value
+        return out
 
     def read(self, quantity, p: np.ndarray) -> float:
         """The SI value of ``quantity`` (a :class:`~brakevib.model.quantity.Quantity` or

@@ -536,13 +536,11 @@ def critical_values(system, quantity: str, P: np.ndarray, low: float | None = No
     :func:`~brakevib.stability.onset.critical_value` uses Brent's method: the two agree
     to that tolerance). The quantity's packed fields are set in each row, its value times
     its user unit's factor, as a system without a builder packs it (and the brake's
-    builder: its pressure and speed are packed as given)."""
+    builder: its pressure and speed are packed as given); an entry of a matrix model's
+    matrices is written by the model (:meth:`~brakevib.model.system.System.write`)."""
     from ..stability.onset import scan_grid
 
     q = system.quantity(quantity)
-    if q.tail:
-        raise ParameterError(f"critical {q.name}: each sample's critical value of an entry of the matrices is not "
-                             "built; brakevib stability --critical finds the nominal one")  # fmt: skip
     if low is None or high is None:
         if q.span is None:
             raise ParameterError(f"critical {q.name}: give its range (low, high); the quantity has no default span")
@@ -552,7 +550,7 @@ def critical_values(system, quantity: str, P: np.ndarray, low: float | None = No
     q.check(q.to_si(low))
     q.check(q.to_si(high))
     P = np.atleast_2d(np.asarray(P, dtype=float))
-    index = [system.parameter_names.index(f) for f in q.fields]
+    index = None if q.tail else [system.parameter_names.index(f) for f in q.fields]
     grid = scan_grid(low, high, scan)
     xtol = rtol * max(abs(grid[0]), abs(grid[-1]), 1e-300)
     n = P.shape[0]
@@ -560,8 +558,11 @@ def critical_values(system, quantity: str, P: np.ndarray, low: float | None = No
     hopf, above, stable = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
 
     def at(rows: np.ndarray, x: np.ndarray) -> np.ndarray:
-        Px = rows.copy()
-        Px[:, index] = (x * q.factor)[:, None]
+        if index is None:  # an entry of a matrix model's matrices: each row written by the model
+            Px = np.stack([system.write(row, q, v) for row, v in zip(rows, x * q.factor)])
+        else:
+            Px = rows.copy()
+            Px[:, index] = (x * q.factor)[:, None]
         return spectra(system, Px, steady=steady, threads=threads)
 
     for start in range(0, n, chunk):
