@@ -119,3 +119,27 @@ def test_a_bad_entry_is_one_line_naming_it(in_process, sets, message):
     run = in_process("stability", "--model", str(HOFFMANN), *args, "--json")
     assert run.returncode == 2 and "Traceback" not in run.stderr
     assert len(run.stderr.strip().splitlines()) == 1 and re.search(message, run.stderr), run.stderr
+
+
+def test_an_ensemble_over_an_entry_is_the_edited_files_runs(tmp_path):
+    """``ensemble --vary stiffness[x,y]=...``: its rows differ in their tails, so they run
+    on the generic kernels; each equals the run of the file edited so (on the model's own
+    kernel), bit for bit."""
+    from brakevib.ensemble import Reducer, run_ensemble
+    from brakevib.model.friction import FrictionLaw
+    from brakevib.sweep.ensemble import ensemble_sweep
+
+    system = load_model(HOFFMANN)
+    sgn = FrictionLaw.of(None, "sgn")  # the file's coulomb law, sgn as written
+    values = np.array([1.0e5, 2.2e5, 3.0e5])
+    spec, _ = ensemble_sweep(system, [(system.quantity("stiffness[x,y]"), values)], duration=0.02, dt=2e-5,
+                             values={"mu_m": 0.7}, options={"friction": sgn})  # fmt: skip
+    assert spec.P.shape[1] > system.parameter_size
+    reducer = Reducer(samples="none", capacity=0, observables=((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0)))
+    together = run_ensemble(system, spec.P, spec.Z0, spec.dt, spec.n_steps, reducer)
+    for k, value in enumerate(values):
+        other = load_model(edited(HOFFMANN, tmp_path, "stiffness", 0, 1, value, symmetric=True))
+        p = other.vector({"mu_m": 0.7}, friction=sgn)
+        alone = run_ensemble(other, p[None, :], spec.Z0[k:k + 1], spec.dt, spec.n_steps, reducer)
+        assert np.array_equal(together.final_state[k], alone.final_state[0])
+        assert np.array_equal(together.ranges[k], alone.ranges[0])
