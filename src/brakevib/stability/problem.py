@@ -171,10 +171,11 @@ class StabilityProblem:
         return {name: self.unit(name) for name in self._shown()}
 
     def _shown(self, values: Mapping[str, float] | None = None) -> tuple[str, ...]:
-        """:attr:`names` and the quantities of the tail set here (a matrix model's
-        entries: resolved by name, never listed)."""
-        tail = [self.quantity(n).name for n in (*self.values, *(values or {})) if self.quantity(n).tail]
-        return self.names + tuple(dict.fromkeys(tail))
+        """:attr:`names` and the quantities set here that they do not list (a matrix
+        model's entries: resolved by name, never listed)."""
+        listed = set(self.names)
+        tail = [self.quantity(n).name for n in (*self.values, *(values or {})) if n not in listed]
+        return self.names + tuple(n for n in dict.fromkeys(tail) if n not in listed)
 
 
 def sliding_velocities(system: System, states: np.ndarray, p: np.ndarray) -> np.ndarray:
