@@ -156,25 +156,16 @@ class Entries:
         model = self.model
         arrays = self.arrays()
         code_of = layout.MATRIX_CODES
-        names = {code: name for name, code in code_of.items()}
-        for code, i, j, value in layout.overrides(p):  # a vector's entries already set stay set
-            arrays[names[int(code)]][int(i), int(j)] = value
+        # every position an entry sets (or set before: they stay), whatever its value: the record and the pattern
+        named = {name: np.zeros(array.shape, dtype=bool) for name, array in arrays.items()}
+        places = [({v: k for k, v in code_of.items()}[int(code)], int(i), int(j), value)
+                  for code, i, j, value in layout.overrides(p)]  # fmt: skip
         for name, value in values.items():
             array, i, j = self.places[name]
+            places += [(array, i, j, value)] + ([(array, j, i, value)] if self.symmetric[array] else [])
+        for array, i, j, value in places:
             arrays[array][i, j] = value
-            if self.symmetric[array]:
-                arrays[array][j, i] = value
-        file = {"mass": model.mass, "damping": model.damping, "stiffness": model.stiffness,
-                "load": model.load.reshape(-1, 1)}  # fmt: skip
-        # every position an entry set (or set before), whatever its value: the record and the pattern
-        named = {name: np.zeros(file[name].shape, dtype=bool) for name in file}
-        for code, i, j, _ in layout.overrides(p):
-            named[names[int(code)]][int(i), int(j)] = True
-        for name in values:
-            array, i, j = self.places[name]
             named[array][i, j] = True
-            if self.symmetric[array]:
-                named[array][j, i] = True
         mass = arrays["mass"]
         if named["mass"].any():
             try:
@@ -220,8 +211,3 @@ class Entries:
         keep.append(named["damping"].copy())
         self._kept[key] = tuple(keep)
         return self._kept[key]
-
-    def default(self, quantity: Quantity) -> float:
-        """The file's value of entry ``quantity``."""
-        array, i, j = self.places[quantity.name]
-        return float(self.arrays()[array][i, j])
