@@ -176,3 +176,18 @@ def test_each_samples_critical_coupling_stiffness_is_the_closed_form_root():
     np.testing.assert_allclose(found.value[inside], root[inside], rtol=1e-9)
     assert np.all(found.above[inside]) and np.all(np.isnan(found.value[~inside]))
     assert np.array_equal(found.stable_throughout, ~flutters)
+
+
+def test_entries_in_a_config_table_and_correlated_by_name():
+    """[uncertain] keys and --correlation pairs of entries (whose names hold a comma); two
+    spellings of one symmetric entry are one quantity, given twice."""
+    from brakevib.errors import ParameterError
+
+    system = load_model(HOFFMANN)
+    table = {"K[y,x]": "uniform(1.5e5, 3.5e5)", "mass[x,x]": "normal(1.0, 0.01)",
+             "correlation": {"names": ["stiffness[x,y]", "M[x,x]"], "matrix": [[1.0, 0.4], [0.4, 1.0]]}}  # fmt: skip
+    joint = joint_from(system, ["damping[x,x]=uniform(18, 22)"], table, ["stiffness[x,y], damping[x,x]=0.2"])
+    assert joint.names == ("stiffness[x,y]", "mass[x,x]", "damping[x,x]")
+    np.testing.assert_array_equal(joint.correlation, [[1.0, 0.4, 0.2], [0.4, 1.0, 0.0], [0.2, 0.0, 1.0]])
+    with pytest.raises(ParameterError, match=r"stiffness\[x,y\] has a distribution already"):
+        joint_from(system, ["stiffness[x,y]=uniform(1, 2)", "K[y, x]=uniform(1, 2)"])
