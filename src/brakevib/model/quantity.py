@@ -37,8 +37,9 @@ class Quantity:
     range in user units for scans and continuation (None: around the base value);
     ``aliases``: other names users may type for it; ``tail``: it lives in the packed
     vector's tail, not in a named parameter (an entry of a matrix model's matrices,
-    :mod:`brakevib.model.matrix.entries`): only the system's builder
-    (:meth:`~brakevib.model.system.System.vector`) sets it and
+    :mod:`brakevib.model.matrix.entries`): only the system sets it (its builder,
+    :meth:`~brakevib.model.system.System.vector`, and
+    :meth:`~brakevib.model.system.System.write`) and
     :meth:`~brakevib.model.system.System.read` reads it; it has no :attr:`fields`.
     """
 

@@ -277,7 +277,8 @@ class System:
        :meth:`quantity`); ``sliding_speed`` names the quantity ``--speed`` sets;
        ``resolve`` gives on demand those too many to list (a matrix model's matrix
        entries), which live in the packed vector's tail (:attr:`Quantity.tail`: only
-       ``build`` writes them, :meth:`read` reads any quantity from a vector);
+       ``build`` and :meth:`write` write them; :meth:`read` reads any quantity from a
+       vector);
     7. ``build``: the parameter vector from user values (:meth:`vector`): validation,
        presets, a friction law, a formulation (default: :meth:`pack` of the values);
     8. ``steady``: the steady (sliding) state at p in closed form (default: Newton,
