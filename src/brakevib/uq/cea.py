@@ -62,7 +62,10 @@ def sample_vectors(system, values: Mapping[str, float] | None, options: Mapping[
     The base vector is built once and each quantity's packed fields are filled in; this
     is checked, bit for bit, against the system's builder on the first row and the rows
     holding each column's extremes (a builder that derives other entries from them is
-    called for every row instead), and every value against its quantity's bounds."""
+    called for every row instead), and every value against its quantity's bounds. A
+    quantity of the tail (an entry of a matrix model's matrices,
+    :attr:`~brakevib.model.quantity.Quantity.tail`) is written by the builder alone:
+    every row is built."""
     X = np.atleast_2d(np.asarray(X, dtype=float))
     names = list(names)
     if X.shape[1] != len(names):
@@ -80,14 +83,20 @@ def sample_vectors(system, values: Mapping[str, float] | None, options: Mapping[
                 q.check(float(column[i]))
             except ParameterError as exc:
                 raise ParameterError(f"sample {i}: {exc} (truncate its law: truncnormal)") from None
+
+    def built(i: int) -> np.ndarray:
+        try:
+            return system.vector({**values, **{q.name: float(X[i, j]) for j, q in enumerate(quantities)}}, **options)
+        except ParameterError as exc:
+            raise ParameterError(f"sample {i}: {exc}") from None
+
+    if any(q.tail for q in quantities):
+        return np.stack([built(i) for i in range(X.shape[0])])
     base = system.vector(values, **options)
     P = np.repeat(base[None, :], X.shape[0], axis=0)
     for j, q in enumerate(quantities):
         for target in q.fields:
             P[:, system.parameter_names.index(target)] = X[:, j]
-
-    def built(i: int) -> np.ndarray:
-        return system.vector({**values, **{q.name: float(X[i, j]) for j, q in enumerate(quantities)}}, **options)
 
     rows = {0, *map(int, np.argmin(X, axis=0)), *map(int, np.argmax(X, axis=0))}
     if all(np.array_equal(built(i), P[i]) for i in sorted(rows)):
@@ -465,7 +474,8 @@ def critical_values(system, quantity: str, P: np.ndarray, low: float | None = No
     :func:`~brakevib.stability.onset.critical_value` uses Brent's method: the two agree
     to that tolerance). The quantity's packed fields are set in each row, its value times
     its user unit's factor, as a system without a builder packs it (and the brake's
-    builder: its pressure and speed are packed as given)."""
+    builder: its pressure and speed are packed as given); an entry of a matrix model's
+    matrices is written by the model (:meth:`~brakevib.model.system.System.write`)."""
     from ..stability.onset import scan_grid
 
     q = system.quantity(quantity)
@@ -478,7 +488,7 @@ def critical_values(system, quantity: str, P: np.ndarray, low: float | None = No
     q.check(q.to_si(low))
     q.check(q.to_si(high))
     P = np.atleast_2d(np.asarray(P, dtype=float))
-    index = [system.parameter_names.index(f) for f in q.fields]
+    index = None if q.tail else [system.parameter_names.index(f) for f in q.fields]
     grid = scan_grid(low, high, scan)
     xtol = rtol * max(abs(grid[0]), abs(grid[-1]), 1e-300)
     n = P.shape[0]
@@ -486,8 +496,11 @@ def critical_values(system, quantity: str, P: np.ndarray, low: float | None = No
     hopf, above, stable = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
 
     def at(rows: np.ndarray, x: np.ndarray) -> np.ndarray:
-        Px = rows.copy()
-        Px[:, index] = (x * q.factor)[:, None]
+        if index is None:  # an entry of a matrix model's matrices: each row written by the model
+            Px = np.stack([system.write(row, q, v) for row, v in zip(rows, x * q.factor)])
+        else:
+            Px = rows.copy()
+            Px[:, index] = (x * q.factor)[:, None]
         return spectra(system, Px, steady=steady, threads=threads)
 
     for start in range(0, n, chunk):

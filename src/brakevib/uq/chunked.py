@@ -220,7 +220,9 @@ class MapSpec(SampledWork):
 
         system = get_system(self.system)
         (name1, values1), (name2, values2) = self.axes
-        index1, index2 = ([system.parameter_names.index(f) for f in system.quantity(n).fields] for n in (name1, name2))
+        # an axis of the tail (a matrix entry) is written by the builder: every point is built
+        index1, index2 = ([] if q.tail else [system.parameter_names.index(f) for f in q.fields]
+                          for q in map(system.quantity, (name1, name2)))  # fmt: skip
         n1 = values1.size
         hi = self.lo + self.size
         count = np.empty(hi - self.lo, dtype=np.int64)
