@@ -10,10 +10,13 @@ of trajectories and the sample capacity, never with the number of steps.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
+from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
 
@@ -188,6 +191,47 @@ def available_threads() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+_blas_lock = threading.Lock()
+_blas_holders = 0
+_blas_limit = None
+
+
+@contextlib.contextmanager
+def blas_on_one_thread() -> Iterator[None]:
+    """BLAS and LAPACK on one thread per call while any caller is inside (nested and
+    concurrent uses share the outermost's limit: threadpoolctl's search of the loaded
+    libraries costs milliseconds, too much for each point of a map). A batch split over
+    threads runs so that its threads do not fight the library's own, and a row's
+    arithmetic does not depend on how many run at once."""
+    global _blas_holders, _blas_limit
+    with _blas_lock:
+        if _blas_holders == 0:
+            from threadpoolctl import threadpool_limits
+
+            _blas_limit = threadpool_limits(limits=1, user_api="blas")
+        _blas_holders += 1
+    try:
+        yield
+    finally:
+        with _blas_lock:
+            _blas_holders -= 1
+            if _blas_holders == 0:
+                _blas_limit.restore_original_limits()
+                _blas_limit = None
+
+
+def on_threads(function: Callable[[Any], Any], items: Iterable, threads: int) -> list:
+    """``[function(x) for x in items]`` on up to ``threads`` threads (the work must
+    release the GIL to gain: a compiled loop, LAPACK), in :func:`blas_on_one_thread`."""
+    items = list(items)
+    threads = min(max(1, int(threads)), len(items))
+    with blas_on_one_thread():
+        if threads <= 1:
+            return [function(x) for x in items]
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            return list(pool.map(function, items))
+
+
 def _run_blocks(kernel, args, n_blocks: int, threads: int, lead: tuple = ()) -> None:
     """Call ``kernel`` on slices of blocks from ``threads`` threads (it releases the GIL).
 
@@ -258,7 +302,9 @@ def run_ensemble(
     P = np.atleast_2d(np.asarray(P, dtype=float))
     Z0 = np.atleast_2d(np.asarray(Z0, dtype=float))
     n, dim = Z0.shape
-    if P.shape != (n, system.parameter_size):
+    # a matrix model's vector with entries of its matrices set carries their record after its tail
+    longer = system.tail is not None and P.shape[1] > system.parameter_size
+    if P.shape != (n, system.parameter_size) and not (P.shape[0] == n and longer):
         raise ParameterError(f"parameter matrix has shape {P.shape}, expected ({n}, {system.parameter_size})")
     if dim != system.dimension:
         raise ParameterError(f"initial states have {dim} columns, {system.name!r} has {system.dimension} states")
@@ -328,6 +374,9 @@ def run_ensemble(
     args = (Z, Zp, Pb, config, fconfig, normal, weights, obs, samples, times, counts, R, lyap, status)
 
     lead = ()
+    head = len(system.parameter_names)
+    if system.tail is not None and path == "auto" and not np.all(P[:, head:] == P[:1, head:]):
+        path = "generic"  # a system's own kernels share one tail (a matrix model's matrices) per block
     fast = None if path == "generic" or switching else fast_kernel(system, tangent)
     if switching:
         cs = system.contacts

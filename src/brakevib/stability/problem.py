@@ -85,9 +85,8 @@ class StabilityProblem:
     def value(self, name: str, p: np.ndarray | None = None) -> float:
         """The value of ``name`` in user units in the parameter vector ``p`` (default the
         base)."""
-        q = self.quantity(name)
         p = self.base if p is None else p
-        return q.from_si(float(p[self.system.parameter_names.index(q.fields[0])]))
+        return self.quantity(name).from_si(self.system.read(self.quantity(name), p))
 
     def parse(self, name: str, text: str) -> float:
         """A user's text (``"40"``, ``"11 m/s"``) for parameter ``name``, in user units:
@@ -162,14 +161,21 @@ class StabilityProblem:
         """Every parameter by name (:attr:`names`) with ``values`` applied, in user units
         (:meth:`units`), and the parameter builder's options, for attrs."""
         p = self.vector(values)
-        out = {name: self.value(name, p) for name in self.names}
+        out = {name: self.value(name, p) for name in self._shown(values)}
         for option, value in self.options.items():  # by name: the law's kind (the packed code's place)
             out["friction_law" if option == "friction" else option] = getattr(value, "kind", value)
         return out
 
     def units(self) -> dict[str, str]:
         """The user unit of every parameter (:attr:`names`), "" when dimensionless."""
-        return {name: self.unit(name) for name in self.names}
+        return {name: self.unit(name) for name in self._shown()}
+
+    def _shown(self, values: Mapping[str, float] | None = None) -> tuple[str, ...]:
+        """:attr:`names` and the quantities set here that they do not list (a matrix
+        model's entries: resolved by name, never listed)."""
+        listed = set(self.names)
+        tail = [self.quantity(n).name for n in (*self.values, *(values or {})) if n not in listed]
+        return self.names + tuple(n for n in dict.fromkeys(tail) if n not in listed)
 
 
 def sliding_velocities(system: System, states: np.ndarray, p: np.ndarray) -> np.ndarray:
