@@ -41,3 +41,15 @@ def test_times_and_rates_in_the_systems_units(system, time, rate, vary, tmp_path
         assert ds["sample_time"].attrs["units"] == time and ds["period"].attrs["units"] == time
         assert ds["largest_lyapunov"].attrs["units"] == rate
     assert bif["units"] == ("N*s/m" if system == "belt" else "")
+
+
+def test_a_unit_in_brackets_stays_on_screen(in_process):
+    """The terminal tables print text as written: ``[km/h]`` (lowercase, so a rich markup tag
+    if markup were on) is in the header, and a red verdict keeps its words."""
+    boundary = in_process("stability", "--vary", "pressure=1kN:30kN:4", "--vary", "speed=0:100:3")
+    assert boundary.returncode == 0 and "speed [km/h]" in boundary.stdout, boundary.stdout
+    uq = in_process("uq", "--distribution", "mu_s=normal(0.57, 0.02)", "--map", "pressure=1000:30000:4", "--map",
+                    "speed=0:100:3", "--samples", "16")  # fmt: skip
+    assert uq.returncode == 0 and "speed [km/h]" in uq.stdout and "pressure [N]" in uq.stdout, uq.stdout
+    point = in_process("stability", "--pressure", "14000", "--speed", "40")
+    assert point.returncode == 0 and "steady sliding is unstable (1 mode(s))" in " ".join(point.stdout.split())

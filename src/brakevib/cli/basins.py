@@ -277,10 +277,10 @@ def _within_span(quantity, low: float, high: float) -> tuple[float, float]:
 
 
 def _print(info: dict, ds, system) -> None:
-    from rich.console import Console
     from rich.table import Table
 
-    console = Console()
+    from .console import console
+    console = console()
     name, unit = info.get("quantity", ""), info.get("units", "")
     time_unit = f" [{system.time_unit}]" if system.time_unit else ""
     coordinate = ds.attrs.get("coordinate", "")

@@ -121,9 +121,9 @@ def _print(out: dict, output, plot) -> None:
     from collections import Counter
 
     import numpy as np
-    from rich.console import Console
+    from .console import console
 
-    console = Console(markup=False, highlight=False)
+    console = console(highlight=False)
     regimes = Counter(np.asarray(out["regime"], dtype=object).ravel().tolist())
     console.print(f"{out['system']}: {out['coordinate']} ({out['section']}) against {out['parameter']} "
                   f"[{out['units']}], {len(out['values'])} values, sweep {out['sweep']}")  # fmt: skip

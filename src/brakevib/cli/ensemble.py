@@ -126,9 +126,9 @@ def ensemble(system_name, pressure, speed, preset, sets, config, varies, duratio
     if as_json:
         sys.stdout.write(json.dumps(jsonable(info)) + "\n")
         return
-    from rich.console import Console
+    from .console import console
 
-    console = Console()
+    console = console()
     dims = " x ".join(f"{n} ({len(v)})" for n, v in grid.items())
     state_unit = system.state_unit(coordinate)
     largest, smallest = summary_keys(coordinate, state_unit)

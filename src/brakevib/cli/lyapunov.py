@@ -326,9 +326,9 @@ def _sweep(run: Run, vary, pressures, speeds, method, align, seed, d0, workers, 
 
 
 def _print(out: dict, output, plot) -> None:
-    from rich.console import Console
+    from .console import console
 
-    console = Console(markup=False, highlight=False)
+    console = console(highlight=False)
     console.print(f"system {out['system']}, method {out['method']}" + (f" [{out['units']}]" if out["units"] else ""))
     for i, (lam, err) in enumerate(zip(out["exponents"], out["uncertainty"]), start=1):
         console.print(f"  lambda_{i} = {lam: .6g} +- {err:.2g}")
@@ -343,10 +343,10 @@ def _print(out: dict, output, plot) -> None:
 
 
 def _print_sweep(out: dict, output, plot) -> None:
-    from rich.console import Console
     from rich.table import Table
 
-    console = Console(markup=False, highlight=False)
+    from .console import console
+    console = console(highlight=False)
     lam = np.atleast_2d(np.asarray(out.get("largest_lyapunov"), dtype=float))
     reg = np.atleast_2d(np.asarray(out.get("regime"), dtype=object))
     seconds = out.get("second_values", [None])

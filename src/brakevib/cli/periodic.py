@@ -165,9 +165,11 @@ def periodic_orbit(pressure, speed, preset, sets, config, system_name, friction_
     if as_json:
         sys.stdout.write(json.dumps(jsonable(result)) + "\n")
         return
-    from rich.console import Console
+    from rich.text import Text
 
-    console = Console()
+    from .console import console, red
+
+    console = console()
     unit = s.problem.system.state_units[s.problem.system.state_names.index(s.coordinate)]
     time, freq = (f" {u}" if u else "" for u in (system.time_unit, system.frequency_unit))
     console.print(f"periodic orbit of the {s.label} ({orbit.flow} flow, {orbit.iterations} Newton iterations)")
@@ -176,8 +178,8 @@ def periodic_orbit(pressure, speed, preset, sets, config, system_name, friction_
     mults = ", ".join(f"{m.real:.6g}{m.imag:+.3g}i" if abs(m.imag) > 1e-12 else f"{m.real:.6g}"
                       for m in orbit.multipliers)  # fmt: skip
     console.print(f"Floquet multipliers: {mults}")
-    console.print("the cycle is " + ("stable" if orbit.stable else "[red]unstable[/red]")
-                  + f" (trivial multiplier 1 to {result['trivial_multiplier_error']:.1e})")  # fmt: skip
+    console.print(Text.assemble("the cycle is ", "stable" if orbit.stable else red("unstable"),
+                                f" (trivial multiplier 1 to {result['trivial_multiplier_error']:.1e})"))  # fmt: skip
 
 
 @click.command()
@@ -307,8 +309,9 @@ def _brute_force(s: Setup, problem, vary: str, values: np.ndarray, branch, progr
 
 
 def _print_branch(branch, result, vary, unit, label, time_unit) -> None:
-    from rich.console import Console
     from rich.table import Table
+
+    from .console import console, red
 
     u = f" [{unit}]" if unit else ""
     table = Table(title=f"cycles of the {label} along {vary} ({branch.info.get('nature', '')} Hopf point at "
@@ -323,8 +326,8 @@ def _print_branch(branch, result, vary, unit, label, time_unit) -> None:
     for pt in points[::every] + ([points[-1]] if (len(points) - 1) % every else []):
         _, others = split_trivial(np.array([complex(*m) for m in pt["multipliers"]]))
         table.add_row(f"{pt['value']:.6g}", pt["kind"], f"{pt['period_s']:.6g}", f"{pt['amplitude']:.4g}",
-                      "yes" if pt["stable"] else "[red]no[/red]", f"{np.max(np.abs(others), initial=0):.6g}")
-    console = Console()
+                      "yes" if pt["stable"] else red("no"), f"{np.max(np.abs(others), initial=0):.6g}")
+    console = console()
     console.print(table)
     for sp in result["special_points"]:
         console.print(f"{sp['type']} at {vary} = {sp['value']:.6g}{' ' + unit if unit else ''}"

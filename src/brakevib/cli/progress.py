@@ -13,12 +13,12 @@ def progress_bar(label: str, enabled: bool = True) -> Iterator[Callable[[float],
     if not (enabled and sys.stderr.isatty()):
         yield None
         return
-    from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
+    from .console import console
     with Progress(
         TextColumn(label), BarColumn(), TextColumn("{task.percentage:>3.0f}%"), TimeElapsedColumn(),
-        TimeRemainingColumn(), console=Console(stderr=True), transient=True,
+        TimeRemainingColumn(), console=console(stderr=True), transient=True,
     ) as bar:  # fmt: skip
         task = bar.add_task(label, total=1.0)
         yield lambda fraction: bar.update(task, completed=fraction)
@@ -31,12 +31,12 @@ def progress_bars(label: str, enabled: bool = True) -> Iterator[Callable[[str, f
     if not (enabled and sys.stderr.isatty()):
         yield None
         return
-    from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
+    from .console import console
     with Progress(
         TextColumn("{task.description}"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"), TimeElapsedColumn(),
-        TimeRemainingColumn(), console=Console(stderr=True), transient=True,
+        TimeRemainingColumn(), console=console(stderr=True), transient=True,
     ) as bar:  # fmt: skip
         tasks: dict[str, object] = {}
 

@@ -269,12 +269,12 @@ def _add_event_results(ds, result: dict) -> None:
 
 
 def _print_summary(system, result: dict, output: Path | None, plot: Path | None, spectrogram: Path | None) -> None:
-    from rich.console import Console
     from rich.table import Table
 
     from ..analysis.signal import unit_key
+    from .console import console
 
-    console = Console()
+    console = console()
     freq, time = system.frequency_unit, system.time_unit
     table = Table(title=f"{system.name} run", show_lines=False)
     units = {c: system.state_unit(c) for c in result["final_state"]}

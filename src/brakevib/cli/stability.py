@@ -169,8 +169,10 @@ def _modes(problem, given, output, as_json) -> None:
     if as_json:
         sys.stdout.write(json.dumps(jsonable(result)) + "\n")
         return
-    from rich.console import Console
     from rich.table import Table
+    from rich.text import Text
+
+    from .console import console, red
 
     rate, freq = system.rate_unit, system.frequency_unit
     table = Table(title=f"modes of steady sliding, {_headline(problem, given)}")
@@ -180,14 +182,14 @@ def _modes(problem, given, output, as_json) -> None:
     for mode in analysis.modes:
         shares = ", ".join(f"{c} {s:.2f}" for c, s in mode.dominant(3) if s >= 0.01)
         table.add_row(f"{mode.frequency_hz:.2f}", f"{mode.growth_rate:.4g}", f"{mode.damping_ratio:.4g}",
-                      "[red]unstable[/red]" if mode.unstable else "stable", shares)  # fmt: skip
-    console = Console()
+                      red("unstable") if mode.unstable else "stable", shares)  # fmt: skip
+    console = console()
     console.print(table)
-    verdict = "stable" if analysis.stable else f"[red]unstable[/red] ({len(analysis.unstable_modes)} mode(s))"
+    verdict = "stable" if analysis.stable else red(f"unstable ({len(analysis.unstable_modes)} mode(s))")
     longs = dict(zip(system.state_names, system.state_long_names))
     console.print("coordinates: " + ", ".join(f"{c} {longs.get(c, c)}" for c in analysis.coordinates if longs.get(c, c) != c))
-    console.print(f"steady sliding is {verdict}; largest real part {analysis.max_real:.4g}{_in(rate)} at "
-                  f"{analysis.least_stable.frequency_hz:.2f}{_in(freq)}")  # fmt: skip
+    console.print(Text.assemble("steady sliding is ", verdict, f"; largest real part {analysis.max_real:.4g}{_in(rate)} "
+                                f"at {analysis.least_stable.frequency_hz:.2f}{_in(freq)}"))  # fmt: skip
     if output is not None:
         console.print(f"modes written to {output}")
 
@@ -209,9 +211,9 @@ def _critical(problem, name, range_, nature, offset, max_duration, as_json) -> N
     if as_json:
         sys.stdout.write(json.dumps(jsonable(result)) + "\n")
         return
-    from rich.console import Console
+    from .console import console
 
-    console = Console()
+    console = console()
     unit, freq = _in(onset.unit), _in(problem.system.frequency_unit)
     if onset.critical_value is None:
         state = "stable" if onset.stable_throughout else "unstable"
@@ -259,9 +261,9 @@ def _locus(problem, given, vary, output, plot, as_json) -> None:
                   "plot": None if plot is None else str(plot)}  # fmt: skip
         sys.stdout.write(json.dumps(jsonable(result)) + "\n")
         return
-    from rich.console import Console
+    from .console import console
 
-    console = Console()
+    console = console()
     suffix, freq = _in(unit), _in(problem.system.frequency_unit)
     console.print(f"root locus of {ds.sizes['mode']} modes along {name} = {values[0]:g}:{values[-1]:g}{suffix} "
                   f"({values.size} values), {_headline(problem, given, without=(name,))}")  # fmt: skip
@@ -307,9 +309,9 @@ def _map(problem, given, vary, output, plot, as_json) -> None:
     if as_json:
         sys.stdout.write(json.dumps(jsonable(result)) + "\n")
         return
-    from rich.console import Console
     from rich.table import Table
 
+    from .console import console
     unit1 = f" [{problem.unit(name1)}]" if problem.unit(name1) else ""
     unit2 = f" [{problem.unit(name2)}]" if problem.unit(name2) else ""
     freq = problem.system.frequency_unit
@@ -321,7 +323,7 @@ def _map(problem, given, vary, output, plot, as_json) -> None:
         keep = np.isfinite(row)
         table.add_row(f"{b:g}", ", ".join(f"{x:.6g}" for x in row[keep]) or "none in range",
                       ", ".join(f"{v:.2f}" for v in f[keep]) or "-")  # fmt: skip
-    console = Console()
+    console = console()
     console.print(table)
     console.print(f"unstable on {100 * result['unstable_fraction']:.1f} % of the grid; largest real part "
                   f"{result['max_real']:.4g}{_in(problem.system.rate_unit)}")  # fmt: skip

@@ -317,9 +317,9 @@ def _point(run: Run, critical, range_, sensitivity, surrogate, engine: Engine, p
     if as_json:
         sys.stdout.write(json.dumps(jsonable(result)) + "\n")
         return
-    from rich.console import Console
+    from .console import console
 
-    console = Console()
+    console = console()
     rate, freq = _in(system.rate_unit), _in(system.frequency_unit)
     console.print(f"{run.headline()}; uncertain: {'; '.join(run.joint.describe())}")
     kind = "Sobol" if run.method == "sobol" else "random"
@@ -593,16 +593,19 @@ def _map(run: Run, maps, sensitivity, engine: Engine, plot, as_json) -> None:
     if as_json:
         sys.stdout.write(json.dumps(jsonable(result)) + "\n")
         return
-    from rich.console import Console
     from rich.table import Table
 
-    console = Console()
+    from .console import console
+    console = console()
     table = Table(title=f"probability of instability over {name1} x {name2}, {run.samples} samples a point "
                         f"({'; '.join(run.joint.describe())})")  # fmt: skip
+    unit1 = f" [{problem.unit(name1)}]" if problem.unit(name1) else ""
+    table.caption = (f"entries: the least {name1}{unit1} where the probability p of instability reaches the level; "
+                     f"nominal: where the nominal parameters' largest real part crosses 0")  # fmt: skip
     table.add_column(f"{name2}{' [' + problem.unit(name2) + ']' if problem.unit(name2) else ''}", justify="right")
     for level in ("5 %", "50 %", "95 %"):
-        table.add_column(f"{name1} where p >= {level}", justify="right")
-    table.add_column(f"nominal critical {name1}", justify="right")
+        table.add_column(f"p >= {level}", justify="right")
+    table.add_column("nominal", justify="right")
     for b, row, crossings in zip(values2, probability, ds["nominal_boundary"].values):
         shown = ", ".join(f"{x:.6g}" for x in crossings[np.isfinite(crossings)]) or "-"
         table.add_row(f"{b:g}", *_thresholds(values1, row), shown)
