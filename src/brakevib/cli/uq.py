@@ -262,23 +262,8 @@ def _parse_map(system, text: str):
     return quantity, values
 
 
-def _stats(values) -> dict | None:
-    """Mean, standard deviation, extremes and the 5, 50, 95 % quantiles of the finite
-    ``values`` (None when there are none)."""
-    import numpy as np
-
-    values = np.asarray(values, dtype=float)
-    values = values[np.isfinite(values)]
-    if not values.size:
-        return None
-    q05, q50, q95 = np.quantile(values, [0.05, 0.5, 0.95])
-    return {"count": int(values.size), "mean": float(values.mean()), "std": float(values.std(ddof=1)) if values.size > 1
-            else 0.0, "min": float(values.min()), "q05": float(q05), "median": float(q50), "q95": float(q95),
-            "max": float(values.max())}  # fmt: skip
-
-
 def _point(run: Run, critical, range_, sensitivity, surrogate, engine: Engine, plot, as_json) -> None:
-    from ..uq.cea import probability_unstable
+    from ..uq.cea import probability_unstable, summary
     from ..uq.chunked import point_spec
 
     problem, system = run.problem, run.system
@@ -299,9 +284,9 @@ def _point(run: Run, critical, range_, sensitivity, surrogate, engine: Engine, p
         **point.to_dict(),
         **run.header(),
         "nominal": nominal,
-        "max_real": _stats(point.growth_rate),
-        "unstable_modes": {"count": int(mode_frequency.size), "frequency": _stats(mode_frequency),
-                           "growth_rate": _stats(mode_growth)},
+        "max_real": summary(point.growth_rate),
+        "unstable_modes": {"count": int(mode_frequency.size), "frequency": summary(mode_frequency),
+                           "growth_rate": summary(mode_growth)},
     }  # fmt: skip
     ds = _samples_dataset(run, point, nominal)
     if critical is not None:
@@ -389,7 +374,7 @@ def _critical(run: Run, name: str, range_, point, ds) -> dict:
     import numpy as np
 
     from ..stability import critical_value
-    from ..uq.cea import critical_values, sample_vectors
+    from ..uq.cea import critical_values, sample_vectors, summary
     from .stability import _parse_bounds, default_range
 
     problem, system = run.problem, run.system
@@ -404,7 +389,7 @@ def _critical(run: Run, name: str, range_, point, ds) -> dict:
                              "nominal": float("nan") if nominal is None else nominal})  # fmt: skip
     ds["critical_frequency"] = ("sample", found.frequency, {"units": system.frequency_unit,
                                                             "long_name": "frequency of the mode at the critical value"})
-    return {**found.to_dict(), "nominal": nominal, "distribution": _stats(found.value),
+    return {**found.to_dict(), "nominal": nominal, "distribution": summary(found.value),
             "unstable_throughout": int((~found.stable_throughout & ~np.isfinite(found.value)).sum())}  # fmt: skip
 
 

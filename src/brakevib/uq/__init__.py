@@ -19,13 +19,13 @@ from .._lazy import lazy_exports
 __getattr__, __dir__ = lazy_exports(globals(), {
     ".cea": ("CriticalValues", "UQPoint", "critical_values", "eigenvalues", "least_stable_batch", "least_stable_of",
              "linearised", "probability_map", "probability_unstable", "sample_vectors", "spectra", "steady_jacobians",
-             "steady_states", "unstable_of", "wilson_interval"),
+             "steady_states", "summary", "unstable_of", "wilson_interval"),
     ".distributions": ("Distribution", "Joint", "joint_from", "parse_distribution"),
 })  # fmt: skip
 
 __all__ = [
     "CriticalValues", "Distribution", "Joint", "UQPoint", "critical_values", "eigenvalues", "joint_from",
     "least_stable_batch", "least_stable_of", "linearised", "parse_distribution", "probability_map",
-    "probability_unstable", "sample_vectors", "spectra", "steady_jacobians", "steady_states", "unstable_of",
-    "wilson_interval",
+    "probability_unstable", "sample_vectors", "spectra", "steady_jacobians", "steady_states", "summary",
+    "unstable_of", "wilson_interval",
 ]  # fmt: skip

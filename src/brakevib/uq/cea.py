@@ -305,6 +305,20 @@ def least_stable_batch(system, P: np.ndarray, *, steady: str = DEFAULT_STEADY,
 # -- probability of instability ---------------------------------------------------------
 
 
+def summary(values) -> dict | None:
+    """Mean, standard deviation, extremes and the 5, 50, 95 % quantiles of the finite
+    ``values`` (a sample's largest real parts, its critical values), as a dict for JSON;
+    None when there are none."""
+    values = np.asarray(values, dtype=float)
+    values = values[np.isfinite(values)]
+    if not values.size:
+        return None
+    q05, q50, q95 = np.quantile(values, [0.05, 0.5, 0.95])
+    return {"count": int(values.size), "mean": float(values.mean()), "std": float(values.std(ddof=1)) if values.size > 1
+            else 0.0, "min": float(values.min()), "q05": float(q05), "median": float(q50), "q95": float(q95),
+            "max": float(values.max())}  # fmt: skip
+
+
 @dataclass(frozen=True)
 class UQPoint:
     """The probability of instability at one operating point, and every sample's least
