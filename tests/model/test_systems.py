@@ -94,3 +94,22 @@ def test_user_system_runs_through_the_compiled_lyapunov_kernel():
     assert res.exponents.sum() == pytest.approx(-0.1, abs=1e-8)
     assert res.divergence == pytest.approx(-0.1, abs=1e-12)
     assert res.exponents[0] == pytest.approx(-0.05, abs=0.01)
+
+
+@pytest.mark.parametrize("spec, refused", [("brake", ("friction_law", "eps", "formulation", "deceleration")),
+                                           ("belt", ("friction_law", "eps")),
+                                           ("examples/hoffmann-2dof.toml", ("friction_law", "eps"))])  # fmt: skip
+def test_what_an_option_sets_is_no_quantity(spec, refused):
+    """The packed parameters a builder's options set (the friction law's code, eps, the
+    brake's formulation and deceleration) are not offered as quantities, and naming one
+    says which options set it; every name the system lists builds a vector."""
+    system = get_system(str(Path(__file__).resolve().parents[2] / spec) if spec.endswith(".toml") else spec)
+    names = system.quantity_names()
+    assert "delta" in names and not set(refused) & set(names)
+    for name in refused:
+        with pytest.raises(ParameterError, match=rf"^{name} of system '{system.name}' is set by its options \(--"):
+            system.quantity(name)
+    base = system.vector()
+    for name in names:
+        q = system.quantity(name)
+        assert np.all(np.isfinite(system.vector({name: system.read(q, base)})))

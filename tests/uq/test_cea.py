@@ -155,9 +155,29 @@ def test_a_sample_outside_the_physical_range_is_named(brake):
     joint = joint_from(brake, ["mu_s=normal(0.5, 0.05)"])
     with pytest.raises(ParameterError, match=r"sample 1: mu_s = -0.1: must be >= 0 \(truncate its law"):
         sample_vectors(brake, POINT, {}, joint.names, [[0.5], [-0.1]])
-    option = joint_from(brake, ["friction_law=uniform(0, 1)"])
-    with pytest.raises(ParameterError, match="friction_law is set by the friction and formulation options"):
-        sample_vectors(brake, POINT, {}, option.names, [[0.5]])
+    with pytest.raises(ParameterError, match=r"friction_law=uniform\(0, 1\)'?: friction_law of system 'brake' is set "
+                                             r"by its options \(--friction-law, --friction-model\), not as a value"):
+        joint_from(brake, ["friction_law=uniform(0, 1)"])
+
+
+def test_the_decaying_laws_rate_scatters_about_its_critical_value(brake):
+    """delta ~ uniform(0.04, 0.06) s/m at 10 kN, 30 km/h under the decaying law: sliding is
+    unstable above the critical rate that stability.critical_value finds by bisecting
+    single-point analyses, so P = (0.06 - delta_c) / 0.02 (Sobol points: within 1/n), and
+    each sample's vector is the one the builder makes from the law with that rate."""
+    from brakevib.model.friction import FrictionLaw
+
+    at, law = {"pressure": 10000.0, "speed": 30 / 3.6}, FrictionLaw.named("decaying")
+    onset = critical_value(StabilityProblem(brake, at, friction=law), "delta", 0.001, 0.2)
+    assert 0.04 < onset.critical_value < 0.06 and onset.unstable_side == "above"
+    n = 512
+    point = probability_unstable(brake, at, {"friction": law}, joint_from(brake, ["delta=uniform(0.04, 0.06)"]), n,
+                                 "sobol", seed=2)  # fmt: skip
+    assert abs(point.probability - (0.06 - onset.critical_value) / 0.02) <= 1 / n + 1e-12
+    assert np.array_equal(point.unstable, point.X[:, 0] > onset.critical_value)
+    P = sample_vectors(brake, at, {"friction": law}, ["delta"], point.X[:3])
+    for row, x in zip(P, point.X[:3, 0]):
+        assert np.array_equal(row, brake.vector(at, friction=FrictionLaw.named("decaying", delta=float(x))))
 
 
 def test_a_point_as_a_dataset(brake, scatter, at_point):

@@ -216,6 +216,7 @@ BELT = System(
                     sample_rate=100.0, window=60.0, amplitude=0.1, basins=(0.05, 45.0, 10.0, 240.0)),  # fmt: skip
     quantities=(Quantity("belt_speed", "m/s", "belt speed", bounds=(0.0, math.inf)),),
     build=belt_build,
+    set_by_options={"friction_law": "--friction-law, --friction-model", "eps": "--eps"},
     recorded=belt_recorded,
     steady=belt_equilibrium,
     far_states=belt_far_states,

@@ -340,6 +340,10 @@ class System:
     for a name it does not know; its ``hint`` says what it knows, its ``read(q, p)``
     reads one of them from a packed vector and ``write(p, {name: value})`` writes some
     (:meth:`read`, :meth:`write`)."""
+    set_by_options: Mapping[str, str] = field(default_factory=dict, compare=False)
+    """Packed parameters the builder's options set, not values (6): name -> the options
+    that set it (``{"eps": "--friction-law, --eps"}``). :meth:`quantity` refuses them
+    naming those options, :meth:`quantity_names` leaves them out."""
 
     def __post_init__(self):
         if self.contacts is not None:  # the contacts describe this system
@@ -415,6 +419,9 @@ class System:
         for q in self.quantities:
             if name == q.name or name in q.aliases:
                 return q
+        if name in self.set_by_options:
+            raise ParameterError(f"{name} of system {self.name!r} is set by its options ({self.set_by_options[name]}), "
+                                 "not as a value")  # fmt: skip
         if name in self.parameter_names:
             i = self.parameter_names.index(name)
             long = self.parameter_long_names[i] if i < len(self.parameter_long_names) else ""
@@ -450,9 +457,9 @@ class System:
 
     def quantity_names(self) -> tuple[str, ...]:
         """Every name :meth:`quantity` knows: declared quantities first, then the packed
-        parameters they do not cover."""
+        parameters they do not cover (but those :attr:`set_by_options`)."""
         declared = tuple(q.name for q in self.quantities)
-        return declared + tuple(n for n in self.parameter_names if n not in declared)
+        return declared + tuple(n for n in self.parameter_names if n not in declared and n not in self.set_by_options)
 
     def vector(self, values: Mapping[str, float] | None = None, **options) -> np.ndarray:
         """The parameter vector for ``values`` (SI, by quantity name) and the ``options``

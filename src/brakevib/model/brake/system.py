@@ -65,6 +65,7 @@ QUANTITIES = (
       for name, (symbols, long_name) in PARAMETER_GROUPS.items()),
     *(Quantity(symbol, unit_of(symbol), _description(symbol), bounds=_bounds(symbol))
       for symbol in PHYSICAL_NAMES if symbol not in ("pressure", "speed")),
+    Quantity("delta", "s/m", "decay rate of the decaying friction law", bounds=(0.0, math.inf)),
 )  # fmt: skip
 """What a user sets (``--set``, ``--pressure``, ``--speed``) and varies (``--vary``)."""
 
@@ -75,15 +76,19 @@ def build(values: Mapping[str, float], *, friction: FrictionLaw | str | None = N
     by quantity name: symbols, aliases, ``pressure``, ``speed``) validated by
     :class:`BrakeParameters`, the friction law, the formulation (:func:`~.scalar.pack`)."""
     params = BrakeParameters.preset(preset) if preset else BrakeParameters()
+    law = FrictionLaw.named(friction) if isinstance(friction, str) else (friction or FrictionLaw())
     changes: dict[str, float] = {}
     for name, value in values.items():
         for symbol in BRAKE.quantity(name).fields:
-            if symbol not in PHYSICAL_NAMES:
+            if symbol == "delta":  # the law's rate: a value wins over the law's --delta
+                FrictionLaw.of(delta=float(value))  # a ParameterError for a bad one
+                law = FrictionLaw(**{**law.model_dump(exclude_unset=True), "delta": float(value)})
+            elif symbol not in PHYSICAL_NAMES:
                 raise ParameterError(f"{name} is set by the friction and formulation options, not as a value")
-            changes[symbol] = float(value)
+            else:
+                changes[symbol] = float(value)
     if changes:
         params = params.with_(**changes)
-    law = FrictionLaw.named(friction) if isinstance(friction, str) else (friction or FrictionLaw())
     return pack(params, law, formulation or "consistent", deceleration, speed_profile)
 
 
@@ -192,6 +197,8 @@ BRAKE = System(
                     summarised=COORDINATES, atol=1e-13),  # fmt: skip
     quantities=QUANTITIES,
     build=build,
+    set_by_options={"friction_law": "--friction-law, --friction-model", "eps": "--eps",
+                    "formulation": "--formulation", "deceleration": "--deceleration"},
     steady=steady,
     far_states=far_states,
     state_scale=state_scale,

@@ -334,6 +334,7 @@ def model_system(model: MatrixModel, origin: str = "") -> System:
         parameter_long_names=tuple(long.get(n, n) for n in m.names),
         quantities=quantities,
         build=m.build,
+        set_by_options={"friction_law": "--friction-law, --friction-model", "eps": "--eps"},
         steady=m.steady,
         far_states=m.far_states,
         state_scale=m.state_scale,
