@@ -171,3 +171,17 @@ def test_the_brakes_mode_disc_radius_is_not_taken_for_an_isotropic_disturbance(i
     r = in_process("basins", "--pressure", "10000", "--speed", "30", "--around", "steady", cwd=tmp_path)
     assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
     assert "--around steady needs --radius on brake" in r.stderr and "sized for --plane mode" in r.stderr
+
+
+def test_a_cycle_that_cannot_be_shot_leaves_its_members_undetermined(in_process):
+    """The decaying law under the tanh treatment (eps 0.1 m/s, delta 0.5 s/m, 10 kN, 30 km/h):
+    one of four members seems to be on a smooth cycle, whose shot fails in the integrator
+    (step below the spacing of numbers). The member is not confirmed on a cycle and the
+    run goes on: fractions that add up to 1, not an error."""
+    run = in_process("basins", "--pressure", "10000", "--speed", "30", "--samples", "4", "--friction-law", "decaying",
+                     "--friction-model", "tanh", "--eps", "0.1", "--delta", "0.5", "--duration", "0.4", "--transient",
+                     "0.2", "--max-duration", "0.4", "--workers", "0", "--json")  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    attractors = json.loads(run.stdout)["basins"][0]["attractors"]
+    assert sum(a["count"] for a in attractors) == 4
+    assert {a["kind"] for a in attractors} == {"steady", "undetermined"}

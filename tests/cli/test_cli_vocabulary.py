@@ -14,9 +14,11 @@ from brakevib.cli.main import main
 from brakevib.model.friction import FrictionLaw
 from brakevib.model.parameters import BrakeParameters
 
-COMMANDS = ("simulate", "bifurcation", "lyapunov", "ensemble", "stability", "periodic-orbit", "continuation")
+COMMANDS = ("simulate", "bifurcation", "lyapunov", "ensemble", "stability", "periodic-orbit", "continuation",
+            "basins", "uq")
 REQUIRED = {"ensemble": ["--vary", "pressure=4000"], "bifurcation": ["--vary", "pressure=4000"],
-            "continuation": ["--from-hopf", "--vary", "pressure"]}  # fmt: skip
+            "continuation": ["--from-hopf", "--vary", "pressure"],
+            "uq": ["--distribution", "mu_s=normal(0.57, 0.02)"]}  # fmt: skip
 """What a command needs besides the option under test to get as far as parsing it."""
 BENCHMARK_PERIOD = 12.0010312948
 """The belt's stick-slip cycle (m = k = N = mu_s = 1, c = 0, decaying law delta = 3 s/m,
@@ -119,6 +121,36 @@ def _continuation(capsys, law, tmp_path):
     return out["hopf"]["critical_value"], expected
 
 
+def _basins(capsys, law, tmp_path):
+    """Four disturbances of steady sliding at 10 kN, 30 km/h for 0.4 s: the members' kinds
+    and amplitudes as the library's basin run gives them for that law."""
+    from brakevib.basins import basin_settings, basins, default_sampler, summary
+    from brakevib.model import BRAKE
+
+    short = {"duration": 0.4, "transient": 0.2, "max_duration": 0.4}
+    out = run_json(capsys, "basins", "--pressure", "10000", "--speed", "30", "--samples", "4", "--duration", "0.4",
+                   "--transient", "0.2", "--max-duration", "0.4", "--workers", "0", *friction_args(law))  # fmt: skip
+    values = {"pressure": 10000.0, "speed": 30 / 3.6}
+    ds = basins(BRAKE, None, values, {"friction": law}, default_sampler(BRAKE, BRAKE.vector(values)), 4,
+                basin_settings(BRAKE, **short))  # fmt: skip
+    assert out["basins"] == summary(ds)["basins"]
+    return sum(a["amplitude"] * a["fraction"] for a in out["basins"][0]["attractors"]), \
+        sum(a["amplitude"] * a["fraction"] for a in summary(ds)["basins"][0]["attractors"])  # fmt: skip
+
+
+def _uq(capsys, law, tmp_path):
+    """The mean largest real part of 64 Sobol samples of mu_s at 14 kN, 40 km/h."""
+    from brakevib.model import BRAKE
+    from brakevib.uq import joint_from, probability_unstable
+
+    out = run_json(capsys, "uq", "--distribution", "mu_s=normal(0.57, 0.02)", "--pressure", "14000", "--speed", "40",
+                   "--samples", "64", *friction_args(law))  # fmt: skip
+    point = probability_unstable(BRAKE, {"pressure": 14000.0, "speed": 40 / 3.6}, {"friction": law},
+                                 joint_from(BRAKE, ["mu_s=normal(0.57, 0.02)"]), 64, "sobol", seed=0)  # fmt: skip
+    assert out["probability_unstable"] == point.probability
+    return out["max_real"]["mean"], float(np.mean(point.growth_rate))
+
+
 # the same two laws in every command: the paper's (the default) and another law and treatment
 BRAKE_LAWS = (FrictionLaw.of("decaying", "tanh", eps=0.1, delta=0.5), FrictionLaw.of("cubic", "sgn"))
 TABLE = [
@@ -130,6 +162,8 @@ TABLE = [
     # the belt's stick-slip cycle needs the event treatment; continuation follows smooth cycles
     ("periodic-orbit", _periodic_orbit, (FrictionLaw.of("decaying", "event"), FrictionLaw.of("cubic", "event")), 0.0),
     ("continuation", _continuation, (FrictionLaw.of("decaying", "sgn"), FrictionLaw.of("cubic", "sgn")), 1e-9),
+    ("basins", _basins, BRAKE_LAWS, 0.0),
+    ("uq", _uq, BRAKE_LAWS, 0.0),
 ]
 """Per command: what the command gives for a law (from --friction-law/--friction-model/
 --eps/--delta) and what the library (or a closed form) gives for that law, the two laws,

@@ -81,7 +81,7 @@ import numpy as np
 from ..dynamics.regimes import RegimeRule
 from ..ensemble.executor import EnsembleSpec
 from ..ensemble.run import EnsembleResult, Reducer
-from ..errors import ParameterError
+from ..errors import DivergenceError, ParameterError
 from ..model.system import System
 from . import attractors as A
 from .sampling import Sampler, sample_states
@@ -402,8 +402,9 @@ def _stable_cycle(system: System, p: np.ndarray, z: np.ndarray, period: float) -
     """Whether the smooth cycle a member seems to be on is stable by its Floquet
     multipliers: the cycle shot from the member's final state and period
     (:func:`~brakevib.periodic.shooting.shoot` on :func:`~.cycles.cycle_flow`, contacts held
-    sliding). Where Newton does not converge from there the member is on no cycle it can
-    confirm (False: undetermined, continued). A start that lingers on the unstable cycle next to the Hopf point repeats to the
+    sliding). Where Newton does not converge from there, or the shot's integration fails
+    (a stiff smooth law: the tanh treatment with a small eps), the member is on no cycle it
+    can confirm (False: undetermined, continued). A start that lingers on the unstable cycle next to the Hopf point repeats to the
     regime rule's tolerance over a whole pass, and its tangent exponent over one record is
     too small to tell (0.015 to 0.04 1/s measured on the brake 35 N below the Hopf point,
     where the cycle's exponent is about 0.12 1/s)."""
@@ -412,7 +413,7 @@ def _stable_cycle(system: System, p: np.ndarray, z: np.ndarray, period: float) -
 
     try:
         return bool(shoot(cycle_flow(system), np.ascontiguousarray(p), np.array(z), float(period)).stable)
-    except (ConvergenceError, ParameterError, np.linalg.LinAlgError):
+    except (ConvergenceError, DivergenceError, ParameterError, np.linalg.LinAlgError):
         return False
 
 
