@@ -293,3 +293,10 @@ def test_vary_parser_reads_units_into_the_sweep_unit():
 def test_what_a_command_cannot_do_is_one_line_naming_the_option(capsys, argv, message):
     status, out, err = run(capsys, *argv)
     assert status == 2 and out == "" and err.count("\n") == 1 and message in err
+
+
+@pytest.mark.parametrize("command", ["lyapunov", "bifurcation", "basins", "uq"])
+def test_a_negative_seed_is_one_line_naming_it(capsys, command):
+    status, out, err = run(capsys, command, *REQUIRED.get(command, []), "--seed", "-1")
+    assert status == 2 and out == ""
+    assert err == "brakevib: error: Invalid value for '--seed': -1 is not in the range x>=0.\n"

@@ -138,6 +138,9 @@ def test_samples_are_reproducible_by_seed(mixed):
         assert mixed.sample(1000, method="sobol").shape == (1000, 4)
     with pytest.raises(ParameterError, match="sampling method 'lhs'"):
         mixed.sample(16, method="lhs")
+    for seed in (-1, 1.5):
+        with pytest.raises(ParameterError, match=rf"seed = {seed}: must be a non-negative integer"):
+            mixed.sample(16, seed=seed)
     with pytest.raises(ParameterError, match="no uncertain parameters"):
         Joint(())
 

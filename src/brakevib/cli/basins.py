@@ -35,7 +35,8 @@ from .progress import progress_bars
 @click.option("--grid", type=int, default=0, show_default=True,
               help="an N x N image of initial states over the two --box states instead of random samples")
 @click.option("--samples", type=int, default=256, show_default=True, help="initial states per value (random samplers)")
-@click.option("--seed", type=int, default=0, show_default=True, help="seed of the random initial states")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="seed of the random initial states")
 @click.option("--dt", default=None, help="RK4 step, the system's time unit [default: per system, brake 2e-5 s]")
 @click.option("--duration", "-t", default=None,
               help="time each initial state runs in a pass, transient included [default: per system, brake 1.5 s]")

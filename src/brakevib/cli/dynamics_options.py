@@ -39,7 +39,8 @@ def dynamics_options(command):
                      help="rest (the zero state), steady (the steady state) or a comma list of states "
                           "[default: per system: the brake at rest]"),
         click.option("--perturb", multiple=True, metavar="STATE=VALUE", help="add to the initial state: dx2=1e-3"),
-        click.option("--seed", default=0, show_default=True, type=int, help="seed of the initial tangent vectors"),
+        click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0),
+                     help="seed of the initial tangent vectors"),
         click.option("--d0", default=1e-9, show_default=True, type=float,
                      help="two-trajectory distance (the system's scaled norm: m for the brake)"),
         click.option("--workers", default=None, type=int,

@@ -42,7 +42,8 @@ LYAPUNOV_EVERY = 10
               help="samples of the uncertain parameters (a power of two suits --method sobol)")
 @click.option("--method", default="sobol", show_default=True, type=click.Choice(["sobol", "random"]),
               help="sobol: scrambled Sobol quasi-Monte Carlo points; random: plain Monte Carlo")
-@click.option("--seed", default=0, show_default=True, type=int, help="seed of the sample (and of the bootstrap)")
+@click.option("--seed", default=0, show_default=True, type=click.IntRange(min=0),
+              help="seed of the sample (and of the bootstrap)")
 @click.option("--level", default=0.95, show_default=True, type=float, help="level of the confidence intervals")
 @click.option("--map", "maps", multiple=True, metavar="NAME=START:STOP:COUNT",
               help="twice: the probability over a map of two parameters, in their units, e.g. "

@@ -145,6 +145,8 @@ class Joint:
         n, d = int(n), self.dimension
         if n < 1:
             raise ParameterError(f"samples = {n}: must be at least 1")
+        if seed is not None and not (isinstance(seed, (int, np.integer)) and seed >= 0):
+            raise ParameterError(f"seed = {seed!r}: must be a non-negative integer (or None)")
         if method == "random":
             rng = np.random.default_rng(seed)
             return (rng.integers(0, 2**53, size=(n, d)) + 0.5) / 2.0**53  # strictly inside (0, 1)
