@@ -95,3 +95,15 @@ def test_a_plugin_without_the_brakes_options_refuses_them_in_one_line(plugin, ca
         out, err = capsys.readouterr()
         assert status == 2 and out == "", err
         assert err.count("\n") == 1 and err.startswith("brakevib: error: ") and message in err, err
+
+
+@pytest.mark.parametrize("times, message", [
+    (["--dt", "0"], "--dt 0: must be a positive step"),
+    (["--dt", "nan"], "--dt nan s: must be a finite time, not negative"),
+    (["-t", "inf"], "--duration inf s: must be a finite time, not negative"),
+    (["--transient", "-1"], "--transient -1.0 s: must be a finite time, not negative"),
+    (["-t", "0.01", "--transient", "0.01"], "duration 0.01 s must exceed the transient 0.01 s by a step or more"),
+])  # fmt: skip
+def test_bad_times_are_one_line_naming_the_option(times, message, in_process):
+    run = in_process("ensemble", "--vary", "pressure=4000,5000", "-t", "0.01", *times)
+    assert run.returncode == 2 and run.stderr == f"brakevib: error: {message}\n", run.stderr

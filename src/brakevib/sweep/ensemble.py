@@ -115,10 +115,15 @@ def ensemble_sweep(
             raise ParameterError(f"--record poincare samples {coordinate} where its velocity d{coordinate} falls "
                                  f"through zero; {system.name} has no state d{coordinate}")  # fmt: skip
         plane = tuple(1.0 if n == "d" + coordinate else 0.0 for n in states)
+    unit = f" {system.time_unit}" if system.time_unit else ""
+    for flag, value in (("--dt", dt), ("--duration", duration), ("--transient", transient)):
+        if not (math.isfinite(value) and value >= 0):
+            raise ParameterError(f"{flag} {value!r}{unit}: must be a finite time, not negative")
+    if not dt > 0:
+        raise ParameterError("--dt 0: must be a positive step")
     n_steps = int(round(duration / dt))
     n_transient = int(round(transient / dt))
     if n_steps < 2 or n_transient >= n_steps:
-        unit = f" {system.time_unit}" if system.time_unit else ""
         raise ParameterError(f"duration {duration:g}{unit} must exceed the transient {transient:g}{unit} by a step "
                              "or more")  # fmt: skip
     grids = [v for _, v in varies]

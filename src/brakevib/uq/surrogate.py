@@ -267,7 +267,8 @@ def ensemble_model(system, joint, values: Mapping[str, float] | None = None,
                              f"{', '.join(system.state_names)}")  # fmt: skip
     dt, duration, transient = (float(step if dt is None else dt), float(length if duration is None else duration),
                                float(settle if transient is None else transient))  # fmt: skip
-    if not (dt > 0 and duration > transient + dt and transient >= 0):
+    finite = all(map(math.isfinite, (dt, duration, transient)))
+    if not (finite and dt > 0 and duration > transient + dt and transient >= 0):
         raise ParameterError(f"duration {duration:g} must exceed the transient {transient:g} by a step ({dt:g}) "
                              "or more")  # fmt: skip
     return EnsembleModel(system, names, values, options, duration, dt, transient, coordinate, initial,
