@@ -47,6 +47,11 @@ def _json(in_process, *args, cwd=None):
     (BRAKE_POINT[:2] + ("--surrogate", "amplitude", "--friction-model", "event"), "fixed-step RK4"),
     (BRAKE_POINT[:2] + ("--surrogate", "amplitude", "--map", "pressure=1000:30000:4", "--map", "speed=0:100:3"),
      "--surrogate and --map"),
+    (BRAKE_POINT[:2] + ("--set", "mu_s=0.6"), "mu_s is given a value (--set, --pressure, --speed or the config's "
+                                               "[parameters]) and a distribution: give one"),
+    (("--distribution", "pad_stiffness=uniform(35MN/m, 43MN/m)", "--set", "k1=4e7"),
+     "k1 is given a value (--set, --pressure, --speed or the config's [parameters]) and pad_stiffness a distribution"),
+    (("--distribution", "pressure=uniform(10000, 15000)", "--pressure", "14000"), "pressure is given a value"),
 ])  # fmt: skip
 def test_bad_input_is_one_line_naming_the_culprit(in_process, tmp_path, args, culprit):
     r = in_process("uq", *args, cwd=tmp_path)

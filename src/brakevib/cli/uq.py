@@ -210,6 +210,16 @@ class Run:
         from ..stability import StabilityProblem
 
         self.given, self.joint, self.system = given, joint, given.system
+        def sets(name: str) -> set[str]:  # what a quantity sets: its packed fields, or itself (an entry)
+            q = given.system.quantity(name)
+            return {q.name} if q.tail else set(q.fields)
+
+        for name in given.given:  # a value given at the command line or in the config, and a law
+            both = [law for law in joint.names if sets(law) & sets(name)]
+            if both:
+                law = "a distribution" if given.system.quantity(name).name == both[0] else f"{both[0]} a distribution"
+                raise ParameterError(f"{name} is given a value (--set, --pressure, --speed or the config's "
+                                     f"[parameters]) and {law}: give one")  # fmt: skip
         self.samples, self.method, self.seed, self.level = samples, method, seed, level
         self.problem = StabilityProblem(given.system, given.values, **given.options)
 
