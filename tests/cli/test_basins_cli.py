@@ -173,15 +173,24 @@ def test_the_brakes_mode_disc_radius_is_not_taken_for_an_isotropic_disturbance(i
     assert "--around steady needs --radius on brake" in r.stderr and "sized for --plane mode" in r.stderr
 
 
-def test_a_cycle_that_cannot_be_shot_leaves_its_members_undetermined(in_process):
+def test_under_tanh_a_member_on_the_stable_cycle_is_that_cycle(in_process):
     """The decaying law under the tanh treatment (eps 0.1 m/s, delta 0.5 s/m, 10 kN, 30 km/h):
-    one of four members seems to be on a smooth cycle, whose shot fails in the integrator
-    (step below the spacing of numbers). The member is not confirmed on a cycle and the
-    run goes on: fractions that add up to 1, not an error."""
-    run = in_process("basins", "--pressure", "10000", "--speed", "30", "--samples", "4", "--friction-law", "decaying",
-                     "--friction-model", "tanh", "--eps", "0.1", "--delta", "0.5", "--duration", "0.4", "--transient",
-                     "0.2", "--max-duration", "0.4", "--workers", "0", "--json")  # fmt: skip
+    one of four members settles on a smooth cycle through vr = 0. Its Floquet check shoots
+    on the members' own smooth flow (on the flow that holds the contacts sliding, the shot
+    failed in the integrator and the run ended). The group is periodic, with the period
+    and amplitude of the stable cycle that periodic-orbit shoots from a 5.2 mm guess (at
+    5e-6 s; at the default 2e-5 s RK4 across the steep tanh makes the amplitude 0.6 % small,
+    at 1e-5 s 0.02 %)."""
+    law = ["--pressure", "10000", "--speed", "30", "--friction-law", "decaying", "--friction-model", "tanh", "--eps",
+           "0.1", "--delta", "0.5"]  # fmt: skip
+    run = in_process("basins", *law, "--samples", "4", "--duration", "0.4", "--transient", "0.2", "--max-duration",
+                     "0.4", "--dt", "5e-6", "--workers", "0", "--json")  # fmt: skip
     assert run.returncode == 0, run.stderr
-    attractors = json.loads(run.stdout)["basins"][0]["attractors"]
-    assert sum(a["count"] for a in attractors) == 4
-    assert {a["kind"] for a in attractors} == {"steady", "undetermined"}
+    attractors = {a["kind"]: a for a in json.loads(run.stdout)["basins"][0]["attractors"]}
+    assert set(attractors) == {"steady", "periodic"} and attractors["periodic"]["count"] == 1
+    orbit = in_process("periodic-orbit", *law, "--guess", "mode", "--amplitude", "0.0052", "--json")
+    assert orbit.returncode == 0, orbit.stderr
+    cycle = json.loads(orbit.stdout.splitlines()[-1])
+    assert cycle["stable"]
+    assert attractors["periodic"]["period_s"] == pytest.approx(cycle["period_s"], rel=1e-6)
+    assert attractors["periodic"]["amplitude"] == pytest.approx(cycle["amplitude"], rel=1e-4)

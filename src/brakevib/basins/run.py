@@ -30,8 +30,9 @@ in passes on the ensemble engine (:class:`~brakevib.ensemble.executor.EnsembleSp
    errors and :data:`UNSTABLE_EFOLDS` e-folds over the record (finer than the regime
    rule's ``zero_per_cycle`` per oscillation, since a cycle next to the Hopf point is
    only weakly unstable), or where a group of smooth (``periodic``) cycles is unstable by
-   the Floquet multipliers of the cycle shot from its middle member
-   (:func:`~brakevib.periodic.shooting.shoot`: next to the Hopf point a start lingering on
+   the Floquet multipliers of the cycle shot from its middle member (on the flow that
+   holds the contacts sliding under ``auto``, on the members' own smooth flow under sgn or
+   tanh; :func:`~brakevib.periodic.shooting.shoot`: next to the Hopf point a start lingering on
    the unstable cycle repeats over a whole pass and its exponent over one record is too
    small to tell), and then the whole group is ``undetermined`` (and continued, as any).
    A few members per value: next to nothing.
@@ -368,7 +369,8 @@ def identify(system: System, P: np.ndarray, Z0: np.ndarray, settings: BasinSetti
                 if math.isfinite(lam) and lam > max(3.0 * (err if math.isfinite(err) else 0.0), UNSTABLE_EFOLDS / record):
                     unstable.add(int(i))
         for g, i in zip(groups, middle):
-            if int(i) not in unstable and kind[i] == A.PERIODIC and not _stable_cycle(system, P[i], final[i], period[i]):
+            if int(i) not in unstable and kind[i] == A.PERIODIC and \
+                    not _stable_cycle(system, P[i], final[i], period[i], smooth=not switching):  # fmt: skip
                 unstable.add(int(i))
             if int(i) in unstable:  # lingering on an unstable cycle: the boundary between basins
                 kind[g], period[g] = A.UNDETERMINED, np.nan
@@ -398,21 +400,24 @@ def identify(system: System, P: np.ndarray, Z0: np.ndarray, settings: BasinSetti
     return A.Members(kind=kind, period=period, amplitude=amplitude, features=features, final_state=final, time=time)
 
 
-def _stable_cycle(system: System, p: np.ndarray, z: np.ndarray, period: float) -> bool:
+def _stable_cycle(system: System, p: np.ndarray, z: np.ndarray, period: float, *, smooth: bool = False) -> bool:
     """Whether the smooth cycle a member seems to be on is stable by its Floquet
     multipliers: the cycle shot from the member's final state and period
     (:func:`~brakevib.periodic.shooting.shoot` on :func:`~.cycles.cycle_flow`, contacts held
-    sliding). Where Newton does not converge from there, or the shot's integration fails
+    sliding; on the members' own smooth flow where they ran on it, ``smooth``: the sgn or
+    tanh treatment, whose cycles may pass through vr = 0). Where Newton does not converge from there, or the shot's integration fails
     (a stiff smooth law: the tanh treatment with a small eps), the member is on no cycle it
     can confirm (False: undetermined, continued). A start that lingers on the unstable cycle next to the Hopf point repeats to the
     regime rule's tolerance over a whole pass, and its tangent exponent over one record is
     too small to tell (0.015 to 0.04 1/s measured on the brake 35 N below the Hopf point,
     where the cycle's exponent is about 0.12 1/s)."""
+    from ..periodic import SmoothFlow
     from ..periodic.shooting import ConvergenceError, shoot
     from .cycles import cycle_flow
 
+    flow = SmoothFlow(system) if smooth else cycle_flow(system)
     try:
-        return bool(shoot(cycle_flow(system), np.ascontiguousarray(p), np.array(z), float(period)).stable)
+        return bool(shoot(flow, np.ascontiguousarray(p), np.array(z), float(period)).stable)
     except (ConvergenceError, DivergenceError, ParameterError, np.linalg.LinAlgError):
         return False
 
