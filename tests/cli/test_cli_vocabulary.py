@@ -23,8 +23,13 @@ REQUIRED = {"ensemble": ["--vary", "pressure=4000"], "bifurcation": ["--vary", "
 BENCHMARK_PERIOD = 12.0010312948
 """The belt's stick-slip cycle (m = k = N = mu_s = 1, c = 0, decaying law delta = 3 s/m,
 belt at 0.2 m/s): the piecewise solution of docs/stickslip.md."""
-BELT_BENCHMARK = ["--system", "belt", "--set", "c=0", "--set", "mu_s=1", "--set", "delta=3"]
-BELT_HOPF = ["--system", "belt", "--set", "c=0.05", "--set", "mu_s=1", "--set", "delta=3"]
+BELT_BENCHMARK = ["--system", "belt", "--set", "c=0", "--set", "mu_s=1"]
+BELT_HOPF = ["--system", "belt", "--set", "c=0.05", "--set", "mu_s=1"]
+
+
+def belt_delta(law: FrictionLaw) -> list[str]:
+    """The decaying law's rate of the belt cases, 3 s/m (another law takes none)."""
+    return ["--set", "delta=3"] if law.law == "decaying" else []
 
 
 def run(capsys, *argv):
@@ -101,17 +106,17 @@ def _periodic_orbit(capsys, law, tmp_path):
     from brakevib.periodic import EventFlow, guess_from_simulation, shoot
     from brakevib.simulation import belt_vector
 
-    out = run_json(capsys, "periodic-orbit", *BELT_BENCHMARK, "--speed", "0.2", *friction_args(law))
+    out = run_json(capsys, "periodic-orbit", *BELT_BENCHMARK, *belt_delta(law), "--speed", "0.2", *friction_args(law))
     flow = EventFlow(BELT_CONTACTS, rtol=1e-10, atol=1e-13)
-    p = belt_vector({"c": 0.0, "mu_s": 1.0, "delta": 3.0, "belt_speed": 0.2}, law)
+    p = belt_vector({"c": 0.0, "mu_s": 1.0, "belt_speed": 0.2, **({"delta": 3.0} if belt_delta(law) else {})}, law)
     z, T = guess_from_simulation(flow, p, np.zeros(2), 200.0, 60.0)
     return out["period_s"], shoot(flow, p, z, T, tol=1e-9).period
 
 
 def _continuation(capsys, law, tmp_path):
     """The belt's Hopf point, where the friction slope cancels the damping: N |mu'(v)| = c."""
-    out = run_json(capsys, "continuation", *BELT_HOPF, "--speed", "1", "--from-hopf", "--vary", "belt_speed",
-                   "--range", "0.1:10", "--max-points", "2", "--samples", "0", *friction_args(law))  # fmt: skip
+    out = run_json(capsys, "continuation", *BELT_HOPF, *belt_delta(law), "--speed", "1", "--from-hopf", "--vary",
+                   "belt_speed", "--range", "0.1:10", "--max-points", "2", "--samples", "0", *friction_args(law))  # fmt: skip
     c, delta, mu_s, mu_m, v_m = 0.05, 3.0, 1.0, 0.35, 0.5
     if law.law == "decaying":  # mu_s delta / (1 + delta v)^2 = c
         expected = (math.sqrt(mu_s * delta / c) - 1) / delta
@@ -223,7 +228,7 @@ def test_every_command_has_the_same_friction_options():
 
 
 def test_speed_with_a_unit_is_the_belt_speed_in_simulate_and_periodic_orbit(capsys):
-    event = ["--friction-law", "decaying", "--friction-model", "event"]
+    event = ["--friction-law", "decaying", "--friction-model", "event", "--set", "delta=3"]
     runs = [run_json(capsys, "simulate", *BELT_BENCHMARK, "--set", "m=1", "--set", "k=1", "--set", "N=1", *event,
                      "--speed", speed, "--duration", "120") for speed in ("0.2 m/s", "0.2", "20 cm/s")]  # fmt: skip
     assert runs[0] == runs[1] == runs[2]
@@ -289,6 +294,11 @@ def test_vary_parser_reads_units_into_the_sweep_unit():
     (["bifurcation", "--vary", "pressure=4kg:6kN:3"], "pressure: '4kg' has the wrong unit"),
     (["bifurcation", "--vary", "pressure=4kN:6kN"], "expected START:STOP:COUNT"),
     (["ensemble", "--vary", "pressure"], "expected NAME=START:STOP:COUNT"),
+    # a decay rate for a law that has none (it would be ignored)
+    (["stability", "--delta", "0.05"], "delta = 0.05 s/m is the decaying law's rate, and the friction law is cubic"),
+    (["stability", "--set", "delta=0.05", "--friction-law", "coulomb"], "and the friction law is coulomb"),
+    (["simulate", "--system", "belt", "--set", "delta=3"], "delta = 3 s/m is the decaying law's rate"),
+    (["uq", "--distribution", "delta=uniform(0.01, 0.1)"], "choose --friction-law decaying, or leave delta at 0"),
 ])  # fmt: skip
 def test_what_a_command_cannot_do_is_one_line_naming_the_option(capsys, argv, message):
     status, out, err = run(capsys, *argv)

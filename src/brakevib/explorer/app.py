@@ -208,10 +208,12 @@ def parse_inputs(texts: dict[str, str]) -> tuple[dict[str, float | str], list[st
 
 def friction_from(values: dict[str, float | str]) -> FrictionLaw:
     """The validated friction law of ``values`` (law, treatment, eps, delta); a bad one
-    (eps <= 0, delta < 0, an unknown name) raises :class:`ParameterError`."""
+    (eps <= 0, delta < 0, an unknown name) raises :class:`ParameterError`. The page keeps
+    delta's field when another law is chosen; that law does not take it."""
     value = default_values() | values
     eps, delta = (float(value[name]) * CONTROL[name].scale for name in ("eps", "delta"))
-    return FrictionLaw.of(str(value["friction_law"]), str(value["friction_model"]), eps, delta)
+    law = FrictionLaw.of(str(value["friction_law"]), str(value["friction_model"]), eps, delta)
+    return law if law.law == "decaying" else FrictionLaw.of(law.law, law.treatment, eps)
 
 
 def friction_label(law: FrictionLaw) -> str:

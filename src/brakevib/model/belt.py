@@ -170,11 +170,10 @@ def belt_build(values, *, friction=None) -> np.ndarray:
     law = FrictionLaw.named(friction) if isinstance(friction, str) else (friction or FrictionLaw())
     packed: dict[str, float] = {}
     for name, value in dict(values or {}).items():
-        for target in BELT.quantity(name).fields:
-            if target in ("friction_law", "eps"):
-                raise ParameterError(f"{name} is set by the friction options (--friction-law, --eps), not as a value")
+        for target in BELT.quantity(name).fields:  # the law's code and eps are no quantities (set_by_options)
             packed[target] = float(value)
     packed.setdefault("delta", law.delta)
+    law.check_delta(packed["delta"])
     packed.update(friction_law=law.code, eps=law.eps)
     p = BELT.pack(packed)
     for name in ("m", "k"):

@@ -251,6 +251,14 @@ class FrictionLaw(BaseModel):
         """Legacy name of :attr:`code` (``sgn``, ``tanh``, ``coulomb``, ``decaying-sgn``, ...)."""
         return _KIND[self.code]
 
+    def check_delta(self, delta: float) -> None:
+        """A :class:`ParameterError` where a decay rate ``delta`` [s/m] other than 0 is
+        given to a law that has none (it would be silently ignored): delta is the decaying
+        law's."""
+        if delta != 0.0 and self.law != "decaying":
+            raise ParameterError(f"delta = {delta:g} s/m is the decaying law's rate, and the friction law is "
+                                 f"{self.law}: choose --friction-law decaying, or leave delta at 0")  # fmt: skip
+
     @property
     def event_driven(self) -> bool:
         """Whether runs are adaptive event-driven (DOP853 between located transitions)."""

@@ -83,12 +83,11 @@ def build(values: Mapping[str, float], *, friction: FrictionLaw | str | None = N
             if symbol == "delta":  # the law's rate: a value wins over the law's --delta
                 FrictionLaw.of(delta=float(value))  # a ParameterError for a bad one
                 law = FrictionLaw(**{**law.model_dump(exclude_unset=True), "delta": float(value)})
-            elif symbol not in PHYSICAL_NAMES:
-                raise ParameterError(f"{name} is set by the friction and formulation options, not as a value")
-            else:
+            else:  # the options' packed parameters are no quantities (set_by_options)
                 changes[symbol] = float(value)
     if changes:
         params = params.with_(**changes)
+    law.check_delta(law.delta)
     return pack(params, law, formulation or "consistent", deceleration, speed_profile)
 
 

@@ -125,9 +125,7 @@ class _Matrix:
                     raise ParameterError(f"{name}: {quantity.name} is given twice (one entry of a symmetric matrix)")
                 entries[quantity.name] = quantity.check(float(value))
                 continue
-            for target in quantity.fields:
-                if target in ("friction_law", "eps"):
-                    raise ParameterError(f"{name} is set by the friction options, not as a value")
+            for target in quantity.fields:  # the law's code and eps are no quantities (set_by_options)
                 p[self.index(target)] = quantity.check(float(value))
         for j, contact in enumerate(contacts):
             b = layout.CONTACT0 + layout.CONTACT_BLOCK * j
