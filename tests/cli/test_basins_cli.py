@@ -6,6 +6,7 @@ what was missing, a basin image with the unstable cycle, and bad input as one li
 exit status 2."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -134,9 +135,13 @@ def test_a_basin_image_with_the_unstable_cycle_and_the_table(tmp_path, in_proces
     assert r.returncode == 0, r.stderr
     text = " ".join(r.stdout.split())  # as printed, unwrapped
     assert "basins of hopf: 144 initial states per value (box x=-0.6:0.6 y=-0.6:0.6 grid 12x12" in text
-    rows = [line.split("│") for line in r.stdout.splitlines() if line.count("│") == 7]
+    rows = [line.split("│") for line in r.stdout.splitlines() if line.count("│") == 8]
     kinds = {row[3].strip() for row in rows}
     assert {"steady", "periodic"} <= kinds, r.stdout
+    # within the 80 columns of a pipe, every number whole: the interval's two ends
+    table = [line for line in r.stdout.splitlines() if line[:1] in "┏┃┡│├└"]
+    assert max(map(len, table)) <= 80 and "…" not in r.stdout
+    assert all(re.fullmatch(r"[01]\.\d{3}-[01]\.\d{3}", row[5].strip()) for row in rows), r.stdout
     assert f"plot written to {tmp_path / 'image.png'}" in text
     assert (tmp_path / "image.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

@@ -281,6 +281,7 @@ def _print(info: dict, ds, system) -> None:
     from rich.table import Table
 
     from .console import console
+
     console = console()
     name, unit = info.get("quantity", ""), info.get("units", "")
     time_unit = f" [{system.time_unit}]" if system.time_unit else ""
@@ -288,25 +289,27 @@ def _print(info: dict, ds, system) -> None:
     cunit = system.state_unit(coordinate) if coordinate else ""
     console.print(f"basins of {system.name}: {info['samples']} initial states per value ({info['sampler']}); "
                   f"{info['computed']} of {info['chunks']} chunks computed in {info['seconds']:.1f} s")  # fmt: skip
-    table = Table()
-    table.add_column(f"{name} [{unit}]" if unit else (name or "point"), justify="right", no_wrap=True)
-    table.add_column("id", justify="right", no_wrap=True)
-    table.add_column("kind", no_wrap=True)
     critical = any("critical_disturbance" in entry for entry in info["basins"])
-    for col in ("fraction (95 % CI)", f"period{time_unit}", "amplitude" + (f" [{cunit}]" if cunit else ""),
-                *(("critical",) if critical else ())):  # fmt: skip
-        table.add_column(col, justify="right", no_wrap=True)
+    rows: list[list[str] | None] = []  # None: a section's end
     for entry in info["basins"]:
         value = "" if entry["value"] is None else f"{entry['value']:.6g}"
         c = entry.get("critical_disturbance")
         first = [value] + ([("undefined" if c is None else f"{c:.4g}")] if critical else [])
         for a in entry["attractors"]:
-            row = [str(a["id"]), a["kind"], f"{a['fraction']:.3f} ({a['ci'][0]:.3f}-{a['ci'][1]:.3f})",
+            row = [str(a["id"]), a["kind"], f"{a['fraction']:.3f}", f"{a['ci'][0]:.3f}-{a['ci'][1]:.3f}",
                    "" if a["period_s"] is None else f"{a['period_s']:.4g}",
                    "" if a["amplitude"] is None else f"{a['amplitude']:.4g}"]  # fmt: skip
-            table.add_row(first[0], *row, *first[1:])
+            rows.append([first[0], *row, *first[1:]])
             first = [""] * len(first)
-        table.add_section()
+        rows.append(None)
+    headers = [f"{name} [{unit}]" if unit else (name or "point"), "id", "kind", "fraction", "95 % CI",
+               f"period{time_unit}", "amplitude" + (f" [{cunit}]" if cunit else ""), *(("critical",) if critical else ())]
+    table = Table(collapse_padding=True, pad_edge=False)  # every cell whole (at least the widest), headers may wrap
+    for j, header in enumerate(headers):
+        widest = max((len(row[j]) for row in rows if row is not None), default=0)
+        table.add_column(header, justify="left" if header == "kind" else "right", min_width=widest)
+    for row in rows:
+        table.add_section() if row is None else table.add_row(*row)
     console.print(table)
     if info.get("hopf_value") is not None:
         console.print(f"Hopf point of steady sliding at {name} = {info['hopf_value']:.6g} {unit}".rstrip())
