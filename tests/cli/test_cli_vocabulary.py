@@ -116,7 +116,8 @@ def _periodic_orbit(capsys, law, tmp_path):
 def _continuation(capsys, law, tmp_path):
     """The belt's Hopf point, where the friction slope cancels the damping: N |mu'(v)| = c."""
     out = run_json(capsys, "continuation", *BELT_HOPF, *belt_delta(law), "--speed", "1", "--from-hopf", "--vary",
-                   "belt_speed", "--range", "0.1:10", "--max-points", "2", "--samples", "0", *friction_args(law))  # fmt: skip
+                   "belt_speed", "--range", "0.1:10", "--max-points", "2", "--samples", "0",
+                   *friction_args(law))  # fmt: skip
     c, delta, mu_s, mu_m, v_m = 0.05, 3.0, 1.0, 0.35, 0.5
     if law.law == "decaying":  # mu_s delta / (1 + delta v)^2 = c
         expected = (math.sqrt(mu_s * delta / c) - 1) / delta

@@ -404,13 +404,13 @@ def _stable_cycle(system: System, p: np.ndarray, z: np.ndarray, period: float, *
     """Whether the smooth cycle a member seems to be on is stable by its Floquet
     multipliers: the cycle shot from the member's final state and period
     (:func:`~brakevib.periodic.shooting.shoot` on :func:`~.cycles.cycle_flow`, contacts held
-    sliding; on the members' own smooth flow where they ran on it, ``smooth``: the sgn or
-    tanh treatment, whose cycles may pass through vr = 0). Where Newton does not converge from there, or the shot's integration fails
-    (a stiff smooth law: the tanh treatment with a small eps), the member is on no cycle it
-    can confirm (False: undetermined, continued). A start that lingers on the unstable cycle next to the Hopf point repeats to the
-    regime rule's tolerance over a whole pass, and its tangent exponent over one record is
-    too small to tell (0.015 to 0.04 1/s measured on the brake 35 N below the Hopf point,
-    where the cycle's exponent is about 0.12 1/s)."""
+    sliding; with ``smooth``, on the members' own smooth flow, where they ran on it: the
+    sgn or tanh treatment, whose cycles may pass through vr = 0). Where Newton does not
+    converge from there, or the shot's integration fails, the member is on no cycle it can
+    confirm (False: undetermined, continued). A start that lingers on the unstable cycle
+    next to the Hopf point repeats to the regime rule's tolerance over a whole pass, and its
+    tangent exponent over one record is too small to tell (0.015 to 0.04 1/s measured on
+    the brake 35 N below the Hopf point, where the cycle's exponent is about 0.12 1/s)."""
     from ..periodic import SmoothFlow
     from ..periodic.shooting import ConvergenceError, shoot
     from .cycles import cycle_flow

@@ -303,13 +303,17 @@ def _print(info: dict, ds, system) -> None:
             first = [""] * len(first)
         rows.append(None)
     headers = [f"{name} [{unit}]" if unit else (name or "point"), "id", "kind", "fraction", "95 % CI",
-               f"period{time_unit}", "amplitude" + (f" [{cunit}]" if cunit else ""), *(("critical",) if critical else ())]
+               f"period{time_unit}", "amplitude" + (f" [{cunit}]" if cunit else ""),
+               *(("critical",) if critical else ())]  # fmt: skip
     table = Table(collapse_padding=True, pad_edge=False)  # every cell whole (at least the widest), headers may wrap
     for j, header in enumerate(headers):
         widest = max((len(row[j]) for row in rows if row is not None), default=0)
         table.add_column(header, justify="left" if header == "kind" else "right", min_width=widest)
     for row in rows:
-        table.add_section() if row is None else table.add_row(*row)
+        if row is None:
+            table.add_section()
+        else:
+            table.add_row(*row)
     console.print(table)
     if info.get("hopf_value") is not None:
         console.print(f"Hopf point of steady sliding at {name} = {info['hopf_value']:.6g} {unit}".rstrip())

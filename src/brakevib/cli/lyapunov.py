@@ -346,6 +346,7 @@ def _print_sweep(out: dict, output, plot) -> None:
     from rich.table import Table
 
     from .console import console
+
     console = console(highlight=False)
     lam = np.atleast_2d(np.asarray(out.get("largest_lyapunov"), dtype=float))
     reg = np.atleast_2d(np.asarray(out.get("regime"), dtype=object))

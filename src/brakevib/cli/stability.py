@@ -188,8 +188,9 @@ def _modes(problem, given, output, as_json) -> None:
     verdict = "stable" if analysis.stable else red(f"unstable ({len(analysis.unstable_modes)} mode(s))")
     longs = dict(zip(system.state_names, system.state_long_names))
     console.print("coordinates: " + ", ".join(f"{c} {longs.get(c, c)}" for c in analysis.coordinates if longs.get(c, c) != c))
-    console.print(Text.assemble("steady sliding is ", verdict, f"; largest real part {analysis.max_real:.4g}{_in(rate)} "
-                                f"at {analysis.least_stable.frequency_hz:.2f}{_in(freq)}"))  # fmt: skip
+    console.print(Text.assemble("steady sliding is ", verdict,
+                                f"; largest real part {analysis.max_real:.4g}{_in(rate)} at "
+                                f"{analysis.least_stable.frequency_hz:.2f}{_in(freq)}"))  # fmt: skip
     if output is not None:
         console.print(f"modes written to {output}")
 

@@ -592,6 +592,7 @@ def _map(run: Run, maps, sensitivity, engine: Engine, plot, as_json) -> None:
     from rich.table import Table
 
     from .console import console
+
     console = console()
     table = Table(title=f"probability of instability over {name1} x {name2}, {run.samples} samples a point "
                         f"({'; '.join(run.joint.describe())})")  # fmt: skip
