@@ -13,7 +13,8 @@ import click
 
 from ..errors import ParameterError
 from ..results import jsonable
-from .options import executor_options, friction_options, parameter_options, system_options, system_values
+from .options import (executor_options, formulation_option, friction_options, parameter_options, system_options,
+                      system_values)  # fmt: skip
 from .progress import progress_bars
 
 
@@ -45,8 +46,7 @@ from .progress import progress_bars
               help="longest run of an initial state not yet settled (extension passes) [default: per system]")
 @click.option("--coordinate", default=None, help="the state sampled [default: per system, brake x2]")
 @friction_options
-@click.option("--formulation", default=None, help="equations of the system's formulations (the brake's: consistent "
-              "(default) or printed)")  # fmt: skip
+@formulation_option
 @click.option("--critical", default=None, is_flag=False, flag_value="min", metavar="[STATE|min]",
               help="also the critical disturbance per value: the smallest (scaled norm) that leaves steady "
                    "sliding's basin, along a state or minimised over directions (min, the flag alone)")  # fmt: skip

@@ -16,7 +16,7 @@ from ..integrate.choice import INTEGRATORS, RK4, Integrator, choose_integrator
 from ..model import DEFAULT_SYSTEM, SYSTEM_HELP, get_system
 from ..model.friction import FrictionLaw
 from ..units import to_si
-from .options import friction_options, load_config, parse_assignments, system_options, system_values
+from .options import formulation_option, friction_options, load_config, parse_assignments, system_options, system_values
 
 if TYPE_CHECKING:
     from ..model.system import System
@@ -33,8 +33,7 @@ def dynamics_options(command):
                      "the sampling interval of the adaptive steps) [default: per system, brake 1e-5 s]"),
     ]
     after = [
-        click.option("--formulation", default=None,
-                     help="equations of a system that has several (the brake: consistent (default) or printed)"),
+        formulation_option,
         click.option("--initial", default=None,
                      help="rest (the zero state), steady (the steady state) or a comma list of states "
                           "[default: per system: the brake at rest]"),

@@ -13,8 +13,8 @@ import click
 from ..model import DEFAULT_SYSTEM, SYSTEM_HELP
 from ..results import jsonable
 from ..units import to_si
-from .options import (executor_options, friction_choice, friction_options, load_config, parameter_options,
-                      parse_assignments, refuse_set_speed, system_options)  # fmt: skip
+from .options import (executor_options, formulation_option, friction_choice, friction_options, load_config,
+                      parameter_options, parse_assignments, refuse_set_speed, system_options)  # fmt: skip
 from .progress import progress_bar
 
 
@@ -32,8 +32,7 @@ from .progress import progress_bar
               help="time discarded before samples are kept [default: per system, brake 0.1 s]")
 @click.option("--dt", default=None, help="RK4 step (also of auto's switching runs) [default: per system, brake 1e-6 s]")
 @friction_options
-@click.option("--formulation", default=None, help="equations of the system's formulations (the brake's: consistent "
-              "(default) or printed)")  # fmt: skip
+@formulation_option
 @click.option("--initial", default="default", show_default=True,
               help="default (the system's start: the brake at rest), rest (the zero state) or steady (the steady "
                    "state of each point)")  # fmt: skip

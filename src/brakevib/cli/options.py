@@ -83,6 +83,12 @@ def system_options(name: str = "system_name", default: str | None = DEFAULT_SYST
     return decorate
 
 
+def formulation_option(command):
+    """Decorate a click command with ``--formulation`` (argument ``formulation``), in
+    every command the same words."""
+    return click.option("--formulation", default=None, help=FORMULATION_HELP)(command)
+
+
 def friction_options(command):
     """Decorate a click command with the friction options every command shares:
     ``--friction-law --friction-model --eps --delta`` (arguments ``friction_law,
@@ -174,8 +180,7 @@ def steady_sliding_options(command):
     the options of its system and parameters: :func:`brake_options`,
     :func:`system_options`, :func:`friction_options` and ``--formulation`` (argument
     ``formulation``), in that order in its help."""
-    command = click.option("--formulation", default=None, help=FORMULATION_HELP)(command)
-    return brake_options(system_options()(friction_options(command)))
+    return brake_options(system_options()(friction_options(formulation_option(command))))
 
 
 def load_config(path: Path | None, extra: dict[str, Any] | None = None) -> dict[str, Any]:

@@ -17,15 +17,14 @@ import numpy as np
 from ..errors import ParameterError
 from ..results import jsonable
 from ..model import SYSTEM_HELP
-from .options import brake_options, friction_options, system_options, system_values
+from .options import brake_options, formulation_option, friction_options, system_options, system_values
 from .progress import progress_bar
 
 def periodic_options(command):
     """The system and its parameters, shared by both commands (after ``brake_options``)."""
     system = system_options(help=SYSTEM_HELP + "; --set NAME=VALUE sets its parameters")
     options = [
-        click.option("--formulation", default=None, help="the system's formulation (the brake: consistent, the "
-                     "default, or printed)"),
+        formulation_option,
         click.option("--coordinate", default=None,
                      help="state whose amplitude is reported [default: the system's sampled coordinate: x2 brake, "
                           "q belt, x hopf]"),

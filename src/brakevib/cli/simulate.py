@@ -15,7 +15,8 @@ from ..model import DEFAULT_SYSTEM, SYSTEM_HELP
 from ..results import jsonable
 from ..units import to_si
 from .dynamics_options import integrator_option
-from .options import brake_options, friction_options, load_config, parse_assignments, system_options
+from .options import (brake_options, formulation_option, friction_options, load_config, parse_assignments,
+                      system_options)  # fmt: skip
 from .progress import progress_bar
 
 def _pick(cli_value, config: dict, key: str, default):
@@ -44,9 +45,7 @@ def _pick(cli_value, config: dict, key: str, default):
                    "run's (not with --speed or --deceleration)")
 @click.option("--rtol", default=None, help="relative tolerance of the adaptive integrators (event, dop853) "
               "[default: 1e-10]")
-@click.option("--formulation", default=None,
-              help="equations of a system that has several (the brake: consistent (default) or printed, Eq. 2 as "
-                   "printed)")
+@formulation_option
 @click.option("--initial", default=None,
               help="initial state: rest (the zero state), steady (the steady state) or a comma list of states "
                    "[default: per system: the brake and the belt at rest]")
